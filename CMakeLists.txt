@@ -1,0 +1,94 @@
+cmake_minimum_required(VERSION 3.16)
+# C is needed: PCL's io component pulls in VTK, whose MPI target needs the C language.
+project(graspability VERSION 0.1.0 LANGUAGES C CXX)
+
+include(GNUInstallDirs)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(GRASPABILITY_BUILD_TESTS "Build the unit tests" ON)
+option(GRASPABILITY_BUILD_APPS "Build the graspability command-line tool" ON)
+option(GRASPABILITY_BUILD_BENCHMARKS "Build the Google Benchmark micro-benchmarks" OFF)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+find_package(PCL 1.12 REQUIRED COMPONENTS common io kdtree search sample_consensus segmentation)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(Eigen3 REQUIRED NO_MODULE)
+find_package(yaml-cpp REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(Threads REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(FFTW3F REQUIRED IMPORTED_TARGET fftw3f)
+
+set(GRASPABILITY_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor)
+
+# ---------------------------------------------------------------------------
+# Core library: everything from the hand model to ranked 3D grasps.
+# It links PCL's common/kdtree/search/segmentation but not pcl_io (no VTK).
+file(GLOB GRASPABILITY_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+list(FILTER GRASPABILITY_CORE_SOURCES EXCLUDE REGEX ".*/src/io_.*\\.cpp$")
+add_library(graspability ${GRASPABILITY_CORE_SOURCES})
+add_library(graspability::graspability ALIAS graspability)
+target_include_directories(graspability PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_compile_options(graspability PRIVATE ${GRASPABILITY_WARNINGS})
+target_compile_definitions(graspability PUBLIC ${PCL_DEFINITIONS})
+target_include_directories(graspability SYSTEM PUBLIC ${PCL_INCLUDE_DIRS})
+target_link_libraries(graspability
+  PUBLIC Eigen3::Eigen opencv_core opencv_imgproc
+         pcl_common pcl_kdtree pcl_search pcl_sample_consensus pcl_segmentation
+  PRIVATE yaml-cpp PkgConfig::FFTW3F Threads::Threads)
+set_target_properties(graspability PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# I/O library: PCD and depth images in, JSON and PNG out (pulls pcl_io).
+file(GLOB GRASPABILITY_IO_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/io_*.cpp)
+add_library(graspability_io ${GRASPABILITY_IO_SOURCES})
+add_library(graspability::io ALIAS graspability_io)
+target_compile_options(graspability_io PRIVATE ${GRASPABILITY_WARNINGS})
+target_link_libraries(graspability_io
+  PUBLIC graspability pcl_io opencv_imgcodecs
+  PRIVATE nlohmann_json::nlohmann_json)
+
+if(GRASPABILITY_BUILD_APPS)
+  find_package(CLI11 REQUIRED)
+  file(GLOB GRASPABILITY_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/apps/*.cpp)
+  add_executable(graspability_cli ${GRASPABILITY_APP_SOURCES})
+  set_target_properties(graspability_cli PROPERTIES OUTPUT_NAME graspability)
+  target_compile_options(graspability_cli PRIVATE ${GRASPABILITY_WARNINGS})
+  target_link_libraries(graspability_cli PRIVATE graspability_io CLI11::CLI11 nlohmann_json::nlohmann_json)
+endif()
+
+if(GRASPABILITY_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+# ---------------------------------------------------------------------------
+# Install and export.
+include(CMakePackageConfigHelpers)
+install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(TARGETS graspability graspability_io EXPORT graspabilityTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+if(GRASPABILITY_BUILD_APPS)
+  install(TARGETS graspability_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()
+install(DIRECTORY hands/ DESTINATION ${CMAKE_INSTALL_DATADIR}/graspability/hands)
+install(EXPORT graspabilityTargets NAMESPACE graspability::
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/graspability)
+configure_package_config_file(cmake/graspability-config.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/graspability-config.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/graspability)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/graspability-config-version.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/graspability-config.cmake
+              ${CMAKE_CURRENT_BINARY_DIR}/graspability-config-version.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/graspability)

@@ -1,0 +1,116 @@
+#pragma once
+/// @file evaluator.h
+/// @brief Graspability evaluation (FGE, Domae et al. 2014; eqs. 1–3 of the
+///        paper): per level masks, contact/collision responses from a
+///        ResponseEngine (exact or eigen), binarisation, Gaussian smoothing
+///        and per-state peaks.
+
+#include <graspability/hand_model.h>
+#include <graspability/height_map.h>
+
+#include <opencv2/core/mat.hpp>
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace graspability {
+
+/// Parameters of the search. Lengths in metres, angles in radians.
+struct SearchParams {
+  double width_step_m = 0.005;          ///< step of the opening widths, from openingMin to openingMax inclusive
+  double angle_step_rad = 0.0872664626; ///< step of the angles over [0, symmetry period) (default 5°)
+  double level_step_m = 0.005;          ///< Δh between levels, from the top of the pile down
+  int max_levels = 12;                  ///< at most this many levels are searched
+  /// Contact test: T >= min_contact_ratio × (area of the contact region at the smallest opening).
+  double min_contact_ratio = 0.25;
+  /// Collision test: C <= collision_tolerance_cells (in cells of area; 0.5 = half a cell touched).
+  double collision_tolerance_cells = 0.5;
+  /// σ of the Gaussian g of eq. 3, metres. <= 0: automatic = half the finger breadth
+  /// plus a quarter of the largest opening (see README).
+  double smoothing_sigma_m = 0.0;
+  bool unknown_is_obstacle = true;      ///< unknown cells collide (conservative default)
+  double min_score = 0.05;              ///< candidates need G >= min_score
+  int max_peaks_per_map = 8;            ///< strongest local maxima kept per (state, level)
+  /// Stop at the first level (from the top) that yields a candidate with G >= this; <= 0: search all levels.
+  double stop_score = 0.0;
+  int threads = 0;                      ///< worker threads; 0 = all hardware threads
+};
+
+/// A peak of the graspability map G of one state at one level.
+struct Candidate {
+  double col = 0, row = 0;  ///< height-map cell coordinates of the hand centre (cell centre = integer + 0.5)
+  HandState state;          ///< opening width and angle
+  int state_index = -1;     ///< index into the state list evaluated (−1 if refined off-grid)
+  int level_index = 0;      ///< 0 = top level
+  double level_m = 0;       ///< h, height-map heights (metres)
+  double score = 0;         ///< G in [0, 1]
+};
+
+/// The states of a search: widths openingMin..openingMax by `width_step_m`
+/// (the last one clamped to openingMax), angles 0, step, ... < symmetry period.
+/// @throws std::invalid_argument for non-positive steps.
+std::vector<HandState> makeStateGrid(const HandModel& hand, double width_step_m,
+                                     double angle_step_rad);
+
+/// Masks of one level, padded by the template radius R on every side
+/// (CV_32F, (rows + 2R) × (cols + 2R)). Outside the map contact is 0 and
+/// collision follows unknown_is_obstacle.
+struct LevelMasks {
+  double level_m = 0;
+  cv::Mat contact;    ///< O_t = [O >= h], background and unknown excluded
+  cv::Mat collision;  ///< O_c = [O >= h − w], unknown (and outside) per unknown_is_obstacle
+};
+
+/// Builds the masks of eq. 1 for level `level_m`.
+LevelMasks makeLevelMasks(const HeightMap& map, double level_m, double insertion_depth_m,
+                          int pad_px, bool unknown_is_obstacle);
+
+/// @brief Computes the contact and collision responses T = H_t ⋆ O_t and
+/// C = H_c ⋆ O_c of many states on a batch of levels.
+///
+/// "⋆" is correlation: T(p) = Σ_t H_t(t) O_t(p + t), so the template is laid
+/// on the map as the hand stands, for any (also non point-symmetric) hand.
+/// Implementations: ExactEngine (FFT of every template; Domae et al.) and the
+/// eigen-template engines of eigen_engine.h.
+class ResponseEngine {
+ public:
+  virtual ~ResponseEngine() = default;
+  virtual std::string name() const = 0;
+  /// Template radius R in cells; masks must be padded by it.
+  virtual int padPx() const = 0;
+  /// Sets the masks of a batch of levels (all of the same size). Not thread-safe.
+  virtual void setLevels(const std::vector<LevelMasks>& levels) = 0;
+  /// Calls `sink(level_index_in_batch, T, C)` for every level of the batch,
+  /// with T and C of the map's size (rows × cols, CV_32F, in cells of area).
+  /// Thread-safe: may be called concurrently for different states.
+  virtual void responses(const HandState& state,
+                         const std::function<void(int, const cv::Mat&, const cv::Mat&)>& sink) const = 0;
+  /// Contact-region area of `state` in cells, as the engine models it.
+  virtual double contactArea(const HandState& state) const = 0;
+};
+
+/// Exact FGE engine: every template rendered and transformed by FFT
+/// (real-to-complex, FFTW), multiplied with the shared transform of each mask.
+std::unique_ptr<ResponseEngine> makeExactEngine(const HandModel& hand, double resolution_m);
+
+/// σ actually used (metres) for `params.smoothing_sigma_m` and `hand`.
+double smoothingSigma_m(const SearchParams& params, const HandModel& hand);
+
+/// Levels searched, from the top of the pile down: h_k = h_max − k·Δh while
+/// h_k − w stays above the lowest known height, at most max_levels.
+std::vector<double> makeLevels(const HeightMap& map, const HandModel& hand,
+                               const SearchParams& params);
+
+/// Runs FGE on a height map: for each level (top down) and each state, B =
+/// [T >= contact bar] ∧ [C <= collision tolerance], G = B ⊗ g, and the local
+/// maxima of G. Returns all candidates, sorted by score (descending; ties
+/// broken by level, row, col, state index so that the result does not
+/// depend on the thread count).
+/// @throws std::invalid_argument for bad parameters (message names the field).
+std::vector<Candidate> evaluateGraspability(const HeightMap& map, const HandModel& hand,
+                                            const std::vector<HandState>& states,
+                                            ResponseEngine& engine, const SearchParams& params);
+
+}  // namespace graspability

@@ -1,0 +1,57 @@
+#pragma once
+/// @file grasp.h
+/// @brief A 3D grasp in the camera frame (DESIGN.md §2) and back-projection
+///        of height-map candidates.
+
+#include <graspability/evaluator.h>
+#include <graspability/hand_model.h>
+#include <graspability/height_map.h>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include <vector>
+
+namespace graspability {
+
+/// @brief One grasp, camera frame, metres and radians.
+struct Grasp {
+  /// Midway between the fingertips at their deepest point (height h − w).
+  Eigen::Vector3d position_m = Eigen::Vector3d::Zero();
+  /// Columns: closing axis (finger 0's outward direction), finger-breadth axis,
+  /// approach axis. Right-handed.
+  Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
+  double opening_width_m = 0;    ///< d
+  double insertion_depth_m = 0;  ///< w
+  double level_m = 0;            ///< h, in height-map heights
+  double score = 0;              ///< G in [0, 1]
+  double angle_rad = 0;          ///< θ in the height-map plane
+  Eigen::Vector2d pixel{0, 0};   ///< height-map cell coordinates (col, row) of the centre
+  int rank = 0;                  ///< 1 = best
+
+  Eigen::Vector3d closing() const { return rotation.col(0); }
+  Eigen::Vector3d breadth() const { return rotation.col(1); }
+  Eigen::Vector3d approach() const { return rotation.col(2); }
+  Eigen::Quaterniond quaternion() const { return Eigen::Quaterniond(rotation).normalized(); }
+  /// Camera-frame fingertip centres (contact-edge centres at depth h − w).
+  std::vector<Eigen::Vector3d> fingertips(const HandModel& hand) const;
+};
+
+/// Turns a candidate into a camera-frame grasp.
+Grasp backProject(const Candidate& candidate, const HeightMap& map, const HandModel& hand);
+
+/// Parameters of the final ranking.
+struct RankingParams {
+  int top_k = 10;                 ///< grasps returned at most
+  /// Two candidates closer than this (centre distance, metres) are the same
+  /// grasp; the weaker is suppressed. <= 0: automatic = half the smallest opening.
+  double nms_distance_m = 0.0;
+};
+
+/// Non-maximum suppression over all states and levels on candidates sorted by
+/// score; returns at most `max_count` survivors in order (`max_count` < 0: all).
+std::vector<Candidate> suppressNonMaxima(const std::vector<Candidate>& sorted_candidates,
+                                         const HandModel& hand, const RankingParams& params,
+                                         int max_count);
+
+}  // namespace graspability

@@ -1,0 +1,48 @@
+#pragma once
+/// @file grasp_verifier.h
+/// @brief Checks grasps against the input points in 3D with PCL's kd-tree
+///        (FLANN): the height map may hide obstacles (overhangs, unknown cells,
+///        the anti-aliasing tolerance), the points do not.
+
+#include <graspability/grasp.h>
+#include <graspability/hand_model.h>
+
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+#include <pcl/types.h>
+
+#include <memory>
+
+namespace graspability {
+
+/// Result of checking one grasp.
+struct GraspCheck {
+  int finger_points = 0;  ///< input points inside a finger volume above the fingertips
+  int gap_points = 0;     ///< input points between the fingers (contact region), above the fingertips
+  bool collisionFree() const { return finger_points == 0; }
+};
+
+/// @brief kd-tree over the input points; checks finger volumes.
+///
+/// A finger volume is the finger polygon at the grasp's state, swept along the
+/// approach axis from the fingertip (h − w) upwards without limit. A point is
+/// inside if its in-plane position lies inside the polygon shrunk by
+/// `margin_m` and it lies higher than `margin_m` above the fingertip.
+class GraspVerifier {
+ public:
+  /// @param cloud  the input points (non-finite ones are ignored)
+  /// @param indices region of interest, or null for all points
+  GraspVerifier(pcl::PointCloud<pcl::PointXYZ>::ConstPtr cloud, const pcl::Indices* indices,
+                const HandModel& hand, double margin_m = 0.0);
+  ~GraspVerifier();
+  GraspVerifier(const GraspVerifier&) = delete;
+  GraspVerifier& operator=(const GraspVerifier&) = delete;
+
+  GraspCheck check(const Grasp& grasp) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace graspability

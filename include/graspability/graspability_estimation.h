@@ -1,0 +1,123 @@
+#pragma once
+/// @file graspability_estimation.h
+/// @brief The PCL-facing class: organized (or unorganized) cloud in, ranked
+///        collision-checked 3D grasps out.
+
+#include <graspability/eigen_engine.h>
+#include <graspability/evaluator.h>
+#include <graspability/grasp.h>
+#include <graspability/hand_model.h>
+#include <graspability/height_map.h>
+#include <graspability/height_map_projection.h>
+
+#include <pcl/pcl_base.h>
+#include <pcl/point_cloud.h>
+
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace graspability {
+
+/// Where the approach axis comes from.
+enum class ApproachMode {
+  Fixed,        ///< the axis given by setApproachAxis() (default camera +z)
+  SupportPlane  ///< normal of the dominant plane (RANSAC), pointing away from the camera
+};
+
+/// @brief Grasp detection on point clouds (FGE with eigen templates).
+/// @code
+/// graspability::GraspabilityEstimation<pcl::PointXYZ> est;
+/// est.setInputCloud(cloud);            // organized, NaN allowed
+/// est.setHand(graspability::HandModel::fromFile("hands/parallel.yaml"));
+/// std::vector<graspability::Grasp> grasps;
+/// est.compute(grasps);                 // empty + PCL_ERROR on bad data
+/// @endcode
+/// setIndices() restricts the search to a region of interest: only those
+/// points are projected (the others are unknown, i.e. obstacles by default),
+/// but every input point is used for the final 3D collision check.
+template <typename PointT>
+class GraspabilityEstimation : public pcl::PCLBase<PointT> {
+ public:
+  using PointCloud = pcl::PointCloud<PointT>;
+  using PointCloudConstPtr = typename PointCloud::ConstPtr;
+  using pcl::PCLBase<PointT>::input_;
+  using pcl::PCLBase<PointT>::indices_;
+  using pcl::PCLBase<PointT>::use_indices_;
+
+  GraspabilityEstimation();
+  ~GraspabilityEstimation() override;
+
+  void setHand(const HandModel& hand) { hand_ = hand; engine_.reset(); }
+  const HandModel& getHand() const { return hand_; }
+
+  /// Height-map cell size, metres (0.0002–0.05). @throws std::invalid_argument.
+  void setResolution(double resolution_m);
+  double getResolution() const { return map_params_.resolution_m; }
+  /// Fixed approach axis in the camera frame (normalised). @throws std::invalid_argument if zero/non-finite.
+  void setApproachAxis(const Eigen::Vector3d& approach);
+  Eigen::Vector3d getApproachAxis() const { return map_params_.approach; }
+  void setApproachMode(ApproachMode mode) { approach_mode_ = mode; }
+  ApproachMode getApproachMode() const { return approach_mode_; }
+  /// Hole filling passes (0 = off, at most 50). @throws std::invalid_argument.
+  void setFillHoles(int max_hole_px);
+  int getFillHoles() const { return map_params_.fill_holes_px; }
+
+  /// Search parameters (steps, thresholds, levels). @throws std::invalid_argument naming a bad field.
+  void setSearchParams(const SearchParams& params);
+  const SearchParams& getSearchParams() const { return search_params_; }
+  /// Ranking parameters (top-K, NMS). @throws std::invalid_argument.
+  void setRankingParams(const RankingParams& params);
+  const RankingParams& getRankingParams() const { return ranking_params_; }
+
+  /// Engine selection; eigen engines build (or load) their bank lazily at compute().
+  void setMethod(Method method, const EigenEngineOptions& eigen = {});
+  Method getMethod() const { return method_; }
+
+  /// Empty-bin capture from the same camera: cells at or below it (plus
+  /// `tolerance_m`) are obstacles, never contact. nullptr clears it.
+  void setBackgroundCloud(PointCloudConstPtr background, double tolerance_m = 0.005);
+
+  /// Drop grasps whose finger volumes hold input points (default on).
+  void setVerifyCollisions(bool verify) { verify_collisions_ = verify; }
+
+  /// Runs the pipeline. Returns false, prints PCL_ERROR and leaves `grasps`
+  /// empty on bad input; returns true with possibly no grasp (PCL_WARN) otherwise.
+  bool compute(std::vector<Grasp>& grasps);
+
+  /// The height map of the last compute() (for overlays).
+  const HeightMap& getHeightMap() const { return height_map_; }
+  /// Seconds spent in each stage of the last compute().
+  const std::map<std::string, double>& getStageTimes() const { return stage_times_; }
+  /// Number of grasps the 3D check removed in the last compute().
+  int getRejectedCount() const { return rejected_; }
+
+ private:
+  HandModel hand_;
+  HeightMapParams map_params_;
+  ApproachMode approach_mode_ = ApproachMode::Fixed;
+  SearchParams search_params_;
+  RankingParams ranking_params_;
+  Method method_ = Method::Exact;
+  EigenEngineOptions eigen_options_;
+  PointCloudConstPtr background_;
+  double background_tolerance_m_ = 0.005;
+  bool verify_collisions_ = true;
+
+  std::shared_ptr<ResponseEngine> engine_;
+  double engine_resolution_m_ = 0;
+  HeightMap height_map_;
+  std::map<std::string, double> stage_times_;
+  int rejected_ = 0;
+};
+
+/// A parallel hand like the paper's: 10 mm fingers, 20 mm breadth, 20–60 mm opening, 30 mm insertion.
+HandModel defaultParallelHand();
+
+}  // namespace graspability
+
+#ifdef GRASPABILITY_NO_PRECOMPILE
+#include <graspability/impl/graspability_estimation.hpp>
+#endif

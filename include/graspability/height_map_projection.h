@@ -1,0 +1,57 @@
+#pragma once
+/// @file height_map_projection.h
+/// @brief Projection of PCL clouds (organized or not) into a HeightMap; the
+///        only stage besides the PCL class that is templated on PointT.
+
+#include <graspability/height_map.h>
+
+#include <pcl/point_cloud.h>
+#include <pcl/types.h>
+
+#include <cstddef>
+
+namespace graspability {
+
+/// Parameters of the projection. Lengths in metres.
+struct HeightMapParams {
+  double resolution_m = 0.002;        ///< cell size (m per cell), > 0
+  Eigen::Vector3d approach{0, 0, 1};  ///< approach axis in the camera frame (normalised on use)
+  int fill_holes_px = 0;              ///< see fillSmallHoles(); 0 = off
+  std::size_t max_cells = 50'000'000; ///< refuse maps larger than this (checked before allocating)
+};
+
+/// Projects the finite points of `cloud` (restricted to `indices` when not
+/// null) into a height map: each cell holds the highest point (largest
+/// −p·a). The map spans the bounding box of the points in (u, v). Points with a
+/// non-finite coordinate are skipped.
+/// @throws std::invalid_argument if there is no finite point, the resolution is
+///         not positive, the approach is degenerate, or the map would have more
+///         than params.max_cells cells (the message gives the size and the fix).
+template <typename PointT>
+HeightMap projectHeightMap(const pcl::PointCloud<PointT>& cloud, const pcl::Indices* indices,
+                           const HeightMapParams& params);
+
+/// Projects `cloud` into the existing frame and size of `map` (same cells),
+/// producing a map of the same geometry (used for the background capture).
+template <typename PointT>
+HeightMap projectIntoFrame(const pcl::PointCloud<PointT>& cloud, const HeightMap& like);
+
+/// Marks as background the known cells of `map` whose height is at most the
+/// height of the same cell in `background` (same geometry) plus `tolerance_m`:
+/// walls, ledges and the floor of an empty-bin capture. Cells unknown in the
+/// background are left alone.
+/// @throws std::invalid_argument if the sizes differ.
+void markBackground(HeightMap& map, const HeightMap& background, double tolerance_m);
+
+/// Dominant support plane (table, bin floor) by PCL's RANSAC plane
+/// segmentation; returns the unit approach axis along the plane normal,
+/// pointing away from the camera (into the plane). `inlier_fraction` receives
+/// the fraction of finite points that are inliers.
+/// @throws std::runtime_error if fewer than 3 finite points or no plane is found.
+template <typename PointT>
+Eigen::Vector3d estimateSupportApproach(const pcl::PointCloud<PointT>& cloud,
+                                        const pcl::Indices* indices,
+                                        double distance_threshold_m = 0.01,
+                                        double* inlier_fraction = nullptr);
+
+}  // namespace graspability
