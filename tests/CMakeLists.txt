@@ -7,17 +7,21 @@ file(GLOB GRASPABILITY_TEST_SUPPORT CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR
 add_library(graspability_test_support STATIC ${GRASPABILITY_TEST_SUPPORT})
 target_link_libraries(graspability_test_support PUBLIC graspability_io GTest::gtest)
 target_include_directories(graspability_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(graspability_test_support PUBLIC
+  GRASPABILITY_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  GRASPABILITY_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
 
 file(GLOB GRASPABILITY_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 foreach(test_source ${GRASPABILITY_TESTS})
   get_filename_component(test_name ${test_source} NAME_WE)
   add_executable(${test_name} ${test_source})
   target_compile_options(${test_name} PRIVATE ${GRASPABILITY_WARNINGS})
-  target_compile_definitions(${test_name} PRIVATE
-    GRASPABILITY_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-    GRASPABILITY_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
   target_link_libraries(${test_name} PRIVATE graspability_test_support graspability_io
     nlohmann_json::nlohmann_json GTest::gtest_main)
-  gtest_discover_tests(${test_name} DISCOVERY_TIMEOUT 60
-    PROPERTIES ENVIRONMENT "GRASPABILITY_CLI=$<TARGET_FILE:graspability_cli>")
+  if(TARGET graspability_cli)
+    gtest_discover_tests(${test_name} DISCOVERY_TIMEOUT 60
+      PROPERTIES ENVIRONMENT "GRASPABILITY_CLI=$<TARGET_FILE:graspability_cli>")
+  else()
+    gtest_discover_tests(${test_name} DISCOVERY_TIMEOUT 60)
+  endif()
 endforeach()

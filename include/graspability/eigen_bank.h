@@ -18,39 +18,66 @@ namespace graspability {
 /// Options for building a bank.
 struct EigenBankOptions {
   double resolution_m = 0.002;        ///< cell size of the templates, metres
-  double width_step_m = 0.005;        ///< training grid step in d (paper: 5 mm)
-  double angle_step_rad = 0.0872664626; ///< training grid step in θ (paper: 5°)
-  /// Keep the smallest N with Σ_{i≤N} s_i / Σ s_i >= ratio (per matrix).
-  double contribution_ratio = 0.0;    ///< 0: use the default chosen in eigen_bank.cpp
-  int eigen_count = 0;                ///< > 0: keep exactly this many (overrides the ratio)
+  /// Training grid step in d (paper: 5 mm), metres. Shrunk to the nearest step
+  /// that divides the hand's opening range (so the grid ends on openingMax).
+  double width_step_m = 0.005;
+  /// Training grid step in θ (paper: 5°), radians. Shrunk to the nearest step
+  /// that divides the hand's symmetry period (the grid is periodic).
+  double angle_step_rad = 0.0872664626;
+  /// Keep the smallest N with Σ_{i≤N} s_i / Σ s_i >= ratio (per matrix), ratio in (0, 1].
+  double contribution_ratio = 0.0;    ///< 0: defaultContributionRatio(hand type)
+  int eigen_count = 0;                ///< > 0: keep exactly this many per matrix (overrides the ratio)
 };
+
+/// The two template matrices of a hand.
+enum class TemplateMatrix { Contact, Collision };
 
 /// One decomposed matrix (contact or collision).
 struct EigenSet {
   Eigen::MatrixXf templates;      ///< U' : pixels × N, columns are the eigen templates u_i (row-major S×S images)
   Eigen::MatrixXf delta;          ///< S'V'ᵀ : N × F, the eigenfunctions on the training grid
-  Eigen::VectorXf singular_values;///< all singular values s_i, descending
+  Eigen::VectorXf singular_values;///< all singular values s_i, descending (min(pixels, F) of them)
   int count() const { return static_cast<int>(templates.cols()); }
 };
 
 /// @brief SVD-compressed template bank of one hand at one resolution.
 class EigenBank {
  public:
-  /// Renders the training grid with TemplateBank, takes the SVDs and truncates.
+  /// Renders the training grid with TemplateBank, takes the SVDs (Eigen BDCSVD,
+  /// double precision, thin U) and truncates each matrix.
+  /// @throws std::invalid_argument naming the field for bad options (non-positive
+  ///         or non-finite resolution/steps, ratio outside [0, 1], negative or too
+  ///         large eigen_count, a training matrix above 10^8 entries).
   static EigenBank build(const HandModel& hand, const EigenBankOptions& options);
   /// Loads a bank file. @throws std::runtime_error naming the file for a
-  /// missing, truncated, foreign or corrupted (checksum) file.
+  /// missing, truncated, foreign (bad magic), unsupported-version, corrupted
+  /// (checksum) or inconsistent file.
   static EigenBank load(const std::string& path);
   /// Writes a bank file (versioned header, hand, resolution, grid, ranks, checksum).
+  /// @throws std::runtime_error naming the file if it cannot be written.
   void save(const std::string& path) const;
 
   const HandModel& hand() const { return hand_; }
   double resolution_m() const { return resolution_m_; }
   int radius_px() const { return radius_px_; }
+  int size_px() const { return 2 * radius_px_ + 1; }  ///< S, side of the eigen templates
   const TrainingGrid& grid() const { return grid_; }
   const EigenSet& contact() const { return contact_; }
   const EigenSet& collision() const { return collision_; }
+  const EigenSet& set(TemplateMatrix which) const {
+    return which == TemplateMatrix::Contact ? contact_ : collision_;
+  }
+  /// Ratio the ranks were chosen with (0 if eigen_count was given).
   double contributionRatio() const { return contribution_ratio_; }
+  /// The explicit eigen_count the bank was built with (0 if the ratio chose the ranks).
+  int requestedEigenCount() const { return requested_count_; }
+
+  /// Eq. 12 for every training template of `which`: the Frobenius norm of
+  /// H − m, m = Σ_{i≤n} δ_i u_i (the projection on the first n eigen
+  /// templates), with H re-rendered by TemplateBank. n in [0, count()];
+  /// n < 0 means count(). Element s = training state s. Cells of area.
+  /// @throws std::invalid_argument for n > count().
+  Eigen::VectorXd approximationErrors(TemplateMatrix which, int n = -1) const;
 
  private:
   HandModel hand_ = HandModel::parallel(0.01, 0.02, 0.02, 0.06, 0.03);
@@ -59,9 +86,23 @@ class EigenBank {
   TrainingGrid grid_;
   EigenSet contact_, collision_;
   double contribution_ratio_ = 0;
+  int requested_count_ = 0;
 };
 
 /// Smallest N with Σ_{i≤N} s_i / Σ s_i >= ratio (ratio in (0, 1]).
+/// @throws std::invalid_argument for a ratio outside (0, 1], an empty spectrum,
+///         negative or non-finite values, or an all-zero spectrum.
 int rankForContributionRatio(const Eigen::VectorXf& singular_values, double ratio);
+
+/// Cumulative contribution ratio Σ_{i≤n} s_i / Σ s_i of the first n values (n in [0, size]).
+double contributionRatioOf(const Eigen::VectorXf& singular_values, int n);
+
+/// The default contribution ratio of a hand type (see eigen_bank.cpp for how it was chosen).
+double defaultContributionRatio(HandType type);
+
+/// RMS over the F training templates of eq. 12 when n components are kept,
+/// for n = 0 .. size: sqrt(Σ_{i>n} s_i² / F) (Eckart–Young: exact for the SVD
+/// of the training matrix). Cells of area. Used for the paper's Figs. 8/9.
+Eigen::VectorXd rmsApproximationErrorCurve(const Eigen::VectorXf& singular_values, int states);
 
 }  // namespace graspability

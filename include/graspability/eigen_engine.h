@@ -23,20 +23,29 @@ Method methodFromString(const std::string& name);
 
 /// Options of the eigen engines.
 struct EigenEngineOptions {
-  EigenBankOptions bank;        ///< used when no bank is given
+  /// Used when no bank file is given. Its resolution_m is ignored: makeEngine()
+  /// builds the bank at the resolution it is asked for.
+  EigenBankOptions bank;
   std::string bank_path;        ///< load this bank file instead of building (must match hand and resolution)
-  int fit_order_j = 4;          ///< J of eq. 8
-  int fit_order_k = 12;         ///< K of eq. 8
+  int fit_order_j = kAutoFitOrder;  ///< J of eq. 8; kAutoFitOrder: 4 (paper) or less if the grid has fewer widths
+  int fit_order_k = kAutoFitOrder;  ///< K of eq. 8; kAutoFitOrder: 12 (paper) or ⌊(n_angles−1)/2⌋ if less
 };
 
-/// Eigen engine on a bank with the given eigenfunction model.
+/// Eigen engine on a bank with the given eigenfunction model. Its name() is
+/// toString() of the matching Method ("eigen-grid", "eigen-linear", "eigen-fit").
+/// contactArea() is the area of the reconstructed contact template Σ δ_i Σ u_i,
+/// so the contact bar is on the same scale as T'.
+/// @throws std::invalid_argument for a null bank or bad fit orders (see
+///         makeEigenfunctionModel()).
 std::unique_ptr<ResponseEngine> makeEigenEngine(std::shared_ptr<const EigenBank> bank,
-                                                EigenfunctionKind kind, int fit_order_j = 4,
-                                                int fit_order_k = 12);
+                                                EigenfunctionKind kind,
+                                                int fit_order_j = kAutoFitOrder,
+                                                int fit_order_k = kAutoFitOrder);
 
 /// Any engine: Exact ignores `eigen`; the eigen methods load `eigen.bank_path`
 /// or build a bank for (hand, resolution_m).
-/// @throws std::runtime_error if a bank file does not match the hand or resolution.
+/// @throws std::runtime_error if a bank file does not match the hand or resolution
+///         (the message names both), or cannot be loaded.
 std::unique_ptr<ResponseEngine> makeEngine(Method method, const HandModel& hand,
                                            double resolution_m,
                                            const EigenEngineOptions& eigen = {});

@@ -46,6 +46,7 @@ struct Candidate {
   int level_index = 0;      ///< 0 = top level
   double level_m = 0;       ///< h, height-map heights (metres)
   double score = 0;         ///< G in [0, 1]
+  double resolution_m = 0;  ///< cell size of the map it came from, metres (set by evaluateGraspability; used by suppressNonMaxima)
 };
 
 /// The states of a search: widths openingMin..openingMax by `width_step_m`
@@ -89,6 +90,9 @@ class ResponseEngine {
                          const std::function<void(int, const cv::Mat&, const cv::Mat&)>& sink) const = 0;
   /// Contact-region area of `state` in cells, as the engine models it.
   virtual double contactArea(const HandState& state) const = 0;
+  /// Cell size the engine's templates were made for, metres; 0 if unknown.
+  /// evaluateGraspability() rejects a map of another resolution when this is > 0.
+  virtual double resolution_m() const { return 0.0; }
 };
 
 /// Exact FGE engine: every template rendered and transformed by FFT

@@ -109,6 +109,10 @@ class HandModel {
   /// polygon at the largest opening. Metres.
   double maxRadius_m() const;
 
+  /// Compares type, ranges, symmetry, widths and every finger (direction,
+  /// breadth, vertices in order). Numbers are equal when they agree to a
+  /// relative 1e-12 (so a hand equals itself after a mm/deg YAML round trip,
+  /// whose unit conversions may move a value by an ulp).
   bool operator==(const HandModel& other) const;
   bool operator!=(const HandModel& other) const { return !(*this == other); }
 

@@ -55,3 +55,7 @@ Eigen::Vector3d estimateSupportApproach(const pcl::PointCloud<PointT>& cloud,
                                         double* inlier_fraction = nullptr);
 
 }  // namespace graspability
+
+#ifdef GRASPABILITY_NO_PRECOMPILE
+#include <graspability/impl/height_map_projection.hpp>
+#endif

@@ -62,4 +62,17 @@ pcl::PointCloud<pcl::PointXYZ>::Ptr renderScene(const SyntheticScene& scene, std
 SyntheticScene makeNamedScene(const std::string& name, std::uint32_t seed);
 std::vector<std::string> namedSceneNames();
 
+/// The four bin walls of `scene` as boxes (camera frame), empty without a bin.
+/// The bin's x axis is camera +x projected onto the floor, its "up" the floor normal.
+std::vector<SceneBox> binWallBoxes(const SyntheticScene& scene);
+
+/// Nearest hit of the ray p(t) = t·direction from the camera origin with the
+/// floor, the bin walls, the boxes and the cylinders (noise-free ground truth).
+/// @return false if the ray hits nothing; else `t_hit` > 0 receives the ray
+///         parameter (the depth z when direction.z() = 1).
+bool raycastScene(const SyntheticScene& scene, const Eigen::Vector3d& direction, double* t_hit);
+
+/// Foot of the perpendicular from the camera centre onto the floor plane, metres.
+Eigen::Vector3d floorPointUnderCamera(const SyntheticScene& scene);
+
 }  // namespace graspability

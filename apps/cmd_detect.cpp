@@ -1,0 +1,412 @@
+// `graspability detect`: load a cloud / depth image / height-map image, run
+// GraspabilityEstimation, print a table or JSON, write JSON and an overlay.
+//
+// Exit codes: 0 success (also when no grasp is found: a message goes to stderr
+// and the JSON has an empty "grasps" list), 1 runtime error (missing or bad
+// file, failed detection), 2 usage error (bad flag or value).
+
+#include "commands.h"
+
+#include <graspability/eigen_engine.h>
+#include <graspability/graspability_estimation.h>
+#include <graspability/hand_model.h>
+#include <graspability/io.h>
+
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace graspability::cli {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+struct DetectOptions {
+  std::string input;
+  std::string hand_path;
+  std::string method = "exact";
+  double width_step_mm = SearchParams{}.width_step_m * 1000.0;
+  double angle_step_deg = SearchParams{}.angle_step_rad * 180.0 / kPi;
+  double resolution_mm = 2.0;
+  double level_step_mm = SearchParams{}.level_step_m * 1000.0;
+  int max_levels = SearchParams{}.max_levels;
+  int top = RankingParams{}.top_k;
+  std::string json_path;
+  std::string image_path;
+  std::string intrinsics;
+  double depth_scale = 0.0;
+  bool heightmap = false;
+  double pixel_mm = 0.0;
+  double height_step_mm = 0.0;
+  bool zero_is_unknown = false;
+  std::string approach = "camera";
+  std::string roi;
+  std::string background;
+  int fill_holes = 0;
+  std::string bank;
+  double contribution_ratio = 0.0;
+  int eigen_count = 0;
+  std::string fit_order;
+  int threads = 0;
+
+  // Set after parsing: which options were given.
+  bool resolution_given = false;
+};
+
+/// Comma-separated numbers of a flag value, all finite, exactly `count` of them.
+std::vector<double> parseNumbers(const std::string& flag, const std::string& text,
+                                 std::size_t count, const std::string& form) {
+  std::vector<double> out;
+  std::stringstream in(text);
+  in.imbue(std::locale::classic());
+  std::string tok;
+  while (std::getline(in, tok, ',')) {
+    std::istringstream t(tok);
+    t.imbue(std::locale::classic());
+    double v = 0;
+    t >> v;
+    if (t.fail() || !(t >> std::ws).eof() || !std::isfinite(v)) {
+      throw CLI::ValidationError(flag, "'" + text + "' is not " + form + " (bad number '" + tok +
+                                           "')");
+    }
+    out.push_back(v);
+  }
+  if (out.size() != count) {
+    throw CLI::ValidationError(flag, "'" + text + "' is not " + form + " (" +
+                                         std::to_string(count) + " comma-separated numbers)");
+  }
+  return out;
+}
+
+struct Roi {
+  Eigen::Vector3d min, max;
+};
+
+Roi parseRoi(const std::string& text) {
+  const std::vector<double> v = parseNumbers("--roi", text, 6, "X0,Y0,Z0,X1,Y1,Z1 in metres");
+  Roi roi{{v[0], v[1], v[2]}, {v[3], v[4], v[5]}};
+  for (int i = 0; i < 3; ++i) {
+    if (!(roi.min[i] < roi.max[i])) {
+      const char axis = static_cast<char>('X' + i);
+      throw CLI::ValidationError(
+          "--roi", "'" + text + "': " + axis + "0 = " + std::to_string(roi.min[i]) +
+                       " must be smaller than " + axis + "1 = " + std::to_string(roi.max[i]));
+    }
+  }
+  return roi;
+}
+
+InputOptions inputOptions(const DetectOptions& o) {
+  InputOptions in;
+  if (!o.intrinsics.empty()) {
+    try {
+      in.intrinsics = parseIntrinsics(o.intrinsics);
+    } catch (const std::runtime_error& e) {
+      std::error_code ec;
+      // A malformed value is a usage error; a bad file is a runtime error.
+      if (!std::filesystem::exists(o.intrinsics, ec)) throw CLI::ValidationError("--intrinsics", e.what());
+      throw;
+    }
+  }
+  in.depth_scale_m_per_unit = o.depth_scale;
+  in.heightmap = o.heightmap;
+  in.pixel_mm = o.pixel_mm;
+  in.height_step_mm = o.height_step_mm;
+  in.zero_is_unknown = o.zero_is_unknown;
+  return in;
+}
+
+std::string fixed(double v, int precision) {
+  if (!std::isfinite(v)) return "nan";
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), "%.*f", precision, v);
+  return buf;
+}
+
+void printTable(std::ostream& out, const std::vector<Grasp>& grasps) {
+  char line[256];
+  std::snprintf(line, sizeof(line), "%4s %7s %9s %9s %9s %9s %9s %9s\n", "rank", "score", "x_mm",
+                "y_mm", "z_mm", "width_mm", "angle_deg", "level_mm");
+  out << line;
+  for (const Grasp& g : grasps) {
+    std::snprintf(line, sizeof(line), "%4d %7s %9s %9s %9s %9s %9s %9s\n", g.rank,
+                  fixed(g.score, 3).c_str(), fixed(g.position_m.x() * 1000, 1).c_str(),
+                  fixed(g.position_m.y() * 1000, 1).c_str(),
+                  fixed(g.position_m.z() * 1000, 1).c_str(),
+                  fixed(g.opening_width_m * 1000, 1).c_str(),
+                  fixed(g.angle_rad * 180 / kPi, 1).c_str(), fixed(g.level_m * 1000, 1).c_str());
+    out << line;
+  }
+}
+
+std::size_t finiteCount(const pcl::PointCloud<pcl::PointXYZ>& cloud) {
+  std::size_t n = 0;
+  for (const auto& p : cloud) {
+    if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z)) ++n;
+  }
+  return n;
+}
+
+void runDetect(const DetectOptions& o, const GlobalOptions& global) {
+  using Clock = std::chrono::steady_clock;
+  const auto t0 = Clock::now();
+  const bool json_stdout = o.json_path == "-";
+
+  // --- checks between flags (usage errors, exit 2)
+  const Method method = methodFromString(o.method);  // validated by IsMember
+  const bool eigen = method != Method::Exact;
+  if (!eigen) {
+    for (const auto& [given, flag] :
+         {std::pair{!o.bank.empty(), "--bank"},
+          std::pair{o.contribution_ratio > 0, "--contribution-ratio"},
+          std::pair{o.eigen_count > 0, "--eigen-count"},
+          std::pair{!o.fit_order.empty(), "--fit-order"}}) {
+      if (given) {
+        throw CLI::ValidationError(flag, std::string("applies to the eigen methods only "
+                                                     "(add --method eigen-grid, eigen-linear or "
+                                                     "eigen-fit)"));
+      }
+    }
+  }
+  if (!o.fit_order.empty() && method != Method::EigenFit) {
+    throw CLI::ValidationError("--fit-order", "applies to --method eigen-fit only");
+  }
+  if (o.contribution_ratio > 0 && o.eigen_count > 0) {
+    throw CLI::ValidationError("--contribution-ratio",
+                               "give either --contribution-ratio or --eigen-count, not both");
+  }
+  EigenEngineOptions eigen_options;
+  if (!o.fit_order.empty()) {
+    const std::vector<double> jk = parseNumbers("--fit-order", o.fit_order, 2, "J,K");
+    if (jk[0] != std::floor(jk[0]) || jk[1] != std::floor(jk[1]) || jk[0] < 0 || jk[0] > 20 ||
+        jk[1] < 0 || jk[1] > 60) {
+      throw CLI::ValidationError("--fit-order", "'" + o.fit_order +
+                                                    "': J must be an integer in [0, 20] and K an "
+                                                    "integer in [0, 60]");
+    }
+    eigen_options.fit_order_j = static_cast<int>(jk[0]);
+    eigen_options.fit_order_k = static_cast<int>(jk[1]);
+  }
+  std::optional<Roi> roi;
+  if (!o.roi.empty()) roi = parseRoi(o.roi);
+  ApproachMode approach_mode = ApproachMode::Fixed;
+  Eigen::Vector3d approach(0, 0, 1);
+  if (o.approach == "auto") {
+    approach_mode = ApproachMode::SupportPlane;
+  } else if (o.approach != "camera") {
+    const std::vector<double> a =
+        parseNumbers("--approach", o.approach, 3, "camera, auto or X,Y,Z");
+    approach = Eigen::Vector3d(a[0], a[1], a[2]);
+    if (!(approach.norm() > 1e-9)) {
+      throw CLI::ValidationError("--approach", "'" + o.approach + "' is the zero vector");
+    }
+  }
+  const InputOptions in_opts = inputOptions(o);
+
+  // --- inputs (runtime errors, exit 1)
+  HandModel hand = o.hand_path.empty() ? defaultParallelHand() : HandModel::fromFile(o.hand_path);
+  pcl::PointCloud<pcl::PointXYZ>::Ptr cloud = loadCloud(o.input, in_opts);
+  if (!global.quiet) {
+    std::cerr << "graspability: loaded '" << o.input << "': " << cloud->width << " x "
+              << cloud->height << " points, " << finiteCount(*cloud) << " finite\n";
+  }
+  pcl::PointCloud<pcl::PointXYZ>::Ptr background;
+  if (!o.background.empty()) {
+    background = loadCloud(o.background, in_opts);
+    if (!global.quiet) {
+      std::cerr << "graspability: loaded background '" << o.background << "': "
+                << background->width << " x " << background->height << " points\n";
+    }
+  }
+
+  // --- estimation set-up (setter errors come from flag values: exit 2)
+  GraspabilityEstimation<pcl::PointXYZ> est;
+  double resolution_m = o.resolution_mm / 1000.0;
+  if (!o.resolution_given && o.heightmap) resolution_m = o.pixel_mm / 1000.0;
+  try {
+    est.setInputCloud(cloud);
+    est.setHand(hand);
+    est.setResolution(resolution_m);
+    SearchParams search = est.getSearchParams();
+    search.width_step_m = o.width_step_mm / 1000.0;
+    search.angle_step_rad = o.angle_step_deg * kPi / 180.0;
+    search.level_step_m = o.level_step_mm / 1000.0;
+    search.max_levels = o.max_levels;
+    search.threads = o.threads;
+    est.setSearchParams(search);
+    RankingParams ranking = est.getRankingParams();
+    ranking.top_k = o.top;
+    est.setRankingParams(ranking);
+    est.setApproachMode(approach_mode);
+    if (approach_mode == ApproachMode::Fixed) est.setApproachAxis(approach);
+    est.setFillHoles(o.fill_holes);
+    eigen_options.bank_path = o.bank;
+    eigen_options.bank.resolution_m = resolution_m;
+    if (o.contribution_ratio > 0) eigen_options.bank.contribution_ratio = o.contribution_ratio;
+    if (o.eigen_count > 0) eigen_options.bank.eigen_count = o.eigen_count;
+    est.setMethod(method, eigen_options);
+  } catch (const std::invalid_argument& e) {
+    throw CLI::ValidationError(e.what());
+  }
+  if (background) est.setBackgroundCloud(background);
+  if (roi) {
+    auto indices = pcl::make_shared<pcl::Indices>();
+    for (std::size_t i = 0; i < cloud->size(); ++i) {
+      const pcl::PointXYZ& p = (*cloud)[i];
+      if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) continue;
+      const Eigen::Vector3d q(p.x, p.y, p.z);
+      if ((q.array() >= roi->min.array()).all() && (q.array() <= roi->max.array()).all()) {
+        indices->push_back(static_cast<pcl::index_t>(i));
+      }
+    }
+    if (indices->empty()) {
+      throw std::runtime_error("no finite point of '" + o.input + "' lies inside --roi " + o.roi +
+                               " (camera frame, metres)");
+    }
+    if (!global.quiet) {
+      std::cerr << "graspability: --roi keeps " << indices->size() << " points\n";
+    }
+    est.setIndices(indices);
+  }
+
+  std::vector<Grasp> grasps;
+  if (!est.compute(grasps)) {
+    throw std::runtime_error("detection failed on '" + o.input + "' (see the error above)");
+  }
+  const double seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+
+  if (global.verbose) {
+    std::cerr << "graspability: stage times (s)\n";
+    for (const auto& [stage, s] : est.getStageTimes()) {
+      std::cerr << "  " << stage << ": " << fixed(s, 4) << "\n";
+    }
+    std::cerr << "  rejected by the 3D check: " << est.getRejectedCount() << "\n";
+  }
+  if (grasps.empty()) {
+    std::cerr << "graspability: no grasp found in '" << o.input << "'\n";
+  } else if (!global.quiet) {
+    std::cerr << "graspability: " << grasps.size() << " grasp" << (grasps.size() == 1 ? "" : "s")
+              << " in " << fixed(seconds, 2) << " s (" << toString(method) << ")\n";
+  }
+
+  const std::string json = graspsToJson(grasps, hand, o.input);
+  if (json_stdout) {
+    std::cout << json;
+  } else {
+    if (!grasps.empty()) printTable(std::cout, grasps);
+    if (!o.json_path.empty()) {
+      std::ofstream out(o.json_path, std::ios::binary);
+      out << json;
+      out.close();
+      if (!out) {
+        throw std::runtime_error("cannot write JSON file '" + o.json_path +
+                                 "' (check that the folder exists and is writable)");
+      }
+    }
+  }
+  if (!o.image_path.empty()) {
+    if (est.getHeightMap().empty()) {
+      std::cerr << "graspability: warning: no height map was built, '" << o.image_path
+                << "' not written\n";
+    } else {
+      writeImage(o.image_path, renderOverlay(est.getHeightMap(), grasps, hand));
+    }
+  }
+}
+
+}  // namespace
+
+void addDetectCommand(CLI::App& app, const GlobalOptions& global) {
+  auto o = std::make_shared<DetectOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "detect", "Find grasps on a point cloud (.pcd), a depth image (.png/.tif/.tiff/.npy with "
+                "--intrinsics) or a bin height-map image (--heightmap)");
+  cmd->add_option("input", o->input, "Input file")->required();
+  cmd->add_option("--hand", o->hand_path,
+                  "Hand file (YAML); default: parallel hand, 10 mm fingers, 20 mm breadth, "
+                  "20-60 mm opening, 30 mm insertion");
+  cmd->add_option("--method", o->method, "Response engine")
+      ->check(CLI::IsMember({"exact", "eigen-grid", "eigen-linear", "eigen-fit"}))
+      ->capture_default_str();
+  cmd->add_option("--width-step-mm", o->width_step_mm, "Opening-width step, mm")
+      ->check(CLI::Range(0.1, 100.0))
+      ->capture_default_str();
+  cmd->add_option("--angle-step-deg", o->angle_step_deg, "Angle step, degrees")
+      ->check(CLI::Range(0.1, 180.0))
+      ->capture_default_str();
+  CLI::Option* resolution =
+      cmd->add_option("--resolution-mm", o->resolution_mm,
+                      "Height-map cell size, mm (default 2; with --heightmap: --pixel-mm)")
+          ->check(CLI::Range(0.2, 50.0));
+  cmd->add_option("--level-step-mm", o->level_step_mm, "Step between grasp levels, mm")
+      ->check(CLI::Range(0.1, 1000.0))
+      ->capture_default_str();
+  cmd->add_option("--max-levels", o->max_levels, "Levels searched at most")
+      ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
+  cmd->add_option("--top", o->top, "Grasps reported at most")
+      ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
+  cmd->add_option("--json", o->json_path, "Write the grasps as JSON to FILE ('-': stdout)");
+  cmd->add_option("--image", o->image_path, "Write an overlay of the grasps on the height map (PNG)");
+  CLI::Option* intrinsics = cmd->add_option(
+      "--intrinsics", o->intrinsics,
+      "Depth-image intrinsics: fx,fy,cx,cy (pixels) or a file (gqcnn .intr JSON, 3x3 matrix)");
+  CLI::Option* depth_scale =
+      cmd->add_option("--depth-scale", o->depth_scale,
+                      "Metres per unit of integer depth images (default 0.001 = mm)")
+          ->check(CLI::Range(1e-9, 1.0));
+  CLI::Option* heightmap =
+      cmd->add_flag("--heightmap", o->heightmap,
+                    "Input is a bin height-map image (brighter = higher), seen from above");
+  CLI::Option* pixel = cmd->add_option("--pixel-mm", o->pixel_mm, "Height-map image pixel size, mm")
+                           ->check(CLI::Range(0.001, 1000.0));
+  CLI::Option* height_step =
+      cmd->add_option("--height-step-mm", o->height_step_mm,
+                      "Height of one grey level of the height-map image, mm")
+          ->check(CLI::Range(0.0001, 1000.0));
+  CLI::Option* zero_unknown = cmd->add_flag("--zero-is-unknown", o->zero_is_unknown,
+                                            "Height-map value 0 means no data (dropout)");
+  heightmap->needs(pixel)->needs(height_step)->excludes(intrinsics)->excludes(depth_scale);
+  pixel->needs(heightmap);
+  height_step->needs(heightmap);
+  zero_unknown->needs(heightmap);
+  cmd->add_option("--approach", o->approach,
+                  "Approach axis: camera (+z), auto (normal of the dominant plane) or X,Y,Z")
+      ->capture_default_str();
+  cmd->add_option("--roi", o->roi,
+                  "Region of interest X0,Y0,Z0,X1,Y1,Z1: camera-frame box, metres");
+  cmd->add_option("--background", o->background,
+                  "Empty-bin capture of the same kind as the input (same camera)");
+  cmd->add_option("--fill-holes", o->fill_holes, "Fill unknown holes up to ~2*PX cells wide")
+      ->check(CLI::Range(0, 50))
+      ->capture_default_str();
+  cmd->add_option("--bank", o->bank, "Eigen bank file (graspability bank build) for eigen methods");
+  cmd->add_option("--contribution-ratio", o->contribution_ratio,
+                  "Eigen templates kept by cumulative contribution ratio (0, 1]")
+      ->check(CLI::Range(1e-6, 1.0));
+  cmd->add_option("--eigen-count", o->eigen_count, "Eigen templates kept (overrides the ratio)")
+      ->check(CLI::Range(1, 10000));
+  cmd->add_option("--fit-order", o->fit_order, "Orders J,K of the continuous eigenfunction fit");
+  cmd->add_option("--threads", o->threads, "Worker threads (0 = all cores)")
+      ->check(CLI::Range(0, 1024))
+      ->capture_default_str();
+  cmd->callback([o, resolution, &global]() {
+    o->resolution_given = resolution->count() > 0;
+    runDetect(*o, global);
+  });
+}
+
+}  // namespace graspability::cli

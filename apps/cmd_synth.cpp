@@ -1,0 +1,65 @@
+// `graspability synth`: render a named synthetic scene (synthetic.h) into an
+// organized binary-compressed PCD.
+
+#include "commands.h"
+
+#include <graspability/synthetic.h>
+
+#include <pcl/io/pcd_io.h>
+
+#include <cmath>
+#include <cstdint>
+#include <iostream>
+#include <memory>
+#include <stdexcept>
+#include <string>
+
+namespace graspability::cli {
+namespace {
+
+struct SynthOptions {
+  std::string scene;
+  std::uint32_t seed = 1;
+  std::string out;
+};
+
+void runSynth(const SynthOptions& o, const GlobalOptions& global) {
+  const SyntheticScene scene = makeNamedScene(o.scene, o.seed);
+  const pcl::PointCloud<pcl::PointXYZ>::Ptr cloud = renderScene(scene, o.seed);
+  int rc = -1;
+  try {
+    rc = pcl::io::savePCDFileBinaryCompressed(o.out, *cloud);
+  } catch (const std::exception& e) {
+    throw std::runtime_error("cannot write PCD file '" + o.out + "': " + e.what());
+  }
+  if (rc < 0) {
+    throw std::runtime_error("cannot write PCD file '" + o.out +
+                             "' (check that the folder exists and is writable)");
+  }
+  if (!global.quiet) {
+    std::size_t finite = 0;
+    for (const auto& p : *cloud) {
+      if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z)) ++finite;
+    }
+    std::cerr << "graspability: wrote '" << o.out << "': scene " << o.scene << ", seed " << o.seed
+              << ", " << cloud->width << " x " << cloud->height << " points, " << finite
+              << " finite\n";
+  }
+}
+
+}  // namespace
+
+void addSynthCommand(CLI::App& app, const GlobalOptions& global) {
+  auto o = std::make_shared<SynthOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "synth", "Render a synthetic organized cloud with known geometry into a PCD file");
+  cmd->add_option("--scene", o->scene, "Scene name")
+      ->required()
+      ->check(CLI::IsMember(namedSceneNames()));
+  cmd->add_option("--seed", o->seed, "Random seed (noise, dropouts, bin parts)")
+      ->capture_default_str();
+  cmd->add_option("--out", o->out, "Output PCD file")->required();
+  cmd->callback([o, &global]() { runSynth(*o, global); });
+}
+
+}  // namespace graspability::cli

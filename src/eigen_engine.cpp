@@ -1,0 +1,263 @@
+/// @file eigen_engine.cpp
+/// @brief Eigen-template response engine (paper §3.3, eqs. 7 and 10) and the
+///        engine factory.
+///
+/// setLevels(): each level's masks are transformed once and correlated with
+/// every eigen template, q_i = O ⋆ u_i (FFT; the eigen templates' spectra are
+/// computed once per padded size). The q_i of one level and one matrix are the
+/// columns of a (rows·cols) × N matrix Q, so responses() is one matrix-vector
+/// product per level and matrix: T' = Q_t δ_t(d, θ), C' = Q_c δ_c(d, θ).
+
+#include <graspability/eigen_engine.h>
+
+#include "eigen_util.h"
+#include "fft_correlator.h"
+
+#include <opencv2/core.hpp>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <exception>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace graspability {
+namespace {
+
+using detail::FftCorrelator;
+
+/// Runs f(0..n−1) on up to hardware_concurrency() threads; rethrows the first exception.
+void parallelFor(int n, const std::function<void(int)>& f) {
+  const int hw = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const int workers = std::min(n, hw);
+  if (workers <= 1) {
+    for (int i = 0; i < n; ++i) f(i);
+    return;
+  }
+  std::atomic<int> next{0};
+  std::exception_ptr error;
+  std::mutex error_mutex;
+  auto work = [&]() {
+    for (int i = next++; i < n; i = next++) {
+      try {
+        f(i);
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(error_mutex);
+        if (!error) error = std::current_exception();
+        next = n;
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  pool.reserve(workers - 1);
+  for (int t = 1; t < workers; ++t) pool.emplace_back(work);
+  work();
+  for (auto& t : pool) t.join();
+  if (error) std::rethrow_exception(error);
+}
+
+Method methodOf(EigenfunctionKind kind) {
+  switch (kind) {
+    case EigenfunctionKind::Grid: return Method::EigenGrid;
+    case EigenfunctionKind::Bilinear: return Method::EigenLinear;
+    case EigenfunctionKind::Continuous: return Method::EigenFit;
+  }
+  return Method::EigenFit;
+}
+
+class EigenEngine final : public ResponseEngine {
+ public:
+  EigenEngine(std::shared_ptr<const EigenBank> bank, EigenfunctionKind kind, int fit_order_j,
+              int fit_order_k)
+      : bank_(std::move(bank)), kind_(kind) {
+    model_t_ = makeEigenfunctionModel(kind, bank_->contact().delta, bank_->grid(), fit_order_j,
+                                      fit_order_k);
+    model_c_ = makeEigenfunctionModel(kind, bank_->collision().delta, bank_->grid(), fit_order_j,
+                                      fit_order_k);
+    template_sums_t_ = bank_->contact().templates.colwise().sum().transpose();
+  }
+
+  std::string name() const override { return toString(methodOf(kind_)); }
+  int padPx() const override { return bank_->radius_px(); }
+  double resolution_m() const override { return bank_->resolution_m(); }
+
+  void setLevels(const std::vector<LevelMasks>& levels) override {
+    const int size = bank_->size_px();
+    cv::Size padded;
+    for (std::size_t i = 0; i < levels.size(); ++i) {
+      const LevelMasks& level = levels[i];
+      const std::string where = "graspability::EigenEngine::setLevels: level " + std::to_string(i);
+      if (level.contact.type() != CV_32FC1 || level.collision.type() != CV_32FC1)
+        throw std::invalid_argument(where + ": masks must be CV_32F");
+      if (level.contact.size() != level.collision.size())
+        throw std::invalid_argument(where + ": contact and collision masks differ in size");
+      if (i == 0) padded = level.contact.size();
+      if (level.contact.size() != padded)
+        throw std::invalid_argument(where + ": all levels of a batch must have the same size");
+      if (padded.width < size || padded.height < size) {
+        throw std::invalid_argument(where + ": masks of " + std::to_string(padded.width) + "x" +
+                                    std::to_string(padded.height) + " are smaller than the template (" +
+                                    std::to_string(size) + " px); pad them by padPx() = " +
+                                    std::to_string(padPx()));
+      }
+      if (!cv::checkRange(level.contact) || !cv::checkRange(level.collision))
+        throw std::invalid_argument(where + ": masks hold NaN or infinite values");
+    }
+    q_t_.clear();
+    q_c_.clear();
+    if (levels.empty()) return;
+
+    if (!correlator_ || correlator_->paddedSize() != padded) {
+      correlator_.reset();
+      correlator_ = std::make_unique<FftCorrelator>(padded, size);
+      const EigenSet& ct = bank_->contact();
+      const EigenSet& cc = bank_->collision();
+      spectra_t_.assign(ct.count(), {});
+      spectra_c_.assign(cc.count(), {});
+      const int nt = ct.count();
+      parallelFor(nt + cc.count(), [&](int j) {
+        const bool contact = j < nt;
+        const int i = contact ? j : j - nt;
+        const EigenSet& s = contact ? ct : cc;
+        const cv::Mat u(size, size, CV_32FC1, const_cast<float*>(s.templates.col(i).data()));
+        correlator_->transformTemplate(u, contact ? spectra_t_[i] : spectra_c_[i]);
+      });
+    }
+    const cv::Size valid = correlator_->validSize();
+    rows_ = valid.height;
+    cols_ = valid.width;
+    const Eigen::Index pixels = static_cast<Eigen::Index>(rows_) * cols_;
+    const int n_levels = static_cast<int>(levels.size());
+    const int nt = bank_->contact().count();
+    const int nc = bank_->collision().count();
+
+    std::vector<FftCorrelator::Spectrum> mask_t(n_levels), mask_c(n_levels);
+    parallelFor(2 * n_levels, [&](int j) {
+      const int l = j / 2;
+      if (j % 2 == 0) correlator_->transformImage(levels[l].contact, mask_t[l]);
+      else correlator_->transformImage(levels[l].collision, mask_c[l]);
+    });
+    q_t_.assign(n_levels, Eigen::MatrixXf(pixels, nt));
+    q_c_.assign(n_levels, Eigen::MatrixXf(pixels, nc));
+    const int per_level = nt + nc;
+    parallelFor(n_levels * per_level, [&](int j) {
+      const int l = j / per_level;
+      const int k = j % per_level;
+      const bool contact = k < nt;
+      const int i = contact ? k : k - nt;
+      Eigen::MatrixXf& q = contact ? q_t_[l] : q_c_[l];
+      cv::Mat out(rows_, cols_, CV_32FC1, q.col(i).data());  // correlate() writes in place
+      correlator_->correlate(contact ? mask_t[l] : mask_c[l], contact ? spectra_t_[i] : spectra_c_[i],
+                             out);
+      if (out.data != reinterpret_cast<uchar*>(q.col(i).data()))
+        throw std::logic_error("graspability::EigenEngine: correlator reallocated its output");
+    });
+  }
+
+  void responses(const HandState& state,
+                 const std::function<void(int, const cv::Mat&, const cv::Mat&)>& sink) const override {
+    if (q_t_.empty()) return;
+    // Per-thread scratch: responses() runs concurrently for different states.
+    thread_local Eigen::VectorXf delta_t, delta_c;
+    thread_local cv::Mat t_map, c_map;
+    model_t_->evaluate(state.opening_width_m, state.angle_rad, delta_t);
+    model_c_->evaluate(state.opening_width_m, state.angle_rad, delta_c);
+    const Eigen::Index pixels = static_cast<Eigen::Index>(rows_) * cols_;
+    for (std::size_t l = 0; l < q_t_.size(); ++l) {
+      t_map.create(rows_, cols_, CV_32FC1);
+      c_map.create(rows_, cols_, CV_32FC1);
+      // The hot loop (eq. 10): one matrix-vector product per matrix and level.
+      Eigen::Map<Eigen::VectorXf>(t_map.ptr<float>(), pixels).noalias() = q_t_[l] * delta_t;
+      Eigen::Map<Eigen::VectorXf>(c_map.ptr<float>(), pixels).noalias() = q_c_[l] * delta_c;
+      sink(static_cast<int>(l), t_map, c_map);
+    }
+  }
+
+  double contactArea(const HandState& state) const override {
+    Eigen::VectorXf delta;
+    model_t_->evaluate(state.opening_width_m, state.angle_rad, delta);
+    return static_cast<double>(template_sums_t_.dot(delta));
+  }
+
+ private:
+  std::shared_ptr<const EigenBank> bank_;
+  EigenfunctionKind kind_;
+  std::unique_ptr<EigenfunctionModel> model_t_, model_c_;
+  Eigen::VectorXf template_sums_t_;  // Σ_pixels u_ti
+  std::unique_ptr<FftCorrelator> correlator_;
+  std::vector<FftCorrelator::Spectrum> spectra_t_, spectra_c_;  // eigen templates, current padded size
+  std::vector<Eigen::MatrixXf> q_t_, q_c_;                     // per level: (rows·cols) × N
+  int rows_ = 0, cols_ = 0;
+};
+
+}  // namespace
+
+std::string toString(Method method) {
+  switch (method) {
+    case Method::Exact: return "exact";
+    case Method::EigenGrid: return "eigen-grid";
+    case Method::EigenLinear: return "eigen-linear";
+    case Method::EigenFit: return "eigen-fit";
+  }
+  return "unknown";
+}
+
+Method methodFromString(const std::string& name) {
+  if (name == "exact") return Method::Exact;
+  if (name == "eigen-grid") return Method::EigenGrid;
+  if (name == "eigen-linear") return Method::EigenLinear;
+  if (name == "eigen-fit") return Method::EigenFit;
+  throw std::invalid_argument("graspability: unknown method '" + name +
+                              "' (choices: exact, eigen-grid, eigen-linear, eigen-fit)");
+}
+
+std::unique_ptr<ResponseEngine> makeEigenEngine(std::shared_ptr<const EigenBank> bank,
+                                                EigenfunctionKind kind, int fit_order_j,
+                                                int fit_order_k) {
+  if (!bank) throw std::invalid_argument("graspability::makeEigenEngine: the bank is null");
+  return std::make_unique<EigenEngine>(std::move(bank), kind, fit_order_j, fit_order_k);
+}
+
+std::unique_ptr<ResponseEngine> makeEngine(Method method, const HandModel& hand, double resolution_m,
+                                           const EigenEngineOptions& eigen) {
+  EigenfunctionKind kind = EigenfunctionKind::Continuous;
+  switch (method) {
+    case Method::Exact: return makeExactEngine(hand, resolution_m);
+    case Method::EigenGrid: kind = EigenfunctionKind::Grid; break;
+    case Method::EigenLinear: kind = EigenfunctionKind::Bilinear; break;
+    case Method::EigenFit: kind = EigenfunctionKind::Continuous; break;
+  }
+  std::shared_ptr<const EigenBank> bank;
+  if (eigen.bank_path.empty()) {
+    EigenBankOptions options = eigen.bank;
+    options.resolution_m = resolution_m;
+    bank = std::make_shared<const EigenBank>(EigenBank::build(hand, options));
+  } else {
+    auto loaded = std::make_shared<const EigenBank>(EigenBank::load(eigen.bank_path));
+    if (loaded->hand() != hand) {
+      throw std::runtime_error("graspability: bank file '" + eigen.bank_path + "' was built for a " +
+                               detail::describeHand(loaded->hand()) + ", but the requested hand is a " +
+                               detail::describeHand(hand));
+    }
+    if (!(std::abs(loaded->resolution_m() - resolution_m) <= 1e-9 * std::max(1.0, resolution_m) &&
+          std::abs(loaded->resolution_m() - resolution_m) <= 1e-6 * resolution_m)) {
+      std::ostringstream s;
+      s << "graspability: bank file '" << eigen.bank_path << "' was built at a resolution of "
+        << loaded->resolution_m() * 1e3 << " mm/cell, but " << resolution_m * 1e3
+        << " mm/cell is requested (rebuild it with `graspability bank build --resolution-mm "
+        << resolution_m * 1e3 << "`)";
+      throw std::runtime_error(s.str());
+    }
+    bank = std::move(loaded);
+  }
+  return makeEigenEngine(std::move(bank), kind, eigen.fit_order_j, eigen.fit_order_k);
+}
+
+}  // namespace graspability

@@ -1,0 +1,425 @@
+/// @file evaluator.cpp
+/// @brief Graspability evaluation (FGE, Domae et al. 2014; paper eqs. 1–3):
+///        level masks, responses from a ResponseEngine, binarisation,
+///        Gaussian smoothing and per-state local maxima, threaded over states.
+
+#include <graspability/evaluator.h>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <exception>
+#include <limits>
+#include <mutex>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <thread>
+#include <tuple>
+#include <vector>
+
+namespace graspability {
+namespace {
+
+std::string num(double v) {
+  std::ostringstream s;
+  s.precision(10);
+  s << v;
+  return s.str();
+}
+
+[[noreturn]] void badParam(const std::string& field, double value, const std::string& range) {
+  throw std::invalid_argument("graspability::SearchParams::" + field + " = " + num(value) +
+                              " is invalid: must be " + range);
+}
+
+void validatePositive(const std::string& field, double value) {
+  if (!std::isfinite(value) || value <= 0.0) badParam(field, value, "finite and > 0");
+}
+
+void validateLevelParams(const SearchParams& p) {
+  validatePositive("level_step_m", p.level_step_m);
+  if (p.max_levels < 1) badParam("max_levels", p.max_levels, ">= 1");
+}
+
+void validateParams(const SearchParams& p) {
+  validatePositive("width_step_m", p.width_step_m);
+  validatePositive("angle_step_rad", p.angle_step_rad);
+  validateLevelParams(p);
+  if (!std::isfinite(p.min_contact_ratio) || p.min_contact_ratio <= 0.0 ||
+      p.min_contact_ratio > 1.0) {
+    badParam("min_contact_ratio", p.min_contact_ratio, "in (0, 1]");
+  }
+  if (!std::isfinite(p.collision_tolerance_cells) || p.collision_tolerance_cells < 0.0) {
+    badParam("collision_tolerance_cells", p.collision_tolerance_cells, "finite and >= 0");
+  }
+  if (!std::isfinite(p.smoothing_sigma_m)) {
+    badParam("smoothing_sigma_m", p.smoothing_sigma_m, "finite (<= 0 for automatic)");
+  }
+  if (!std::isfinite(p.min_score) || p.min_score < 0.0 || p.min_score > 1.0) {
+    badParam("min_score", p.min_score, "in [0, 1]");
+  }
+  if (p.max_peaks_per_map < 1) badParam("max_peaks_per_map", p.max_peaks_per_map, ">= 1");
+  if (!std::isfinite(p.stop_score)) badParam("stop_score", p.stop_score, "finite (<= 0: off)");
+  if (p.threads < 0) badParam("threads", p.threads, ">= 0 (0 = all hardware threads)");
+}
+
+void validateMap(const HeightMap& map, const char* where) {
+  if (!map.height_m.empty() && map.height_m.type() != CV_32FC1) {
+    throw std::invalid_argument(std::string(where) + ": height map must be CV_32F, got type " +
+                                std::to_string(map.height_m.type()));
+  }
+  if (!map.background.empty() &&
+      (map.background.type() != CV_8UC1 || map.background.size() != map.height_m.size())) {
+    throw std::invalid_argument(std::string(where) +
+                                ": background must be empty or CV_8U of the map's size");
+  }
+  if (!std::isfinite(map.frame.resolution_m) || map.frame.resolution_m <= 0.0) {
+    throw std::invalid_argument(std::string(where) + ": map resolution " +
+                                num(map.frame.resolution_m) + " m must be finite and > 0");
+  }
+}
+
+/// Deterministic total order of candidates.
+bool candidateBefore(const Candidate& a, const Candidate& b) {
+  if (a.score != b.score) return a.score > b.score;
+  return std::tie(a.level_index, a.row, a.col, a.state_index, a.state.opening_width_m,
+                  a.state.angle_rad) < std::tie(b.level_index, b.row, b.col, b.state_index,
+                                                b.state.opening_width_m, b.state.angle_rad);
+}
+
+/// One peak of a G map (cell indices).
+struct Peak {
+  float score;
+  int row, col;
+};
+
+/// Local maxima of G over 3×3 neighbourhoods with G >= min_score, the
+/// strongest `max_peaks` of them. A cell must be >= its later neighbours (raster
+/// order) and > its earlier ones, so a plateau yields its first cell only.
+void findPeaks(const cv::Mat& g, float min_score, int max_peaks, std::vector<Peak>& peaks) {
+  peaks.clear();
+  const int rows = g.rows, cols = g.cols;
+  for (int r = 0; r < rows; ++r) {
+    const float* up = r > 0 ? g.ptr<float>(r - 1) : nullptr;
+    const float* mid = g.ptr<float>(r);
+    const float* down = r + 1 < rows ? g.ptr<float>(r + 1) : nullptr;
+    for (int c = 0; c < cols; ++c) {
+      const float v = mid[c];
+      if (!(v >= min_score) || v <= 0.0f) continue;
+      const int c0 = std::max(c - 1, 0), c1 = std::min(c + 1, cols - 1);
+      bool is_peak = true;
+      if (up) {
+        for (int k = c0; k <= c1 && is_peak; ++k) is_peak = v > up[k];
+      }
+      if (is_peak && c > 0) is_peak = v > mid[c - 1];
+      if (is_peak && c + 1 < cols) is_peak = v >= mid[c + 1];
+      if (is_peak && down) {
+        for (int k = c0; k <= c1 && is_peak; ++k) is_peak = v >= down[k];
+      }
+      if (is_peak) peaks.push_back({v, r, c});
+    }
+  }
+  auto before = [](const Peak& a, const Peak& b) {
+    if (a.score != b.score) return a.score > b.score;
+    return std::tie(a.row, a.col) < std::tie(b.row, b.col);
+  };
+  if (static_cast<int>(peaks.size()) > max_peaks) {
+    std::partial_sort(peaks.begin(), peaks.begin() + max_peaks, peaks.end(), before);
+    peaks.resize(max_peaks);
+  } else {
+    std::sort(peaks.begin(), peaks.end(), before);
+  }
+}
+
+/// Per-worker scratch of the (state, level) map processing.
+struct MapScratch {
+  cv::Mat binary, smoothed;
+  std::vector<Peak> peaks;
+};
+
+}  // namespace
+
+std::vector<HandState> makeStateGrid(const HandModel& hand, double width_step_m,
+                                     double angle_step_rad) {
+  if (!std::isfinite(width_step_m) || width_step_m <= 0.0) {
+    throw std::invalid_argument("graspability::makeStateGrid: width_step_m = " +
+                                num(width_step_m) + " must be finite and > 0");
+  }
+  if (!std::isfinite(angle_step_rad) || angle_step_rad <= 0.0) {
+    throw std::invalid_argument("graspability::makeStateGrid: angle_step_rad = " +
+                                num(angle_step_rad) + " must be finite and > 0");
+  }
+  const double d_min = hand.openingMin_m(), d_max = hand.openingMax_m();
+  const double period = hand.symmetryPeriod_rad();
+  // Relative tolerance so that e.g. 20..60 mm by 5 mm gives exactly 9 widths.
+  const double width_tol = 1e-9 * std::max(width_step_m, d_max);
+  std::vector<double> widths;
+  for (long k = 0;; ++k) {
+    const double d = d_min + static_cast<double>(k) * width_step_m;
+    if (d > d_max - width_tol) break;
+    widths.push_back(d);
+    if (widths.size() > 1'000'000) {
+      throw std::invalid_argument("graspability::makeStateGrid: width_step_m = " +
+                                  num(width_step_m) + " gives more than 10^6 widths");
+    }
+  }
+  widths.push_back(d_max);  // the last width is always openingMax (clamped)
+  const double angle_tol = 1e-9 * std::max(angle_step_rad, period);
+  std::vector<double> angles;
+  for (long k = 0;; ++k) {
+    const double a = static_cast<double>(k) * angle_step_rad;
+    if (a >= period - angle_tol) break;
+    angles.push_back(a);
+    if (angles.size() > 1'000'000) {
+      throw std::invalid_argument("graspability::makeStateGrid: angle_step_rad = " +
+                                  num(angle_step_rad) + " gives more than 10^6 angles");
+    }
+  }
+  if (angles.empty()) angles.push_back(0.0);
+  std::vector<HandState> states;
+  states.reserve(widths.size() * angles.size());
+  for (double d : widths) {
+    for (double a : angles) states.push_back({d, a});
+  }
+  return states;
+}
+
+LevelMasks makeLevelMasks(const HeightMap& map, double level_m, double insertion_depth_m,
+                          int pad_px, bool unknown_is_obstacle) {
+  validateMap(map, "graspability::makeLevelMasks");
+  if (!std::isfinite(level_m)) {
+    throw std::invalid_argument("graspability::makeLevelMasks: level_m = " + num(level_m) +
+                                " must be finite");
+  }
+  if (!std::isfinite(insertion_depth_m) || insertion_depth_m < 0.0) {
+    throw std::invalid_argument("graspability::makeLevelMasks: insertion_depth_m = " +
+                                num(insertion_depth_m) + " must be finite and >= 0");
+  }
+  if (pad_px < 0) {
+    throw std::invalid_argument("graspability::makeLevelMasks: pad_px = " +
+                                std::to_string(pad_px) + " must be >= 0");
+  }
+  const int rows = map.rows(), cols = map.cols();
+  const float unknown_value = unknown_is_obstacle ? 1.0f : 0.0f;
+  LevelMasks masks;
+  masks.level_m = level_m;
+  masks.contact = cv::Mat::zeros(rows + 2 * pad_px, cols + 2 * pad_px, CV_32FC1);
+  masks.collision = cv::Mat(rows + 2 * pad_px, cols + 2 * pad_px, CV_32FC1, cv::Scalar(unknown_value));
+  const double collision_level = level_m - insertion_depth_m;
+  const bool has_background = !map.background.empty();
+  for (int r = 0; r < rows; ++r) {
+    const float* o = map.height_m.ptr<float>(r);
+    const unsigned char* bg = has_background ? map.background.ptr<unsigned char>(r) : nullptr;
+    float* t = masks.contact.ptr<float>(r + pad_px) + pad_px;
+    float* c = masks.collision.ptr<float>(r + pad_px) + pad_px;
+    for (int k = 0; k < cols; ++k) {
+      const double h = o[k];
+      if (!std::isfinite(h)) {
+        t[k] = 0.0f;
+        c[k] = unknown_value;
+        continue;
+      }
+      const bool background = bg && bg[k] != 0;
+      t[k] = (!background && h >= level_m) ? 1.0f : 0.0f;
+      c[k] = h >= collision_level ? 1.0f : 0.0f;
+    }
+  }
+  return masks;
+}
+
+double smoothingSigma_m(const SearchParams& params, const HandModel& hand) {
+  if (!std::isfinite(params.smoothing_sigma_m)) {
+    badParam("smoothing_sigma_m", params.smoothing_sigma_m, "finite (<= 0 for automatic)");
+  }
+  if (params.smoothing_sigma_m > 0.0) return params.smoothing_sigma_m;
+  return 0.5 * hand.fingerBreadth_m() + 0.25 * hand.openingMax_m();
+}
+
+std::vector<double> makeLevels(const HeightMap& map, const HandModel& hand,
+                               const SearchParams& params) {
+  validateLevelParams(params);
+  validateMap(map, "graspability::makeLevels");
+  double top = -std::numeric_limits<double>::infinity();
+  double floor = std::numeric_limits<double>::infinity();
+  const bool has_background = !map.background.empty();
+  for (int r = 0; r < map.rows(); ++r) {
+    const float* o = map.height_m.ptr<float>(r);
+    const unsigned char* bg = has_background ? map.background.ptr<unsigned char>(r) : nullptr;
+    for (int c = 0; c < map.cols(); ++c) {
+      if (!std::isfinite(o[c])) continue;
+      floor = std::min(floor, static_cast<double>(o[c]));
+      if (!(bg && bg[c] != 0)) top = std::max(top, static_cast<double>(o[c]));
+    }
+  }
+  std::vector<double> levels;
+  if (!std::isfinite(top)) return levels;  // nothing that could be grasped
+  const double w = hand.insertionDepth_m();
+  const double tol = 1e-9;
+  for (int k = 0; k < params.max_levels; ++k) {
+    const double h = top - static_cast<double>(k) * params.level_step_m;
+    // Fingertips at h − w must stay above the lowest known height; the top level is always kept.
+    if (k > 0 && !(h - w > floor + tol)) break;
+    levels.push_back(h);
+  }
+  return levels;
+}
+
+std::vector<Candidate> evaluateGraspability(const HeightMap& map, const HandModel& hand,
+                                            const std::vector<HandState>& states,
+                                            ResponseEngine& engine, const SearchParams& params) {
+  validateParams(params);
+  validateMap(map, "graspability::evaluateGraspability");
+  if (states.empty()) {
+    throw std::invalid_argument("graspability::evaluateGraspability: the state list is empty");
+  }
+  for (std::size_t i = 0; i < states.size(); ++i) {
+    if (!std::isfinite(states[i].opening_width_m) || states[i].opening_width_m <= 0.0 ||
+        !std::isfinite(states[i].angle_rad)) {
+      throw std::invalid_argument("graspability::evaluateGraspability: state " +
+                                  std::to_string(i) + " (opening_width_m = " +
+                                  num(states[i].opening_width_m) + ", angle_rad = " +
+                                  num(states[i].angle_rad) +
+                                  ") needs a finite opening > 0 and a finite angle");
+    }
+  }
+  const double res = map.frame.resolution_m;
+  const double engine_res = engine.resolution_m();
+  if (engine_res > 0.0 && std::abs(engine_res - res) > 1e-9 * res) {
+    throw std::invalid_argument("graspability::evaluateGraspability: engine '" + engine.name() +
+                                "' was made for a resolution of " + num(engine_res) +
+                                " m, the map has " + num(res) + " m");
+  }
+  std::vector<Candidate> result;
+  if (map.empty()) return result;
+  const std::vector<double> levels = makeLevels(map, hand, params);
+  if (levels.empty()) return result;
+
+  const double sigma_cells = smoothingSigma_m(params, hand) / res;
+  const int kernel_half = std::max(1, static_cast<int>(std::ceil(3.0 * sigma_cells)));
+  const cv::Size kernel(2 * kernel_half + 1, 2 * kernel_half + 1);
+  const double contact_bar =
+      params.min_contact_ratio * engine.contactArea(HandState{hand.openingMin_m(), 0.0});
+  const float contact_bar_f = static_cast<float>(contact_bar);
+  const float collision_tol_f = static_cast<float>(params.collision_tolerance_cells);
+  const float min_score_f = static_cast<float>(params.min_score);
+  const int pad = engine.padPx();
+  const double w = hand.insertionDepth_m();
+
+  unsigned hw = std::thread::hardware_concurrency();
+  int n_threads = params.threads > 0 ? params.threads : static_cast<int>(hw > 0 ? hw : 1);
+  n_threads = std::max(1, std::min<int>(n_threads, static_cast<int>(states.size())));
+
+  // Several levels share one template transform; early stopping wants few per batch.
+  const int batch_size = params.stop_score > 0.0 ? 2 : 6;
+  for (std::size_t first = 0; first < levels.size(); first += batch_size) {
+    const std::size_t last = std::min(levels.size(), first + batch_size);
+    std::vector<LevelMasks> masks;
+    masks.reserve(last - first);
+    for (std::size_t k = first; k < last; ++k) {
+      masks.push_back(makeLevelMasks(map, levels[k], w, pad, params.unknown_is_obstacle));
+    }
+    engine.setLevels(masks);
+    masks.clear();
+
+    // Candidates per state (all levels of the batch), filled by the workers.
+    std::vector<std::vector<Candidate>> per_state(states.size());
+    std::atomic<std::size_t> next{0};
+    std::atomic<bool> failed{false};
+    std::exception_ptr error;
+    std::mutex error_mutex;
+    auto worker = [&]() {
+      MapScratch scratch;
+      try {
+        for (;;) {
+          if (failed.load()) return;
+          const std::size_t s = next.fetch_add(1);
+          if (s >= states.size()) return;
+          std::vector<Candidate>& out = per_state[s];
+          engine.responses(states[s], [&](int level_in_batch, const cv::Mat& t_map,
+                                          const cv::Mat& c_map) {
+            if (t_map.size() != map.height_m.size() || c_map.size() != map.height_m.size() ||
+                t_map.type() != CV_32FC1 || c_map.type() != CV_32FC1) {
+              throw std::runtime_error("graspability::evaluateGraspability: engine '" +
+                                       engine.name() + "' returned responses of the wrong size");
+            }
+            scratch.binary.create(t_map.size(), CV_32FC1);
+            bool any = false;
+            for (int r = 0; r < t_map.rows; ++r) {
+              const float* t = t_map.ptr<float>(r);
+              const float* c = c_map.ptr<float>(r);
+              float* b = scratch.binary.ptr<float>(r);
+              for (int k = 0; k < t_map.cols; ++k) {
+                const bool graspable = t[k] >= contact_bar_f && c[k] <= collision_tol_f;
+                b[k] = graspable ? 1.0f : 0.0f;
+                any = any || graspable;
+              }
+            }
+            if (!any) return;
+            // Outside the map is not graspable: constant-0 border.
+            cv::GaussianBlur(scratch.binary, scratch.smoothed, kernel, sigma_cells, sigma_cells,
+                             cv::BORDER_CONSTANT);
+            findPeaks(scratch.smoothed, min_score_f, params.max_peaks_per_map, scratch.peaks);
+            const int level_index = static_cast<int>(first) + level_in_batch;
+            for (const Peak& p : scratch.peaks) {
+              Candidate cand;
+              cand.col = p.col + 0.5;
+              cand.row = p.row + 0.5;
+              cand.state = states[s];
+              cand.state_index = static_cast<int>(s);
+              cand.level_index = level_index;
+              cand.level_m = levels[level_index];
+              cand.score = p.score;
+              cand.resolution_m = res;
+              out.push_back(cand);
+            }
+          });
+        }
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(error_mutex);
+        if (!error) error = std::current_exception();
+        failed.store(true);
+      }
+    };
+    if (n_threads == 1) {
+      worker();
+    } else {
+      std::vector<std::thread> pool;
+      pool.reserve(n_threads);
+      for (int i = 0; i < n_threads; ++i) pool.emplace_back(worker);
+      for (auto& t : pool) t.join();
+    }
+    if (error) std::rethrow_exception(error);
+
+    // Early stop: the first level of this batch whose best candidate reaches stop_score.
+    int stop_level = -1;
+    if (params.stop_score > 0.0) {
+      std::vector<double> best(last - first, -1.0);
+      for (const auto& cands : per_state) {
+        for (const Candidate& c : cands) {
+          double& b = best[c.level_index - first];
+          b = std::max(b, c.score);
+        }
+      }
+      for (std::size_t k = 0; k < best.size(); ++k) {
+        if (best[k] >= params.stop_score) {
+          stop_level = static_cast<int>(first + k);
+          break;
+        }
+      }
+    }
+    for (auto& cands : per_state) {
+      for (const Candidate& c : cands) {
+        if (stop_level < 0 || c.level_index <= stop_level) result.push_back(c);
+      }
+    }
+    if (stop_level >= 0) break;
+  }
+  std::sort(result.begin(), result.end(), candidateBefore);
+  return result;
+}
+
+}  // namespace graspability

@@ -1,0 +1,103 @@
+/// @file exact_engine.cpp
+/// @brief Exact FGE engine (Domae et al. 2014): every state's contact and
+///        collision templates are rendered and correlated with the level
+///        masks by FFT; each mask is transformed once per batch of levels.
+
+#include <graspability/evaluator.h>
+#include <graspability/template_bank.h>
+
+#include "fft_correlator.h"
+
+#include <opencv2/core.hpp>
+
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace graspability {
+namespace {
+
+using detail::FftCorrelator;
+
+class ExactEngine final : public ResponseEngine {
+ public:
+  ExactEngine(const HandModel& hand, double resolution_m) : bank_(hand, resolution_m) {}
+
+  std::string name() const override { return "exact"; }
+  int padPx() const override { return bank_.radius_px(); }
+  double resolution_m() const override { return bank_.resolution_m(); }
+
+  void setLevels(const std::vector<LevelMasks>& levels) override {
+    const int size = bank_.size_px();
+    cv::Size padded;
+    for (std::size_t i = 0; i < levels.size(); ++i) {
+      const LevelMasks& level = levels[i];
+      const std::string where = "ExactEngine::setLevels: level " + std::to_string(i);
+      if (level.contact.type() != CV_32FC1 || level.collision.type() != CV_32FC1) {
+        throw std::invalid_argument(where + ": masks must be CV_32F");
+      }
+      if (level.contact.size() != level.collision.size()) {
+        throw std::invalid_argument(where + ": contact and collision masks differ in size");
+      }
+      if (i == 0) padded = level.contact.size();
+      if (level.contact.size() != padded) {
+        throw std::invalid_argument(where + ": all levels of a batch must have the same size");
+      }
+      if (padded.width < size || padded.height < size) {
+        throw std::invalid_argument(where + ": masks of " + std::to_string(padded.width) + "x" +
+                                    std::to_string(padded.height) +
+                                    " are smaller than the template (" + std::to_string(size) +
+                                    " px); pad them by padPx() = " + std::to_string(padPx()));
+      }
+    }
+    if (levels.empty()) {
+      contact_spectra_.clear();
+      collision_spectra_.clear();
+      return;
+    }
+    if (!correlator_ || correlator_->paddedSize() != padded) {
+      correlator_ = std::make_unique<FftCorrelator>(padded, size);
+    }
+    contact_spectra_.resize(levels.size());
+    collision_spectra_.resize(levels.size());
+    for (std::size_t i = 0; i < levels.size(); ++i) {
+      correlator_->transformImage(levels[i].contact, contact_spectra_[i]);
+      correlator_->transformImage(levels[i].collision, collision_spectra_[i]);
+    }
+  }
+
+  void responses(const HandState& state,
+                 const std::function<void(int, const cv::Mat&, const cv::Mat&)>& sink) const override {
+    if (contact_spectra_.empty()) return;
+    // Per-thread scratch: responses() runs concurrently for different states.
+    thread_local cv::Mat contact_tmpl, collision_tmpl, t_map, c_map;
+    thread_local FftCorrelator::Spectrum contact_spec, collision_spec;
+    bank_.render(state, contact_tmpl, collision_tmpl);
+    correlator_->transformTemplate(contact_tmpl, contact_spec);
+    correlator_->transformTemplate(collision_tmpl, collision_spec);
+    for (std::size_t i = 0; i < contact_spectra_.size(); ++i) {
+      correlator_->correlate(contact_spectra_[i], contact_spec, t_map);
+      correlator_->correlate(collision_spectra_[i], collision_spec, c_map);
+      sink(static_cast<int>(i), t_map, c_map);
+    }
+  }
+
+  double contactArea(const HandState& state) const override {
+    const TemplatePair pair = bank_.render(state);
+    return cv::sum(pair.contact)[0];
+  }
+
+ private:
+  TemplateBank bank_;
+  std::unique_ptr<FftCorrelator> correlator_;
+  std::vector<FftCorrelator::Spectrum> contact_spectra_, collision_spectra_;
+};
+
+}  // namespace
+
+std::unique_ptr<ResponseEngine> makeExactEngine(const HandModel& hand, double resolution_m) {
+  return std::make_unique<ExactEngine>(hand, resolution_m);
+}
+
+}  // namespace graspability

@@ -1,0 +1,373 @@
+// Tests of the graspability evaluation (state grid, masks, levels, FGE search).
+
+#include <graspability/evaluator.h>
+#include <graspability/hand_model.h>
+#include <graspability/height_map.h>
+
+#include <gtest/gtest.h>
+#include <opencv2/core.hpp>
+
+#include <cmath>
+#include <limits>
+#include <map>
+#include <set>
+#include <stdexcept>
+#include <string>
+#include <tuple>
+#include <vector>
+
+namespace gr = graspability;
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kDeg = kPi / 180.0;
+const float kNaN = std::numeric_limits<float>::quiet_NaN();
+
+gr::HandModel paperHand() { return gr::HandModel::parallel(0.01, 0.02, 0.02, 0.06, 0.03); }
+
+/// Floor at 0 with one box `box_cols` × `box_rows` cells, `height_m` high,
+/// centred on the continuous cell coordinates (centre_col, centre_row).
+gr::HeightMap boxMap(int rows, int cols, int box_cols, int box_rows, double height_m,
+                     double res = 0.002) {
+  gr::HeightMap map;
+  map.frame.resolution_m = res;
+  map.height_m = cv::Mat(rows, cols, CV_32F, cv::Scalar(0.0f));
+  const int c0 = (cols - box_cols) / 2, r0 = (rows - box_rows) / 2;
+  map.height_m(cv::Rect(c0, r0, box_cols, box_rows)).setTo(static_cast<float>(height_m));
+  return map;
+}
+
+/// Angle distance modulo the period.
+double angleDistance(double a, double b, double period) {
+  double d = std::fmod(std::abs(a - b), period);
+  return std::min(d, period - d);
+}
+
+void expectThrowsNaming(const std::function<void()>& f, const std::string& name) {
+  try {
+    f();
+    ADD_FAILURE() << "no exception for " << name;
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------- state grid
+
+TEST(StateGrid, PaperCounts) {
+  const auto hand = paperHand();
+  const auto coarse = gr::makeStateGrid(hand, 0.005, 5 * kDeg);
+  EXPECT_EQ(coarse.size(), 9u * 36u);  // 324 states (paper)
+  const auto fine = gr::makeStateGrid(hand, 0.001, 1 * kDeg);
+  EXPECT_EQ(fine.size(), 41u * 180u);  // 7380 states
+  // Order: width-major, index = a·n_angles + b.
+  EXPECT_NEAR(coarse[0].opening_width_m, 0.02, 1e-12);
+  EXPECT_NEAR(coarse[0].angle_rad, 0.0, 1e-12);
+  EXPECT_NEAR(coarse[1].angle_rad, 5 * kDeg, 1e-12);
+  EXPECT_NEAR(coarse[35].angle_rad, 175 * kDeg, 1e-9);
+  EXPECT_NEAR(coarse[36].opening_width_m, 0.025, 1e-12);
+  EXPECT_NEAR(coarse.back().opening_width_m, 0.06, 1e-12);
+  for (const auto& s : fine) {
+    EXPECT_GE(s.opening_width_m, 0.02 - 1e-12);
+    EXPECT_LE(s.opening_width_m, 0.06 + 1e-12);
+    EXPECT_GE(s.angle_rad, 0.0);
+    EXPECT_LT(s.angle_rad, kPi);
+  }
+}
+
+TEST(StateGrid, LastWidthClampedAndPeriodOfHand) {
+  const auto hand = gr::HandModel::parallel(0.01, 0.02, 0.02, 0.062, 0.03);
+  const auto states = gr::makeStateGrid(hand, 0.005, 30 * kDeg);
+  // 20, 25, ..., 60, then 62 (clamped): 10 widths × 6 angles.
+  ASSERT_EQ(states.size(), 60u);
+  EXPECT_NEAR(states[54].opening_width_m, 0.060, 1e-12);
+  EXPECT_NEAR(states.back().opening_width_m, 0.062, 1e-12);
+  const auto three = gr::HandModel::threeFinger(0.01, 0.02, 0.03, 0.03, 0.02);
+  const auto s3 = gr::makeStateGrid(three, 0.005, 5 * kDeg);
+  EXPECT_EQ(s3.size(), 24u);  // one width, 120° / 5°
+  EXPECT_THROW(gr::makeStateGrid(hand, 0.0, 0.1), std::invalid_argument);
+  EXPECT_THROW(gr::makeStateGrid(hand, -0.001, 0.1), std::invalid_argument);
+  EXPECT_THROW(gr::makeStateGrid(hand, 0.005, 0.0), std::invalid_argument);
+  EXPECT_THROW(gr::makeStateGrid(hand, std::nan(""), 0.1), std::invalid_argument);
+  EXPECT_THROW(gr::makeStateGrid(hand, 0.005, std::numeric_limits<double>::infinity()),
+               std::invalid_argument);
+}
+
+// ---------------------------------------------------------------- masks
+
+TEST(LevelMasks, UnknownBackgroundAndPadding) {
+  gr::HeightMap map;
+  map.height_m = (cv::Mat_<float>(2, 3) << 0.05f, 0.02f, kNaN,  //
+                  0.00f, 0.05f, 0.03f);
+  map.background = (cv::Mat_<unsigned char>(2, 3) << 0, 0, 0,  //
+                    0, 1, 0);
+  const int pad = 2;
+  const double h = 0.03, w = 0.015;  // O_t: O >= 0.03; O_c: O >= 0.015
+  for (bool unknown_is_obstacle : {true, false}) {
+    const gr::LevelMasks m = gr::makeLevelMasks(map, h, w, pad, unknown_is_obstacle);
+    EXPECT_DOUBLE_EQ(m.level_m, h);
+    ASSERT_EQ(m.contact.size(), cv::Size(3 + 2 * pad, 2 + 2 * pad));
+    ASSERT_EQ(m.collision.size(), m.contact.size());
+    ASSERT_EQ(m.contact.type(), CV_32F);
+    const float unk = unknown_is_obstacle ? 1.0f : 0.0f;
+    for (int r = 0; r < m.contact.rows; ++r) {
+      for (int c = 0; c < m.contact.cols; ++c) {
+        const int mr = r - pad, mc = c - pad;
+        const bool inside = mr >= 0 && mr < 2 && mc >= 0 && mc < 3;
+        if (!inside) {
+          EXPECT_EQ(m.contact.at<float>(r, c), 0.0f);
+          EXPECT_EQ(m.collision.at<float>(r, c), unk);
+        }
+      }
+    }
+    auto t = [&](int r, int c) { return m.contact.at<float>(r + pad, c + pad); };
+    auto col = [&](int r, int c) { return m.collision.at<float>(r + pad, c + pad); };
+    EXPECT_EQ(t(0, 0), 1.0f);  EXPECT_EQ(col(0, 0), 1.0f);   // 0.05: above h
+    EXPECT_EQ(t(0, 1), 0.0f);  EXPECT_EQ(col(0, 1), 1.0f);   // 0.02: between h − w and h
+    EXPECT_EQ(t(0, 2), 0.0f);  EXPECT_EQ(col(0, 2), unk);    // unknown
+    EXPECT_EQ(t(1, 0), 0.0f);  EXPECT_EQ(col(1, 0), 0.0f);   // floor
+    EXPECT_EQ(t(1, 1), 0.0f);  EXPECT_EQ(col(1, 1), 1.0f);   // background: never contact
+    EXPECT_EQ(t(1, 2), 1.0f);  EXPECT_EQ(col(1, 2), 1.0f);   // exactly... >= h
+  }
+  EXPECT_THROW(gr::makeLevelMasks(map, h, w, -1, true), std::invalid_argument);
+  EXPECT_THROW(gr::makeLevelMasks(map, std::nan(""), w, 1, true), std::invalid_argument);
+  EXPECT_THROW(gr::makeLevelMasks(map, h, -0.01, 1, true), std::invalid_argument);
+  gr::HeightMap bad = map;
+  bad.background = cv::Mat::zeros(3, 3, CV_8U);
+  EXPECT_THROW(gr::makeLevelMasks(bad, h, w, 1, true), std::invalid_argument);
+  bad = map;
+  bad.height_m = cv::Mat::zeros(2, 3, CV_64F);
+  EXPECT_THROW(gr::makeLevelMasks(bad, h, w, 1, true), std::invalid_argument);
+}
+
+// ---------------------------------------------------------------- levels, sigma
+
+TEST(Levels, FromTopDownWhileFingertipsStayAboveTheFloor) {
+  const auto hand = paperHand();  // w = 30 mm
+  gr::SearchParams p;              // Δh = 5 mm
+  const auto map = boxMap(40, 40, 10, 10, 0.05);
+  const auto levels = gr::makeLevels(map, hand, p);
+  // 50, 45, 40, 35 mm; at 30 mm the fingertips would reach the floor.
+  ASSERT_EQ(levels.size(), 4u);
+  for (std::size_t k = 0; k < levels.size(); ++k) EXPECT_NEAR(levels[k], 0.05 - 0.005 * k, 1e-6);
+  p.max_levels = 2;
+  EXPECT_EQ(gr::makeLevels(map, hand, p).size(), 2u);
+  p.max_levels = 12;
+  // A low object: still one level.
+  EXPECT_EQ(gr::makeLevels(boxMap(40, 40, 10, 10, 0.01), hand, p).size(), 1u);
+  // The top ignores background cells (a high wall marked as background).
+  gr::HeightMap walled = map;
+  walled.height_m.at<float>(0, 0) = 0.2f;
+  walled.background = cv::Mat::zeros(40, 40, CV_8U);
+  walled.background.at<unsigned char>(0, 0) = 1;
+  const auto wl = gr::makeLevels(walled, hand, p);
+  ASSERT_FALSE(wl.empty());
+  EXPECT_NEAR(wl[0], 0.05, 1e-6);
+  // Nothing known, or only background: no level.
+  gr::HeightMap unknown = map;
+  unknown.height_m.setTo(kNaN);
+  EXPECT_TRUE(gr::makeLevels(unknown, hand, p).empty());
+  gr::HeightMap all_bg = map;
+  all_bg.background = cv::Mat(40, 40, CV_8U, cv::Scalar(1));
+  EXPECT_TRUE(gr::makeLevels(all_bg, hand, p).empty());
+  p.level_step_m = 0;
+  EXPECT_THROW(gr::makeLevels(map, hand, p), std::invalid_argument);
+  p.level_step_m = 0.005;
+  p.max_levels = 0;
+  EXPECT_THROW(gr::makeLevels(map, hand, p), std::invalid_argument);
+}
+
+TEST(SmoothingSigma, DefaultAndExplicit) {
+  const auto hand = paperHand();
+  gr::SearchParams p;
+  EXPECT_NEAR(gr::smoothingSigma_m(p, hand), 0.5 * 0.02 + 0.25 * 0.06, 1e-12);
+  p.smoothing_sigma_m = 0.007;
+  EXPECT_DOUBLE_EQ(gr::smoothingSigma_m(p, hand), 0.007);
+  p.smoothing_sigma_m = std::nan("");
+  EXPECT_THROW(gr::smoothingSigma_m(p, hand), std::invalid_argument);
+}
+
+// ---------------------------------------------------------------- FGE search
+
+class BoxSearch : public ::testing::Test {
+ protected:
+  // 200 × 260 mm at 2 mm; box 40 mm along x (columns) × 120 mm along y, 50 mm high,
+  // centred on the cell corner (50, 65).
+  gr::HandModel hand = paperHand();
+  gr::HeightMap map = boxMap(130, 100, 20, 60, 0.05);
+  std::unique_ptr<gr::ResponseEngine> engine = gr::makeExactEngine(hand, 0.002);
+};
+
+TEST_F(BoxSearch, BestGraspIsAcrossTheShortSideAtTheCentre) {
+  const auto states = gr::makeStateGrid(hand, 0.005, 5 * kDeg);
+  gr::SearchParams p;
+  p.threads = 2;
+  const auto cands = gr::evaluateGraspability(map, hand, states, *engine, p);
+  ASSERT_FALSE(cands.empty());
+  const gr::Candidate& best = cands.front();
+  EXPECT_NEAR(best.col, 50.0, 2.0);
+  EXPECT_NEAR(best.row, 65.0, 2.0);
+  // Closing axis along x, across the 40 mm side.
+  EXPECT_LE(angleDistance(best.state.angle_rad, 0.0, kPi), 10 * kDeg) << best.state.angle_rad;
+  EXPECT_GT(best.state.opening_width_m, 0.04);
+  EXPECT_EQ(best.level_index, 0);
+  EXPECT_NEAR(best.level_m, 0.05, 1e-6);
+  EXPECT_DOUBLE_EQ(best.resolution_m, 0.002);
+  ASSERT_GE(best.state_index, 0);
+  EXPECT_EQ(states[best.state_index].opening_width_m, best.state.opening_width_m);
+  EXPECT_EQ(states[best.state_index].angle_rad, best.state.angle_rad);
+  // Sorted, above min_score, at cell centres, at most max_peaks_per_map per (state, level).
+  std::map<std::pair<int, int>, int> per_map;
+  for (std::size_t i = 0; i < cands.size(); ++i) {
+    EXPECT_GE(cands[i].score, p.min_score);
+    EXPECT_LE(cands[i].score, 1.0 + 1e-6);
+    EXPECT_DOUBLE_EQ(cands[i].col - std::floor(cands[i].col), 0.5);
+    if (i > 0) EXPECT_GE(cands[i - 1].score, cands[i].score);
+    ++per_map[{cands[i].state_index, cands[i].level_index}];
+  }
+  for (const auto& [key, n] : per_map) EXPECT_LE(n, p.max_peaks_per_map);
+  // No grasp with an opening narrower than the box can be collision-free on it:
+  // every candidate at the box centre region grasps across and is wider than 40 mm.
+  for (const auto& c : cands) {
+    if (std::abs(c.col - 50) < 3 && std::abs(c.row - 65) < 3) {
+      EXPECT_GT(c.state.opening_width_m, 0.04) << c.state.angle_rad;
+    }
+  }
+}
+
+TEST_F(BoxSearch, IdenticalForOneAndTwoThreads) {
+  const auto states = gr::makeStateGrid(hand, 0.01, 15 * kDeg);
+  gr::SearchParams p;
+  p.threads = 1;
+  const auto a = gr::evaluateGraspability(map, hand, states, *engine, p);
+  p.threads = 2;
+  const auto b = gr::evaluateGraspability(map, hand, states, *engine, p);
+  ASSERT_FALSE(a.empty());
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].col, b[i].col);
+    EXPECT_EQ(a[i].row, b[i].row);
+    EXPECT_EQ(a[i].state_index, b[i].state_index);
+    EXPECT_EQ(a[i].level_index, b[i].level_index);
+    EXPECT_EQ(a[i].score, b[i].score);
+  }
+}
+
+TEST_F(BoxSearch, EarlyStopKeepsOnlyTheFirstSuccessfulLevel) {
+  const auto states = gr::makeStateGrid(hand, 0.01, 15 * kDeg);
+  gr::SearchParams p;
+  p.threads = 2;
+  const auto all = gr::evaluateGraspability(map, hand, states, *engine, p);
+  std::set<int> levels_all;
+  for (const auto& c : all) levels_all.insert(c.level_index);
+  EXPECT_EQ(levels_all.size(), 4u);  // every level of the box yields grasps
+  p.stop_score = p.min_score;
+  const auto stopped = gr::evaluateGraspability(map, hand, states, *engine, p);
+  ASSERT_FALSE(stopped.empty());
+  std::vector<gr::Candidate> level0;
+  for (const auto& c : all) {
+    if (c.level_index == 0) level0.push_back(c);
+  }
+  ASSERT_EQ(stopped.size(), level0.size());
+  for (std::size_t i = 0; i < stopped.size(); ++i) {
+    EXPECT_EQ(stopped[i].level_index, 0);
+    EXPECT_EQ(stopped[i].score, level0[i].score);
+    EXPECT_EQ(stopped[i].col, level0[i].col);
+    EXPECT_EQ(stopped[i].row, level0[i].row);
+    EXPECT_EQ(stopped[i].state_index, level0[i].state_index);
+  }
+  // A bar never reached: all levels are searched.
+  p.stop_score = 1.5;
+  EXPECT_EQ(gr::evaluateGraspability(map, hand, states, *engine, p).size(), all.size());
+}
+
+TEST(FgeSearch, BoxWiderThanTheHandIsNotGraspable) {
+  const auto hand = paperHand();
+  const auto map = boxMap(120, 120, 40, 40, 0.05);  // 80 × 80 mm > 60 mm opening
+  auto engine = gr::makeExactEngine(hand, 0.002);
+  gr::SearchParams p;
+  p.threads = 2;
+  const auto states = gr::makeStateGrid(hand, 0.01, 15 * kDeg);
+  const auto cands = gr::evaluateGraspability(map, hand, states, *engine, p);
+  // Fingers fit nowhere around the box; the floor gives no contact above the fingertips.
+  for (const auto& c : cands) {
+    const bool on_box = std::abs(c.col - 60) < 20 && std::abs(c.row - 60) < 20;
+    EXPECT_FALSE(on_box) << c.col << "," << c.row;
+  }
+  EXPECT_TRUE(cands.empty());
+}
+
+TEST(FgeSearch, UnknownCellsBlockWhenObstacle) {
+  // The box is ringed by unknown cells where the fingers would go.
+  const auto hand = paperHand();
+  auto map = boxMap(130, 100, 20, 60, 0.05);
+  for (int r = 0; r < 130; ++r) {
+    for (int c = 0; c < 100; ++c) {
+      const bool in_box = c >= 40 && c < 60 && r >= 35 && r < 95;
+      if (!in_box) map.height_m.at<float>(r, c) = kNaN;
+    }
+  }
+  auto engine = gr::makeExactEngine(hand, 0.002);
+  gr::SearchParams p;
+  p.threads = 2;
+  const auto states = gr::makeStateGrid(hand, 0.01, 15 * kDeg);
+  EXPECT_TRUE(gr::evaluateGraspability(map, hand, states, *engine, p).empty());
+  p.unknown_is_obstacle = false;
+  const auto cands = gr::evaluateGraspability(map, hand, states, *engine, p);
+  ASSERT_FALSE(cands.empty());
+  EXPECT_NEAR(cands.front().col, 50.0, 2.0);
+  EXPECT_NEAR(cands.front().row, 65.0, 2.0);
+}
+
+TEST(FgeSearch, EmptyOrUnknownMapGivesNoCandidates) {
+  const auto hand = paperHand();
+  auto engine = gr::makeExactEngine(hand, 0.002);
+  const auto states = gr::makeStateGrid(hand, 0.02, 45 * kDeg);
+  gr::HeightMap empty;
+  EXPECT_TRUE(gr::evaluateGraspability(empty, hand, states, *engine, {}).empty());
+  gr::HeightMap unknown = boxMap(30, 30, 4, 4, 0.05);
+  unknown.height_m.setTo(kNaN);
+  EXPECT_TRUE(gr::evaluateGraspability(unknown, hand, states, *engine, {}).empty());
+}
+
+TEST(FgeSearch, BadParametersThrowNamingTheField) {
+  const auto hand = paperHand();
+  const auto map = boxMap(30, 30, 4, 4, 0.05);
+  auto engine = gr::makeExactEngine(hand, 0.002);
+  const auto states = gr::makeStateGrid(hand, 0.02, 45 * kDeg);
+  auto run = [&](const gr::SearchParams& p) {
+    return [&, p]() { gr::evaluateGraspability(map, hand, states, *engine, p); };
+  };
+  const std::vector<std::pair<std::string, std::function<void(gr::SearchParams&)>>> cases = {
+      {"width_step_m", [](gr::SearchParams& p) { p.width_step_m = 0; }},
+      {"angle_step_rad", [](gr::SearchParams& p) { p.angle_step_rad = -1; }},
+      {"level_step_m", [](gr::SearchParams& p) { p.level_step_m = std::nan(""); }},
+      {"max_levels", [](gr::SearchParams& p) { p.max_levels = 0; }},
+      {"min_contact_ratio", [](gr::SearchParams& p) { p.min_contact_ratio = 0; }},
+      {"min_contact_ratio", [](gr::SearchParams& p) { p.min_contact_ratio = 1.5; }},
+      {"collision_tolerance_cells", [](gr::SearchParams& p) { p.collision_tolerance_cells = -1; }},
+      {"smoothing_sigma_m",
+       [](gr::SearchParams& p) { p.smoothing_sigma_m = std::numeric_limits<double>::infinity(); }},
+      {"min_score", [](gr::SearchParams& p) { p.min_score = 2; }},
+      {"max_peaks_per_map", [](gr::SearchParams& p) { p.max_peaks_per_map = 0; }},
+      {"stop_score", [](gr::SearchParams& p) { p.stop_score = std::nan(""); }},
+      {"threads", [](gr::SearchParams& p) { p.threads = -2; }},
+  };
+  for (const auto& [field, mutate] : cases) {
+    gr::SearchParams p;
+    mutate(p);
+    expectThrowsNaming(run(p), field);
+  }
+  gr::SearchParams ok;
+  expectThrowsNaming([&]() { gr::evaluateGraspability(map, hand, {}, *engine, ok); }, "state");
+  expectThrowsNaming(
+      [&]() { gr::evaluateGraspability(map, hand, {gr::HandState{-0.01, 0}}, *engine, ok); },
+      "state 0");
+  gr::HeightMap other_res = map;
+  other_res.frame.resolution_m = 0.001;
+  expectThrowsNaming([&]() { gr::evaluateGraspability(other_res, hand, states, *engine, ok); },
+                     "resolution");
+}

@@ -1,0 +1,256 @@
+// End-to-end tests of GraspabilityEstimation on synthetic scenes whose right
+// answer is known, plus its error contract. Every returned grasp is checked
+// against the input points by brute force (support/grasp_checks.h).
+#include <graspability/graspability_estimation.h>
+#include <graspability/synthetic.h>
+
+#include <gtest/gtest.h>
+#include <pcl/common/io.h>
+#include <pcl/point_types.h>
+
+#include <cmath>
+#include <limits>
+
+#include "support/grasp_checks.h"
+
+namespace gr = graspability;
+using Cloud = pcl::PointCloud<pcl::PointXYZ>;
+
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+gr::SearchParams coarseSearch() {
+  gr::SearchParams p;
+  p.width_step_m = 0.005;
+  p.angle_step_rad = 10 * kDeg;
+  p.level_step_m = 0.005;
+  p.max_levels = 8;
+  return p;
+}
+
+std::vector<gr::Grasp> detect(const Cloud::ConstPtr& cloud, const gr::HandModel& hand,
+                              gr::Method method = gr::Method::Exact,
+                              const Cloud::ConstPtr& background = nullptr,
+                              gr::ApproachMode mode = gr::ApproachMode::Fixed, int top_k = 5) {
+  gr::GraspabilityEstimation<pcl::PointXYZ> est;
+  est.setInputCloud(cloud);
+  est.setHand(hand);
+  est.setResolution(0.002);
+  est.setSearchParams(coarseSearch());
+  gr::RankingParams ranking;
+  ranking.top_k = top_k;
+  est.setRankingParams(ranking);
+  est.setMethod(method);
+  est.setApproachMode(mode);
+  if (background) est.setBackgroundCloud(background);
+  std::vector<gr::Grasp> grasps;
+  EXPECT_TRUE(est.compute(grasps));
+  return grasps;
+}
+
+// Every grasp: no input point inside a finger volume, object points in the gap.
+void expectCollisionFree(const Cloud& cloud, const std::vector<gr::Grasp>& grasps,
+                         const gr::HandModel& hand) {
+  for (const auto& g : grasps) {
+    const auto check = gr::test::bruteForceCheck(cloud, g, hand);
+    EXPECT_EQ(check.finger_points, 0) << "grasp rank " << g.rank;
+    EXPECT_GT(check.gap_points, 0) << "grasp rank " << g.rank;
+  }
+}
+
+// In-plane distance (orthogonal to the approach) between a grasp and a point.
+double planeDistance(const gr::Grasp& g, const Eigen::Vector3d& p) {
+  const Eigen::Vector3d d = p - g.position_m;
+  return (d - d.dot(g.approach()) * g.approach()).norm();
+}
+
+gr::HandModel threeFinger() { return gr::HandModel::threeFinger(0.010, 0.015, 0.020, 0.060, 0.030); }
+
+}  // namespace
+
+TEST(GraspabilityEstimation, BoxOnFloorParallelHand) {
+  const gr::SyntheticScene scene = gr::makeNamedScene("box", 1);
+  const Cloud::Ptr cloud = gr::renderScene(scene, 1);
+  const gr::HandModel hand = gr::defaultParallelHand();
+  const auto grasps = detect(cloud, hand);
+  ASSERT_FALSE(grasps.empty());
+  const gr::Grasp& best = grasps.front();
+  const gr::SceneBox& box = scene.boxes.at(0);
+  const Eigen::Vector3d centre = box.pose.translation();
+  const Eigen::Matrix3d axes = box.pose.linear();
+  // The short side is the box's y (0.04 m): the hand closes across it.
+  ASSERT_LT(box.size_m.y(), box.size_m.x());
+  EXPECT_GT(std::abs(best.closing().dot(axes.col(1))), std::cos(10 * kDeg));
+  EXPECT_LT(planeDistance(best, centre), 0.006);
+  EXPECT_GT(best.opening_width_m, box.size_m.y());
+  EXPECT_LE(best.opening_width_m, hand.openingMax_m() + 1e-9);
+  // Fingertips end w below a level at the box top (within one level step).
+  const double top_z = centre.z() - box.size_m.z() / 2;
+  EXPECT_NEAR(best.position_m.z(), top_z + hand.insertionDepth_m(), 0.0055);
+  EXPECT_NEAR(best.approach().z(), 1.0, 1e-9);
+  expectCollisionFree(*cloud, grasps, hand);
+}
+
+TEST(GraspabilityEstimation, BoxOnFloorThreeFingerHand) {
+  const gr::SyntheticScene scene = gr::makeNamedScene("box", 1);
+  const Cloud::Ptr cloud = gr::renderScene(scene, 1);
+  const gr::HandModel hand = threeFinger();
+  const auto grasps = detect(cloud, hand);
+  ASSERT_FALSE(grasps.empty());
+  const gr::Grasp& best = grasps.front();
+  const gr::SceneBox& box = scene.boxes.at(0);
+  EXPECT_LT(planeDistance(best, box.pose.translation()), 0.008);
+  EXPECT_GT(best.opening_width_m, box.size_m.y());
+  const double top_z = box.pose.translation().z() - box.size_m.z() / 2;
+  EXPECT_NEAR(best.position_m.z(), top_z + hand.insertionDepth_m(), 0.0055);
+  expectCollisionFree(*cloud, grasps, hand);
+}
+
+TEST(GraspabilityEstimation, LyingCylinderIsGraspedAcrossItsDiameter) {
+  const gr::SyntheticScene scene = gr::makeNamedScene("cylinder", 2);
+  const Cloud::Ptr cloud = gr::renderScene(scene, 2);
+  const gr::HandModel hand = gr::defaultParallelHand();
+  const auto grasps = detect(cloud, hand);
+  ASSERT_FALSE(grasps.empty());
+  const gr::Grasp& best = grasps.front();
+  const gr::SceneCylinder& cyl = scene.cylinders.at(0);
+  const Eigen::Vector3d axis = cyl.pose.linear().col(2);
+  EXPECT_LT(std::abs(best.closing().dot(axis)), std::sin(10 * kDeg));
+  // Centre on the axis line (in the plane orthogonal to the approach).
+  const Eigen::Vector3d rel = best.position_m - cyl.pose.translation();
+  const Eigen::Vector3d off_axis = rel - rel.dot(axis) * axis;
+  const Eigen::Vector3d off_plane = off_axis - off_axis.dot(best.approach()) * best.approach();
+  EXPECT_LT(off_plane.norm(), 0.004);
+  EXPECT_GT(best.opening_width_m, 2 * cyl.radius_m);
+  expectCollisionFree(*cloud, grasps, hand);
+}
+
+TEST(GraspabilityEstimation, BinGraspsAreOnTopPartsNeverOnWalls) {
+  for (const std::uint32_t seed : {3u, 4u}) {
+    const gr::SyntheticScene scene = gr::makeNamedScene("bin", seed);
+    const Cloud::Ptr cloud = gr::renderScene(scene, seed);
+    const Cloud::Ptr background = gr::renderScene(gr::makeNamedScene("bin-empty", seed), seed + 100);
+    const gr::HandModel hand = gr::defaultParallelHand();
+    const auto grasps = detect(cloud, hand, gr::Method::Exact, background);
+    ASSERT_FALSE(grasps.empty()) << "seed " << seed;
+    const Eigen::Vector3d bin = scene.bin_centre_m;
+    for (const auto& g : grasps) {
+      // Inside the bin's inner area, away from the walls by at least the gap half-width.
+      EXPECT_LT(std::abs(g.position_m.x() - bin.x()), scene.bin_size_m.x() / 2) << "seed " << seed;
+      EXPECT_LT(std::abs(g.position_m.y() - bin.y()), scene.bin_size_m.y() / 2) << "seed " << seed;
+      // The fingertips are above the bin floor: a level on a part, not on the floor.
+      EXPECT_LT(g.position_m.z(), bin.z() - 0.002) << "seed " << seed;
+      // The grasp centre lies over some part.
+      double nearest = std::numeric_limits<double>::infinity();
+      for (const auto& b : scene.boxes)
+        nearest = std::min(nearest, planeDistance(g, b.pose.translation()) - b.size_m.x() / 2);
+      for (const auto& c : scene.cylinders)
+        nearest = std::min(nearest, planeDistance(g, c.pose.translation()) - c.length_m / 2);
+      EXPECT_LT(nearest, 0.0) << "seed " << seed << " rank " << g.rank;
+    }
+    expectCollisionFree(*cloud, grasps, hand);
+  }
+}
+
+TEST(GraspabilityEstimation, ObliqueViewUsesTheSupportPlane) {
+  const gr::SyntheticScene scene = gr::makeNamedScene("oblique-box", 5);
+  const Cloud::Ptr cloud = gr::renderScene(scene, 5);
+  const gr::HandModel hand = gr::defaultParallelHand();
+  const auto grasps =
+      detect(cloud, hand, gr::Method::Exact, nullptr, gr::ApproachMode::SupportPlane);
+  ASSERT_FALSE(grasps.empty());
+  const gr::Grasp& best = grasps.front();
+  // Approach along the floor normal, pointing into the floor (away from the camera).
+  EXPECT_GT(best.approach().dot(-scene.floor_normal), std::cos(2 * kDeg));
+  const gr::SceneBox& box = scene.boxes.at(0);
+  EXPECT_LT(planeDistance(best, box.pose.translation()), 0.008);
+  EXPECT_GT(std::abs(best.closing().dot(box.pose.linear().col(1))), std::cos(10 * kDeg));
+  expectCollisionFree(*cloud, grasps, hand);
+}
+
+TEST(GraspabilityEstimation, SetIndicesRestrictsTheSearch) {
+  const gr::SyntheticScene scene = gr::makeNamedScene("bin", 3);
+  const Cloud::Ptr cloud = gr::renderScene(scene, 3);
+  // Region of interest: the half of the bin with x > centre.
+  pcl::IndicesPtr roi(new pcl::Indices);
+  for (std::size_t i = 0; i < cloud->size(); ++i)
+    if (std::isfinite((*cloud)[i].x) && (*cloud)[i].x > scene.bin_centre_m.x() + 0.03)
+      roi->push_back(static_cast<int>(i));
+  gr::GraspabilityEstimation<pcl::PointXYZ> est;
+  est.setInputCloud(cloud);
+  est.setIndices(roi);
+  est.setSearchParams(coarseSearch());
+  std::vector<gr::Grasp> grasps;
+  ASSERT_TRUE(est.compute(grasps));
+  for (const auto& g : grasps) EXPECT_GT(g.position_m.x(), scene.bin_centre_m.x() + 0.03);
+  expectCollisionFree(*cloud, grasps, est.getHand());
+}
+
+TEST(GraspabilityEstimation, BadInputGivesEmptyResultNotACrash) {
+  gr::GraspabilityEstimation<pcl::PointXYZ> est;
+  std::vector<gr::Grasp> grasps(3);
+  EXPECT_FALSE(est.compute(grasps));  // no input
+  EXPECT_TRUE(grasps.empty());
+
+  Cloud::Ptr empty(new Cloud);
+  est.setInputCloud(empty);
+  EXPECT_FALSE(est.compute(grasps));
+  EXPECT_TRUE(grasps.empty());
+
+  Cloud::Ptr nan_cloud(new Cloud(40, 30));
+  for (auto& p : *nan_cloud) p.x = p.y = p.z = std::numeric_limits<float>::quiet_NaN();
+  est.setInputCloud(nan_cloud);
+  EXPECT_TRUE(est.compute(grasps));  // no finite point: warning, no grasp
+  EXPECT_TRUE(grasps.empty());
+
+  const Cloud::Ptr cloud = gr::renderScene(gr::makeNamedScene("box", 1), 1);
+  est.setInputCloud(cloud);
+  pcl::IndicesPtr bad(new pcl::Indices{0, static_cast<int>(cloud->size()) + 5});
+  est.setIndices(bad);
+  EXPECT_FALSE(est.compute(grasps));
+  EXPECT_TRUE(grasps.empty());
+}
+
+TEST(GraspabilityEstimation, SettersRejectBadValuesAndKeepTheOldOne) {
+  gr::GraspabilityEstimation<pcl::PointXYZ> est;
+  est.setResolution(0.003);
+  EXPECT_THROW(est.setResolution(-1.0), std::invalid_argument);
+  EXPECT_THROW(est.setResolution(std::numeric_limits<double>::quiet_NaN()), std::invalid_argument);
+  EXPECT_DOUBLE_EQ(est.getResolution(), 0.003);
+  EXPECT_THROW(est.setApproachAxis(Eigen::Vector3d::Zero()), std::invalid_argument);
+  EXPECT_NEAR(est.getApproachAxis().z(), 1.0, 1e-12);
+  gr::SearchParams bad;
+  bad.width_step_m = 0.0;
+  EXPECT_THROW(est.setSearchParams(bad), std::invalid_argument);
+  EXPECT_DOUBLE_EQ(est.getSearchParams().width_step_m, gr::SearchParams().width_step_m);
+  gr::RankingParams bad_rank;
+  bad_rank.top_k = 0;
+  EXPECT_THROW(est.setRankingParams(bad_rank), std::invalid_argument);
+  EXPECT_EQ(est.getRankingParams().top_k, gr::RankingParams().top_k);
+  EXPECT_THROW(est.setFillHoles(-2), std::invalid_argument);
+  try {
+    est.setResolution(5.0);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("setResolution"), std::string::npos);
+  }
+}
+
+TEST(GraspabilityEstimation, OtherPointTypesGiveTheSameGrasps) {
+  const Cloud::Ptr cloud = gr::renderScene(gr::makeNamedScene("box", 1), 1);
+  pcl::PointCloud<pcl::PointXYZRGB>::Ptr rgb(new pcl::PointCloud<pcl::PointXYZRGB>);
+  pcl::copyPointCloud(*cloud, *rgb);
+  gr::GraspabilityEstimation<pcl::PointXYZRGB> est;
+  est.setInputCloud(rgb);
+  est.setSearchParams(coarseSearch());
+  std::vector<gr::Grasp> a;
+  ASSERT_TRUE(est.compute(a));
+  const auto b = detect(cloud, gr::defaultParallelHand(), gr::Method::Exact, nullptr,
+                        gr::ApproachMode::Fixed, gr::RankingParams().top_k);
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_NEAR((a[i].position_m - b[i].position_m).norm(), 0.0, 1e-9);
+    EXPECT_DOUBLE_EQ(a[i].score, b[i].score);
+  }
+}
