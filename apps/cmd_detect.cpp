@@ -18,7 +18,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <memory>
@@ -100,9 +99,10 @@ Roi parseRoi(const std::string& text) {
   for (int i = 0; i < 3; ++i) {
     if (!(roi.min[i] < roi.max[i])) {
       const char axis = static_cast<char>('X' + i);
-      throw CLI::ValidationError(
-          "--roi", "'" + text + "': " + axis + "0 = " + std::to_string(roi.min[i]) +
-                       " must be smaller than " + axis + "1 = " + std::to_string(roi.max[i]));
+      std::ostringstream msg;
+      msg << "'" << text << "': " << axis << "0 = " << roi.min[i] << " must be smaller than "
+          << axis << "1 = " << roi.max[i];
+      throw CLI::ValidationError("--roi", msg.str());
     }
   }
   return roi;
@@ -114,9 +114,10 @@ InputOptions inputOptions(const DetectOptions& o) {
     try {
       in.intrinsics = parseIntrinsics(o.intrinsics);
     } catch (const std::runtime_error& e) {
-      std::error_code ec;
-      // A malformed value is a usage error; a bad file is a runtime error.
-      if (!std::filesystem::exists(o.intrinsics, ec)) throw CLI::ValidationError("--intrinsics", e.what());
+      // Malformed numbers are a usage error (exit 2); a missing or bad file is
+      // a runtime error (exit 1).
+      const bool numeric = o.intrinsics.find_first_not_of("0123456789.,+-eE \t") == std::string::npos;
+      if (numeric) throw CLI::ValidationError("--intrinsics", e.what());
       throw;
     }
   }
@@ -160,8 +161,6 @@ std::size_t finiteCount(const pcl::PointCloud<pcl::PointXYZ>& cloud) {
 }
 
 void runDetect(const DetectOptions& o, const GlobalOptions& global) {
-  using Clock = std::chrono::steady_clock;
-  const auto t0 = Clock::now();
   const bool json_stdout = o.json_path == "-";
 
   // --- checks between flags (usage errors, exit 2)
@@ -213,6 +212,16 @@ void runDetect(const DetectOptions& o, const GlobalOptions& global) {
       throw CLI::ValidationError("--approach", "'" + o.approach + "' is the zero vector");
     }
   }
+  double resolution_m = o.resolution_mm / 1000.0;
+  if (!o.resolution_given && o.heightmap) {
+    if (o.pixel_mm < 0.2 || o.pixel_mm > 50.0) {
+      std::ostringstream msg;
+      msg << o.pixel_mm << " mm is outside the height-map cell sizes [0.2, 50] mm that the "
+          << "detection uses by default for --heightmap; give --resolution-mm";
+      throw CLI::ValidationError("--pixel-mm", msg.str());
+    }
+    resolution_m = o.pixel_mm / 1000.0;
+  }
   const InputOptions in_opts = inputOptions(o);
 
   // --- inputs (runtime errors, exit 1)
@@ -233,8 +242,6 @@ void runDetect(const DetectOptions& o, const GlobalOptions& global) {
 
   // --- estimation set-up (setter errors come from flag values: exit 2)
   GraspabilityEstimation<pcl::PointXYZ> est;
-  double resolution_m = o.resolution_mm / 1000.0;
-  if (!o.resolution_given && o.heightmap) resolution_m = o.pixel_mm / 1000.0;
   try {
     est.setInputCloud(cloud);
     est.setHand(hand);
@@ -281,6 +288,8 @@ void runDetect(const DetectOptions& o, const GlobalOptions& global) {
     est.setIndices(indices);
   }
 
+  using Clock = std::chrono::steady_clock;
+  const auto t0 = Clock::now();
   std::vector<Grasp> grasps;
   if (!est.compute(grasps)) {
     throw std::runtime_error("detection failed on '" + o.input + "' (see the error above)");
@@ -298,7 +307,7 @@ void runDetect(const DetectOptions& o, const GlobalOptions& global) {
     std::cerr << "graspability: no grasp found in '" << o.input << "'\n";
   } else if (!global.quiet) {
     std::cerr << "graspability: " << grasps.size() << " grasp" << (grasps.size() == 1 ? "" : "s")
-              << " in " << fixed(seconds, 2) << " s (" << toString(method) << ")\n";
+              << " found in " << fixed(seconds, 2) << " s (method " << toString(method) << ")\n";
   }
 
   const std::string json = graspsToJson(grasps, hand, o.input);
@@ -333,10 +342,11 @@ void addDetectCommand(CLI::App& app, const GlobalOptions& global) {
   CLI::App* cmd = app.add_subcommand(
       "detect", "Find grasps on a point cloud (.pcd), a depth image (.png/.tif/.tiff/.npy with "
                 "--intrinsics) or a bin height-map image (--heightmap)");
-  cmd->add_option("input", o->input, "Input file")->required();
+  cmd->add_option("input", o->input, "Input file")->required()->type_name("FILE");
   cmd->add_option("--hand", o->hand_path,
                   "Hand file (YAML); default: parallel hand, 10 mm fingers, 20 mm breadth, "
-                  "20-60 mm opening, 30 mm insertion");
+                  "20-60 mm opening, 30 mm insertion")
+      ->type_name("FILE.yaml");
   cmd->add_option("--method", o->method, "Response engine")
       ->check(CLI::IsMember({"exact", "eigen-grid", "eigen-linear", "eigen-fit"}))
       ->capture_default_str();
@@ -359,11 +369,14 @@ void addDetectCommand(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--top", o->top, "Grasps reported at most")
       ->check(CLI::Range(1, 1000))
       ->capture_default_str();
-  cmd->add_option("--json", o->json_path, "Write the grasps as JSON to FILE ('-': stdout)");
-  cmd->add_option("--image", o->image_path, "Write an overlay of the grasps on the height map (PNG)");
+  cmd->add_option("--json", o->json_path, "Write the grasps as JSON to FILE ('-': stdout)")
+      ->type_name("FILE|-");
+  cmd->add_option("--image", o->image_path, "Write an overlay of the grasps on the height map")
+      ->type_name("FILE.png");
   CLI::Option* intrinsics = cmd->add_option(
       "--intrinsics", o->intrinsics,
-      "Depth-image intrinsics: fx,fy,cx,cy (pixels) or a file (gqcnn .intr JSON, 3x3 matrix)");
+      "Depth-image intrinsics: fx,fy,cx,cy (pixels) or a file (gqcnn .intr JSON, 3x3 matrix)")
+      ->type_name("K|FILE");
   CLI::Option* depth_scale =
       cmd->add_option("--depth-scale", o->depth_scale,
                       "Metres per unit of integer depth images (default 0.001 = mm)")
@@ -387,22 +400,33 @@ void addDetectCommand(CLI::App& app, const GlobalOptions& global) {
                   "Approach axis: camera (+z), auto (normal of the dominant plane) or X,Y,Z")
       ->capture_default_str();
   cmd->add_option("--roi", o->roi,
-                  "Region of interest X0,Y0,Z0,X1,Y1,Z1: camera-frame box, metres");
+                  "Region of interest X0,Y0,Z0,X1,Y1,Z1: camera-frame box, metres")
+      ->type_name("BOX");
   cmd->add_option("--background", o->background,
-                  "Empty-bin capture of the same kind as the input (same camera)");
+                  "Empty-bin capture of the same kind as the input (same camera)")
+      ->type_name("FILE");
   cmd->add_option("--fill-holes", o->fill_holes, "Fill unknown holes up to ~2*PX cells wide")
       ->check(CLI::Range(0, 50))
       ->capture_default_str();
-  cmd->add_option("--bank", o->bank, "Eigen bank file (graspability bank build) for eigen methods");
+  cmd->add_option("--bank", o->bank,
+                  "Eigen bank file for the eigen methods (see graspability bank); must match the "
+                  "hand and --resolution-mm")
+      ->type_name("FILE");
   cmd->add_option("--contribution-ratio", o->contribution_ratio,
                   "Eigen templates kept by cumulative contribution ratio (0, 1]")
       ->check(CLI::Range(1e-6, 1.0));
-  cmd->add_option("--eigen-count", o->eigen_count, "Eigen templates kept (overrides the ratio)")
+  cmd->add_option("--eigen-count", o->eigen_count, "Eigen templates kept (instead of --contribution-ratio)")
       ->check(CLI::Range(1, 10000));
-  cmd->add_option("--fit-order", o->fit_order, "Orders J,K of the continuous eigenfunction fit");
+  cmd->add_option("--fit-order", o->fit_order,
+                  "Orders J,K of the continuous eigenfunction fit (eigen-fit)")
+      ->type_name("J,K");
   cmd->add_option("--threads", o->threads, "Worker threads (0 = all cores)")
       ->check(CLI::Range(0, 1024))
       ->capture_default_str();
+  cmd->footer(
+      "Exit codes: 0 success (also when no grasp is found: a message on stderr and an empty "
+      "\"grasps\" list in the JSON), 1 runtime error (missing or bad file, failed detection), "
+      "2 usage error.");
   cmd->callback([o, resolution, &global]() {
     o->resolution_given = resolution->count() > 0;
     runDetect(*o, global);

@@ -58,7 +58,9 @@ void addSynthCommand(CLI::App& app, const GlobalOptions& global) {
       ->check(CLI::IsMember(namedSceneNames()));
   cmd->add_option("--seed", o->seed, "Random seed (noise, dropouts, bin parts)")
       ->capture_default_str();
-  cmd->add_option("--out", o->out, "Output PCD file")->required();
+  cmd->add_option("--out", o->out, "Output PCD file (binary compressed)")
+      ->required()
+      ->type_name("FILE.pcd");
   cmd->callback([o, &global]() { runSynth(*o, global); });
 }
 

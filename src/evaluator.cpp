@@ -209,7 +209,9 @@ LevelMasks makeLevelMasks(const HeightMap& map, double level_m, double insertion
   masks.level_m = level_m;
   masks.contact = cv::Mat::zeros(rows + 2 * pad_px, cols + 2 * pad_px, CV_32FC1);
   masks.collision = cv::Mat(rows + 2 * pad_px, cols + 2 * pad_px, CV_32FC1, cv::Scalar(unknown_value));
-  const double collision_level = level_m - insertion_depth_m;
+  // Compared in the map's precision, so that a level taken from a cell's height holds that cell.
+  const float contact_level = static_cast<float>(level_m);
+  const float collision_level = static_cast<float>(level_m - insertion_depth_m);
   const bool has_background = !map.background.empty();
   for (int r = 0; r < rows; ++r) {
     const float* o = map.height_m.ptr<float>(r);
@@ -217,14 +219,14 @@ LevelMasks makeLevelMasks(const HeightMap& map, double level_m, double insertion
     float* t = masks.contact.ptr<float>(r + pad_px) + pad_px;
     float* c = masks.collision.ptr<float>(r + pad_px) + pad_px;
     for (int k = 0; k < cols; ++k) {
-      const double h = o[k];
+      const float h = o[k];
       if (!std::isfinite(h)) {
         t[k] = 0.0f;
         c[k] = unknown_value;
         continue;
       }
       const bool background = bg && bg[k] != 0;
-      t[k] = (!background && h >= level_m) ? 1.0f : 0.0f;
+      t[k] = (!background && h >= contact_level) ? 1.0f : 0.0f;
       c[k] = h >= collision_level ? 1.0f : 0.0f;
     }
   }
@@ -301,9 +303,6 @@ std::vector<Candidate> evaluateGraspability(const HeightMap& map, const HandMode
   const double sigma_cells = smoothingSigma_m(params, hand) / res;
   const int kernel_half = std::max(1, static_cast<int>(std::ceil(3.0 * sigma_cells)));
   const cv::Size kernel(2 * kernel_half + 1, 2 * kernel_half + 1);
-  const double contact_bar =
-      params.min_contact_ratio * engine.contactArea(HandState{hand.openingMin_m(), 0.0});
-  const float contact_bar_f = static_cast<float>(contact_bar);
   const float collision_tol_f = static_cast<float>(params.collision_tolerance_cells);
   const float min_score_f = static_cast<float>(params.min_score);
   const int pad = engine.padPx();
@@ -339,6 +338,9 @@ std::vector<Candidate> evaluateGraspability(const HeightMap& map, const HandMode
           const std::size_t s = next.fetch_add(1);
           if (s >= states.size()) return;
           std::vector<Candidate>& out = per_state[s];
+          // The object must fill at least min_contact_ratio of this state's gap.
+          const float contact_bar_f =
+              static_cast<float>(params.min_contact_ratio * engine.contactArea(states[s]));
           engine.responses(states[s], [&](int level_in_batch, const cv::Mat& t_map,
                                           const cv::Mat& c_map) {
             if (t_map.size() != map.height_m.size() || c_map.size() != map.height_m.size() ||
@@ -347,7 +349,7 @@ std::vector<Candidate> evaluateGraspability(const HeightMap& map, const HandMode
                                        engine.name() + "' returned responses of the wrong size");
             }
             scratch.binary.create(t_map.size(), CV_32FC1);
-            bool any = false;
+            int r_min = t_map.rows, r_max = -1, c_min = t_map.cols, c_max = -1;
             for (int r = 0; r < t_map.rows; ++r) {
               const float* t = t_map.ptr<float>(r);
               const float* c = c_map.ptr<float>(r);
@@ -355,19 +357,29 @@ std::vector<Candidate> evaluateGraspability(const HeightMap& map, const HandMode
               for (int k = 0; k < t_map.cols; ++k) {
                 const bool graspable = t[k] >= contact_bar_f && c[k] <= collision_tol_f;
                 b[k] = graspable ? 1.0f : 0.0f;
-                any = any || graspable;
+                if (graspable) {
+                  r_min = std::min(r_min, r);
+                  r_max = r;
+                  c_min = std::min(c_min, k);
+                  c_max = std::max(c_max, k);
+                }
               }
             }
-            if (!any) return;
-            // Outside the map is not graspable: constant-0 border.
-            cv::GaussianBlur(scratch.binary, scratch.smoothed, kernel, sigma_cells, sigma_cells,
-                             cv::BORDER_CONSTANT);
+            if (r_max < 0) return;  // B empty: G = 0
+            // G > 0 only within the kernel of a graspable cell: smooth that window
+            // only. Outside the map is not graspable: constant-0 border.
+            const cv::Rect window = cv::Rect(c_min - kernel_half, r_min - kernel_half,
+                                             c_max - c_min + 1 + 2 * kernel_half,
+                                             r_max - r_min + 1 + 2 * kernel_half) &
+                                    cv::Rect(0, 0, t_map.cols, t_map.rows);
+            cv::GaussianBlur(scratch.binary(window), scratch.smoothed, kernel, sigma_cells,
+                             sigma_cells, cv::BORDER_CONSTANT | cv::BORDER_ISOLATED);
             findPeaks(scratch.smoothed, min_score_f, params.max_peaks_per_map, scratch.peaks);
             const int level_index = static_cast<int>(first) + level_in_batch;
             for (const Peak& p : scratch.peaks) {
               Candidate cand;
-              cand.col = p.col + 0.5;
-              cand.row = p.row + 0.5;
+              cand.col = p.col + window.x + 0.5;
+              cand.row = p.row + window.y + 0.5;
               cand.state = states[s];
               cand.state_index = static_cast<int>(s);
               cand.level_index = level_index;

@@ -57,6 +57,7 @@ class ExactEngine final : public ResponseEngine {
       return;
     }
     if (!correlator_ || correlator_->paddedSize() != padded) {
+      // FFTW_ESTIMATE: plans (and so the float results) do not depend on timing measurements.
       correlator_ = std::make_unique<FftCorrelator>(padded, size);
     }
     contact_spectra_.resize(levels.size());

@@ -64,7 +64,9 @@ class FftCorrelator {
 
   /// @param padded_size  size of every image (cols × rows), each side >= template_size_px
   /// @param template_size_px  S, side of the square templates (>= 1)
-  /// @param measure  plan with FFTW_MEASURE (slower planning, faster transforms) instead of FFTW_ESTIMATE
+  /// @param measure  plan with FFTW_MEASURE (slower planning, ~15 % faster transforms) instead of
+  ///                 FFTW_ESTIMATE; the chosen algorithm then depends on timings, so float results
+  ///                 may differ from run to run (the engines keep the deterministic default)
   /// @throws std::invalid_argument for sizes out of range.
   FftCorrelator(cv::Size padded_size, int template_size_px, bool measure = false);
   ~FftCorrelator();

@@ -14,23 +14,23 @@ namespace graspability {
 namespace {
 
 /// A number, or null when it is not finite (JSON has no NaN).
-nlohmann::json number(double v) {
+nlohmann::ordered_json number(double v) {
   if (!std::isfinite(v)) return nullptr;
   return v;
 }
 
-nlohmann::json vec(const Eigen::Vector3d& v) {
-  return nlohmann::json::array({number(v.x()), number(v.y()), number(v.z())});
+nlohmann::ordered_json vec(const Eigen::Vector3d& v) {
+  return nlohmann::ordered_json::array({number(v.x()), number(v.y()), number(v.z())});
 }
 
-nlohmann::json point2(const Eigen::Vector2d& v) {
-  return nlohmann::json::array({number(v.x()), number(v.y())});
+nlohmann::ordered_json point2(const Eigen::Vector2d& v) {
+  return nlohmann::ordered_json::array({number(v.x()), number(v.y())});
 }
 
-nlohmann::json handJson(const HandModel& hand) {
-  nlohmann::json fingers = nlohmann::json::array();
+nlohmann::ordered_json handJson(const HandModel& hand) {
+  nlohmann::ordered_json fingers = nlohmann::ordered_json::array();
   for (const Finger& f : hand.fingers()) {
-    nlohmann::json polygon = nlohmann::json::array();
+    nlohmann::ordered_json polygon = nlohmann::ordered_json::array();
     for (const Eigen::Vector2d& p : f.polygon_m) polygon.push_back(point2(p));
     fingers.push_back({{"direction_rad", number(f.direction_rad)},
                        {"contact_breadth_m", number(f.contact_breadth_m)},
@@ -46,14 +46,14 @@ nlohmann::json handJson(const HandModel& hand) {
           {"fingers", fingers}};
 }
 
-nlohmann::json graspJson(const Grasp& g, const HandModel& hand) {
-  nlohmann::json rotation = nlohmann::json::array();
+nlohmann::ordered_json graspJson(const Grasp& g, const HandModel& hand) {
+  nlohmann::ordered_json rotation = nlohmann::ordered_json::array();
   for (int r = 0; r < 3; ++r) {
-    rotation.push_back(nlohmann::json::array(
+    rotation.push_back(nlohmann::ordered_json::array(
         {number(g.rotation(r, 0)), number(g.rotation(r, 1)), number(g.rotation(r, 2))}));
   }
   const Eigen::Quaterniond q = g.quaternion();
-  nlohmann::json tips = nlohmann::json::array();
+  nlohmann::ordered_json tips = nlohmann::ordered_json::array();
   for (const Eigen::Vector3d& t : g.fingertips(hand)) tips.push_back(vec(t));
   constexpr double kPi = 3.14159265358979323846;
   return {{"rank", g.rank},
@@ -64,7 +64,7 @@ nlohmann::json graspJson(const Grasp& g, const HandModel& hand) {
           {"breadth", vec(g.breadth())},
           {"rotation", rotation},
           {"quaternion_xyzw",
-           nlohmann::json::array({number(q.x()), number(q.y()), number(q.z()), number(q.w())})},
+           nlohmann::ordered_json::array({number(q.x()), number(q.y()), number(q.z()), number(q.w())})},
           {"opening_width_m", number(g.opening_width_m)},
           {"insertion_depth_m", number(g.insertion_depth_m)},
           {"level_m", number(g.level_m)},
@@ -78,16 +78,16 @@ nlohmann::json graspJson(const Grasp& g, const HandModel& hand) {
 
 std::string graspsToJson(const std::vector<Grasp>& grasps, const HandModel& hand,
                          const std::string& input_name) {
-  nlohmann::json doc;
+  nlohmann::ordered_json doc;
   doc["input"] = input_name;
   doc["frame"] = "camera (x right, y down, z forward); lengths in metres";
   doc["hand"] = handJson(hand);
   doc["grasp_count"] = grasps.size();
-  nlohmann::json list = nlohmann::json::array();
+  nlohmann::ordered_json list = nlohmann::ordered_json::array();
   for (const Grasp& g : grasps) list.push_back(graspJson(g, hand));
   doc["grasps"] = list;
   // Replace invalid UTF-8 in file names instead of throwing.
-  return doc.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
+  return doc.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n";
 }
 
 }  // namespace graspability

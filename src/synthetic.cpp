@@ -190,10 +190,22 @@ SyntheticScene makeBinScene(std::uint32_t seed, bool with_parts) {
     const double ey = 0.5 * (std::abs(std::sin(yaw)) * length + std::abs(std::cos(yaw)) * width);
     const double rx = std::max(0.0, 0.5 * s.bin_size_m.x() - wall_clearance_m - ex);
     const double ry = std::max(0.0, 0.5 * s.bin_size_m.y() - wall_clearance_m - ey);
-    Footprint fp{uniform(-rx, rx), uniform(-ry, ry), 0.5 * length, 0.5 * width, yaw, 0.0};
-    double base = 0.0;  // height above the bin floor it rests on
-    for (const auto& other : placed)
-      if (footprintsOverlap(fp, other)) base = std::max(base, other.top);
+    // It rests on the highest earlier part its footprint overlaps (or the floor).
+    // A position that would pile it above 2 cm below the wall top is redrawn
+    // (up to 20 times; the lowest draw is kept) so the pile stays in the bin.
+    Footprint fp{0.0, 0.0, 0.5 * length, 0.5 * width, yaw, 0.0};
+    double base = std::numeric_limits<double>::infinity();
+    for (int attempt = 0; attempt < 20; ++attempt) {
+      Footprint candidate{uniform(-rx, rx), uniform(-ry, ry), 0.5 * length, 0.5 * width, yaw, 0.0};
+      double candidate_base = 0.0;  // height above the bin floor it rests on
+      for (const auto& other : placed)
+        if (footprintsOverlap(candidate, other)) candidate_base = std::max(candidate_base, other.top);
+      if (candidate_base < base) {
+        base = candidate_base;
+        fp = candidate;
+      }
+      if (base + height <= s.bin_size_m.z() - 0.02) break;
+    }
     fp.top = base + height;
     placed.push_back(fp);
 
@@ -367,12 +379,14 @@ SyntheticScene makeNamedScene(const std::string& name, std::uint32_t seed) {
   if (name == "bin") return makeBinScene(seed, true);
   if (name == "bin-empty") return makeBinScene(seed, false);
   if (name == "oblique-box") {
-    // The box scene seen by a camera tilted 30° about its x axis, still looking
+    // The box scene seen by a camera tilted 30° about its y axis, still looking
     // at the box: rotate the world about the floor point F on the optical axis,
-    // p_cam = R (p_world − F) + F.
+    // p_cam = R (p_world − F) + F. Tilting about y puts the box's sensor shadow
+    // beyond one of its ends (along its long axis), not beside its long sides
+    // where the fingers of a grasp across the short side go.
     SyntheticScene s = makeBoxScene();
     const Eigen::Vector3d f(0.0, 0.0, 0.8);
-    const Eigen::Matrix3d r = Eigen::AngleAxisd(30.0 * kPi / 180.0, Eigen::Vector3d::UnitX()).toRotationMatrix();
+    const Eigen::Matrix3d r = Eigen::AngleAxisd(30.0 * kPi / 180.0, Eigen::Vector3d::UnitY()).toRotationMatrix();
     const Eigen::Isometry3d world_to_cam =
         Eigen::Translation3d(f) * Eigen::Isometry3d(r) * Eigen::Translation3d(-f);
     s.floor_normal = r * s.floor_normal;

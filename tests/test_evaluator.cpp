@@ -6,10 +6,13 @@
 
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <map>
+#include <random>
 #include <set>
 #include <stdexcept>
 #include <string>
@@ -83,7 +86,8 @@ TEST(StateGrid, LastWidthClampedAndPeriodOfHand) {
   const auto states = gr::makeStateGrid(hand, 0.005, 30 * kDeg);
   // 20, 25, ..., 60, then 62 (clamped): 10 widths × 6 angles.
   ASSERT_EQ(states.size(), 60u);
-  EXPECT_NEAR(states[54].opening_width_m, 0.060, 1e-12);
+  EXPECT_NEAR(states[48].opening_width_m, 0.060, 1e-12);
+  EXPECT_NEAR(states[54].opening_width_m, 0.062, 1e-12);
   EXPECT_NEAR(states.back().opening_width_m, 0.062, 1e-12);
   const auto three = gr::HandModel::threeFinger(0.01, 0.02, 0.03, 0.03, 0.02);
   const auto s3 = gr::makeStateGrid(three, 0.005, 5 * kDeg);
@@ -225,7 +229,9 @@ TEST_F(BoxSearch, BestGraspIsAcrossTheShortSideAtTheCentre) {
     EXPECT_GE(cands[i].score, p.min_score);
     EXPECT_LE(cands[i].score, 1.0 + 1e-6);
     EXPECT_DOUBLE_EQ(cands[i].col - std::floor(cands[i].col), 0.5);
-    if (i > 0) EXPECT_GE(cands[i - 1].score, cands[i].score);
+    if (i > 0) {
+      EXPECT_GE(cands[i - 1].score, cands[i].score);
+    }
     ++per_map[{cands[i].state_index, cands[i].level_index}];
   }
   for (const auto& [key, n] : per_map) EXPECT_LE(n, p.max_peaks_per_map);
@@ -284,20 +290,28 @@ TEST_F(BoxSearch, EarlyStopKeepsOnlyTheFirstSuccessfulLevel) {
   EXPECT_EQ(gr::evaluateGraspability(map, hand, states, *engine, p).size(), all.size());
 }
 
-TEST(FgeSearch, BoxWiderThanTheHandIsNotGraspable) {
+TEST(FgeSearch, BoxWiderThanTheHandIsOnlyGraspedAtItsCorners) {
   const auto hand = paperHand();
-  const auto map = boxMap(120, 120, 40, 40, 0.05);  // 80 × 80 mm > 60 mm opening
+  const auto map = boxMap(120, 120, 40, 40, 0.05);  // 80 × 80 mm > 60 mm opening, corners at 40/80
   auto engine = gr::makeExactEngine(hand, 0.002);
   gr::SearchParams p;
   p.threads = 2;
   const auto states = gr::makeStateGrid(hand, 0.01, 15 * kDeg);
+  // With the default contact bar (the object fills half of the gap) a corner
+  // pinch does not count: no grasp at all.
+  EXPECT_TRUE(gr::evaluateGraspability(map, hand, states, *engine, p).empty());
+  // With a low bar, FGE can only pinch a corner: both fingers off the box,
+  // the closing axis across the corner's bisector.
+  p.min_contact_ratio = 0.1;
   const auto cands = gr::evaluateGraspability(map, hand, states, *engine, p);
-  // Fingers fit nowhere around the box; the floor gives no contact above the fingertips.
+  ASSERT_FALSE(cands.empty());
   for (const auto& c : cands) {
-    const bool on_box = std::abs(c.col - 60) < 20 && std::abs(c.row - 60) < 20;
-    EXPECT_FALSE(on_box) << c.col << "," << c.row;
+    const double cx = c.col < 60 ? 40 : 80, cy = c.row < 60 ? 40 : 80;
+    EXPECT_LT(std::hypot(c.col - cx, c.row - cy), 8.0) << c.col << "," << c.row;
+    const double bisector = std::atan2(60 - cy, 60 - cx);
+    EXPECT_LE(angleDistance(c.state.angle_rad, bisector + kPi / 2, kPi), 30 * kDeg)
+        << c.col << "," << c.row << " " << c.state.angle_rad / kDeg;
   }
-  EXPECT_TRUE(cands.empty());
 }
 
 TEST(FgeSearch, UnknownCellsBlockWhenObstacle) {
@@ -320,6 +334,84 @@ TEST(FgeSearch, UnknownCellsBlockWhenObstacle) {
   ASSERT_FALSE(cands.empty());
   EXPECT_NEAR(cands.front().col, 50.0, 2.0);
   EXPECT_NEAR(cands.front().row, 65.0, 2.0);
+}
+
+TEST(FgeSearch, MatchesBruteForcePipelineOnRandomMap) {
+  // Independent pipeline from the engine's responses: B over the whole map, a
+  // whole-map Gaussian (constant-0 border), peaks = cells >= their 8 neighbours.
+  const auto hand = gr::HandModel::parallel(0.006, 0.01, 0.012, 0.024, 0.012);
+  gr::HeightMap map;
+  map.frame.resolution_m = 0.002;
+  map.height_m = cv::Mat(48, 44, CV_32F, cv::Scalar(0.0f));
+  std::mt19937 rng(77);
+  for (int b = 0; b < 6; ++b) {
+    const int r = rng() % 40, c = rng() % 36, h = 3 + rng() % 8, w = 3 + rng() % 8;
+    map.height_m(cv::Rect(c, r, std::min(w, 44 - c), std::min(h, 48 - r)))
+        .setTo(0.015f + 0.001f * static_cast<float>(rng() % 15));
+  }
+  auto engine = gr::makeExactEngine(hand, 0.002);
+  const auto states = gr::makeStateGrid(hand, 0.006, 30 * kDeg);
+  gr::SearchParams p;
+  p.threads = 2;
+  p.max_peaks_per_map = 3;
+  p.smoothing_sigma_m = 0.006;
+  const auto cands = gr::evaluateGraspability(map, hand, states, *engine, p);
+  ASSERT_FALSE(cands.empty());
+
+  const auto levels = gr::makeLevels(map, hand, p);
+  ASSERT_GE(levels.size(), 2u);
+  const double sigma = p.smoothing_sigma_m / 0.002;
+  const int half = static_cast<int>(std::ceil(3 * sigma));
+  int checked_maps = 0;
+  for (std::size_t k = 0; k < levels.size(); ++k) {
+    engine->setLevels({gr::makeLevelMasks(map, levels[k], hand.insertionDepth_m(), engine->padPx(),
+                                          p.unknown_is_obstacle)});
+    for (std::size_t s = 0; s < states.size(); ++s) {
+      const double bar = p.min_contact_ratio * engine->contactArea(states[s]);
+      std::vector<std::tuple<double, int, int>> peaks;  // score, row, col
+      engine->responses(states[s], [&](int, const cv::Mat& t, const cv::Mat& c) {
+        cv::Mat b(t.size(), CV_32F), g;
+        for (int r = 0; r < t.rows; ++r) {
+          for (int q = 0; q < t.cols; ++q) {
+            b.at<float>(r, q) = (t.at<float>(r, q) >= bar && c.at<float>(r, q) <= 0.5) ? 1.f : 0.f;
+          }
+        }
+        cv::GaussianBlur(b, g, cv::Size(2 * half + 1, 2 * half + 1), sigma, sigma, cv::BORDER_CONSTANT);
+        for (int r = 0; r < g.rows; ++r) {
+          for (int q = 0; q < g.cols; ++q) {
+            const float v = g.at<float>(r, q);
+            if (v < p.min_score) continue;
+            bool max = true;
+            for (int dr = -1; dr <= 1; ++dr) {
+              for (int dq = -1; dq <= 1; ++dq) {
+                const int rr = r + dr, qq = q + dq;
+                if (rr >= 0 && rr < g.rows && qq >= 0 && qq < g.cols && g.at<float>(rr, qq) > v) max = false;
+              }
+            }
+            if (max) peaks.emplace_back(v, r, q);
+          }
+        }
+      });
+      std::vector<gr::Candidate> mine;
+      for (const auto& c : cands) {
+        if (c.level_index == static_cast<int>(k) && c.state_index == static_cast<int>(s)) mine.push_back(c);
+      }
+      ASSERT_EQ(mine.empty(), peaks.empty()) << "level " << k << " state " << s;
+      if (peaks.empty()) continue;
+      ++checked_maps;
+      EXPECT_LE(mine.size(), 3u);
+      std::sort(peaks.rbegin(), peaks.rend());
+      EXPECT_NEAR(mine.front().score, std::get<0>(peaks.front()), 1e-5);
+      for (const auto& c : mine) {  // every candidate is a brute-force peak
+        bool found = false;
+        for (const auto& [v, r, q] : peaks) {
+          found = found || (r + 0.5 == c.row && q + 0.5 == c.col && std::abs(v - c.score) < 1e-5);
+        }
+        EXPECT_TRUE(found) << c.col << "," << c.row;
+      }
+    }
+  }
+  EXPECT_GT(checked_maps, 5);
 }
 
 TEST(FgeSearch, EmptyOrUnknownMapGivesNoCandidates) {

@@ -266,7 +266,9 @@ TEST(ExactEngine, MatchesDirectCorrelationOfRenderedTemplates) {
         EXPECT_LT(maxAbsDiff(c, c_ref), 1e-3) << "level " << k;
         // Not trivially zero: the collision map sees obstacles somewhere.
         EXPECT_GT(cv::norm(c_ref, cv::NORM_INF), 1.0);
-        if (k == 1) EXPECT_GT(cv::norm(t_ref, cv::NORM_INF), 1.0);
+        if (k == 1) {
+          EXPECT_GT(cv::norm(t_ref, cv::NORM_INF), 1.0);
+        }
       });
       EXPECT_EQ(calls, static_cast<int>(levels.size()));
     }

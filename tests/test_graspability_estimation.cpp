@@ -65,7 +65,19 @@ double planeDistance(const gr::Grasp& g, const Eigen::Vector3d& p) {
   return (d - d.dot(g.approach()) * g.approach()).norm();
 }
 
-gr::HandModel threeFinger() { return gr::HandModel::threeFinger(0.010, 0.015, 0.020, 0.060, 0.030); }
+// Three fingers at 120° close on a box of width b only if 0.75·d > b (one
+// finger on one side at d/2, two on the other at d/4) and the pair's spread
+// clears the box: a 40 mm box needs a larger hand than hands/three_finger.yaml.
+// Offset of a grasp centre from a box centre, in the plane orthogonal to the
+// approach, split along the box's long (x) and short (y) axes.
+Eigen::Vector2d boxOffset(const gr::Grasp& g, const gr::SceneBox& box) {
+  const Eigen::Vector3d d = g.position_m - box.pose.translation();
+  const Eigen::Vector3d in_plane = d - d.dot(g.approach()) * g.approach();
+  return {std::abs(in_plane.dot(box.pose.linear().col(0))),
+          std::abs(in_plane.dot(box.pose.linear().col(1)))};
+}
+
+gr::HandModel threeFinger() { return gr::HandModel::threeFinger(0.010, 0.015, 0.040, 0.100, 0.030); }
 
 }  // namespace
 
@@ -100,7 +112,16 @@ TEST(GraspabilityEstimation, BoxOnFloorThreeFingerHand) {
   ASSERT_FALSE(grasps.empty());
   const gr::Grasp& best = grasps.front();
   const gr::SceneBox& box = scene.boxes.at(0);
-  EXPECT_LT(planeDistance(best, box.pose.translation()), 0.008);
+  // Finger 0 closes across the short side from one side, fingers 1 and 2 from
+  // the other, their faces at +d/2 and −d/4 along the closing axis: the box
+  // centre lies midway, d/8 from the hand centre towards finger 0. Along the
+  // long side the grasp may be anywhere on the box (a feasible strip).
+  EXPECT_GT(std::abs(best.closing().dot(box.pose.linear().col(1))), std::cos(10 * kDeg));
+  gr::Grasp centred = best;
+  centred.position_m += best.opening_width_m / 8 * best.closing();
+  const Eigen::Vector2d off = boxOffset(centred, box);
+  EXPECT_LT(off.y(), 0.004);
+  EXPECT_LT(off.x(), box.size_m.x() / 2 - hand.fingerBreadth_m() / 2);
   EXPECT_GT(best.opening_width_m, box.size_m.y());
   const double top_z = box.pose.translation().z() - box.size_m.z() / 2;
   EXPECT_NEAR(best.position_m.z(), top_z + hand.insertionDepth_m(), 0.0055);
@@ -164,7 +185,11 @@ TEST(GraspabilityEstimation, ObliqueViewUsesTheSupportPlane) {
   // Approach along the floor normal, pointing into the floor (away from the camera).
   EXPECT_GT(best.approach().dot(-scene.floor_normal), std::cos(2 * kDeg));
   const gr::SceneBox& box = scene.boxes.at(0);
-  EXPECT_LT(planeDistance(best, box.pose.translation()), 0.008);
+  // The box's far end is in the sensor shadow (unknown = obstacle), which
+  // shortens the feasible strip at that end: centred across, not along.
+  const Eigen::Vector2d off = boxOffset(best, box);
+  EXPECT_LT(off.y(), 0.004);
+  EXPECT_LT(off.x(), box.size_m.x() / 2 - hand.fingerBreadth_m() / 2);
   EXPECT_GT(std::abs(best.closing().dot(box.pose.linear().col(1))), std::cos(10 * kDeg));
   expectCollisionFree(*cloud, grasps, hand);
 }

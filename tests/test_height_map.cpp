@@ -4,6 +4,9 @@
 // the RANSAC support-plane approach.
 #include <graspability/height_map.h>
 #include <graspability/height_map_projection.h>
+// The template definitions, for a point type the library does not precompile
+// (PointXYZI); the precompiled types still link to the library (extern template).
+#include <graspability/impl/height_map_projection.hpp>
 #include <graspability/synthetic.h>
 
 #include <gtest/gtest.h>
@@ -282,6 +285,13 @@ TEST(ProjectHeightMap, OtherPointTypesGiveTheSameMap) {
   expectSameMap(ref, gr::projectHeightMap(rgb, nullptr, params));
   expectSameMap(ref, gr::projectHeightMap(rgba, nullptr, params));
   expectSameMap(ref, gr::projectHeightMap(normal, nullptr, params));
+  pcl::PointCloud<pcl::PointXYZI> intensity;  // not precompiled: from impl/*.hpp
+  for (const auto& p : cloud->points) {
+    pcl::PointXYZI d;
+    d.x = p.x, d.y = p.y, d.z = p.z, d.intensity = 1.f;
+    intensity.push_back(d);
+  }
+  expectSameMap(ref, gr::projectHeightMap(intensity, nullptr, params));
 }
 
 TEST(ProjectHeightMap, IndicesRestrictThePoints) {

@@ -357,6 +357,7 @@ TEST(NamedScenes, BinPartsStayInsideRestOnSomethingAndNeverIntersect) {
         bottom = std::max(bottom, p.z());
         top = std::min(top, p.z());
       }
+      EXPECT_GE(top, floor_z - scene.bin_size_m.z());  // the pile stays below the wall top
       bottoms.push_back(bottom);
       tops.push_back(top);
       // Lying flat: the local axis with the vertical extent is the camera z.

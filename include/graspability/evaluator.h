@@ -23,12 +23,15 @@ struct SearchParams {
   double angle_step_rad = 0.0872664626; ///< step of the angles over [0, symmetry period) (default 5°)
   double level_step_m = 0.005;          ///< Δh between levels, from the top of the pile down
   int max_levels = 12;                  ///< at most this many levels are searched
-  /// Contact test: T >= min_contact_ratio × (area of the contact region at the smallest opening).
-  double min_contact_ratio = 0.25;
+  /// Contact test: T >= min_contact_ratio × (area of the state's own contact region),
+  /// i.e. the object fills at least this fraction of the gap between the fingers.
+  double min_contact_ratio = 0.5;
   /// Collision test: C <= collision_tolerance_cells (in cells of area; 0.5 = half a cell touched).
   double collision_tolerance_cells = 0.5;
   /// σ of the Gaussian g of eq. 3, metres. <= 0: automatic = half the finger breadth
-  /// plus a quarter of the largest opening (see README).
+  /// plus a quarter of the largest opening (see README). A wide σ makes the best
+  /// grasp land at the centre of its feasible region rather than anywhere on a
+  /// plateau of B; the kernel is truncated at 3σ and outside the map counts as 0.
   double smoothing_sigma_m = 0.0;
   bool unknown_is_obstacle = true;      ///< unknown cells collide (conservative default)
   double min_score = 0.05;              ///< candidates need G >= min_score
@@ -61,10 +64,14 @@ std::vector<HandState> makeStateGrid(const HandModel& hand, double width_step_m,
 struct LevelMasks {
   double level_m = 0;
   cv::Mat contact;    ///< O_t = [O >= h], background and unknown excluded
-  cv::Mat collision;  ///< O_c = [O >= h − w], unknown (and outside) per unknown_is_obstacle
+  cv::Mat collision;  ///< O_c = [O >= h − w] (background cells too), unknown (and outside) per unknown_is_obstacle
 };
 
-/// Builds the masks of eq. 1 for level `level_m`.
+/// Builds the masks of eq. 1 for level `level_m` (heights compared in the
+/// map's float precision). Background cells follow the height rule for
+/// collision and never give contact.
+/// @throws std::invalid_argument for a non-finite level, a negative depth or
+///         pad, or a map whose height/background matrices are malformed.
 LevelMasks makeLevelMasks(const HeightMap& map, double level_m, double insertion_depth_m,
                           int pad_px, bool unknown_is_obstacle);
 
@@ -103,7 +110,10 @@ std::unique_ptr<ResponseEngine> makeExactEngine(const HandModel& hand, double re
 double smoothingSigma_m(const SearchParams& params, const HandModel& hand);
 
 /// Levels searched, from the top of the pile down: h_k = h_max − k·Δh while
-/// h_k − w stays above the lowest known height, at most max_levels.
+/// h_k − w stays above the lowest known height, at most max_levels. h_max is
+/// the highest known non-background height; the top level is always kept.
+/// Empty if the map has no known non-background cell.
+/// @throws std::invalid_argument for level_step_m <= 0 or max_levels < 1.
 std::vector<double> makeLevels(const HeightMap& map, const HandModel& hand,
                                const SearchParams& params);
 
@@ -111,7 +121,12 @@ std::vector<double> makeLevels(const HeightMap& map, const HandModel& hand,
 /// [T >= contact bar] ∧ [C <= collision tolerance], G = B ⊗ g, and the local
 /// maxima of G. Returns all candidates, sorted by score (descending; ties
 /// broken by level, row, col, state index so that the result does not
-/// depend on the thread count).
+/// depend on the thread count). Contact bar: T >= min_contact_ratio ×
+/// engine.contactArea(state). Local maxima over 3×3 (a plateau gives
+/// its first cell in raster order), at cell centres. Levels go through
+/// engine.setLevels() in small batches; with stop_score > 0 the levels after the
+/// first one whose best candidate reaches it are dropped (independent of batching).
+/// An empty map or one without known cells gives no candidates.
 /// @throws std::invalid_argument for bad parameters (message names the field).
 std::vector<Candidate> evaluateGraspability(const HeightMap& map, const HandModel& hand,
                                             const std::vector<HandState>& states,

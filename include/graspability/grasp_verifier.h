@@ -30,14 +30,21 @@ struct GraspCheck {
 /// `margin_m` and it lies higher than `margin_m` above the fingertip.
 class GraspVerifier {
  public:
-  /// @param cloud  the input points (non-finite ones are ignored)
+  /// @param cloud  the input points (non-finite ones are ignored; null = no points)
   /// @param indices region of interest, or null for all points
+  /// @param margin_m  tolerance in metres (>= 0), see the class comment
+  /// @throws std::invalid_argument for a negative or non-finite margin or an
+  ///         index outside the cloud.
   GraspVerifier(pcl::PointCloud<pcl::PointXYZ>::ConstPtr cloud, const pcl::Indices* indices,
                 const HandModel& hand, double margin_m = 0.0);
   ~GraspVerifier();
   GraspVerifier(const GraspVerifier&) = delete;
   GraspVerifier& operator=(const GraspVerifier&) = delete;
 
+  /// Counts the points in the finger volumes and the gap of `grasp`. The points
+  /// are projected onto the plane orthogonal to the grasp's approach axis (the
+  /// kd-tree is rebuilt when the axis changes). Serialised by an internal mutex.
+  /// @throws std::invalid_argument for a grasp with non-finite pose or width.
   GraspCheck check(const Grasp& grasp) const;
 
  private:

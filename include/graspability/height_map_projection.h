@@ -58,4 +58,21 @@ Eigen::Vector3d estimateSupportApproach(const pcl::PointCloud<PointT>& cloud,
 
 #ifdef GRASPABILITY_NO_PRECOMPILE
 #include <graspability/impl/height_map_projection.hpp>
+#else
+#include <pcl/point_types.h>
+namespace graspability {
+// Precompiled in the library (src/height_map_projection.cpp). For another point
+// type, define GRASPABILITY_NO_PRECOMPILE or include impl/height_map_projection.hpp.
+#define GRASPABILITY_DECLARE_PROJECTION(T)                                                      \
+  extern template HeightMap projectHeightMap<T>(const pcl::PointCloud<T>&, const pcl::Indices*, \
+                                                const HeightMapParams&);                        \
+  extern template HeightMap projectIntoFrame<T>(const pcl::PointCloud<T>&, const HeightMap&);   \
+  extern template Eigen::Vector3d estimateSupportApproach<T>(const pcl::PointCloud<T>&,         \
+                                                             const pcl::Indices*, double, double*);
+GRASPABILITY_DECLARE_PROJECTION(pcl::PointXYZ)
+GRASPABILITY_DECLARE_PROJECTION(pcl::PointXYZRGB)
+GRASPABILITY_DECLARE_PROJECTION(pcl::PointXYZRGBA)
+GRASPABILITY_DECLARE_PROJECTION(pcl::PointNormal)
+#undef GRASPABILITY_DECLARE_PROJECTION
+}  // namespace graspability
 #endif

@@ -51,9 +51,10 @@ pcl::PointCloud<pcl::PointXYZ>::Ptr loadPcd(const std::string& path);
 /// Reads a depth image as CV_32F metres; every pixel without data (0, negative
 /// or non-finite in the file) is NaN in the result. Formats: 16-bit PNG/TIFF
 /// (value × `depth_scale_m_per_unit`, default 0.001 = mm), float TIFF (metres,
-/// scale ignored unless given), NumPy `.npy` little-endian float32/float64
-/// (metres, scale ignored unless given) or uint16 (× scale, default 0.001),
-/// C order, shape H×W or H×W×1. 8-bit and colour images are refused (they are
+/// scale ignored unless given), NumPy `.npy` (format 1–3) float32/float64
+/// (`<f4`, `<f8`: metres, scale ignored unless given) or uint16 (`<u2`: × scale,
+/// default 0.001), big-endian variants byte-swapped, C order, shape H×W or H×W×1;
+/// the header is parsed with bounds and the data size checked against the file. 8-bit and colour images are refused (they are
 /// not depth images; see loadHeightMapImage()).
 /// `depth_scale_m_per_unit` <= 0 means the default of the format.
 /// @throws std::runtime_error naming the file and the problem.

@@ -57,7 +57,8 @@ pcl::PointCloud<pcl::PointXYZ>::Ptr renderScene(const SyntheticScene& scene, std
 ///  - "cylinder": a lying cylinder (r 0.02 m, l 0.15 m) on the floor;
 ///  - "bin": a bin with ~10 randomly posed boxes and cylinders (from `seed`);
 ///  - "bin-empty": the same bin without parts (background capture);
-///  - "oblique-box": the box scene seen by a camera tilted by 30°.
+///  - "oblique-box": the box scene seen by a camera tilted by 30° about its y axis
+///    (the box's shadow falls beyond one end);
 /// @throws std::invalid_argument for an unknown name (the message lists them).
 SyntheticScene makeNamedScene(const std::string& name, std::uint32_t seed);
 std::vector<std::string> namedSceneNames();

@@ -1,0 +1,267 @@
+// Tests of the `graspability` command-line tool, run as a child process.
+// The binary comes from the GRASPABILITY_CLI environment variable (set by
+// tests/CMakeLists.txt); the tests skip when it is unset.
+
+#include <graspability/io.h>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include <sys/wait.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Result {
+  int code = -1;
+  std::string output;
+};
+
+std::string cliPath() {
+  const char* p = std::getenv("GRASPABILITY_CLI");
+  return p ? std::string(p) : std::string();
+}
+
+#define REQUIRE_CLI()                                                             \
+  do {                                                                            \
+    if (cliPath().empty() || !fs::exists(cliPath()))                              \
+      GTEST_SKIP() << "GRASPABILITY_CLI is not set to the graspability binary"; \
+  } while (0)
+
+/// Runs the tool with `args`; output is stdout, plus stderr when `with_stderr`.
+Result run(const std::string& args, bool with_stderr = true) {
+  const std::string command =
+      "'" + cliPath() + "' " + args + (with_stderr ? " 2>&1" : " 2>/dev/null");
+  Result r;
+  FILE* pipe = popen(command.c_str(), "r");
+  if (pipe == nullptr) return r;
+  char buffer[4096];
+  std::size_t n = 0;
+  while ((n = fread(buffer, 1, sizeof(buffer), pipe)) > 0) r.output.append(buffer, n);
+  const int status = pclose(pipe);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+/// Temporary folder shared by the tests of this file, with one synthetic box scene.
+class Cli : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = fs::temp_directory_path() / "graspability_test_cli";
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  static void TearDownTestSuite() {
+    std::error_code ec;
+    fs::remove_all(dir_, ec);
+  }
+  static std::string file(const std::string& name) { return (dir_ / name).string(); }
+  /// The box scene as a PCD, made once by `graspability synth`.
+  static std::string boxScene() {
+    const std::string path = file("box.pcd");
+    if (!fs::exists(path)) {
+      const Result r = run("synth --scene box --seed 1 --out " + path + " --quiet");
+      EXPECT_EQ(r.code, 0) << r.output;
+    }
+    return path;
+  }
+  /// Coarse settings that keep a detection on the box scene fast.
+  static std::string coarse() {
+    return " --resolution-mm 4 --width-step-mm 10 --angle-step-deg 30 --max-levels 3 --top 3";
+  }
+  static fs::path dir_;
+};
+fs::path Cli::dir_;
+
+void expectUsageError(const std::string& args, const std::string& needle) {
+  const Result r = run(args);
+  EXPECT_EQ(r.code, 2) << args << "\n" << r.output;
+  EXPECT_NE(r.output.find(needle), std::string::npos)
+      << args << ": output lacks '" << needle << "':\n" << r.output;
+}
+
+}  // namespace
+
+TEST_F(Cli, UsageVersionAndHelp) {
+  REQUIRE_CLI();
+  EXPECT_EQ(run("").code, 2);  // a subcommand is required
+  expectUsageError("frobnicate", "subcommand");
+  const Result version = run("--version");
+  EXPECT_EQ(version.code, 0);
+  EXPECT_NE(version.output.find("graspability "), std::string::npos) << version.output;
+  const Result help = run("detect --help");
+  EXPECT_EQ(help.code, 0);
+  EXPECT_NE(help.output.find("--intrinsics"), std::string::npos);
+  expectUsageError("--quiet --verbose synth --scene box --out " + file("x.pcd"), "--quiet");
+}
+
+TEST_F(Cli, MissingAndBadInputFilesExitOne) {
+  REQUIRE_CLI();
+  const std::string missing = file("no_such_cloud.pcd");
+  Result r = run("detect " + missing);
+  EXPECT_EQ(r.code, 1) << r.output;
+  EXPECT_NE(r.output.find("graspability: error:"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find(missing), std::string::npos) << r.output;
+
+  const std::string garbage = file("garbage.pcd");
+  std::ofstream(garbage) << "hello, not a cloud\n";
+  r = run("detect " + garbage);
+  EXPECT_EQ(r.code, 1) << r.output;
+  EXPECT_NE(r.output.find(garbage), std::string::npos) << r.output;
+
+  // A depth image without intrinsics names the missing flag.
+  const std::string png = file("depth16.png");
+  ASSERT_TRUE(cv::imwrite(png, cv::Mat(24, 32, CV_16UC1, cv::Scalar(800))));
+  r = run("detect " + png);
+  EXPECT_EQ(r.code, 1) << r.output;
+  EXPECT_NE(r.output.find("--intrinsics"), std::string::npos) << r.output;
+
+  const std::string hand = file("no_such_hand.yaml");
+  r = run("detect " + boxScene() + " --hand " + hand);
+  EXPECT_EQ(r.code, 1) << r.output;
+  EXPECT_NE(r.output.find(hand), std::string::npos) << r.output;
+}
+
+TEST_F(Cli, BadFlagValuesExitTwo) {
+  REQUIRE_CLI();
+  const std::string in = "detect " + boxScene();
+  expectUsageError(in + " --resolution-mm -1", "--resolution-mm");
+  expectUsageError(in + " --resolution-mm=0", "--resolution-mm");
+  expectUsageError(in + " --top 0", "--top");
+  expectUsageError(in + " --width-step-mm 0", "--width-step-mm");
+  expectUsageError(in + " --angle-step-deg 500", "--angle-step-deg");
+  expectUsageError(in + " --fill-holes 99", "--fill-holes");
+  expectUsageError(in + " --threads -2", "--threads");
+  expectUsageError(in + " --roi 1,2,3", "--roi");
+  expectUsageError(in + " --roi 0,0,0,-1,1,1", "--roi");
+  expectUsageError(in + " --roi a,b,c,d,e,f", "--roi");
+  expectUsageError(in + " --method foo", "--method");
+  expectUsageError(in + " --approach 0,0,0", "--approach");
+  expectUsageError(in + " --approach sideways", "--approach");
+  expectUsageError(in + " --heightmap", "--pixel-mm");
+  expectUsageError(in + " --pixel-mm 1 --height-step-mm 1", "--heightmap");
+  expectUsageError(in + " --bank " + file("x.bank"), "--bank");
+  expectUsageError(in + " --method eigen-grid --fit-order 4,12", "--fit-order");
+  expectUsageError(in + " --method eigen-fit --fit-order 4", "--fit-order");
+  expectUsageError(in + " --method eigen-fit --contribution-ratio 1.5", "--contribution-ratio");
+  expectUsageError(in + " --intrinsics 1,2", "--intrinsics");
+  // ... but a missing intrinsics file is a runtime error naming the file.
+  const Result missing_k = run(in + " --intrinsics " + file("no_such_camera.intr"));
+  EXPECT_EQ(missing_k.code, 1) << missing_k.output;
+  EXPECT_NE(missing_k.output.find("no_such_camera.intr"), std::string::npos) << missing_k.output;
+  expectUsageError("detect", "input");
+  expectUsageError("synth --scene no-such-scene --out " + file("x.pcd"), "--scene");
+  expectUsageError("synth --scene box", "--out");
+}
+
+TEST_F(Cli, SynthWritesAReadableOrganizedPcd) {
+  REQUIRE_CLI();
+  const std::string out = file("synth_box.pcd");
+  const Result r = run("synth --scene box --seed 5 --out " + out);
+  ASSERT_EQ(r.code, 0) << r.output;
+  const auto cloud = graspability::loadPcd(out);
+  EXPECT_TRUE(cloud->isOrganized());
+  std::size_t finite = 0;
+  float zmin = 1e9f, zmax = -1e9f;
+  for (const auto& p : *cloud) {
+    if (!std::isfinite(p.z)) continue;
+    ++finite;
+    zmin = std::min(zmin, p.z);
+    zmax = std::max(zmax, p.z);
+  }
+  EXPECT_GT(finite, cloud->size() / 2);
+  // Box top at 0.75 m, floor at 0.8 m below the camera (synthetic.h).
+  EXPECT_NEAR(zmin, 0.75f, 0.002f);
+  EXPECT_GT(zmax, 0.8f - 1e-3f);
+
+  const Result bad = run("synth --scene box --out " + file("no/such/dir/x.pcd"));
+  EXPECT_EQ(bad.code, 1) << bad.output;
+  EXPECT_NE(bad.output.find("no/such/dir/x.pcd"), std::string::npos) << bad.output;
+}
+
+namespace {
+
+/// The 120 × 40 × 50 mm box fits the 20–60 mm hand only across its 40 mm side (y).
+void expectBoxGrasp(const nlohmann::json& best) {
+  EXPECT_EQ(best["rank"], 1);
+  EXPECT_LT(std::abs(best["position_m"][0].get<double>()), 0.06);
+  EXPECT_LT(std::abs(best["position_m"][1].get<double>()), 0.01);
+  EXPECT_GT(std::abs(best["closing"][1].get<double>()), 0.9);
+  EXPECT_GE(best["opening_width_m"].get<double>(), 0.04);
+  EXPECT_GT(best["score"].get<double>(), 0.0);
+}
+
+}  // namespace
+
+TEST_F(Cli, DetectOnBoxWritesJsonAndOverlay) {
+  REQUIRE_CLI();
+  const std::string json = file("box.json"), image = file("box.png");
+  const Result r = run("detect " + boxScene() + coarse() + " --json " + json + " --image " + image);
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("rank"), std::string::npos) << r.output;  // the table
+
+  std::ifstream in(json);
+  const nlohmann::json doc = nlohmann::json::parse(in);
+  ASSERT_TRUE(doc["grasps"].is_array());
+  ASSERT_GE(doc["grasps"].size(), 1u);
+  EXPECT_LE(doc["grasps"].size(), 3u);  // --top 3
+  expectBoxGrasp(doc["grasps"][0]);
+
+  const cv::Mat overlay = cv::imread(image, cv::IMREAD_COLOR);
+  ASSERT_FALSE(overlay.empty());
+  EXPECT_GE(overlay.cols, 640);
+}
+
+TEST_F(Cli, DetectWithEigenFitMethod) {
+  REQUIRE_CLI();
+  const std::string json = file("box_fit.json");
+  const Result r = run("detect " + boxScene() + coarse() + " --method eigen-fit --json " + json);
+  ASSERT_EQ(r.code, 0) << r.output;
+  std::ifstream in(json);
+  const nlohmann::json doc = nlohmann::json::parse(in);
+  ASSERT_GE(doc["grasps"].size(), 1u);
+  expectBoxGrasp(doc["grasps"][0]);
+}
+
+TEST_F(Cli, DetectJsonToStdout) {
+  REQUIRE_CLI();
+  const Result r = run("detect " + boxScene() + coarse() + " --json - --verbose", false);
+  ASSERT_EQ(r.code, 0) << r.output;
+  const nlohmann::json doc = nlohmann::json::parse(r.output);  // nothing but JSON on stdout
+  EXPECT_EQ(doc["input"], boxScene());
+  EXPECT_GE(doc["grasps"].size(), 1u);
+  EXPECT_TRUE(doc["hand"].contains("opening_max_m"));
+}
+
+TEST_F(Cli, NoGraspIsNotAnError) {
+  REQUIRE_CLI();
+  // A flat height map: nothing stands out, so nothing can be grasped.
+  const std::string flat = file("flat.png"), json = file("flat.json");
+  ASSERT_TRUE(cv::imwrite(flat, cv::Mat(60, 60, CV_8UC1, cv::Scalar(100))));
+  const Result r = run("detect " + flat + " --heightmap --pixel-mm 2 --height-step-mm 0.5 --json " + json);
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("no grasp found"), std::string::npos) << r.output;
+  std::ifstream in(json);
+  const nlohmann::json doc = nlohmann::json::parse(in);
+  ASSERT_TRUE(doc["grasps"].is_array());
+  EXPECT_TRUE(doc["grasps"].empty());
+  EXPECT_EQ(doc["grasp_count"], 0);
+}
+
+TEST_F(Cli, DetectWithRoiOutsideTheCloudFails) {
+  REQUIRE_CLI();
+  const Result r = run("detect " + boxScene() + coarse() + " --roi 5,5,5,6,6,6");
+  EXPECT_EQ(r.code, 1) << r.output;
+  EXPECT_NE(r.output.find("--roi"), std::string::npos) << r.output;
+}
