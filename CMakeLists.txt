@@ -11,6 +11,13 @@ endif()
 option(GRASPABILITY_BUILD_TESTS "Build the unit tests" ON)
 option(GRASPABILITY_BUILD_APPS "Build the graspability command-line tool" ON)
 option(GRASPABILITY_BUILD_BENCHMARKS "Build the Google Benchmark micro-benchmarks" OFF)
+option(GRASPABILITY_BUILD_FUZZERS "Build the libFuzzer targets in fuzz/ (clang only)" OFF)
+# Shared by default: the private dependencies (yaml-cpp, FFTW, nlohmann_json)
+# then stay out of consumers' link lines. Static builds work too; the package
+# config then finds those dependencies for the consumer.
+option(BUILD_SHARED_LIBS "Build graspability and graspability_io as shared libraries" ON)
+set(GRASPABILITY_SANITIZE "" CACHE STRING
+    "Comma-separated sanitizers for every target, e.g. address,undefined (empty: none)")
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -27,6 +34,15 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(FFTW3F REQUIRED IMPORTED_TARGET fftw3f)
 
 set(GRASPABILITY_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor)
+
+# Sanitizers and fuzzing instrumentation for every target below (see cmake/Sanitizers.cmake).
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(Sanitizers)
+
+# The installed CLI finds the installed shared libraries next to it.
+if(NOT DEFINED CMAKE_INSTALL_RPATH)
+  set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
+endif()
 
 # ---------------------------------------------------------------------------
 # Core library: everything from the hand model to ranked 3D grasps.
@@ -45,7 +61,8 @@ target_link_libraries(graspability
   PUBLIC Eigen3::Eigen opencv_core opencv_imgproc
          pcl_common pcl_kdtree pcl_search pcl_sample_consensus pcl_segmentation
   PRIVATE yaml-cpp PkgConfig::FFTW3F Threads::Threads)
-set_target_properties(graspability PROPERTIES POSITION_INDEPENDENT_CODE ON)
+set_target_properties(graspability PROPERTIES POSITION_INDEPENDENT_CODE ON
+  VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
 
 # I/O library: PCD and depth images in, JSON and PNG out (pulls pcl_io).
 file(GLOB GRASPABILITY_IO_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/io_*.cpp)
@@ -55,6 +72,8 @@ target_compile_options(graspability_io PRIVATE ${GRASPABILITY_WARNINGS})
 target_link_libraries(graspability_io
   PUBLIC graspability pcl_io opencv_imgcodecs
   PRIVATE nlohmann_json::nlohmann_json)
+set_target_properties(graspability_io PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME io
+  VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
 
 if(GRASPABILITY_BUILD_APPS)
   find_package(CLI11 REQUIRED)
@@ -63,11 +82,16 @@ if(GRASPABILITY_BUILD_APPS)
   set_target_properties(graspability_cli PROPERTIES OUTPUT_NAME graspability)
   target_compile_options(graspability_cli PRIVATE ${GRASPABILITY_WARNINGS})
   target_link_libraries(graspability_cli PRIVATE graspability_io CLI11::CLI11 nlohmann_json::nlohmann_json)
+  graspability_add_sanitizer_defaults(graspability_cli)
 endif()
 
 if(GRASPABILITY_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+
+if(GRASPABILITY_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
 endif()
 
 # ---------------------------------------------------------------------------
@@ -84,9 +108,12 @@ endif()
 install(DIRECTORY hands/ DESTINATION ${CMAKE_INSTALL_DATADIR}/graspability/hands)
 install(EXPORT graspabilityTargets NAMESPACE graspability::
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/graspability)
+set(GRASPABILITY_HANDS_INSTALL_DIR ${CMAKE_INSTALL_DATADIR}/graspability/hands)
+set(GRASPABILITY_CLI_INSTALL_DIR ${CMAKE_INSTALL_BINDIR})
 configure_package_config_file(cmake/graspability-config.cmake.in
   ${CMAKE_CURRENT_BINARY_DIR}/graspability-config.cmake
-  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/graspability)
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/graspability
+  PATH_VARS GRASPABILITY_HANDS_INSTALL_DIR GRASPABILITY_CLI_INSTALL_DIR)
 write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/graspability-config-version.cmake
   COMPATIBILITY SameMinorVersion)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/graspability-config.cmake

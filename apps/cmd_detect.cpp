@@ -54,6 +54,7 @@ struct DetectOptions {
   std::string roi;
   std::string background;
   int fill_holes = 0;
+  std::string unknown = "obstacle";
   std::string bank;
   double contribution_ratio = 0.0;
   int eigen_count = 0;
@@ -252,6 +253,7 @@ void runDetect(const DetectOptions& o, const GlobalOptions& global) {
     search.level_step_m = o.level_step_mm / 1000.0;
     search.max_levels = o.max_levels;
     search.threads = o.threads;
+    search.unknown_is_obstacle = o.unknown == "obstacle";
     est.setSearchParams(search);
     RankingParams ranking = est.getRankingParams();
     ranking.top_k = o.top;
@@ -405,6 +407,11 @@ void addDetectCommand(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--background", o->background,
                   "Empty-bin capture of the same kind as the input (same camera)")
       ->type_name("FILE");
+  cmd->add_option("--unknown", o->unknown,
+                  "Cells without data: 'obstacle' (conservative default: fingers may not enter "
+                  "them) or 'free' (sensor shadows of structured-light captures; the final 3D "
+                  "check still uses every input point)")
+      ->check(CLI::IsMember({"obstacle", "free"}));
   cmd->add_option("--fill-holes", o->fill_holes, "Fill unknown holes up to ~2*PX cells wide")
       ->check(CLI::Range(0, 50))
       ->capture_default_str();

@@ -7,7 +7,10 @@ PKGS=(
   libpcl-dev libeigen3-dev libopencv-dev libfftw3-dev
   libyaml-cpp-dev nlohmann-json3-dev libcli11-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  clang libclang-rt-14-dev llvm
 )
+# clang + libclang-rt-14-dev: the sanitizer/libFuzzer build of scripts/test.sh;
+# llvm: llvm-symbolizer, for symbolized sanitizer reports.
 missing=()
 for p in "${PKGS[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -1,10 +1,61 @@
 #!/usr/bin/env bash
 # Quick start 2: install what is missing, build everything and run the whole
-# test suite with CTest. `.ci/run` calls this script.
+# test suite. `.ci/run` calls this script. Stages:
+#   1. Release build (GCC) and every test with CTest;
+#   2. `cmake --install` to a temporary prefix, then tests/consumer builds
+#      against the installed package (find_package(graspability)) and runs a
+#      detection;
+#   3. a clang build with AddressSanitizer + UndefinedBehaviorSanitizer (and
+#      libFuzzer instrumentation) running every test again, plus the replay of
+#      the fuzz seeds and regressions;
+#   4. a bounded fuzz run of each libFuzzer target (scripts/fuzz.sh).
+# `scripts/test.sh --quick` runs stages 1 and 2 only. GRASPABILITY_FUZZ_SECONDS
+# sets the time per fuzz target (default 20).
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$here"
+quick=0
+for arg in "$@"; do
+  case "$arg" in
+    --quick) quick=1 ;;
+    *) echo "usage: $0 [--quick]" >&2; exit 2 ;;
+  esac
+done
+jobs="$(nproc)"
+stage() { echo; echo "=== test.sh: $* ($(date +%T))"; }
+
 bash scripts/install-deps.sh
+
+stage "1/4 Release build and tests"
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DGRASPABILITY_BUILD_TESTS=ON >/dev/null
-cmake --build build -j"$(nproc)"
-ctest --test-dir build --output-on-failure -j"$(nproc)" --timeout 600
+cmake --build build -j"$jobs"
+ctest --test-dir build --output-on-failure -j"$jobs" --timeout 600
+
+stage "2/4 install and consumer project"
+prefix="$(mktemp -d)"
+trap 'rm -rf "$prefix"' EXIT
+cmake --install build --prefix "$prefix" >/dev/null
+cmake -S tests/consumer -B build/consumer -DCMAKE_BUILD_TYPE=Release \
+  -DCMAKE_PREFIX_PATH="$prefix" >/dev/null
+cmake --build build/consumer -j"$jobs"
+consumer_args=()
+if [ -f clouds/box.pcd ]; then consumer_args=(clouds/box.pcd); fi
+build/consumer/graspability_consumer "${consumer_args[@]}"
+"$prefix/bin/graspability" --help >/dev/null
+
+if [ "$quick" -eq 1 ]; then
+  echo "test.sh: --quick: sanitizer and fuzz stages skipped"
+  exit 0
+fi
+
+stage "3/4 AddressSanitizer + UndefinedBehaviorSanitizer build and tests (clang)"
+# -O1 -g: usable stack traces at a moderate slowdown; assertions stay on.
+CC=clang CXX=clang++ cmake -S . -B build-sanitize -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g" -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" \
+  -DGRASPABILITY_BUILD_TESTS=ON -DGRASPABILITY_BUILD_FUZZERS=ON >/dev/null
+cmake --build build-sanitize -j"$jobs"
+ctest --test-dir build-sanitize --output-on-failure -j"$jobs" --timeout 900
+
+stage "4/4 fuzz smoke"
+bash scripts/fuzz.sh build-sanitize "${GRASPABILITY_FUZZ_SECONDS:-20}"
+stage "done"

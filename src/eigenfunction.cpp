@@ -14,8 +14,17 @@
 namespace graspability {
 namespace {
 
-constexpr int kPaperFitOrderJ = 4;   // paper §3.2
-constexpr int kPaperFitOrderK = 12;  // paper §3.2
+// Automatic fit orders. The paper (§3.2) uses J = 4, K = 12. K = 12 is kept
+// (K = 8..12 give the same off-grid error here). J is raised to 6: measured on
+// the built-in hands at 2 mm and 1 mm cells with a 5 mm / 5° training grid,
+// the off-grid eigenfunction error (the model's error against the projection
+// of the directly rendered template onto the kept eigen templates, 40 random
+// states) of J = 4 is about twice that of bilinear interpolation for N = 16..30
+// components, while J = 6 is 2–5x below bilinear for the parallel hand (e.g.
+// N = 16 contact at 2 mm: bilinear 0.18, J = 4 0.39, J = 6 0.08 cells of area).
+// J = 7..8 nearly interpolate 9 widths and overshoot between them for N >= 30.
+constexpr int kDefaultFitOrderJ = 6;
+constexpr int kDefaultFitOrderK = 12;
 
 std::string gridText(const TrainingGrid& g) {
   std::ostringstream s;
@@ -230,8 +239,8 @@ void resolveFitOrders(const TrainingGrid& grid, int& fit_order_j, int& fit_order
       << ", K = " << fit_order_k;
     throw std::invalid_argument(s.str());
   }
-  if (fit_order_j == kAutoFitOrder) fit_order_j = std::min(kPaperFitOrderJ, grid.n_widths - 1);
-  if (fit_order_k == kAutoFitOrder) fit_order_k = std::min(kPaperFitOrderK, (grid.n_angles - 1) / 2);
+  if (fit_order_j == kAutoFitOrder) fit_order_j = std::min(kDefaultFitOrderJ, grid.n_widths - 1);
+  if (fit_order_k == kAutoFitOrder) fit_order_k = std::min(kDefaultFitOrderK, (grid.n_angles - 1) / 2);
   if (fit_order_j + 1 > grid.n_widths || 2 * fit_order_k + 1 > grid.n_angles) {
     std::ostringstream s;
     s << "graspability::makeEigenfunctionModel: the continuous fit with J = " << fit_order_j

@@ -12,6 +12,7 @@
 #include <atomic>
 #include <cmath>
 #include <exception>
+#include <functional>
 #include <limits>
 #include <mutex>
 #include <sstream>
@@ -245,8 +246,8 @@ std::vector<double> makeLevels(const HeightMap& map, const HandModel& hand,
                                const SearchParams& params) {
   validateLevelParams(params);
   validateMap(map, "graspability::makeLevels");
-  double top = -std::numeric_limits<double>::infinity();
   double floor = std::numeric_limits<double>::infinity();
+  std::vector<float> graspable_heights;  // known, not background
   const bool has_background = !map.background.empty();
   for (int r = 0; r < map.rows(); ++r) {
     const float* o = map.height_m.ptr<float>(r);
@@ -254,17 +255,31 @@ std::vector<double> makeLevels(const HeightMap& map, const HandModel& hand,
     for (int c = 0; c < map.cols(); ++c) {
       if (!std::isfinite(o[c])) continue;
       floor = std::min(floor, static_cast<double>(o[c]));
-      if (!(bg && bg[c] != 0)) top = std::max(top, static_cast<double>(o[c]));
+      if (!(bg && bg[c] != 0)) graspable_heights.push_back(o[c]);
     }
   }
   std::vector<double> levels;
-  if (!std::isfinite(top)) return levels;  // nothing that could be grasped
+  if (graspable_heights.empty()) return levels;  // nothing that could be grasped
+  // The top level is the highest height that at least the contact bar's worth
+  // of cells (min_contact_ratio of the smallest state's gap) reach: a level
+  // above it cannot fill any gap, and isolated spikes of sensor noise do not
+  // push the whole search into empty air above the pile.
+  const double res = map.frame.resolution_m;
+  const double min_gap_cells =
+      polygonArea(hand.contactPolygon(HandState{hand.openingMin_m(), 0.0})) / (res * res);
+  const std::size_t k = std::min<std::size_t>(
+      graspable_heights.size(),
+      std::max<std::size_t>(1, static_cast<std::size_t>(
+                                   std::ceil(params.min_contact_ratio * min_gap_cells))));
+  std::nth_element(graspable_heights.begin(), graspable_heights.begin() + (k - 1),
+                   graspable_heights.end(), std::greater<float>());
+  const double top = graspable_heights[k - 1];
   const double w = hand.insertionDepth_m();
   const double tol = 1e-9;
-  for (int k = 0; k < params.max_levels; ++k) {
-    const double h = top - static_cast<double>(k) * params.level_step_m;
+  for (int level = 0; level < params.max_levels; ++level) {
+    const double h = top - static_cast<double>(level) * params.level_step_m;
     // Fingertips at h − w must stay above the lowest known height; the top level is always kept.
-    if (k > 0 && !(h - w > floor + tol)) break;
+    if (level > 0 && !(h - w > floor + tol)) break;
     levels.push_back(h);
   }
   return levels;

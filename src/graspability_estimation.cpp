@@ -4,6 +4,7 @@
 
 #include <graspability/graspability_estimation.h>
 #include <graspability/impl/graspability_estimation.hpp>
+#include <graspability/impl/height_map_projection.hpp>  // detail::kMaxCoordinateM
 
 #include <pcl/point_types.h>
 
@@ -52,6 +53,63 @@ void checkSearchParams(const SearchParams& p, const char* setter) {
 void checkRankingParams(const RankingParams& p, const char* setter) {
   requireRange(setter, "top_k", p.top_k, 1, 100000, "grasps");
   requireRange(setter, "nms_distance_m", p.nms_distance_m, -1.0, 10.0, "m");
+}
+
+bool SceneBounds::add(double x, double y, double z) {
+  if (!(std::isfinite(x) && std::isfinite(y) && std::isfinite(z)) ||
+      std::abs(x) > kMaxCoordinateM || std::abs(y) > kMaxCoordinateM ||
+      std::abs(z) > kMaxCoordinateM)
+    return false;
+  const Eigen::Vector3d p(x, y, z);
+  min_m = min_m.cwiseMin(p);
+  max_m = max_m.cwiseMax(p);
+  ++points;
+  return true;
+}
+
+// Two rules, both for clouds given in millimetres where metres are expected:
+//  1. A scene wider than kMaxSceneExtent_m = 100 m along any axis: no bin or
+//     table scene is, while the same scene in millimetres (0.3–2 m → 300–2000
+//     "m") always is. Refused before any allocation.
+//  2. A smaller cloud whose extent exceeds 1000 hand radii *and* whose height
+//     map would exceed params.max_cells at the chosen resolution: a crop in
+//     millimetres (a 60 mm patch is "60 m"). The projection would refuse such
+//     a map anyway; this rule only gives the likely cause instead of "use a
+//     coarser resolution". The map size is estimated from the two largest
+//     sides of the bounding box.
+std::string checkSceneScale(const SceneBounds& b, const HandModel& hand,
+                            const HeightMapParams& params) {
+  constexpr double kMaxSceneExtent_m = 100.0;
+  if (b.points == 0) return "";
+  const Eigen::Vector3d size = b.max_m - b.min_m;
+  const double extent = size.maxCoeff();
+  std::ostringstream os;
+  os.precision(4);
+  const auto describe = [&] {
+    os << "the usable points span " << size.x() << " x " << size.y() << " x " << size.z()
+       << " m (x, y, z; " << b.points << " points)";
+  };
+  if (extent > kMaxSceneExtent_m) {
+    describe();
+    os << ", more than " << kMaxSceneExtent_m
+       << " m: this looks like millimetres; scale by 0.001 (graspability works in metres, "
+          "e.g. pcl::transformPointCloud with Eigen::Affine3f(Eigen::Scaling(0.001f)))";
+    return os.str();
+  }
+  double sides[3] = {size.x(), size.y(), size.z()};
+  std::sort(sides, sides + 3);
+  const double res = params.resolution_m;
+  const double cells = (std::floor(sides[2] / res) + 1.0) * (std::floor(sides[1] / res) + 1.0);
+  const double hand_radius = hand.maxRadius_m();
+  if (extent > 1000.0 * hand_radius && cells > static_cast<double>(params.max_cells)) {
+    describe();
+    os << ", more than 1000 times the hand's radius of " << hand_radius * 1000.0
+       << " mm, and the height map would need about " << cells << " cells at "
+       << res * 1000.0 << " mm per cell (limit " << params.max_cells
+       << "): this looks like millimetres; scale by 0.001 (graspability works in metres)";
+    return os.str();
+  }
+  return "";
 }
 
 namespace {

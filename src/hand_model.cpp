@@ -28,6 +28,10 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kTwoPi = 2.0 * kPi;
+/// Limits that keep the quadratic simplicity and symmetry checks (and every
+/// later rasterisation) bounded for any input: far above any real gripper.
+constexpr std::size_t kMaxFingers = 64;
+constexpr std::size_t kMaxPolygonVertices = 10000;
 
 /// Shortest decimal text that reads back to exactly `v`.
 std::string formatNumber(double v) {
@@ -108,6 +112,10 @@ void checkFinger(const std::string& where, const Finger& f, const std::string& l
   const Polygon2d& poly = f.polygon_m;
   if (poly.size() < 3) {
     throwArg(where, label + ": polygon needs at least 3 vertices, got " + std::to_string(poly.size()));
+  }
+  if (poly.size() > kMaxPolygonVertices) {
+    throwArg(where, label + ": polygon has " + std::to_string(poly.size()) + " vertices; at most " +
+                        std::to_string(kMaxPolygonVertices) + " are supported (simplify the outline)");
   }
   for (std::size_t i = 0; i < poly.size(); ++i) {
     if (!poly[i].allFinite()) {
@@ -283,6 +291,10 @@ Finger readFinger(const YamlReader& r, const YAML::Node& node, std::size_t index
     r.fail("key '" + pkey + "' must be " + expected + ", got " +
            (poly.IsSequence() ? std::to_string(poly.size()) + " vertices" : YamlReader::describe(poly)));
   }
+  if (poly.size() > kMaxPolygonVertices) {
+    r.fail("key '" + pkey + "' has " + std::to_string(poly.size()) + " vertices; at most " +
+           std::to_string(kMaxPolygonVertices) + " are supported (simplify the outline)");
+  }
   for (std::size_t i = 0; i < poly.size(); ++i) {
     const std::string vkey = pkey + "[" + std::to_string(i) + "]";
     const YAML::Node v = poly[i];
@@ -356,6 +368,10 @@ HandModel fromYamlNode(const YAML::Node& root, const YamlReader& r) {
         r.fail("key 'fingers' must be a list of at least one finger, got " +
                (fingers.IsSequence() ? std::string("an empty list") : YamlReader::describe(fingers)));
       }
+      if (fingers.size() > kMaxFingers) {
+        r.fail("key 'fingers' has " + std::to_string(fingers.size()) + " fingers; at most " +
+               std::to_string(kMaxFingers) + " are supported");
+      }
       std::vector<Finger> list;
       for (std::size_t i = 0; i < fingers.size(); ++i) list.push_back(readFinger(r, fingers[i], i));
       return HandModel::polygon(std::move(list), min_mm / 1000.0, max_mm / 1000.0, depth_mm / 1000.0,
@@ -425,6 +441,10 @@ HandModel HandModel::polygon(std::vector<Finger> fingers, double opening_min_m, 
                              double insertion_depth_m, double symmetry_period_rad) {
   const std::string where = "polygon";
   if (fingers.empty()) throwArg(where, "the finger list is empty (need at least one finger)");
+  if (fingers.size() > kMaxFingers) {
+    throwArg(where, "the hand has " + std::to_string(fingers.size()) + " fingers; at most " +
+                        std::to_string(kMaxFingers) + " are supported");
+  }
   for (std::size_t i = 0; i < fingers.size(); ++i) {
     checkFinger(where, fingers[i], "finger " + std::to_string(i));
   }

@@ -18,6 +18,7 @@ foreach(test_source ${GRASPABILITY_TESTS})
   target_compile_options(${test_name} PRIVATE ${GRASPABILITY_WARNINGS})
   target_link_libraries(${test_name} PRIVATE graspability_test_support graspability_io
     nlohmann_json::nlohmann_json GTest::gtest_main)
+  graspability_add_sanitizer_defaults(${test_name})
   if(TARGET graspability_cli)
     gtest_discover_tests(${test_name} DISCOVERY_TIMEOUT 60
       PROPERTIES ENVIRONMENT "GRASPABILITY_CLI=$<TARGET_FILE:graspability_cli>")

@@ -53,10 +53,13 @@ struct TrainingGrid {
 /// @throws std::invalid_argument naming the field and its value.
 void validateTrainingGrid(const TrainingGrid& grid);
 
-/// Fit order argument meaning "automatic": J = min(4, n_widths − 1) and
-/// K = min(12, ⌊(n_angles − 1)/2⌋), i.e. the paper's J = 4, K = 12 reduced to
-/// what the training grid can resolve (a 3-finger hand on a 5° grid has only 24
-/// angles per 120° period, so K = 12 would make sin(2π·12·θ/P) vanish on the grid).
+/// Fit order argument meaning "automatic": J = min(6, n_widths − 1) and
+/// K = min(12, ⌊(n_angles − 1)/2⌋). The paper uses J = 4, K = 12; J = 6 is
+/// used because J = 4 interpolates our anti-aliased templates worse than
+/// bilinear interpolation does off the training grid (measurements in
+/// eigenfunction.cpp). K is reduced to what the grid can resolve: a 3-finger
+/// hand on a 5° grid has only 24 angles per 120° period, so K = 12 would make
+/// sin(2π·12·θ/P) vanish on the grid (K = 11 is used).
 constexpr int kAutoFitOrder = -1;
 
 /// Resolves kAutoFitOrder to the automatic orders and checks explicit orders:

@@ -111,7 +111,10 @@ double smoothingSigma_m(const SearchParams& params, const HandModel& hand);
 
 /// Levels searched, from the top of the pile down: h_k = h_max − k·Δh while
 /// h_k − w stays above the lowest known height, at most max_levels. h_max is
-/// the highest known non-background height; the top level is always kept.
+/// the highest height reached by at least min_contact_ratio × (the smallest
+/// state's gap area) known non-background cells — no level above it can fill a
+/// gap, and isolated noise spikes do not lift the search into empty air. The
+/// top level is always kept.
 /// Empty if the map has no known non-background cell.
 /// @throws std::invalid_argument for level_step_m <= 0 or max_levels < 1.
 std::vector<double> makeLevels(const HeightMap& map, const HandModel& hand,

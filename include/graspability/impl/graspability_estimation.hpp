@@ -11,6 +11,7 @@
 #include <chrono>
 #include <cmath>
 #include <exception>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -29,6 +30,21 @@ std::vector<Grasp> rankAndVerify(const std::vector<Candidate>& sorted_candidates
                                  const HeightMap& map, const HandModel& hand,
                                  const RankingParams& ranking, const GraspVerifier* verifier,
                                  int& rejected);
+
+/// Axis-aligned bounding box (camera frame, metres) of the points the height
+/// map will use: finite and within the projection's garbage limit (1e6 m).
+struct SceneBounds {
+  Eigen::Vector3d min_m = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+  Eigen::Vector3d max_m = -min_m;
+  std::size_t points = 0;  ///< usable points counted
+  /// Counts the point if it is usable; returns whether it was.
+  bool add(double x, double y, double z);
+};
+/// Refuses clouds whose scale does not fit metres: "" if plausible, else the
+/// reason (the cloud is most likely in millimetres: scale by 0.001). See the
+/// definition for the two rules.
+std::string checkSceneScale(const SceneBounds& bounds, const HandModel& hand,
+                            const HeightMapParams& params);
 }  // namespace detail
 
 template <typename PointT>
@@ -123,17 +139,24 @@ bool GraspabilityEstimation<PointT>::compute(std::vector<Grasp>& grasps) {
     }
   }
 
-  std::size_t finite_points = 0;
+  // Usable points: finite, and not beyond the 1e6 m the projection treats as garbage.
+  detail::SceneBounds bounds;
   const std::size_t candidates_total = roi ? roi->size() : input_->size();
   for (std::size_t i = 0; i < candidates_total; ++i) {
     const PointT& p = (*input_)[roi ? static_cast<std::size_t>((*roi)[i]) : i];
-    if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z)) ++finite_points;
+    bounds.add(p.x, p.y, p.z);
   }
-  if (finite_points == 0) {
+  if (bounds.points == 0) {
     PCL_WARN("[graspability::GraspabilityEstimation::compute] The input has no finite point%s; "
              "no grasp.\n", roi ? " in the region of interest" : "");
     pcl::PCLBase<PointT>::deinitCompute();
     return true;
+  }
+  const std::string scale_problem = detail::checkSceneScale(bounds, hand_, map_params_);
+  if (!scale_problem.empty()) {
+    PCL_ERROR("[graspability::GraspabilityEstimation::compute] %s\n", scale_problem.c_str());
+    pcl::PCLBase<PointT>::deinitCompute();
+    return false;
   }
 
   bool ok = true;
