@@ -21,10 +21,14 @@ struct SynthOptions {
   std::string scene;
   std::uint32_t seed = 1;
   std::string out;
+  double noise_mm = 0.5;
+  double dropout = 0.01;
 };
 
 void runSynth(const SynthOptions& o, const GlobalOptions& global) {
-  const SyntheticScene scene = makeNamedScene(o.scene, o.seed);
+  SyntheticScene scene = makeNamedScene(o.scene, o.seed);
+  scene.camera.noise_sigma_m = o.noise_mm / 1000.0;
+  scene.camera.dropout_fraction = o.dropout;
   const pcl::PointCloud<pcl::PointXYZ>::Ptr cloud = renderScene(scene, o.seed);
   int rc = -1;
   try {
@@ -57,6 +61,12 @@ void addSynthCommand(CLI::App& app, const GlobalOptions& global) {
       ->required()
       ->check(CLI::IsMember(namedSceneNames()));
   cmd->add_option("--seed", o->seed, "Random seed (noise, dropouts, bin parts)")
+      ->capture_default_str();
+  cmd->add_option("--noise-mm", o->noise_mm, "Gaussian depth noise sigma, mm")
+      ->check(CLI::Range(0.0, 50.0))
+      ->capture_default_str();
+  cmd->add_option("--dropout", o->dropout, "Fraction of pixels dropped (NaN) at random")
+      ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
   cmd->add_option("--out", o->out, "Output PCD file (binary compressed)")
       ->required()

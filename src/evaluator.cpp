@@ -144,6 +144,37 @@ struct MapScratch {
 
 }  // namespace
 
+void ResponseEngine::windowResponses(const HandState& state, int level_in_batch,
+                                     const cv::Rect& window, cv::Mat& t, cv::Mat& c) const {
+  if (level_in_batch < 0) {
+    throw std::invalid_argument("graspability::ResponseEngine::windowResponses: level index " +
+                                std::to_string(level_in_batch) + " must be >= 0");
+  }
+  if (window.width <= 0 || window.height <= 0 || window.x < 0 || window.y < 0) {
+    throw std::invalid_argument("graspability::ResponseEngine::windowResponses: window must be "
+                                "non-empty and inside the map");
+  }
+  bool found = false;
+  responses(state, [&](int level, const cv::Mat& t_map, const cv::Mat& c_map) {
+    if (level != level_in_batch) return;
+    if (window.x + window.width > t_map.cols || window.y + window.height > t_map.rows) {
+      throw std::invalid_argument("graspability::ResponseEngine::windowResponses: window " +
+                                  std::to_string(window.width) + "x" +
+                                  std::to_string(window.height) + " at (" +
+                                  std::to_string(window.x) + ", " + std::to_string(window.y) +
+                                  ") is outside the " + std::to_string(t_map.cols) + "x" +
+                                  std::to_string(t_map.rows) + " map");
+    }
+    t_map(window).copyTo(t);
+    c_map(window).copyTo(c);
+    found = true;
+  });
+  if (!found) {
+    throw std::invalid_argument("graspability::ResponseEngine::windowResponses: level index " +
+                                std::to_string(level_in_batch) + " is not in the current batch");
+  }
+}
+
 std::vector<HandState> makeStateGrid(const HandModel& hand, double width_step_m,
                                      double angle_step_rad) {
   if (!std::isfinite(width_step_m) || width_step_m <= 0.0) {

@@ -25,7 +25,7 @@ gr::SearchParams coarseSearch() {
   p.width_step_m = 0.005;
   p.angle_step_rad = 10 * kDeg;
   p.level_step_m = 0.005;
-  p.max_levels = 8;
+  p.max_levels = 12;
   return p;
 }
 
@@ -149,9 +149,14 @@ TEST(GraspabilityEstimation, LyingCylinderIsGraspedAcrossItsDiameter) {
 
 TEST(GraspabilityEstimation, BinGraspsAreOnTopPartsNeverOnWalls) {
   for (const std::uint32_t seed : {3u, 4u}) {
-    const gr::SyntheticScene scene = gr::makeNamedScene("bin", seed);
+    // With sensor noise (0.5 mm) and 1 % dropouts, as the bundled clouds/.
+    gr::SyntheticScene scene = gr::makeNamedScene("bin", seed);
+    scene.camera.noise_sigma_m = 0.0005;
+    scene.camera.dropout_fraction = 0.01;
+    gr::SyntheticScene empty = gr::makeNamedScene("bin-empty", seed);
+    empty.camera = scene.camera;
     const Cloud::Ptr cloud = gr::renderScene(scene, seed);
-    const Cloud::Ptr background = gr::renderScene(gr::makeNamedScene("bin-empty", seed), seed + 100);
+    const Cloud::Ptr background = gr::renderScene(empty, seed + 100);
     const gr::HandModel hand = gr::defaultParallelHand();
     const auto grasps = detect(cloud, hand, gr::Method::Exact, background);
     ASSERT_FALSE(grasps.empty()) << "seed " << seed;

@@ -9,6 +9,7 @@
 #include <graspability/height_map.h>
 
 #include <opencv2/core/mat.hpp>
+#include <opencv2/core/types.hpp>
 
 #include <functional>
 #include <memory>
@@ -100,6 +101,17 @@ class ResponseEngine {
   /// Cell size the engine's templates were made for, metres; 0 if unknown.
   /// evaluateGraspability() rejects a map of another resolution when this is > 0.
   virtual double resolution_m() const { return 0.0; }
+  /// T and C of `state` for level `level_in_batch` of the current batch, on
+  /// `window` (map cells; clipped to the map by the caller) only: `t` and `c`
+  /// receive window.height × window.width CV_32F responses equal to the
+  /// window of responses()' maps. Used by the coarse-to-fine refinement
+  /// (refine.h), which evaluates single states on small windows. The default
+  /// runs responses() and crops; engines override it with something cheaper.
+  /// Thread-safe like responses().
+  /// @throws std::invalid_argument for a level index outside the batch or a
+  ///         window outside the map.
+  virtual void windowResponses(const HandState& state, int level_in_batch, const cv::Rect& window,
+                               cv::Mat& t, cv::Mat& c) const;
 };
 
 /// Exact FGE engine: every template rendered and transformed by FFT
