@@ -90,6 +90,10 @@ if(GRASPABILITY_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
 
+if(GRASPABILITY_BUILD_BENCHMARKS)
+  add_subdirectory(tests/benchmarks)
+endif()
+
 if(GRASPABILITY_BUILD_FUZZERS)
   add_subdirectory(fuzz)
 endif()

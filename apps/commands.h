@@ -15,5 +15,6 @@ struct GlobalOptions {
 void addDetectCommand(CLI::App& app, const GlobalOptions& global);
 void addSynthCommand(CLI::App& app, const GlobalOptions& global);
 void addBankCommand(CLI::App& app, const GlobalOptions& global);
+void addBenchCommand(CLI::App& app, const GlobalOptions& global);
 
 }  // namespace graspability::cli

@@ -29,6 +29,7 @@ int main(int argc, char** argv) {
   graspability::cli::addDetectCommand(app, global);
   graspability::cli::addSynthCommand(app, global);
   graspability::cli::addBankCommand(app, global);
+  graspability::cli::addBenchCommand(app, global);
 
   try {
     app.parse(argc, argv);

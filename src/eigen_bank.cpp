@@ -92,10 +92,15 @@ EigenSet decompose(const Eigen::MatrixXd& m, double ratio, int count) {
   if (n == 0) n = rankForContributionRatio(out.singular_values, ratio);
   Eigen::MatrixXd u = svd.matrixU().leftCols(n);
   Eigen::MatrixXd delta = svd.singularValues().head(n).asDiagonal() * svd.matrixV().leftCols(n).transpose();
-  // SVD signs are arbitrary: make each eigen template sum to >= 0 so that banks
-  // (and their plots) are deterministic.
+  // SVD signs are arbitrary: make each eigen template sum to >= 0 (or, for
+  // templates that sum to about 0, its largest-magnitude entry positive) so that
+  // banks and their plots are deterministic.
   for (int i = 0; i < n; ++i) {
-    if (u.col(i).sum() < 0) {
+    const double sum = u.col(i).sum();
+    Eigen::Index largest = 0;
+    u.col(i).cwiseAbs().maxCoeff(&largest);
+    const bool flip = std::abs(sum) > 1e-3 * u.col(i).lpNorm<1>() ? sum < 0 : u(largest, i) < 0;
+    if (flip) {
       u.col(i) = -u.col(i);
       delta.row(i) = -delta.row(i);
     }

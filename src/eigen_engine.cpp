@@ -180,6 +180,38 @@ class EigenEngine final : public ResponseEngine {
     }
   }
 
+  /// Reconstructs the window only: one small matrix-vector product per window row.
+  void windowResponses(const HandState& state, int level_in_batch, const cv::Rect& window, cv::Mat& t,
+                       cv::Mat& c) const override {
+    if (level_in_batch < 0 || level_in_batch >= static_cast<int>(q_t_.size())) {
+      throw std::invalid_argument("graspability::EigenEngine::windowResponses: level index " +
+                                  std::to_string(level_in_batch) + " is not in the current batch of " +
+                                  std::to_string(q_t_.size()) + " levels");
+    }
+    if (window.width <= 0 || window.height <= 0 || window.x < 0 || window.y < 0 ||
+        window.x + window.width > cols_ || window.y + window.height > rows_) {
+      throw std::invalid_argument("graspability::EigenEngine::windowResponses: window " +
+                                  std::to_string(window.width) + "x" + std::to_string(window.height) +
+                                  " at (" + std::to_string(window.x) + ", " + std::to_string(window.y) +
+                                  ") is empty or outside the " + std::to_string(cols_) + "x" +
+                                  std::to_string(rows_) + " map");
+    }
+    thread_local Eigen::VectorXf delta_t, delta_c;
+    model_t_->evaluate(state.opening_width_m, state.angle_rad, delta_t);
+    model_c_->evaluate(state.opening_width_m, state.angle_rad, delta_c);
+    t.create(window.height, window.width, CV_32FC1);
+    c.create(window.height, window.width, CV_32FC1);
+    const Eigen::MatrixXf& qt = q_t_[level_in_batch];
+    const Eigen::MatrixXf& qc = q_c_[level_in_batch];
+    for (int r = 0; r < window.height; ++r) {
+      const Eigen::Index first = static_cast<Eigen::Index>(window.y + r) * cols_ + window.x;
+      Eigen::Map<Eigen::VectorXf>(t.ptr<float>(r), window.width).noalias() =
+          qt.middleRows(first, window.width) * delta_t;
+      Eigen::Map<Eigen::VectorXf>(c.ptr<float>(r), window.width).noalias() =
+          qc.middleRows(first, window.width) * delta_c;
+    }
+  }
+
   double contactArea(const HandState& state) const override {
     Eigen::VectorXf delta;
     model_t_->evaluate(state.opening_width_m, state.angle_rad, delta);

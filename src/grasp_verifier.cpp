@@ -6,6 +6,8 @@
 
 #include <graspability/grasp_verifier.h>
 
+#include <graspability/impl/height_map_projection.hpp>  // detail::usablePoint
+
 #include "grasp_internal.h"
 
 #include <pcl/kdtree/kdtree_flann.h>
@@ -112,10 +114,11 @@ GraspVerifier::GraspVerifier(pcl::PointCloud<pcl::PointXYZ>::ConstPtr cloud,
   }
   impl_->margin_m = margin_m;
   if (!cloud) return;
+  // Same usable points as the height map: finite and within kMaxCoordinateM.
+  // Beyond it (sensor garbage up to FLT_MAX) the plane coordinates overflow
+  // float and FLANN's kd-tree construction aborts.
   auto add = [&](const pcl::PointXYZ& p) {
-    if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z)) {
-      impl_->points.emplace_back(p.x, p.y, p.z);
-    }
+    if (detail::usablePoint(p)) impl_->points.emplace_back(p.x, p.y, p.z);
   };
   if (indices) {
     for (const auto i : *indices) {

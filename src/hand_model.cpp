@@ -231,6 +231,7 @@ class YamlReader {
 
   void checkKeys(const YAML::Node& map, const std::vector<std::string>& valid, const std::string& prefix,
                  const std::string& what) const {
+    std::set<std::string> seen;
     for (const auto& kv : map) {
       std::string key;
       try {
@@ -238,6 +239,9 @@ class YamlReader {
       } catch (const YAML::Exception&) {
         fail(prefix + "keys must be plain names, got " + describe(kv.first));
       }
+      // yaml-cpp keeps the first of two equal keys without a word: refuse
+      // instead of silently ignoring the value the user edited last.
+      if (!seen.insert(key).second) fail("duplicate key '" + prefix + key + "'");
       if (std::find(valid.begin(), valid.end(), key) == valid.end()) {
         std::string list;
         for (const auto& k : valid) list += (list.empty() ? "" : ", ") + k;

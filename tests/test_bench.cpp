@@ -1,0 +1,118 @@
+// The bench harness (bench.h): eq. 13 on known geometry, hand names, option
+// errors, and one tiny run whose table, CSV and reference are consistent.
+
+#include <graspability/bench.h>
+#include <graspability/synthetic.h>
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+
+namespace graspability {
+namespace {
+
+Grasp someGrasp(double angle_rad) {
+  Grasp g;
+  g.position_m = {0.01, -0.02, 0.75};
+  g.opening_width_m = 0.04;
+  g.insertion_depth_m = 0.03;
+  g.angle_rad = angle_rad;
+  const Eigen::Vector3d closing(std::cos(angle_rad), std::sin(angle_rad), 0.0);
+  const Eigen::Vector3d approach(0, 0, 1);
+  g.rotation.col(0) = closing;
+  g.rotation.col(1) = approach.cross(closing);
+  g.rotation.col(2) = approach;
+  return g;
+}
+
+TEST(Bench, DetectionErrorOfEq13) {
+  const HandModel hand = benchHand("parallel");
+  const Grasp a = someGrasp(0.3);
+  EXPECT_NEAR(detectionError_m(a, a, hand), 0.0, 1e-12);
+  Grasp b = a;
+  b.position_m += Eigen::Vector3d(0.003, 0.004, 0.0);  // both fingers move by 5 mm
+  EXPECT_NEAR(detectionError_m(a, b, hand), 0.005 * std::sqrt(2.0), 1e-9);
+  // The same grasp turned by π (fingers swapped) is the same grasp.
+  const Grasp c = someGrasp(0.3 + M_PI);
+  EXPECT_NEAR(detectionError_m(a, c, hand), 0.0, 1e-9);
+  // Width 40 → 50 mm: each fingertip moves by 5 mm along the closing axis.
+  Grasp d = a;
+  d.opening_width_m = 0.05;
+  EXPECT_NEAR(detectionError_m(a, d, hand), 0.005 * std::sqrt(2.0), 1e-9);
+}
+
+TEST(Bench, ThreeFingerErrorIgnoresCyclicRelabelling) {
+  const HandModel hand = benchHand("three-finger");
+  const Grasp a = someGrasp(0.2);
+  const Grasp b = someGrasp(0.2 + 2.0 * M_PI / 3.0);
+  EXPECT_NEAR(detectionError_m(a, b, hand), 0.0, 1e-9);
+  EXPECT_GT(detectionError_m(a, someGrasp(0.2 + M_PI / 3.0), hand), 0.01);
+}
+
+TEST(Bench, HandsAndOptionErrors) {
+  EXPECT_EQ(benchHand("parallel").type(), HandType::Parallel);
+  EXPECT_THROW(benchHand("four-finger"), std::invalid_argument);
+  BenchCapture none;
+  none.name = "empty";
+  EXPECT_THROW(runBench({none}, BenchOptions{}), std::invalid_argument);
+  BenchCapture c;
+  c.name = "box";
+  c.cloud = renderScene(makeNamedScene("box", 1), 1);
+  BenchOptions o;
+  o.repeats = 0;
+  EXPECT_THROW(runBench({c}, o), std::invalid_argument);
+  o = BenchOptions{};
+  o.methods = {"magic"};
+  EXPECT_THROW(runBench({c}, o), std::invalid_argument);
+  o = BenchOptions{};
+  o.resolutions = {0};
+  EXPECT_THROW(runBench({c}, o), std::invalid_argument);
+  o = BenchOptions{};
+  o.hands = {"nope"};
+  EXPECT_THROW(runBench({c}, o), std::invalid_argument);
+}
+
+TEST(Bench, TinyRunIsConsistent) {
+  BenchCapture c;
+  c.name = "box";
+  c.cloud = renderScene(makeNamedScene("box", 1), 1);
+  pcl::Indices roi;  // a small region around the box keeps the 1 mm/1° reference cheap
+  for (std::size_t i = 0; i < c.cloud->size(); ++i) {
+    const auto& p = (*c.cloud)[i];
+    if (std::isfinite(p.x) && std::abs(p.x) < 0.09 && std::abs(p.y) < 0.05)
+      roi.push_back(static_cast<pcl::index_t>(i));
+  }
+  c.roi = roi;
+  BenchOptions o;
+  o.hands = {"parallel"};
+  o.resolutions = {10};
+  o.methods = {"eigen-fit", "coarse-to-fine"};
+  o.repeats = 1;
+  o.cell_m = 0.004;
+  o.max_levels = 2;
+  o.coarse_step = 20;
+  const BenchReport r = runBench({c}, o);
+  ASSERT_EQ(r.rows.size(), 2u);
+  EXPECT_FALSE(r.cpu.empty());
+  for (const auto& row : r.rows) {
+    EXPECT_EQ(row.capture, "box");
+    EXPECT_GT(row.map_cols, 0);
+    EXPECT_GE(row.total_ms, row.search_ms);
+    if (row.found) {
+      EXPECT_GE(row.error_mm, 0.0);
+    }
+  }
+  EXPECT_EQ(r.rows[0].states, 5 * 18);
+  const std::string csv = benchCsv(r);
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 3);
+  const std::string md = benchMarkdown(r);
+  EXPECT_NE(md.find(r.cpu), std::string::npos);
+  EXPECT_NE(md.find("coarse-to-fine"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace graspability

@@ -1,0 +1,275 @@
+// Coarse-to-fine refinement (refine.h): refined grasps are at least as good as
+// their coarse start and are local maxima over the fine (d, θ) grid, checked
+// against an independent full-map G (responses, threshold, cv::GaussianBlur);
+// they pass the brute-force 3D check; results do not depend on the thread count.
+
+#include <graspability/eigen_engine.h>
+#include <graspability/evaluator.h>
+#include <graspability/grasp.h>
+#include <graspability/height_map_projection.h>
+#include <graspability/refine.h>
+#include <graspability/synthetic.h>
+
+#include "support/grasp_checks.h"
+
+#include <gtest/gtest.h>
+
+#include <opencv2/imgproc.hpp>
+
+#include <cmath>
+#include <memory>
+#include <stdexcept>
+#include <vector>
+
+namespace graspability {
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+struct Scene {
+  pcl::PointCloud<pcl::PointXYZ>::Ptr cloud;
+  HeightMap map;
+  HandModel hand = HandModel::parallel(0.010, 0.020, 0.020, 0.060, 0.030);
+  std::unique_ptr<ResponseEngine> engine;
+  SearchParams params;
+  std::vector<Candidate> coarse;
+};
+
+/// A 0.18 × 0.14 m region of interest of a synthetic bin (small map, fast).
+Scene& scene() {
+  static Scene* s = [] {
+    auto* sc = new Scene;
+    sc->cloud = renderScene(makeNamedScene("bin", 3), 3);
+    pcl::Indices roi;
+    for (std::size_t i = 0; i < sc->cloud->size(); ++i) {
+      const auto& p = (*sc->cloud)[i];
+      if (std::isfinite(p.x) && std::abs(p.x) < 0.09 && std::abs(p.y) < 0.07)
+        roi.push_back(static_cast<pcl::index_t>(i));
+    }
+    HeightMapParams mp;
+    mp.resolution_m = 0.002;
+    sc->map = projectHeightMap(*sc->cloud, &roi, mp);
+    sc->engine = makeEngine(Method::EigenFit, sc->hand, 0.002);
+    sc->params.width_step_m = 0.010;
+    sc->params.angle_step_rad = 10 * kDeg;
+    sc->params.max_levels = 4;
+    sc->params.threads = 2;
+    const auto states = makeStateGrid(sc->hand, 0.010, 10 * kDeg);
+    sc->coarse = evaluateGraspability(sc->map, sc->hand, states, *sc->engine, sc->params);
+    return sc;
+  }();
+  return *s;
+}
+
+RefineParams refineParams(int threads) {
+  RefineParams rp;
+  rp.max_candidates = 4;
+  rp.initial_width_step_m = 0.005;
+  rp.initial_angle_step_rad = 5 * kDeg;
+  rp.final_width_step_m = 0.001;
+  rp.final_angle_step_rad = 1 * kDeg;
+  rp.threads = threads;
+  return rp;
+}
+
+/// Independent full-map G of one state on level `level_m` (the evaluator's recipe).
+cv::Mat bruteForceG(const Scene& s, const HandState& state, double level_m) {
+  std::vector<LevelMasks> masks{makeLevelMasks(s.map, level_m, s.hand.insertionDepth_m(),
+                                               s.engine->padPx(), s.params.unknown_is_obstacle)};
+  s.engine->setLevels(masks);
+  const float bar = static_cast<float>(s.params.min_contact_ratio * s.engine->contactArea(state));
+  cv::Mat b;
+  s.engine->responses(state, [&](int, const cv::Mat& t, const cv::Mat& c) {
+    b = (t >= bar) & (c <= static_cast<float>(s.params.collision_tolerance_cells));
+  });
+  cv::Mat bf, g;
+  b.convertTo(bf, CV_32F, 1.0 / 255.0);
+  const double sigma = smoothingSigma_m(s.params, s.hand) / s.map.frame.resolution_m;
+  const int half = std::max(1, static_cast<int>(std::ceil(3.0 * sigma)));
+  cv::GaussianBlur(bf, g, cv::Size(2 * half + 1, 2 * half + 1), sigma, sigma,
+                   cv::BORDER_CONSTANT | cv::BORDER_ISOLATED);
+  return g;
+}
+
+std::vector<Candidate> refinedOnly(const std::vector<Candidate>& all) {
+  std::vector<Candidate> out;
+  for (const auto& c : all)
+    if (c.state_index == -1) out.push_back(c);
+  return out;
+}
+
+TEST(Refine, CoarsePassFindsCandidates) {
+  ASSERT_FALSE(scene().coarse.empty());
+  EXPECT_GT(scene().coarse.front().score, 0.05);
+}
+
+TEST(Refine, RefinedAreAtLeastAsGoodAsTheirStartAndLocallyOptimal) {
+  Scene& s = scene();
+  ASSERT_FALSE(s.coarse.empty());
+  const auto all = refineCandidates(s.map, s.hand, s.coarse, *s.engine, s.params, refineParams(2));
+  const auto refined = refinedOnly(all);
+  ASSERT_FALSE(refined.empty());
+  const double period = s.hand.symmetryPeriod_rad();
+  const double nms_cells = 0.5 * s.hand.openingMin_m() / s.map.frame.resolution_m;
+  for (const Candidate& r : refined) {
+    // The strongest coarse candidate of that level near it was its start (or weaker).
+    double best_coarse = 0;
+    for (const Candidate& c : s.coarse) {
+      if (c.level_index == r.level_index && std::hypot(c.col - r.col, c.row - r.row) < 0.5 * nms_cells)
+        best_coarse = std::max(best_coarse, c.score);
+    }
+    EXPECT_GE(r.score, best_coarse - 1e-5);
+    // Local optimality on the 1 mm / 1° grid, against the independent full-map G:
+    // no neighbouring state beats it at the cell centres around the refined centre.
+    for (int dd = -1; dd <= 1; ++dd) {
+      for (int da = -1; da <= 1; ++da) {
+        HandState n{std::clamp(r.state.opening_width_m + dd * 0.001, s.hand.openingMin_m(),
+                               s.hand.openingMax_m()),
+                    std::fmod(r.state.angle_rad + da * kDeg + period, period)};
+        const cv::Mat g = bruteForceG(s, n, r.level_m);
+        const int cc = static_cast<int>(std::floor(r.col)), rr = static_cast<int>(std::floor(r.row));
+        for (int y = rr - 1; y <= rr + 1; ++y) {
+          for (int x = cc - 1; x <= cc + 1; ++x) {
+            if (x < 0 || y < 0 || x >= g.cols || y >= g.rows) continue;
+            EXPECT_LE(g.at<float>(y, x), r.score + 1e-4)
+                << "state (" << n.opening_width_m << ", " << n.angle_rad << ") at cell " << x
+                << "," << y;
+          }
+        }
+      }
+    }
+  }
+}
+
+TEST(Refine, GraspabilityAtCellCentreMatchesFullMapG) {
+  Scene& s = scene();
+  ASSERT_FALSE(s.coarse.empty());
+  const Candidate& c = s.coarse.front();
+  const cv::Mat g = bruteForceG(s, c.state, c.level_m);  // leaves that level in the engine
+  const int cc = static_cast<int>(std::floor(c.col)), rr = static_cast<int>(std::floor(c.row));
+  EXPECT_NEAR(graspabilityAt(s.map, s.hand, *s.engine, s.params, 0, c.state, c.col, c.row),
+              g.at<float>(rr, cc), 1e-5);
+  EXPECT_NEAR(g.at<float>(rr, cc), c.score, 1e-5);
+  // A few cells away too.
+  EXPECT_NEAR(graspabilityAt(s.map, s.hand, *s.engine, s.params, 0, c.state, c.col + 3, c.row - 2),
+              g.at<float>(rr - 2, cc + 3), 1e-5);
+}
+
+TEST(Refine, BestRefinedGraspIsCollisionFreeAgainstThePoints) {
+  Scene& s = scene();
+  const auto all = refineCandidates(s.map, s.hand, s.coarse, *s.engine, s.params, refineParams(2));
+  const auto refined = refinedOnly(all);
+  ASSERT_FALSE(refined.empty());
+  int free_count = 0;
+  for (const Candidate& r : refined) {
+    const Grasp g = backProject(r, s.map, s.hand);
+    const test::PointCheck check = test::bruteForceCheck(*s.cloud, g, s.hand);
+    free_count += check.finger_points == 0 ? 1 : 0;
+    if (&r == &refined.front()) {
+      EXPECT_EQ(check.finger_points, 0) << "best refined grasp hits points";
+      EXPECT_GT(check.gap_points, 0) << "best refined grasp holds nothing";
+    }
+  }
+  EXPECT_GE(free_count, static_cast<int>(refined.size()) / 2);
+}
+
+TEST(Refine, ResultDoesNotDependOnThreadCount) {
+  Scene& s = scene();
+  const auto one = refineCandidates(s.map, s.hand, s.coarse, *s.engine, s.params, refineParams(1));
+  const auto two = refineCandidates(s.map, s.hand, s.coarse, *s.engine, s.params, refineParams(2));
+  ASSERT_EQ(one.size(), two.size());
+  for (std::size_t i = 0; i < one.size(); ++i) {
+    EXPECT_EQ(one[i].col, two[i].col);
+    EXPECT_EQ(one[i].row, two[i].row);
+    EXPECT_EQ(one[i].score, two[i].score);
+    EXPECT_EQ(one[i].state.opening_width_m, two[i].state.opening_width_m);
+    EXPECT_EQ(one[i].state.angle_rad, two[i].state.angle_rad);
+  }
+}
+
+TEST(Refine, KeepsAllCoarseCandidatesAndSortsByScore) {
+  Scene& s = scene();
+  const auto all = refineCandidates(s.map, s.hand, s.coarse, *s.engine, s.params, refineParams(2));
+  EXPECT_EQ(all.size(), s.coarse.size() + refinedOnly(all).size());
+  for (std::size_t i = 1; i < all.size(); ++i) EXPECT_GE(all[i - 1].score, all[i].score);
+}
+
+TEST(Refine, EmptyInputGivesEmptyOutput) {
+  Scene& s = scene();
+  EXPECT_TRUE(refineCandidates(s.map, s.hand, {}, *s.engine, s.params, refineParams(1)).empty());
+}
+
+TEST(Refine, BadParametersThrow) {
+  Scene& s = scene();
+  auto expectThrow = [&](RefineParams rp, const char* field) {
+    try {
+      refineCandidates(s.map, s.hand, s.coarse, *s.engine, s.params, rp);
+      ADD_FAILURE() << "no exception for " << field;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(field), std::string::npos) << e.what();
+    }
+  };
+  RefineParams rp = refineParams(1);
+  rp.max_candidates = 0;
+  expectThrow(rp, "max_candidates");
+  rp = refineParams(1);
+  rp.final_width_step_m = 0;
+  expectThrow(rp, "final_width_step_m");
+  rp = refineParams(1);
+  rp.initial_angle_step_rad = NAN;
+  expectThrow(rp, "initial_angle_step_rad");
+  rp = refineParams(1);
+  rp.subcell_step_cells = 0.75;
+  expectThrow(rp, "subcell_step_cells");
+  rp = refineParams(1);
+  rp.position_radius_cells = -1;
+  expectThrow(rp, "position_radius_cells");
+  rp = refineParams(1);
+  rp.threads = -2;
+  expectThrow(rp, "threads");
+  rp = refineParams(1);
+  rp.max_moves_per_step = 0;
+  expectThrow(rp, "max_moves_per_step");
+}
+
+TEST(Refine, EngineOfAnotherResolutionThrows) {
+  Scene& s = scene();
+  auto other = makeExactEngine(s.hand, 0.004);
+  EXPECT_THROW(refineCandidates(s.map, s.hand, s.coarse, *other, s.params, refineParams(1)),
+               std::invalid_argument);
+  EXPECT_THROW(graspabilityAt(s.map, s.hand, *other, s.params, 0, HandState{0.03, 0}, 10, 10),
+               std::invalid_argument);
+}
+
+TEST(Refine, NonFiniteCentreThrows) {
+  Scene& s = scene();
+  EXPECT_THROW(graspabilityAt(s.map, s.hand, *s.engine, s.params, 0, HandState{0.03, 0}, NAN, 10),
+               std::invalid_argument);
+}
+
+TEST(Refine, DefaultWindowResponsesMatchFullResponses) {
+  // The exact engine uses ResponseEngine's default windowResponses().
+  Scene& s = scene();
+  auto exact = makeExactEngine(s.hand, 0.002);
+  std::vector<LevelMasks> masks{makeLevelMasks(s.map, s.coarse.front().level_m,
+                                               s.hand.insertionDepth_m(), exact->padPx(), true)};
+  exact->setLevels(masks);
+  const HandState st{0.037, 0.3};
+  cv::Mat t_full, c_full;
+  exact->responses(st, [&](int, const cv::Mat& t, const cv::Mat& c) {
+    t.copyTo(t_full);
+    c.copyTo(c_full);
+  });
+  const cv::Rect win(5, 7, 20, 11);
+  cv::Mat t, c;
+  exact->windowResponses(st, 0, win, t, c);
+  EXPECT_EQ(cv::norm(t, t_full(win), cv::NORM_INF), 0.0);
+  EXPECT_EQ(cv::norm(c, c_full(win), cv::NORM_INF), 0.0);
+  EXPECT_THROW(exact->windowResponses(st, 1, win, t, c), std::invalid_argument);
+  EXPECT_THROW(exact->windowResponses(st, 0, cv::Rect(0, 0, 100000, 5), t, c),
+               std::invalid_argument);
+  EXPECT_THROW(exact->windowResponses(st, 0, cv::Rect(-1, 0, 5, 5), t, c), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace graspability
