@@ -60,6 +60,9 @@ struct DetectOptions {
   int eigen_count = 0;
   std::string fit_order;
   int threads = 0;
+  bool refine = false;
+  double refine_width_mm = 1.0;
+  double refine_angle_deg = 1.0;
 
   // Set after parsing: which options were given.
   bool resolution_given = false;
@@ -266,6 +269,10 @@ void runDetect(const DetectOptions& o, const GlobalOptions& global) {
     if (o.contribution_ratio > 0) eigen_options.bank.contribution_ratio = o.contribution_ratio;
     if (o.eigen_count > 0) eigen_options.bank.eigen_count = o.eigen_count;
     est.setMethod(method, eigen_options);
+    RefineParams refine;
+    refine.final_width_step_m = o.refine_width_mm / 1000.0;
+    refine.final_angle_step_rad = o.refine_angle_deg * kPi / 180.0;
+    est.setRefine(o.refine, refine);
   } catch (const std::invalid_argument& e) {
     throw CLI::ValidationError(e.what());
   }
@@ -427,6 +434,15 @@ void addDetectCommand(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--fit-order", o->fit_order,
                   "Orders J,K of the continuous eigenfunction fit (eigen-fit)")
       ->type_name("J,K");
+  cmd->add_flag("--refine", o->refine,
+               "Coarse-to-fine: refine the best grid peaks in (x, y, width, angle) on the "
+               "continuous model (use with --method eigen-fit and a coarse grid)");
+  cmd->add_option("--refine-width-mm", o->refine_width_mm, "Final width step of --refine, mm")
+      ->check(CLI::Range(0.01, 100.0))
+      ->capture_default_str();
+  cmd->add_option("--refine-angle-deg", o->refine_angle_deg, "Final angle step of --refine, degrees")
+      ->check(CLI::Range(0.01, 90.0))
+      ->capture_default_str();
   cmd->add_option("--threads", o->threads, "Worker threads (0 = all cores)")
       ->check(CLI::Range(0, 1024))
       ->capture_default_str();

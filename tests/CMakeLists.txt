@@ -17,7 +17,11 @@ foreach(test_source ${GRASPABILITY_TESTS})
   add_executable(${test_name} ${test_source})
   target_compile_options(${test_name} PRIVATE ${GRASPABILITY_WARNINGS})
   target_link_libraries(${test_name} PRIVATE graspability_test_support graspability_io
-    nlohmann_json::nlohmann_json GTest::gtest_main)
+    nlohmann_json::nlohmann_json GTest::gtest_main
+    # Tests may include the library's internal headers (src/*.h), whose inline
+    # code calls FFTW; a shared libgraspability does not pass its private
+    # dependencies on.
+    PkgConfig::FFTW3F)
   graspability_add_sanitizer_defaults(${test_name})
   if(TARGET graspability_cli)
     gtest_discover_tests(${test_name} DISCOVERY_TIMEOUT 60

@@ -5,6 +5,7 @@
 #include <graspability/io.h>
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -58,7 +59,9 @@ Result run(const std::string& args, bool with_stderr = true) {
 class Cli : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = fs::temp_directory_path() / "graspability_test_cli";
+    // One folder per process: ctest runs the tests of this file in parallel processes.
+    dir_ = fs::temp_directory_path() /
+           ("graspability_test_cli_" + std::to_string(static_cast<long>(::getpid())));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }

@@ -9,6 +9,7 @@
 #include <graspability/hand_model.h>
 #include <graspability/height_map.h>
 #include <graspability/height_map_projection.h>
+#include <graspability/refine.h>
 
 #include <pcl/pcl_base.h>
 #include <pcl/point_cloud.h>
@@ -76,6 +77,16 @@ class GraspabilityEstimation : public pcl::PCLBase<PointT> {
   void setMethod(Method method, const EigenEngineOptions& eigen = {});
   Method getMethod() const { return method_; }
 
+  /// Coarse-to-fine search: after the grid search, refine the strongest
+  /// candidates in (x, y, d, θ) on the engine's continuous model (best with
+  /// Method::EigenFit). The first local steps are half the grid's steps; the
+  /// final steps are `refine.final_width_step_m` / `final_angle_step_rad`.
+  void setRefine(bool refine, const RefineParams& params = {}) {
+    refine_ = refine;
+    refine_params_ = params;
+  }
+  bool getRefine() const { return refine_; }
+
   /// Empty-bin capture from the same camera: cells at or below it (plus
   /// `tolerance_m`) are obstacles, never contact. nullptr clears it.
   void setBackgroundCloud(PointCloudConstPtr background, double tolerance_m = 0.005);
@@ -105,6 +116,8 @@ class GraspabilityEstimation : public pcl::PCLBase<PointT> {
   PointCloudConstPtr background_;
   double background_tolerance_m_ = 0.005;
   bool verify_collisions_ = true;
+  bool refine_ = false;
+  RefineParams refine_params_;
 
   std::shared_ptr<ResponseEngine> engine_;
   double engine_resolution_m_ = 0;

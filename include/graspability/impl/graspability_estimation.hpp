@@ -8,6 +8,7 @@
 #include <pcl/common/io.h>
 #include <pcl/console/print.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <exception>
@@ -187,9 +188,20 @@ bool GraspabilityEstimation<PointT>::compute(std::vector<Grasp>& grasps) {
 
     const std::vector<HandState> states =
         makeStateGrid(hand_, search_params_.width_step_m, search_params_.angle_step_rad);
-    const std::vector<Candidate> candidates =
+    std::vector<Candidate> candidates =
         evaluateGraspability(height_map_, hand_, states, *engine_, search_params_);
     lap("evaluate");
+    if (refine_ && !candidates.empty()) {
+      RefineParams refine = refine_params_;
+      refine.initial_width_step_m = search_params_.width_step_m / 2;
+      refine.initial_angle_step_rad = search_params_.angle_step_rad / 2;
+      refine.final_width_step_m = std::min(refine.final_width_step_m, refine.initial_width_step_m);
+      refine.final_angle_step_rad =
+          std::min(refine.final_angle_step_rad, refine.initial_angle_step_rad);
+      refine.threads = search_params_.threads;
+      candidates = refineCandidates(height_map_, hand_, candidates, *engine_, search_params_, refine);
+      lap("refine");
+    }
 
     std::unique_ptr<GraspVerifier> verifier;
     if (verify_collisions_) {
