@@ -243,8 +243,8 @@ cv::Mat spectrumPlot(const EigenBank& bank, TemplateMatrix which) {
                   std::to_string(bank.grid().states()) + " states",
               {left, 30}, font, 0.55, black, 1, cv::LINE_AA);
   cv::putText(img, "number of components", {left + pw / 2 - 80, height - 15}, font, 0.5, black, 1, cv::LINE_AA);
-  cv::putText(img, "singular value", {left + 10, top + ph - 10}, font, 0.45, blue, 1, cv::LINE_AA);
-  cv::putText(img, "RMS approximation error (eq. 12), cells", {left + pw - 330, top + ph - 10}, font, 0.45,
+  cv::putText(img, "singular value", {left + pw - 330, top + 40}, font, 0.45, blue, 1, cv::LINE_AA);
+  cv::putText(img, "RMS approximation error (eq. 12), cells", {left + pw - 330, top + 60}, font, 0.45,
               red, 1, cv::LINE_AA);
   return img;
 }

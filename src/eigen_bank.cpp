@@ -256,13 +256,34 @@ EigenSet readSet(Reader& r, const char* name, int pixels, int states) {
 
 // ---------------------------------------------------------------------------
 
+// Default contribution ratio: 0.7 for every hand type. The paper keeps 40 %
+// (parallel, 16/26 components) and 50 % (three-finger, 27/40); our anti-aliased
+// templates have a faster-decaying spectrum, so the same ratios keep far fewer
+// components (parallel at 2 mm: 8 contact / 17 collision at 40 %; three-finger:
+// 8 / 20 at 50 %) and the approximate collision response C' then errs by up to
+// ±10 cells where the exact C is 0. Measured with the default search (5 mm / 5°,
+// collision tolerance 0.5 cell) at 2 mm cells, eigen-fit against the exact
+// engine, eq. 13 on the best grasp (exact ties counted as equal):
+//   parallel, synthetic "box" scene:  0.4 → 8 mm, 0.5 → 3.5 mm, 0.6 → 0, 0.7 → 0, 0.8 → 0
+//   parallel, three box height maps:  0.7 → 0 / 3.7 / 0 mm (0.5, 0.6: up to 5 mm)
+//   three-finger, three box maps:     0.5 → 0 / 0 / 4.5 mm but G inflated by ~50 %,
+//                                     0.7 → 4.5 / 5.7 / 4.5 mm (one 5° step), G as exact
+//   binary map B = [T >= bar] ∧ [C <= 0.5] against the exact one (IoU over all
+//   states and levels of four scenes): parallel 0.4 → 0.53, 0.5 → 0.43,
+//   0.6 → 0.66, 0.7 → 0.77, 0.8 → 0.86; three-finger 0.5 → 0.62, 0.7 → 0.84,
+//   0.8 → 0.92.
+// 0.7 is the smallest ratio that keeps the eigen-fit best grasp on the box scene
+// equal to the exact one (and within one search step on the others); it keeps
+// 41 / 71 components for the parallel hand and 28 / 47 for the three-finger
+// hand at 2 mm cells. The paper's 0.4 / 0.5 remain available through
+// EigenBankOptions::contribution_ratio (`--contribution-ratio`).
 double defaultContributionRatio(HandType type) {
   switch (type) {
-    case HandType::Parallel: return 0.40;     // paper §4.2
-    case HandType::ThreeFinger: return 0.50;  // paper §4.2
-    case HandType::Polygon: return 0.50;
+    case HandType::Parallel:
+    case HandType::ThreeFinger:
+    case HandType::Polygon: return 0.70;
   }
-  return 0.50;
+  return 0.70;
 }
 
 int rankForContributionRatio(const Eigen::VectorXf& singular_values, double ratio) {

@@ -159,7 +159,7 @@ TEST(HostilePcd, HalfTheAsciiData) {
   // 6 of 12 lines: enough bytes to pass the size pre-check, so PCL's reader
   // is the one that finds the missing points.
   const std::string msg = pcdError("half_ascii.pcd", pcdHeader("4", "3", "12", "ascii") + asciiPoints(6));
-  EXPECT_FALSE(msg.empty());
+  EXPECT_CONTAINS(msg, "could not read the point data (corrupted ascii body");
 }
 
 TEST(HostilePcd, CorruptedCompressedSizes) {
@@ -168,7 +168,7 @@ TEST(HostilePcd, CorruptedCompressedSizes) {
   std::memcpy(body.data(), sizes, 8);
   body += "abcd";
   const std::string msg = pcdError("lzf.pcd", pcdHeader("4", "3", "12", "binary_compressed") + body);
-  EXPECT_FALSE(msg.empty());
+  EXPECT_CONTAINS(msg, "could not read the point data (corrupted binary_compressed body");
   const std::uint32_t lying[2] = {1000000, 144};  // compressed size beyond the file
   std::memcpy(body.data(), lying, 8);
   EXPECT_CONTAINS(pcdError("lzf2.pcd", pcdHeader("4", "3", "12", "binary_compressed") + body), "truncated");
@@ -404,7 +404,8 @@ TEST(HostileCloud, OutOfRangeIndicesAreRefused) {
     EXPECT_FALSE(est.compute(grasps));
     const std::string log = testing::internal::GetCapturedStderr();
     EXPECT_TRUE(grasps.empty());
-    EXPECT_FALSE(log.empty());
+    EXPECT_CONTAINS(log, "Index " + std::to_string(bad) + " is outside the cloud of " +
+                             std::to_string(cloud->size()) + " points");
   }
 }
 

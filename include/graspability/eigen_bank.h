@@ -97,7 +97,8 @@ int rankForContributionRatio(const Eigen::VectorXf& singular_values, double rati
 /// Cumulative contribution ratio Σ_{i≤n} s_i / Σ s_i of the first n values (n in [0, size]).
 double contributionRatioOf(const Eigen::VectorXf& singular_values, int n);
 
-/// The default contribution ratio of a hand type (see eigen_bank.cpp for how it was chosen).
+/// The default contribution ratio of a hand type: 0.7 (the paper's 0.4 / 0.5 keep
+/// too few of our templates' components; see eigen_bank.cpp for the measurements).
 double defaultContributionRatio(HandType type);
 
 /// RMS over the F training templates of eq. 12 when n components are kept,
