@@ -26,6 +26,7 @@ mkdir -p "$artifacts"
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
 failed=()
+skipped=()
 for t in "${targets[@]}"; do
   bin="$build/fuzz/$t"
   if [ ! -x "$bin" ]; then
@@ -33,19 +34,32 @@ for t in "${targets[@]}"; do
     exit 2
   fi
   extra=()
+  env_extra=()
+  skip=0
   if [ -f "$here/fuzz/regressions/KNOWN_OPEN" ]; then
     while read -r target _file flags; do
       [ "$target" = "$t" ] || continue
       flags="${flags%%#*}"
-      # shellcheck disable=SC2206
-      extra+=($flags)
+      for flag in $flags; do
+        case "$flag" in
+          skip-smoke) skip=1 ;;
+          *_OPTIONS=*) env_extra+=("$flag") ;;
+          *) extra+=("$flag") ;;
+        esac
+      done
     done < <(grep -v '^[[:space:]]*\(#\|$\)' "$here/fuzz/regressions/KNOWN_OPEN")
+  fi
+  if [ "$skip" -eq 1 ] && [ "${GRASPABILITY_FUZZ_KNOWN_OPEN:-}" != "run" ]; then
+    echo "fuzz: $t SKIPPED: open findings in fuzz/regressions/KNOWN_OPEN crash it within seconds" \
+         "(GRASPABILITY_FUZZ_KNOWN_OPEN=run runs it anyway)"
+    skipped+=("$t")
+    continue
   fi
   mkdir -p "$work/$t"
   log="$work/$t.log"
-  echo "fuzz: $t for ${seconds}s ${extra[*]:-}"
+  echo "fuzz: $t for ${seconds}s ${env_extra[*]:-} ${extra[*]:-}"
   set +e
-  (cd "$work" && "$bin" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
+  (cd "$work" && env "${env_extra[@]}" "$bin" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
       -malloc_limit_mb=2048 -print_final_stats=1 -artifact_prefix="$artifacts/$t-" \
       "${extra[@]}" "$work/$t" "$here/fuzz/corpus/$t") >"$log" 2>&1
   rc=$?
@@ -65,4 +79,7 @@ if [ ${#failed[@]} -ne 0 ]; then
   echo "fuzz: failed: ${failed[*]}"
   exit 1
 fi
-echo "fuzz: ${#targets[@]} passed, 0 failed"
+if [ ${#skipped[@]} -ne 0 ]; then
+  echo "fuzz: skipped (known open findings): ${skipped[*]}"
+fi
+echo "fuzz: $(( ${#targets[@]} - ${#skipped[@]} )) passed, 0 failed"

@@ -6,7 +6,6 @@
 #include <graspability/eigen_bank.h>
 #include <graspability/template_bank.h>
 
-#include "eigen_util.h"
 
 #include <Eigen/SVD>
 #include <opencv2/core.hpp>

@@ -6,9 +6,12 @@
 
 #include <gtest/gtest.h>
 
+#include <sys/wait.h>
+
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -399,4 +402,52 @@ TEST(EigenBankFile, RejectsInconsistentContentWithAValidChecksum) {
 TEST(EigenBankFile, SaveToAnUnwritablePathThrows) {
   const g::EigenBank bank = coarseBank(3);
   EXPECT_THROW(bank.save("/nonexistent_dir_graspability/x.bank"), std::runtime_error);
+}
+
+// `graspability bank build|info|plot` (skipped when the CLI is not built).
+TEST(BankCommand, BuildInfoPlotAndErrors) {
+  const char* cli = std::getenv("GRASPABILITY_CLI");
+  if (!cli || !fs::exists(cli)) GTEST_SKIP() << "GRASPABILITY_CLI not set (CLI not built)";
+  const std::string hand = std::string(GRASPABILITY_SOURCE_DIR) + "/hands/three_finger.yaml";
+  const std::string bank = tempPath("cli.bank");
+  const std::string out = tempPath("cli_out.txt"), err = tempPath("cli_err.txt");
+  const std::string plots = tempPath("cli_plots");
+  auto run = [&](const std::string& args) {
+    const std::string command = std::string(cli) + " " + args + " >" + out + " 2>" + err;
+    const int status = std::system(command.c_str());
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  };
+  ASSERT_EQ(run("bank build --hand " + hand + " --resolution-mm 4 --eigen-count 9 --out " + bank), 0)
+      << readBytes(err);
+  const g::EigenBank loaded = g::EigenBank::load(bank);
+  EXPECT_EQ(loaded.hand(), g::HandModel::fromFile(hand));
+  EXPECT_EQ(loaded.contact().count(), 9);
+  EXPECT_DOUBLE_EQ(loaded.resolution_m(), 0.004);
+
+  ASSERT_EQ(run("bank info " + bank), 0) << readBytes(err);
+  const std::string info = readBytes(out);
+  EXPECT_NE(info.find("three_finger"), std::string::npos) << info;
+  EXPECT_NE(info.find("contact: 9 eigen templates"), std::string::npos) << info;
+  EXPECT_NE(info.find("216 states"), std::string::npos) << info;
+  EXPECT_NE(info.find("approximation error"), std::string::npos) << info;
+  EXPECT_NE(info.find("continuous (J = 6, K = 11)"), std::string::npos) << info;
+
+  ASSERT_EQ(run("bank plot " + bank + " --out " + plots + " --count 8"), 0) << readBytes(err);
+  for (const char* name : {"eigen_templates_contact.png", "eigen_templates_collision.png",
+                           "spectrum_contact.png", "spectrum_collision.png"}) {
+    EXPECT_GT(fs::file_size(fs::path(plots) / name), 1000u) << name;
+  }
+
+  EXPECT_EQ(run("bank info " + bank + ".missing"), 1);
+  EXPECT_NE(readBytes(err).find(bank + ".missing"), std::string::npos) << readBytes(err);
+  writeBytes(bank, readBytes(bank).substr(0, 100));
+  EXPECT_EQ(run("bank info " + bank), 1);
+  EXPECT_NE(readBytes(err).find("truncated"), std::string::npos) << readBytes(err);
+  EXPECT_EQ(run("bank build --hand " + hand + " --contribution-ratio 0.5 --eigen-count 3 --out " + bank), 2);
+  EXPECT_EQ(run("bank build --hand " + hand + ".missing --out " + bank), 1);
+  EXPECT_EQ(run("bank build --hand " + hand), 2);  // --out is required
+  fs::remove(bank);
+  fs::remove(out);
+  fs::remove(err);
+  fs::remove_all(plots);
 }

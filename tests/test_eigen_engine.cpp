@@ -24,9 +24,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-/// Bound on the eq. 13 detection error of the box test below (see there).
-constexpr double kDetectionErrorBound_m = 0.004;
-
 g::HandModel parallelHand() { return g::HandModel::parallel(0.01, 0.02, 0.02, 0.06, 0.03); }
 g::HandModel threeFingerHand() { return g::HandModel::threeFinger(0.01, 0.015, 0.02, 0.06, 0.03); }
 
@@ -330,7 +327,10 @@ TEST(MakeEngine, BuildsOrLoadsAndChecksTheBank) {
 // training grid, default contribution ratio) and the default search: the
 // eigen-fit engine's best grasp against the exact engine's (eq. 13 on the
 // fingertips). Exact ties (candidates within 0.1 % of the best score, e.g. the
-// same grasp found on two levels) count as the same best grasp.
+// same grasp found on two levels) count as the same best grasp. Bound: one
+// angle step of the search grid, i.e. the detection error between the exact
+// best grasp and the same grasp turned by 5° (3.7 mm for the parallel hand at
+// d = 60 mm, 4.5 mm for the three-finger hand).
 TEST(EigenEngine, BestGraspOnABoxAgreesWithTheExactEngine) {
   const double res = 0.002;
   struct Case {
@@ -362,6 +362,10 @@ TEST(EigenEngine, BestGraspOnABoxAgreesWithTheExactEngine) {
                 reference[0].state.angle_rad * 180 / M_PI, reference[0].score,
                 detected[0].state.opening_width_m * 1e3, detected[0].state.angle_rad * 180 / M_PI,
                 detected[0].score, error * 1e3);
-    EXPECT_LE(error, kDetectionErrorBound_m);
+    g::HandState turned = reference[0].state;
+    turned.angle_rad += params.angle_step_rad;
+    const double bound = g::detectionError(c.hand.fingertipPositions(reference[0].state),
+                                           c.hand.fingertipPositions(turned)) + 1e-4;
+    EXPECT_LE(error, bound) << "bound " << bound * 1e3 << " mm";
   }
 }
