@@ -284,3 +284,23 @@ TEST(GraspabilityEstimation, OtherPointTypesGiveTheSameGrasps) {
     EXPECT_DOUBLE_EQ(a[i].score, b[i].score);
   }
 }
+
+TEST(GraspabilityEstimation, EigenFitWithRefinementIsCollisionFreeAndOnTheBox) {
+  const gr::SyntheticScene scene = gr::makeNamedScene("box", 1);
+  const Cloud::Ptr cloud = gr::renderScene(scene, 1);
+  const gr::HandModel hand = gr::defaultParallelHand();
+  gr::GraspabilityEstimation<pcl::PointXYZ> est;
+  est.setInputCloud(cloud);
+  est.setSearchParams(coarseSearch());
+  est.setMethod(gr::Method::EigenFit);
+  est.setRefine(true);
+  std::vector<gr::Grasp> grasps;
+  ASSERT_TRUE(est.compute(grasps));
+  ASSERT_FALSE(grasps.empty());
+  const gr::SceneBox& box = scene.boxes.at(0);
+  const Eigen::Vector2d off = boxOffset(grasps.front(), box);
+  EXPECT_LT(off.y(), 0.004);
+  EXPECT_LT(off.x(), box.size_m.x() / 2);
+  EXPECT_GT(grasps.front().opening_width_m, box.size_m.y());
+  expectCollisionFree(*cloud, grasps, hand);
+}
