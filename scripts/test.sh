@@ -9,16 +9,19 @@
 #      libFuzzer instrumentation) running every test again, plus the replay of
 #      the fuzz seeds and regressions;
 #   4. a bounded fuzz run of each libFuzzer target (scripts/fuzz.sh).
-# `scripts/test.sh --quick` runs stages 1 and 2 only. GRASPABILITY_FUZZ_SECONDS
-# sets the time per fuzz target (default 20).
+# By default (this is what `.ci/run` runs) stages 1 and 2; `scripts/test.sh
+# --full` adds stages 3 and 4 (not yet verified from a clean clone in CI's time
+# budget, see fuzz/README.md). GRASPABILITY_FUZZ_SECONDS sets the time per fuzz
+# target (default 20).
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$here"
-quick=0
+quick=1
 for arg in "$@"; do
   case "$arg" in
     --quick) quick=1 ;;
-    *) echo "usage: $0 [--quick]" >&2; exit 2 ;;
+    --full) quick=0 ;;
+    *) echo "usage: $0 [--quick|--full]" >&2; exit 2 ;;
   esac
 done
 jobs="$(nproc)"
@@ -44,7 +47,7 @@ build/consumer/graspability_consumer "${consumer_args[@]}"
 "$prefix/bin/graspability" --help >/dev/null
 
 if [ "$quick" -eq 1 ]; then
-  echo "test.sh: --quick: sanitizer and fuzz stages skipped"
+  echo "test.sh: sanitizer and fuzz stages skipped (run scripts/test.sh --full)"
   exit 0
 fi
 

@@ -5,6 +5,7 @@
 #include <graspability/template_bank.h>
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <sys/wait.h>
 
@@ -44,7 +45,10 @@ g::EigenBank coarseBank(int eigen_count = 0, double ratio = 0.0) {
 }
 
 std::string tempPath(const std::string& name) {
-  return (fs::temp_directory_path() / ("graspability_test_eigen_bank_" + name)).string();
+  // Per process: test runs of several build trees may share /tmp.
+  return (fs::temp_directory_path() / ("graspability_test_eigen_bank_" +
+                                       std::to_string(static_cast<long>(::getpid())) + "_" + name))
+      .string();
 }
 
 std::string readBytes(const std::string& path) {

@@ -6,6 +6,7 @@
 #include <graspability/hand_model.h>
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <opencv2/core.hpp>
 
@@ -278,7 +279,9 @@ TEST(MakeEngine, BuildsOrLoadsAndChecksTheBank) {
     EXPECT_EQ(e->resolution_m(), res);
   }
 
-  const std::string path = (fs::temp_directory_path() / "graspability_test_eigen_engine.bank").string();
+  const std::string path = (fs::temp_directory_path() / ("graspability_test_eigen_engine_" +
+                                std::to_string(static_cast<long>(::getpid())) + ".bank"))
+          .string();
   g::EigenBank::build(hand, [] {
     g::EigenBankOptions o;
     o.resolution_m = 0.004;
