@@ -397,8 +397,9 @@ std::string benchMarkdown(const BenchReport& r) {
   s << "\nKey ratios (median search time, same run):\n\n";
   std::map<std::string, bool> hands;
   for (const auto& row : r.rows) hands[row.hand] = true;
-  for (const auto& [hand, unused] : hands) {
-    (void)unused;
+  for (const auto& hand_entry : hands) {
+    // Not a structured binding: clang 14 (C++17) refuses to capture one in a lambda.
+    const std::string& hand = hand_entry.first;
     auto get = [&](int res, const std::string& m) -> const Summary* {
       auto it = sum.find({hand, res, m});
       return it == sum.end() ? nullptr : &it->second;

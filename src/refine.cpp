@@ -334,7 +334,9 @@ std::vector<Candidate> refineCandidates(const HeightMap& map, const HandModel& h
   for (std::size_t i = 0; i < selected.size(); ++i) by_level[selected[i].level_index].push_back(i);
 
   std::vector<Candidate> refined(selected.size());
-  for (const auto& [level_index, members] : by_level) {
+  for (const auto& level_entry : by_level) {
+    // Not a structured binding: clang 14 (C++17) refuses to capture one in a lambda.
+    const auto& members = level_entry.second;
     std::vector<LevelMasks> masks;
     masks.push_back(makeLevelMasks(map, selected[members.front()].level_m, w, pad,
                                    params.unknown_is_obstacle));
