@@ -33,6 +33,25 @@ find_package(Threads REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(FFTW3F REQUIRED IMPORTED_TARGET fftw3f)
 
+# OpenBLAS, serial flavour (no threads of its own: the evaluator runs one
+# product per worker thread), multiplies the eigen engine's matrices with
+# kernels it picks at run time for the CPU (AVX2, AVX-512, ...). Without it the
+# eigen engine falls back to Eigen's own product (baseline SSE2 code).
+option(GRASPABILITY_WITH_OPENBLAS "Use OpenBLAS (serial) for the eigen engine's matrix products" ON)
+if(GRASPABILITY_WITH_OPENBLAS)
+  set(_openblas_hint ${CMAKE_LIBRARY_ARCHITECTURE}/openblas-serial)
+  find_path(GRASPABILITY_CBLAS_INCLUDE_DIR cblas.h
+            PATHS /usr/include/${_openblas_hint} /usr/include/openblas NO_DEFAULT_PATH)
+  find_library(GRASPABILITY_OPENBLAS_LIBRARY openblas
+               PATHS /usr/lib/${_openblas_hint} NO_DEFAULT_PATH)
+  if(NOT GRASPABILITY_CBLAS_INCLUDE_DIR OR NOT GRASPABILITY_OPENBLAS_LIBRARY)
+    message(FATAL_ERROR "graspability: serial OpenBLAS not found (Debian: apt-get install "
+                        "libopenblas-serial-dev, or run scripts/install-deps.sh); "
+                        "-DGRASPABILITY_WITH_OPENBLAS=OFF builds without it (slower eigen engine)")
+  endif()
+  message(STATUS "graspability: OpenBLAS ${GRASPABILITY_OPENBLAS_LIBRARY}")
+endif()
+
 set(GRASPABILITY_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor)
 
 # Sanitizers and fuzzing instrumentation for every target below (see cmake/Sanitizers.cmake).
@@ -61,6 +80,11 @@ target_link_libraries(graspability
   PUBLIC Eigen3::Eigen opencv_core opencv_imgproc
          pcl_common pcl_kdtree pcl_search pcl_sample_consensus pcl_segmentation
   PRIVATE yaml-cpp PkgConfig::FFTW3F Threads::Threads)
+if(GRASPABILITY_WITH_OPENBLAS)
+  target_include_directories(graspability SYSTEM PRIVATE ${GRASPABILITY_CBLAS_INCLUDE_DIR})
+  target_link_libraries(graspability PRIVATE ${GRASPABILITY_OPENBLAS_LIBRARY})
+  target_compile_definitions(graspability PRIVATE GRASPABILITY_HAVE_CBLAS=1)
+endif()
 set_target_properties(graspability PROPERTIES POSITION_INDEPENDENT_CODE ON
   VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
 
@@ -81,6 +105,8 @@ if(GRASPABILITY_BUILD_APPS)
   add_executable(graspability_cli ${GRASPABILITY_APP_SOURCES})
   set_target_properties(graspability_cli PROPERTIES OUTPUT_NAME graspability)
   target_compile_options(graspability_cli PRIVATE ${GRASPABILITY_WARNINGS})
+  # `graspability --version` prints the version of project() above.
+  target_compile_definitions(graspability_cli PRIVATE GRASPABILITY_VERSION="${PROJECT_VERSION}")
   target_link_libraries(graspability_cli PRIVATE graspability_io CLI11::CLI11 nlohmann_json::nlohmann_json)
   graspability_add_sanitizer_defaults(graspability_cli)
 endif()

@@ -15,6 +15,10 @@
 
 #include <opencv2/core.hpp>
 
+#ifdef GRASPABILITY_HAVE_CBLAS
+#include <cblas.h>
+#endif
+
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -74,6 +78,7 @@ Method methodOf(EigenfunctionKind kind) {
 
 class EigenEngine final : public ResponseEngine {
  public:
+
   EigenEngine(std::shared_ptr<const EigenBank> bank, EigenfunctionKind kind, int fit_order_j,
               int fit_order_k)
       : bank_(std::move(bank)), kind_(kind) {
@@ -178,6 +183,59 @@ class EigenEngine final : public ResponseEngine {
       Eigen::Map<Eigen::VectorXf>(c_map.ptr<float>(), pixels).noalias() = q_c_[l] * delta_c;
       sink(static_cast<int>(l), t_map, c_map);
     }
+  }
+
+  /// States per responsesBatch(): Q (pixels × N, tens of MB) is read once per
+  /// batch instead of once per state. Up to 64 states (measured on a 214×160
+  /// map: 0.83 ms per state and level at 16, 0.51 at 64), fewer on big maps so
+  /// that the per-thread results (2 × pixels × batch floats) stay near 32 MB.
+  int batchSize() const override {
+    const double pixels = std::max(1.0, static_cast<double>(rows_) * cols_);
+    return static_cast<int>(std::clamp(32.0 * (1 << 20) / (8.0 * pixels), 4.0, 64.0));
+  }
+
+  /// T' = Q_t Δ_t and C' = Q_c Δ_c for a batch: one matrix-matrix product
+  /// (Eigen's blocked GEMM) per level and matrix; column s of the result is
+  /// state s's map (pixels in row-major order, so it is wrapped, not copied).
+  void responsesBatch(const HandState* states, int count,
+                      const std::function<void(int, int, const cv::Mat&, const cv::Mat&)>& sink)
+      const override {
+    if (q_t_.empty() || count <= 0) return;
+    thread_local Eigen::VectorXf delta;
+    thread_local Eigen::MatrixXf delta_t, delta_c, r_t, r_c;
+    const int nt = bank_->contact().count(), nc = bank_->collision().count();
+    delta_t.resize(nt, count);
+    delta_c.resize(nc, count);
+    for (int i = 0; i < count; ++i) {
+      model_t_->evaluate(states[i].opening_width_m, states[i].angle_rad, delta);
+      delta_t.col(i) = delta;
+      model_c_->evaluate(states[i].opening_width_m, states[i].angle_rad, delta);
+      delta_c.col(i) = delta;
+    }
+    const Eigen::Index pixels = static_cast<Eigen::Index>(rows_) * cols_;
+    r_t.resize(pixels, count);
+    r_c.resize(pixels, count);
+    for (std::size_t l = 0; l < q_t_.size(); ++l) {
+      multiply(q_t_[l], delta_t, r_t);  // eq. 10 for the whole batch
+      multiply(q_c_[l], delta_c, r_c);
+      for (int i = 0; i < count; ++i) {
+        const cv::Mat t_map(rows_, cols_, CV_32FC1, r_t.col(i).data());
+        const cv::Mat c_map(rows_, cols_, CV_32FC1, r_c.col(i).data());
+        sink(i, static_cast<int>(l), t_map, c_map);
+      }
+    }
+  }
+
+  /// r = q · delta (all column-major, r already sized).
+  static void multiply(const Eigen::MatrixXf& q, const Eigen::MatrixXf& delta, Eigen::MatrixXf& r) {
+#ifdef GRASPABILITY_HAVE_CBLAS
+    cblas_sgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, static_cast<blasint>(q.rows()),
+                static_cast<blasint>(delta.cols()), static_cast<blasint>(q.cols()), 1.0f, q.data(),
+                static_cast<blasint>(q.rows()), delta.data(), static_cast<blasint>(delta.rows()),
+                0.0f, r.data(), static_cast<blasint>(r.rows()));
+#else
+    r.noalias() = q * delta;
+#endif
   }
 
   /// Reconstructs the window only: one small matrix-vector product per window row.

@@ -144,6 +144,14 @@ struct MapScratch {
 
 }  // namespace
 
+void ResponseEngine::responsesBatch(
+    const HandState* states, int count,
+    const std::function<void(int, int, const cv::Mat&, const cv::Mat&)>& sink) const {
+  for (int i = 0; i < count; ++i) {
+    responses(states[i], [&](int level, const cv::Mat& t, const cv::Mat& c) { sink(i, level, t, c); });
+  }
+}
+
 void ResponseEngine::windowResponses(const HandState& state, int level_in_batch,
                                      const cv::Rect& window, cv::Mat& t, cv::Mat& c) const {
   if (level_in_batch < 0) {
@@ -318,7 +326,8 @@ std::vector<double> makeLevels(const HeightMap& map, const HandModel& hand,
 
 std::vector<Candidate> evaluateGraspability(const HeightMap& map, const HandModel& hand,
                                             const std::vector<HandState>& states,
-                                            ResponseEngine& engine, const SearchParams& params) {
+                                            ResponseEngine& engine, const SearchParams& params,
+                                            const ProgressCallback& progress) {
   validateParams(params);
   validateMap(map, "graspability::evaluateGraspability");
   if (states.empty()) {
@@ -358,6 +367,69 @@ std::vector<Candidate> evaluateGraspability(const HeightMap& map, const HandMode
   int n_threads = params.threads > 0 ? params.threads : static_cast<int>(hw > 0 ? hw : 1);
   n_threads = std::max(1, std::min<int>(n_threads, static_cast<int>(states.size())));
 
+  // B, G and the peaks of one (state, level): appended to `out`.
+  auto processMap = [&](const cv::Mat& t_map, const cv::Mat& c_map, float contact_bar_f,
+                        std::size_t s, int level_index, MapScratch& scratch,
+                        std::vector<Candidate>& out) {
+    if (t_map.size() != map.height_m.size() || c_map.size() != map.height_m.size() ||
+        t_map.type() != CV_32FC1 || c_map.type() != CV_32FC1) {
+      throw std::runtime_error("graspability::evaluateGraspability: engine '" + engine.name() +
+                               "' returned responses of the wrong size");
+    }
+    scratch.binary.create(t_map.size(), CV_32FC1);
+    int r_min = t_map.rows, r_max = -1, c_min = t_map.cols, c_max = -1;
+    for (int r = 0; r < t_map.rows; ++r) {
+      const float* t = t_map.ptr<float>(r);
+      const float* c = c_map.ptr<float>(r);
+      float* b = scratch.binary.ptr<float>(r);
+      for (int k = 0; k < t_map.cols; ++k) {
+        const bool graspable = t[k] >= contact_bar_f && c[k] <= collision_tol_f;
+        b[k] = graspable ? 1.0f : 0.0f;
+        if (graspable) {
+          r_min = std::min(r_min, r);
+          r_max = r;
+          c_min = std::min(c_min, k);
+          c_max = std::max(c_max, k);
+        }
+      }
+    }
+    if (r_max < 0) return;  // B empty: G = 0
+    // Every local maximum of G lies inside the bounding box of B: left of the
+    // box (say) every source is to the right, so the kernel, decreasing in
+    // distance, makes G(x+1, y) > G(x, y) wherever G(x, y) > 0; likewise on the
+    // other sides. So G is computed on the box plus a one-cell ring (the
+    // neighbours of the 3×3 maximum test) only, and peaks on that ring (never
+    // maxima, but the window cuts their outer neighbours off) are dropped. B is
+    // 0 outside the box, so a constant-0 border gives the exact G there.
+    const cv::Rect map_rect(0, 0, t_map.cols, t_map.rows);
+    const cv::Rect window =
+        cv::Rect(c_min - 1, r_min - 1, c_max - c_min + 3, r_max - r_min + 3) & map_rect;
+    cv::GaussianBlur(scratch.binary(window), scratch.smoothed, kernel, sigma_cells, sigma_cells,
+                     cv::BORDER_CONSTANT | cv::BORDER_ISOLATED);
+    findPeaks(scratch.smoothed, min_score_f, params.max_peaks_per_map + 4, scratch.peaks);
+    int kept = 0;
+    for (const Peak& p : scratch.peaks) {
+      const int row = p.row + window.y, col = p.col + window.x;
+      if (row < r_min || row > r_max || col < c_min || col > c_max) continue;  // on the ring
+      if (kept++ == params.max_peaks_per_map) break;
+      Candidate cand;
+      cand.col = col + 0.5;
+      cand.row = row + 0.5;
+      cand.state = states[s];
+      cand.state_index = static_cast<int>(s);
+      cand.level_index = level_index;
+      cand.level_m = levels[level_index];
+      cand.score = p.score;
+      cand.resolution_m = res;
+      out.push_back(cand);
+    }
+  };
+
+  std::mutex progress_mutex;
+  std::size_t done_units = 0;
+  std::size_t total_units = states.size() * levels.size();
+  if (progress) progress("search", 0, total_units);
+
   // Several levels share one template transform; early stopping wants few per batch.
   const int batch_size = params.stop_score > 0.0 ? 2 : 6;
   for (std::size_t first = 0; first < levels.size(); first += batch_size) {
@@ -371,70 +443,50 @@ std::vector<Candidate> evaluateGraspability(const HeightMap& map, const HandMode
     masks.clear();
 
     // Candidates per state (all levels of the batch), filled by the workers.
+    // Workers take fixed blocks of states: engine.batchSize(), but at least 8
+    // blocks so that the threads share the work (the blocks depend on the
+    // state count only, never on the thread count).
     std::vector<std::vector<Candidate>> per_state(states.size());
+    const std::size_t block = std::min<std::size_t>(
+        static_cast<std::size_t>(std::max(1, engine.batchSize())), (states.size() + 7) / 8);
+    const std::size_t n_blocks = (states.size() + block - 1) / block;
+    const int n_workers = static_cast<int>(std::min<std::size_t>(n_threads, n_blocks));
     std::atomic<std::size_t> next{0};
     std::atomic<bool> failed{false};
     std::exception_ptr error;
     std::mutex error_mutex;
     auto worker = [&]() {
       MapScratch scratch;
+      std::vector<float> contact_bars;
       try {
         for (;;) {
           if (failed.load()) return;
-          const std::size_t s = next.fetch_add(1);
-          if (s >= states.size()) return;
-          std::vector<Candidate>& out = per_state[s];
-          // The object must fill at least min_contact_ratio of this state's gap.
-          const float contact_bar_f =
-              static_cast<float>(params.min_contact_ratio * engine.contactArea(states[s]));
-          engine.responses(states[s], [&](int level_in_batch, const cv::Mat& t_map,
-                                          const cv::Mat& c_map) {
-            if (t_map.size() != map.height_m.size() || c_map.size() != map.height_m.size() ||
-                t_map.type() != CV_32FC1 || c_map.type() != CV_32FC1) {
+          const std::size_t b = next.fetch_add(1);
+          if (b >= n_blocks) return;
+          const std::size_t s0 = b * block;
+          const int count = static_cast<int>(std::min(block, states.size() - s0));
+          // The object must fill at least min_contact_ratio of each state's gap.
+          contact_bars.resize(count);
+          for (int i = 0; i < count; ++i) {
+            contact_bars[i] =
+                static_cast<float>(params.min_contact_ratio * engine.contactArea(states[s0 + i]));
+          }
+          engine.responsesBatch(&states[s0], count, [&](int state_in_batch, int level_in_batch,
+                                                        const cv::Mat& t_map, const cv::Mat& c_map) {
+            if (state_in_batch < 0 || state_in_batch >= count || level_in_batch < 0 ||
+                static_cast<std::size_t>(level_in_batch) >= last - first) {
               throw std::runtime_error("graspability::evaluateGraspability: engine '" +
-                                       engine.name() + "' returned responses of the wrong size");
+                                       engine.name() + "' reported a state or level outside the batch");
             }
-            scratch.binary.create(t_map.size(), CV_32FC1);
-            int r_min = t_map.rows, r_max = -1, c_min = t_map.cols, c_max = -1;
-            for (int r = 0; r < t_map.rows; ++r) {
-              const float* t = t_map.ptr<float>(r);
-              const float* c = c_map.ptr<float>(r);
-              float* b = scratch.binary.ptr<float>(r);
-              for (int k = 0; k < t_map.cols; ++k) {
-                const bool graspable = t[k] >= contact_bar_f && c[k] <= collision_tol_f;
-                b[k] = graspable ? 1.0f : 0.0f;
-                if (graspable) {
-                  r_min = std::min(r_min, r);
-                  r_max = r;
-                  c_min = std::min(c_min, k);
-                  c_max = std::max(c_max, k);
-                }
-              }
-            }
-            if (r_max < 0) return;  // B empty: G = 0
-            // G > 0 only within the kernel of a graspable cell: smooth that window
-            // only. Outside the map is not graspable: constant-0 border.
-            const cv::Rect window = cv::Rect(c_min - kernel_half, r_min - kernel_half,
-                                             c_max - c_min + 1 + 2 * kernel_half,
-                                             r_max - r_min + 1 + 2 * kernel_half) &
-                                    cv::Rect(0, 0, t_map.cols, t_map.rows);
-            cv::GaussianBlur(scratch.binary(window), scratch.smoothed, kernel, sigma_cells,
-                             sigma_cells, cv::BORDER_CONSTANT | cv::BORDER_ISOLATED);
-            findPeaks(scratch.smoothed, min_score_f, params.max_peaks_per_map, scratch.peaks);
-            const int level_index = static_cast<int>(first) + level_in_batch;
-            for (const Peak& p : scratch.peaks) {
-              Candidate cand;
-              cand.col = p.col + window.x + 0.5;
-              cand.row = p.row + window.y + 0.5;
-              cand.state = states[s];
-              cand.state_index = static_cast<int>(s);
-              cand.level_index = level_index;
-              cand.level_m = levels[level_index];
-              cand.score = p.score;
-              cand.resolution_m = res;
-              out.push_back(cand);
-            }
+            const std::size_t s = s0 + static_cast<std::size_t>(state_in_batch);
+            processMap(t_map, c_map, contact_bars[state_in_batch], s,
+                       static_cast<int>(first) + level_in_batch, scratch, per_state[s]);
           });
+          if (progress) {
+            std::lock_guard<std::mutex> lock(progress_mutex);
+            done_units += static_cast<std::size_t>(count) * (last - first);
+            progress("search", done_units, total_units);
+          }
         }
       } catch (...) {
         std::lock_guard<std::mutex> lock(error_mutex);
@@ -442,12 +494,12 @@ std::vector<Candidate> evaluateGraspability(const HeightMap& map, const HandMode
         failed.store(true);
       }
     };
-    if (n_threads == 1) {
+    if (n_workers <= 1) {
       worker();
     } else {
       std::vector<std::thread> pool;
-      pool.reserve(n_threads);
-      for (int i = 0; i < n_threads; ++i) pool.emplace_back(worker);
+      pool.reserve(n_workers);
+      for (int i = 0; i < n_workers; ++i) pool.emplace_back(worker);
       for (auto& t : pool) t.join();
     }
     if (error) std::rethrow_exception(error);
@@ -474,7 +526,10 @@ std::vector<Candidate> evaluateGraspability(const HeightMap& map, const HandMode
         if (stop_level < 0 || c.level_index <= stop_level) result.push_back(c);
       }
     }
-    if (stop_level >= 0) break;
+    if (stop_level >= 0) {
+      if (progress) progress("search", total_units, total_units);  // the levels left are skipped
+      break;
+    }
   }
   std::sort(result.begin(), result.end(), candidateBefore);
   return result;

@@ -7,6 +7,7 @@
 
 #include <graspability/hand_model.h>
 #include <graspability/height_map.h>
+#include <graspability/progress.h>
 
 #include <opencv2/core/mat.hpp>
 #include <opencv2/core/types.hpp>
@@ -96,6 +97,18 @@ class ResponseEngine {
   /// Thread-safe: may be called concurrently for different states.
   virtual void responses(const HandState& state,
                          const std::function<void(int, const cv::Mat&, const cv::Mat&)>& sink) const = 0;
+  /// Number of states responsesBatch() is fastest with for the current level
+  /// batch (1: no gain from batching).
+  virtual int batchSize() const { return 1; }
+  /// responses() for `count` states at once: calls `sink(state_in_batch,
+  /// level_in_batch, T, C)` for every state and level, in any order. Engines
+  /// whose responses are a matrix product (eigen templates, T' = Q·δ) evaluate
+  /// the whole batch as one matrix-matrix product, which reads Q once for all
+  /// states instead of once per state. The default calls responses() per state.
+  /// Thread-safe like responses(); T and C are valid during the sink call only.
+  virtual void responsesBatch(
+      const HandState* states, int count,
+      const std::function<void(int, int, const cv::Mat&, const cv::Mat&)>& sink) const;
   /// Contact-region area of `state` in cells, as the engine models it.
   virtual double contactArea(const HandState& state) const = 0;
   /// Cell size the engine's templates were made for, metres; 0 if unknown.
@@ -142,9 +155,15 @@ std::vector<double> makeLevels(const HeightMap& map, const HandModel& hand,
 /// engine.setLevels() in small batches; with stop_score > 0 the levels after the
 /// first one whose best candidate reaches it are dropped (independent of batching).
 /// An empty map or one without known cells gives no candidates.
+/// States go to the engine in blocks of min(engine.batchSize(), ⌈states/8⌉)
+/// consecutive states (fixed by the state count, so the result does not depend
+/// on the thread count either).
+/// `progress`, if set, is called with stage "search" and (done, total) in
+/// (state, level) pairs evaluated.
 /// @throws std::invalid_argument for bad parameters (message names the field).
 std::vector<Candidate> evaluateGraspability(const HeightMap& map, const HandModel& hand,
                                             const std::vector<HandState>& states,
-                                            ResponseEngine& engine, const SearchParams& params);
+                                            ResponseEngine& engine, const SearchParams& params,
+                                            const ProgressCallback& progress = {});
 
 }  // namespace graspability

@@ -57,6 +57,22 @@ void BM_EigenFitResponsesOneState(benchmark::State& st) { responsesOf(st, *fx().
 BENCHMARK(BM_ExactResponsesOneState)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_EigenFitResponsesOneState)->Unit(benchmark::kMillisecond);
 
+// A batch of states (16 unless the argument says otherwise) through responsesBatch(): one GEMM per matrix for the eigen
+// engine, 16 × 2 inverse FFTs for the exact engine (its default batch).
+void batchOf(benchmark::State& st, ResponseEngine& e) {
+  e.setLevels(fx().masks);
+  std::vector<HandState> states;
+  for (int i = 0; i < st.range(0); ++i) states.push_back({0.02 + 0.04 * (i % 17) / 16.0, (5.0 + 11.0 * i) * kDeg});
+  for (auto _ : st) {
+    e.responsesBatch(states.data(), static_cast<int>(states.size()),
+                     [](int, int, const cv::Mat& t, const cv::Mat&) { benchmark::DoNotOptimize(t.data); });
+  }
+}
+void BM_ExactResponsesBatch(benchmark::State& st) { batchOf(st, *fx().exact); }
+void BM_EigenFitResponsesBatch(benchmark::State& st) { batchOf(st, *fx().fit); }
+BENCHMARK(BM_ExactResponsesBatch)->Unit(benchmark::kMillisecond)->Arg(16);
+BENCHMARK(BM_EigenFitResponsesBatch)->Unit(benchmark::kMillisecond)->Arg(4)->Arg(16)->Arg(64);
+
 void BM_EigenFitSetLevel(benchmark::State& st) {
   for (auto _ : st) fx().fit->setLevels(fx().masks);
 }
