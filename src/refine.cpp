@@ -9,6 +9,7 @@
 /// offsets (separable Gaussian sums). Over (d, θ) the search is a hill climb on
 /// the 8-neighbourhood with steps halved from the initial to the final ones.
 
+#include <graspability/eigen_engine.h>
 #include <graspability/grasp.h>
 #include <graspability/refine.h>
 
@@ -19,6 +20,7 @@
 #include <cmath>
 #include <exception>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <sstream>
 #include <stdexcept>
@@ -333,7 +335,13 @@ std::vector<Candidate> refineCandidates(const HeightMap& map, const HandModel& h
   std::map<int, std::vector<std::size_t>> by_level;
   for (std::size_t i = 0; i < selected.size(); ++i) by_level[selected[i].level_index].push_back(i);
 
+  // Exact re-scoring engine (renders the templates of any state).
+  std::unique_ptr<ResponseEngine> exact;
+  if (refine.rescore_exact && engine.name() != toString(Method::Exact)) {
+    exact = makeExactEngine(hand, map.frame.resolution_m);
+  }
   std::vector<Candidate> refined(selected.size());
+  std::vector<char> keep(selected.size(), 1);
   for (const auto& level_entry : by_level) {
     // Not a structured binding: clang 14 (C++17) refuses to capture one in a lambda.
     const auto& members = level_entry.second;
@@ -366,10 +374,52 @@ std::vector<Candidate> refineCandidates(const HeightMap& map, const HandModel& h
       for (auto& t : pool) t.join();
     }
     if (error) std::rethrow_exception(error);
+    if (!exact) continue;
+
+    // The same level for the exact engine; each candidate's centre searched
+    // again around the refined one, on exact responses of its refined state.
+    std::vector<LevelMasks> exact_masks;
+    exact_masks.push_back(makeLevelMasks(map, selected[members.front()].level_m, w,
+                                         exact->padPx(), params.unknown_is_obstacle));
+    exact->setLevels(exact_masks);
+    const ResponseEngine& const_exact = *exact;
+    next = 0;
+    auto rescore = [&]() {
+      try {
+        for (std::size_t j = next++; j < members.size(); j = next++) {
+          Candidate& c = refined[members[j]];
+          WindowScorer scorer(map, hand, const_exact, params, 0, gauss);
+          const Scored sc = scorer.best(c.state, static_cast<int>(std::floor(c.col)),
+                                        static_cast<int>(std::floor(c.row)),
+                                        refine.position_radius_cells, refine.subcell_step_cells);
+          c.col = sc.col;
+          c.row = sc.row;
+          c.score = std::max(sc.score, 0.0);
+          keep[members[j]] = c.score >= params.min_score && c.score > 0.0;
+        }
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(error_mutex);
+        if (!error) error = std::current_exception();
+        next = members.size();
+      }
+    };
+    if (n_threads == 1) {
+      rescore();
+    } else {
+      std::vector<std::thread> pool;
+      for (int t = 0; t < n_threads; ++t) pool.emplace_back(rescore);
+      for (auto& t : pool) t.join();
+    }
+    if (error) std::rethrow_exception(error);
   }
-  std::vector<Candidate> out = refined;
-  out.insert(out.end(), coarse.begin(), coarse.end());
+  std::vector<Candidate> out;
+  for (std::size_t i = 0; i < refined.size(); ++i) {
+    if (keep[i]) out.push_back(refined[i]);
+  }
   std::sort(out.begin(), out.end(), candidateBefore);
+  const std::size_t n_refined = out.size();
+  out.insert(out.end(), coarse.begin(), coarse.end());
+  std::sort(out.begin() + static_cast<std::ptrdiff_t>(n_refined), out.end(), candidateBefore);
   return out;
 }
 

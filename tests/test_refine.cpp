@@ -61,8 +61,9 @@ Scene& scene() {
   return *s;
 }
 
-RefineParams refineParams(int threads) {
+RefineParams refineParams(int threads, bool rescore_exact = false) {
   RefineParams rp;
+  rp.rescore_exact = rescore_exact;
   rp.max_candidates = 4;
   rp.initial_width_step_m = 0.005;
   rp.initial_angle_step_rad = 5 * kDeg;
@@ -73,13 +74,16 @@ RefineParams refineParams(int threads) {
 }
 
 /// Independent full-map G of one state on level `level_m` (the evaluator's recipe).
-cv::Mat bruteForceG(const Scene& s, const HandState& state, double level_m) {
+/// `engine` defaults to the scene's eigen-fit engine.
+cv::Mat bruteForceG(const Scene& s, const HandState& state, double level_m,
+                    ResponseEngine* engine = nullptr) {
+  ResponseEngine& e = engine ? *engine : *s.engine;
   std::vector<LevelMasks> masks{makeLevelMasks(s.map, level_m, s.hand.insertionDepth_m(),
-                                               s.engine->padPx(), s.params.unknown_is_obstacle)};
-  s.engine->setLevels(masks);
-  const float bar = static_cast<float>(s.params.min_contact_ratio * s.engine->contactArea(state));
+                                               e.padPx(), s.params.unknown_is_obstacle)};
+  e.setLevels(masks);
+  const float bar = static_cast<float>(s.params.min_contact_ratio * e.contactArea(state));
   cv::Mat b;
-  s.engine->responses(state, [&](int, const cv::Mat& t, const cv::Mat& c) {
+  e.responses(state, [&](int, const cv::Mat& t, const cv::Mat& c) {
     b = (t >= bar) & (c <= static_cast<float>(s.params.collision_tolerance_cells));
   });
   cv::Mat bf, g;
@@ -187,11 +191,56 @@ TEST(Refine, ResultDoesNotDependOnThreadCount) {
   }
 }
 
-TEST(Refine, KeepsAllCoarseCandidatesAndSortsByScore) {
+TEST(Refine, RefinedFirstThenAllCoarseCandidatesEachSortedByScore) {
   Scene& s = scene();
-  const auto all = refineCandidates(s.map, s.hand, s.coarse, *s.engine, s.params, refineParams(2));
-  EXPECT_EQ(all.size(), s.coarse.size() + refinedOnly(all).size());
-  for (std::size_t i = 1; i < all.size(); ++i) EXPECT_GE(all[i - 1].score, all[i].score);
+  for (bool rescore : {false, true}) {
+    const auto all =
+        refineCandidates(s.map, s.hand, s.coarse, *s.engine, s.params, refineParams(2, rescore));
+    const std::size_t n_refined = refinedOnly(all).size();
+    ASSERT_GT(n_refined, 0u);
+    EXPECT_EQ(all.size(), s.coarse.size() + n_refined);
+    for (std::size_t i = 0; i < all.size(); ++i) {
+      EXPECT_EQ(all[i].state_index == -1, i < n_refined) << "candidate " << i;
+      if (i > 0 && i != n_refined) {
+        EXPECT_GE(all[i - 1].score, all[i].score);
+      }
+    }
+  }
+}
+
+// With exact re-scoring the refined scores are the exact engine's G at the
+// refined state and centre, and that centre is the best cell centre within the
+// search radius on an independent full-map exact G.
+TEST(Refine, ExactRescoringGivesTheExactEnginesG) {
+  Scene& s = scene();
+  const auto all =
+      refineCandidates(s.map, s.hand, s.coarse, *s.engine, s.params, refineParams(2, true));
+  const auto refined = refinedOnly(all);
+  ASSERT_FALSE(refined.empty());
+  auto exact = makeExactEngine(s.hand, s.map.frame.resolution_m);
+  const int radius = refineParams(2).position_radius_cells;
+  for (const Candidate& r : refined) {
+    EXPECT_GE(r.score, s.params.min_score);
+    const cv::Mat g = bruteForceG(s, r.state, r.level_m, exact.get());  // leaves the level set
+    EXPECT_NEAR(graspabilityAt(s.map, s.hand, *exact, s.params, 0, r.state, r.col, r.row), r.score,
+                1e-9);
+    const int cc = static_cast<int>(std::floor(r.col)), rr = static_cast<int>(std::floor(r.row));
+    for (int y = rr - radius + 1; y <= rr + radius - 1; ++y) {
+      for (int x = cc - radius + 1; x <= cc + radius - 1; ++x) {
+        if (x < 0 || y < 0 || x >= g.cols || y >= g.rows) continue;
+        EXPECT_LE(g.at<float>(y, x), r.score + 1e-5) << "cell " << x << "," << y;
+      }
+    }
+  }
+  // Thread count does not matter for the re-scored result either.
+  const auto one =
+      refineCandidates(s.map, s.hand, s.coarse, *s.engine, s.params, refineParams(1, true));
+  ASSERT_EQ(one.size(), all.size());
+  for (std::size_t i = 0; i < one.size(); ++i) {
+    EXPECT_EQ(one[i].score, all[i].score);
+    EXPECT_EQ(one[i].col, all[i].col);
+    EXPECT_EQ(one[i].row, all[i].row);
+  }
 }
 
 TEST(Refine, EmptyInputGivesEmptyOutput) {

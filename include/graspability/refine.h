@@ -40,6 +40,15 @@ struct RefineParams {
   /// Safety bound on hill-climbing moves per step size (>= 1).
   int max_moves_per_step = 64;
   int threads = 0;  ///< worker threads over candidates; 0 = all hardware threads
+  /// Exact re-scoring: after the search on the engine's model, each refined
+  /// candidate's centre is searched again (same radius and sub-cell steps) and
+  /// scored with the exact engine's templates of its refined state, so the
+  /// final ranking is the exact engine's, not the eigen approximation's
+  /// (an eigen engine at a moderate rank reorders near-equal grasps of
+  /// different objects). Candidates whose exact G is below
+  /// SearchParams::min_score are dropped. Costs one exact response per
+  /// candidate. Ignored when the engine is already exact.
+  bool rescore_exact = true;
 };
 
 /// @brief Refines coarse candidates in (x, y, d, θ).
@@ -48,11 +57,14 @@ struct RefineParams {
 /// from the same map, hand, engine type and `params`). The strongest
 /// `refine.max_candidates` distinct ones (greedy suppression of candidates
 /// closer than half the smallest opening) are refined; every refined candidate
-/// has state_index −1, its level unchanged, a score >= its coarse score, and is
-/// a local maximum of G over the final (d, θ) steps. The returned list holds
-/// the refined candidates followed by all the coarse ones, sorted by score
-/// (descending, deterministic ties), so a later 3D check can fall back to
-/// coarse candidates. The result does not depend on the thread count.
+/// has state_index −1 and its level unchanged. Without `rescore_exact` (or with
+/// an exact engine) its score is >= its coarse score and it is a local maximum
+/// of G over the final (d, θ) steps; with it, the score is the exact engine's G
+/// at the refined state and the exactly re-searched centre. The returned list
+/// holds the refined candidates (sorted by score, descending, deterministic
+/// ties) followed by all the coarse ones (sorted likewise), so a later 3D check
+/// can fall back to coarse candidates. The result does not depend on the
+/// thread count.
 ///
 /// The engine's current level batch is replaced (setLevels() is called for the
 /// levels of the refined candidates, one at a time).
