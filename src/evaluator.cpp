@@ -5,6 +5,8 @@
 
 #include <graspability/evaluator.h>
 
+#include "format_util.h"
+
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -25,12 +27,8 @@
 namespace graspability {
 namespace {
 
-std::string num(double v) {
-  std::ostringstream s;
-  s.precision(10);
-  s << v;
-  return s.str();
-}
+using detail::formatNumber;
+std::string num(double v) { return formatNumber(v); }
 
 [[noreturn]] void badParam(const std::string& field, double value, const std::string& range) {
   throw std::invalid_argument("graspability::SearchParams::" + field + " = " + num(value) +
@@ -44,28 +42,6 @@ void validatePositive(const std::string& field, double value) {
 void validateLevelParams(const SearchParams& p) {
   validatePositive("level_step_m", p.level_step_m);
   if (p.max_levels < 1) badParam("max_levels", p.max_levels, ">= 1");
-}
-
-void validateParams(const SearchParams& p) {
-  validatePositive("width_step_m", p.width_step_m);
-  validatePositive("angle_step_rad", p.angle_step_rad);
-  validateLevelParams(p);
-  if (!std::isfinite(p.min_contact_ratio) || p.min_contact_ratio <= 0.0 ||
-      p.min_contact_ratio > 1.0) {
-    badParam("min_contact_ratio", p.min_contact_ratio, "in (0, 1]");
-  }
-  if (!std::isfinite(p.collision_tolerance_cells) || p.collision_tolerance_cells < 0.0) {
-    badParam("collision_tolerance_cells", p.collision_tolerance_cells, "finite and >= 0");
-  }
-  if (!std::isfinite(p.smoothing_sigma_m)) {
-    badParam("smoothing_sigma_m", p.smoothing_sigma_m, "finite (<= 0 for automatic)");
-  }
-  if (!std::isfinite(p.min_score) || p.min_score < 0.0 || p.min_score > 1.0) {
-    badParam("min_score", p.min_score, "in [0, 1]");
-  }
-  if (p.max_peaks_per_map < 1) badParam("max_peaks_per_map", p.max_peaks_per_map, ">= 1");
-  if (!std::isfinite(p.stop_score)) badParam("stop_score", p.stop_score, "finite (<= 0: off)");
-  if (p.threads < 0) badParam("threads", p.threads, ">= 0 (0 = all hardware threads)");
 }
 
 void validateMap(const HeightMap& map, const char* where) {
@@ -82,14 +58,6 @@ void validateMap(const HeightMap& map, const char* where) {
     throw std::invalid_argument(std::string(where) + ": map resolution " +
                                 num(map.frame.resolution_m) + " m must be finite and > 0");
   }
-}
-
-/// Deterministic total order of candidates.
-bool candidateBefore(const Candidate& a, const Candidate& b) {
-  if (a.score != b.score) return a.score > b.score;
-  return std::tie(a.level_index, a.row, a.col, a.state_index, a.state.opening_width_m,
-                  a.state.angle_rad) < std::tie(b.level_index, b.row, b.col, b.state_index,
-                                                b.state.opening_width_m, b.state.angle_rad);
 }
 
 /// One peak of a G map (cell indices).
@@ -143,6 +111,35 @@ struct MapScratch {
 };
 
 }  // namespace
+
+void validateSearchParams(const SearchParams& p) {
+  validatePositive("width_step_m", p.width_step_m);
+  validatePositive("angle_step_rad", p.angle_step_rad);
+  validateLevelParams(p);
+  if (!std::isfinite(p.min_contact_ratio) || p.min_contact_ratio <= 0.0 ||
+      p.min_contact_ratio > 1.0) {
+    badParam("min_contact_ratio", p.min_contact_ratio, "in (0, 1]");
+  }
+  if (!std::isfinite(p.collision_tolerance_cells) || p.collision_tolerance_cells < 0.0) {
+    badParam("collision_tolerance_cells", p.collision_tolerance_cells, "finite and >= 0");
+  }
+  if (!std::isfinite(p.smoothing_sigma_m)) {
+    badParam("smoothing_sigma_m", p.smoothing_sigma_m, "finite (<= 0 for automatic)");
+  }
+  if (!std::isfinite(p.min_score) || p.min_score < 0.0 || p.min_score > 1.0) {
+    badParam("min_score", p.min_score, "in [0, 1]");
+  }
+  if (p.max_peaks_per_map < 1) badParam("max_peaks_per_map", p.max_peaks_per_map, ">= 1");
+  if (!std::isfinite(p.stop_score)) badParam("stop_score", p.stop_score, "finite (<= 0: off)");
+  if (p.threads < 0) badParam("threads", p.threads, ">= 0 (0 = all hardware threads)");
+}
+
+bool candidateBefore(const Candidate& a, const Candidate& b) {
+  if (a.score != b.score) return a.score > b.score;
+  return std::tie(a.level_index, a.row, a.col, a.state_index, a.state.opening_width_m,
+                  a.state.angle_rad) < std::tie(b.level_index, b.row, b.col, b.state_index,
+                                                b.state.opening_width_m, b.state.angle_rad);
+}
 
 void ResponseEngine::responsesBatch(
     const HandState* states, int count,
@@ -328,7 +325,7 @@ std::vector<Candidate> evaluateGraspability(const HeightMap& map, const HandMode
                                             const std::vector<HandState>& states,
                                             ResponseEngine& engine, const SearchParams& params,
                                             const ProgressCallback& progress) {
-  validateParams(params);
+  validateSearchParams(params);
   validateMap(map, "graspability::evaluateGraspability");
   if (states.empty()) {
     throw std::invalid_argument("graspability::evaluateGraspability: the state list is empty");

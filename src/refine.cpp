@@ -13,6 +13,8 @@
 #include <graspability/grasp.h>
 #include <graspability/refine.h>
 
+#include "format_util.h"
+
 #include <opencv2/core.hpp>
 
 #include <algorithm>
@@ -33,12 +35,7 @@
 namespace graspability {
 namespace {
 
-std::string num(double v) {
-  std::ostringstream s;
-  s.precision(10);
-  s << v;
-  return s.str();
-}
+std::string num(double v) { return detail::formatNumber(v); }
 
 [[noreturn]] void badRefine(const std::string& field, double value, const std::string& range) {
   throw std::invalid_argument("graspability::RefineParams::" + field + " = " + num(value) +
@@ -61,13 +58,6 @@ void validateRefine(const RefineParams& p) {
     badRefine("subcell_step_cells", p.subcell_step_cells, "in (0, 0.5]");
   if (p.max_moves_per_step < 1) badRefine("max_moves_per_step", p.max_moves_per_step, ">= 1");
   if (p.threads < 0) badRefine("threads", p.threads, ">= 0 (0 = all hardware threads)");
-}
-
-bool candidateBefore(const Candidate& a, const Candidate& b) {
-  if (a.score != b.score) return a.score > b.score;
-  return std::tie(a.level_index, a.row, a.col, a.state_index, a.state.opening_width_m,
-                  a.state.angle_rad) < std::tie(b.level_index, b.row, b.col, b.state_index,
-                                                b.state.opening_width_m, b.state.angle_rad);
 }
 
 /// The evaluator's Gaussian: σ and truncation half-width in cells, and the
@@ -314,14 +304,7 @@ std::vector<Candidate> refineCandidates(const HeightMap& map, const HandModel& h
                                         const RefineParams& refine) {
   validateRefine(refine);
   checkEngineResolution(map, engine, "graspability::refineCandidates");
-  if (params.min_contact_ratio <= 0.0 || params.min_contact_ratio > 1.0 ||
-      !std::isfinite(params.min_contact_ratio))
-    throw std::invalid_argument("graspability::refineCandidates: SearchParams::min_contact_ratio = " +
-                                num(params.min_contact_ratio) + " must be in (0, 1]");
-  if (params.collision_tolerance_cells < 0.0 || !std::isfinite(params.collision_tolerance_cells))
-    throw std::invalid_argument(
-        "graspability::refineCandidates: SearchParams::collision_tolerance_cells = " +
-        num(params.collision_tolerance_cells) + " must be finite and >= 0");
+  validateSearchParams(params);
   if (coarse.empty() || map.empty()) return coarse;
 
   RankingParams nms;

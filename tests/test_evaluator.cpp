@@ -452,8 +452,11 @@ TEST(FgeSearch, BadParametersThrowNamingTheField) {
     gr::SearchParams p;
     mutate(p);
     expectThrowsNaming(run(p), field);
+    // The public check gives the same message.
+    expectThrowsNaming([p]() { gr::validateSearchParams(p); }, "SearchParams::" + field);
   }
   gr::SearchParams ok;
+  EXPECT_NO_THROW(gr::validateSearchParams(ok));
   expectThrowsNaming([&]() { gr::evaluateGraspability(map, hand, {}, *engine, ok); }, "state");
   expectThrowsNaming(
       [&]() { gr::evaluateGraspability(map, hand, {gr::HandState{-0.01, 0}}, *engine, ok); },

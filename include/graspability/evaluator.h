@@ -54,6 +54,17 @@ struct Candidate {
   double resolution_m = 0;  ///< cell size of the map it came from, metres (set by evaluateGraspability; used by suppressNonMaxima)
 };
 
+/// Checks every field of `params` (steps and level step finite and > 0,
+/// max_levels >= 1, min_contact_ratio in (0, 1], collision tolerance finite and
+/// >= 0, smoothing σ finite, min_score in [0, 1], max_peaks_per_map >= 1,
+/// stop_score finite, threads >= 0). evaluateGraspability() calls it.
+/// @throws std::invalid_argument naming the field, its value and the valid range.
+void validateSearchParams(const SearchParams& params);
+
+/// The deterministic total order of candidates used by every search: score
+/// descending, ties by level, row, col, state index, width, angle.
+bool candidateBefore(const Candidate& a, const Candidate& b);
+
 /// The states of a search: widths openingMin..openingMax by `width_step_m`
 /// (the last one clamped to openingMax), angles 0, step, ... < symmetry period.
 /// @throws std::invalid_argument for non-positive steps.
