@@ -114,11 +114,15 @@ std::pair<double, double> runOnce(const BenchCapture& capture, const HandModel& 
 }
 
 std::unique_ptr<ResponseEngine> engineFor(const std::string& method, const HandModel& hand,
-                                          double cell_m) {
+                                          const BenchOptions& o) {
+  const double cell_m = o.cell_m;
+  EigenEngineOptions eigen;
+  eigen.bank.contribution_ratio = method == kCoarseToFine ? o.coarse_contribution_ratio
+                                                          : o.contribution_ratio;
   if (method == "exact") return makeEngine(Method::Exact, hand, cell_m);
-  if (method == "eigen-linear") return makeEngine(Method::EigenLinear, hand, cell_m);
+  if (method == "eigen-linear") return makeEngine(Method::EigenLinear, hand, cell_m, eigen);
   if (method == "eigen-fit" || method == kCoarseToFine)
-    return makeEngine(Method::EigenFit, hand, cell_m);
+    return makeEngine(Method::EigenFit, hand, cell_m, eigen);
   throw std::invalid_argument("graspability::runBench: unknown method '" + method +
                               "' (choices: exact, eigen-linear, eigen-fit, coarse-to-fine)");
 }
@@ -236,6 +240,11 @@ BenchReport runBench(const std::vector<BenchCapture>& captures, const BenchOptio
     throw std::invalid_argument("graspability::runBench: cell_m must be finite and > 0");
   if (o.coarse_step < 1)
     throw std::invalid_argument("graspability::runBench: coarse_step must be >= 1");
+  for (const double r : {o.contribution_ratio, o.coarse_contribution_ratio}) {
+    if (!std::isfinite(r) || r < 0.0 || r > 1.0)
+      throw std::invalid_argument("graspability::runBench: contribution ratio " + std::to_string(r) +
+                                  " must be in (0, 1], or 0 for the default");
+  }
   for (int r : o.resolutions) {
     if (r < 1 || r > 90)
       throw std::invalid_argument("graspability::runBench: resolution " + std::to_string(r) +
@@ -267,7 +276,7 @@ BenchReport runBench(const std::vector<BenchCapture>& captures, const BenchOptio
     std::map<std::string, double> setup_ms;
     for (const std::string& m : o.methods) {
       const auto t0 = Clock::now();
-      engines[m] = engineFor(m, hand, o.cell_m);
+      engines[m] = engineFor(m, hand, o);
       setup_ms[m] = msSince(t0);
     }
     std::unique_ptr<ResponseEngine> reference_engine;

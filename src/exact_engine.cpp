@@ -9,6 +9,7 @@
 #include "fft_correlator.h"
 
 #include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include <memory>
 #include <stdexcept>
@@ -54,6 +55,7 @@ class ExactEngine final : public ResponseEngine {
     if (levels.empty()) {
       contact_spectra_.clear();
       collision_spectra_.clear();
+      masks_.clear();
       return;
     }
     if (!correlator_ || correlator_->paddedSize() != padded) {
@@ -62,6 +64,7 @@ class ExactEngine final : public ResponseEngine {
     }
     contact_spectra_.resize(levels.size());
     collision_spectra_.resize(levels.size());
+    masks_.assign(levels.begin(), levels.end());  // shallow: cv::Mat shares the data
     for (std::size_t i = 0; i < levels.size(); ++i) {
       correlator_->transformImage(levels[i].contact, contact_spectra_[i]);
       correlator_->transformImage(levels[i].collision, collision_spectra_[i]);
@@ -84,6 +87,44 @@ class ExactEngine final : public ResponseEngine {
     }
   }
 
+  /// Correlates the state's templates with the masks under the window only
+  /// (cv::filter2D on the window plus the template's extent; OpenCV switches to
+  /// a DFT for large kernels), instead of two full-map inverse FFTs: the
+  /// refinement's exact polish evaluates many single states on small windows.
+  void windowResponses(const HandState& state, int level_in_batch, const cv::Rect& window,
+                       cv::Mat& t, cv::Mat& c) const override {
+    if (level_in_batch < 0 || level_in_batch >= static_cast<int>(masks_.size())) {
+      throw std::invalid_argument("graspability::ExactEngine::windowResponses: level index " +
+                                  std::to_string(level_in_batch) + " is not in the current batch of " +
+                                  std::to_string(masks_.size()) + " levels");
+    }
+    const int size = bank_.size_px();
+    const LevelMasks& level = masks_[level_in_batch];
+    const int cols = level.contact.cols - size + 1, rows = level.contact.rows - size + 1;
+    if (window.width <= 0 || window.height <= 0 || window.x < 0 || window.y < 0 ||
+        window.x + window.width > cols || window.y + window.height > rows) {
+      throw std::invalid_argument("graspability::ExactEngine::windowResponses: window " +
+                                  std::to_string(window.width) + "x" + std::to_string(window.height) +
+                                  " at (" + std::to_string(window.x) + ", " + std::to_string(window.y) +
+                                  ") is empty or outside the " + std::to_string(cols) + "x" +
+                                  std::to_string(rows) + " map");
+    }
+    thread_local cv::Mat contact_tmpl, collision_tmpl, full;
+    bank_.render(state, contact_tmpl, collision_tmpl);
+    // Map cell p looks at padded cells p .. p + size − 1: the crop covers the
+    // window plus the template's extent, and an anchor at the kernel's corner
+    // makes filter2D's output (i, j) = Σ K(u, v) crop(i + u, j + v) — the
+    // correlation T(p) = Σ_t H(t) O(p + t) — without touching the border.
+    const cv::Rect crop(window.x, window.y, window.width + size - 1, window.height + size - 1);
+    const cv::Rect out(0, 0, window.width, window.height);
+    cv::filter2D(level.contact(crop), full, CV_32F, contact_tmpl, cv::Point(0, 0), 0.0,
+                 cv::BORDER_CONSTANT);
+    full(out).copyTo(t);
+    cv::filter2D(level.collision(crop), full, CV_32F, collision_tmpl, cv::Point(0, 0), 0.0,
+                 cv::BORDER_CONSTANT);
+    full(out).copyTo(c);
+  }
+
   double contactArea(const HandState& state) const override {
     const TemplatePair pair = bank_.render(state);
     return cv::sum(pair.contact)[0];
@@ -93,6 +134,7 @@ class ExactEngine final : public ResponseEngine {
   TemplateBank bank_;
   std::unique_ptr<FftCorrelator> correlator_;
   std::vector<FftCorrelator::Spectrum> contact_spectra_, collision_spectra_;
+  std::vector<LevelMasks> masks_;  // the current batch (for windowResponses)
 };
 
 }  // namespace

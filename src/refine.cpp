@@ -262,6 +262,9 @@ Candidate refineOne(const Candidate& start, const HeightMap& map, const HandMode
   return out;
 }
 
+/// Moves of the exact polish at the final steps (each costs 9 exact responses).
+constexpr int kMaxExactPolishMoves = 8;
+
 int threadCount(int requested, std::size_t jobs) {
   const unsigned hw = std::thread::hardware_concurrency();
   int n = requested > 0 ? requested : static_cast<int>(hw > 0 ? hw : 1);
@@ -367,17 +370,17 @@ std::vector<Candidate> refineCandidates(const HeightMap& map, const HandModel& h
     exact->setLevels(exact_masks);
     const ResponseEngine& const_exact = *exact;
     next = 0;
+    // Exact polish: the same local search at the final steps only, on exact
+    // responses, from the refined candidate (centre re-searched first).
+    RefineParams polish = refine;
+    polish.initial_width_step_m = refine.final_width_step_m;
+    polish.initial_angle_step_rad = refine.final_angle_step_rad;
+    polish.max_moves_per_step = std::min(refine.max_moves_per_step, kMaxExactPolishMoves);
     auto rescore = [&]() {
       try {
         for (std::size_t j = next++; j < members.size(); j = next++) {
           Candidate& c = refined[members[j]];
-          WindowScorer scorer(map, hand, const_exact, params, 0, gauss);
-          const Scored sc = scorer.best(c.state, static_cast<int>(std::floor(c.col)),
-                                        static_cast<int>(std::floor(c.row)),
-                                        refine.position_radius_cells, refine.subcell_step_cells);
-          c.col = sc.col;
-          c.row = sc.row;
-          c.score = std::max(sc.score, 0.0);
+          c = refineOne(c, map, hand, const_exact, params, polish, gauss);
           keep[members[j]] = c.score >= params.min_score && c.score > 0.0;
         }
       } catch (...) {

@@ -17,8 +17,10 @@
 #include <opencv2/imgproc.hpp>
 
 #include <cmath>
+#include <functional>
 #include <memory>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 namespace graspability {
@@ -208,9 +210,10 @@ TEST(Refine, RefinedFirstThenAllCoarseCandidatesEachSortedByScore) {
   }
 }
 
-// With exact re-scoring the refined scores are the exact engine's G at the
-// refined state and centre, and that centre is the best cell centre within the
-// search radius on an independent full-map exact G.
+// With the exact polish the refined scores are the exact engine's G at the
+// refined state and centre, that centre is the best cell centre within the
+// search radius, and no 1 mm / 1° neighbour state beats it, all on an
+// independent full-map exact G.
 TEST(Refine, ExactRescoringGivesTheExactEnginesG) {
   Scene& s = scene();
   const auto all =
@@ -229,6 +232,27 @@ TEST(Refine, ExactRescoringGivesTheExactEnginesG) {
       for (int x = cc - radius + 1; x <= cc + radius - 1; ++x) {
         if (x < 0 || y < 0 || x >= g.cols || y >= g.rows) continue;
         EXPECT_LE(g.at<float>(y, x), r.score + 1e-5) << "cell " << x << "," << y;
+      }
+    }
+  }
+  // Local optimality of the exact polish on the 1 mm / 1° steps.
+  const double period = s.hand.symmetryPeriod_rad();
+  for (const Candidate& r : refined) {
+    const int cc = static_cast<int>(std::floor(r.col)), rr = static_cast<int>(std::floor(r.row));
+    for (int dd = -1; dd <= 1; ++dd) {
+      for (int da = -1; da <= 1; ++da) {
+        const HandState n{std::clamp(r.state.opening_width_m + dd * 0.001, s.hand.openingMin_m(),
+                                     s.hand.openingMax_m()),
+                          std::fmod(r.state.angle_rad + da * kDeg + period, period)};
+        const cv::Mat g = bruteForceG(s, n, r.level_m, exact.get());
+        for (int y = rr - 1; y <= rr + 1; ++y) {
+          for (int x = cc - 1; x <= cc + 1; ++x) {
+            if (x < 0 || y < 0 || x >= g.cols || y >= g.rows) continue;
+            EXPECT_LE(g.at<float>(y, x), r.score + 1e-5)
+                << "state (" << n.opening_width_m << ", " << n.angle_rad << ") at cell " << x
+                << "," << y;
+          }
+        }
       }
     }
   }
@@ -296,29 +320,65 @@ TEST(Refine, NonFiniteCentreThrows) {
                std::invalid_argument);
 }
 
-TEST(Refine, DefaultWindowResponsesMatchFullResponses) {
-  // The exact engine uses ResponseEngine's default windowResponses().
+/// Forwards to another engine but keeps ResponseEngine's default windowResponses().
+class DefaultWindowEngine final : public ResponseEngine {
+ public:
+  explicit DefaultWindowEngine(ResponseEngine& inner) : inner_(inner) {}
+  std::string name() const override { return "default-window(" + inner_.name() + ")"; }
+  int padPx() const override { return inner_.padPx(); }
+  void setLevels(const std::vector<LevelMasks>& levels) override { inner_.setLevels(levels); }
+  void responses(const HandState& state,
+                 const std::function<void(int, const cv::Mat&, const cv::Mat&)>& sink) const override {
+    inner_.responses(state, sink);
+  }
+  double contactArea(const HandState& state) const override { return inner_.contactArea(state); }
+  double resolution_m() const override { return inner_.resolution_m(); }
+
+ private:
+  ResponseEngine& inner_;
+};
+
+// The default windowResponses() crops responses(); the exact engine's own
+// (filter2D on the window) agrees with the full-map FFT up to float rounding.
+TEST(Refine, WindowResponsesMatchFullResponses) {
   Scene& s = scene();
   auto exact = makeExactEngine(s.hand, 0.002);
+  DefaultWindowEngine by_default(*exact);
   std::vector<LevelMasks> masks{makeLevelMasks(s.map, s.coarse.front().level_m,
                                                s.hand.insertionDepth_m(), exact->padPx(), true)};
   exact->setLevels(masks);
+  for (const HandState st : {HandState{0.037, 0.3}, HandState{0.06, 2.0}}) {
+    cv::Mat t_full, c_full;
+    exact->responses(st, [&](int, const cv::Mat& t, const cv::Mat& c) {
+      t.copyTo(t_full);
+      c.copyTo(c_full);
+    });
+    ASSERT_GT(cv::norm(t_full, cv::NORM_INF), 1.0);  // the level touches the parts
+    for (const cv::Rect win : {cv::Rect(5, 7, 20, 11), cv::Rect(0, 0, t_full.cols, t_full.rows),
+                               cv::Rect(t_full.cols - 9, t_full.rows - 4, 9, 4)}) {
+      cv::Mat t, c;
+      by_default.windowResponses(st, 0, win, t, c);
+      EXPECT_EQ(cv::norm(t, t_full(win), cv::NORM_INF), 0.0);
+      EXPECT_EQ(cv::norm(c, c_full(win), cv::NORM_INF), 0.0);
+      exact->windowResponses(st, 0, win, t, c);
+      ASSERT_EQ(t.size(), win.size());
+      EXPECT_LT(cv::norm(t, t_full(win), cv::NORM_INF), 1e-3);
+      EXPECT_LT(cv::norm(c, c_full(win), cv::NORM_INF), 1e-3);
+    }
+  }
   const HandState st{0.037, 0.3};
-  cv::Mat t_full, c_full;
-  exact->responses(st, [&](int, const cv::Mat& t, const cv::Mat& c) {
-    t.copyTo(t_full);
-    c.copyTo(c_full);
-  });
   const cv::Rect win(5, 7, 20, 11);
   cv::Mat t, c;
-  exact->windowResponses(st, 0, win, t, c);
-  EXPECT_EQ(cv::norm(t, t_full(win), cv::NORM_INF), 0.0);
-  EXPECT_EQ(cv::norm(c, c_full(win), cv::NORM_INF), 0.0);
-  EXPECT_THROW(exact->windowResponses(st, 1, win, t, c), std::invalid_argument);
-  EXPECT_THROW(exact->windowResponses(st, 0, cv::Rect(0, 0, 100000, 5), t, c),
-               std::invalid_argument);
-  EXPECT_THROW(exact->windowResponses(st, 0, cv::Rect(-1, 0, 5, 5), t, c), std::invalid_argument);
+  for (const ResponseEngine* e : {static_cast<const ResponseEngine*>(exact.get()),
+                                  static_cast<const ResponseEngine*>(&by_default)}) {
+    EXPECT_THROW(e->windowResponses(st, 1, win, t, c), std::invalid_argument) << e->name();
+    EXPECT_THROW(e->windowResponses(st, 0, cv::Rect(0, 0, 100000, 5), t, c), std::invalid_argument)
+        << e->name();
+    EXPECT_THROW(e->windowResponses(st, 0, cv::Rect(-1, 0, 5, 5), t, c), std::invalid_argument)
+        << e->name();
+  }
 }
+
 
 }  // namespace
 }  // namespace graspability

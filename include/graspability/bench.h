@@ -46,6 +46,12 @@ struct BenchOptions {
   double stop_score = 0.0;          ///< SearchParams::stop_score (0 = search every level)
   int coarse_step = 10;             ///< coarse-to-fine: coarse grid, mm and degrees
   int refine_candidates = 6;        ///< coarse-to-fine: candidates refined
+  /// Cumulative contribution ratio of the eigen banks of eigen-linear and
+  /// eigen-fit, (0, 1]; 0 = the bank's default (defaultContributionRatio()).
+  double contribution_ratio = 0.0;
+  /// The same for the coarse-to-fine search's bank (its final candidates are
+  /// polished on exact responses, so a lower rank may do); 0 = the default.
+  double coarse_contribution_ratio = 0.0;
   std::string cache_dir;            ///< reference grasps are cached here ("" = no cache)
   std::function<void(const std::string&)> log;  ///< progress lines (may be empty)
 };

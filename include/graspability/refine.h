@@ -40,14 +40,16 @@ struct RefineParams {
   /// Safety bound on hill-climbing moves per step size (>= 1).
   int max_moves_per_step = 64;
   int threads = 0;  ///< worker threads over candidates; 0 = all hardware threads
-  /// Exact re-scoring: after the search on the engine's model, each refined
-  /// candidate's centre is searched again (same radius and sub-cell steps) and
-  /// scored with the exact engine's templates of its refined state, so the
-  /// final ranking is the exact engine's, not the eigen approximation's
-  /// (an eigen engine at a moderate rank reorders near-equal grasps of
+  /// Exact polish: after the search on the engine's model, each refined
+  /// candidate is searched again on exact responses (the exact engine's
+  /// templates of any state): its centre (same radius and sub-cell steps), then
+  /// (d, θ) hill climbing at the final steps, at most 8 moves. So the final
+  /// score is the exact engine's G, the result a local maximum of exact G at
+  /// the final steps, and the ranking plain FGE's, not the eigen
+  /// approximation's (which at a moderate rank reorders near-equal grasps of
   /// different objects). Candidates whose exact G is below
-  /// SearchParams::min_score are dropped. Costs one exact response per
-  /// candidate. Ignored when the engine is already exact.
+  /// SearchParams::min_score are dropped. Costs 1 + 9 per move exact responses
+  /// per candidate. Ignored when the engine is already exact.
   bool rescore_exact = true;
 };
 
@@ -59,8 +61,9 @@ struct RefineParams {
 /// closer than half the smallest opening) are refined; every refined candidate
 /// has state_index −1 and its level unchanged. Without `rescore_exact` (or with
 /// an exact engine) its score is >= its coarse score and it is a local maximum
-/// of G over the final (d, θ) steps; with it, the score is the exact engine's G
-/// at the refined state and the exactly re-searched centre. The returned list
+/// of G over the final (d, θ) steps; with it, the same holds for the exact
+/// engine's G after the exact polish (score >= the exact G at the eigen-refined
+/// state). The returned list
 /// holds the refined candidates (sorted by score, descending, deterministic
 /// ties) followed by all the coarse ones (sorted likewise), so a later 3D check
 /// can fall back to coarse candidates. The result does not depend on the
