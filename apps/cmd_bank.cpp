@@ -8,6 +8,7 @@
 //                                            spectrum and eq. 12 error, Figs. 8/9)
 
 #include "commands.h"
+#include "progress.h"
 
 #include <graspability/eigen_bank.h>
 #include <graspability/eigenfunction.h>
@@ -63,9 +64,23 @@ void runBuild(const BuildArgs& a, const GlobalOptions& global) {
   o.angle_step_rad = a.angle_step_deg * M_PI / 180.0;
   o.contribution_ratio = a.contribution_ratio;
   o.eigen_count = a.eigen_count;
-  const auto t0 = std::chrono::steady_clock::now();
-  const EigenBank bank = EigenBank::build(hand, o);
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  using Clock = std::chrono::steady_clock;
+  const auto t0 = Clock::now();
+  ProgressLine progress(std::cerr, ProgressLine::stderrWanted(global.quiet));
+  const ProgressCallback line = progress.callback();
+  // Stage times from the progress milestones: the build reports done = F
+  // when the F training templates are rendered, 2F after the contact SVD and
+  // 3F after the collision SVD (eigen_bank.h).
+  double stage_end_s[3] = {0, 0, 0};
+  const ProgressCallback report = [&](const char* stage, std::size_t done, std::size_t total) {
+    if (total > 0 && done > 0 && done % (total / 3) == 0 && done / (total / 3) <= 3) {
+      stage_end_s[done / (total / 3) - 1] = std::chrono::duration<double>(Clock::now() - t0).count();
+    }
+    if (line) line(stage, done, total);
+  };
+  const EigenBank bank = EigenBank::build(hand, o, report);
+  progress.clear();
+  const double seconds = std::chrono::duration<double>(Clock::now() - t0).count();
   bank.save(a.out);
   if (!global.quiet) {
     std::cerr << "graspability: bank " << a.out << ": " << hand.typeName() << " hand, "
@@ -73,6 +88,14 @@ void runBuild(const BuildArgs& a, const GlobalOptions& global) {
               << bank.collision().count() << " collision eigen templates";
     if (global.verbose) std::cerr << " (built in " << fmt("%.2f", seconds) << " s)";
     std::cerr << "\n";
+  }
+  if (global.verbose) {
+    std::cerr << "graspability: stage times (s)\n"
+              << "  render_templates: " << fmt("%.4f", stage_end_s[0]) << "\n"
+              << "  svd_contact: " << fmt("%.4f", stage_end_s[1] - stage_end_s[0]) << "\n"
+              << "  svd_collision: " << fmt("%.4f", stage_end_s[2] - stage_end_s[1]) << "\n"
+              << "  save: " << fmt("%.4f", std::chrono::duration<double>(Clock::now() - t0).count() - seconds)
+              << "\n";
   }
 }
 

@@ -38,6 +38,7 @@ struct BenchCliOptions {
   int threads = 0;
   int max_levels = 12;
   double stop_score = 0.0;
+  double contribution_ratio = 0.0, coarse_contribution_ratio = 0.0;
   bool quick = false;
 };
 
@@ -101,6 +102,8 @@ void runBenchCommand(const BenchCliOptions& cli, const GlobalOptions& global,
   o.threads = cli.threads;
   o.max_levels = cli.max_levels;
   o.stop_score = cli.stop_score;
+  o.contribution_ratio = cli.contribution_ratio;
+  o.coarse_contribution_ratio = cli.coarse_contribution_ratio;
   o.cache_dir = cli.cache_dir;
   if (!global.quiet) o.log = [](const std::string& s) { std::cerr << "bench: " << s << "\n"; };
 
@@ -112,7 +115,13 @@ void runBenchCommand(const BenchCliOptions& cli, const GlobalOptions& global,
   std::cout << "CPU: " << probe.cpu << "\nthreads: "
             << (o.threads > 0 ? o.threads : static_cast<int>(std::thread::hardware_concurrency()))
             << " (hardware " << std::thread::hardware_concurrency() << ")\n";
+  const auto t0 = std::chrono::steady_clock::now();
   BenchReport report = runBench(captures, o);
+  if (global.verbose) {
+    std::cerr << "graspability: bench ran in "
+              << std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()
+              << " s (per-run times in the table)\n";
+  }
   report.command = command_line;
   const std::string md = benchMarkdown(report);
   std::cout << md;
@@ -145,6 +154,12 @@ void addBenchCommand(CLI::App& app, const GlobalOptions& global) {
       ->delimiter(',');
   cmd->add_option("--methods", o->methods, "exact, eigen-linear, eigen-fit, coarse-to-fine")
       ->delimiter(',');
+  cmd->add_option("--contribution-ratio", o->contribution_ratio,
+                  "Eigen-template contribution ratio of eigen-linear/eigen-fit (default: the bank's)")
+      ->check(CLI::Range(1e-6, 1.0));
+  cmd->add_option("--coarse-contribution-ratio", o->coarse_contribution_ratio,
+                  "Contribution ratio of the coarse-to-fine search's bank (default: the bank's)")
+      ->check(CLI::Range(1e-6, 1.0));
   cmd->add_option("--repeats", o->repeats, "Timed runs per configuration (median)")
       ->check(CLI::Range(1, 1000));
   cmd->add_option("--out-md", o->out_md, "Markdown table file ('' = none)");

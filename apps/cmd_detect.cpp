@@ -6,6 +6,7 @@
 // file, failed detection), 2 usage error (bad flag or value).
 
 #include "commands.h"
+#include "progress.h"
 
 #include <graspability/eigen_engine.h>
 #include <graspability/graspability_estimation.h>
@@ -300,7 +301,11 @@ void runDetect(const DetectOptions& o, const GlobalOptions& global) {
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
   std::vector<Grasp> grasps;
-  if (!est.compute(grasps)) {
+  ProgressLine progress(std::cerr, ProgressLine::stderrWanted(global.quiet));
+  est.setProgressCallback(progress.callback());
+  const bool ok = est.compute(grasps);
+  progress.clear();
+  if (!ok) {
     throw std::runtime_error("detection failed on '" + o.input + "' (see the error above)");
   }
   const double seconds = std::chrono::duration<double>(Clock::now() - t0).count();

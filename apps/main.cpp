@@ -9,9 +9,9 @@
 #include <iostream>
 #include <string>
 
+// Set by CMakeLists.txt from project(VERSION): the one place the version is kept.
 #ifndef GRASPABILITY_VERSION
-// Normally set by CMake from project(VERSION); kept in step with CMakeLists.txt.
-#define GRASPABILITY_VERSION "0.1.0"
+#error "GRASPABILITY_VERSION is not defined: build the CLI with CMake (it sets it from project(VERSION))"
 #endif
 
 int main(int argc, char** argv) {

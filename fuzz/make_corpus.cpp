@@ -4,7 +4,8 @@
 // The shipped hands/*.yaml, a tiny bank of a tiny hand at a coarse resolution
 // (as a file and as its bare payload, see fuzz_bank_load.cpp), a tiny
 // rendered scene as ascii / binary / binary_compressed PCD, tiny .npy arrays
-// of every supported dtype and header version, and a tiny 16-bit PNG.
+// of every supported dtype and header version, a tiny 16-bit PNG and the same
+// image as 16-bit and float TIFFs.
 #include <graspability/eigen_bank.h>
 #include <graspability/hand_model.h>
 #include <graspability/synthetic.h>
@@ -146,6 +147,14 @@ int main(int argc, char** argv) {
     png.at<std::uint16_t>(1, 2) = 0;
     if (!cv::imwrite((out / "fuzz_depth_png" / "depth_mm_4x3.png").string(), png))
       throw std::runtime_error("cannot write the PNG seed");
+    // TIFF (the depth loader detects the format from the content, so the PNG
+    // target reaches the TIFF header check too): the same 16-bit image (LZW,
+    // OpenCV's default) and a float image in metres.
+    cv::Mat metres;
+    png.convertTo(metres, CV_32F, 0.001);
+    if (!cv::imwrite((out / "fuzz_depth_png" / "depth_mm_4x3.tiff").string(), png) ||
+        !cv::imwrite((out / "fuzz_depth_png" / "depth_m_4x3_float.tiff").string(), metres))
+      throw std::runtime_error("cannot write the TIFF seeds");
     return 0;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "fuzz_make_corpus: error: %s\n", e.what());

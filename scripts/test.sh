@@ -9,14 +9,16 @@
 #      libFuzzer instrumentation) running every test again, plus the replay of
 #      the fuzz seeds and regressions;
 #   4. a bounded fuzz run of each libFuzzer target (scripts/fuzz.sh).
-# By default (this is what `.ci/run` runs) stages 1 and 2; `scripts/test.sh
-# --full` adds stages 3 and 4 (not yet verified from a clean clone in CI's time
-# budget, see fuzz/README.md). GRASPABILITY_FUZZ_SECONDS sets the time per fuzz
-# target (default 20).
+# By default (this is what `.ci/run` runs) all four stages; `--quick` runs
+# stages 1 and 2 only (no clang build, no fuzzing). `--full` is accepted as a
+# synonym of the default. GRASPABILITY_FUZZ_SECONDS sets the time per fuzz
+# target (default 20). On 2 cores the whole run takes about 25 minutes
+# (stages 1-2 about 10, stage 3 about 13: 7 build + 6 tests, stage 4 about 2;
+# see fuzz/README.md).
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$here"
-quick=1
+quick=0
 for arg in "$@"; do
   case "$arg" in
     --quick) quick=1 ;;
@@ -47,7 +49,7 @@ build/consumer/graspability_consumer "${consumer_args[@]}"
 "$prefix/bin/graspability" --help >/dev/null
 
 if [ "$quick" -eq 1 ]; then
-  echo "test.sh: sanitizer and fuzz stages skipped (run scripts/test.sh --full)"
+  echo "test.sh: sanitizer and fuzz stages skipped (--quick; run scripts/test.sh for all four)"
   exit 0
 fi
 

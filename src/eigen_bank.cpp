@@ -334,7 +334,8 @@ Eigen::VectorXd rmsApproximationErrorCurve(const Eigen::VectorXf& singular_value
   return curve;
 }
 
-EigenBank EigenBank::build(const HandModel& hand, const EigenBankOptions& options) {
+EigenBank EigenBank::build(const HandModel& hand, const EigenBankOptions& options,
+                           const ProgressCallback& progress) {
   validateOptions(options);
   const TemplateBank templates(hand, options.resolution_m);
   EigenBank bank;
@@ -361,6 +362,10 @@ EigenBank EigenBank::build(const HandModel& hand, const EigenBankOptions& option
                 std::to_string(pixels) + ", states " + std::to_string(states) + ")");
   }
 
+  // Progress: one unit per rendered state, `states` units per SVD.
+  const std::size_t f = static_cast<std::size_t>(states);
+  const std::size_t total = 3 * f;
+  if (progress) progress("bank", 0, total);
   Eigen::MatrixXd mt(pixels, states), mc(pixels, states);
   cv::Mat contact, collision;
   for (int a = 0; a < bank.grid_.n_widths; ++a) {
@@ -369,10 +374,13 @@ EigenBank EigenBank::build(const HandModel& hand, const EigenBankOptions& option
       const int s = a * bank.grid_.n_angles + b;
       copyTemplate(contact, mt, s);
       copyTemplate(collision, mc, s);
+      if (progress) progress("bank", static_cast<std::size_t>(s) + 1, total);
     }
   }
   bank.contact_ = decompose(mt, bank.contribution_ratio_, options.eigen_count);
+  if (progress) progress("bank", 2 * f, total);
   bank.collision_ = decompose(mc, bank.contribution_ratio_, options.eigen_count);
+  if (progress) progress("bank", total, total);
   return bank;
 }
 

@@ -37,11 +37,19 @@ void requireRange(const char* setter, const char* field, double value, double lo
 }  // namespace
 
 void checkSearchParams(const SearchParams& p, const char* setter) {
+  // What evaluateGraspability() itself requires, so that a value the setter
+  // accepts never makes compute() fail...
+  try {
+    validateSearchParams(p);
+  } catch (const std::invalid_argument& e) {
+    throwSetterError(setter, e.what());
+  }
+  // ...and the caps of the PCL-facing class (grids and thread counts a
+  // mistyped unit would make absurd).
   requireRange(setter, "width_step_m", p.width_step_m, 1e-5, 1.0, "m");
   requireRange(setter, "angle_step_rad", p.angle_step_rad, 1e-4, 2 * M_PI, "rad");
   requireRange(setter, "level_step_m", p.level_step_m, 1e-5, 1.0, "m");
   requireRange(setter, "max_levels", p.max_levels, 1, 1000, "levels");
-  requireRange(setter, "min_contact_ratio", p.min_contact_ratio, 0.0, 10.0, "");
   requireRange(setter, "collision_tolerance_cells", p.collision_tolerance_cells, 0.0, 1e6, "cells");
   requireRange(setter, "smoothing_sigma_m", p.smoothing_sigma_m, -1.0, 1.0, "m");
   requireRange(setter, "min_score", p.min_score, 0.0, 1.0, "");

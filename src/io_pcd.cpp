@@ -18,6 +18,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <locale>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -84,6 +85,9 @@ struct PcdHeader {
   std::uint64_t data_offset = 0;  ///< byte offset of the body
   std::uint64_t point_step = 0;   ///< bytes per point (binary)
   std::uint64_t elements = 0;     ///< values per point (ascii)
+  std::size_t xyz_index[3] = {0, 0, 0};  ///< index of the x, y and z field
+  Eigen::Vector4f origin = Eigen::Vector4f::Zero();                  ///< VIEWPOINT tx ty tz, 0
+  Eigen::Quaternionf orientation = Eigen::Quaternionf::Identity();   ///< VIEWPOINT qw qx qy qz
 };
 
 [[noreturn]] void fail(const std::string& path, const std::string& problem) {
@@ -174,6 +178,23 @@ PcdHeader scanHeader(const std::string& path, std::uintmax_t file_size) {
       if (key == "POINTS") { h.points = v; h.has_points = true; }
     } else if (key == "VIEWPOINT") {
       if (n != 7) fail(path, "header VIEWPOINT needs 7 values (tx ty tz qw qx qy qz)");
+      float v[7];
+      for (std::size_t i = 0; i < 7; ++i) {
+        // As PCL reads it (classic locale), but the whole token must be a
+        // finite number (an underflow reads as 0, an overflow is refused).
+        std::istringstream value(tok[i + 1]);
+        value.imbue(std::locale::classic());
+        double d = 0;
+        value >> d;
+        if (value.fail() || value.peek() != std::char_traits<char>::eof() || !std::isfinite(d) ||
+            std::abs(d) > std::numeric_limits<float>::max()) {
+          fail(path, "header VIEWPOINT value '" + tok[i + 1] +
+                         "' is not a finite number (VIEWPOINT tx ty tz qw qx qy qz)");
+        }
+        v[i] = static_cast<float>(d);
+      }
+      h.origin = Eigen::Vector4f(v[0], v[1], v[2], 0.0f);
+      h.orientation = Eigen::Quaternionf(v[3], v[4], v[5], v[6]);
     } else if (key == "DATA") {
       if (n != 1) fail(path, "header DATA needs one value (ascii, binary or binary_compressed)");
       h.data = tok[1];
@@ -222,6 +243,7 @@ PcdHeader scanHeader(const std::string& path, std::uintmax_t file_size) {
                      }() + "); a point cloud with x y z coordinates is needed");
     }
     const std::size_t i = static_cast<std::size_t>(it - h.fields.begin());
+    h.xyz_index[name[0] - 'x'] = i;
     if (h.types[i] != 'F' || (h.sizes[i] != 4 && h.sizes[i] != 8) || h.counts[i] != 1) {
       fail(path, std::string("field '") + name +
                      "' must be a single float32 or float64 (TYPE F, SIZE 4 or 8, COUNT 1)");
@@ -305,6 +327,139 @@ void checkBody(const std::string& path, const PcdHeader& h, std::uintmax_t file_
                      " bytes of ascii data follow (the file was cut off; copy or save it again)");
     }
   }
+  // PCL's readers index the point data with 32-bit offsets.
+  if (needed >= (std::uint64_t{1} << 32)) {
+    fail(path, "the header declares " + declared + " = " + std::to_string(needed) +
+                   " bytes of point data, more than PCL's reader supports (4 GiB)");
+  }
+}
+
+/// PCL datatype of a field of TYPE `type` and SIZE `size` (validated in
+/// scanHeader). Float fields of 1 or 2 bytes have no PCL type: they are kept
+/// as opaque unsigned values of the same size (only x/y/z are used, and those
+/// must be float32/float64).
+std::uint8_t pclDatatype(char type, int size) {
+  using F = pcl::PCLPointField;
+  if (type == 'F' && size == 4) return F::FLOAT32;
+  if (type == 'F' && size == 8) return F::FLOAT64;
+  if (type == 'I') {
+    if (size == 1) return F::INT8;
+    if (size == 2) return F::INT16;
+    if (size == 4) return F::INT32;
+    return F::INT64;
+  }
+  if (size == 1) return F::UINT8;
+  if (size == 2) return F::UINT16;
+  if (size == 4) return F::UINT32;
+  return F::UINT64;
+}
+
+/// The PCLPointCloud2 PCL's readBody*() fill, built from our validated header
+/// (PCL never parses the header itself: see loadPcd()).
+pcl::PCLPointCloud2 emptyBlob(const PcdHeader& h) {
+  pcl::PCLPointCloud2 blob;
+  blob.width = static_cast<pcl::uindex_t>(h.width);
+  blob.height = static_cast<pcl::uindex_t>(h.height);
+  blob.point_step = static_cast<pcl::uindex_t>(h.point_step);
+  blob.row_step = static_cast<pcl::uindex_t>(h.point_step * h.width);
+  blob.is_bigendian = false;
+  std::uint64_t offset = 0;
+  for (std::size_t i = 0; i < h.fields.size(); ++i) {
+    pcl::PCLPointField f;
+    f.name = h.fields[i];
+    f.offset = static_cast<pcl::uindex_t>(offset);
+    f.datatype = pclDatatype(h.types[i], h.sizes[i]);
+    f.count = static_cast<pcl::uindex_t>(h.counts[i]);
+    blob.fields.push_back(f);
+    offset += static_cast<std::uint64_t>(h.sizes[i]) * static_cast<std::uint64_t>(h.counts[i]);
+  }
+  blob.data.assign(static_cast<std::size_t>(h.points * h.point_step), 0);
+  return blob;
+}
+
+/// Reads `count` bytes at `offset` (checkBody() made sure that they exist).
+std::vector<unsigned char> readBytes(const std::string& path, std::uint64_t offset,
+                                     std::uint64_t count) {
+  std::ifstream in(path, std::ios::binary);
+  std::vector<unsigned char> bytes(static_cast<std::size_t>(count));
+  in.seekg(static_cast<std::streamoff>(offset));
+  in.read(reinterpret_cast<char*>(bytes.data()), static_cast<std::streamsize>(count));
+  if (!in || static_cast<std::uint64_t>(in.gcount()) != count) {
+    fail(path, "cannot read " + std::to_string(count) + " bytes of point data at byte " +
+                   std::to_string(offset) + " (the file changed or is unreadable)");
+  }
+  return bytes;
+}
+
+/// True if `token` is a number as PCL's ascii reader understands it
+/// (decimal, optional sign and exponent, nan/inf in any case).
+bool isNumber(const std::string& token) {
+  const char* first = token.data();
+  const char* last = first + token.size();
+  if (first != last && *first == '+') ++first;
+  if (first == last || *first == '+') return false;
+  double value = 0;
+  const auto [ptr, ec] = std::from_chars(first, last, value);
+  // An out-of-range value (1e400) is still a number: PCL stores ±inf or 0.
+  return ptr == last && (ec == std::errc() || ec == std::errc::result_out_of_range);
+}
+
+/// What is shown of a body line in a message: at most 40 characters,
+/// non-printable ones as '?'.
+std::string shownLine(const std::string& line) {
+  std::string shown = line.substr(0, 40);
+  for (char& c : shown) {
+    if (!std::isprint(static_cast<unsigned char>(c))) c = '?';
+  }
+  return line.size() > 40 ? shown + "..." : shown;
+}
+
+/// Checks the ascii body line by line exactly as pcl::PCDReader::readBodyASCII()
+/// walks it (empty lines skipped, tokens split at ' ', '\t', '\r', one point per
+/// other line, stops after POINTS points), but refuses what PCL would only warn
+/// about: a line with the wrong number of values (PCL counts it as a point and
+/// leaves it at 0, 0, 0) or a value that is not a number (PCL stores 0).
+void checkAsciiBody(const std::string& path, const PcdHeader& h) {
+  std::ifstream in(path, std::ios::binary);
+  in.seekg(static_cast<std::streamoff>(h.data_offset));
+  // Which values of a line PCL converts ("_" padding fields are skipped).
+  std::vector<bool> checked;
+  for (std::size_t i = 0; i < h.fields.size(); ++i) {
+    checked.insert(checked.end(), static_cast<std::size_t>(h.counts[i]), h.fields[i] != "_");
+  }
+  std::uint64_t point = 0, line_no = 0;
+  std::string line;
+  std::vector<std::string> tokens;
+  while (point < h.points && std::getline(in, line)) {
+    ++line_no;
+    if (line.empty()) continue;
+    tokens.clear();
+    std::size_t pos = 0;
+    while ((pos = line.find_first_not_of(" \t\r", pos)) != std::string::npos) {
+      const std::size_t end = std::min(line.find_first_of(" \t\r", pos), line.size());
+      tokens.push_back(line.substr(pos, end - pos));
+      pos = end;
+    }
+    const std::string where = "ascii point " + std::to_string(point + 1) + " (line " +
+                              std::to_string(line_no) + " after DATA, '" + shownLine(line) + "')";
+    if (tokens.size() != h.elements) {
+      fail(path, "could not read the point data (corrupted ascii body: " + where + " has " +
+                     std::to_string(tokens.size()) + " values, the header declares " +
+                     std::to_string(h.elements) + " per point)");
+    }
+    for (std::size_t k = 0; k < tokens.size(); ++k) {
+      if (checked[k] && !isNumber(tokens[k])) {
+        fail(path, "could not read the point data (corrupted ascii body: value " +
+                       std::to_string(k + 1) + " of " + where + " is not a number)");
+      }
+    }
+    ++point;
+  }
+  if (point < h.points) {
+    fail(path, "could not read the point data (corrupted ascii body: it holds " +
+                   std::to_string(point) + " of the " + std::to_string(h.points) +
+                   " points the header declares; the file was cut off or POINTS is wrong)");
+  }
 }
 
 /// Reads one x/y/z value of point `i`.
@@ -327,38 +482,50 @@ pcl::PointCloud<pcl::PointXYZ>::Ptr loadPcd(const std::string& path) {
   const PcdHeader header = scanHeader(path, file_size);
   checkBody(path, header, file_size);
 
-  pcl::PCLPointCloud2 blob;
-  Eigen::Vector4f origin;
-  Eigen::Quaternionf orientation;
-  int version = 0;
+  // PCL reads only the body, into a PCLPointCloud2 laid out from our own
+  // header: pcl::PCDReader::read() would parse the header again, and its
+  // parser does not stop at the DATA line (header keywords in the body
+  // redefine the fields and sizes after our checks: crashes, use after free,
+  // terabyte allocations; see fuzz/regressions/fuzz_pcd/).
+  pcl::PCLPointCloud2 blob = emptyBlob(header);
   pcl::PCDReader reader;
   int rc = -1;
   try {
-    rc = reader.read(path, blob, origin, orientation, version);
+    if (header.data == "ascii") {
+      checkAsciiBody(path, header);
+      std::ifstream in(path, std::ios::binary);
+      in.seekg(static_cast<std::streamoff>(header.data_offset));
+      rc = reader.readBodyASCII(in, blob, pcl::PCDReader::PCD_V7);
+    } else {
+      const bool compressed = header.data == "binary_compressed";
+      // checkBody() bounded both sizes by the file (and the compressed block's
+      // expansion by LZF's ratio), so these allocations are bounded too.
+      std::uint64_t bytes = header.points * header.point_step;
+      if (compressed) {
+        std::uint32_t compressed_size = 0;
+        const std::vector<unsigned char> prefix = readBytes(path, header.data_offset, 4);
+        std::memcpy(&compressed_size, prefix.data(), 4);
+        bytes = 8 + static_cast<std::uint64_t>(compressed_size);
+      }
+      const std::vector<unsigned char> body = readBytes(path, header.data_offset, bytes);
+      rc = reader.readBodyBinary(body.data(), blob, pcl::PCDReader::PCD_V7, compressed, 0);
+    }
+  } catch (const std::runtime_error&) {
+    throw;
   } catch (const std::exception& e) {
     fail(path, std::string("PCL could not read it: ") + e.what());
   }
   if (rc < 0) {
-    fail(path, "PCL could not read the point data (corrupted " + header.data +
+    fail(path, "could not read the point data (corrupted " + header.data +
                    " body; see the PCL error above)");
   }
-  const std::size_t n = static_cast<std::size_t>(blob.width) * blob.height;
-  if (n != header.points || blob.data.size() < n * blob.point_step) {
-    fail(path, "PCL read " + std::to_string(n) + " points instead of the " +
-                   std::to_string(header.points) + " the header declares (corrupted file)");
+  const std::size_t n = static_cast<std::size_t>(header.points);
+  if (blob.data.size() != n * header.point_step) {
+    fail(path, "PCL read " + std::to_string(blob.data.size()) + " bytes of point data instead of the " +
+                   std::to_string(n * header.point_step) + " the header declares (corrupted file)");
   }
   const pcl::PCLPointField* xyz[3] = {nullptr, nullptr, nullptr};
-  for (const auto& f : blob.fields) {
-    if (f.name == "x") xyz[0] = &f;
-    if (f.name == "y") xyz[1] = &f;
-    if (f.name == "z") xyz[2] = &f;
-  }
-  for (const auto* f : xyz) {
-    if (f == nullptr || (f->datatype != pcl::PCLPointField::FLOAT32 &&
-                         f->datatype != pcl::PCLPointField::FLOAT64)) {
-      fail(path, "PCL did not find float x/y/z fields (corrupted header)");
-    }
-  }
+  for (int k = 0; k < 3; ++k) xyz[k] = &blob.fields[header.xyz_index[k]];
 
   auto cloud = pcl::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
   cloud->resize(n);
@@ -373,8 +540,8 @@ pcl::PointCloud<pcl::PointXYZ>::Ptr loadPcd(const std::string& path) {
     dense = dense && std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z);
   }
   cloud->is_dense = dense;
-  cloud->sensor_origin_ = origin;
-  cloud->sensor_orientation_ = orientation;
+  cloud->sensor_origin_ = header.origin;
+  cloud->sensor_orientation_ = header.orientation;
   return cloud;
 }
 

@@ -90,10 +90,9 @@ struct Scored {
 /// Evaluates states around a centre on one level; per-thread scratch inside.
 class WindowScorer {
  public:
-  WindowScorer(const HeightMap& map, const HandModel& hand, const ResponseEngine& engine,
-               const SearchParams& params, int level_in_batch, const Gauss& gauss)
-      : map_(map), hand_(hand), engine_(engine), params_(params), level_(level_in_batch),
-        gauss_(gauss) {}
+  WindowScorer(const HeightMap& map, const ResponseEngine& engine, const SearchParams& params,
+               int level_in_batch, const Gauss& gauss)
+      : map_(map), engine_(engine), params_(params), level_(level_in_batch), gauss_(gauss) {}
 
   /// Best G of `state` over the cell centres within `radius` cells of cell
   /// (cc, rr) and then sub-cell offsets down to `subcell` cells. radius = 0
@@ -184,7 +183,6 @@ class WindowScorer {
   }
 
   const HeightMap& map_;
-  const HandModel& hand_;
   const ResponseEngine& engine_;
   const SearchParams& params_;
   int level_;
@@ -206,7 +204,7 @@ double wrapAngle(double a, double period) {
 Candidate refineOne(const Candidate& start, const HeightMap& map, const HandModel& hand,
                     const ResponseEngine& engine, const SearchParams& params,
                     const RefineParams& rp, const Gauss& gauss) {
-  WindowScorer scorer(map, hand, engine, params, 0, gauss);
+  WindowScorer scorer(map, engine, params, 0, gauss);
   const double d_min = hand.openingMin_m(), d_max = hand.openingMax_m();
   const double period = hand.symmetryPeriod_rad();
   HandState cur = start.state;
@@ -297,7 +295,7 @@ double graspabilityAt(const HeightMap& map, const HandModel& hand, const Respons
                                 num(state.angle_rad) + " rad) must be finite, opening > 0");
   }
   const Gauss gauss = makeGauss(params, hand, map.frame.resolution_m);
-  WindowScorer scorer(map, hand, engine, params, level_in_batch, gauss);
+  WindowScorer scorer(map, engine, params, level_in_batch, gauss);
   return scorer.at(state, col, row);
 }
 

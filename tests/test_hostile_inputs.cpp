@@ -17,6 +17,7 @@
 
 #include <unistd.h>
 
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -633,6 +634,337 @@ TEST(HostileBank, CutOffForeignAndCorruptedBankFiles) {
   EXPECT_CONTAINS(bankError("empty.bank", ""), "truncated header (0 bytes");
   const std::string missing = (scratch() / "missing.bank").string();
   EXPECT_CONTAINS(messageOf<std::runtime_error>([&] { gr::EigenBank::load(missing); }), "cannot open");
+}
+
+// ---------------------------------------------------------------------------
+// Search parameters: the setter refuses what compute() would refuse later.
+
+TEST(HostileParams, SetSearchParamsRefusesWhatTheEvaluatorRefuses) {
+  struct Case {
+    const char* field;
+    void (*set)(gr::SearchParams&);
+  };
+  const Case cases[] = {
+      {"min_contact_ratio", [](gr::SearchParams& p) { p.min_contact_ratio = 0.0; }},
+      {"min_contact_ratio", [](gr::SearchParams& p) { p.min_contact_ratio = 1.5; }},
+      {"collision_tolerance_cells", [](gr::SearchParams& p) { p.collision_tolerance_cells = -1; }},
+      {"stop_score", [](gr::SearchParams& p) { p.stop_score = std::nan(""); }},
+      {"threads", [](gr::SearchParams& p) { p.threads = -1; }},
+      {"width_step_m", [](gr::SearchParams& p) { p.width_step_m = 0.0; }},
+      {"max_levels", [](gr::SearchParams& p) { p.max_levels = 5000; }},  // a cap of the class
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.field);
+    gr::SearchParams p = coarseSearch();
+    c.set(p);
+    gr::GraspabilityEstimation<pcl::PointXYZ> est;
+    const std::string msg = messageOf<std::invalid_argument>([&] { est.setSearchParams(p); });
+    EXPECT_CONTAINS(msg, "[graspability::GraspabilityEstimation::setSearchParams]");
+    EXPECT_CONTAINS(msg, c.field);
+    EXPECT_EQ(est.getSearchParams().max_levels, gr::SearchParams().max_levels);  // old value kept
+  }
+  // The largest accepted ratio still detects.
+  gr::SearchParams p = coarseSearch();
+  p.min_contact_ratio = 1.0;
+  gr::GraspabilityEstimation<pcl::PointXYZ> est;
+  EXPECT_NO_THROW(est.setSearchParams(p));
+}
+
+// ---------------------------------------------------------------------------
+// Fuzz reproducers (fuzz/regressions/<target>/): each file that once crashed
+// or exhausted memory now gives an exact outcome.
+
+std::string regression(const std::string& target, const std::string& name) {
+  return std::string(GRASPABILITY_SOURCE_DIR) + "/fuzz/regressions/" + target + "/" + name;
+}
+
+// The floats stored right after the first "DATA binary" line of `bytes`.
+std::vector<float> floatsAfterData(const std::string& bytes, std::size_t count) {
+  const std::size_t at = bytes.find("\nDATA binary\n");
+  EXPECT_NE(at, std::string::npos);
+  std::vector<float> out(count);
+  const std::size_t body = at + std::strlen("\nDATA binary\n");
+  EXPECT_LE(body + count * sizeof(float), bytes.size());
+  std::memcpy(out.data(), bytes.data() + body, count * sizeof(float));
+  return out;
+}
+
+void expectCloudIs(const Cloud& cloud, const std::vector<float>& xyz) {
+  ASSERT_EQ(cloud.size() * 3, xyz.size());
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    // Bitwise: NaNs and garbage must come through as stored.
+    EXPECT_EQ(std::memcmp(&cloud[i].x, &xyz[3 * i], 4), 0) << "point " << i << " x";
+    EXPECT_EQ(std::memcmp(&cloud[i].y, &xyz[3 * i + 1], 4), 0) << "point " << i << " y";
+    EXPECT_EQ(std::memcmp(&cloud[i].z, &xyz[3 * i + 2], 4), 0) << "point " << i << " z";
+  }
+}
+
+TEST(FuzzRegressionPcd, HeaderKeywordsInABinaryBodyAreData) {
+  // PCL's own header parser read these bodies as more header (a 100 TB
+  // allocation, a 3.7 GB one, a segfault); the body is plain point data.
+  for (const char* name : {"crash-pcl-rereads-header-after-data-100tb-alloc.pcd",
+                           "oom-pcl-rereads-header-after-data.pcd",
+                           "crash-segv-pcl-fields-after-data.pcd"}) {
+    SCOPED_TRACE(name);
+    const std::string path = regression("fuzz_pcd", name);
+    ASSERT_TRUE(fs::exists(path)) << path;
+    const Cloud::Ptr cloud = gr::loadPcd(path);
+    EXPECT_EQ(cloud->width, 8u);
+    EXPECT_EQ(cloud->height, 6u);
+    expectCloudIs(*cloud, floatsAfterData(readFile(path), 48 * 3));
+  }
+}
+
+TEST(FuzzRegressionPcd, SecondDataLineInAnAsciiBody) {
+  const std::string path = regression("fuzz_pcd", "crash-null-deref-pcl-second-data-line.pcd");
+  const std::string msg = messageOf<std::runtime_error>([&] { gr::loadPcd(path); });
+  EXPECT_CONTAINS(msg, "PCD file '" + path + "'");
+  EXPECT_CONTAINS(msg, "corrupted ascii body: ascii point 2 (line 2 after DATA, '-0.25 -') has 2 "
+                       "values, the header declares 3 per point");
+}
+
+TEST(FuzzRegressionPcd, ColumnsAfterDataWithABadViewpoint) {
+  const std::string path = regression("fuzz_pcd", "crash-use-after-free-pcl-columns-after-data.pcd");
+  const std::string msg = messageOf<std::runtime_error>([&] { gr::loadPcd(path); });
+  EXPECT_CONTAINS(msg, "PCD file '" + path + "'");
+  EXPECT_CONTAINS(msg, "header VIEWPOINT value '=0' is not a finite number");
+}
+
+TEST(HostilePcd, HeaderKeywordsInAnAsciiBodyAreRefusedByLine) {
+  EXPECT_CONTAINS(pcdError("kw1.pcd", pcdHeader("2", "1", "2", "ascii") + "FIELDS a b c\n0 0 0\n"),
+                  "ascii point 1 (line 1 after DATA, 'FIELDS a b c') has 4 values, the header "
+                  "declares 3 per point");
+  EXPECT_CONTAINS(pcdError("kw2.pcd", pcdHeader("2", "1", "2", "ascii") + "0 0 0\n\nCOLUMNS x y\n"),
+                  "value 1 of ascii point 2 (line 3 after DATA, 'COLUMNS x y') is not a number");
+  EXPECT_CONTAINS(pcdError("kw3.pcd", pcdHeader("2", "1", "2", "ascii") + "0 0 0\nDATA binary\n"),
+                  "ascii point 2 (line 2 after DATA, 'DATA binary') has 2 values");
+  // A blank-looking line is not an empty one: PCL would count it as a point.
+  EXPECT_CONTAINS(pcdError("blank.pcd", pcdHeader("2", "1", "2", "ascii") + "0 0 0\n \t\n1 1 1\n"),
+                  "ascii point 2 (line 2 after DATA, ' ?') has 0 values");
+  EXPECT_CONTAINS(pcdError("short.pcd", pcdHeader("3", "1", "3", "ascii") + "0 0 0\n\n\n\n\n\n1 1 1\n"),
+                  "it holds 2 of the 3 points the header declares");
+}
+
+TEST(HostilePcd, AsciiBodyWithEmptyLinesAndSpellingsOfNumbers) {
+  const std::string path = writeFile(
+      "spellings.pcd", pcdHeader("4", "1", "4", "ascii") +
+                           "\n0.5 -0.25 +1e-1\r\n\nnan NaN inf\n1e400 -0 7\n\t3\t4 5 \n");
+  const Cloud::Ptr cloud = gr::loadPcd(path);
+  ASSERT_EQ(cloud->size(), 4u);
+  EXPECT_FLOAT_EQ((*cloud)[0].x, 0.5f);
+  EXPECT_FLOAT_EQ((*cloud)[0].y, -0.25f);
+  EXPECT_FLOAT_EQ((*cloud)[0].z, 0.1f);
+  EXPECT_TRUE(std::isnan((*cloud)[1].x));
+  EXPECT_TRUE(std::isnan((*cloud)[1].y));
+  EXPECT_TRUE(std::isinf((*cloud)[1].z));
+  EXPECT_TRUE(std::isinf((*cloud)[2].x));  // out of float range: stored as inf
+  EXPECT_FLOAT_EQ((*cloud)[2].z, 7.f);
+  EXPECT_FLOAT_EQ((*cloud)[3].x, 3.f);
+  EXPECT_FLOAT_EQ((*cloud)[3].z, 5.f);
+  EXPECT_FALSE(cloud->is_dense);
+}
+
+TEST(HostilePcd, HeaderKeywordsInABinaryBodyAreData) {
+  std::string body = "POINTS 99999999\nDATA ascii\nFIELDS q\n";
+  body.resize(4 * 12, '#');
+  const std::string path = writeFile("kw_binary.pcd", pcdHeader("4", "1", "4", "binary") + body);
+  const Cloud::Ptr cloud = gr::loadPcd(path);
+  ASSERT_EQ(cloud->size(), 4u);
+  std::vector<float> xyz(12);
+  std::memcpy(xyz.data(), body.data(), body.size());
+  expectCloudIs(*cloud, xyz);
+}
+
+TEST(HostilePcd, ViewpointIsReadFromOurHeader) {
+  std::string text = pcdHeader("2", "1", "2", "ascii") + "0 0 1\n0 0 2\n";
+  text.replace(text.find("VIEWPOINT 0 0 0 1 0 0 0"), 23, "VIEWPOINT 0.5 -1 2 0 1 0 0");
+  const Cloud::Ptr cloud = gr::loadPcd(writeFile("viewpoint.pcd", text));
+  EXPECT_EQ(cloud->sensor_origin_, Eigen::Vector4f(0.5f, -1.f, 2.f, 0.f));
+  EXPECT_EQ(cloud->sensor_orientation_.coeffs(), Eigen::Vector4f(1.f, 0.f, 0.f, 0.f));  // x y z w
+  // An underflow reads as 0 (as in PCL); overflow, NaN and text are refused.
+  std::string tiny = text;
+  tiny.replace(tiny.find("VIEWPOINT 0.5"), 13, "VIEWPOINT 1e-60");
+  EXPECT_EQ(gr::loadPcd(writeFile("viewpoint_tiny.pcd", tiny))->sensor_origin_.x(), 0.f);
+  for (const char* bad : {"nan", "1e60", "0.5x", "inf"}) {
+    std::string forged = text;
+    forged.replace(forged.find("VIEWPOINT 0.5"), 13, std::string("VIEWPOINT ") + bad);
+    EXPECT_CONTAINS(pcdError("viewpoint_bad.pcd", forged),
+                    std::string("header VIEWPOINT value '") + bad + "' is not a finite number");
+  }
+}
+
+TEST(HostilePcd, MoreThanFourGibibytesOfPointDataIsRefused) {
+  // 357913942 points × 12 bytes = 2^32 + 8 bytes, all in the (sparse) file:
+  // PCL's readers index the data with 32-bit offsets.
+  const std::string path = writeFile("4gib.pcd", pcdHeader("357913942", "1", "357913942", "binary"));
+  fs::resize_file(path, fs::file_size(path) + 4294967304ull);
+  const std::string msg = messageOf<std::runtime_error>([&] { gr::loadPcd(path); });
+  fs::remove(path);
+  EXPECT_CONTAINS(msg, "PCD file '" + path + "'");
+  EXPECT_CONTAINS(msg, "357913942 points × 12 bytes = 4294967304 bytes of point data, more than "
+                       "PCL's reader supports (4 GiB)");
+}
+
+std::uint32_t crc32(const std::string& bytes) {
+  std::uint32_t crc = 0xffffffffu;
+  for (unsigned char c : bytes) {
+    crc ^= c;
+    for (int k = 0; k < 8; ++k) crc = (crc >> 1) ^ (0xedb88320u & (0u - (crc & 1u)));
+  }
+  return ~crc;
+}
+
+std::string be32(std::uint32_t v) {
+  return {static_cast<char>(v >> 24), static_cast<char>(v >> 16), static_cast<char>(v >> 8),
+          static_cast<char>(v)};
+}
+
+// A PNG signature and IHDR chunk (valid CRC); no image data.
+std::string pngIhdr(std::uint32_t width, std::uint32_t height, int bit_depth, int colour_type) {
+  std::string chunk = "IHDR" + be32(width) + be32(height);
+  chunk += static_cast<char>(bit_depth);
+  chunk += static_cast<char>(colour_type);
+  chunk += std::string(3, '\0');
+  return std::string("\x89PNG\r\n\x1a\n", 8) + be32(13) + chunk + be32(crc32(chunk));
+}
+
+// A little- or big-endian TIFF (classic or BigTIFF) whose first directory
+// holds `entries` {tag, type (3 SHORT, 4 LONG), value} after the 8- or
+// 16-byte header, followed by `data`.
+std::string tiff(bool little, bool big, const std::vector<std::array<std::uint32_t, 3>>& entries,
+                 const std::string& data = "") {
+  auto put = [&](std::string& out, std::uint64_t v, int n) {
+    for (int i = 0; i < n; ++i) {
+      const int shift = 8 * (little ? i : n - 1 - i);
+      out += static_cast<char>((v >> shift) & 0xff);
+    }
+  };
+  std::string out = little ? "II" : "MM";
+  put(out, big ? 43 : 42, 2);
+  if (big) {
+    put(out, 8, 2);
+    put(out, 0, 2);
+    put(out, 16, 8);
+  } else {
+    put(out, 8, 4);
+  }
+  const int off = big ? 8 : 4;
+  put(out, entries.size(), big ? 8 : 2);
+  for (const auto& [tag, type, value] : entries) {
+    put(out, tag, 2);
+    put(out, type, 2);
+    put(out, 1, off);
+    std::string v;
+    put(v, value, type == 3 ? 2 : 4);
+    v.resize(static_cast<std::size_t>(off), '\0');
+    out += v;
+  }
+  put(out, 0, off);  // no next directory
+  return out + data;
+}
+
+std::string depthError(const std::string& name, const std::string& bytes) {
+  const std::string path = writeFile(name, bytes);
+  const std::string msg = messageOf<std::runtime_error>([&] { gr::loadDepthImage(path); });
+  EXPECT_CONTAINS(msg, "depth image '" + path + "'");
+  return msg;
+}
+
+TEST(FuzzRegressionDepthPng, SixtyNineBytesDeclaring32768Squared) {
+  const std::string path = regression("fuzz_depth_png", "oom-69-byte-png-declares-32768x32768.png");
+  ASSERT_EQ(fs::file_size(path), 69u);
+  const std::string msg = messageOf<std::runtime_error>([&] { gr::loadDepthImage(path); });
+  EXPECT_CONTAINS(msg, "depth image '" + path + "'");
+  EXPECT_CONTAINS(msg, "its PNG header declares 32768 × 32768 pixels (16-bit grey) = 2147483648 "
+                       "bytes of samples, but a 69-byte file holds at most 71208 (deflate expands "
+                       "at most 1032:1)");
+  // The height-map loader reads images through the same check.
+  EXPECT_CONTAINS(messageOf<std::runtime_error>([&] { gr::loadHeightMapImage(path, 1, 1); }),
+                  "height-map image '" + path + "': its PNG header declares 32768 × 32768");
+}
+
+TEST(HostileDepth, PngHeadersAreCheckedBeforeDecoding) {
+  // Enough bytes for the deflate bound, but more pixels than the limit.
+  std::string many = pngIhdr(9000, 9000, 8, 0);
+  many.resize(80000, '\0');
+  EXPECT_CONTAINS(depthError("many.png", many),
+                  "its PNG header declares 9000 × 9000 pixels (8-bit grey) = 81000000 pixels, more "
+                  "than the limit of 67108864 pixels");
+  // An 8-bit RGBA image of 2000 × 1000 needs 8 MB of samples: 7751 bytes can't.
+  std::string rgba = pngIhdr(2000, 1000, 8, 6);
+  rgba.resize(7751, '\0');
+  EXPECT_CONTAINS(depthError("rgba.png", rgba),
+                  "2000 × 1000 pixels (8-bit RGBA) = 8000000 bytes of samples, but a 7751-byte file "
+                  "holds at most 7999032");
+  EXPECT_CONTAINS(depthError("palette16.png", pngIhdr(4, 4, 16, 3)),
+                  "bit depth 16 with colour type 3, a combination PNG does not have");
+  EXPECT_CONTAINS(depthError("zero.png", pngIhdr(0, 4, 16, 0)), "declares 0 × 4 pixels");
+  EXPECT_CONTAINS(depthError("pgm.png", "P5 32768 32768 65535\n" + std::string(16, '\0')),
+                  "cannot decode it (not a PNG/TIFF image");
+  // A valid header of a small image passes on to the decoder, which refuses
+  // the missing data.
+  EXPECT_CONTAINS(depthError("small.png", pngIhdr(4, 4, 16, 0)), "cannot decode it");
+}
+
+TEST(HostileDepth, TiffHeadersAreCheckedBeforeDecoding) {
+  using E = std::array<std::uint32_t, 3>;
+  const auto image = [](std::uint32_t w, std::uint32_t h, std::uint32_t bits, std::uint32_t samples,
+                        std::uint32_t compression, std::uint32_t data_offset, std::uint32_t data_bytes) {
+    return std::vector<E>{{256, 4, w},           {257, 4, h},   {258, 3, bits}, {259, 3, compression},
+                          {262, 3, 1},           {273, 4, data_offset}, {277, 3, samples},
+                          {278, 4, h},           {279, 4, data_bytes}};
+  };
+  // 9 entries × 12 + 2 + 4 + 8 = 122 bytes of header before the data.
+  EXPECT_CONTAINS(depthError("huge.tiff", tiff(true, false, image(32768, 32768, 16, 1, 1, 122, 1u << 31))),
+                  "its TIFF header declares 32768 × 32768 pixels (16-bit, 1 sample) = 2147483648 bytes "
+                  "of samples, but a 122-byte file holds at most 122 (it is uncompressed)");
+  EXPECT_CONTAINS(depthError("huge_be.tiff", tiff(false, false, image(40000, 20, 16, 1, 8, 122, 10))),
+                  "40000 × 20 pixels (16-bit, 1 sample) = 1600000 bytes of samples, but a 122-byte "
+                  "file holds at most 125904 (deflate expands at most 1032:1)");
+  // ZSTD (50000) has no expansion bound here: only the limits apply.
+  EXPECT_CONTAINS(depthError("zstd.tiff", tiff(true, false, image(8192, 8192, 64, 2, 50000, 122, 10))),
+                  "8192 × 8192 pixels (64-bit, 2 samples), which decode to 1073741824 bytes, more than "
+                  "the limit of 536870912 bytes");
+  EXPECT_CONTAINS(depthError("zstd2.tiff", tiff(true, false, image(10000, 10000, 16, 1, 50000, 122, 10))),
+                  "= 100000000 pixels, more than the limit of 67108864 pixels");
+  std::vector<E> tiled = image(8, 8, 16, 1, 1, 146, 128);
+  tiled.push_back({322, 4, 65536});
+  tiled.push_back({323, 4, 65536});
+  EXPECT_CONTAINS(depthError("tiles.tiff", tiff(true, false, tiled, std::string(128, '\0'))),
+                  "declares tiles of 65536 × 65536 pixels for a 8 × 8 image");
+  std::string far = tiff(true, false, image(8, 8, 16, 1, 1, 122, 128));
+  far[4] = '\x7f';  // first directory offset past the end
+  EXPECT_CONTAINS(depthError("far.tiff", far), "TIFF header: a field at byte 127");
+  std::string counts = tiff(true, false, image(8, 8, 16, 1, 1, 122, 128), std::string(128, '\0'));
+  counts[8 + 2 + 5 * 12 + 4] = '\xff';  // StripOffsets count 255 (LONG): 1020 bytes > file
+  counts[8 + 2 + 5 * 12 + 5] = '\xff';
+  EXPECT_CONTAINS(depthError("counts.tiff", counts), "directory entry 6 (tag 273) declares 65535 values");
+}
+
+TEST(HostileDepth, HandMadeTiffsOfEveryHeaderKindStillLoad) {
+  using E = std::array<std::uint32_t, 3>;
+  // 3 × 2 uint16, row-major, values 100..600 (mm).
+  std::string le_data, be_data;
+  for (int i = 0; i < 6; ++i) {
+    const int v = 100 * (i + 1);
+    le_data += static_cast<char>(v & 0xff);
+    le_data += static_cast<char>(v >> 8);
+    be_data += static_cast<char>(v >> 8);
+    be_data += static_cast<char>(v & 0xff);
+  }
+  for (const bool little : {true, false}) {
+    for (const bool big : {false, true}) {
+      SCOPED_TRACE(std::string(little ? "II" : "MM") + (big ? " BigTIFF" : " TIFF"));
+      const std::uint32_t header = big ? 16 + 8 + 9 * 20 + 8 : 8 + 2 + 9 * 12 + 4;
+      const std::vector<E> entries = {{256, 3, 3}, {257, 3, 2}, {258, 3, 16}, {259, 3, 1}, {262, 3, 1},
+                                      {273, 4, header}, {277, 3, 1}, {278, 3, 2}, {279, 4, 12}};
+      const std::string path = writeFile("hand.tiff", tiff(little, big, entries, little ? le_data : be_data));
+      const cv::Mat depth = gr::loadDepthImage(path);
+      ASSERT_EQ(depth.cols, 3);
+      ASSERT_EQ(depth.rows, 2);
+      for (int i = 0; i < 6; ++i) EXPECT_FLOAT_EQ(depth.at<float>(i / 3, i % 3), 0.1f * (i + 1)) << i;
+    }
+  }
 }
 
 }  // namespace

@@ -7,6 +7,7 @@
 
 #include <graspability/eigenfunction.h>
 #include <graspability/hand_model.h>
+#include <graspability/progress.h>
 
 #include <Eigen/Core>
 
@@ -37,7 +38,7 @@ struct EigenSet {
   Eigen::MatrixXf templates;      ///< U' : pixels × N, columns are the eigen templates u_i (row-major S×S images)
   Eigen::MatrixXf delta;          ///< S'V'ᵀ : N × F, the eigenfunctions on the training grid
   Eigen::VectorXf singular_values;///< all singular values s_i, descending (min(pixels, F) of them)
-  int count() const { return static_cast<int>(templates.cols()); }
+  int count() const { return static_cast<int>(templates.cols()); }  ///< N, eigen templates kept
 };
 
 /// @brief SVD-compressed template bank of one hand at one resolution.
@@ -45,25 +46,33 @@ class EigenBank {
  public:
   /// Renders the training grid with TemplateBank, takes the SVDs (Eigen BDCSVD,
   /// double precision, thin U) and truncates each matrix.
+  /// `progress`, if set, is called with stage "bank" and (done, total) in work
+  /// units: one per rendered training state (F = grid().states() of them),
+  /// then F for each of the two SVDs (total 3F; an SVD gives no progress of
+  /// its own, so the line advances by a third when one ends). An exception
+  /// thrown by it abandons the build and propagates.
   /// @throws std::invalid_argument naming the field for bad options (non-positive
   ///         or non-finite resolution/steps, ratio outside [0, 1], negative or too
   ///         large eigen_count, a training matrix above 10^8 entries).
-  static EigenBank build(const HandModel& hand, const EigenBankOptions& options);
+  static EigenBank build(const HandModel& hand, const EigenBankOptions& options,
+                         const ProgressCallback& progress = {});
   /// Loads a bank file. @throws std::runtime_error naming the file for a
   /// missing, truncated, foreign (bad magic), unsupported-version, corrupted
   /// (checksum) or inconsistent file.
   static EigenBank load(const std::string& path);
-  /// Writes a bank file (versioned header, hand, resolution, grid, ranks, checksum).
+  /// Writes a bank file (versioned header, hand, resolution, grid, ranks,
+  /// checksum; little-endian float32 matrices).
   /// @throws std::runtime_error naming the file if it cannot be written.
   void save(const std::string& path) const;
 
-  const HandModel& hand() const { return hand_; }
-  double resolution_m() const { return resolution_m_; }
-  int radius_px() const { return radius_px_; }
-  int size_px() const { return 2 * radius_px_ + 1; }  ///< S, side of the eigen templates
-  const TrainingGrid& grid() const { return grid_; }
-  const EigenSet& contact() const { return contact_; }
-  const EigenSet& collision() const { return collision_; }
+  const HandModel& hand() const { return hand_; }        ///< the hand the bank was built for
+  double resolution_m() const { return resolution_m_; }  ///< metres per template pixel
+  int radius_px() const { return radius_px_; }           ///< R: the hand centre is pixel (R, R)
+  int size_px() const { return 2 * radius_px_ + 1; }  ///< S, side of the eigen templates, pixels
+  const TrainingGrid& grid() const { return grid_; }     ///< training grid (d metres, θ radians)
+  const EigenSet& contact() const { return contact_; }      ///< decomposition of M_t
+  const EigenSet& collision() const { return collision_; }  ///< decomposition of M_c
+  /// contact() or collision().
   const EigenSet& set(TemplateMatrix which) const {
     return which == TemplateMatrix::Contact ? contact_ : collision_;
   }

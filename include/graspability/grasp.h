@@ -21,19 +21,23 @@ struct Grasp {
   /// Columns: closing axis (finger 0's outward direction), finger-breadth axis,
   /// approach axis. Right-handed.
   Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
-  double opening_width_m = 0;    ///< d
-  double insertion_depth_m = 0;  ///< w
-  double level_m = 0;            ///< h, in height-map heights
-  double score = 0;              ///< G in [0, 1]
-  double angle_rad = 0;          ///< θ in the height-map plane
-  Eigen::Vector2d pixel{0, 0};   ///< height-map cell coordinates (col, row) of the centre
+  double opening_width_m = 0;    ///< d, metres
+  double insertion_depth_m = 0;  ///< w, metres
+  double level_m = 0;            ///< h, metres, in height-map heights (HeightMapFrame)
+  double score = 0;              ///< G in [0, 1], dimensionless
+  double angle_rad = 0;          ///< θ in the height-map plane, radians
+  Eigen::Vector2d pixel{0, 0};   ///< height-map cell coordinates (col, row) of the centre, cells
   int rank = 0;                  ///< 1 = best
 
+  /// Closing axis (unit, camera frame): rotation column 0.
   Eigen::Vector3d closing() const { return rotation.col(0); }
+  /// Finger-breadth axis (unit, camera frame): rotation column 1.
   Eigen::Vector3d breadth() const { return rotation.col(1); }
+  /// Approach axis (unit, camera frame; the gripper moves along it): rotation column 2.
   Eigen::Vector3d approach() const { return rotation.col(2); }
+  /// The rotation as a unit quaternion (camera frame).
   Eigen::Quaterniond quaternion() const { return Eigen::Quaterniond(rotation).normalized(); }
-  /// Camera-frame fingertip centres (contact-edge centres at depth h − w).
+  /// Camera-frame fingertip centres (contact-edge centres at depth h − w), metres.
   std::vector<Eigen::Vector3d> fingertips(const HandModel& hand) const;
 };
 

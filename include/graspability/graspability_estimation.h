@@ -9,6 +9,7 @@
 #include <graspability/hand_model.h>
 #include <graspability/height_map.h>
 #include <graspability/height_map_projection.h>
+#include <graspability/progress.h>
 #include <graspability/refine.h>
 
 #include <pcl/pcl_base.h>
@@ -18,6 +19,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace graspability {
@@ -48,33 +50,45 @@ class GraspabilityEstimation : public pcl::PCLBase<PointT> {
   using pcl::PCLBase<PointT>::indices_;
   using pcl::PCLBase<PointT>::use_indices_;
 
+  /// Default set-up: defaultParallelHand(), 2 mm cells, approach camera +z,
+  /// Method::Exact, default SearchParams and RankingParams, collision check on.
   GraspabilityEstimation();
   ~GraspabilityEstimation() override;
 
+  /// The hand to search grasps for (metres; see HandModel). Drops a cached engine.
   void setHand(const HandModel& hand) { hand_ = hand; engine_.reset(); }
+  /// The hand set by setHand().
   const HandModel& getHand() const { return hand_; }
 
   /// Height-map cell size, metres (0.0002–0.05). @throws std::invalid_argument.
   void setResolution(double resolution_m);
-  double getResolution() const { return map_params_.resolution_m; }
+  double getResolution() const { return map_params_.resolution_m; }  ///< metres per cell
   /// Fixed approach axis in the camera frame (normalised). @throws std::invalid_argument if zero/non-finite.
   void setApproachAxis(const Eigen::Vector3d& approach);
-  Eigen::Vector3d getApproachAxis() const { return map_params_.approach; }
+  Eigen::Vector3d getApproachAxis() const { return map_params_.approach; }  ///< unit, camera frame
+  /// Fixed axis (setApproachAxis()) or the support plane's normal found per compute().
   void setApproachMode(ApproachMode mode) { approach_mode_ = mode; }
+  /// The mode set by setApproachMode().
   ApproachMode getApproachMode() const { return approach_mode_; }
   /// Hole filling passes (0 = off, at most 50). @throws std::invalid_argument.
   void setFillHoles(int max_hole_px);
-  int getFillHoles() const { return map_params_.fill_holes_px; }
+  int getFillHoles() const { return map_params_.fill_holes_px; }  ///< passes (cells)
 
-  /// Search parameters (steps, thresholds, levels). @throws std::invalid_argument naming a bad field.
+  /// Search parameters (steps, thresholds, levels). Accepts what
+  /// validateSearchParams() accepts, within caps: width_step_m in [1e-5, 1] m,
+  /// angle_step_rad in [1e-4, 2π], level_step_m in [1e-5, 1] m, max_levels
+  /// <= 1000, collision_tolerance_cells <= 1e6, |smoothing_sigma_m| <= 1 m,
+  /// max_peaks_per_map <= 100000, stop_score in [-1, 1], threads <= 1024.
+  /// @throws std::invalid_argument naming the bad field, its value and the range.
   void setSearchParams(const SearchParams& params);
-  const SearchParams& getSearchParams() const { return search_params_; }
+  const SearchParams& getSearchParams() const { return search_params_; }  ///< see SearchParams (metres, radians)
   /// Ranking parameters (top-K, NMS). @throws std::invalid_argument.
   void setRankingParams(const RankingParams& params);
-  const RankingParams& getRankingParams() const { return ranking_params_; }
+  const RankingParams& getRankingParams() const { return ranking_params_; }  ///< see RankingParams
 
   /// Engine selection; eigen engines build (or load) their bank lazily at compute().
   void setMethod(Method method, const EigenEngineOptions& eigen = {});
+  /// The method set by setMethod().
   Method getMethod() const { return method_; }
 
   /// Coarse-to-fine search: after the grid search, refine the strongest
@@ -85,20 +99,28 @@ class GraspabilityEstimation : public pcl::PCLBase<PointT> {
     refine_ = refine;
     refine_params_ = params;
   }
-  bool getRefine() const { return refine_; }
+  bool getRefine() const { return refine_; }  ///< whether setRefine(true) is in effect
 
   /// Empty-bin capture from the same camera: cells at or below it (plus
-  /// `tolerance_m`) are obstacles, never contact. nullptr clears it.
+  /// `tolerance_m`, metres, in [0, 0.1]) are obstacles, never contact.
+  /// nullptr clears it. @throws std::invalid_argument for a bad tolerance.
   void setBackgroundCloud(PointCloudConstPtr background, double tolerance_m = 0.005);
 
   /// Drop grasps whose finger volumes hold input points (default on).
   void setVerifyCollisions(bool verify) { verify_collisions_ = verify; }
 
+  /// Progress of compute(): forwarded to evaluateGraspability() (stage
+  /// "search", (state, level) pairs), the long part of a detection. An empty
+  /// callback (default) reports nothing. An exception thrown by the callback
+  /// abandons compute(), which then returns false with PCL_ERROR.
+  void setProgressCallback(ProgressCallback progress) { progress_ = std::move(progress); }
+
   /// Runs the pipeline. Returns false, prints PCL_ERROR and leaves `grasps`
   /// empty on bad input; returns true with possibly no grasp (PCL_WARN) otherwise.
+  /// Grasps are in the input cloud's frame, metres and radians, ranked best first.
   bool compute(std::vector<Grasp>& grasps);
 
-  /// The height map of the last compute() (for overlays).
+  /// The height map of the last compute() (for overlays); empty before one.
   const HeightMap& getHeightMap() const { return height_map_; }
   /// Seconds spent in each stage of the last compute().
   const std::map<std::string, double>& getStageTimes() const { return stage_times_; }
@@ -118,6 +140,7 @@ class GraspabilityEstimation : public pcl::PCLBase<PointT> {
   bool verify_collisions_ = true;
   bool refine_ = false;
   RefineParams refine_params_;
+  ProgressCallback progress_;
 
   std::shared_ptr<ResponseEngine> engine_;
   double engine_resolution_m_ = 0;
@@ -126,7 +149,8 @@ class GraspabilityEstimation : public pcl::PCLBase<PointT> {
   int rejected_ = 0;
 };
 
-/// A parallel hand like the paper's: 10 mm fingers, 20 mm breadth, 20–60 mm opening, 30 mm insertion.
+/// A parallel hand like the paper's: 10 mm fingers, 20 mm breadth, 20–60 mm opening, 30 mm insertion
+/// (HandModel::parallel(0.010, 0.020, 0.020, 0.060, 0.030), metres).
 HandModel defaultParallelHand();
 
 }  // namespace graspability

@@ -51,40 +51,58 @@ enum class HandType { Parallel, ThreeFinger, Polygon };
 class HandModel {
  public:
   /// Parallel two-finger hand, 180° symmetric. Fingers are rectangles
-  /// `finger_width_m` (along the closing axis) × `finger_breadth_m` (across it).
+  /// `finger_width_m` (along the closing axis) × `finger_breadth_m` (across it),
+  /// metres; the opening d ranges over [opening_min_m, opening_max_m], metres;
+  /// `insertion_depth_m` is w, how far the fingertips go below the grasp
+  /// level, metres.
   /// @throws std::invalid_argument naming the parameter when a value is not
   ///         finite, not positive, or when opening_min_m > opening_max_m.
   static HandModel parallel(double finger_width_m, double finger_breadth_m, double opening_min_m,
                             double opening_max_m, double insertion_depth_m);
 
   /// Three fingers 120° apart on a circle whose diameter is the opening; 120° symmetric.
-  /// Each finger is a `finger_width_m` (radial) × `finger_breadth_m` (tangential) rectangle.
+  /// Each finger is a `finger_width_m` (radial) × `finger_breadth_m` (tangential)
+  /// rectangle; all lengths in metres as for parallel().
   /// @throws std::invalid_argument as for parallel().
   static HandModel threeFinger(double finger_width_m, double finger_breadth_m,
                                double opening_min_m, double opening_max_m,
                                double insertion_depth_m);
 
-  /// User-defined hand from finger polygons. `symmetry_period_rad` is the
-  /// smallest rotation that maps the hand onto itself (2π if none).
-  /// @throws std::invalid_argument for an empty finger list, a polygon with
-  ///         fewer than 3 vertices, zero area or non-finite vertices, or bad ranges.
+  /// User-defined hand from finger polygons (metres, finger frames; see
+  /// Finger). `symmetry_period_rad` is the smallest rotation that maps the hand
+  /// onto itself (2π if none), radians; it must divide 2π and the hand must
+  /// map onto itself under it. Caps: at most 64 fingers, at most 10000
+  /// vertices per polygon.
+  /// @throws std::invalid_argument naming the finger and the problem for an
+  ///         empty finger list, more than 64 fingers, a polygon with fewer than
+  ///         3 or more than 10000 vertices, a non-simple polygon (crossing
+  ///         edges), zero area, non-finite vertices or a vertex at x < 0, a
+  ///         non-positive contact breadth, a bad symmetry period, or bad
+  ///         ranges (as for parallel()).
   static HandModel polygon(std::vector<Finger> fingers, double opening_min_m, double opening_max_m,
                            double insertion_depth_m, double symmetry_period_rad);
 
   /// Loads a YAML hand file (see README "Hand files"). Keys carry their unit
-  /// (`finger_width_mm`, `direction_deg`, ...).
+  /// (`finger_width_mm`, `direction_deg`, ...). Unknown keys are refused (the
+  /// message lists the valid ones), and so are duplicate keys (yaml-cpp alone
+  /// would keep the first and silently drop the value edited last). The caps
+  /// of polygon() apply (64 fingers, 10000 vertices per polygon).
   /// @throws std::runtime_error naming the file and the key for a missing file,
-  ///         bad YAML, unknown type, a missing key, or a bad value.
+  ///         bad YAML, unknown type, a missing, unknown or duplicate key, or a
+  ///         bad value (including every check of the constructors).
   static HandModel fromFile(const std::string& path);
   /// Same as fromFile() on YAML text; `source_name` is used in error messages.
+  /// @throws std::runtime_error as fromFile().
   static HandModel fromYamlString(const std::string& yaml_text,
                                   const std::string& source_name = "<string>");
   /// YAML text that fromYamlString() reads back to an equal hand (units mm/deg).
   std::string toYamlString() const;
 
+  /// Which constructor built the hand.
   HandType type() const { return type_; }
   /// "parallel", "three_finger" or "polygon".
   std::string typeName() const;
+  /// The fingers, each in its own finger frame (metres; see Finger).
   const std::vector<Finger>& fingers() const { return fingers_; }
   double openingMin_m() const { return opening_min_m_; }        ///< smallest opening, m
   double openingMax_m() const { return opening_max_m_; }        ///< largest opening, m
@@ -114,6 +132,7 @@ class HandModel {
   /// relative 1e-12 (so a hand equals itself after a mm/deg YAML round trip,
   /// whose unit conversions may move a value by an ulp).
   bool operator==(const HandModel& other) const;
+  /// Negation of operator==().
   bool operator!=(const HandModel& other) const { return !(*this == other); }
 
  private:
@@ -131,6 +150,8 @@ double polygonArea(const Polygon2d& polygon);
 /// sqrt(Σ_i |R_i − A_i|²) over matching fingertip positions, where the
 /// fingertips are given in a common metric frame. The finger correspondence
 /// that minimises the error over the hand's symmetry (cyclic shifts) is used.
+/// Metres, like the fingertips. @throws std::invalid_argument if the two
+/// lists differ in size or are empty.
 double detectionError(const std::vector<Eigen::Vector2d>& reference_fingertips,
                       const std::vector<Eigen::Vector2d>& detected_fingertips);
 

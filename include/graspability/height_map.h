@@ -42,7 +42,7 @@ struct HeightMapFrame {
 
 /// @brief Height map with unknown cells and an optional background label.
 struct HeightMap {
-  HeightMapFrame frame;
+  HeightMapFrame frame;  ///< geometry: axes, origin, height offset, metres per cell
   /// CV_32F rows × cols: the highest point in each cell, metres (see frame);
   /// NaN where no point fell (unknown).
   cv::Mat height_m;
@@ -50,9 +50,9 @@ struct HeightMap {
   /// background capture. Such cells are obstacles for collision, never contact.
   cv::Mat background;
 
-  int rows() const { return height_m.rows; }
-  int cols() const { return height_m.cols; }
-  bool empty() const { return height_m.empty(); }
+  int rows() const { return height_m.rows; }       ///< cells along axis_v
+  int cols() const { return height_m.cols; }       ///< cells along axis_u
+  bool empty() const { return height_m.empty(); }  ///< true before a projection
   /// Number of known (finite) cells.
   int knownCells() const;
   /// Largest and smallest finite height, metres; false if there is none.
@@ -66,7 +66,7 @@ struct HeightMap {
 /// @throws std::invalid_argument if `approach` is zero or not finite.
 void makePlaneAxes(const Eigen::Vector3d& approach, HeightMapFrame& frame);
 
-/// Fills small holes: an unknown cell with at least 3 known cells among its 8
+/// Fills small holes (in place): an unknown cell with at least 3 known cells among its 8
 /// neighbours takes the highest of them (conservative for collision). Repeated
 /// for `max_hole_px` passes, so holes up to about 2·max_hole_px cells wide close
 /// while large unknown areas (shadows, outside the view) stay unknown.

@@ -23,7 +23,8 @@ struct HeightMapParams {
 /// Projects the finite points of `cloud` (restricted to `indices` when not
 /// null) into a height map: each cell holds the highest point (largest
 /// −p·a). The map spans the bounding box of the points in (u, v). Points with a
-/// non-finite coordinate are skipped.
+/// non-finite coordinate or one beyond 1e6 m (sensor garbage; the 3D check in
+/// GraspVerifier ignores the same points) are skipped. Camera frame, metres.
 /// @throws std::invalid_argument if there is no finite point, the resolution is
 ///         not positive, the approach is degenerate, or the map would have more
 ///         than params.max_cells cells (the message gives the size and the fix).
@@ -31,22 +32,27 @@ template <typename PointT>
 HeightMap projectHeightMap(const pcl::PointCloud<PointT>& cloud, const pcl::Indices* indices,
                            const HeightMapParams& params);
 
-/// Projects `cloud` into the existing frame and size of `map` (same cells),
-/// producing a map of the same geometry (used for the background capture).
+/// Projects `cloud` into the existing frame and size of `like` (same cells),
+/// producing a map of the same geometry (used for the background capture);
+/// points outside its cells are dropped, unusable points skipped as in
+/// projectHeightMap().
+/// @throws std::invalid_argument if `like` is empty or has no positive resolution.
 template <typename PointT>
 HeightMap projectIntoFrame(const pcl::PointCloud<PointT>& cloud, const HeightMap& like);
 
 /// Marks as background the known cells of `map` whose height is at most the
-/// height of the same cell in `background` (same geometry) plus `tolerance_m`:
-/// walls, ledges and the floor of an empty-bin capture. Cells unknown in the
-/// background are left alone.
-/// @throws std::invalid_argument if the sizes differ.
+/// height of the same cell in `background` (same geometry) plus `tolerance_m`
+/// (metres): walls, ledges and the floor of an empty-bin capture. Cells
+/// unknown in the background are left alone.
+/// @throws std::invalid_argument if the sizes differ, a map is empty, or the
+///         tolerance is negative or not finite.
 void markBackground(HeightMap& map, const HeightMap& background, double tolerance_m);
 
 /// Dominant support plane (table, bin floor) by PCL's RANSAC plane
 /// segmentation; returns the unit approach axis along the plane normal,
-/// pointing away from the camera (into the plane). `inlier_fraction` receives
-/// the fraction of finite points that are inliers.
+/// pointing away from the camera (into the plane). `distance_threshold_m` is
+/// RANSAC's inlier distance, metres. `inlier_fraction` (if not null) receives
+/// the fraction of usable points that are inliers.
 /// @throws std::runtime_error if fewer than 3 finite points or no plane is found.
 template <typename PointT>
 Eigen::Vector3d estimateSupportApproach(const pcl::PointCloud<PointT>& cloud,

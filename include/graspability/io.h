@@ -41,11 +41,18 @@ void checkIntrinsicsSize(const Intrinsics& intrinsics, int cols, int rows,
                          const std::string& source);
 
 /// Loads a PCD file (ascii, binary or binary_compressed) as PointXYZ, keeping
-/// width/height; x/y/z may be float32 or float64, other fields are ignored.
-/// The header is validated before PCL reads the body, so a forged POINTS
-/// count never allocates memory the file cannot fill.
-/// @throws std::runtime_error naming the file for a missing, empty, truncated
-///         or inconsistent file (WIDTH×HEIGHT ≠ POINTS, no x/y/z fields).
+/// width/height and the VIEWPOINT (sensor_origin_ in metres,
+/// sensor_orientation_); x/y/z may be float32 or float64, other fields are
+/// ignored. The header (up to the first DATA line) is parsed and validated
+/// here, and PCL only decodes the body (pcl::PCDReader::readBodyASCII() /
+/// readBodyBinary()), so header keywords after DATA are data, and a forged
+/// POINTS count or compressed size never allocates memory the file cannot
+/// fill (at most 4 GiB of point data, PCL's limit). An ascii line with the
+/// wrong number of values or a value that is not a number is refused (PCL
+/// alone would store 0).
+/// @throws std::runtime_error naming the file and the problem for a missing,
+///         empty, truncated or inconsistent file (WIDTH×HEIGHT ≠ POINTS, no
+///         x/y/z fields, bad VIEWPOINT, corrupted body with the point and line).
 pcl::PointCloud<pcl::PointXYZ>::Ptr loadPcd(const std::string& path);
 
 /// Reads a depth image as CV_32F metres; every pixel without data (0, negative
@@ -54,10 +61,19 @@ pcl::PointCloud<pcl::PointXYZ>::Ptr loadPcd(const std::string& path);
 /// scale ignored unless given), NumPy `.npy` (format 1–3) float32/float64
 /// (`<f4`, `<f8`: metres, scale ignored unless given) or uint16 (`<u2`: × scale,
 /// default 0.001), big-endian variants byte-swapped, C order, shape H×W or H×W×1;
-/// the header is parsed with bounds and the data size checked against the file. 8-bit and colour images are refused (they are
-/// not depth images; see loadHeightMapImage()).
+/// the header is parsed with bounds and the data size checked against the
+/// file. 8-bit and colour images are refused (they are not depth images; see
+/// loadHeightMapImage()). The format is detected from the content: the
+/// extension .npy selects NumPy, any other file must start with the PNG or
+/// TIFF signature (other formats OpenCV could decode are refused). Before
+/// OpenCV decodes a PNG/TIFF its header (PNG IHDR, first TIFF directory) is
+/// read and the image refused if its samples cannot fit in the file (deflate
+/// expands at most 1032:1, LZW 4096:1, PackBits 64:1, uncompressed 1:1) or it
+/// exceeds the loader's limits: 2^26 pixels (e.g. 8192 × 8192) and 512 MiB of
+/// decoded samples.
 /// `depth_scale_m_per_unit` <= 0 means the default of the format.
-/// @throws std::runtime_error naming the file and the problem.
+/// @throws std::runtime_error naming the file and the problem (for a refused
+///         header: the declared size and the reason).
 cv::Mat loadDepthImage(const std::string& path, double depth_scale_m_per_unit = 0.0);
 
 /// Back-projects a depth image (CV_32F, metres) into an organized cloud of
@@ -71,8 +87,9 @@ pcl::PointCloud<pcl::PointXYZ>::Ptr depthToCloud(const cv::Mat& depth_m, const I
 /// the full-scale value (255 or 65535) lies this far from it, metres.
 constexpr double kHeightMapStandoff_m = 0.5;
 
-/// Bin-picking height-map image: 8/16-bit, one channel or three identical
-/// channels, brighter = higher, height_mm = value × `height_step_mm`,
+/// Bin-picking height-map image: PNG or TIFF (header checked against the file
+/// size and the limits as in loadDepthImage()), 8/16-bit, one channel or three
+/// identical channels, brighter = higher, height_mm = value × `height_step_mm`,
 /// `pixel_mm` mm per pixel. Returned as an organized cloud (width = cols,
 /// height = rows) seen by a virtual orthographic camera from above (approach
 /// +z): x = col·P/1000, y = row·P/1000, z = (max_value·H − height_mm)/1000 +
@@ -86,11 +103,11 @@ pcl::PointCloud<pcl::PointXYZ>::Ptr loadHeightMapImage(const std::string& path, 
 
 /// Options of loadCloud().
 struct InputOptions {
-  std::optional<Intrinsics> intrinsics;  ///< required for depth images
-  double depth_scale_m_per_unit = 0.0;   ///< 0: format default
+  std::optional<Intrinsics> intrinsics;  ///< required for depth images (pixels)
+  double depth_scale_m_per_unit = 0.0;   ///< metres per unit of integer depth; 0: format default
   bool heightmap = false;                ///< treat the image as a height-map image
-  double pixel_mm = 0.0;                 ///< for heightmap
-  double height_step_mm = 0.0;           ///< for heightmap
+  double pixel_mm = 0.0;                 ///< for heightmap: millimetres per pixel
+  double height_step_mm = 0.0;           ///< for heightmap: millimetres per grey level
   bool zero_is_unknown = false;          ///< for heightmap: value 0 = no data
 };
 

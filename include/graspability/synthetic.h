@@ -21,16 +21,20 @@ struct SceneBox {
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();  ///< box frame → camera; the box is centred on its origin
   Eigen::Vector3d size_m{0.1, 0.05, 0.05};                 ///< full extents along the box's x, y, z
 };
+/// A solid cylinder in the scene (camera frame, metres).
 struct SceneCylinder {
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();  ///< axis along the local z, centred on the origin
-  double radius_m = 0.03, length_m = 0.1;
+  double radius_m = 0.03;  ///< metres
+  double length_m = 0.1;   ///< full length along the axis, metres
 };
 
 /// Pinhole camera and sensor model.
 struct SyntheticCamera {
-  int width = 320, height = 240;
-  double fx = 300, fy = 300, cx = 159.5, cy = 119.5;
-  double noise_sigma_m = 0.0;     ///< Gaussian noise on depth
+  int width = 320;   ///< image width, pixels (width × height at most 1e8)
+  int height = 240;  ///< image height, pixels
+  double fx = 300, fy = 300;      ///< focal lengths, pixels (> 0)
+  double cx = 159.5, cy = 119.5;  ///< principal point, pixels
+  double noise_sigma_m = 0.0;     ///< Gaussian noise on depth, metres (standard deviation)
   double dropout_fraction = 0.0;  ///< fraction of pixels turned NaN at random
 };
 
@@ -40,16 +44,19 @@ struct SyntheticScene {
   /// Floor: the plane {p : floor_normal·p = floor_offset_m} seen from the camera; normal points towards the camera.
   Eigen::Vector3d floor_normal{0, 0, -1};
   double floor_offset_m = -0.8;   ///< z = 0.8 m for the default normal
-  bool has_bin = false;
+  bool has_bin = false;  ///< add the bin described below
   Eigen::Vector3d bin_centre_m{0, 0, 0.8};  ///< centre of the bin floor
   Eigen::Vector3d bin_size_m{0.4, 0.3, 0.15};  ///< inner length (x), width (y), wall height (−z)
-  double bin_wall_thickness_m = 0.01;
-  std::vector<SceneBox> boxes;
-  std::vector<SceneCylinder> cylinders;
+  double bin_wall_thickness_m = 0.01;  ///< metres
+  std::vector<SceneBox> boxes;          ///< parts (and anything else) as boxes
+  std::vector<SceneCylinder> cylinders; ///< parts as cylinders
 };
 
 /// Ray-casts the scene: organized cloud width × height, NaN where no surface
-/// (or dropped out). Deterministic for a given `seed`.
+/// (or dropped out). Camera frame, metres. Deterministic for a given `seed`.
+/// @throws std::invalid_argument for a bad camera (size not positive or above
+///         1e8 pixels, fx/fy not finite and > 0, cx/cy not finite, negative or
+///         non-finite noise, dropout outside [0, 1]) or a degenerate floor.
 pcl::PointCloud<pcl::PointXYZ>::Ptr renderScene(const SyntheticScene& scene, std::uint32_t seed);
 
 /// Named scenes for `graspability synth --scene NAME`:
@@ -61,6 +68,7 @@ pcl::PointCloud<pcl::PointXYZ>::Ptr renderScene(const SyntheticScene& scene, std
 ///    (the box's shadow falls beyond one end);
 /// @throws std::invalid_argument for an unknown name (the message lists them).
 SyntheticScene makeNamedScene(const std::string& name, std::uint32_t seed);
+/// The names makeNamedScene() accepts.
 std::vector<std::string> namedSceneNames();
 
 /// The four bin walls of `scene` as boxes (camera frame), empty without a bin.

@@ -29,16 +29,18 @@ class TemplateBank {
   ///         or the templates would exceed 4097 px on a side.
   TemplateBank(const HandModel& hand, double resolution_m);
 
-  const HandModel& hand() const { return hand_; }
-  double resolution_m() const { return resolution_m_; }
+  const HandModel& hand() const { return hand_; }            ///< the hand rendered
+  double resolution_m() const { return resolution_m_; }      ///< metres per template pixel
   /// R: half size; the hand centre is pixel (R, R). Covers maxRadius_m() plus one cell.
   int radius_px() const { return radius_px_; }
   /// 2R + 1.
   int size_px() const { return 2 * radius_px_ + 1; }
 
-  /// Renders the state's templates (allocates).
+  /// Renders the state's templates (allocates). State in metres / radians.
+  /// @throws std::invalid_argument for a non-finite state.
   TemplatePair render(const HandState& state) const;
   /// Renders into caller-owned matrices (re-allocated only if size/type differ).
+  /// @throws std::invalid_argument for a non-finite state.
   void render(const HandState& state, cv::Mat& contact, cv::Mat& collision) const;
 
  private:
@@ -49,7 +51,9 @@ class TemplateBank {
 
 /// Adds the exact area coverage of `polygon_px` (vertices in pixel units,
 /// pixel (c, r) spanning [c − 0.5, c + 0.5] × [r − 0.5, r + 0.5]) to `image`
-/// (CV_32F), clamping each cell to at most 1.
+/// (CV_32F), clamping each cell to at most 1. Coverage is in pixel areas.
+/// @throws std::invalid_argument for an image that is not CV_32FC1 or a
+///         non-finite vertex.
 void rasterizePolygon(const Polygon2d& polygon_px, cv::Mat& image);
 
 }  // namespace graspability

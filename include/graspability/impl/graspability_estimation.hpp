@@ -21,7 +21,8 @@ namespace graspability {
 namespace detail {
 /// Throws std::invalid_argument "[graspability::GraspabilityEstimation::<setter>] <what>".
 [[noreturn]] void throwSetterError(const char* setter, const std::string& what);
-/// Validates every field of SearchParams / RankingParams (names the field on error).
+/// Validates every field of SearchParams (validateSearchParams() of the
+/// evaluator, plus upper caps) / RankingParams; names the field on error.
 void checkSearchParams(const SearchParams& params, const char* setter);
 void checkRankingParams(const RankingParams& params, const char* setter);
 /// Ranks candidates: NMS among collision-free grasps, top-K, back-projection.
@@ -189,7 +190,7 @@ bool GraspabilityEstimation<PointT>::compute(std::vector<Grasp>& grasps) {
     const std::vector<HandState> states =
         makeStateGrid(hand_, search_params_.width_step_m, search_params_.angle_step_rad);
     std::vector<Candidate> candidates =
-        evaluateGraspability(height_map_, hand_, states, *engine_, search_params_);
+        evaluateGraspability(height_map_, hand_, states, *engine_, search_params_, progress_);
     lap("evaluate");
     if (refine_ && !candidates.empty()) {
       RefineParams refine = refine_params_;
