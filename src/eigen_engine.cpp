@@ -316,7 +316,8 @@ std::unique_ptr<ResponseEngine> makeEigenEngine(std::shared_ptr<const EigenBank>
 }
 
 std::unique_ptr<ResponseEngine> makeEngine(Method method, const HandModel& hand, double resolution_m,
-                                           const EigenEngineOptions& eigen) {
+                                           const EigenEngineOptions& eigen,
+                                           const ProgressCallback& progress) {
   EigenfunctionKind kind = EigenfunctionKind::Continuous;
   switch (method) {
     case Method::Exact: return makeExactEngine(hand, resolution_m);
@@ -328,7 +329,7 @@ std::unique_ptr<ResponseEngine> makeEngine(Method method, const HandModel& hand,
   if (eigen.bank_path.empty()) {
     EigenBankOptions options = eigen.bank;
     options.resolution_m = resolution_m;
-    bank = std::make_shared<const EigenBank>(EigenBank::build(hand, options));
+    bank = std::make_shared<const EigenBank>(EigenBank::build(hand, options, progress));
   } else {
     auto loaded = std::make_shared<const EigenBank>(EigenBank::load(eigen.bank_path));
     if (loaded->hand() != hand) {

@@ -142,6 +142,40 @@ TEST(SearchProgress, ForwardedFromComputeWithoutChangingTheGrasps) {
   EXPECT_TRUE(calls.empty());
 }
 
+// An eigen method without a bank file builds its bank inside compute(): the
+// bank's progress comes first, then the search's, each well formed.
+TEST(SearchProgress, EigenMethodReportsTheBankBuildThenTheSearch) {
+  const auto cloud = gr::renderScene(gr::makeNamedScene("box", 1), 1);
+  gr::GraspabilityEstimation<pcl::PointXYZ> est;
+  est.setInputCloud(cloud);
+  gr::SearchParams p = coarseSearch();
+  est.setSearchParams(p);
+  gr::EigenEngineOptions eigen;
+  eigen.bank.eigen_count = 4;
+  est.setMethod(gr::Method::EigenFit, eigen);
+  std::vector<Call> calls;
+  est.setProgressCallback([&](const char* stage, std::size_t done, std::size_t total) {
+    calls.push_back({stage, done, total});
+  });
+  std::vector<gr::Grasp> grasps;
+  ASSERT_TRUE(est.compute(grasps));
+  std::vector<Call> bank, search;
+  for (const Call& c : calls) {
+    if (c.stage == "bank") {
+      EXPECT_TRUE(search.empty()) << "bank progress after the search started";
+      bank.push_back(c);
+    } else {
+      search.push_back(c);
+    }
+  }
+  expectWellFormed(bank, "bank");
+  expectWellFormed(search, "search");
+  // The engine (and its bank) is kept: a second compute() reports the search only.
+  calls.clear();
+  ASSERT_TRUE(est.compute(grasps));
+  expectWellFormed(calls, "search");
+}
+
 TEST(SearchProgress, AThrowingCallbackMakesComputeFail) {
   const auto cloud = gr::renderScene(gr::makeNamedScene("box", 1), 1);
   gr::GraspabilityEstimation<pcl::PointXYZ> est;

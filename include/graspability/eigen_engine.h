@@ -7,6 +7,7 @@
 #include <graspability/eigen_bank.h>
 #include <graspability/eigenfunction.h>
 #include <graspability/evaluator.h>
+#include <graspability/progress.h>
 
 #include <memory>
 #include <string>
@@ -46,8 +47,11 @@ std::unique_ptr<ResponseEngine> makeEigenEngine(std::shared_ptr<const EigenBank>
 /// or build a bank for (hand, resolution_m).
 /// @throws std::runtime_error if a bank file does not match the hand or resolution
 ///         (the message names both), or cannot be loaded.
+/// `progress`, if set, receives EigenBank::build()'s stage "bank" when an
+/// eigen engine builds its bank (not for a bank file or the exact engine).
 std::unique_ptr<ResponseEngine> makeEngine(Method method, const HandModel& hand,
                                            double resolution_m,
-                                           const EigenEngineOptions& eigen = {});
+                                           const EigenEngineOptions& eigen = {},
+                                           const ProgressCallback& progress = {});
 
 }  // namespace graspability

@@ -109,8 +109,9 @@ class GraspabilityEstimation : public pcl::PCLBase<PointT> {
   /// Drop grasps whose finger volumes hold input points (default on).
   void setVerifyCollisions(bool verify) { verify_collisions_ = verify; }
 
-  /// Progress of compute(): forwarded to evaluateGraspability() (stage
-  /// "search", (state, level) pairs), the long part of a detection. An empty
+  /// Progress of compute(): forwarded to the eigen bank build when an eigen
+  /// method builds its bank (stage "bank", first compute() only) and to
+  /// evaluateGraspability() (stage "search", (state, level) pairs). An empty
   /// callback (default) reports nothing. An exception thrown by the callback
   /// abandons compute(), which then returns false with PCL_ERROR.
   void setProgressCallback(ProgressCallback progress) { progress_ = std::move(progress); }

@@ -182,7 +182,7 @@ bool GraspabilityEstimation<PointT>::compute(std::vector<Grasp>& grasps) {
     lap("height_map");
 
     if (!engine_ || engine_resolution_m_ != map_params.resolution_m) {
-      engine_ = makeEngine(method_, hand_, map_params.resolution_m, eigen_options_);
+      engine_ = makeEngine(method_, hand_, map_params.resolution_m, eigen_options_, progress_);
       engine_resolution_m_ = map_params.resolution_m;
     }
     lap("engine_setup");
