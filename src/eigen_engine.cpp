@@ -11,6 +11,7 @@
 #include <graspability/eigen_engine.h>
 
 #include "eigen_util.h"
+#include "engine_util.h"
 #include "fft_correlator.h"
 
 #include <opencv2/core.hpp>
@@ -20,16 +21,12 @@
 #endif
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
-#include <exception>
 #include <functional>
 #include <memory>
-#include <mutex>
 #include <sstream>
 #include <stdexcept>
 #include <string>
-#include <thread>
 #include <vector>
 
 namespace graspability {
@@ -37,35 +34,8 @@ namespace {
 
 using detail::FftCorrelator;
 
-/// Runs f(0..n−1) on up to hardware_concurrency() threads; rethrows the first exception.
-void parallelFor(int n, const std::function<void(int)>& f) {
-  const int hw = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  const int workers = std::min(n, hw);
-  if (workers <= 1) {
-    for (int i = 0; i < n; ++i) f(i);
-    return;
-  }
-  std::atomic<int> next{0};
-  std::exception_ptr error;
-  std::mutex error_mutex;
-  auto work = [&]() {
-    for (int i = next++; i < n; i = next++) {
-      try {
-        f(i);
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(error_mutex);
-        if (!error) error = std::current_exception();
-        next = n;
-      }
-    }
-  };
-  std::vector<std::thread> pool;
-  pool.reserve(workers - 1);
-  for (int t = 1; t < workers; ++t) pool.emplace_back(work);
-  work();
-  for (auto& t : pool) t.join();
-  if (error) std::rethrow_exception(error);
-}
+/// All hardware threads (setLevels() transforms are independent).
+void parallelFor(int n, const std::function<void(int)>& f) { detail::parallelFor(n, 0, f); }
 
 Method methodOf(EigenfunctionKind kind) {
   switch (kind) {
@@ -241,19 +211,8 @@ class EigenEngine final : public ResponseEngine {
   /// Reconstructs the window only: one small matrix-vector product per window row.
   void windowResponses(const HandState& state, int level_in_batch, const cv::Rect& window, cv::Mat& t,
                        cv::Mat& c) const override {
-    if (level_in_batch < 0 || level_in_batch >= static_cast<int>(q_t_.size())) {
-      throw std::invalid_argument("graspability::EigenEngine::windowResponses: level index " +
-                                  std::to_string(level_in_batch) + " is not in the current batch of " +
-                                  std::to_string(q_t_.size()) + " levels");
-    }
-    if (window.width <= 0 || window.height <= 0 || window.x < 0 || window.y < 0 ||
-        window.x + window.width > cols_ || window.y + window.height > rows_) {
-      throw std::invalid_argument("graspability::EigenEngine::windowResponses: window " +
-                                  std::to_string(window.width) + "x" + std::to_string(window.height) +
-                                  " at (" + std::to_string(window.x) + ", " + std::to_string(window.y) +
-                                  ") is empty or outside the " + std::to_string(cols_) + "x" +
-                                  std::to_string(rows_) + " map");
-    }
+    detail::checkWindowArguments("graspability::EigenEngine::windowResponses", level_in_batch,
+                                 static_cast<int>(q_t_.size()), window, cols_, rows_);
     thread_local Eigen::VectorXf delta_t, delta_c;
     model_t_->evaluate(state.opening_width_m, state.angle_rad, delta_t);
     model_c_->evaluate(state.opening_width_m, state.angle_rad, delta_c);

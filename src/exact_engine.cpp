@@ -6,6 +6,7 @@
 #include <graspability/evaluator.h>
 #include <graspability/template_bank.h>
 
+#include "engine_util.h"
 #include "fft_correlator.h"
 
 #include <opencv2/core.hpp>
@@ -93,22 +94,13 @@ class ExactEngine final : public ResponseEngine {
   /// refinement's exact polish evaluates many single states on small windows.
   void windowResponses(const HandState& state, int level_in_batch, const cv::Rect& window,
                        cv::Mat& t, cv::Mat& c) const override {
-    if (level_in_batch < 0 || level_in_batch >= static_cast<int>(masks_.size())) {
-      throw std::invalid_argument("graspability::ExactEngine::windowResponses: level index " +
-                                  std::to_string(level_in_batch) + " is not in the current batch of " +
-                                  std::to_string(masks_.size()) + " levels");
-    }
     const int size = bank_.size_px();
+    const int n_levels = static_cast<int>(masks_.size());
+    const int cols = n_levels > 0 ? masks_.front().contact.cols - size + 1 : 0;
+    const int rows = n_levels > 0 ? masks_.front().contact.rows - size + 1 : 0;
+    detail::checkWindowArguments("graspability::ExactEngine::windowResponses", level_in_batch,
+                                 n_levels, window, cols, rows);
     const LevelMasks& level = masks_[level_in_batch];
-    const int cols = level.contact.cols - size + 1, rows = level.contact.rows - size + 1;
-    if (window.width <= 0 || window.height <= 0 || window.x < 0 || window.y < 0 ||
-        window.x + window.width > cols || window.y + window.height > rows) {
-      throw std::invalid_argument("graspability::ExactEngine::windowResponses: window " +
-                                  std::to_string(window.width) + "x" + std::to_string(window.height) +
-                                  " at (" + std::to_string(window.x) + ", " + std::to_string(window.y) +
-                                  ") is empty or outside the " + std::to_string(cols) + "x" +
-                                  std::to_string(rows) + " map");
-    }
     thread_local cv::Mat contact_tmpl, collision_tmpl, full;
     bank_.render(state, contact_tmpl, collision_tmpl);
     // Map cell p looks at padded cells p .. p + size − 1: the crop covers the

@@ -13,21 +13,18 @@
 #include <graspability/grasp.h>
 #include <graspability/refine.h>
 
+#include "engine_util.h"
 #include "format_util.h"
 
 #include <opencv2/core.hpp>
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
-#include <exception>
 #include <map>
 #include <memory>
-#include <mutex>
 #include <sstream>
 #include <stdexcept>
 #include <string>
-#include <thread>
 #include <tuple>
 #include <utility>
 #include <vector>
@@ -263,12 +260,6 @@ Candidate refineOne(const Candidate& start, const HeightMap& map, const HandMode
 /// Moves of the exact polish at the final steps (each costs 9 exact responses).
 constexpr int kMaxExactPolishMoves = 8;
 
-int threadCount(int requested, std::size_t jobs) {
-  const unsigned hw = std::thread::hardware_concurrency();
-  int n = requested > 0 ? requested : static_cast<int>(hw > 0 ? hw : 1);
-  return std::max(1, std::min<int>(n, static_cast<int>(std::max<std::size_t>(jobs, 1))));
-}
-
 void checkEngineResolution(const HeightMap& map, const ResponseEngine& engine, const char* where) {
   const double res = map.frame.resolution_m;
   if (!std::isfinite(res) || res <= 0.0)
@@ -334,30 +325,11 @@ std::vector<Candidate> refineCandidates(const HeightMap& map, const HandModel& h
                                    params.unknown_is_obstacle));
     engine.setLevels(masks);
     const ResponseEngine& const_engine = engine;
-    std::atomic<std::size_t> next{0};
-    std::exception_ptr error;
-    std::mutex error_mutex;
-    auto worker = [&]() {
-      try {
-        for (std::size_t j = next++; j < members.size(); j = next++) {
-          const std::size_t i = members[j];
-          refined[i] = refineOne(selected[i], map, hand, const_engine, params, refine, gauss);
-        }
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(error_mutex);
-        if (!error) error = std::current_exception();
-        next = members.size();
-      }
-    };
-    const int n_threads = threadCount(refine.threads, members.size());
-    if (n_threads == 1) {
-      worker();
-    } else {
-      std::vector<std::thread> pool;
-      for (int t = 0; t < n_threads; ++t) pool.emplace_back(worker);
-      for (auto& t : pool) t.join();
-    }
-    if (error) std::rethrow_exception(error);
+    const int n_members = static_cast<int>(members.size());
+    detail::parallelFor(n_members, refine.threads, [&](int j) {
+      const std::size_t i = members[j];
+      refined[i] = refineOne(selected[i], map, hand, const_engine, params, refine, gauss);
+    });
     if (!exact) continue;
 
     // The same level for the exact engine; each candidate's centre searched
@@ -367,34 +339,17 @@ std::vector<Candidate> refineCandidates(const HeightMap& map, const HandModel& h
                                          exact->padPx(), params.unknown_is_obstacle));
     exact->setLevels(exact_masks);
     const ResponseEngine& const_exact = *exact;
-    next = 0;
     // Exact polish: the same local search at the final steps only, on exact
     // responses, from the refined candidate (centre re-searched first).
     RefineParams polish = refine;
     polish.initial_width_step_m = refine.final_width_step_m;
     polish.initial_angle_step_rad = refine.final_angle_step_rad;
     polish.max_moves_per_step = std::min(refine.max_moves_per_step, kMaxExactPolishMoves);
-    auto rescore = [&]() {
-      try {
-        for (std::size_t j = next++; j < members.size(); j = next++) {
-          Candidate& c = refined[members[j]];
-          c = refineOne(c, map, hand, const_exact, params, polish, gauss);
-          keep[members[j]] = c.score >= params.min_score && c.score > 0.0;
-        }
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(error_mutex);
-        if (!error) error = std::current_exception();
-        next = members.size();
-      }
-    };
-    if (n_threads == 1) {
-      rescore();
-    } else {
-      std::vector<std::thread> pool;
-      for (int t = 0; t < n_threads; ++t) pool.emplace_back(rescore);
-      for (auto& t : pool) t.join();
-    }
-    if (error) std::rethrow_exception(error);
+    detail::parallelFor(n_members, refine.threads, [&](int j) {
+      Candidate& c = refined[members[j]];
+      c = refineOne(c, map, hand, const_exact, params, polish, gauss);
+      keep[members[j]] = c.score >= params.min_score && c.score > 0.0;
+    });
   }
   std::vector<Candidate> out;
   for (std::size_t i = 0; i < refined.size(); ++i) {
