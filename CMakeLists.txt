@@ -45,11 +45,13 @@ if(GRASPABILITY_WITH_OPENBLAS)
   find_library(GRASPABILITY_OPENBLAS_LIBRARY openblas
                PATHS /usr/lib/${_openblas_hint} NO_DEFAULT_PATH)
   if(NOT GRASPABILITY_CBLAS_INCLUDE_DIR OR NOT GRASPABILITY_OPENBLAS_LIBRARY)
-    message(FATAL_ERROR "graspability: serial OpenBLAS not found (Debian: apt-get install "
-                        "libopenblas-serial-dev, or run scripts/install-deps.sh); "
-                        "-DGRASPABILITY_WITH_OPENBLAS=OFF builds without it (slower eigen engine)")
+    message(WARNING "graspability: serial OpenBLAS not found (Debian: apt-get install "
+                    "libopenblas-serial-dev, or run scripts/install-deps.sh); building the "
+                    "eigen engine with Eigen's own (slower) matrix product")
+    set(GRASPABILITY_WITH_OPENBLAS OFF)
+  else()
+    message(STATUS "graspability: OpenBLAS ${GRASPABILITY_OPENBLAS_LIBRARY}")
   endif()
-  message(STATUS "graspability: OpenBLAS ${GRASPABILITY_OPENBLAS_LIBRARY}")
 endif()
 
 set(GRASPABILITY_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor)

@@ -165,7 +165,7 @@ class EigenEngine final : public ResponseEngine {
   }
 
   /// T' = Q_t Δ_t and C' = Q_c Δ_c for a batch: one matrix-matrix product
-  /// (Eigen's blocked GEMM) per level and matrix; column s of the result is
+  /// (OpenBLAS sgemm, or Eigen's blocked product without it) per level and matrix; column s of the result is
   /// state s's map (pixels in row-major order, so it is wrapped, not copied).
   void responsesBatch(const HandState* states, int count,
                       const std::function<void(int, int, const cv::Mat&, const cv::Mat&)>& sink)

@@ -403,7 +403,7 @@ std::vector<Candidate> evaluateGraspability(const HeightMap& map, const HandMode
         cv::Rect(c_min - 1, r_min - 1, c_max - c_min + 3, r_max - r_min + 3) & map_rect;
     cv::GaussianBlur(scratch.binary(window), scratch.smoothed, kernel, sigma_cells, sigma_cells,
                      cv::BORDER_CONSTANT | cv::BORDER_ISOLATED);
-    findPeaks(scratch.smoothed, min_score_f, params.max_peaks_per_map + 4, scratch.peaks);
+    findPeaks(scratch.smoothed, min_score_f, params.max_peaks_per_map, scratch.peaks);
     int kept = 0;
     for (const Peak& p : scratch.peaks) {
       const int row = p.row + window.y, col = p.col + window.x;
@@ -440,8 +440,8 @@ std::vector<Candidate> evaluateGraspability(const HeightMap& map, const HandMode
     masks.clear();
 
     // Candidates per state (all levels of the batch), filled by the workers.
-    // Workers take fixed blocks of states: engine.batchSize(), but at least 8
-    // blocks so that the threads share the work (the blocks depend on the
+    // Workers take fixed blocks of states: engine.batchSize(), but no more than
+    // ⌈states / 8⌉ so that the threads share the work (the blocks depend on the
     // state count only, never on the thread count).
     std::vector<std::vector<Candidate>> per_state(states.size());
     const std::size_t block = std::min<std::size_t>(

@@ -45,11 +45,12 @@ struct RefineParams {
   /// templates of any state): its centre (same radius and sub-cell steps), then
   /// (d, θ) hill climbing at the final steps, at most 8 moves. So the final
   /// score is the exact engine's G, the result a local maximum of exact G at
-  /// the final steps, and the ranking plain FGE's, not the eigen
-  /// approximation's (which at a moderate rank reorders near-equal grasps of
-  /// different objects). Candidates whose exact G is below
-  /// SearchParams::min_score are dropped. Costs 1 + 9 per move exact responses
-  /// per candidate. Ignored when the engine is already exact.
+  /// the final steps (unless the 8 moves run out), and the ranking plain
+  /// FGE's, not the eigen approximation's (which at a moderate rank reorders
+  /// near-equal grasps of different objects). Candidates whose exact G is 0 or
+  /// below SearchParams::min_score are dropped. Costs 1 + 9 × (moves + 1)
+  /// exact windowed responses per candidate. Ignored when the engine is
+  /// already exact.
   bool rescore_exact = true;
 };
 
@@ -61,9 +62,9 @@ struct RefineParams {
 /// closer than half the smallest opening) are refined; every refined candidate
 /// has state_index −1 and its level unchanged. Without `rescore_exact` (or with
 /// an exact engine) its score is >= its coarse score and it is a local maximum
-/// of G over the final (d, θ) steps; with it, the same holds for the exact
-/// engine's G after the exact polish (score >= the exact G at the eigen-refined
-/// state). The returned list
+/// of G over the final (d, θ) steps; with it, the score is the exact engine's
+/// G after the exact polish, a local maximum of it unless the polish's move
+/// cap is reached. The returned list
 /// holds the refined candidates (sorted by score, descending, deterministic
 /// ties) followed by all the coarse ones (sorted likewise), so a later 3D check
 /// can fall back to coarse candidates. The result does not depend on the
