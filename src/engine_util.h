@@ -4,9 +4,15 @@
 ///        (exact_engine.cpp, eigen_engine.cpp, refine.cpp): a small thread
 ///        pool loop and the argument check of windowResponses().
 
+#include <graspability/evaluator.h>
+#include <graspability/height_map.h>
+
+#include "format_util.h"
+
 #include <opencv2/core/types.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <atomic>
 #include <exception>
 #include <functional>
@@ -49,6 +55,23 @@ inline void parallelFor(int n, int threads, const std::function<void(int)>& f) {
   work();
   for (auto& t : pool) t.join();
   if (error) std::rethrow_exception(error);
+}
+
+/// Throws std::invalid_argument naming `where` unless the map's resolution is
+/// finite and > 0 and, when the engine knows its own (> 0), equal to it.
+inline void checkEngineResolution(const HeightMap& map, const ResponseEngine& engine,
+                                  const char* where) {
+  const double res = map.frame.resolution_m;
+  if (!std::isfinite(res) || res <= 0.0) {
+    throw std::invalid_argument(std::string(where) + ": map resolution " + formatNumber(res) +
+                                " m must be finite and > 0");
+  }
+  const double engine_res = engine.resolution_m();
+  if (engine_res > 0.0 && std::abs(engine_res - res) > 1e-9 * res) {
+    throw std::invalid_argument(std::string(where) + ": engine '" + engine.name() +
+                                "' was made for a resolution of " + formatNumber(engine_res) +
+                                " m, the map has " + formatNumber(res) + " m");
+  }
 }
 
 /// Throws std::invalid_argument naming `where` unless `level_in_batch` is in

@@ -5,6 +5,7 @@
 
 #include <graspability/evaluator.h>
 
+#include "engine_util.h"
 #include "format_util.h"
 
 #include <opencv2/core.hpp>
@@ -340,13 +341,8 @@ std::vector<Candidate> evaluateGraspability(const HeightMap& map, const HandMode
                                   ") needs a finite opening > 0 and a finite angle");
     }
   }
+  detail::checkEngineResolution(map, engine, "graspability::evaluateGraspability");
   const double res = map.frame.resolution_m;
-  const double engine_res = engine.resolution_m();
-  if (engine_res > 0.0 && std::abs(engine_res - res) > 1e-9 * res) {
-    throw std::invalid_argument("graspability::evaluateGraspability: engine '" + engine.name() +
-                                "' was made for a resolution of " + num(engine_res) +
-                                " m, the map has " + num(res) + " m");
-  }
   std::vector<Candidate> result;
   if (map.empty()) return result;
   const std::vector<double> levels = makeLevels(map, hand, params);

@@ -260,25 +260,12 @@ Candidate refineOne(const Candidate& start, const HeightMap& map, const HandMode
 /// Moves of the exact polish at the final steps (each costs 9 exact responses).
 constexpr int kMaxExactPolishMoves = 8;
 
-void checkEngineResolution(const HeightMap& map, const ResponseEngine& engine, const char* where) {
-  const double res = map.frame.resolution_m;
-  if (!std::isfinite(res) || res <= 0.0)
-    throw std::invalid_argument(std::string(where) + ": map resolution " + num(res) +
-                                " m must be finite and > 0");
-  const double engine_res = engine.resolution_m();
-  if (engine_res > 0.0 && std::abs(engine_res - res) > 1e-9 * res) {
-    throw std::invalid_argument(std::string(where) + ": engine '" + engine.name() +
-                                "' was made for a resolution of " + num(engine_res) +
-                                " m, the map has " + num(res) + " m");
-  }
-}
-
 }  // namespace
 
 double graspabilityAt(const HeightMap& map, const HandModel& hand, const ResponseEngine& engine,
                       const SearchParams& params, int level_in_batch, const HandState& state,
                       double col, double row) {
-  checkEngineResolution(map, engine, "graspability::graspabilityAt");
+  detail::checkEngineResolution(map, engine, "graspability::graspabilityAt");
   if (!std::isfinite(col) || !std::isfinite(row) || !std::isfinite(state.opening_width_m) ||
       !std::isfinite(state.angle_rad) || state.opening_width_m <= 0.0) {
     throw std::invalid_argument("graspability::graspabilityAt: centre (" + num(col) + ", " +
@@ -295,7 +282,7 @@ std::vector<Candidate> refineCandidates(const HeightMap& map, const HandModel& h
                                         ResponseEngine& engine, const SearchParams& params,
                                         const RefineParams& refine) {
   validateRefine(refine);
-  checkEngineResolution(map, engine, "graspability::refineCandidates");
+  detail::checkEngineResolution(map, engine, "graspability::refineCandidates");
   validateSearchParams(params);
   if (coarse.empty() || map.empty()) return coarse;
 
