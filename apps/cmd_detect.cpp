@@ -55,7 +55,11 @@ struct DetectOptions {
   std::string roi;
   std::string background;
   int fill_holes = 0;
-  std::string unknown = "obstacle";
+  std::string unknown = "ceiling";
+  std::string container = "auto";
+  std::string sensor_origin;
+  std::string mask;
+  double min_contact_ratio = SearchParams{}.min_contact_ratio;
   std::string bank;
   double contribution_ratio = 0.0;
   int eigen_count = 0;
@@ -257,8 +261,18 @@ void runDetect(const DetectOptions& o, const GlobalOptions& global) {
     search.level_step_m = o.level_step_mm / 1000.0;
     search.max_levels = o.max_levels;
     search.threads = o.threads;
-    search.unknown_is_obstacle = o.unknown == "obstacle";
+    search.unknown_is_obstacle = o.unknown != "free";
+    search.min_contact_ratio = o.min_contact_ratio;
     est.setSearchParams(search);
+    est.setUnknownCells(o.unknown == "ceiling"    ? UnknownCells::ShadowCeiling
+                        : o.unknown == "obstacle" ? UnknownCells::Obstacle
+                                                  : UnknownCells::Free);
+    est.setContainerMode(o.container == "none" ? ContainerMode::None : ContainerMode::Auto);
+    if (!o.sensor_origin.empty()) {
+      const std::vector<double> v =
+          parseNumbers("--sensor-origin", o.sensor_origin, 3, "X,Y,Z in metres");
+      est.setSensorOrigin(Eigen::Vector3d(v[0], v[1], v[2]));
+    }
     RankingParams ranking = est.getRankingParams();
     ranking.top_k = o.top;
     est.setRankingParams(ranking);
@@ -278,6 +292,7 @@ void runDetect(const DetectOptions& o, const GlobalOptions& global) {
     throw CLI::ValidationError(e.what());
   }
   if (background) est.setBackgroundCloud(background);
+  if (!o.mask.empty()) est.setGraspMask(loadObjectMask(o.mask, *cloud, o.input));
   if (roi) {
     auto indices = pcl::make_shared<pcl::Indices>();
     for (std::size_t i = 0; i < cloud->size(); ++i) {
@@ -316,6 +331,7 @@ void runDetect(const DetectOptions& o, const GlobalOptions& global) {
       std::cerr << "  " << stage << ": " << fixed(s, 4) << "\n";
     }
     std::cerr << "  rejected by the 3D check: " << est.getRejectedCount() << "\n";
+    std::cerr << "graspability: " << est.getContainer().summary() << "\n";
   }
   if (grasps.empty()) {
     std::cerr << "graspability: no grasp found in '" << o.input << "'\n";
@@ -420,10 +436,31 @@ void addDetectCommand(CLI::App& app, const GlobalOptions& global) {
                   "Empty-bin capture of the same kind as the input (same camera)")
       ->type_name("FILE");
   cmd->add_option("--unknown", o->unknown,
-                  "Cells without data: 'obstacle' (conservative default: fingers may not enter "
-                  "them) or 'free' (sensor shadows of structured-light captures; the final 3D "
-                  "check still uses every input point)")
-      ->check(CLI::IsMember({"obstacle", "free"}));
+                  "Cells without data: 'ceiling' (default: bounded by the sensor's line of sight "
+                  "that grazes the occluding edge; small dropouts take their highest neighbour; "
+                  "cells nothing bounds are obstacles), 'obstacle' (every unknown cell collides) "
+                  "or 'free' (never collide; the final 3D check still uses every input point)")
+      ->check(CLI::IsMember({"ceiling", "obstacle", "free"}))
+      ->capture_default_str();
+  cmd->add_option("--min-contact-ratio", o->min_contact_ratio,
+                  "Contact test: the object fills at least this fraction of the gap between the fingers")
+      ->check(CLI::Range(1e-6, 1.0))
+      ->capture_default_str();
+  cmd->add_option("--sensor-origin", o->sensor_origin,
+                  "Sensor position X,Y,Z in the cloud's frame, metres, for the shadow ceiling "
+                  "(default: the PCD's VIEWPOINT, else 0,0,0: a cloud in its camera frame)")
+      ->type_name("X,Y,Z");
+  cmd->add_option("--container", o->container,
+                  "Bins: 'auto' finds the support plane and, when walls rise around it, never "
+                  "grasps walls or rim (they stay obstacles); 'none' turns it off. --background "
+                  "and --mask take precedence")
+      ->check(CLI::IsMember({"auto", "none"}))
+      ->capture_default_str();
+  cmd->add_option("--mask", o->mask,
+                  "Object mask aligned with the depth image or organized cloud (PNG, non-zero = "
+                  "object, like gqcnn's segmask_*.png): grasp centres must lie on it; everything "
+                  "else is still an obstacle")
+      ->type_name("FILE.png");
   cmd->add_option("--fill-holes", o->fill_holes, "Fill unknown holes up to ~2*PX cells wide")
       ->check(CLI::Range(0, 50))
       ->capture_default_str();

@@ -121,6 +121,9 @@ void validateSearchParams(const SearchParams& p) {
       p.min_contact_ratio > 1.0) {
     badParam("min_contact_ratio", p.min_contact_ratio, "in (0, 1]");
   }
+  if (!std::isfinite(p.floor_clearance_m) || p.floor_clearance_m < 0.0) {
+    badParam("floor_clearance_m", p.floor_clearance_m, "finite and >= 0");
+  }
   if (!std::isfinite(p.collision_tolerance_cells) || p.collision_tolerance_cells < 0.0) {
     badParam("collision_tolerance_cells", p.collision_tolerance_cells, "finite and >= 0");
   }
@@ -226,49 +229,177 @@ std::vector<HandState> makeStateGrid(const HandModel& hand, double width_step_m,
   return states;
 }
 
-LevelMasks makeLevelMasks(const HeightMap& map, double level_m, double insertion_depth_m,
-                          int pad_px, bool unknown_is_obstacle) {
+namespace {
+void checkMaskArgs(const HeightMap& map, double level_m, int pad_px, const LevelMaskParams& p) {
   validateMap(map, "graspability::makeLevelMasks");
   if (!std::isfinite(level_m)) {
     throw std::invalid_argument("graspability::makeLevelMasks: level_m = " + num(level_m) +
                                 " must be finite");
   }
-  if (!std::isfinite(insertion_depth_m) || insertion_depth_m < 0.0) {
+  if (!std::isfinite(p.insertion_depth_m) || p.insertion_depth_m < 0.0) {
     throw std::invalid_argument("graspability::makeLevelMasks: insertion_depth_m = " +
-                                num(insertion_depth_m) + " must be finite and >= 0");
+                                num(p.insertion_depth_m) + " must be finite and >= 0");
+  }
+  if (!std::isfinite(p.min_grip_depth_m) || p.min_grip_depth_m < 0.0 ||
+      p.min_grip_depth_m > p.insertion_depth_m) {
+    throw std::invalid_argument("graspability::makeLevelMasks: min_grip_depth_m = " +
+                                num(p.min_grip_depth_m) + " must be in [0, insertion_depth_m = " +
+                                num(p.insertion_depth_m) + "]");
+  }
+  if (!std::isfinite(p.floor_clearance_m) || p.floor_clearance_m < 0.0) {
+    throw std::invalid_argument("graspability::makeLevelMasks: floor_clearance_m = " +
+                                num(p.floor_clearance_m) + " must be finite and >= 0");
   }
   if (pad_px < 0) {
     throw std::invalid_argument("graspability::makeLevelMasks: pad_px = " +
                                 std::to_string(pad_px) + " must be >= 0");
   }
+  if (!map.support_m.empty() &&
+      (map.support_m.type() != CV_32FC1 || map.support_m.size() != map.height_m.size())) {
+    throw std::invalid_argument(
+        "graspability::makeLevelMasks: support_m must be empty or CV_32F of the map's size");
+  }
+  if (!map.unknown_ceiling_m.empty() && (map.unknown_ceiling_m.type() != CV_32FC1 ||
+                                         map.unknown_ceiling_m.size() != map.height_m.size())) {
+    throw std::invalid_argument(
+        "graspability::makeLevelMasks: unknown_ceiling_m must be empty or CV_32F of the map's size");
+  }
+}
+
+/// Lowest known height of the map (0 if none).
+double lowestKnownHeight(const HeightMap& map) {
+  double lo = 0, hi = 0;
+  return map.heightRange(lo, hi) ? lo : 0.0;
+}
+}  // namespace
+
+LevelMaskParams levelMaskParams(const HeightMap& map, const HandModel& hand,
+                                const SearchParams& params) {
+  LevelMaskParams p;
+  p.insertion_depth_m = hand.insertionDepth_m();
+  p.min_grip_depth_m = std::min(hand.minGripDepth_m(), p.insertion_depth_m);
+  p.floor_clearance_m = params.floor_clearance_m;
+  p.constant_support_m = lowestKnownHeight(map);
+  p.unknown_is_obstacle = params.unknown_is_obstacle;
+  return p;
+}
+
+LevelMasks makeLevelMasks(const HeightMap& map, double level_m, int pad_px,
+                          const LevelMaskParams& p) {
+  checkMaskArgs(map, level_m, pad_px, p);
   const int rows = map.rows(), cols = map.cols();
-  const float unknown_value = unknown_is_obstacle ? 1.0f : 0.0f;
+  const float unknown_value = p.unknown_is_obstacle ? 1.0f : 0.0f;
   LevelMasks masks;
   masks.level_m = level_m;
   masks.contact = cv::Mat::zeros(rows + 2 * pad_px, cols + 2 * pad_px, CV_32FC1);
   masks.collision = cv::Mat(rows + 2 * pad_px, cols + 2 * pad_px, CV_32FC1, cv::Scalar(unknown_value));
   // Compared in the map's precision, so that a level taken from a cell's height holds that cell.
   const float contact_level = static_cast<float>(level_m);
-  const float collision_level = static_cast<float>(level_m - insertion_depth_m);
+  const float deepest = static_cast<float>(level_m - p.insertion_depth_m);
+  const float grip = static_cast<float>(p.min_grip_depth_m);
+  const float clearance = static_cast<float>(p.floor_clearance_m);
+  const float constant_support = static_cast<float>(p.constant_support_m);
   const bool has_background = !map.background.empty();
+  const bool has_support = !map.support_m.empty();
+  const bool has_ceiling = !map.unknown_ceiling_m.empty();
   for (int r = 0; r < rows; ++r) {
     const float* o = map.height_m.ptr<float>(r);
     const unsigned char* bg = has_background ? map.background.ptr<unsigned char>(r) : nullptr;
+    const float* sup = has_support ? map.support_m.ptr<float>(r) : nullptr;
+    const float* ceil_row = has_ceiling ? map.unknown_ceiling_m.ptr<float>(r) : nullptr;
     float* t = masks.contact.ptr<float>(r + pad_px) + pad_px;
     float* c = masks.collision.ptr<float>(r + pad_px) + pad_px;
     for (int k = 0; k < cols; ++k) {
+      // The fingertips stop at the deeper of h − w and just above the support.
+      const float support = sup ? sup[k] : constant_support;
+      const float stop = std::max(deepest, support + clearance);
+      const bool grips = contact_level - stop >= grip - 1e-6f;
       const float h = o[k];
       if (!std::isfinite(h)) {
         t[k] = 0.0f;
-        c[k] = unknown_value;
+        c[k] = ceil_row ? (ceil_row[k] >= stop ? 1.0f : 0.0f) : unknown_value;
         continue;
       }
       const bool background = bg && bg[k] != 0;
-      t[k] = (!background && h >= contact_level) ? 1.0f : 0.0f;
-      c[k] = h >= collision_level ? 1.0f : 0.0f;
+      t[k] = (!background && grips && h >= contact_level) ? 1.0f : 0.0f;
+      c[k] = h >= stop ? 1.0f : 0.0f;
     }
   }
   return masks;
+}
+
+LevelMasks makeLevelMasks(const HeightMap& map, double level_m, double insertion_depth_m,
+                          int pad_px, bool unknown_is_obstacle) {
+  // The paper's masks: a fixed insertion w, no support surface (clearance below
+  // everything), unknown cells by the flag.
+  LevelMaskParams p;
+  p.insertion_depth_m = insertion_depth_m;
+  p.min_grip_depth_m = std::isfinite(insertion_depth_m) ? std::max(0.0, insertion_depth_m) : 0.0;
+  p.floor_clearance_m = 0.0;
+  p.constant_support_m = -std::numeric_limits<double>::infinity();
+  p.unknown_is_obstacle = unknown_is_obstacle;
+  HeightMap plain;
+  plain.frame = map.frame;
+  plain.height_m = map.height_m;
+  plain.background = map.background;
+  if (!std::isfinite(insertion_depth_m) || insertion_depth_m < 0.0) {
+    throw std::invalid_argument("graspability::makeLevelMasks: insertion_depth_m = " +
+                                num(insertion_depth_m) + " must be finite and >= 0");
+  }
+  return makeLevelMasks(plain, level_m, pad_px, p);
+}
+
+double fingertipInsertion(const HeightMap& map, const HandModel& hand, const HandState& state,
+                          double col, double row, double level_m, const LevelMaskParams& p) {
+  double support = p.constant_support_m;
+  if (!map.support_m.empty()) {
+    // The highest support under any finger (cells whose centre lies inside a
+    // finger polygon, and the polygons' vertices).
+    const double res = map.frame.resolution_m;
+    support = -std::numeric_limits<double>::infinity();
+    auto sample = [&](int ci, int ri) {
+      ci = std::clamp(ci, 0, map.cols() - 1);
+      ri = std::clamp(ri, 0, map.rows() - 1);
+      support = std::max(support, static_cast<double>(map.support_m.at<float>(ri, ci)));
+    };
+    for (const auto& finger : hand.fingerPolygons(state)) {
+      std::vector<cv::Point2f> poly;
+      double c0 = 1e300, c1 = -1e300, r0 = 1e300, r1 = -1e300;
+      for (const auto& v : finger) {
+        // Hand frame at θ (metres) to cells, as the templates are rasterised.
+        const double cc = col + v.x() / res, rr = row + v.y() / res;
+        poly.emplace_back(static_cast<float>(cc), static_cast<float>(rr));
+        c0 = std::min(c0, cc);
+        c1 = std::max(c1, cc);
+        r0 = std::min(r0, rr);
+        r1 = std::max(r1, rr);
+        sample(static_cast<int>(std::floor(cc)), static_cast<int>(std::floor(rr)));
+      }
+      for (int ri = static_cast<int>(std::floor(r0)); ri <= static_cast<int>(std::floor(r1)); ++ri) {
+        for (int ci = static_cast<int>(std::floor(c0)); ci <= static_cast<int>(std::floor(c1)); ++ci) {
+          if (cv::pointPolygonTest(poly, cv::Point2f(ci + 0.5f, ri + 0.5f), false) >= 0)
+            sample(ci, ri);
+        }
+      }
+    }
+  }
+  const double stop = std::max(level_m - p.insertion_depth_m, support + p.floor_clearance_m);
+  return level_m - stop;
+}
+
+std::size_t assignFingertipInsertion(std::vector<Candidate>& candidates, const HeightMap& map,
+                                     const HandModel& hand, const LevelMaskParams& params) {
+  const double grip = params.min_grip_depth_m;
+  std::size_t kept = 0;
+  for (std::size_t i = 0; i < candidates.size(); ++i) {
+    Candidate c = candidates[i];
+    c.insertion_m = fingertipInsertion(map, hand, c.state, c.col, c.row, c.level_m, params);
+    if (!(c.insertion_m >= grip - 1e-6) || !(c.insertion_m > 0.0)) continue;
+    candidates[kept++] = c;
+  }
+  const std::size_t dropped = candidates.size() - kept;
+  candidates.resize(kept);
+  return dropped;
 }
 
 double smoothingSigma_m(const SearchParams& params, const HandModel& hand) {
@@ -286,15 +417,23 @@ std::vector<double> makeLevels(const HeightMap& map, const HandModel& hand,
   double floor = std::numeric_limits<double>::infinity();
   std::vector<float> graspable_heights;  // known, not background
   const bool has_background = !map.background.empty();
+  const bool has_support = !map.support_m.empty() && map.support_m.size() == map.height_m.size() &&
+                           map.support_m.type() == CV_32FC1;
+  double lowest_support = std::numeric_limits<double>::infinity();  // under graspable cells
   for (int r = 0; r < map.rows(); ++r) {
     const float* o = map.height_m.ptr<float>(r);
     const unsigned char* bg = has_background ? map.background.ptr<unsigned char>(r) : nullptr;
+    const float* sup = has_support ? map.support_m.ptr<float>(r) : nullptr;
     for (int c = 0; c < map.cols(); ++c) {
       if (!std::isfinite(o[c])) continue;
       floor = std::min(floor, static_cast<double>(o[c]));
-      if (!(bg && bg[c] != 0)) graspable_heights.push_back(o[c]);
+      if (!(bg && bg[c] != 0)) {
+        graspable_heights.push_back(o[c]);
+        if (sup) lowest_support = std::min(lowest_support, static_cast<double>(sup[c]));
+      }
     }
   }
+  if (!has_support) lowest_support = floor;
   std::vector<double> levels;
   if (graspable_heights.empty()) return levels;  // nothing that could be grasped
   // The top level is the highest height that at least the contact bar's worth
@@ -311,12 +450,14 @@ std::vector<double> makeLevels(const HeightMap& map, const HandModel& hand,
   std::nth_element(graspable_heights.begin(), graspable_heights.begin() + (k - 1),
                    graspable_heights.end(), std::greater<float>());
   const double top = graspable_heights[k - 1];
-  const double w = hand.insertionDepth_m();
+  // The lowest level at which the fingers, stopped just above the support,
+  // still reach the minimum grip depth; the top level is always kept.
+  const double bottom = lowest_support + params.floor_clearance_m +
+                        std::min(hand.minGripDepth_m(), hand.insertionDepth_m());
   const double tol = 1e-9;
   for (int level = 0; level < params.max_levels; ++level) {
     const double h = top - static_cast<double>(level) * params.level_step_m;
-    // Fingertips at h − w must stay above the lowest known height; the top level is always kept.
-    if (level > 0 && !(h - w > floor + tol)) break;
+    if (level > 0 && !(h >= bottom - tol)) break;
     levels.push_back(h);
   }
   return levels;
@@ -354,7 +495,7 @@ std::vector<Candidate> evaluateGraspability(const HeightMap& map, const HandMode
   const float collision_tol_f = static_cast<float>(params.collision_tolerance_cells);
   const float min_score_f = static_cast<float>(params.min_score);
   const int pad = engine.padPx();
-  const double w = hand.insertionDepth_m();
+  const LevelMaskParams mask_params = levelMaskParams(map, hand, params);
 
   unsigned hw = std::thread::hardware_concurrency();
   int n_threads = params.threads > 0 ? params.threads : static_cast<int>(hw > 0 ? hw : 1);
@@ -430,7 +571,7 @@ std::vector<Candidate> evaluateGraspability(const HeightMap& map, const HandMode
     std::vector<LevelMasks> masks;
     masks.reserve(last - first);
     for (std::size_t k = first; k < last; ++k) {
-      masks.push_back(makeLevelMasks(map, levels[k], w, pad, params.unknown_is_obstacle));
+      masks.push_back(makeLevelMasks(map, levels[k], pad, mask_params));
     }
     engine.setLevels(masks);
     masks.clear();

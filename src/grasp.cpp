@@ -27,7 +27,8 @@ std::vector<Eigen::Vector3d> Grasp::fingertips(const HandModel& hand) const {
 Grasp backProject(const Candidate& candidate, const HeightMap& map, const HandModel& hand) {
   const HeightMapFrame& frame = map.frame;
   Grasp g;
-  const double w = hand.insertionDepth_m();
+  // The fingertips go w below the level, or less where they stop above the support.
+  const double w = candidate.insertion_m > 0 ? candidate.insertion_m : hand.insertionDepth_m();
   // Response cell (r, c) is the hand centred on that cell's centre; candidate
   // col/row are continuous cell coordinates (centre = integer + 0.5), as cellToPoint expects.
   g.position_m = frame.cellToPoint(candidate.col, candidate.row, candidate.level_m - w);

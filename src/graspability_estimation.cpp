@@ -63,6 +63,20 @@ void checkRankingParams(const RankingParams& p, const char* setter) {
   requireRange(setter, "nms_distance_m", p.nms_distance_m, -1.0, 10.0, "m");
 }
 
+void dropCentresOffTargets(std::vector<Candidate>& candidates, const HeightMap& map) {
+  if (map.background.empty()) return;
+  std::size_t kept = 0;
+  for (const Candidate& c : candidates) {
+    const int col = static_cast<int>(std::floor(c.col)), row = static_cast<int>(std::floor(c.row));
+    if (col >= 0 && col < map.cols() && row >= 0 && row < map.rows()) {
+      const unsigned char label = map.background.at<unsigned char>(row, col);
+      if (label == kBackgroundMask || label == kBackgroundContainer) continue;
+    }
+    candidates[kept++] = c;
+  }
+  candidates.resize(kept);
+}
+
 bool SceneBounds::add(double x, double y, double z) {
   if (!(std::isfinite(x) && std::isfinite(y) && std::isfinite(z)) ||
       std::abs(x) > kMaxCoordinateM || std::abs(y) > kMaxCoordinateM ||

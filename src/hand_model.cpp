@@ -261,9 +261,34 @@ class YamlReader {
 };
 
 const std::vector<std::string> kBuiltinKeys = {"type",           "finger_width_mm", "finger_breadth_mm",
-                                               "opening_min_mm", "opening_max_mm",  "insertion_depth_mm"};
+                                               "opening_min_mm", "opening_max_mm",  "insertion_depth_mm",
+                                               "min_grip_depth_mm"};
 const std::vector<std::string> kPolygonKeys = {"type",           "opening_min_mm",     "opening_max_mm",
-                                               "insertion_depth_mm", "symmetry_deg", "fingers"};
+                                               "insertion_depth_mm", "symmetry_deg", "fingers",
+                                               "min_grip_depth_mm"};
+
+/// Applies the optional key min_grip_depth_mm.
+HandModel readMinGrip(const YamlReader& r, const YAML::Node& root, const HandModel& hand) {
+  if (!root["min_grip_depth_mm"].IsDefined()) return hand;
+  const double grip_mm = r.positive(root, "min_grip_depth_mm");
+  if (grip_mm > hand.insertionDepth_m() * 1000.0 * (1 + 1e-12)) {
+    r.fail("key 'min_grip_depth_mm' (" + formatNumber(grip_mm) +
+           ") must not exceed 'insertion_depth_mm' (" +
+           formatNumber(hand.insertionDepth_m() * 1000.0) + ")");
+  }
+  return hand.withMinGripDepth(std::min(grip_mm / 1000.0, hand.insertionDepth_m()));
+}
+
+/// Hand sizes are millimetres: a hand whose largest opening is below 1 mm was
+/// almost certainly written in metres under the _mm keys.
+void refineMetreLookingSizes(const YamlReader& r, double max_mm, double depth_mm) {
+  if (max_mm < 1.0 || depth_mm < 0.5) {
+    r.fail("opening_max_mm = " + formatNumber(max_mm) + " and insertion_depth_mm = " +
+           formatNumber(depth_mm) +
+           " look like metres: the hand-file keys are millimetres (e.g. opening_max_mm: 60, "
+           "not 0.06)");
+  }
+}
 const std::vector<std::string> kFingerKeys = {"direction_deg", "contact_breadth_mm", "polygon_mm"};
 
 void readOpenings(const YamlReader& r, const YAML::Node& root, double& min_mm, double& max_mm,
@@ -348,12 +373,15 @@ HandModel fromYamlNode(const YAML::Node& root, const YamlReader& r) {
       const double breadth_mm = r.positive(root, "finger_breadth_mm");
       double min_mm, max_mm, depth_mm;
       readOpenings(r, root, min_mm, max_mm, depth_mm);
+      refineMetreLookingSizes(r, max_mm, depth_mm);
       if (type == "parallel") {
-        return HandModel::parallel(width_mm / 1000.0, breadth_mm / 1000.0, min_mm / 1000.0,
-                                   max_mm / 1000.0, depth_mm / 1000.0);
+        return readMinGrip(r, root,
+                           HandModel::parallel(width_mm / 1000.0, breadth_mm / 1000.0,
+                                               min_mm / 1000.0, max_mm / 1000.0, depth_mm / 1000.0));
       }
-      return HandModel::threeFinger(width_mm / 1000.0, breadth_mm / 1000.0, min_mm / 1000.0,
-                                    max_mm / 1000.0, depth_mm / 1000.0);
+      return readMinGrip(r, root,
+                         HandModel::threeFinger(width_mm / 1000.0, breadth_mm / 1000.0,
+                                                min_mm / 1000.0, max_mm / 1000.0, depth_mm / 1000.0));
     }
     if (type == "polygon") {
       r.checkKeys(root, kPolygonKeys, "", "a polygon hand");
@@ -378,8 +406,10 @@ HandModel fromYamlNode(const YAML::Node& root, const YamlReader& r) {
       }
       std::vector<Finger> list;
       for (std::size_t i = 0; i < fingers.size(); ++i) list.push_back(readFinger(r, fingers[i], i));
-      return HandModel::polygon(std::move(list), min_mm / 1000.0, max_mm / 1000.0, depth_mm / 1000.0,
-                                symmetry_deg * kPi / 180.0);
+      refineMetreLookingSizes(r, max_mm, depth_mm);
+      return readMinGrip(r, root,
+                         HandModel::polygon(std::move(list), min_mm / 1000.0, max_mm / 1000.0,
+                                            depth_mm / 1000.0, symmetry_deg * kPi / 180.0));
     }
   } catch (const std::invalid_argument& e) {
     r.fail(std::string("invalid hand: ") + e.what());
@@ -530,6 +560,17 @@ HandModel HandModel::fromYamlString(const std::string& yaml_text, const std::str
   }
 }
 
+HandModel HandModel::withMinGripDepth(double depth_m) const {
+  if (!std::isfinite(depth_m) || depth_m < 0.0 || depth_m > insertion_depth_m_ * (1 + 1e-12)) {
+    throw std::invalid_argument("graspability::HandModel::withMinGripDepth: min_grip_depth_m = " +
+                                formatNumber(depth_m) + " must be in (0, insertion depth " +
+                                formatNumber(insertion_depth_m_) + "] metres (0: default)");
+  }
+  HandModel h = *this;
+  h.min_grip_depth_m_ = std::min(depth_m, insertion_depth_m_);
+  return h;
+}
+
 std::string HandModel::toYamlString() const {
   std::ostringstream os;
   os << "type: " << typeName() << "\n";
@@ -540,6 +581,8 @@ std::string HandModel::toYamlString() const {
   os << "opening_min_mm: " << formatNumber(opening_min_m_ * 1000.0) << "\n";
   os << "opening_max_mm: " << formatNumber(opening_max_m_ * 1000.0) << "\n";
   os << "insertion_depth_mm: " << formatNumber(insertion_depth_m_ * 1000.0) << "\n";
+  if (min_grip_depth_m_ > 0)
+    os << "min_grip_depth_mm: " << formatNumber(min_grip_depth_m_ * 1000.0) << "\n";
   if (type_ == HandType::Polygon) {
     os << "symmetry_deg: " << formatNumber(symmetry_period_rad_ * 180.0 / kPi) << "\n";
     os << "fingers:\n";
@@ -604,6 +647,7 @@ bool HandModel::operator==(const HandModel& o) const {
   if (type_ != o.type_ || fingers_.size() != o.fingers_.size()) return false;
   if (!nearlyEqual(opening_min_m_, o.opening_min_m_) || !nearlyEqual(opening_max_m_, o.opening_max_m_) ||
       !nearlyEqual(insertion_depth_m_, o.insertion_depth_m_) ||
+      !nearlyEqual(minGripDepth_m(), o.minGripDepth_m()) ||
       !nearlyEqual(symmetry_period_rad_, o.symmetry_period_rad_) ||
       !nearlyEqual(finger_width_m_, o.finger_width_m_) || !nearlyEqual(finger_breadth_m_, o.finger_breadth_m_)) {
     return false;

@@ -290,7 +290,7 @@ std::vector<Candidate> refineCandidates(const HeightMap& map, const HandModel& h
   const std::vector<Candidate> selected =
       suppressNonMaxima(coarse, hand, nms, refine.max_candidates);
   const Gauss gauss = makeGauss(params, hand, map.frame.resolution_m);
-  const double w = hand.insertionDepth_m();
+  const LevelMaskParams mask_params = levelMaskParams(map, hand, params);
   const int pad = engine.padPx();
 
   // Levels in order of first appearance; each is set alone (cheapest windows).
@@ -308,8 +308,7 @@ std::vector<Candidate> refineCandidates(const HeightMap& map, const HandModel& h
     // Not a structured binding: clang 14 (C++17) refuses to capture one in a lambda.
     const auto& members = level_entry.second;
     std::vector<LevelMasks> masks;
-    masks.push_back(makeLevelMasks(map, selected[members.front()].level_m, w, pad,
-                                   params.unknown_is_obstacle));
+    masks.push_back(makeLevelMasks(map, selected[members.front()].level_m, pad, mask_params));
     engine.setLevels(masks);
     const ResponseEngine& const_engine = engine;
     const int n_members = static_cast<int>(members.size());
@@ -322,8 +321,8 @@ std::vector<Candidate> refineCandidates(const HeightMap& map, const HandModel& h
     // The same level for the exact engine; each candidate's centre searched
     // again around the refined one, on exact responses of its refined state.
     std::vector<LevelMasks> exact_masks;
-    exact_masks.push_back(makeLevelMasks(map, selected[members.front()].level_m, w,
-                                         exact->padPx(), params.unknown_is_obstacle));
+    exact_masks.push_back(
+        makeLevelMasks(map, selected[members.front()].level_m, exact->padPx(), mask_params));
     exact->setLevels(exact_masks);
     const ResponseEngine& const_exact = *exact;
     // Exact polish: the same local search at the final steps only, on exact

@@ -24,7 +24,7 @@ struct SearchParams {
   double width_step_m = 0.005;          ///< step of the opening widths, from openingMin to openingMax inclusive
   double angle_step_rad = 0.0872664626; ///< step of the angles over [0, symmetry period) (default 5°)
   double level_step_m = 0.005;          ///< Δh between levels, from the top of the pile down
-  int max_levels = 12;                  ///< at most this many levels are searched
+  int max_levels = 100;                 ///< at most this many levels are searched (from the top of the pile to the support)
   /// Contact test: T >= min_contact_ratio × (area of the state's own contact region),
   /// i.e. the object fills at least this fraction of the gap between the fingers.
   double min_contact_ratio = 0.5;
@@ -35,7 +35,14 @@ struct SearchParams {
   /// grasp land at the centre of its feasible region rather than anywhere on a
   /// plateau of B; the kernel is truncated at 3σ and outside the map counts as 0.
   double smoothing_sigma_m = 0.0;
-  bool unknown_is_obstacle = true;      ///< unknown cells collide (conservative default)
+  /// Unknown cells (and outside the map) collide. Where the map carries a
+  /// shadow ceiling (HeightMap::unknown_ceiling_m), unknown cells use it
+  /// instead and this applies only outside the map.
+  bool unknown_is_obstacle = true;
+  /// The fingertips stop this far above the support surface (HeightMap::support_m,
+  /// or the lowest known height), metres: near the floor they go less than w
+  /// deep, down to HandModel::minGripDepth_m(). >= 0.
+  double floor_clearance_m = 0.003;
   double min_score = 0.05;              ///< candidates need G >= min_score
   int max_peaks_per_map = 8;            ///< strongest local maxima kept per (state, level)
   /// Stop at the first level (from the top) that yields a candidate with G >= this; <= 0: search all levels.
@@ -52,6 +59,9 @@ struct Candidate {
   double level_m = 0;       ///< h, height-map heights (metres)
   double score = 0;         ///< G in [0, 1]
   double resolution_m = 0;  ///< cell size of the map it came from, metres (set by evaluateGraspability; used by suppressNonMaxima)
+  /// How deep the fingertips go below level_m, metres: the hand's w, or less
+  /// where they stop above the support (see fingertipInsertion()). 0 = w.
+  double insertion_m = 0;
 };
 
 /// Checks every field of `params` (steps and level step finite and > 0,
@@ -79,6 +89,47 @@ struct LevelMasks {
   cv::Mat contact;    ///< O_t = [O >= h], background and unknown excluded
   cv::Mat collision;  ///< O_c = [O >= h − w] (background cells too), unknown (and outside) per unknown_is_obstacle
 };
+
+/// How the masks of a level treat depth: the fingers go w below the level h,
+/// but stop `floor_clearance_m` above the support surface; a level is usable
+/// above a cell only if the fingers still reach min_grip_depth_m below h
+/// there. With min_grip_depth_m = insertion_depth_m these are the paper's
+/// masks for a fixed insertion (eq. 1). Metres.
+struct LevelMaskParams {
+  double insertion_depth_m = 0;  ///< w
+  double min_grip_depth_m = 0;   ///< in (0, w]
+  double floor_clearance_m = 0;  ///< >= 0
+  /// Support height used where map.support_m is empty (the lowest known height).
+  double constant_support_m = 0;
+  bool unknown_is_obstacle = true;  ///< see SearchParams::unknown_is_obstacle
+};
+
+/// The LevelMaskParams of a search (hand's w and grip depth, the params'
+/// clearance and unknown rule, the map's lowest known height).
+LevelMaskParams levelMaskParams(const HeightMap& map, const HandModel& hand,
+                                const SearchParams& params);
+
+/// Masks of eq. 1 with variable insertion: per cell x with support s(x), the
+/// fingertips stop at max(h − w, s(x) + clearance); O_c(x) = [O(x) >= stop],
+/// O_t(x) = [O(x) >= h] ∧ [h − stop >= min grip]. Unknown cells never give
+/// contact; they collide when their shadow ceiling (if the map has one) reaches
+/// the stop, else per unknown_is_obstacle. Padded as makeLevelMasks() below.
+/// @throws std::invalid_argument as makeLevelMasks() below.
+LevelMasks makeLevelMasks(const HeightMap& map, double level_m, int pad_px,
+                          const LevelMaskParams& params);
+
+/// The insertion of a hand at (col, row) (cell coordinates), state and level:
+/// h minus the stop height of its fingertips, max(h − w, s + clearance) over the
+/// finger polygons' vertices (the fingers are rigid: the highest support under
+/// any of them stops them all). Metres.
+double fingertipInsertion(const HeightMap& map, const HandModel& hand, const HandState& state,
+                          double col, double row, double level_m, const LevelMaskParams& params);
+
+/// Sets Candidate::insertion_m of every candidate (fingertipInsertion()) and
+/// drops, in order, those whose fingers would not reach the hand's minimum grip
+/// depth. Returns how many were dropped.
+std::size_t assignFingertipInsertion(std::vector<Candidate>& candidates, const HeightMap& map,
+                                     const HandModel& hand, const LevelMaskParams& params);
 
 /// Builds the masks of eq. 1 for level `level_m` (heights compared in the
 /// map's float precision). Background cells follow the height rule for
@@ -146,7 +197,9 @@ std::unique_ptr<ResponseEngine> makeExactEngine(const HandModel& hand, double re
 double smoothingSigma_m(const SearchParams& params, const HandModel& hand);
 
 /// Levels searched, from the top of the pile down: h_k = h_max − k·Δh while
-/// h_k − w stays above the lowest known height, at most max_levels. h_max is
+/// the fingers still reach the minimum grip depth above the support's lowest
+/// point (h_k >= min s + clearance + min grip, see LevelMaskParams), at most
+/// max_levels. h_max is
 /// the highest height reached by at least min_contact_ratio × (the smallest
 /// state's gap area) known non-background cells — no level above it can fill a
 /// gap, and isolated noise spikes do not lift the search into empty air. The

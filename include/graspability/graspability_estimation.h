@@ -3,6 +3,7 @@
 /// @brief The PCL-facing class: organized (or unorganized) cloud in, ranked
 ///        collision-checked 3D grasps out.
 
+#include <graspability/container.h>
 #include <graspability/eigen_engine.h>
 #include <graspability/evaluator.h>
 #include <graspability/grasp.h>
@@ -28,6 +29,22 @@ namespace graspability {
 enum class ApproachMode {
   Fixed,        ///< the axis given by setApproachAxis() (default camera +z)
   SupportPlane  ///< normal of the dominant plane (RANSAC), pointing away from the camera
+};
+
+/// What cells without data are for the collision test (never contact).
+enum class UnknownCells {
+  /// Bounded by the sensor's line of sight (shadow ceiling, see
+  /// computeShadowCeiling()); small dropout holes take their highest known
+  /// neighbour; cells nothing bounds are obstacles. Default.
+  ShadowCeiling,
+  Obstacle,  ///< every unknown cell collides (a wall to the sky)
+  Free       ///< unknown cells never collide (the 3D check still uses every point)
+};
+
+/// Container (bin) handling.
+enum class ContainerMode {
+  Auto,  ///< find the support plane and, if walls rise around it, exclude walls and rim (default)
+  None   ///< no container detection (the support plane is still used for the levels)
 };
 
 /// @brief Grasp detection on point clouds (FGE with eigen templates).
@@ -106,6 +123,27 @@ class GraspabilityEstimation : public pcl::PCLBase<PointT> {
   /// nullptr clears it. @throws std::invalid_argument for a bad tolerance.
   void setBackgroundCloud(PointCloudConstPtr background, double tolerance_m = 0.005);
 
+  /// How unknown cells (no data) collide; default UnknownCells::ShadowCeiling.
+  void setUnknownCells(UnknownCells mode) { unknown_cells_ = mode; }
+  UnknownCells getUnknownCells() const { return unknown_cells_; }  ///< see setUnknownCells()
+  /// Where the sensor was, camera frame, metres, for the shadow ceiling. Default:
+  /// the input's sensor_origin_ when it is not zero, else the origin (a cloud
+  /// in its camera's optical frame). @throws std::invalid_argument if not finite.
+  void setSensorOrigin(const Eigen::Vector3d& origin_m);
+  /// Forgets setSensorOrigin(): back to the default.
+  void clearSensorOrigin() { sensor_origin_set_ = false; }
+  /// Container detection (default ContainerMode::Auto). A background cloud
+  /// (setBackgroundCloud()) takes precedence: then no container is labelled.
+  void setContainerMode(ContainerMode mode) { container_mode_ = mode; }
+  ContainerMode getContainerMode() const { return container_mode_; }  ///< see setContainerMode()
+  /// Support plane and container found by the last compute().
+  const ContainerInfo& getContainer() const { return container_; }
+  /// Object mask: indices of the input points that lie on graspable objects
+  /// (e.g. the non-zero pixels of a segmentation mask of an organized cloud).
+  /// Grasp centres must lie on it; every other point is still an obstacle.
+  /// nullptr clears it.
+  void setGraspMask(pcl::IndicesConstPtr object_indices) { grasp_mask_ = std::move(object_indices); }
+
   /// Drop grasps whose finger volumes hold input points (default on).
   void setVerifyCollisions(bool verify) { verify_collisions_ = verify; }
 
@@ -139,6 +177,12 @@ class GraspabilityEstimation : public pcl::PCLBase<PointT> {
   PointCloudConstPtr background_;
   double background_tolerance_m_ = 0.005;
   bool verify_collisions_ = true;
+  UnknownCells unknown_cells_ = UnknownCells::ShadowCeiling;
+  bool sensor_origin_set_ = false;
+  Eigen::Vector3d sensor_origin_m_ = Eigen::Vector3d::Zero();
+  ContainerMode container_mode_ = ContainerMode::Auto;
+  ContainerInfo container_;
+  pcl::IndicesConstPtr grasp_mask_;
   bool refine_ = false;
   RefineParams refine_params_;
   ProgressCallback progress_;

@@ -13,6 +13,7 @@
 #include <Eigen/Core>
 
 #include <string>
+#include <algorithm>
 #include <vector>
 
 namespace graspability {
@@ -107,6 +108,19 @@ class HandModel {
   double openingMin_m() const { return opening_min_m_; }        ///< smallest opening, m
   double openingMax_m() const { return opening_max_m_; }        ///< largest opening, m
   double insertionDepth_m() const { return insertion_depth_m_; } ///< w: how far fingertips go below the level h, m
+  /// Least depth of the fingers below the grasp level h that still grips,
+  /// metres (0 < value <= w). Near a support surface the fingertips may stop
+  /// short of w (they stop above the floor), down to this depth; parts lower
+  /// than it cannot be grasped from the floor. Default min(w, 10 mm); hand-file
+  /// key `min_grip_depth_mm`.
+  double minGripDepth_m() const {
+    return min_grip_depth_m_ > 0 ? min_grip_depth_m_ : std::min(insertion_depth_m_, kDefaultMinGripDepth_m);
+  }
+  /// A copy with minGripDepth_m() = `depth_m` (metres, in (0, w]); 0 restores the default.
+  /// @throws std::invalid_argument for a value outside (0, w] other than 0.
+  HandModel withMinGripDepth(double depth_m) const;
+  /// Default of minGripDepth_m() before clamping to w, metres.
+  static constexpr double kDefaultMinGripDepth_m = 0.010;
   double symmetryPeriod_rad() const { return symmetry_period_rad_; } ///< P: π, 2π/3, or user value
   /// Finger width (radial thickness) of a built-in hand; for polygon hands the
   /// largest radial extent of any finger polygon. Metres.
@@ -141,6 +155,7 @@ class HandModel {
   std::vector<Finger> fingers_;
   double opening_min_m_ = 0, opening_max_m_ = 0, insertion_depth_m_ = 0;
   double symmetry_period_rad_ = 0, finger_width_m_ = 0, finger_breadth_m_ = 0;
+  double min_grip_depth_m_ = 0;  ///< 0: default (see minGripDepth_m())
 };
 
 /// Signed area of a polygon (positive when counter-clockwise), m².

@@ -7,6 +7,8 @@
 #include <Eigen/Core>
 #include <opencv2/core/mat.hpp>
 
+#include <vector>
+
 namespace graspability {
 
 /// @brief Geometry of a height map in the camera frame.
@@ -46,9 +48,25 @@ struct HeightMap {
   /// CV_32F rows × cols: the highest point in each cell, metres (see frame);
   /// NaN where no point fell (unknown).
   cv::Mat height_m;
-  /// CV_8U rows × cols or empty: non-zero where the cell matches the empty-bin
-  /// background capture. Such cells are obstacles for collision, never contact.
+  /// CV_8U rows × cols or empty: non-zero where the cell is not a grasp target:
+  /// it matches the empty-bin background capture (kBackgroundCapture), belongs
+  /// to a detected container's walls or rim (kBackgroundContainer), or lies
+  /// outside a user's object mask (kBackgroundMask). Such cells are obstacles
+  /// for collision (by their height), never contact.
   cv::Mat background;
+  /// CV_32F rows × cols or empty: for unknown cells, the highest height
+  /// anything hidden in the cell can reach (metres, as height_m): the sensor's
+  /// line of sight that grazes the occluding edge (the "shadow ceiling"), or
+  /// the highest known neighbour for small dropout holes; +inf where nothing
+  /// bounds it (outside the view, large dropouts). Used for the collision test
+  /// only, never contact. Empty: unknown cells follow
+  /// SearchParams::unknown_is_obstacle. See computeShadowCeiling().
+  cv::Mat unknown_ceiling_m;
+  /// CV_32F rows × cols or empty: height of the support surface (table, bin
+  /// floor) under each cell, metres, as height_m. The fingertips may stop
+  /// above it (variable insertion, see LevelMaskParams). Empty: the lowest
+  /// known height is the support everywhere.
+  cv::Mat support_m;
 
   int rows() const { return height_m.rows; }       ///< cells along axis_v
   int cols() const { return height_m.cols; }       ///< cells along axis_u
@@ -58,6 +76,27 @@ struct HeightMap {
   /// Largest and smallest finite height, metres; false if there is none.
   bool heightRange(double& min_m, double& max_m) const;
 };
+
+/// Labels of HeightMap::background (any non-zero value: not a grasp target).
+constexpr unsigned char kBackgroundCapture = 255;    ///< at or below the empty-bin capture
+constexpr unsigned char kBackgroundContainer = 128;  ///< wall or rim of a detected container
+constexpr unsigned char kBackgroundMask = 64;        ///< outside the user's object mask
+
+/// Bounds the unknown cells of `map` by the sensor's lines of sight (the
+/// "shadow ceiling", DESIGN.md §2) and fills map.unknown_ceiling_m. Every
+/// point of `points` (camera frame, metres: the points that made the map) was
+/// seen from `sensor_origin_m`, so nothing lies on the segment between them;
+/// whatever hides in an unknown cell lies on the extension of such a ray
+/// beyond its point. The ceiling of a cell is the highest such extension over
+/// it (over the cell and its 8 neighbours, to cover the gaps between
+/// neighbouring rays). Rays are followed down to 0.05 m below the lowest known
+/// height. Unknown cells within `hole_passes` cells of known ones (small
+/// dropouts on visible surfaces, where no ray passes above the surface) take
+/// at least the highest known neighbour, as fillSmallHoles() would
+/// (conservative); cells with neither bound get +inf (obstacle).
+/// @throws std::invalid_argument for an empty map or a non-finite origin.
+void computeShadowCeiling(HeightMap& map, const std::vector<Eigen::Vector3f>& points,
+                          const Eigen::Vector3d& sensor_origin_m, int hole_passes = 2);
 
 /// Builds an orthonormal right-handed frame (axis_u, axis_v, approach) from a
 /// unit approach axis: for the camera +z this gives axis_u = +x, axis_v = +y;

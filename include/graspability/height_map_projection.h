@@ -9,6 +9,7 @@
 #include <pcl/types.h>
 
 #include <cstddef>
+#include <vector>
 
 namespace graspability {
 
@@ -38,7 +39,8 @@ HeightMap projectHeightMap(const pcl::PointCloud<PointT>& cloud, const pcl::Indi
 /// projectHeightMap().
 /// @throws std::invalid_argument if `like` is empty or has no positive resolution.
 template <typename PointT>
-HeightMap projectIntoFrame(const pcl::PointCloud<PointT>& cloud, const HeightMap& like);
+HeightMap projectIntoFrame(const pcl::PointCloud<PointT>& cloud, const HeightMap& like,
+                           const pcl::Indices* indices = nullptr);
 
 /// Marks as background the known cells of `map` whose height is at most the
 /// height of the same cell in `background` (same geometry) plus `tolerance_m`
@@ -47,6 +49,22 @@ HeightMap projectIntoFrame(const pcl::PointCloud<PointT>& cloud, const HeightMap
 /// @throws std::invalid_argument if the sizes differ, a map is empty, or the
 ///         tolerance is negative or not finite.
 void markBackground(HeightMap& map, const HeightMap& background, double tolerance_m);
+
+/// Labels kBackgroundMask every known cell of `map` whose top point is not on
+/// the object mask: `objects` is the projection of the mask's points into the
+/// same frame (projectIntoFrame() with the mask's indices); a cell is on the
+/// mask when `objects` reaches the map's height there (within 1e-6 m).
+/// Labelled cells are obstacles, never contact.
+/// @throws std::invalid_argument if the sizes differ or a map is empty.
+void markOutsideMask(HeightMap& map, const HeightMap& objects);
+
+namespace detail {
+/// The usable points (finite, within 1e6 m) of `cloud`, restricted to `indices`
+/// when not null, as floats (camera frame, metres).
+template <typename PointT>
+std::vector<Eigen::Vector3f> usablePoints(const pcl::PointCloud<PointT>& cloud,
+                                          const pcl::Indices* indices);
+}  // namespace detail
 
 /// Dominant support plane (table, bin floor) by PCL's RANSAC plane
 /// segmentation; returns the unit approach axis along the plane normal,
@@ -72,7 +90,10 @@ namespace graspability {
 #define GRASPABILITY_DECLARE_PROJECTION(T)                                                      \
   extern template HeightMap projectHeightMap<T>(const pcl::PointCloud<T>&, const pcl::Indices*, \
                                                 const HeightMapParams&);                        \
-  extern template HeightMap projectIntoFrame<T>(const pcl::PointCloud<T>&, const HeightMap&);   \
+  extern template HeightMap projectIntoFrame<T>(const pcl::PointCloud<T>&, const HeightMap&,     \
+                                                const pcl::Indices*);                           \
+  extern template std::vector<Eigen::Vector3f> detail::usablePoints<T>(const pcl::PointCloud<T>&, \
+                                                                       const pcl::Indices*);    \
   extern template Eigen::Vector3d estimateSupportApproach<T>(const pcl::PointCloud<T>&,         \
                                                              const pcl::Indices*, double, double*);
 GRASPABILITY_DECLARE_PROJECTION(pcl::PointXYZ)

@@ -9,6 +9,7 @@
 #include <graspability/height_map.h>
 
 #include <pcl/point_cloud.h>
+#include <pcl/pcl_base.h>  // pcl::IndicesPtr
 #include <pcl/point_types.h>
 
 #include <opencv2/core/mat.hpp>
@@ -115,6 +116,16 @@ struct InputOptions {
 /// images (need intrinsics) or height-map images (opts.heightmap).
 /// @throws std::runtime_error with a message naming the file and the fix.
 pcl::PointCloud<pcl::PointXYZ>::Ptr loadCloud(const std::string& path, const InputOptions& opts);
+
+/// Reads an object mask aligned with the organized `cloud` (a PNG/TIFF image of
+/// the cloud's width × height, non-zero = object, as gqcnn's segmask_*.png) and
+/// returns the indices (row-major) of the object pixels, for
+/// GraspabilityEstimation::setGraspMask(). `cloud_name` names the cloud in messages.
+/// @throws std::runtime_error naming the file for a missing or unreadable file,
+///         a size that differs from the cloud's, an unorganized cloud, or a mask
+///         without any object pixel.
+pcl::IndicesPtr loadObjectMask(const std::string& path, const pcl::PointCloud<pcl::PointXYZ>& cloud,
+                               const std::string& cloud_name);
 
 /// JSON document of a detection (see README "JSON output"), pretty-printed:
 /// {"input", "hand": {type, finger_width_m, finger_breadth_m, opening_min_m,

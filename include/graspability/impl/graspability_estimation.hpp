@@ -45,6 +45,9 @@ struct SceneBounds {
 /// Refuses clouds whose scale does not fit metres: "" if plausible, else the
 /// reason (the cloud is most likely in millimetres: scale by 0.001). See the
 /// definition for the two rules.
+/// Drops candidates whose centre cell lies outside the object mask or on a
+/// container's walls (labels kBackgroundMask / kBackgroundContainer).
+void dropCentresOffTargets(std::vector<Candidate>& candidates, const HeightMap& map);
 std::string checkSceneScale(const SceneBounds& bounds, const HandModel& hand,
                             const HeightMapParams& params);
 }  // namespace detail
@@ -96,6 +99,14 @@ void GraspabilityEstimation<PointT>::setMethod(Method method, const EigenEngineO
   method_ = method;
   eigen_options_ = eigen;
   engine_.reset();
+}
+
+template <typename PointT>
+void GraspabilityEstimation<PointT>::setSensorOrigin(const Eigen::Vector3d& origin_m) {
+  if (!origin_m.allFinite())
+    detail::throwSetterError("setSensorOrigin", "sensor origin must be finite (metres)");
+  sensor_origin_m_ = origin_m;
+  sensor_origin_set_ = true;
 }
 
 template <typename PointT>
@@ -179,7 +190,29 @@ bool GraspabilityEstimation<PointT>::compute(std::vector<Grasp>& grasps) {
       const HeightMap background_map = projectIntoFrame(*background_, height_map_);
       markBackground(height_map_, background_map, background_tolerance_m_);
     }
+    if (grasp_mask_) {
+      const HeightMap object_map = projectIntoFrame(*input_, height_map_, grasp_mask_.get());
+      markOutsideMask(height_map_, object_map);
+    }
+    SearchParams search = search_params_;
+    if (unknown_cells_ == UnknownCells::ShadowCeiling) {
+      Eigen::Vector3d origin = sensor_origin_m_;
+      if (!sensor_origin_set_) {
+        const Eigen::Vector4f& o = input_->sensor_origin_;
+        origin = Eigen::Vector3d(o[0], o[1], o[2]);
+        if (!origin.allFinite()) origin = Eigen::Vector3d::Zero();
+      }
+      computeShadowCeiling(height_map_, detail::usablePoints(*input_, roi), origin,
+                           std::max(2, map_params.fill_holes_px));
+      search.unknown_is_obstacle = true;  // outside the map
+    } else {
+      search.unknown_is_obstacle = unknown_cells_ == UnknownCells::Obstacle;
+    }
     lap("height_map");
+    container_ = detectSupportAndContainer(
+        height_map_, ContainerParams{},
+        container_mode_ == ContainerMode::Auto && !background_ && !grasp_mask_);
+    lap("container");
 
     if (!engine_ || engine_resolution_m_ != map_params.resolution_m) {
       engine_ = makeEngine(method_, hand_, map_params.resolution_m, eigen_options_, progress_);
@@ -188,21 +221,24 @@ bool GraspabilityEstimation<PointT>::compute(std::vector<Grasp>& grasps) {
     lap("engine_setup");
 
     const std::vector<HandState> states =
-        makeStateGrid(hand_, search_params_.width_step_m, search_params_.angle_step_rad);
+        makeStateGrid(hand_, search.width_step_m, search.angle_step_rad);
     std::vector<Candidate> candidates =
-        evaluateGraspability(height_map_, hand_, states, *engine_, search_params_, progress_);
+        evaluateGraspability(height_map_, hand_, states, *engine_, search, progress_);
     lap("evaluate");
     if (refine_ && !candidates.empty()) {
       RefineParams refine = refine_params_;
-      refine.initial_width_step_m = search_params_.width_step_m / 2;
-      refine.initial_angle_step_rad = search_params_.angle_step_rad / 2;
+      refine.initial_width_step_m = search.width_step_m / 2;
+      refine.initial_angle_step_rad = search.angle_step_rad / 2;
       refine.final_width_step_m = std::min(refine.final_width_step_m, refine.initial_width_step_m);
       refine.final_angle_step_rad =
           std::min(refine.final_angle_step_rad, refine.initial_angle_step_rad);
-      refine.threads = search_params_.threads;
-      candidates = refineCandidates(height_map_, hand_, candidates, *engine_, search_params_, refine);
+      refine.threads = search.threads;
+      candidates = refineCandidates(height_map_, hand_, candidates, *engine_, search, refine);
       lap("refine");
     }
+    assignFingertipInsertion(candidates, height_map_, hand_,
+                             levelMaskParams(height_map_, hand_, search));
+    detail::dropCentresOffTargets(candidates, height_map_);
 
     std::unique_ptr<GraspVerifier> verifier;
     if (verify_collisions_) {

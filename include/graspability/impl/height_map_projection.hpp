@@ -140,8 +140,21 @@ HeightMap projectHeightMap(const pcl::PointCloud<PointT>& cloud, const pcl::Indi
   return map;
 }
 
+namespace detail {
 template <typename PointT>
-HeightMap projectIntoFrame(const pcl::PointCloud<PointT>& cloud, const HeightMap& like) {
+std::vector<Eigen::Vector3f> usablePoints(const pcl::PointCloud<PointT>& cloud,
+                                          const pcl::Indices* indices) {
+  std::vector<Eigen::Vector3f> out;
+  out.reserve(indices ? indices->size() : cloud.size());
+  forEachUsablePoint(cloud, indices, "usablePoints",
+                     [&](const PointT& p) { out.emplace_back(p.x, p.y, p.z); });
+  return out;
+}
+}  // namespace detail
+
+template <typename PointT>
+HeightMap projectIntoFrame(const pcl::PointCloud<PointT>& cloud, const HeightMap& like,
+                           const pcl::Indices* indices) {
   if (like.empty()) {
     throw std::invalid_argument(
         "graspability::projectIntoFrame: the reference height map is empty (project the scene "
@@ -157,7 +170,7 @@ HeightMap projectIntoFrame(const pcl::PointCloud<PointT>& cloud, const HeightMap
   map.frame = like.frame;
   map.height_m.create(like.rows(), like.cols(), CV_32F);
   map.height_m.setTo(cv::Scalar(std::numeric_limits<float>::quiet_NaN()));
-  detail::splatMaxHeight(cloud, nullptr, map, "projectIntoFrame");
+  detail::splatMaxHeight(cloud, indices, map, "projectIntoFrame");
   return map;
 }
 

@@ -1,0 +1,70 @@
+#pragma once
+/// @file container.h
+/// @brief The support surface (table, bin floor) and the container (bin walls
+///        and rim) found in a height map (DESIGN.md §2 "Containers").
+
+#include <graspability/height_map.h>
+
+#include <Eigen/Core>
+
+#include <string>
+#include <vector>
+
+namespace graspability {
+
+/// Parameters of support and container detection. Lengths in metres.
+struct ContainerParams {
+  /// RANSAC inlier distance of the support plane, and the band around it that
+  /// counts as floor when the container is traced, metres.
+  double plane_distance_m = 0.012;
+  /// A plane is the support only if at most this fraction of the known cells
+  /// lie more than `below_tolerance_m` below it (it is the bottom of the scene).
+  double max_below_fraction = 0.03;
+  double below_tolerance_m = 0.02;  ///< see max_below_fraction, metres
+  /// Cells outside the floor that rise at least this much above the plane are
+  /// wall cells, metres.
+  double min_wall_height_m = 0.02;
+  /// A container is reported when its wall cells number at least this many
+  /// times the floor outline's length in cells (walls on a good part of it).
+  double min_wall_cells_per_outline_cell = 0.5;
+  /// Largest tilt between the support normal and the approach axis, radians
+  /// (beyond it the plane is a wall, not a floor).
+  double max_tilt_rad = 1.0471975511965976;  // 60°
+};
+
+/// What detectSupportAndContainer() found.
+struct ContainerInfo {
+  bool support_found = false;  ///< a support plane below the scene was found
+  /// Support plane in the camera frame: n·p + d = 0, n unit, pointing away
+  /// from the camera (into the support). Valid when support_found.
+  Eigen::Vector4d plane_camera = Eigen::Vector4d::Zero();
+  double inlier_fraction = 0;  ///< known cells within plane_distance_m of the plane
+  double tilt_rad = 0;         ///< angle between the plane normal and the approach axis
+  /// The support surface (a quadric fitted to the floor cells) is raised by the
+  /// floor's ripple: the 95th percentile of the floor cells above it, metres.
+  double ripple_m = 0;
+  bool container_found = false;  ///< walls rise around the floor
+  /// Outline of the floor (container interior) in height-map cell coordinates
+  /// (col, row), convex, counter-clockwise. Empty without a container.
+  std::vector<Eigen::Vector2d> floor_outline_cells;
+  int wall_cells = 0;            ///< known cells outside the floor, above it by min_wall_height_m
+  double wall_height_m = 0;      ///< 90th percentile height of the wall cells above the floor, metres
+  int container_cells = 0;       ///< cells labelled kBackgroundContainer
+  std::string summary() const;   ///< one line for logs
+};
+
+/// Finds the support plane of `map` (RANSAC over the known cells, scoring
+/// cells on the plane against cells below it, so that the floor wins over a
+/// box top) and, when it is the bottom of the scene, refines it to a quadric
+/// surface (floors sag) and writes map.support_m: its height under every
+/// cell, raised by the floor's ripple. Then traces the floor: the largest connected region of cells on the
+/// plane, its convex outline, and the known cells outside it rising above the
+/// plane (walls, rim). With walls along enough of the outline, a container is
+/// reported and, if `label_container`, every cell outside the outline is
+/// labelled kBackgroundContainer in map.background (obstacle, never contact).
+/// Deterministic (fixed RANSAC seed).
+/// @throws std::invalid_argument for bad parameters.
+ContainerInfo detectSupportAndContainer(HeightMap& map, const ContainerParams& params = {},
+                                        bool label_container = true);
+
+}  // namespace graspability

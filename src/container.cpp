@@ -1,0 +1,303 @@
+/// @file container.cpp
+/// @brief Support plane (RANSAC over the height map's cells) and container
+///        tracing: floor region, convex outline, walls around it.
+
+#include <graspability/container.h>
+
+#include <Eigen/Dense>
+
+#include <opencv2/imgproc.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <cstdlib>
+#include <cstdio>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <random>
+#include <sstream>
+#include <stdexcept>
+
+namespace graspability {
+namespace {
+
+void requirePositive(const char* field, double value) {
+  if (!std::isfinite(value) || value <= 0.0) {
+    std::ostringstream msg;
+    msg << "graspability::ContainerParams::" << field << " = " << value
+        << " is invalid: must be finite and > 0";
+    throw std::invalid_argument(msg.str());
+  }
+}
+
+
+}  // namespace
+
+std::string ContainerInfo::summary() const {
+  std::ostringstream s;
+  s.setf(std::ios::fixed);
+  s.precision(1);
+  if (!support_found) return "no support plane found";
+  s << "support plane tilted " << tilt_rad * 180.0 / 3.14159265358979323846
+    << " deg from the approach (" << inlier_fraction * 100.0 << " % of the known cells on it)";
+  if (container_found) {
+    s << "; container: " << wall_cells << " wall cells, walls " << wall_height_m * 1000.0
+      << " mm high, " << container_cells << " cells outside the floor excluded";
+  } else {
+    s << "; no container walls";
+  }
+  return s.str();
+}
+
+ContainerInfo detectSupportAndContainer(HeightMap& map, const ContainerParams& params,
+                                        bool label_container) {
+  requirePositive("plane_distance_m", params.plane_distance_m);
+  requirePositive("below_tolerance_m", params.below_tolerance_m);
+  requirePositive("min_wall_height_m", params.min_wall_height_m);
+  requirePositive("max_tilt_rad", params.max_tilt_rad);
+  if (!std::isfinite(params.max_below_fraction) || params.max_below_fraction < 0.0 ||
+      params.max_below_fraction > 1.0) {
+    throw std::invalid_argument("graspability::ContainerParams::max_below_fraction must be in [0, 1]");
+  }
+  if (!std::isfinite(params.min_wall_cells_per_outline_cell) ||
+      params.min_wall_cells_per_outline_cell < 0.0) {
+    throw std::invalid_argument(
+        "graspability::ContainerParams::min_wall_cells_per_outline_cell must be finite and >= 0");
+  }
+  ContainerInfo info;
+  if (map.empty()) return info;
+  const int rows = map.rows(), cols = map.cols();
+  const double res = map.frame.resolution_m;
+
+  // Known cells as metric points (x, y, height); a regular subsample for RANSAC.
+  const int known = map.knownCells();
+  if (known < 100) return info;
+  const int stride = std::max(1, known / 20000);
+  std::vector<Eigen::Vector3d> cells;
+  cells.reserve(static_cast<std::size_t>(known / stride + 1));
+  int seen = 0;
+  for (int r = 0; r < rows; ++r) {
+    const float* h = map.height_m.ptr<float>(r);
+    for (int c = 0; c < cols; ++c) {
+      if (!std::isfinite(h[c])) continue;
+      if (seen++ % stride != 0) continue;
+      cells.emplace_back((c + 0.5) * res, (r + 0.5) * res, h[c]);
+    }
+  }
+  // RANSAC for the support: a plane with many cells on it and few below it
+  // (the floor is the bottom of the scene; a box top or a tilted pile is not).
+  // Fixed seed: deterministic.
+  std::mt19937 rng(12345);
+  std::uniform_int_distribution<std::size_t> pick(0, cells.size() - 1);
+  const double band = params.plane_distance_m;
+  double best_score = 0;
+  Eigen::Vector3d best_n(0, 0, 1);
+  double best_d = 0;
+  const double cos_max_tilt = std::cos(params.max_tilt_rad);
+  for (int it = 0; it < 400; ++it) {
+    const Eigen::Vector3d& a = cells[pick(rng)];
+    const Eigen::Vector3d& b = cells[pick(rng)];
+    const Eigen::Vector3d& c = cells[pick(rng)];
+    Eigen::Vector3d n = (b - a).cross(c - a);
+    const double len = n.norm();
+    if (!(len > 1e-12)) continue;
+    n /= len;
+    if (n.z() < 0) n = -n;
+    if (n.z() < cos_max_tilt) continue;
+    const double d = -n.dot(a);
+    int on = 0, under = 0;
+    for (const auto& p : cells) {
+      const double dist = n.dot(p) + d;  // > 0: above the plane (height grows with z)
+      if (std::abs(dist) <= band) ++on;
+      else if (dist < -params.below_tolerance_m) ++under;
+    }
+    const double score = on - 10.0 * under;
+    if (score > best_score) {
+      best_score = score;
+      best_n = n;
+      best_d = d;
+    }
+  }
+  if (!(best_score > 0)) return info;
+  // Refine: a quadric surface (real bin floors sag and ripple by millimetres)
+  // fitted by least squares to the cells near the current surface, three times.
+  Eigen::Matrix<double, 6, 1> q = Eigen::Matrix<double, 6, 1>::Zero();  // h = q·[x², y², xy, x, y, 1]
+  q << 0, 0, 0, -best_n.x() / best_n.z(), -best_n.y() / best_n.z(), -best_d / best_n.z();
+  auto basis = [](double x, double y) {
+    Eigen::Matrix<double, 6, 1> v;
+    v << x * x, y * y, x * y, x, y, 1.0;
+    return v;
+  };
+  const double x_scale = cols * res, y_scale = rows * res;  // for conditioning
+  auto surface = [&](double x, double y) { return q.dot(basis(x, y)); };
+  for (int iter = 0; iter < 3; ++iter) {
+    Eigen::Matrix<double, 6, 6> ata = Eigen::Matrix<double, 6, 6>::Zero();
+    Eigen::Matrix<double, 6, 1> atb = Eigen::Matrix<double, 6, 1>::Zero();
+    int used = 0;
+    for (const auto& p : cells) {
+      if (std::abs(p.z() - surface(p.x(), p.y())) > band) continue;
+      Eigen::Matrix<double, 6, 1> v = basis(p.x() / x_scale, p.y() / y_scale);
+      ata += v * v.transpose();
+      atb += v * p.z();
+      ++used;
+    }
+    if (used < 20) break;
+    const Eigen::Matrix<double, 6, 1> qs = ata.ldlt().solve(atb);
+    if (!qs.allFinite()) break;
+    q << qs(0) / (x_scale * x_scale), qs(1) / (y_scale * y_scale), qs(2) / (x_scale * y_scale),
+        qs(3) / x_scale, qs(4) / y_scale, qs(5);
+  }
+  // Tilt of the surface's mean plane (its linear part at the map centre).
+  const double xc = 0.5 * x_scale, yc = 0.5 * y_scale;
+  const double gx = 2 * q(0) * xc + q(2) * yc + q(3), gy = 2 * q(1) * yc + q(2) * xc + q(4);
+  Eigen::Vector3d n(-gx, -gy, 1.0);
+  n.normalize();
+  const double tilt = std::acos(std::clamp(n.z(), -1.0, 1.0));
+  if (tilt > params.max_tilt_rad) return info;
+
+  // Residuals of the cells on the surface: the fingertips stop above most of
+  // the floor's ripple (its 95th percentile above the fitted surface).
+  std::vector<float> residuals;
+  cv::Mat support(rows, cols, CV_32F);
+  int below = 0;
+  for (int r = 0; r < rows; ++r) {
+    const float* h = map.height_m.ptr<float>(r);
+    float* s = support.ptr<float>(r);
+    for (int c = 0; c < cols; ++c) {
+      s[c] = static_cast<float>(surface((c + 0.5) * res, (r + 0.5) * res));
+      if (!std::isfinite(h[c])) continue;
+      const float e = h[c] - s[c];
+      if (std::abs(e) <= band) residuals.push_back(e);
+      else if (e < -params.below_tolerance_m) ++below;
+    }
+  }
+  if (residuals.size() < 50 || static_cast<double>(below) > params.max_below_fraction * known)
+    return info;
+  const std::size_t q95 = residuals.size() * 95 / 100;
+  std::nth_element(residuals.begin(), residuals.begin() + q95, residuals.end());
+  const float ripple = std::max(0.0f, residuals[q95]);
+  // Under floor cells the support is the cell itself (the fingertips stop on
+  // it); elsewhere (under parts, unknown) the surface raised by the ripple.
+  cv::Mat surface_map = support.clone();
+  support += ripple;
+  for (int r = 0; r < rows; ++r) {
+    const float* h = map.height_m.ptr<float>(r);
+    const float* sf = surface_map.ptr<float>(r);
+    float* s = support.ptr<float>(r);
+    for (int c = 0; c < cols; ++c)
+      if (std::isfinite(h[c]) && std::abs(h[c] - sf[c]) <= band) s[c] = h[c];
+  }
+  info.support_found = true;
+  info.inlier_fraction = static_cast<double>(residuals.size()) / known;
+  info.tilt_rad = tilt;
+  info.ripple_m = ripple;
+  map.support_m = support;
+  {
+    // The mean plane in the camera frame: a camera point p has map coordinates
+    // x = p·u − u_min, y = p·v − v_min, height = −p·a − offset. Plane through the
+    // surface at the map centre with gradient (gx, gy).
+    const HeightMapFrame& f = map.frame;
+    const double a = gx, b = gy, c0 = surface(xc, yc) - gx * xc - gy * yc;
+    Eigen::Vector3d nc = -f.approach - a * f.axis_u - b * f.axis_v;
+    double dc = -f.height_offset_m + a * f.u_min_m + b * f.v_min_m - c0;
+    const double ncn = nc.norm();
+    nc /= ncn;
+    dc /= ncn;
+    if (nc.dot(f.approach) < 0) {  // point away from the camera, along the approach
+      nc = -nc;
+      dc = -dc;
+    }
+    info.plane_camera << nc, dc;
+  }
+  // The floor band for tracing the container: around the fitted surface.
+  support = surface_map;
+
+  // Floor: the largest 8-connected region of known cells on the plane.
+  cv::Mat floor_mask = cv::Mat::zeros(rows, cols, CV_8U);
+  for (int r = 0; r < rows; ++r) {
+    const float* h = map.height_m.ptr<float>(r);
+    const float* s = support.ptr<float>(r);
+    std::uint8_t* m = floor_mask.ptr<std::uint8_t>(r);
+    for (int c = 0; c < cols; ++c) {
+      if (std::isfinite(h[c]) && std::abs(h[c] - s[c]) <= band) m[c] = 255;
+    }
+  }
+  // Bridge thin gaps (dropout lines, empty cells between pixels) before the
+  // floor is split into connected regions.
+  cv::morphologyEx(floor_mask, floor_mask, cv::MORPH_CLOSE,
+                   cv::getStructuringElement(cv::MORPH_RECT, cv::Size(5, 5)));
+  cv::Mat labels, stats, centroids;
+  const int n_labels = cv::connectedComponentsWithStats(floor_mask, labels, stats, centroids, 8, CV_32S);
+  // The floor: every large region on the surface (parts lying across the bin
+  // split its floor into several), small islands (a flat part top) aside.
+  int best = -1, best_area = 0;
+  for (int l = 1; l < n_labels; ++l) {
+    const int area = stats.at<int>(l, cv::CC_STAT_AREA);
+    if (area > best_area) {
+      best_area = area;
+      best = l;
+    }
+  }
+  if (best < 0 || best_area < 50) return info;
+  const int min_area = std::max(200, best_area / 20);
+  std::vector<char> is_floor(static_cast<std::size_t>(n_labels), 0);
+  for (int l = 1; l < n_labels; ++l) is_floor[l] = stats.at<int>(l, cv::CC_STAT_AREA) >= min_area;
+  std::vector<cv::Point> floor_points;
+  for (int r = 0; r < rows; ++r) {
+    const int* lr = labels.ptr<int>(r);
+    for (int c = 0; c < cols; ++c)
+      if (is_floor[lr[c]]) floor_points.emplace_back(c, r);
+  }
+  std::vector<cv::Point> hull;
+  cv::convexHull(floor_points, hull, /*clockwise=*/false);
+  if (hull.size() < 3) return info;
+  cv::Mat interior = cv::Mat::zeros(rows, cols, CV_8U);
+  cv::fillConvexPoly(interior, hull, cv::Scalar(255));
+  if (std::getenv("GRASPABILITY_DEBUG_CONTAINER")) {
+    cv::Mat comp = (labels == best) / 2 + interior / 2;
+    cv::imwrite(std::string(std::getenv("GRASPABILITY_DEBUG_CONTAINER")) + "_comp.png", comp);
+    cv::imwrite(std::string(std::getenv("GRASPABILITY_DEBUG_CONTAINER")) + "_interior.png", interior);
+    std::fprintf(stderr, "hull %zu points, %d labels, best area %d\n", hull.size(), n_labels, best_area);
+  }
+
+  // Walls: known cells outside the floor outline rising above the plane.
+  std::vector<float> wall_heights;
+  for (int r = 0; r < rows; ++r) {
+    const float* h = map.height_m.ptr<float>(r);
+    const float* s = support.ptr<float>(r);
+    const std::uint8_t* in = interior.ptr<std::uint8_t>(r);
+    for (int c = 0; c < cols; ++c) {
+      if (in[c] || !std::isfinite(h[c])) continue;
+      if (h[c] - s[c] >= params.min_wall_height_m + ripple) wall_heights.push_back(h[c] - s[c]);
+    }
+  }
+  info.wall_cells = static_cast<int>(wall_heights.size());
+  const double outline = cv::arcLength(hull, /*closed=*/true);
+  if (info.wall_cells < 20 ||
+      static_cast<double>(info.wall_cells) < params.min_wall_cells_per_outline_cell * outline) {
+    return info;
+  }
+  info.container_found = true;
+  const std::size_t q90 = wall_heights.size() * 9 / 10;
+  std::nth_element(wall_heights.begin(), wall_heights.begin() + q90, wall_heights.end());
+  info.wall_height_m = wall_heights[q90];
+  // The outline's corners are cell indices; cell (c, r) spans [c, c+1) × [r, r+1).
+  for (const cv::Point& p : hull) info.floor_outline_cells.emplace_back(p.x + 0.5, p.y + 0.5);
+  if (label_container) {
+    if (map.background.size() != map.height_m.size() || map.background.type() != CV_8U)
+      map.background = cv::Mat::zeros(rows, cols, CV_8U);
+    for (int r = 0; r < rows; ++r) {
+      const std::uint8_t* in = interior.ptr<std::uint8_t>(r);
+      std::uint8_t* bg = map.background.ptr<std::uint8_t>(r);
+      for (int c = 0; c < cols; ++c) {
+        if (!in[c] && bg[c] == 0) {
+          bg[c] = kBackgroundContainer;
+          ++info.container_cells;
+        }
+      }
+    }
+  }
+  return info;
+}
+
+}  // namespace graspability

@@ -1,0 +1,100 @@
+/// @file shadow_ceiling.cpp
+/// @brief The shadow ceiling of unknown height-map cells: the highest line of
+///        sight, beyond an observed point, that passes over each cell.
+
+#include <graspability/height_map.h>
+
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+
+namespace graspability {
+
+void computeShadowCeiling(HeightMap& map, const std::vector<Eigen::Vector3f>& points,
+                          const Eigen::Vector3d& sensor_origin_m, int hole_passes) {
+  if (map.empty()) {
+    throw std::invalid_argument("graspability::computeShadowCeiling: the height map is empty");
+  }
+  if (!sensor_origin_m.allFinite()) {
+    std::ostringstream msg;
+    msg << "graspability::computeShadowCeiling: sensor origin (" << sensor_origin_m.transpose()
+        << ") must be finite (metres, camera frame)";
+    throw std::invalid_argument(msg.str());
+  }
+  const int rows = map.rows(), cols = map.cols();
+  const float neg_inf = -std::numeric_limits<float>::infinity();
+  const float pos_inf = std::numeric_limits<float>::infinity();
+  double lowest = 0, highest = 0;
+  if (!map.heightRange(lowest, highest)) {
+    map.unknown_ceiling_m = cv::Mat(rows, cols, CV_32F, cv::Scalar(pos_inf));
+    return;
+  }
+  const HeightMapFrame& f = map.frame;
+  const double res = f.resolution_m;
+  const double stop_height = lowest - 0.05;  // rays are followed a little below the floor
+  cv::Mat ray(rows, cols, CV_32F, cv::Scalar(neg_inf));
+  const Eigen::Vector3d o = sensor_origin_m;
+  for (const Eigen::Vector3f& pf : points) {
+    const Eigen::Vector3d p = pf.cast<double>();
+    Eigen::Vector3d r = p - o;
+    const double len = r.norm();
+    if (!(len > 1e-9)) continue;
+    r /= len;
+    // Per unit of ray length: cells along u and v, height change (negative: down).
+    const double du = r.dot(f.axis_u) / res, dv = r.dot(f.axis_v) / res;
+    const double dh = -r.dot(f.approach);
+    if (!(dh < 0.0)) continue;  // the ray rises away from the sensor: hides nothing below it
+    const double lateral = std::max(std::abs(du), std::abs(dv));
+    if (lateral < 1e-6) continue;  // straight down its own cell, which is known
+    const double step = 0.5 / lateral;  // half a cell per step
+    double h = 0;
+    const Eigen::Vector2d start = f.pointToCell(p, &h);
+    double col = start.x(), row = start.y();
+    // At most as many steps as the drop to stop_height or the map diagonal allow.
+    const int max_steps = static_cast<int>(std::min(
+        (h - stop_height) / (-dh * step) + 1.0, 2.0 * (rows + cols) + 2.0));
+    for (int k = 1; k <= max_steps; ++k) {
+      col += du * step;
+      row += dv * step;
+      h += dh * step;
+      if (h < stop_height) break;
+      const int c = static_cast<int>(std::floor(col)), rr = static_cast<int>(std::floor(row));
+      if (c < 0 || c >= cols || rr < 0 || rr >= rows) break;
+      float& cell = ray.at<float>(rr, c);
+      cell = std::max(cell, static_cast<float>(h));
+    }
+  }
+  // Neighbouring rays leave gaps between them: take the highest over 3×3.
+  cv::Mat ceiling;
+  cv::dilate(ray, ceiling, cv::Mat(), cv::Point(-1, -1), 1, cv::BORDER_CONSTANT,
+             cv::Scalar(neg_inf));
+
+  // Small dropouts: the highest known neighbour within `hole_passes` cells.
+  HeightMap holes;
+  holes.frame = map.frame;
+  holes.height_m = map.height_m.clone();
+  fillSmallHoles(holes, std::max(0, hole_passes));
+
+  map.unknown_ceiling_m.create(rows, cols, CV_32F);
+  for (int rr = 0; rr < rows; ++rr) {
+    const float* hgt = map.height_m.ptr<float>(rr);
+    const float* ceil_row = ceiling.ptr<float>(rr);
+    const float* hole_row = holes.height_m.ptr<float>(rr);
+    float* out = map.unknown_ceiling_m.ptr<float>(rr);
+    for (int c = 0; c < cols; ++c) {
+      if (std::isfinite(hgt[c])) {
+        out[c] = hgt[c];  // known: its own height (not used for unknown handling)
+        continue;
+      }
+      float bound = ceil_row[c];
+      if (std::isfinite(hole_row[c])) bound = std::max(bound, hole_row[c]);
+      out[c] = bound == neg_inf ? pos_inf : bound;
+    }
+  }
+}
+
+}  // namespace graspability
