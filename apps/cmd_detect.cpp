@@ -71,6 +71,7 @@ struct DetectOptions {
 
   // Set after parsing: which options were given.
   bool resolution_given = false;
+  bool depth_scale_given = false;
 };
 
 /// Comma-separated numbers of a flag value, all finite, exactly `count` of them.
@@ -169,6 +170,29 @@ std::size_t finiteCount(const pcl::PointCloud<pcl::PointXYZ>& cloud) {
   return n;
 }
 
+/// Flags that are accepted but change nothing for this input or method.
+void warnIneffectiveFlags(const DetectOptions& o, Method method, const GlobalOptions& global) {
+  if (global.quiet) return;
+  auto ends_with = [](const std::string& s, const std::string& suffix) {
+    return s.size() >= suffix.size() &&
+           s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+  };
+  const bool pcd = ends_with(o.input, ".pcd") || ends_with(o.input, ".PCD");
+  if (o.depth_scale_given && (pcd || ends_with(o.input, ".npy"))) {
+    std::cerr << "graspability: warning: --depth-scale has no effect on '" << o.input
+              << "' (" << (pcd ? "a .pcd holds metres" : "a .npy holds float metres")
+              << "; it scales integer depth images)\n";
+  }
+  if (o.refine && method == Method::Exact) {
+    std::cerr << "graspability: warning: --refine with --method exact refines on exact responses "
+                 "only (slow); the coarse-to-fine path is --method eigen-fit with a coarse grid\n";
+  }
+  if (!o.sensor_origin.empty() && o.unknown != "ceiling") {
+    std::cerr << "graspability: warning: --sensor-origin has no effect with --unknown "
+              << o.unknown << " (it bounds the shadows of --unknown ceiling)\n";
+  }
+}
+
 void runDetect(const DetectOptions& o, const GlobalOptions& global) {
   const bool json_stdout = o.json_path == "-";
 
@@ -232,6 +256,7 @@ void runDetect(const DetectOptions& o, const GlobalOptions& global) {
     resolution_m = o.pixel_mm / 1000.0;
   }
   const InputOptions in_opts = inputOptions(o);
+  warnIneffectiveFlags(o, method, global);
 
   // --- inputs (runtime errors, exit 1)
   HandModel hand = o.hand_path.empty() ? defaultParallelHand() : HandModel::fromFile(o.hand_path);
@@ -334,7 +359,8 @@ void runDetect(const DetectOptions& o, const GlobalOptions& global) {
     std::cerr << "graspability: " << est.getContainer().summary() << "\n";
   }
   if (grasps.empty()) {
-    std::cerr << "graspability: no grasp found in '" << o.input << "'\n";
+    std::cerr << "graspability: no grasp found in '" << o.input << "': " << est.getDiagnosis()
+              << "\n";
   } else if (!global.quiet) {
     std::cerr << "graspability: " << grasps.size() << " grasp" << (grasps.size() == 1 ? "" : "s")
               << " found in " << fixed(seconds, 2) << " s (method " << toString(method) << ")\n";
@@ -492,8 +518,9 @@ void addDetectCommand(CLI::App& app, const GlobalOptions& global) {
       "Exit codes: 0 success (also when no grasp is found: a message on stderr and an empty "
       "\"grasps\" list in the JSON), 1 runtime error (missing or bad file, failed detection), "
       "2 usage error.");
-  cmd->callback([o, resolution, &global]() {
+  cmd->callback([o, resolution, depth_scale, &global]() {
     o->resolution_given = resolution->count() > 0;
+    o->depth_scale_given = depth_scale->count() > 0;
     runDetect(*o, global);
   });
 }

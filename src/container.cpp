@@ -7,9 +7,6 @@
 #include <Eigen/Dense>
 
 #include <opencv2/imgproc.hpp>
-#include <opencv2/imgcodecs.hpp>
-#include <cstdlib>
-#include <cstdio>
 
 #include <algorithm>
 #include <cmath>
@@ -225,23 +222,30 @@ ContainerInfo detectSupportAndContainer(HeightMap& map, const ContainerParams& p
   // Bridge thin gaps (dropout lines, empty cells between pixels) before the
   // floor is split into connected regions.
   cv::morphologyEx(floor_mask, floor_mask, cv::MORPH_CLOSE,
-                   cv::getStructuringElement(cv::MORPH_RECT, cv::Size(5, 5)));
+                   cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3)));
   cv::Mat labels, stats, centroids;
   const int n_labels = cv::connectedComponentsWithStats(floor_mask, labels, stats, centroids, 8, CV_32S);
-  // The floor: every large region on the surface (parts lying across the bin
-  // split its floor into several), small islands (a flat part top) aside.
-  int best = -1, best_area = 0;
-  for (int l = 1; l < n_labels; ++l) {
-    const int area = stats.at<int>(l, cv::CC_STAT_AREA);
-    if (area > best_area) {
-      best_area = area;
-      best = l;
-    }
-  }
-  if (best < 0 || best_area < 50) return info;
-  const int min_area = std::max(200, best_area / 20);
+  // The container's floor: the large regions on the surface that walls
+  // enclose, i.e. that do not reach the edge of the map (the floor around a
+  // bin, a table, does). Parts lying across the bin split its floor into
+  // several regions; small islands (a flat part top) are left aside.
+  int largest = 0;
+  for (int l = 1; l < n_labels; ++l) largest = std::max(largest, stats.at<int>(l, cv::CC_STAT_AREA));
+  if (largest < 50) return info;
+  const int min_area = std::max(200, largest / 20);
   std::vector<char> is_floor(static_cast<std::size_t>(n_labels), 0);
-  for (int l = 1; l < n_labels; ++l) is_floor[l] = stats.at<int>(l, cv::CC_STAT_AREA) >= min_area;
+  int enclosed_area = 0;
+  for (int l = 1; l < n_labels; ++l) {
+    const int x = stats.at<int>(l, cv::CC_STAT_LEFT), y = stats.at<int>(l, cv::CC_STAT_TOP);
+    const int w = stats.at<int>(l, cv::CC_STAT_WIDTH), h = stats.at<int>(l, cv::CC_STAT_HEIGHT);
+    const bool touches_edge = x == 0 || y == 0 || x + w == cols || y + h == rows;
+    is_floor[l] = !touches_edge && stats.at<int>(l, cv::CC_STAT_AREA) >= min_area;
+    if (is_floor[l]) enclosed_area += stats.at<int>(l, cv::CC_STAT_AREA);
+  }
+  if (enclosed_area == 0) return info;  // no floor enclosed by walls: no container
+  const int best = 0, best_area = enclosed_area;  // for the debug output
+  (void)best;
+  (void)best_area;
   std::vector<cv::Point> floor_points;
   for (int r = 0; r < rows; ++r) {
     const int* lr = labels.ptr<int>(r);
@@ -253,12 +257,6 @@ ContainerInfo detectSupportAndContainer(HeightMap& map, const ContainerParams& p
   if (hull.size() < 3) return info;
   cv::Mat interior = cv::Mat::zeros(rows, cols, CV_8U);
   cv::fillConvexPoly(interior, hull, cv::Scalar(255));
-  if (std::getenv("GRASPABILITY_DEBUG_CONTAINER")) {
-    cv::Mat comp = (labels == best) / 2 + interior / 2;
-    cv::imwrite(std::string(std::getenv("GRASPABILITY_DEBUG_CONTAINER")) + "_comp.png", comp);
-    cv::imwrite(std::string(std::getenv("GRASPABILITY_DEBUG_CONTAINER")) + "_interior.png", interior);
-    std::fprintf(stderr, "hull %zu points, %d labels, best area %d\n", hull.size(), n_labels, best_area);
-  }
 
   // Walls: known cells outside the floor outline rising above the plane.
   std::vector<float> wall_heights;

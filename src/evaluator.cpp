@@ -317,7 +317,14 @@ LevelMasks makeLevelMasks(const HeightMap& map, double level_m, int pad_px,
       const float h = o[k];
       if (!std::isfinite(h)) {
         t[k] = 0.0f;
-        c[k] = ceil_row ? (ceil_row[k] >= stop ? 1.0f : 0.0f) : unknown_value;
+        if (ceil_row) {
+          // Nothing hidden here rises above the ceiling: a finger may stop just
+          // above it (as above the support) if it still grips deep enough.
+          const float unknown_stop = std::max(stop, ceil_row[k] + clearance);
+          c[k] = contact_level - unknown_stop >= grip - 1e-6f ? 0.0f : 1.0f;
+        } else {
+          c[k] = unknown_value;
+        }
         continue;
       }
       const bool background = bg && bg[k] != 0;
@@ -352,15 +359,21 @@ LevelMasks makeLevelMasks(const HeightMap& map, double level_m, double insertion
 double fingertipInsertion(const HeightMap& map, const HandModel& hand, const HandState& state,
                           double col, double row, double level_m, const LevelMaskParams& p) {
   double support = p.constant_support_m;
-  if (!map.support_m.empty()) {
+  if (!map.support_m.empty() || !map.unknown_ceiling_m.empty()) {
     // The highest support under any finger (cells whose centre lies inside a
     // finger polygon, and the polygons' vertices).
     const double res = map.frame.resolution_m;
     support = -std::numeric_limits<double>::infinity();
+    const bool has_ceiling = !map.unknown_ceiling_m.empty();
     auto sample = [&](int ci, int ri) {
       ci = std::clamp(ci, 0, map.cols() - 1);
       ri = std::clamp(ri, 0, map.rows() - 1);
-      support = std::max(support, static_cast<double>(map.support_m.at<float>(ri, ci)));
+      support = std::max(support, map.support_m.empty()
+                                      ? p.constant_support_m
+                                      : static_cast<double>(map.support_m.at<float>(ri, ci)));
+      // Over an unknown cell the fingers stop above its shadow ceiling.
+      if (has_ceiling && !std::isfinite(map.height_m.at<float>(ri, ci)))
+        support = std::max(support, static_cast<double>(map.unknown_ceiling_m.at<float>(ri, ci)));
     };
     for (const auto& finger : hand.fingerPolygons(state)) {
       std::vector<cv::Point2f> poly;
@@ -466,7 +479,8 @@ std::vector<double> makeLevels(const HeightMap& map, const HandModel& hand,
 std::vector<Candidate> evaluateGraspability(const HeightMap& map, const HandModel& hand,
                                             const std::vector<HandState>& states,
                                             ResponseEngine& engine, const SearchParams& params,
-                                            const ProgressCallback& progress) {
+                                            const ProgressCallback& progress, SearchStats* stats) {
+  if (stats) *stats = SearchStats{};
   validateSearchParams(params);
   validateMap(map, "graspability::evaluateGraspability");
   if (states.empty()) {
@@ -488,6 +502,19 @@ std::vector<Candidate> evaluateGraspability(const HeightMap& map, const HandMode
   if (map.empty()) return result;
   const std::vector<double> levels = makeLevels(map, hand, params);
   if (levels.empty()) return result;
+  std::atomic<std::size_t> maps_with_contact{0}, maps_graspable{0};
+  struct StatsOut {
+    SearchStats* stats;
+    const std::atomic<std::size_t>& contact;
+    const std::atomic<std::size_t>& graspable;
+    std::size_t n_levels;
+    ~StatsOut() {
+      if (!stats) return;
+      stats->levels = n_levels;
+      stats->maps_with_contact = contact.load();
+      stats->maps_graspable = graspable.load();
+    }
+  } stats_out{stats, maps_with_contact, maps_graspable, levels.size()};
 
   const double sigma_cells = smoothingSigma_m(params, hand) / res;
   const int kernel_half = std::max(1, static_cast<int>(std::ceil(3.0 * sigma_cells)));
@@ -512,12 +539,15 @@ std::vector<Candidate> evaluateGraspability(const HeightMap& map, const HandMode
     }
     scratch.binary.create(t_map.size(), CV_32FC1);
     int r_min = t_map.rows, r_max = -1, c_min = t_map.cols, c_max = -1;
+    bool any_contact = false;
     for (int r = 0; r < t_map.rows; ++r) {
       const float* t = t_map.ptr<float>(r);
       const float* c = c_map.ptr<float>(r);
       float* b = scratch.binary.ptr<float>(r);
       for (int k = 0; k < t_map.cols; ++k) {
-        const bool graspable = t[k] >= contact_bar_f && c[k] <= collision_tol_f;
+        const bool contact = t[k] >= contact_bar_f;
+        any_contact |= contact;
+        const bool graspable = contact && c[k] <= collision_tol_f;
         b[k] = graspable ? 1.0f : 0.0f;
         if (graspable) {
           r_min = std::min(r_min, r);
@@ -527,7 +557,9 @@ std::vector<Candidate> evaluateGraspability(const HeightMap& map, const HandMode
         }
       }
     }
+    if (any_contact) maps_with_contact.fetch_add(1, std::memory_order_relaxed);
     if (r_max < 0) return;  // B empty: G = 0
+    maps_graspable.fetch_add(1, std::memory_order_relaxed);
     // Every local maximum of G lies inside the bounding box of B: left of the
     // box (say) every source is to the right, so the kernel, decreasing in
     // distance, makes G(x+1, y) > G(x, y) wherever G(x, y) > 0; likewise on the

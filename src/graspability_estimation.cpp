@@ -63,6 +63,56 @@ void checkRankingParams(const RankingParams& p, const char* setter) {
   requireRange(setter, "nms_distance_m", p.nms_distance_m, -1.0, 10.0, "m");
 }
 
+std::string diagnoseNoGrasp(const NoGraspReport& r, const HeightMap& map,
+                            const ContainerInfo& container, const HandModel& hand,
+                            const SearchParams& params, UnknownCells unknown) {
+  std::ostringstream s;
+  s.setf(std::ios::fixed);
+  s.precision(1);
+  const double tilt_deg = container.tilt_rad * 180.0 / M_PI;
+  const bool oblique = container.support_found && r.fixed_approach && tilt_deg > 30.0;
+  if (r.search.levels == 0) {
+    s << "no level to search: no known cell can be grasped (every cell is unknown, background, "
+         "outside the object mask or on a container wall)";
+  } else if (r.search.maps_with_contact == 0) {
+    s << "no level fills the hand's gap (" << r.search.levels << " levels searched): the parts are "
+      << "too small or too low for this hand (gap " << hand.openingMin_m() * 1000 << "-"
+      << hand.openingMax_m() * 1000 << " mm, contact bar " << params.min_contact_ratio * 100
+      << " % of the gap, fingers gripping at least " << hand.minGripDepth_m() * 1000
+      << " mm above the support + " << params.floor_clearance_m * 1000
+      << " mm clearance); try a smaller hand, a lower min_grip_depth_mm or contact bar, or a finer "
+         "resolution";
+  } else if (r.search.maps_graspable == 0) {
+    s << "every place where a part fills the gap collides with the fingers ("
+      << r.search.maps_with_contact << " of the (state, level) maps had contact): ";
+    if (r.unknown_fraction > 0.2 && unknown == UnknownCells::Obstacle)
+      s << (r.unknown_fraction * 100) << " % of the cells are unknown and count as obstacles "
+        << "(the default unknown rule, the shadow ceiling, bounds them by the line of sight); ";
+    else if (r.unknown_fraction > 0.2)
+      s << (r.unknown_fraction * 100) << " % of the cells are unknown (shadows, dropouts); ";
+    if (container.container_found) s << "container walls stay obstacles; ";
+    s << "clutter around the parts or a hand too wide for the gaps between them";
+  } else if (r.candidates == 0) {
+    s.precision(3);
+    s << "no graspability peak reached min_score = " << params.min_score
+      << " (the feasible regions are too small for the smoothing: a smaller σ or min_score)";
+  } else {
+    s << r.candidates << " candidates, all rejected: " << r.dropped_grip
+      << " whose fingers stop on the support before gripping min_grip_depth, " << r.dropped_centre
+      << " centred off the object mask or on a container wall, " << r.rejected_3d
+      << " with input points inside the finger volumes (3D check: overhangs or points the height "
+         "map hides)";
+  }
+  if (oblique) {
+    s << "; the support plane is tilted " << tilt_deg
+      << " deg from the approach axis (an oblique view): try the support normal as the approach "
+         "(ApproachMode::SupportPlane, --approach auto)";
+  }
+  const int known = map.knownCells();
+  if (known > 0 && known < 100) s << "; only " << known << " cells hold data";
+  return s.str();
+}
+
 void dropCentresOffTargets(std::vector<Candidate>& candidates, const HeightMap& map) {
   if (map.background.empty()) return;
   std::size_t kept = 0;

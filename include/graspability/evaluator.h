@@ -112,16 +112,18 @@ LevelMaskParams levelMaskParams(const HeightMap& map, const HandModel& hand,
 /// Masks of eq. 1 with variable insertion: per cell x with support s(x), the
 /// fingertips stop at max(h − w, s(x) + clearance); O_c(x) = [O(x) >= stop],
 /// O_t(x) = [O(x) >= h] ∧ [h − stop >= min grip]. Unknown cells never give
-/// contact; they collide when their shadow ceiling (if the map has one) reaches
-/// the stop, else per unknown_is_obstacle. Padded as makeLevelMasks() below.
+/// contact; where the map has a shadow ceiling the fingers may stop just above
+/// it too (nothing hidden rises higher), so they collide only when that stop
+/// leaves less than the minimum grip; without a ceiling, per unknown_is_obstacle. Padded as makeLevelMasks() below.
 /// @throws std::invalid_argument as makeLevelMasks() below.
 LevelMasks makeLevelMasks(const HeightMap& map, double level_m, int pad_px,
                           const LevelMaskParams& params);
 
 /// The insertion of a hand at (col, row) (cell coordinates), state and level:
-/// h minus the stop height of its fingertips, max(h − w, s + clearance) over the
-/// finger polygons' vertices (the fingers are rigid: the highest support under
-/// any of them stops them all). Metres.
+/// h minus the stop height of its fingertips, max(h − w, s + clearance) with s
+/// the highest support (or shadow ceiling over unknown cells) under any finger
+/// (cells inside the finger polygons and their vertices: the fingers are rigid,
+/// the highest point under any of them stops them all). Metres.
 double fingertipInsertion(const HeightMap& map, const HandModel& hand, const HandState& state,
                           double col, double row, double level_m, const LevelMaskParams& params);
 
@@ -209,6 +211,13 @@ double smoothingSigma_m(const SearchParams& params, const HandModel& hand);
 std::vector<double> makeLevels(const HeightMap& map, const HandModel& hand,
                                const SearchParams& params);
 
+/// What a search saw, for diagnostics when it finds nothing.
+struct SearchStats {
+  std::size_t levels = 0;             ///< levels searched
+  std::size_t maps_with_contact = 0;  ///< (state, level) maps where some cell passes the contact bar
+  std::size_t maps_graspable = 0;     ///< ... where some such cell is also collision-free (B not empty)
+};
+
 /// Runs FGE on a height map: for each level (top down) and each state, B =
 /// [T >= contact bar] ∧ [C <= collision tolerance], G = B ⊗ g, and the local
 /// maxima of G. Returns all candidates, sorted by score (descending; ties
@@ -228,6 +237,7 @@ std::vector<double> makeLevels(const HeightMap& map, const HandModel& hand,
 std::vector<Candidate> evaluateGraspability(const HeightMap& map, const HandModel& hand,
                                             const std::vector<HandState>& states,
                                             ResponseEngine& engine, const SearchParams& params,
-                                            const ProgressCallback& progress = {});
+                                            const ProgressCallback& progress = {},
+                                            SearchStats* stats = nullptr);
 
 }  // namespace graspability

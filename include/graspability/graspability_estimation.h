@@ -163,6 +163,9 @@ class GraspabilityEstimation : public pcl::PCLBase<PointT> {
   const HeightMap& getHeightMap() const { return height_map_; }
   /// Seconds spent in each stage of the last compute().
   const std::map<std::string, double>& getStageTimes() const { return stage_times_; }
+  /// Why the last compute() found no grasp: which stage removed the candidates
+  /// and the likely fix (empty when it found grasps).
+  const std::string& getDiagnosis() const { return diagnosis_; }
   /// Number of grasps the 3D check removed in the last compute().
   int getRejectedCount() const { return rejected_; }
 
@@ -192,6 +195,7 @@ class GraspabilityEstimation : public pcl::PCLBase<PointT> {
   HeightMap height_map_;
   std::map<std::string, double> stage_times_;
   int rejected_ = 0;
+  std::string diagnosis_;
 };
 
 /// A parallel hand like the paper's: 10 mm fingers, 20 mm breadth, 20–60 mm opening, 30 mm insertion

@@ -48,6 +48,20 @@ struct SceneBounds {
 /// Drops candidates whose centre cell lies outside the object mask or on a
 /// container's walls (labels kBackgroundMask / kBackgroundContainer).
 void dropCentresOffTargets(std::vector<Candidate>& candidates, const HeightMap& map);
+/// Counts of one compute() for the diagnosis when no grasp is found.
+struct NoGraspReport {
+  SearchStats search;
+  std::size_t candidates = 0;        ///< peaks of the search (after refinement)
+  std::size_t dropped_grip = 0;      ///< fingers would not reach the minimum grip depth
+  std::size_t dropped_centre = 0;    ///< centre off the mask / on a container wall
+  int rejected_3d = 0;               ///< removed by the 3D check
+  double unknown_fraction = 0;       ///< unknown cells / all cells of the map
+  bool fixed_approach = true;        ///< approach given (not the support normal)
+};
+/// One paragraph: which stage removed the candidates and the likely fix.
+std::string diagnoseNoGrasp(const NoGraspReport& report, const HeightMap& map,
+                            const ContainerInfo& container, const HandModel& hand,
+                            const SearchParams& params, UnknownCells unknown);
 std::string checkSceneScale(const SceneBounds& bounds, const HandModel& hand,
                             const HeightMapParams& params);
 }  // namespace detail
@@ -124,6 +138,7 @@ template <typename PointT>
 bool GraspabilityEstimation<PointT>::compute(std::vector<Grasp>& grasps) {
   using Clock = std::chrono::steady_clock;
   grasps.clear();
+  diagnosis_.clear();
   stage_times_.clear();
   rejected_ = 0;
   height_map_ = HeightMap();
@@ -222,8 +237,9 @@ bool GraspabilityEstimation<PointT>::compute(std::vector<Grasp>& grasps) {
 
     const std::vector<HandState> states =
         makeStateGrid(hand_, search.width_step_m, search.angle_step_rad);
-    std::vector<Candidate> candidates =
-        evaluateGraspability(height_map_, hand_, states, *engine_, search, progress_);
+    detail::NoGraspReport report;
+    std::vector<Candidate> candidates = evaluateGraspability(height_map_, hand_, states, *engine_,
+                                                             search, progress_, &report.search);
     lap("evaluate");
     if (refine_ && !candidates.empty()) {
       RefineParams refine = refine_params_;
@@ -236,9 +252,12 @@ bool GraspabilityEstimation<PointT>::compute(std::vector<Grasp>& grasps) {
       candidates = refineCandidates(height_map_, hand_, candidates, *engine_, search, refine);
       lap("refine");
     }
-    assignFingertipInsertion(candidates, height_map_, hand_,
-                             levelMaskParams(height_map_, hand_, search));
+    report.candidates = candidates.size();
+    report.dropped_grip = assignFingertipInsertion(candidates, height_map_, hand_,
+                                                   levelMaskParams(height_map_, hand_, search));
+    const std::size_t before_centres = candidates.size();
     detail::dropCentresOffTargets(candidates, height_map_);
+    report.dropped_centre = before_centres - candidates.size();
 
     std::unique_ptr<GraspVerifier> verifier;
     if (verify_collisions_) {
@@ -250,9 +269,17 @@ bool GraspabilityEstimation<PointT>::compute(std::vector<Grasp>& grasps) {
     grasps = detail::rankAndVerify(candidates, height_map_, hand_, ranking_params_,
                                    verifier.get(), rejected_);
     lap("rank_verify");
-    if (grasps.empty())
-      PCL_WARN("[graspability::GraspabilityEstimation::compute] No collision-free grasp found "
-               "(%zu candidates, %d rejected by the 3D check).\n", candidates.size(), rejected_);
+    if (grasps.empty()) {
+      report.rejected_3d = rejected_;
+      report.unknown_fraction =
+          1.0 - static_cast<double>(height_map_.knownCells()) /
+                    std::max(1.0, static_cast<double>(height_map_.rows()) * height_map_.cols());
+      report.fixed_approach = approach_mode_ == ApproachMode::Fixed;
+      diagnosis_ = detail::diagnoseNoGrasp(report, height_map_, container_, hand_, search,
+                                           unknown_cells_);
+      PCL_WARN("[graspability::GraspabilityEstimation::compute] No collision-free grasp found: %s\n",
+               diagnosis_.c_str());
+    }
   } catch (const std::exception& e) {
     PCL_ERROR("[graspability::GraspabilityEstimation::compute] %s\n", e.what());
     grasps.clear();
