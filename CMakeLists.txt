@@ -65,17 +65,47 @@ if(NOT DEFINED CMAKE_INSTALL_RPATH)
   set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 endif()
 
+# Settings every library target of the project shares: the private headers of
+# src/ (detail/, per-stage helpers), the warnings, PIC and the version.
+function(graspability_library_defaults target)
+  target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR}/src)
+  target_compile_options(${target} PRIVATE ${GRASPABILITY_WARNINGS})
+  set_target_properties(${target} PROPERTIES POSITION_INDEPENDENT_CODE ON
+    VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
+endfunction()
+
 # ---------------------------------------------------------------------------
 # Core library: everything from the hand model to ranked 3D grasps.
 # It links PCL's common/kdtree/search/segmentation but not pcl_io (no VTK).
-file(GLOB GRASPABILITY_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
-list(FILTER GRASPABILITY_CORE_SOURCES EXCLUDE REGEX ".*/src/io_.*\\.cpp$")
+set(GRASPABILITY_CORE_SOURCES
+  src/graspability_estimation.cpp
+  src/method.cpp
+  src/pipeline.cpp
+  src/detail/thread_pool.cpp
+  src/hand/hand_model.cpp
+  src/hand/hand_yaml.cpp
+  src/templates/template_bank.cpp
+  src/eigen/eigen_bank.cpp
+  src/eigen/eigenfunction.cpp
+  src/eigen/eigen_engine.cpp
+  src/height_map/height_map.cpp
+  src/height_map/height_map_projection.cpp
+  src/search/level_masks.cpp
+  src/search/response_engine.cpp
+  src/search/evaluator.cpp
+  src/search/exact_engine.cpp
+  src/search/fft_correlator.cpp
+  src/search/refine.cpp
+  src/ranking/grasp.cpp
+  src/ranking/grasp_verifier.cpp
+  src/ranking/metrics.cpp
+  src/ranking/rank.cpp)
 add_library(graspability ${GRASPABILITY_CORE_SOURCES})
 add_library(graspability::graspability ALIAS graspability)
 target_include_directories(graspability PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_compile_options(graspability PRIVATE ${GRASPABILITY_WARNINGS})
+graspability_library_defaults(graspability)
 target_compile_definitions(graspability PUBLIC ${PCL_DEFINITIONS})
 target_include_directories(graspability SYSTEM PUBLIC ${PCL_INCLUDE_DIRS})
 target_link_libraries(graspability
@@ -87,29 +117,52 @@ if(GRASPABILITY_WITH_OPENBLAS)
   target_link_libraries(graspability PRIVATE ${GRASPABILITY_OPENBLAS_LIBRARY})
   target_compile_definitions(graspability PRIVATE GRASPABILITY_HAVE_CBLAS=1)
 endif()
-set_target_properties(graspability PROPERTIES POSITION_INDEPENDENT_CODE ON
-  VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
 
 # I/O library: PCD and depth images in, JSON and PNG out (pulls pcl_io).
-file(GLOB GRASPABILITY_IO_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/io_*.cpp)
+set(GRASPABILITY_IO_SOURCES
+  src/io/intrinsics.cpp
+  src/io/npy.cpp
+  src/io/image_header.cpp
+  src/io/depth_image.cpp
+  src/io/pcd.cpp
+  src/io/cloud_input.cpp
+  src/io/json.cpp
+  src/io/overlay.cpp)
 add_library(graspability_io ${GRASPABILITY_IO_SOURCES})
 add_library(graspability::io ALIAS graspability_io)
-target_compile_options(graspability_io PRIVATE ${GRASPABILITY_WARNINGS})
+graspability_library_defaults(graspability_io)
 target_link_libraries(graspability_io
   PUBLIC graspability pcl_io opencv_imgcodecs
   PRIVATE nlohmann_json::nlohmann_json)
-set_target_properties(graspability_io PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME io
-  VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
+set_target_properties(graspability_io PROPERTIES EXPORT_NAME io)
+
+# Synthetic scenes with known answers (tests, `graspability synth`, examples):
+# an optional installed library, not part of the core.
+add_library(graspability_synthetic src/synthetic/synthetic.cpp)
+add_library(graspability::synthetic ALIAS graspability_synthetic)
+graspability_library_defaults(graspability_synthetic)
+target_link_libraries(graspability_synthetic PUBLIC graspability)
+set_target_properties(graspability_synthetic PROPERTIES EXPORT_NAME synthetic)
+
+# The experiment harness of `graspability bench` (reads /proc/cpuinfo, writes
+# Markdown/CSV): linked by the CLI and the tests, not installed.
+add_library(graspability_bench STATIC src/bench/bench.cpp)
+graspability_library_defaults(graspability_bench)
+target_link_libraries(graspability_bench PUBLIC graspability)
 
 if(GRASPABILITY_BUILD_APPS)
   find_package(CLI11 REQUIRED)
-  file(GLOB GRASPABILITY_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/apps/*.cpp)
+  set(GRASPABILITY_APP_SOURCES apps/main.cpp apps/cmd_bank.cpp apps/cmd_bench.cpp apps/cmd_detect.cpp
+      apps/cmd_synth.cpp)
   add_executable(graspability_cli ${GRASPABILITY_APP_SOURCES})
   set_target_properties(graspability_cli PROPERTIES OUTPUT_NAME graspability)
+  # The CLI shares the private one-line helpers of src/detail (angles, number formatting).
+  target_include_directories(graspability_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
   target_compile_options(graspability_cli PRIVATE ${GRASPABILITY_WARNINGS})
   # `graspability --version` prints the version of project() above.
   target_compile_definitions(graspability_cli PRIVATE GRASPABILITY_VERSION="${PROJECT_VERSION}")
-  target_link_libraries(graspability_cli PRIVATE graspability_io CLI11::CLI11 nlohmann_json::nlohmann_json)
+  target_link_libraries(graspability_cli PRIVATE graspability_io graspability_bench graspability_synthetic
+    CLI11::CLI11 nlohmann_json::nlohmann_json)
   graspability_add_sanitizer_defaults(graspability_cli)
 endif()
 
@@ -129,8 +182,9 @@ endif()
 # ---------------------------------------------------------------------------
 # Install and export.
 include(CMakePackageConfigHelpers)
-install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-install(TARGETS graspability graspability_io EXPORT graspabilityTargets
+# bench/: the harness of the CLI, not installed.
+install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} PATTERN bench EXCLUDE)
+install(TARGETS graspability graspability_io graspability_synthetic EXPORT graspabilityTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -10,11 +10,13 @@
 #include "commands.h"
 #include "progress.h"
 
-#include <graspability/eigen_bank.h>
-#include <graspability/eigenfunction.h>
-#include <graspability/hand_model.h>
-#include <graspability/io.h>
-#include <graspability/template_bank.h>
+#include <graspability/eigen/eigen_bank.h>
+#include <graspability/eigen/eigenfunction.h>
+#include <graspability/hand/hand_model.h>
+#include <graspability/io/io.h>
+#include <graspability/templates/template_bank.h>
+
+#include "detail/angles.h"
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
@@ -61,7 +63,7 @@ void runBuild(const BuildArgs& a, const GlobalOptions& global) {
   EigenBankOptions o;
   o.resolution_m = a.resolution_mm * 1e-3;
   o.width_step_m = a.width_step_mm * 1e-3;
-  o.angle_step_rad = a.angle_step_deg * M_PI / 180.0;
+  o.angle_step_rad = a.angle_step_deg * detail::kPi / 180.0;
   o.contribution_ratio = a.contribution_ratio;
   o.eigen_count = a.eigen_count;
   using Clock = std::chrono::steady_clock;
@@ -140,7 +142,7 @@ void runInfo(const std::string& path) {
       << bank.size_px() << " px (radius " << bank.radius_px() << ")\n";
   out << "training grid: " << g.n_widths << " widths " << g.width_min_m * 1e3 << "-" << g.widthMax_m() * 1e3
       << " mm by " << fmt("%.3g", g.width_step_m * 1e3) << " mm x " << g.n_angles << " angles 0-"
-      << fmt("%.4g", g.period_rad * 180 / M_PI) << " deg by " << fmt("%.3g", g.angle_step_rad * 180 / M_PI)
+      << fmt("%.4g", g.period_rad * 180 / detail::kPi) << " deg by " << fmt("%.3g", g.angle_step_rad * 180 / detail::kPi)
       << " deg = " << g.states() << " states\n";
   if (bank.requestedEigenCount() > 0) {
     out << "ranks: explicit eigen count " << bank.requestedEigenCount() << "\n";

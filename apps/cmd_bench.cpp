@@ -7,9 +7,9 @@
 
 #include "commands.h"
 
-#include <graspability/bench.h>
-#include <graspability/io.h>
-#include <graspability/synthetic.h>
+#include <graspability/bench/bench.h>
+#include <graspability/io/io.h>
+#include <graspability/synthetic/synthetic.h>
 
 #include <chrono>
 #include <filesystem>

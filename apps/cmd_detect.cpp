@@ -8,10 +8,15 @@
 #include "commands.h"
 #include "progress.h"
 
-#include <graspability/eigen_engine.h>
+#include <graspability/method.h>
 #include <graspability/graspability_estimation.h>
-#include <graspability/hand_model.h>
-#include <graspability/io.h>
+#include <graspability/hand/hand_model.h>
+#include <graspability/io/io.h>
+
+#include "detail/angles.h"
+
+#include <graspability/detail/points.h>
+#include <graspability/limits.h>
 
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
@@ -31,7 +36,7 @@
 namespace graspability::cli {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using graspability::detail::kPi;
 
 struct DetectOptions {
   std::string input;
@@ -157,19 +162,20 @@ void printTable(std::ostream& out, const std::vector<Grasp>& grasps) {
   }
 }
 
-std::size_t finiteCount(const pcl::PointCloud<pcl::PointXYZ>& cloud) {
+/// Points the library uses (detail::usablePoint: finite, within 1e6 m).
+std::size_t usableCount(const pcl::PointCloud<pcl::PointXYZ>& cloud) {
   std::size_t n = 0;
-  for (const auto& p : cloud) {
-    if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z)) ++n;
-  }
+  detail::forEachUsablePoint(cloud, nullptr, "detect", [&](const pcl::PointXYZ&) { ++n; });
   return n;
 }
 
-void runDetect(const DetectOptions& o, const GlobalOptions& global) {
-  const bool json_stdout = o.json_path == "-";
+/// A flag range from a library range (limits.h) scaled to the flag's unit.
+CLI::Range flagRange(const ValueRange& range, double scale = 1.0) {
+  return CLI::Range(range.min * scale, range.max * scale);
+}
 
-  // --- checks between flags (usage errors, exit 2)
-  const Method method = methodFromString(o.method);  // validated by IsMember
+/// The eigen options the flags give; usage errors for flags of another method.
+EigenEngineOptions eigenOptions(const DetectOptions& o, Method method) {
   const bool eigen = method != Method::Exact;
   if (!eigen) {
     for (const auto& [given, flag] :
@@ -203,6 +209,58 @@ void runDetect(const DetectOptions& o, const GlobalOptions& global) {
     eigen_options.fit_order_j = static_cast<int>(jk[0]);
     eigen_options.fit_order_k = static_cast<int>(jk[1]);
   }
+  return eigen_options;
+}
+
+/// Indices of the usable points of `cloud` inside the --roi box.
+pcl::IndicesPtr roiIndices(const pcl::PointCloud<pcl::PointXYZ>& cloud, const Roi& roi,
+                           const DetectOptions& o, const GlobalOptions& global) {
+  auto indices = pcl::make_shared<pcl::Indices>();
+  detail::forEachUsableIndex(cloud, nullptr, "detect", [&](pcl::index_t i, const pcl::PointXYZ& p) {
+    const Eigen::Vector3d q(p.x, p.y, p.z);
+    if ((q.array() >= roi.min.array()).all() && (q.array() <= roi.max.array()).all())
+      indices->push_back(i);
+  });
+  if (indices->empty()) {
+    throw std::runtime_error("no finite point of '" + o.input + "' lies inside --roi " + o.roi +
+                             " (camera frame, metres)");
+  }
+  if (!global.quiet) std::cerr << "graspability: --roi keeps " << indices->size() << " points\n";
+  return indices;
+}
+
+/// Grasps to stdout (table or JSON), the JSON file and the overlay image.
+void writeOutputs(const DetectOptions& o, const std::vector<Grasp>& grasps, const HandModel& hand,
+                  const HeightMap& map) {
+  const std::string json = graspsToJson(grasps, hand, o.input);
+  if (o.json_path == "-") {
+    std::cout << json;
+  } else {
+    if (!grasps.empty()) printTable(std::cout, grasps);
+    if (!o.json_path.empty()) {
+      std::ofstream out(o.json_path, std::ios::binary);
+      out << json;
+      out.close();
+      if (!out) {
+        throw std::runtime_error("cannot write JSON file '" + o.json_path +
+                                 "' (check that the folder exists and is writable)");
+      }
+    }
+  }
+  if (!o.image_path.empty()) {
+    if (map.empty()) {
+      std::cerr << "graspability: warning: no height map was built, '" << o.image_path
+                << "' not written\n";
+    } else {
+      writeImage(o.image_path, renderOverlay(map, grasps, hand));
+    }
+  }
+}
+
+void runDetect(const DetectOptions& o, const GlobalOptions& global) {
+  // --- checks between flags (usage errors, exit 2)
+  const Method method = methodFromString(o.method);  // validated by IsMember
+  EigenEngineOptions eigen_options = eigenOptions(o, method);
   std::optional<Roi> roi;
   if (!o.roi.empty()) roi = parseRoi(o.roi);
   ApproachMode approach_mode = ApproachMode::Fixed;
@@ -219,7 +277,7 @@ void runDetect(const DetectOptions& o, const GlobalOptions& global) {
   }
   double resolution_m = o.resolution_mm / 1000.0;
   if (!o.resolution_given && o.heightmap) {
-    if (o.pixel_mm < 0.2 || o.pixel_mm > 50.0) {
+    if (!limits::kResolution_m.contains(o.pixel_mm / 1000.0)) {
       std::ostringstream msg;
       msg << o.pixel_mm << " mm is outside the height-map cell sizes [0.2, 50] mm that the "
           << "detection uses by default for --heightmap; give --resolution-mm";
@@ -234,7 +292,7 @@ void runDetect(const DetectOptions& o, const GlobalOptions& global) {
   pcl::PointCloud<pcl::PointXYZ>::Ptr cloud = loadCloud(o.input, in_opts);
   if (!global.quiet) {
     std::cerr << "graspability: loaded '" << o.input << "': " << cloud->width << " x "
-              << cloud->height << " points, " << finiteCount(*cloud) << " finite\n";
+              << cloud->height << " points, " << usableCount(*cloud) << " finite\n";
   }
   pcl::PointCloud<pcl::PointXYZ>::Ptr background;
   if (!o.background.empty()) {
@@ -278,25 +336,7 @@ void runDetect(const DetectOptions& o, const GlobalOptions& global) {
     throw CLI::ValidationError(e.what());
   }
   if (background) est.setBackgroundCloud(background);
-  if (roi) {
-    auto indices = pcl::make_shared<pcl::Indices>();
-    for (std::size_t i = 0; i < cloud->size(); ++i) {
-      const pcl::PointXYZ& p = (*cloud)[i];
-      if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) continue;
-      const Eigen::Vector3d q(p.x, p.y, p.z);
-      if ((q.array() >= roi->min.array()).all() && (q.array() <= roi->max.array()).all()) {
-        indices->push_back(static_cast<pcl::index_t>(i));
-      }
-    }
-    if (indices->empty()) {
-      throw std::runtime_error("no finite point of '" + o.input + "' lies inside --roi " + o.roi +
-                               " (camera frame, metres)");
-    }
-    if (!global.quiet) {
-      std::cerr << "graspability: --roi keeps " << indices->size() << " points\n";
-    }
-    est.setIndices(indices);
-  }
+  if (roi) est.setIndices(roiIndices(*cloud, *roi, o, global));
 
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
@@ -306,7 +346,10 @@ void runDetect(const DetectOptions& o, const GlobalOptions& global) {
   const bool ok = est.compute(grasps);
   progress.clear();
   if (!ok) {
-    throw std::runtime_error("detection failed on '" + o.input + "' (see the error above)");
+    // Library messages name the library's parameters; their flags:
+    throw std::runtime_error("detection failed on '" + o.input +
+                             "' (see the error above; resolution_m is --resolution-mm, "
+                             "SearchParams::threads is --threads)");
   }
   const double seconds = std::chrono::duration<double>(Clock::now() - t0).count();
 
@@ -324,29 +367,7 @@ void runDetect(const DetectOptions& o, const GlobalOptions& global) {
               << " found in " << fixed(seconds, 2) << " s (method " << toString(method) << ")\n";
   }
 
-  const std::string json = graspsToJson(grasps, hand, o.input);
-  if (json_stdout) {
-    std::cout << json;
-  } else {
-    if (!grasps.empty()) printTable(std::cout, grasps);
-    if (!o.json_path.empty()) {
-      std::ofstream out(o.json_path, std::ios::binary);
-      out << json;
-      out.close();
-      if (!out) {
-        throw std::runtime_error("cannot write JSON file '" + o.json_path +
-                                 "' (check that the folder exists and is writable)");
-      }
-    }
-  }
-  if (!o.image_path.empty()) {
-    if (est.getHeightMap().empty()) {
-      std::cerr << "graspability: warning: no height map was built, '" << o.image_path
-                << "' not written\n";
-    } else {
-      writeImage(o.image_path, renderOverlay(est.getHeightMap(), grasps, hand));
-    }
-  }
+  writeOutputs(o, grasps, hand, est.getHeightMap());
 }
 
 }  // namespace
@@ -365,23 +386,23 @@ void addDetectCommand(CLI::App& app, const GlobalOptions& global) {
       ->check(CLI::IsMember({"exact", "eigen-grid", "eigen-linear", "eigen-fit"}))
       ->capture_default_str();
   cmd->add_option("--width-step-mm", o->width_step_mm, "Opening-width step, mm")
-      ->check(CLI::Range(0.1, 100.0))
+      ->check(flagRange(limits::kWidthStep_m, 1000.0))
       ->capture_default_str();
   cmd->add_option("--angle-step-deg", o->angle_step_deg, "Angle step, degrees")
-      ->check(CLI::Range(0.1, 180.0))
+      ->check(flagRange(limits::kAngleStep_rad, 180.0 / kPi))
       ->capture_default_str();
   CLI::Option* resolution =
       cmd->add_option("--resolution-mm", o->resolution_mm,
                       "Height-map cell size, mm (default 2; with --heightmap: --pixel-mm)")
-          ->check(CLI::Range(0.2, 50.0));
+          ->check(flagRange(limits::kResolution_m, 1000.0));
   cmd->add_option("--level-step-mm", o->level_step_mm, "Step between grasp levels, mm")
-      ->check(CLI::Range(0.1, 1000.0))
+      ->check(flagRange(limits::kLevelStep_m, 1000.0))
       ->capture_default_str();
   cmd->add_option("--max-levels", o->max_levels, "Levels searched at most")
-      ->check(CLI::Range(1, 1000))
+      ->check(flagRange(limits::kMaxLevels))
       ->capture_default_str();
   cmd->add_option("--top", o->top, "Grasps reported at most")
-      ->check(CLI::Range(1, 1000))
+      ->check(flagRange(limits::kTopK))
       ->capture_default_str();
   cmd->add_option("--json", o->json_path, "Write the grasps as JSON to FILE ('-': stdout)")
       ->type_name("FILE|-");
@@ -425,7 +446,7 @@ void addDetectCommand(CLI::App& app, const GlobalOptions& global) {
                   "check still uses every input point)")
       ->check(CLI::IsMember({"obstacle", "free"}));
   cmd->add_option("--fill-holes", o->fill_holes, "Fill unknown holes up to ~2*PX cells wide")
-      ->check(CLI::Range(0, 50))
+      ->check(flagRange(limits::kFillHoles_px))
       ->capture_default_str();
   cmd->add_option("--bank", o->bank,
                   "Eigen bank file for the eigen methods (see graspability bank); must match the "
@@ -449,7 +470,7 @@ void addDetectCommand(CLI::App& app, const GlobalOptions& global) {
       ->check(CLI::Range(0.01, 90.0))
       ->capture_default_str();
   cmd->add_option("--threads", o->threads, "Worker threads (0 = all cores)")
-      ->check(CLI::Range(0, 1024))
+      ->check(flagRange(limits::kThreads))
       ->capture_default_str();
   cmd->footer(
       "Exit codes: 0 success (also when no grasp is found: a message on stderr and an empty "

@@ -3,7 +3,7 @@
 
 #include "commands.h"
 
-#include <graspability/synthetic.h>
+#include <graspability/synthetic/synthetic.h>
 
 #include <pcl/io/pcd_io.h>
 

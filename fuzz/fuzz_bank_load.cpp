@@ -9,10 +9,10 @@
 //  - otherwise it is a payload: wrapped in a valid header (format version 1,
 //    byte-order mark, length) and checksum, so the fuzzer reaches the parser
 //    of the hand, the grid and the matrices. The layout is the one documented
-//    in src/eigen_bank.cpp; a change of format must be mirrored here.
+//    in src/eigen/eigen_bank.cpp; a change of format must be mirrored here.
 // A loaded bank must be consistent: shapes that match its grid and hand, and
 // finite values only (NaN must never reach a convolution).
-#include <graspability/eigen_bank.h>
+#include <graspability/eigen/eigen_bank.h>
 
 #include <cstddef>
 #include <cstdint>

@@ -3,7 +3,7 @@
 // Contract (io.h): any file either gives a CV_32F image in metres whose pixels
 // are NaN or finite and > 0, with at least one valid pixel, or throws
 // std::runtime_error naming the file.
-#include <graspability/io.h>
+#include <graspability/io/io.h>
 
 #include <opencv2/core.hpp>
 

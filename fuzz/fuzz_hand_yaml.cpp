@@ -4,8 +4,8 @@
 // is a bug. A parsed hand must survive a YAML round trip unchanged, and a hand
 // small enough for a 2 mm template is rasterised at two states to exercise
 // the template bank on whatever polygons the parser accepted.
-#include <graspability/hand_model.h>
-#include <graspability/template_bank.h>
+#include <graspability/hand/hand_model.h>
+#include <graspability/templates/template_bank.h>
 
 #include <cmath>
 #include <cstddef>

@@ -2,7 +2,7 @@
 // Contract (io.h): any file either loads as a cloud with width × height points
 // or throws std::runtime_error naming the file; the header is checked before
 // PCL allocates, so a forged POINTS count must not exhaust memory.
-#include <graspability/io.h>
+#include <graspability/io/io.h>
 
 #include <cstddef>
 #include <cstdint>

@@ -6,9 +6,9 @@
 // rendered scene as ascii / binary / binary_compressed PCD, tiny .npy arrays
 // of every supported dtype and header version, a tiny 16-bit PNG and the same
 // image as 16-bit and float TIFFs.
-#include <graspability/eigen_bank.h>
-#include <graspability/hand_model.h>
-#include <graspability/synthetic.h>
+#include <graspability/eigen/eigen_bank.h>
+#include <graspability/hand/hand_model.h>
+#include <graspability/synthetic/synthetic.h>
 
 #include <pcl/io/pcd_io.h>
 

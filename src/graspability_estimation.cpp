@@ -4,9 +4,11 @@
 
 #include <graspability/graspability_estimation.h>
 #include <graspability/impl/graspability_estimation.hpp>
-#include <graspability/impl/height_map_projection.hpp>  // detail::kMaxCoordinateM
+#include <graspability/detail/points.h>
+#include <graspability/limits.h>
 
-#include <pcl/point_types.h>
+
+#include <graspability/detail/point_types.h>
 
 #include <algorithm>
 #include <cmath>
@@ -14,8 +16,6 @@
 #include <stdexcept>
 
 namespace graspability {
-
-HandModel defaultParallelHand() { return HandModel::parallel(0.010, 0.020, 0.020, 0.060, 0.030); }
 
 namespace detail {
 
@@ -25,9 +25,10 @@ void throwSetterError(const char* setter, const std::string& what) {
 }
 
 namespace {
-void requireRange(const char* setter, const char* field, double value, double lo, double hi,
+void requireRange(const char* setter, const char* field, double value, const ValueRange& range,
                   const char* unit) {
-  if (!std::isfinite(value) || value < lo || value > hi) {
+  const double lo = range.min, hi = range.max;
+  if (!std::isfinite(value) || !range.contains(value)) {
     std::ostringstream os;
     os << field << " = " << value << " " << unit << " is outside [" << lo << ", " << hi << "] "
        << unit;
@@ -46,28 +47,26 @@ void checkSearchParams(const SearchParams& p, const char* setter) {
   }
   // ...and the caps of the PCL-facing class (grids and thread counts a
   // mistyped unit would make absurd).
-  requireRange(setter, "width_step_m", p.width_step_m, 1e-5, 1.0, "m");
-  requireRange(setter, "angle_step_rad", p.angle_step_rad, 1e-4, 2 * M_PI, "rad");
-  requireRange(setter, "level_step_m", p.level_step_m, 1e-5, 1.0, "m");
-  requireRange(setter, "max_levels", p.max_levels, 1, 1000, "levels");
-  requireRange(setter, "collision_tolerance_cells", p.collision_tolerance_cells, 0.0, 1e6, "cells");
-  requireRange(setter, "smoothing_sigma_m", p.smoothing_sigma_m, -1.0, 1.0, "m");
-  requireRange(setter, "min_score", p.min_score, 0.0, 1.0, "");
-  requireRange(setter, "max_peaks_per_map", p.max_peaks_per_map, 1, 100000, "peaks");
-  requireRange(setter, "stop_score", p.stop_score, -1.0, 1.0, "");
-  requireRange(setter, "threads", p.threads, 0, 1024, "threads");
+  requireRange(setter, "width_step_m", p.width_step_m, limits::kWidthStep_m, "m");
+  requireRange(setter, "angle_step_rad", p.angle_step_rad, limits::kAngleStep_rad, "rad");
+  requireRange(setter, "level_step_m", p.level_step_m, limits::kLevelStep_m, "m");
+  requireRange(setter, "max_levels", p.max_levels, limits::kMaxLevels, "levels");
+  requireRange(setter, "collision_tolerance_cells", p.collision_tolerance_cells,
+               limits::kCollisionTolerance_cells, "cells");
+  requireRange(setter, "smoothing_sigma_m", p.smoothing_sigma_m, limits::kSmoothingSigma_m, "m");
+  requireRange(setter, "min_score", p.min_score, limits::kMinScore, "");
+  requireRange(setter, "max_peaks_per_map", p.max_peaks_per_map, limits::kMaxPeaksPerMap, "peaks");
+  requireRange(setter, "stop_score", p.stop_score, limits::kStopScore, "");
+  requireRange(setter, "threads", p.threads, limits::kThreads, "threads");
 }
 
 void checkRankingParams(const RankingParams& p, const char* setter) {
-  requireRange(setter, "top_k", p.top_k, 1, 100000, "grasps");
-  requireRange(setter, "nms_distance_m", p.nms_distance_m, -1.0, 10.0, "m");
+  requireRange(setter, "top_k", p.top_k, limits::kTopK, "grasps");
+  requireRange(setter, "nms_distance_m", p.nms_distance_m, limits::kNmsDistance_m, "m");
 }
 
 bool SceneBounds::add(double x, double y, double z) {
-  if (!(std::isfinite(x) && std::isfinite(y) && std::isfinite(z)) ||
-      std::abs(x) > kMaxCoordinateM || std::abs(y) > kMaxCoordinateM ||
-      std::abs(z) > kMaxCoordinateM)
-    return false;
+  if (!usableXYZ(x, y, z)) return false;
   const Eigen::Vector3d p(x, y, z);
   min_m = min_m.cwiseMin(p);
   max_m = max_m.cwiseMax(p);
@@ -120,55 +119,7 @@ std::string checkSceneScale(const SceneBounds& b, const HandModel& hand,
   return "";
 }
 
-namespace {
-bool sameCandidate(const Candidate& a, const Candidate& b) {
-  return a.state_index == b.state_index && a.level_index == b.level_index && a.row == b.row &&
-         a.col == b.col && a.state.opening_width_m == b.state.opening_width_m &&
-         a.state.angle_rad == b.state.angle_rad;
-}
-}  // namespace
-
-std::vector<Grasp> rankAndVerify(const std::vector<Candidate>& sorted_candidates,
-                                 const HeightMap& map, const HandModel& hand,
-                                 const RankingParams& ranking, const GraspVerifier* verifier,
-                                 int& rejected) {
-  rejected = 0;
-  // NMS runs among the candidates not (yet) rejected by the 3D check, so a
-  // colliding candidate never suppresses a valid neighbour. Each pass rejects
-  // at least one candidate or ends, and a verified survivor stays a survivor
-  // (removing a candidate only removes suppressors).
-  std::vector<Candidate> remaining = sorted_candidates;
-  for (;;) {
-    const std::vector<Candidate> survivors =
-        suppressNonMaxima(remaining, hand, ranking, ranking.top_k);
-    std::vector<Grasp> grasps;
-    std::vector<Candidate> colliding;
-    for (const Candidate& c : survivors) {
-      Grasp g = backProject(c, map, hand);
-      if (verifier && !verifier->check(g).collisionFree()) {
-        colliding.push_back(c);
-        continue;
-      }
-      g.rank = static_cast<int>(grasps.size()) + 1;
-      grasps.push_back(g);
-    }
-    if (colliding.empty()) return grasps;
-    rejected += static_cast<int>(colliding.size());
-    remaining.erase(std::remove_if(remaining.begin(), remaining.end(),
-                                   [&](const Candidate& c) {
-                                     return std::any_of(colliding.begin(), colliding.end(),
-                                                        [&](const Candidate& x) {
-                                                          return sameCandidate(c, x);
-                                                        });
-                                   }),
-                    remaining.end());
-  }
-}
-
 }  // namespace detail
 }  // namespace graspability
 
-GRASPABILITY_INSTANTIATE_GraspabilityEstimation(pcl::PointXYZ)
-GRASPABILITY_INSTANTIATE_GraspabilityEstimation(pcl::PointXYZRGB)
-GRASPABILITY_INSTANTIATE_GraspabilityEstimation(pcl::PointXYZRGBA)
-GRASPABILITY_INSTANTIATE_GraspabilityEstimation(pcl::PointNormal)
+GRASPABILITY_PRECOMPILED_POINT_TYPES(GRASPABILITY_INSTANTIATE_GraspabilityEstimation)

@@ -5,7 +5,7 @@ include(GoogleTest)
 # shared helper code (scene checks) linked into each of them.
 file(GLOB GRASPABILITY_TEST_SUPPORT CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp)
 add_library(graspability_test_support STATIC ${GRASPABILITY_TEST_SUPPORT})
-target_link_libraries(graspability_test_support PUBLIC graspability_io GTest::gtest)
+target_link_libraries(graspability_test_support PUBLIC graspability_io graspability_synthetic GTest::gtest)
 target_include_directories(graspability_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(graspability_test_support PUBLIC
   GRASPABILITY_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
@@ -16,9 +16,10 @@ foreach(test_source ${GRASPABILITY_TESTS})
   get_filename_component(test_name ${test_source} NAME_WE)
   add_executable(${test_name} ${test_source})
   target_compile_options(${test_name} PRIVATE ${GRASPABILITY_WARNINGS})
+  target_include_directories(${test_name} PRIVATE ${PROJECT_SOURCE_DIR}/src)
   target_link_libraries(${test_name} PRIVATE graspability_test_support graspability_io
-    nlohmann_json::nlohmann_json GTest::gtest_main
-    # Tests may include the library's internal headers (src/*.h), whose inline
+    graspability_bench graspability_synthetic nlohmann_json::nlohmann_json GTest::gtest_main
+    # Tests may include the library's internal headers (src/**/*.h), whose inline
     # code calls FFTW; a shared libgraspability does not pass its private
     # dependencies on.
     PkgConfig::FFTW3F)

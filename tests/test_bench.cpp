@@ -1,8 +1,8 @@
 // The bench harness (bench.h): eq. 13 on known geometry, hand names, option
 // errors, and one tiny run whose table, CSV and reference are consistent.
 
-#include <graspability/bench.h>
-#include <graspability/synthetic.h>
+#include <graspability/bench/bench.h>
+#include <graspability/synthetic/synthetic.h>
 
 #include <gtest/gtest.h>
 

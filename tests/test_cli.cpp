@@ -2,7 +2,7 @@
 // The binary comes from the GRASPABILITY_CLI environment variable (set by
 // tests/CMakeLists.txt); the tests skip when it is unset.
 
-#include <graspability/io.h>
+#include <graspability/io/io.h>
 
 #include <gtest/gtest.h>
 #include <unistd.h>

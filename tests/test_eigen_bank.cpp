@@ -1,8 +1,8 @@
 // Tests of eigen_bank.h: rank selection, SVD truncation, approximation error
 // (eq. 12), training grid and the bank file format.
 
-#include <graspability/eigen_bank.h>
-#include <graspability/template_bank.h>
+#include <graspability/eigen/eigen_bank.h>
+#include <graspability/templates/template_bank.h>
 
 #include <gtest/gtest.h>
 #include <unistd.h>

@@ -1,9 +1,10 @@
 // Tests of eigen_engine.h: the eigen-template engine against the exact FGE
 // engine (responses, contact area, best grasps) and the engine factory.
 
-#include <graspability/eigen_engine.h>
-#include <graspability/evaluator.h>
-#include <graspability/hand_model.h>
+#include <graspability/method.h>
+#include <graspability/search/evaluator.h>
+#include <graspability/hand/hand_model.h>
+#include <graspability/ranking/metrics.h>
 
 #include <gtest/gtest.h>
 #include <unistd.h>

@@ -2,9 +2,9 @@
 // δ_i(d, θ), checked against functions with known values, and against
 // templates rendered directly at states off the training grid.
 
-#include <graspability/eigen_bank.h>
-#include <graspability/eigenfunction.h>
-#include <graspability/template_bank.h>
+#include <graspability/eigen/eigen_bank.h>
+#include <graspability/eigen/eigenfunction.h>
+#include <graspability/templates/template_bank.h>
 
 #include <gtest/gtest.h>
 

@@ -1,8 +1,8 @@
 // Tests of the graspability evaluation (state grid, masks, levels, FGE search).
 
-#include <graspability/evaluator.h>
-#include <graspability/hand_model.h>
-#include <graspability/height_map.h>
+#include <graspability/search/evaluator.h>
+#include <graspability/hand/hand_model.h>
+#include <graspability/height_map/height_map.h>
 
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>

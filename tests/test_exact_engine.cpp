@@ -1,11 +1,11 @@
-// Tests of the FFT correlator (src/fft_correlator.h) and the exact FGE engine.
+// Tests of the FFT correlator (src/search/fft_correlator.h) and the exact FGE engine.
 
-#include <graspability/evaluator.h>
-#include <graspability/hand_model.h>
-#include <graspability/height_map.h>
-#include <graspability/template_bank.h>
+#include <graspability/search/evaluator.h>
+#include <graspability/hand/hand_model.h>
+#include <graspability/height_map/height_map.h>
+#include <graspability/templates/template_bank.h>
 
-#include "../src/fft_correlator.h"
+#include "../src/search/fft_correlator.h"
 
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>

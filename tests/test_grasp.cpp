@@ -1,8 +1,8 @@
 // Tests of back-projection (DESIGN.md §2) and non-maximum suppression.
 
-#include <graspability/grasp.h>
-#include <graspability/hand_model.h>
-#include <graspability/height_map.h>
+#include <graspability/ranking/grasp.h>
+#include <graspability/hand/hand_model.h>
+#include <graspability/height_map/height_map.h>
 
 #include <gtest/gtest.h>
 

@@ -1,9 +1,9 @@
 // Tests of the 3D finger-volume check (kd-tree over the input points).
 
-#include <graspability/grasp.h>
-#include <graspability/grasp_verifier.h>
-#include <graspability/hand_model.h>
-#include <graspability/height_map.h>
+#include <graspability/ranking/grasp.h>
+#include <graspability/ranking/grasp_verifier.h>
+#include <graspability/hand/hand_model.h>
+#include <graspability/height_map/height_map.h>
 
 #include <gtest/gtest.h>
 

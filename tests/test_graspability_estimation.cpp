@@ -2,7 +2,7 @@
 // answer is known, plus its error contract. Every returned grasp is checked
 // against the input points by brute force (support/grasp_checks.h).
 #include <graspability/graspability_estimation.h>
-#include <graspability/synthetic.h>
+#include <graspability/synthetic/synthetic.h>
 
 #include <gtest/gtest.h>
 #include <pcl/common/io.h>

@@ -2,7 +2,8 @@
 // path), metric geometry against closed-form values, and eq. 13's detection error.
 
 #include <graspability/graspability_estimation.h>
-#include <graspability/hand_model.h>
+#include <graspability/hand/hand_model.h>
+#include <graspability/ranking/metrics.h>
 
 #include <gtest/gtest.h>
 

@@ -2,12 +2,12 @@
 // frame, per-cell maxima against brute force on synthetic scenes of known
 // shape, the size guard, bad points, hole filling, background labelling and
 // the RANSAC support-plane approach.
-#include <graspability/height_map.h>
-#include <graspability/height_map_projection.h>
+#include <graspability/height_map/height_map.h>
+#include <graspability/height_map/height_map_projection.h>
 // The template definitions, for a point type the library does not precompile
 // (PointXYZI); the precompiled types still link to the library (extern template).
-#include <graspability/impl/height_map_projection.hpp>
-#include <graspability/synthetic.h>
+#include <graspability/height_map/impl/height_map_projection.hpp>
+#include <graspability/synthetic/synthetic.h>
 
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>

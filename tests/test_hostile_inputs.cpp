@@ -4,11 +4,11 @@
 // outcome: the exception type and a message naming the file and the problem,
 // or compute() returning false (PCL_ERROR) / true with no grasp (PCL_WARN),
 // or detection that works on the usable part and matches a clean reference.
-#include <graspability/eigen_bank.h>
+#include <graspability/eigen/eigen_bank.h>
 #include <graspability/graspability_estimation.h>
-#include <graspability/hand_model.h>
-#include <graspability/io.h>
-#include <graspability/synthetic.h>
+#include <graspability/hand/hand_model.h>
+#include <graspability/io/io.h>
+#include <graspability/synthetic/synthetic.h>
 
 #include <gtest/gtest.h>
 #include <pcl/common/transforms.h>

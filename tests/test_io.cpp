@@ -1,8 +1,8 @@
 // Tests of io.h: real sensor files of ../shared/data (skipped when absent),
 // round trips through files written here, hostile files, JSON and overlay.
 
-#include <graspability/hand_model.h>
-#include <graspability/io.h>
+#include <graspability/hand/hand_model.h>
+#include <graspability/io/io.h>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>

@@ -2,11 +2,11 @@
 // GraspabilityEstimation::setProgressCallback (stage "search"), and the CLI's
 // single updating progress line (apps/progress.h), including the real
 // `graspability detect` on a pseudo-terminal.
-#include <graspability/eigen_bank.h>
+#include <graspability/eigen/eigen_bank.h>
 #include <graspability/graspability_estimation.h>
-#include <graspability/hand_model.h>
+#include <graspability/hand/hand_model.h>
 #include <graspability/progress.h>
-#include <graspability/synthetic.h>
+#include <graspability/synthetic/synthetic.h>
 
 #include <gtest/gtest.h>
 #include <pcl/point_types.h>

@@ -3,12 +3,12 @@
 // against an independent full-map G (responses, threshold, cv::GaussianBlur);
 // they pass the brute-force 3D check; results do not depend on the thread count.
 
-#include <graspability/eigen_engine.h>
-#include <graspability/evaluator.h>
-#include <graspability/grasp.h>
-#include <graspability/height_map_projection.h>
-#include <graspability/refine.h>
-#include <graspability/synthetic.h>
+#include <graspability/method.h>
+#include <graspability/search/evaluator.h>
+#include <graspability/ranking/grasp.h>
+#include <graspability/height_map/height_map_projection.h>
+#include <graspability/search/refine.h>
+#include <graspability/synthetic/synthetic.h>
 
 #include "support/grasp_checks.h"
 

@@ -1,7 +1,7 @@
 // Tests of the synthetic scene renderer: ray-cast geometry against closed-form
 // depths, the sensor model (noise, dropouts, determinism) and the named scenes'
 // ground truth (parts inside the bin, resting on something, never intersecting).
-#include <graspability/synthetic.h>
+#include <graspability/synthetic/synthetic.h>
 
 #include <gtest/gtest.h>
 

@@ -2,8 +2,8 @@
 // forms and supersampling, template conventions (centre, axes), symmetry,
 // continuity in (d, θ), and error paths.
 
-#include <graspability/hand_model.h>
-#include <graspability/template_bank.h>
+#include <graspability/hand/hand_model.h>
+#include <graspability/templates/template_bank.h>
 
 #include <gtest/gtest.h>
 

@@ -3,14 +3,15 @@
 /// @brief The PCL-facing class: organized (or unorganized) cloud in, ranked
 ///        collision-checked 3D grasps out.
 
-#include <graspability/eigen_engine.h>
-#include <graspability/evaluator.h>
-#include <graspability/grasp.h>
-#include <graspability/hand_model.h>
-#include <graspability/height_map.h>
-#include <graspability/height_map_projection.h>
+#include <graspability/method.h>
+#include <graspability/pipeline.h>
+#include <graspability/search/evaluator.h>
+#include <graspability/ranking/grasp.h>
+#include <graspability/hand/hand_model.h>
+#include <graspability/height_map/height_map.h>
+#include <graspability/height_map/height_map_projection.h>
 #include <graspability/progress.h>
-#include <graspability/refine.h>
+#include <graspability/search/refine.h>
 
 #include <pcl/pcl_base.h>
 #include <pcl/point_cloud.h>
@@ -56,7 +57,7 @@ class GraspabilityEstimation : public pcl::PCLBase<PointT> {
   ~GraspabilityEstimation() override;
 
   /// The hand to search grasps for (metres; see HandModel). Drops a cached engine.
-  void setHand(const HandModel& hand) { hand_ = hand; engine_.reset(); }
+  void setHand(const HandModel& hand) { hand_ = hand; engines_.clear(); }
   /// The hand set by setHand().
   const HandModel& getHand() const { return hand_; }
 
@@ -129,6 +130,14 @@ class GraspabilityEstimation : public pcl::PCLBase<PointT> {
   int getRejectedCount() const { return rejected_; }
 
  private:
+  enum class SceneCheck { Ok, Empty, Refused };
+  /// compute()'s input checks (cloud, indices); PCL_ERROR and false on bad input.
+  bool checkInput(const pcl::Indices*& roi);
+  /// Usable points and their scale (PCL_WARN for none, PCL_ERROR for millimetres).
+  SceneCheck checkScene(const pcl::Indices* roi) const;
+  /// Approach axis, height map and background marks of the current input.
+  void project(const pcl::Indices* roi);
+
   HandModel hand_;
   HeightMapParams map_params_;
   ApproachMode approach_mode_ = ApproachMode::Fixed;
@@ -143,16 +152,11 @@ class GraspabilityEstimation : public pcl::PCLBase<PointT> {
   RefineParams refine_params_;
   ProgressCallback progress_;
 
-  std::shared_ptr<ResponseEngine> engine_;
-  double engine_resolution_m_ = 0;
+  EngineCache engines_;
   HeightMap height_map_;
   std::map<std::string, double> stage_times_;
   int rejected_ = 0;
 };
-
-/// A parallel hand like the paper's: 10 mm fingers, 20 mm breadth, 20–60 mm opening, 30 mm insertion
-/// (HandModel::parallel(0.010, 0.020, 0.020, 0.060, 0.030), metres).
-HandModel defaultParallelHand();
 
 }  // namespace graspability
 

@@ -2,11 +2,11 @@
 // hand: level masks, exact and eigen-fit responses of one state, one full
 // evaluateGraspability level at 5 mm/5°, and the refinement of the best
 // coarse candidates. Run: build/tests/benchmarks/graspability_microbench.
-#include <graspability/eigen_engine.h>
-#include <graspability/evaluator.h>
-#include <graspability/height_map_projection.h>
-#include <graspability/refine.h>
-#include <graspability/synthetic.h>
+#include <graspability/method.h>
+#include <graspability/search/evaluator.h>
+#include <graspability/height_map/height_map_projection.h>
+#include <graspability/search/refine.h>
+#include <graspability/synthetic/synthetic.h>
 
 #include <benchmark/benchmark.h>
 

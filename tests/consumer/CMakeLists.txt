@@ -12,6 +12,7 @@ set(CMAKE_CXX_STANDARD_REQUIRED ON)
 find_package(graspability 0.1 REQUIRED)
 
 add_executable(graspability_consumer main.cpp)
-target_link_libraries(graspability_consumer PRIVATE graspability::graspability graspability::io)
+target_link_libraries(graspability_consumer PRIVATE graspability::graspability graspability::io
+  graspability::synthetic)
 target_compile_definitions(graspability_consumer PRIVATE
   GRASPABILITY_CONSUMER_HANDS_DIR="${graspability_HANDS_DIR}")

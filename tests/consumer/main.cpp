@@ -5,7 +5,8 @@
 // Without a cloud it renders the synthetic "box" scene; without a hand it uses
 // the installed hands/parallel.yaml.
 #include <graspability/graspability.h>
-#include <graspability/io.h>
+#include <graspability/io/io.h>
+#include <graspability/synthetic/synthetic.h>
 
 #include <pcl/point_types.h>
 

@@ -1,8 +1,8 @@
 #pragma once
 // Test-only helpers: an independent brute-force check of grasps against the
 // input points (no kd-tree, no height map), used by every scene test.
-#include <graspability/grasp.h>
-#include <graspability/hand_model.h>
+#include <graspability/ranking/grasp.h>
+#include <graspability/hand/hand_model.h>
 
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>

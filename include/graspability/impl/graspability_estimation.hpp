@@ -2,8 +2,11 @@
 /// @file impl/graspability_estimation.hpp
 /// @brief Template definitions of GraspabilityEstimation<PointT>.
 
-#include <graspability/grasp_verifier.h>
+#include <graspability/detail/points.h>
 #include <graspability/graspability_estimation.h>
+#include <graspability/limits.h>
+#include <graspability/pipeline.h>
+#include <graspability/ranking/grasp_verifier.h>
 
 #include <pcl/common/io.h>
 #include <pcl/console/print.h>
@@ -25,13 +28,6 @@ namespace detail {
 /// evaluator, plus upper caps) / RankingParams; names the field on error.
 void checkSearchParams(const SearchParams& params, const char* setter);
 void checkRankingParams(const RankingParams& params, const char* setter);
-/// Ranks candidates: NMS among collision-free grasps, top-K, back-projection.
-/// `verifier` may be null (no 3D check). `rejected` receives the number of
-/// candidates the 3D check removed.
-std::vector<Grasp> rankAndVerify(const std::vector<Candidate>& sorted_candidates,
-                                 const HeightMap& map, const HandModel& hand,
-                                 const RankingParams& ranking, const GraspVerifier* verifier,
-                                 int& rejected);
 
 /// Axis-aligned bounding box (camera frame, metres) of the points the height
 /// map will use: finite and within the projection's garbage limit (1e6 m).
@@ -57,7 +53,7 @@ GraspabilityEstimation<PointT>::~GraspabilityEstimation() = default;
 
 template <typename PointT>
 void GraspabilityEstimation<PointT>::setResolution(double resolution_m) {
-  if (!std::isfinite(resolution_m) || resolution_m < 0.0002 || resolution_m > 0.05)
+  if (!limits::kResolution_m.contains(resolution_m))
     detail::throwSetterError("setResolution",
                              "resolution " + std::to_string(resolution_m) +
                                  " m per cell is outside [0.0002, 0.05] m (0.2–50 mm)");
@@ -73,7 +69,7 @@ void GraspabilityEstimation<PointT>::setApproachAxis(const Eigen::Vector3d& appr
 
 template <typename PointT>
 void GraspabilityEstimation<PointT>::setFillHoles(int max_hole_px) {
-  if (max_hole_px < 0 || max_hole_px > 50)
+  if (!limits::kFillHoles_px.contains(max_hole_px))
     detail::throwSetterError("setFillHoles", "hole filling passes " + std::to_string(max_hole_px) +
                                                  " outside [0, 50]");
   map_params_.fill_holes_px = max_hole_px;
@@ -95,13 +91,13 @@ template <typename PointT>
 void GraspabilityEstimation<PointT>::setMethod(Method method, const EigenEngineOptions& eigen) {
   method_ = method;
   eigen_options_ = eigen;
-  engine_.reset();
+  engines_.clear();
 }
 
 template <typename PointT>
 void GraspabilityEstimation<PointT>::setBackgroundCloud(PointCloudConstPtr background,
                                                         double tolerance_m) {
-  if (!std::isfinite(tolerance_m) || tolerance_m < 0 || tolerance_m > 0.1)
+  if (!limits::kBackgroundTolerance_m.contains(tolerance_m))
     detail::throwSetterError("setBackgroundCloud", "background tolerance " +
                                                        std::to_string(tolerance_m) +
                                                        " m outside [0, 0.1] m");
@@ -110,12 +106,7 @@ void GraspabilityEstimation<PointT>::setBackgroundCloud(PointCloudConstPtr backg
 }
 
 template <typename PointT>
-bool GraspabilityEstimation<PointT>::compute(std::vector<Grasp>& grasps) {
-  using Clock = std::chrono::steady_clock;
-  grasps.clear();
-  stage_times_.clear();
-  rejected_ = 0;
-  height_map_ = HeightMap();
+bool GraspabilityEstimation<PointT>::checkInput(const pcl::Indices*& roi) {
   if (!input_) {
     PCL_ERROR("[graspability::GraspabilityEstimation::compute] No input cloud given "
               "(call setInputCloud first).\n");
@@ -129,94 +120,98 @@ bool GraspabilityEstimation<PointT>::compute(std::vector<Grasp>& grasps) {
     PCL_ERROR("[graspability::GraspabilityEstimation::compute] Bad input: invalid indices.\n");
     return false;
   }
-  const pcl::Indices* roi = use_indices_ ? indices_.get() : nullptr;
+  roi = use_indices_ ? indices_.get() : nullptr;
   if (roi) {
-    for (const auto index : *roi) {
-      if (index < 0 || static_cast<std::size_t>(index) >= input_->size()) {
-        PCL_ERROR("[graspability::GraspabilityEstimation::compute] Index %d is outside the "
-                  "cloud of %zu points.\n", static_cast<int>(index), input_->size());
-        pcl::PCLBase<PointT>::deinitCompute();
-        return false;
-      }
+    const std::ptrdiff_t bad = detail::firstIndexOutOfRange(*roi, input_->size());
+    if (bad >= 0) {
+      PCL_ERROR("[graspability::GraspabilityEstimation::compute] Index %d is outside the "
+                "cloud of %zu points.\n", static_cast<int>((*roi)[bad]), input_->size());
+      pcl::PCLBase<PointT>::deinitCompute();
+      return false;
     }
   }
+  return true;
+}
 
-  // Usable points: finite, and not beyond the 1e6 m the projection treats as garbage.
+template <typename PointT>
+typename GraspabilityEstimation<PointT>::SceneCheck
+GraspabilityEstimation<PointT>::checkScene(const pcl::Indices* roi) const {
   detail::SceneBounds bounds;
-  const std::size_t candidates_total = roi ? roi->size() : input_->size();
-  for (std::size_t i = 0; i < candidates_total; ++i) {
-    const PointT& p = (*input_)[roi ? static_cast<std::size_t>((*roi)[i]) : i];
-    bounds.add(p.x, p.y, p.z);
-  }
+  detail::forEachUsablePoint(*input_, roi, "GraspabilityEstimation::compute",
+                             [&](const PointT& p) { bounds.add(p.x, p.y, p.z); });
   if (bounds.points == 0) {
     PCL_WARN("[graspability::GraspabilityEstimation::compute] The input has no finite point%s; "
              "no grasp.\n", roi ? " in the region of interest" : "");
-    pcl::PCLBase<PointT>::deinitCompute();
-    return true;
+    return SceneCheck::Empty;
   }
   const std::string scale_problem = detail::checkSceneScale(bounds, hand_, map_params_);
   if (!scale_problem.empty()) {
     PCL_ERROR("[graspability::GraspabilityEstimation::compute] %s\n", scale_problem.c_str());
+    return SceneCheck::Refused;
+  }
+  return SceneCheck::Ok;
+}
+
+template <typename PointT>
+void GraspabilityEstimation<PointT>::project(const pcl::Indices* roi) {
+  using Clock = std::chrono::steady_clock;
+  auto t0 = Clock::now();
+  HeightMapParams map_params = map_params_;
+  if (approach_mode_ == ApproachMode::SupportPlane)
+    map_params.approach = estimateSupportApproach(*input_, roi);
+  const auto t1 = Clock::now();
+  stage_times_["approach"] += std::chrono::duration<double>(t1 - t0).count();
+  height_map_ = projectHeightMap(*input_, roi, map_params);
+  if (background_) {
+    const HeightMap background_map = projectIntoFrame(*background_, height_map_);
+    markBackground(height_map_, background_map, background_tolerance_m_);
+  }
+  stage_times_["height_map"] += std::chrono::duration<double>(Clock::now() - t1).count();
+}
+
+template <typename PointT>
+bool GraspabilityEstimation<PointT>::compute(std::vector<Grasp>& grasps) {
+  grasps.clear();
+  stage_times_.clear();
+  rejected_ = 0;
+  height_map_ = HeightMap();
+  const pcl::Indices* roi = nullptr;
+  if (!checkInput(roi)) return false;
+  const SceneCheck scene = checkScene(roi);
+  if (scene != SceneCheck::Ok) {
     pcl::PCLBase<PointT>::deinitCompute();
-    return false;
+    return scene == SceneCheck::Empty;
   }
 
   bool ok = true;
   try {
-    auto t0 = Clock::now();
-    auto lap = [&](const char* stage) {
-      const auto t1 = Clock::now();
-      stage_times_[stage] += std::chrono::duration<double>(t1 - t0).count();
-      t0 = t1;
-    };
-
-    HeightMapParams map_params = map_params_;
-    if (approach_mode_ == ApproachMode::SupportPlane)
-      map_params.approach = estimateSupportApproach(*input_, roi);
-    lap("approach");
-    height_map_ = projectHeightMap(*input_, roi, map_params);
-    if (background_) {
-      const HeightMap background_map = projectIntoFrame(*background_, height_map_);
-      markBackground(height_map_, background_map, background_tolerance_m_);
-    }
-    lap("height_map");
-
-    if (!engine_ || engine_resolution_m_ != map_params.resolution_m) {
-      engine_ = makeEngine(method_, hand_, map_params.resolution_m, eigen_options_, progress_);
-      engine_resolution_m_ = map_params.resolution_m;
-    }
-    lap("engine_setup");
-
-    const std::vector<HandState> states =
-        makeStateGrid(hand_, search_params_.width_step_m, search_params_.angle_step_rad);
-    std::vector<Candidate> candidates =
-        evaluateGraspability(height_map_, hand_, states, *engine_, search_params_, progress_);
-    lap("evaluate");
-    if (refine_ && !candidates.empty()) {
-      RefineParams refine = refine_params_;
-      refine.initial_width_step_m = search_params_.width_step_m / 2;
-      refine.initial_angle_step_rad = search_params_.angle_step_rad / 2;
-      refine.final_width_step_m = std::min(refine.final_width_step_m, refine.initial_width_step_m);
-      refine.final_angle_step_rad =
-          std::min(refine.final_angle_step_rad, refine.initial_angle_step_rad);
-      refine.threads = search_params_.threads;
-      candidates = refineCandidates(height_map_, hand_, candidates, *engine_, search_params_, refine);
-      lap("refine");
-    }
-
+    project(roi);
+    // Every input point is an obstacle for the 3D check, also outside the region of interest.
     std::unique_ptr<GraspVerifier> verifier;
     if (verify_collisions_) {
       pcl::PointCloud<pcl::PointXYZ>::Ptr xyz(new pcl::PointCloud<pcl::PointXYZ>);
       pcl::copyPointCloud(*input_, *xyz);
-      // Every input point is an obstacle, also outside the region of interest.
       verifier = std::make_unique<GraspVerifier>(xyz, nullptr, hand_);
     }
-    grasps = detail::rankAndVerify(candidates, height_map_, hand_, ranking_params_,
-                                   verifier.get(), rejected_);
-    lap("rank_verify");
+    PipelineParams params;
+    params.search = search_params_;
+    params.ranking = ranking_params_;
+    params.method = method_;
+    params.eigen = eigen_options_;
+    params.refine = refine_;
+    params.refine_params = refine_params_;
+    params.verifier = verifier.get();
+    params.progress = progress_;
+    const PipelineResult result = runPipeline(height_map_, hand_, params, engines_);
+    stage_times_["engine_setup"] += result.times.engine_setup_s;
+    stage_times_["evaluate"] += result.times.evaluate_s;
+    if (result.refined) stage_times_["refine"] += result.times.refine_s;
+    stage_times_["rank_verify"] += result.times.rank_verify_s;
+    grasps = result.grasps;
+    rejected_ = result.rejected;
     if (grasps.empty())
       PCL_WARN("[graspability::GraspabilityEstimation::compute] No collision-free grasp found "
-               "(%zu candidates, %d rejected by the 3D check).\n", candidates.size(), rejected_);
+               "(%zu candidates, %d rejected by the 3D check).\n", result.candidates, rejected_);
   } catch (const std::exception& e) {
     PCL_ERROR("[graspability::GraspabilityEstimation::compute] %s\n", e.what());
     grasps.clear();

@@ -1,0 +1,105 @@
+#pragma once
+/// @file bench/bench.h
+/// @brief The experiment harness of `graspability bench` (issue 4): every
+///        engine (exact, eigen-linear, eigen-fit) and the coarse-to-fine search
+///        on a set of captures, hands and state-grid resolutions, timed side by
+///        side in one run, with the detection error of eq. 13 against the exact
+///        engine at 1 mm / 1° (cached per capture).
+
+#include <graspability/ranking/grasp.h>
+#include <graspability/ranking/metrics.h>
+#include <graspability/hand/hand_model.h>
+
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+#include <pcl/types.h>
+
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace graspability {
+
+/// One capture of the bench (already loaded; the harness does not time loading).
+struct BenchCapture {
+  std::string name;                                ///< label in the table, also the cache key
+  pcl::PointCloud<pcl::PointXYZ>::ConstPtr cloud;  ///< camera frame, metres
+  /// Real sensor capture: unknown cells are treated as free (structured-light
+  /// shadows would otherwise block every grasp), see SearchParams::unknown_is_obstacle.
+  bool unknown_is_free = false;
+  std::optional<pcl::Indices> roi;  ///< region of interest (points projected), or all points
+};
+
+/// The methods of the bench: "exact", "eigen-linear", "eigen-fit", "coarse-to-fine".
+std::vector<std::string> benchMethodNames();
+
+/// Options of runBench().
+struct BenchOptions {
+  std::vector<std::string> hands{"parallel", "three-finger"};  ///< "parallel" and/or "three-finger" (built-in hands)
+  /// State-grid resolutions: k means widths by k mm and angles by k° (coarse-to-fine: final precision).
+  std::vector<int> resolutions{10, 5, 2, 1};
+  std::vector<std::string> methods = benchMethodNames();
+  int repeats = 3;                  ///< timed runs per (capture, hand, resolution, method); median reported
+  double cell_m = 0.002;            ///< height-map cell size, metres
+  int threads = 0;                  ///< 0 = all hardware threads
+  int max_levels = 12;              ///< SearchParams::max_levels
+  double stop_score = 0.0;          ///< SearchParams::stop_score (0 = search every level)
+  int coarse_step = 10;             ///< coarse-to-fine: coarse grid, mm and degrees
+  int refine_candidates = 6;        ///< coarse-to-fine: candidates refined
+  /// Cumulative contribution ratio of the eigen banks of eigen-linear and
+  /// eigen-fit, (0, 1]; 0 = the bank's default (defaultContributionRatio()).
+  double contribution_ratio = 0.0;
+  /// The same for the coarse-to-fine search's bank (its final candidates are
+  /// polished on exact responses, so a lower rank may do); 0 = the default.
+  double coarse_contribution_ratio = 0.0;
+  std::string cache_dir;            ///< reference grasps are cached here ("" = no cache)
+  std::function<void(const std::string&)> log;  ///< progress lines (may be empty)
+};
+
+/// One row: median over the repeats of one configuration on one capture.
+struct BenchRow {
+  std::string capture, hand, method;
+  int resolution = 0;        ///< mm and degrees
+  int states = 0;            ///< states on the grid evaluated (coarse grid for coarse-to-fine)
+  int map_cols = 0, map_rows = 0;
+  bool unknown_is_free = false;
+  double total_ms = 0;       ///< median end-to-end time (height map, search, ranking with 3D check)
+  double search_ms = 0;      ///< median time of evaluateGraspability (+ refinement)
+  double setup_ms = 0;       ///< engine construction (bank build), once per hand and method, not in total_ms
+  bool found = false;        ///< a grasp was detected
+  double score = 0;          ///< G of the detected grasp
+  double error_mm = -1;      ///< eq. 13 against the reference, mm (−1: no grasp or no reference)
+};
+
+/// Everything the bench measured.
+struct BenchReport {
+  std::string cpu;           ///< CPU model from /proc/cpuinfo
+  int hardware_threads = 0;  ///< std::thread::hardware_concurrency()
+  int threads = 0;           ///< threads used
+  double cell_m = 0;
+  std::string command;       ///< command line (set by the caller)
+  std::vector<BenchRow> rows;
+};
+
+/// A built-in hand by name: "parallel" (the paper's: 10 mm fingers, 20 mm
+/// breadth, 20–60 mm, 30 mm insertion) or "three-finger" (hands/three_finger.yaml).
+/// @throws std::invalid_argument for another name.
+HandModel benchHand(const std::string& name);
+
+/// The CPU model ("model name" of /proc/cpuinfo), or "unknown".
+std::string cpuModel();
+
+/// Runs the bench. Engines are built once per (hand, method); each
+/// configuration runs `repeats` times and its median is reported.
+/// @throws std::invalid_argument for bad options (unknown hand or method,
+///         non-positive resolution, repeats < 1) or a capture without a cloud.
+BenchReport runBench(const std::vector<BenchCapture>& captures, const BenchOptions& options);
+
+/// Per-capture rows, then a summary over captures (median time, median error,
+/// and the key ratios) as Markdown.
+std::string benchMarkdown(const BenchReport& report);
+/// One line per row, with a header.
+std::string benchCsv(const BenchReport& report);
+
+}  // namespace graspability

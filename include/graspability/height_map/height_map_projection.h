@@ -1,0 +1,81 @@
+#pragma once
+/// @file height_map/height_map_projection.h
+/// @brief Projection of PCL clouds (organized or not) into a HeightMap; the
+///        only stage besides the PCL class that is templated on PointT.
+
+#include <graspability/height_map/height_map.h>
+
+#include <pcl/point_cloud.h>
+#include <pcl/types.h>
+
+#include <cstddef>
+
+namespace graspability {
+
+/// Parameters of the projection. Lengths in metres.
+struct HeightMapParams {
+  double resolution_m = 0.002;        ///< cell size (m per cell), > 0
+  Eigen::Vector3d approach{0, 0, 1};  ///< approach axis in the camera frame (normalised on use)
+  int fill_holes_px = 0;              ///< see fillSmallHoles(); 0 = off
+  std::size_t max_cells = 50'000'000; ///< refuse maps larger than this (checked before allocating)
+};
+
+/// Projects the finite points of `cloud` (restricted to `indices` when not
+/// null) into a height map: each cell holds the highest point (largest
+/// −p·a). The map spans the bounding box of the points in (u, v). Points with a
+/// non-finite coordinate or one beyond 1e6 m (sensor garbage; the 3D check in
+/// GraspVerifier ignores the same points) are skipped. Camera frame, metres.
+/// @throws std::invalid_argument if there is no finite point, the resolution is
+///         not positive, the approach is degenerate, or the map would have more
+///         than params.max_cells cells (the message gives the size and the fix).
+template <typename PointT>
+HeightMap projectHeightMap(const pcl::PointCloud<PointT>& cloud, const pcl::Indices* indices,
+                           const HeightMapParams& params);
+
+/// Projects `cloud` into the existing frame and size of `like` (same cells),
+/// producing a map of the same geometry (used for the background capture);
+/// points outside its cells are dropped, unusable points skipped as in
+/// projectHeightMap().
+/// @throws std::invalid_argument if `like` is empty or has no positive resolution.
+template <typename PointT>
+HeightMap projectIntoFrame(const pcl::PointCloud<PointT>& cloud, const HeightMap& like);
+
+/// Marks as background the known cells of `map` whose height is at most the
+/// height of the same cell in `background` (same geometry) plus `tolerance_m`
+/// (metres): walls, ledges and the floor of an empty-bin capture. Cells
+/// unknown in the background are left alone.
+/// @throws std::invalid_argument if the sizes differ, a map is empty, or the
+///         tolerance is negative or not finite.
+void markBackground(HeightMap& map, const HeightMap& background, double tolerance_m);
+
+/// Dominant support plane (table, bin floor) by PCL's RANSAC plane
+/// segmentation; returns the unit approach axis along the plane normal,
+/// pointing away from the camera (into the plane). `distance_threshold_m` is
+/// RANSAC's inlier distance, metres. `inlier_fraction` (if not null) receives
+/// the fraction of usable points that are inliers.
+/// @throws std::runtime_error if fewer than 3 finite points or no plane is found.
+template <typename PointT>
+Eigen::Vector3d estimateSupportApproach(const pcl::PointCloud<PointT>& cloud,
+                                        const pcl::Indices* indices,
+                                        double distance_threshold_m = 0.01,
+                                        double* inlier_fraction = nullptr);
+
+}  // namespace graspability
+
+#ifdef GRASPABILITY_NO_PRECOMPILE
+#include <graspability/height_map/impl/height_map_projection.hpp>
+#else
+#include <graspability/detail/point_types.h>
+namespace graspability {
+// Precompiled in the library (src/height_map/height_map_projection.cpp). For another point
+// type, define GRASPABILITY_NO_PRECOMPILE or include impl/height_map_projection.hpp.
+#define GRASPABILITY_DECLARE_PROJECTION(T)                                                      \
+  extern template HeightMap projectHeightMap<T>(const pcl::PointCloud<T>&, const pcl::Indices*, \
+                                                const HeightMapParams&);                        \
+  extern template HeightMap projectIntoFrame<T>(const pcl::PointCloud<T>&, const HeightMap&);   \
+  extern template Eigen::Vector3d estimateSupportApproach<T>(const pcl::PointCloud<T>&,         \
+                                                             const pcl::Indices*, double, double*);
+GRASPABILITY_PRECOMPILED_POINT_TYPES(GRASPABILITY_DECLARE_PROJECTION)
+#undef GRASPABILITY_DECLARE_PROJECTION
+}  // namespace graspability
+#endif

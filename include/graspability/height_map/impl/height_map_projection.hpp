@@ -1,0 +1,196 @@
+#pragma once
+/// @file height_map/impl/height_map_projection.hpp
+/// @brief Template definitions of height_map_projection.h (PCL's impl/ pattern).
+///        Included by src/height_map/height_map_projection.cpp for the precompiled point
+///        types, and by height_map_projection.h when GRASPABILITY_NO_PRECOMPILE is set.
+
+#include <graspability/detail/points.h>
+#include <graspability/height_map/height_map_projection.h>
+
+#include <pcl/ModelCoefficients.h>
+#include <pcl/PointIndices.h>
+#include <pcl/sample_consensus/method_types.h>
+#include <pcl/sample_consensus/model_types.h>
+#include <pcl/segmentation/sac_segmentation.h>
+
+#include <opencv2/core.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+
+namespace graspability {
+namespace detail {
+
+/// Writes the max height of each point into `map.height_m` (already sized, NaN-filled).
+template <typename PointT>
+void splatMaxHeight(const pcl::PointCloud<PointT>& cloud, const pcl::Indices* indices,
+                    HeightMap& map, const char* caller) {
+  const HeightMapFrame& f = map.frame;
+  const int rows = map.height_m.rows, cols = map.height_m.cols;
+  forEachUsablePoint(cloud, indices, caller, [&](const PointT& pt) {
+    const Eigen::Vector3d p(pt.x, pt.y, pt.z);
+    // Same arithmetic as HeightMapFrame::pointToCell, so both agree on the cell.
+    const double cu = std::floor((p.dot(f.axis_u) - f.u_min_m) / f.resolution_m);
+    const double cv = std::floor((p.dot(f.axis_v) - f.v_min_m) / f.resolution_m);
+    if (!(cu >= 0.0 && cu < cols && cv >= 0.0 && cv < rows)) return;
+    const float h = static_cast<float>(-p.dot(f.approach) - f.height_offset_m);
+    float& cell = map.height_m.at<float>(static_cast<int>(cv), static_cast<int>(cu));
+    if (!(cell >= h)) cell = h;  // NaN cell or lower: take the new point
+  });
+}
+
+}  // namespace detail
+
+template <typename PointT>
+HeightMap projectHeightMap(const pcl::PointCloud<PointT>& cloud, const pcl::Indices* indices,
+                           const HeightMapParams& params) {
+  if (!(params.resolution_m > 0.0) || !std::isfinite(params.resolution_m)) {
+    std::ostringstream msg;
+    msg << "graspability::projectHeightMap: resolution_m = " << params.resolution_m
+        << " must be a finite value > 0 (metres per cell)";
+    throw std::invalid_argument(msg.str());
+  }
+  HeightMap map;
+  makePlaneAxes(params.approach, map.frame);  // throws on a degenerate approach
+  HeightMapFrame& f = map.frame;
+  f.resolution_m = params.resolution_m;
+
+  // Pass 1: bounds in (u, v) and the lowest point along the approach.
+  double u_min = std::numeric_limits<double>::infinity(), u_max = -u_min;
+  double v_min = u_min, v_max = -u_min, d_min = u_min;  // d = −p·a
+  std::size_t n_points = 0;
+  detail::forEachUsablePoint(cloud, indices, "projectHeightMap", [&](const PointT& pt) {
+    const Eigen::Vector3d p(pt.x, pt.y, pt.z);
+    const double u = p.dot(f.axis_u), v = p.dot(f.axis_v), d = -p.dot(f.approach);
+    u_min = std::min(u_min, u);
+    u_max = std::max(u_max, u);
+    v_min = std::min(v_min, v);
+    v_max = std::max(v_max, v);
+    d_min = std::min(d_min, d);
+    ++n_points;
+  });
+  if (n_points == 0) {
+    std::ostringstream msg;
+    msg << "graspability::projectHeightMap: no finite point in the cloud (" << cloud.size()
+        << " points" << (indices ? ", " + std::to_string(indices->size()) + " indices" : std::string())
+        << ")";
+    throw std::invalid_argument(msg.str());
+  }
+
+  // Size check before allocating anything.
+  const double cols_d = std::floor((u_max - u_min) / f.resolution_m) + 1.0;
+  const double rows_d = std::floor((v_max - v_min) / f.resolution_m) + 1.0;
+  const double cells_d = cols_d * rows_d;
+  const double int_max = static_cast<double>(std::numeric_limits<int>::max());
+  if (!(cells_d <= static_cast<double>(params.max_cells)) || cols_d > int_max || rows_d > int_max) {
+    std::ostringstream msg;
+    msg << "graspability::projectHeightMap: the height map would be " << cols_d << " x " << rows_d
+        << " = " << cells_d << " cells (" << (u_max - u_min) << " m x " << (v_max - v_min)
+        << " m at " << f.resolution_m * 1000.0 << " mm per cell), more than max_cells = "
+        << params.max_cells << "; use a coarser resolution (HeightMapParams::resolution_m) or restrict the "
+        << "cloud to a region of interest (indices / ROI)";
+    throw std::invalid_argument(msg.str());
+  }
+  f.u_min_m = u_min;
+  f.v_min_m = v_min;
+  f.height_offset_m = d_min;
+  map.height_m.create(static_cast<int>(rows_d), static_cast<int>(cols_d), CV_32F);
+  map.height_m.setTo(cv::Scalar(std::numeric_limits<float>::quiet_NaN()));
+
+  // Pass 2: each cell keeps its highest point.
+  detail::splatMaxHeight(cloud, indices, map, "projectHeightMap");
+  fillSmallHoles(map, params.fill_holes_px);
+  return map;
+}
+
+template <typename PointT>
+HeightMap projectIntoFrame(const pcl::PointCloud<PointT>& cloud, const HeightMap& like) {
+  if (like.empty()) {
+    throw std::invalid_argument(
+        "graspability::projectIntoFrame: the reference height map is empty (project the scene "
+        "first, then the background capture into its frame)");
+  }
+  if (!(like.frame.resolution_m > 0.0) || !std::isfinite(like.frame.resolution_m)) {
+    std::ostringstream msg;
+    msg << "graspability::projectIntoFrame: reference resolution_m = " << like.frame.resolution_m
+        << " must be a finite value > 0";
+    throw std::invalid_argument(msg.str());
+  }
+  HeightMap map;
+  map.frame = like.frame;
+  map.height_m.create(like.rows(), like.cols(), CV_32F);
+  map.height_m.setTo(cv::Scalar(std::numeric_limits<float>::quiet_NaN()));
+  detail::splatMaxHeight(cloud, nullptr, map, "projectIntoFrame");
+  return map;
+}
+
+template <typename PointT>
+Eigen::Vector3d estimateSupportApproach(const pcl::PointCloud<PointT>& cloud,
+                                        const pcl::Indices* indices, double distance_threshold_m,
+                                        double* inlier_fraction) {
+  if (!(distance_threshold_m > 0.0) || !std::isfinite(distance_threshold_m)) {
+    std::ostringstream msg;
+    msg << "graspability::estimateSupportApproach: distance_threshold_m = " << distance_threshold_m
+        << " must be a finite value > 0 (metres)";
+    throw std::invalid_argument(msg.str());
+  }
+  // Only finite points go to RANSAC (PCL's plane model does not skip NaN).
+  pcl::IndicesPtr finite(new pcl::Indices);
+  finite->reserve(indices ? indices->size() : cloud.size());
+  detail::forEachUsableIndex(cloud, indices, "estimateSupportApproach",
+                             [&](pcl::index_t idx, const PointT&) { finite->push_back(idx); });
+  if (finite->size() < 3) {
+    std::ostringstream msg;
+    msg << "graspability::estimateSupportApproach: " << finite->size()
+        << " finite points; a support plane needs at least 3";
+    throw std::runtime_error(msg.str());
+  }
+
+  // The plane segmentation wants a shared pointer; a non-owning alias avoids a copy.
+  typename pcl::PointCloud<PointT>::ConstPtr input(&cloud, [](const pcl::PointCloud<PointT>*) {});
+  // SACSegmentation(random = false) seeds its generators with 12345 and runs
+  // RANSAC single-threaded by default: the result is deterministic.
+  pcl::SACSegmentation<PointT> seg;
+  seg.setOptimizeCoefficients(true);
+  seg.setModelType(pcl::SACMODEL_PLANE);
+  seg.setMethodType(pcl::SAC_RANSAC);
+  seg.setDistanceThreshold(distance_threshold_m);
+  seg.setMaxIterations(1000);
+  seg.setInputCloud(input);
+  seg.setIndices(finite);
+  pcl::PointIndices inliers;
+  pcl::ModelCoefficients coefficients;
+  seg.segment(inliers, coefficients);
+  if (inliers.indices.size() < 3 || coefficients.values.size() < 4) {
+    std::ostringstream msg;
+    msg << "graspability::estimateSupportApproach: no plane found among " << finite->size()
+        << " finite points at a distance threshold of " << distance_threshold_m
+        << " m (is a table or bin floor in view? try a larger threshold)";
+    throw std::runtime_error(msg.str());
+  }
+  Eigen::Vector3d normal(coefficients.values[0], coefficients.values[1], coefficients.values[2]);
+  const double norm = normal.norm();
+  if (!std::isfinite(norm) || norm < 1e-12) {
+    throw std::runtime_error(
+        "graspability::estimateSupportApproach: RANSAC returned a degenerate plane normal");
+  }
+  normal /= norm;
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  for (const auto idx : inliers.indices) {
+    const PointT& p = cloud[static_cast<std::size_t>(idx)];
+    centroid += Eigen::Vector3d(p.x, p.y, p.z);
+  }
+  centroid /= static_cast<double>(inliers.indices.size());
+  if (normal.dot(centroid) < 0.0) normal = -normal;  // point away from the camera
+  if (inlier_fraction)
+    *inlier_fraction =
+        static_cast<double>(inliers.indices.size()) / static_cast<double>(finite->size());
+  return normal;
+}
+
+}  // namespace graspability

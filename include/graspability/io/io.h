@@ -1,0 +1,143 @@
+#pragma once
+/// @file io/io.h
+/// @brief Inputs (PCD clouds, depth images with intrinsics, bin-picking height
+///        map images) and outputs (JSON, overlay PNG). Lives in
+///        graspability::io (links pcl_io and OpenCV imgcodecs).
+
+#include <graspability/ranking/grasp.h>
+#include <graspability/hand/hand_model.h>
+#include <graspability/height_map/height_map.h>
+
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+
+#include <opencv2/core/mat.hpp>
+
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace graspability {
+
+/// Pinhole intrinsics, pixels. Pixel (u, v) = (column, row) with integer
+/// coordinates at pixel centres: u = fx·x/z + cx, v = fy·y/z + cy.
+struct Intrinsics {
+  double fx = 0, fy = 0, cx = 0, cy = 0;  ///< focal lengths and principal point, pixels
+  int width = 0;   ///< image width the intrinsics belong to, pixels; 0 = unknown
+  int height = 0;  ///< image height the intrinsics belong to, pixels; 0 = unknown
+};
+
+/// Parses "fx,fy,cx,cy" (4 numbers, commas or blanks) or reads a file: a gqcnn
+/// `.intr` JSON (`_fx _fy _cx _cy`, optional `_width _height`, `_skew` must be
+/// 0), a 3×3 text matrix K (row-major, zero skew, last row 0 0 1) or a text
+/// file with the 4 numbers. fx, fy must be finite and > 0, cx, cy finite.
+/// @throws std::runtime_error naming the text or file and the expected forms.
+Intrinsics parseIntrinsics(const std::string& text_or_path);
+
+/// Checks that a depth image of `cols` × `rows` pixels matches the image size
+/// stored with `intrinsics` (when known). `source` names the image in the message.
+/// @throws std::runtime_error naming `source`, both sizes and the fix.
+void checkIntrinsicsSize(const Intrinsics& intrinsics, int cols, int rows,
+                         const std::string& source);
+
+/// Loads a PCD file (ascii, binary or binary_compressed) as PointXYZ, keeping
+/// width/height and the VIEWPOINT (sensor_origin_ in metres,
+/// sensor_orientation_); x/y/z may be float32 or float64, other fields are
+/// ignored. The header (up to the first DATA line) is parsed and validated
+/// here, and PCL only decodes the body (pcl::PCDReader::readBodyASCII() /
+/// readBodyBinary()), so header keywords after DATA are data, and a forged
+/// POINTS count or compressed size never allocates memory the file cannot
+/// fill (at most 4 GiB of point data, PCL's limit). An ascii line with the
+/// wrong number of values or a value that is not a number is refused (PCL
+/// alone would store 0).
+/// @throws std::runtime_error naming the file and the problem for a missing,
+///         empty, truncated or inconsistent file (WIDTH×HEIGHT ≠ POINTS, no
+///         x/y/z fields, bad VIEWPOINT, corrupted body with the point and line).
+pcl::PointCloud<pcl::PointXYZ>::Ptr loadPcd(const std::string& path);
+
+/// Reads a depth image as CV_32F metres; every pixel without data (0, negative
+/// or non-finite in the file) is NaN in the result. Formats: 16-bit PNG/TIFF
+/// (value × `depth_scale_m_per_unit`, default 0.001 = mm), float TIFF (metres,
+/// scale ignored unless given), NumPy `.npy` (format 1–3) float32/float64
+/// (`<f4`, `<f8`: metres, scale ignored unless given) or uint16 (`<u2`: × scale,
+/// default 0.001), big-endian variants byte-swapped, C order, shape H×W or H×W×1;
+/// the header is parsed with bounds and the data size checked against the
+/// file. 8-bit and colour images are refused (they are not depth images; see
+/// loadHeightMapImage()). The format is detected from the content: the
+/// extension .npy selects NumPy, any other file must start with the PNG or
+/// TIFF signature (other formats OpenCV could decode are refused). Before
+/// OpenCV decodes a PNG/TIFF its header (PNG IHDR, first TIFF directory) is
+/// read and the image refused if its samples cannot fit in the file (deflate
+/// expands at most 1032:1, LZW 4096:1, PackBits 64:1, uncompressed 1:1) or it
+/// exceeds the loader's limits: 2^26 pixels (e.g. 8192 × 8192) and 512 MiB of
+/// decoded samples.
+/// `depth_scale_m_per_unit` <= 0 means the default of the format.
+/// @throws std::runtime_error naming the file and the problem (for a refused
+///         header: the declared size and the reason).
+cv::Mat loadDepthImage(const std::string& path, double depth_scale_m_per_unit = 0.0);
+
+/// Back-projects a depth image (CV_32F, metres) into an organized cloud of
+/// width = cols, height = rows: pixel (u, v) with depth z gives
+/// ((u − cx)·z/fx, (v − cy)·z/fy, z); no data (NaN, 0, negative) → NaN point.
+/// @throws std::invalid_argument for bad intrinsics (fx, fy not > 0, non-finite
+///         values, or a known image size that differs) or a non-CV_32FC1 image.
+pcl::PointCloud<pcl::PointXYZ>::Ptr depthToCloud(const cv::Mat& depth_m, const Intrinsics& intrinsics);
+
+/// Stand-off of the virtual top-down camera of loadHeightMapImage(): a pixel at
+/// the full-scale value (255 or 65535) lies this far from it, metres.
+constexpr double kHeightMapStandoff_m = 0.5;
+
+/// Bin-picking height-map image: PNG or TIFF (header checked against the file
+/// size and the limits as in loadDepthImage()), 8/16-bit, one channel or three
+/// identical channels, brighter = higher, height_mm = value × `height_step_mm`,
+/// `pixel_mm` mm per pixel. Returned as an organized cloud (width = cols,
+/// height = rows) seen by a virtual orthographic camera from above (approach
+/// +z): x = col·P/1000, y = row·P/1000, z = (max_value·H − height_mm)/1000 +
+/// kHeightMapStandoff_m, where max_value is the full scale of the type (255 or
+/// 65535). Value 0 = no data (NaN point) when `zero_is_unknown`.
+/// @throws std::runtime_error naming the file; std::invalid_argument for bad P/H
+///         (must be finite, > 0 and at most 1000 mm).
+pcl::PointCloud<pcl::PointXYZ>::Ptr loadHeightMapImage(const std::string& path, double pixel_mm,
+                                                       double height_step_mm,
+                                                       bool zero_is_unknown = false);
+
+/// Options of loadCloud().
+struct InputOptions {
+  std::optional<Intrinsics> intrinsics;  ///< required for depth images (pixels)
+  double depth_scale_m_per_unit = 0.0;   ///< metres per unit of integer depth; 0: format default
+  bool heightmap = false;                ///< treat the image as a height-map image
+  double pixel_mm = 0.0;                 ///< for heightmap: millimetres per pixel
+  double height_step_mm = 0.0;           ///< for heightmap: millimetres per grey level
+  bool zero_is_unknown = false;          ///< for heightmap: value 0 = no data
+};
+
+/// Loads any supported input by extension: .pcd; .png/.tif/.tiff/.npy depth
+/// images (need intrinsics) or height-map images (opts.heightmap).
+/// @throws std::runtime_error with a message naming the file and the fix.
+pcl::PointCloud<pcl::PointXYZ>::Ptr loadCloud(const std::string& path, const InputOptions& opts);
+
+/// JSON document of a detection (see README "JSON output"), pretty-printed:
+/// {"input", "hand": {type, finger_width_m, finger_breadth_m, opening_min_m,
+/// opening_max_m, insertion_depth_m, symmetry_period_rad, fingers: [{direction_rad,
+/// contact_breadth_m, polygon_m}]}, "grasp_count", "grasps": [{rank, score, position_m,
+/// approach, closing, breadth, rotation (row-major 3×3), quaternion_xyzw,
+/// opening_width_m, insertion_depth_m, level_m, angle_rad, angle_deg, pixel [col,
+/// row], fingertips_m}]}. Non-finite numbers are written as null.
+std::string graspsToJson(const std::vector<Grasp>& grasps, const HandModel& hand,
+                         const std::string& input_name);
+
+/// Overlay: the height map in grey (higher = brighter, unknown black,
+/// background tinted blue) with each grasp's fingers (filled and outlined), a
+/// line between its fingertips and its rank drawn; rank 1 in green, the others
+/// in orange. BGR 8-bit; each cell becomes an s × s block with the smallest
+/// integer s >= 1 that makes the image at least `min_size_px` wide.
+/// @throws std::invalid_argument for an empty map or min_size_px outside [1, 16384].
+cv::Mat renderOverlay(const HeightMap& map, const std::vector<Grasp>& grasps, const HandModel& hand,
+                      int min_size_px = 640);
+
+/// Writes an image (format from the extension, as cv::imwrite).
+/// @throws std::runtime_error naming the file if it cannot (empty image,
+///         missing folder, unknown extension, write error).
+void writeImage(const std::string& path, const cv::Mat& image);
+
+}  // namespace graspability

@@ -1,0 +1,36 @@
+#pragma once
+/// @file limits.h
+/// @brief The value ranges GraspabilityEstimation's setters accept: one
+///        home for the library's checks and the CLI's flag ranges (which
+///        convert them to the flags' units).
+
+namespace graspability {
+
+/// A closed range [min, max] of a parameter, in the parameter's unit.
+struct ValueRange {
+  double min;
+  double max;
+  /// Whether min <= v <= max (false for NaN).
+  constexpr bool contains(double v) const { return v >= min && v <= max; }
+};
+
+/// Ranges of the PCL-facing class (field names and units as in the structs).
+namespace limits {
+constexpr ValueRange kResolution_m{0.0002, 0.05};         ///< setResolution(), metres per cell
+constexpr ValueRange kFillHoles_px{0, 50};                ///< setFillHoles(), passes
+constexpr ValueRange kBackgroundTolerance_m{0.0, 0.1};    ///< setBackgroundCloud(), metres
+constexpr ValueRange kWidthStep_m{1e-5, 1.0};             ///< SearchParams::width_step_m
+constexpr ValueRange kAngleStep_rad{1e-4, 2 * 3.14159265358979323846};  ///< SearchParams::angle_step_rad
+constexpr ValueRange kLevelStep_m{1e-5, 1.0};             ///< SearchParams::level_step_m
+constexpr ValueRange kMaxLevels{1, 1000};                 ///< SearchParams::max_levels
+constexpr ValueRange kCollisionTolerance_cells{0.0, 1e6}; ///< SearchParams::collision_tolerance_cells
+constexpr ValueRange kSmoothingSigma_m{-1.0, 1.0};        ///< SearchParams::smoothing_sigma_m
+constexpr ValueRange kMinScore{0.0, 1.0};                 ///< SearchParams::min_score
+constexpr ValueRange kMaxPeaksPerMap{1, 100000};          ///< SearchParams::max_peaks_per_map
+constexpr ValueRange kStopScore{-1.0, 1.0};               ///< SearchParams::stop_score
+constexpr ValueRange kThreads{0, 1024};                   ///< SearchParams::threads (0 = all)
+constexpr ValueRange kTopK{1, 100000};                    ///< RankingParams::top_k
+constexpr ValueRange kNmsDistance_m{-1.0, 10.0};          ///< RankingParams::nms_distance_m
+}  // namespace limits
+
+}  // namespace graspability

@@ -1,0 +1,67 @@
+#pragma once
+/// @file ranking/grasp.h
+/// @brief A 3D grasp in the camera frame (DESIGN.md §2) and back-projection
+///        of height-map candidates.
+
+#include <graspability/search/evaluator.h>
+#include <graspability/hand/hand_model.h>
+#include <graspability/height_map/height_map.h>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include <vector>
+
+namespace graspability {
+
+/// @brief One grasp, camera frame, metres and radians.
+struct Grasp {
+  /// Midway between the fingertips at their deepest point (height h − w).
+  Eigen::Vector3d position_m = Eigen::Vector3d::Zero();
+  /// Columns: closing axis (finger 0's outward direction), finger-breadth axis,
+  /// approach axis. Right-handed.
+  Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
+  double opening_width_m = 0;    ///< d, metres
+  double insertion_depth_m = 0;  ///< w, metres
+  double level_m = 0;            ///< h, metres, in height-map heights (HeightMapFrame)
+  double score = 0;              ///< G in [0, 1], dimensionless
+  double angle_rad = 0;          ///< θ in the height-map plane, radians
+  Eigen::Vector2d pixel{0, 0};   ///< height-map cell coordinates (col, row) of the centre, cells
+  int rank = 0;                  ///< 1 = best
+
+  /// Closing axis (unit, camera frame): rotation column 0.
+  Eigen::Vector3d closing() const { return rotation.col(0); }
+  /// Finger-breadth axis (unit, camera frame): rotation column 1.
+  Eigen::Vector3d breadth() const { return rotation.col(1); }
+  /// Approach axis (unit, camera frame; the gripper moves along it): rotation column 2.
+  Eigen::Vector3d approach() const { return rotation.col(2); }
+  /// The rotation as a unit quaternion (camera frame).
+  Eigen::Quaterniond quaternion() const { return Eigen::Quaterniond(rotation).normalized(); }
+  /// Camera-frame fingertip centres (contact-edge centres at depth h − w), metres.
+  std::vector<Eigen::Vector3d> fingertips(const HandModel& hand) const;
+};
+
+/// Turns a candidate into a camera-frame grasp: position = frame.cellToPoint(col,
+/// row, level − w); closing = frame.planeDirection(θ + φ0) with φ0 finger 0's
+/// direction (0 for the built-in hands); approach = frame.approach; breadth =
+/// approach × closing. rank is left 0.
+Grasp backProject(const Candidate& candidate, const HeightMap& map, const HandModel& hand);
+
+/// Parameters of the final ranking.
+struct RankingParams {
+  int top_k = 10;                 ///< grasps returned at most
+  /// Two candidates closer than this (centre distance, metres) are the same
+  /// grasp; the weaker is suppressed. <= 0: automatic = half the smallest opening.
+  double nms_distance_m = 0.0;
+};
+
+/// Non-maximum suppression over all states and levels on candidates sorted by
+/// score; returns at most `max_count` survivors in order (`max_count` < 0: all).
+/// Distances are in the map plane, cells × Candidate::resolution_m.
+/// @throws std::invalid_argument for a non-finite nms_distance_m or a candidate
+///         without a positive resolution_m.
+std::vector<Candidate> suppressNonMaxima(const std::vector<Candidate>& sorted_candidates,
+                                         const HandModel& hand, const RankingParams& params,
+                                         int max_count);
+
+}  // namespace graspability

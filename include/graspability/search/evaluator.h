@@ -1,0 +1,121 @@
+#pragma once
+/// @file search/evaluator.h
+/// @brief Graspability evaluation (FGE, Domae et al. 2014; eqs. 1–3 of the
+///        paper): the search parameters, the state grid and the levels, and
+///        evaluateGraspability(): per level masks (level_masks.h),
+///        contact/collision responses from a ResponseEngine
+///        (response_engine.h), binarisation, Gaussian smoothing and per-state peaks.
+
+#include <graspability/hand/hand_model.h>
+#include <graspability/height_map/height_map.h>
+#include <graspability/progress.h>
+#include <graspability/search/exact_engine.h>
+#include <graspability/search/level_masks.h>
+#include <graspability/search/response_engine.h>
+
+#include <vector>
+
+namespace graspability {
+
+/// Parameters of the search. Lengths in metres, angles in radians.
+struct SearchParams {
+  double width_step_m = 0.005;          ///< step of the opening widths, from openingMin to openingMax inclusive
+  double angle_step_rad = 0.0872664626; ///< step of the angles over [0, symmetry period) (default 5°)
+  double level_step_m = 0.005;          ///< Δh between levels, from the top of the pile down
+  int max_levels = 12;                  ///< at most this many levels are searched
+  /// Contact test: T >= min_contact_ratio × (area of the state's own contact region),
+  /// i.e. the object fills at least this fraction of the gap between the fingers.
+  double min_contact_ratio = 0.5;
+  /// Collision test: C <= collision_tolerance_cells (in cells of area; 0.5 = half a cell touched).
+  double collision_tolerance_cells = 0.5;
+  /// σ of the Gaussian g of eq. 3, metres. <= 0: automatic = half the finger breadth
+  /// plus a quarter of the largest opening (see README). A wide σ makes the best
+  /// grasp land at the centre of its feasible region rather than anywhere on a
+  /// plateau of B; the kernel is truncated at 3σ and outside the map counts as 0.
+  double smoothing_sigma_m = 0.0;
+  bool unknown_is_obstacle = true;      ///< unknown cells collide (conservative default)
+  double min_score = 0.05;              ///< candidates need G >= min_score
+  int max_peaks_per_map = 8;            ///< strongest local maxima kept per (state, level)
+  /// Stop at the first level (from the top) that yields a candidate with G >= this; <= 0: search all levels.
+  double stop_score = 0.0;
+  int threads = 0;                      ///< worker threads; 0 = all hardware threads
+};
+
+/// A peak of the graspability map G of one state at one level.
+struct Candidate {
+  double col = 0, row = 0;  ///< height-map cell coordinates of the hand centre (cell centre = integer + 0.5)
+  HandState state;          ///< opening width and angle
+  int state_index = -1;     ///< index into the state list evaluated (−1 if refined off-grid)
+  int level_index = 0;      ///< 0 = top level
+  double level_m = 0;       ///< h, height-map heights (metres)
+  double score = 0;         ///< G in [0, 1]
+  double resolution_m = 0;  ///< cell size of the map it came from, metres (set by evaluateGraspability; used by suppressNonMaxima)
+};
+
+/// Checks every field of `params` (steps and level step finite and > 0,
+/// max_levels >= 1, min_contact_ratio in (0, 1], collision tolerance finite and
+/// >= 0, smoothing σ finite, min_score in [0, 1], max_peaks_per_map >= 1,
+/// stop_score finite, threads >= 0). evaluateGraspability() calls it.
+/// @throws std::invalid_argument naming the field, its value and the valid range.
+void validateSearchParams(const SearchParams& params);
+
+/// The deterministic total order of candidates used by every search: score
+/// descending, ties by level, row, col, state index, width, angle.
+bool candidateBefore(const Candidate& a, const Candidate& b);
+
+/// The states of a search: widths openingMin..openingMax by `width_step_m`
+/// (the last one clamped to openingMax), angles 0, step, ... < symmetry period.
+/// @throws std::invalid_argument for non-positive steps.
+std::vector<HandState> makeStateGrid(const HandModel& hand, double width_step_m,
+                                     double angle_step_rad);
+
+
+
+
+/// σ actually used (metres) for `params.smoothing_sigma_m` and `hand`.
+double smoothingSigma_m(const SearchParams& params, const HandModel& hand);
+
+/// Levels searched, from the top of the pile down: h_k = h_max − k·Δh while
+/// h_k − w stays above the lowest known height, at most max_levels. h_max is
+/// the highest height reached by at least min_contact_ratio × (the smallest
+/// state's gap area) known non-background cells — no level above it can fill a
+/// gap, and isolated noise spikes do not lift the search into empty air. The
+/// top level is always kept.
+/// Empty if the map has no known non-background cell.
+/// @throws std::invalid_argument for level_step_m <= 0 or max_levels < 1.
+std::vector<double> makeLevels(const HeightMap& map, const HandModel& hand,
+                               const SearchParams& params);
+
+/// What one evaluateGraspability() searched.
+struct EvaluationStats {
+  int levels = 0;           ///< levels makeLevels() gives for the map
+  /// Levels whose candidates were kept: all of them, or with stop_score > 0 the
+  /// levels down to the first one whose best candidate reached it.
+  int levels_searched = 0;
+};
+
+/// Runs FGE on a height map: for each level (top down) and each state, B =
+/// [T >= contact bar] ∧ [C <= collision tolerance], G = B ⊗ g, and the local
+/// maxima of G. Returns all candidates, sorted by score (descending; ties
+/// broken by level, row, col, state index so that the result does not
+/// depend on the thread count). Contact bar: T >= min_contact_ratio ×
+/// engine.contactArea(state). Local maxima over 3×3 (a plateau gives
+/// its first cell in raster order), at cell centres. Levels go through
+/// engine.setLevels() in small batches; with stop_score > 0 the levels after the
+/// first one whose best candidate reaches it are dropped (independent of batching).
+/// An empty map or one without known cells gives no candidates.
+/// States go to the engine in blocks of min(engine.batchSize(), ⌈states/8⌉)
+/// consecutive states (fixed by the state count, so the result does not depend
+/// on the thread count either).
+/// `progress`, if set, is called with stage "search" and (done, total) in
+/// (state, level) pairs evaluated.
+/// @throws std::invalid_argument for bad parameters (message names the field).
+/// `stats`, if not null, receives what was searched (EvaluationStats).
+/// The engine's thread count is set to params.threads (ResponseEngine::setThreads()).
+std::vector<Candidate> evaluateGraspability(const HeightMap& map, const HandModel& hand,
+                                            const std::vector<HandState>& states,
+                                            ResponseEngine& engine, const SearchParams& params,
+                                            const ProgressCallback& progress = {},
+                                            EvaluationStats* stats = nullptr);
+
+}  // namespace graspability

@@ -1,0 +1,91 @@
+#pragma once
+/// @file search/refine.h
+/// @brief Coarse-to-fine search (DESIGN.md §4): the candidates of a coarse
+///        state grid (evaluateGraspability() with an eigen engine) are refined
+///        in the continuous parameters (x, y, d, θ) by local search on the
+///        engine's model — for eigen-fit, the continuous eigenfunctions γ_i —
+///        so that a fine-precision answer costs a fraction of a fine grid pass.
+///
+/// The score maximised is exactly the evaluator's G (eq. 3): B = [T >= bar] ∧
+/// [C <= tolerance] on the cells around the hand centre, weighted by the same
+/// truncated, normalised Gaussian as evaluateGraspability(). At a cell centre
+/// the refined G equals the evaluator's G of that state; between cell centres
+/// the Gaussian is evaluated at the sub-cell offset (the B cells stay whole).
+
+#include <graspability/search/evaluator.h>
+#include <graspability/hand/hand_model.h>
+#include <graspability/height_map/height_map.h>
+
+#include <vector>
+
+namespace graspability {
+
+/// Parameters of refineCandidates(). Lengths in metres, angles in radians.
+struct RefineParams {
+  /// Candidates refined: the strongest this many after non-maximum suppression
+  /// (centre distance < half the smallest opening = same grasp). >= 1.
+  int max_candidates = 6;
+  /// First local-search steps in d and θ (usually half the coarse grid's steps), > 0.
+  double initial_width_step_m = 0.005;
+  double initial_angle_step_rad = 0.0872664626;  ///< 5°
+  /// Final precision in d and θ: the steps are halved down to these (> 0), and at
+  /// this step the result is a local maximum over the 8 (d, θ) neighbours.
+  double final_width_step_m = 0.001;
+  double final_angle_step_rad = 0.0174532925;  ///< 1°
+  /// For each (d, θ) the best centre is searched over the cell centres within
+  /// this many cells of the current centre (>= 0)...
+  int position_radius_cells = 2;
+  /// ...and then at sub-cell offsets, halving from half a cell down to this (in cells, (0, 0.5]).
+  double subcell_step_cells = 0.125;
+  /// Safety bound on hill-climbing moves per step size (>= 1).
+  int max_moves_per_step = 64;
+  int threads = 0;  ///< worker threads over candidates; 0 = all hardware threads
+  /// Exact polish: after the search on the engine's model, each refined
+  /// candidate is searched again on exact responses (the exact engine's
+  /// templates of any state): its centre (same radius and sub-cell steps), then
+  /// (d, θ) hill climbing at the final steps, at most 8 moves. So the final
+  /// score is the exact engine's G, the result a local maximum of exact G at
+  /// the final steps (unless the 8 moves run out), and the ranking plain
+  /// FGE's, not the eigen approximation's (which at a moderate rank reorders
+  /// near-equal grasps of different objects). Candidates whose exact G is 0 or
+  /// below SearchParams::min_score are dropped. Costs 1 + 9 × (moves + 1)
+  /// exact windowed responses per candidate. Ignored when the engine is
+  /// already exact.
+  bool rescore_exact = true;
+};
+
+/// @brief Refines coarse candidates in (x, y, d, θ).
+///
+/// `coarse` are candidates sorted by score (evaluateGraspability()'s output,
+/// from the same map, hand, engine type and `params`). The strongest
+/// `refine.max_candidates` distinct ones (greedy suppression of candidates
+/// closer than half the smallest opening) are refined; every refined candidate
+/// has state_index −1 and its level unchanged. Without `rescore_exact` (or with
+/// an exact engine) its score is >= its coarse score and it is a local maximum
+/// of G over the final (d, θ) steps; with it, the score is the exact engine's
+/// G after the exact polish, a local maximum of it unless the polish's move
+/// cap is reached. The returned list
+/// holds the refined candidates (sorted by score, descending, deterministic
+/// ties) followed by all the coarse ones (sorted likewise), so a later 3D check
+/// can fall back to coarse candidates. The result does not depend on the
+/// thread count.
+///
+/// The engine's current level batch is replaced (setLevels() is called for the
+/// levels of the refined candidates, one at a time).
+/// @throws std::invalid_argument for bad refine parameters (the message names
+///         the field), bad search parameters, or a map whose resolution does not
+///         match the engine's.
+std::vector<Candidate> refineCandidates(const HeightMap& map, const HandModel& hand,
+                                        const std::vector<Candidate>& coarse,
+                                        ResponseEngine& engine, const SearchParams& params,
+                                        const RefineParams& refine);
+
+/// G of one state at one centre, on level `level_in_batch` of the engine's
+/// current batch (cell coordinates, cell centre = integer + 0.5). The same
+/// score refineCandidates() maximises. Thread-safe (const engine).
+/// @throws std::invalid_argument for a non-finite centre or state.
+double graspabilityAt(const HeightMap& map, const HandModel& hand, const ResponseEngine& engine,
+                      const SearchParams& params, int level_in_batch, const HandState& state,
+                      double col, double row);
+
+}  // namespace graspability

@@ -1,0 +1,79 @@
+#pragma once
+/// @file search/response_engine.h
+/// @brief The interface of the response engines: T = H_t ⋆ O_t and
+///        C = H_c ⋆ O_c of hand states on a batch of level masks.
+
+#include <graspability/hand/hand_model.h>
+#include <graspability/search/level_masks.h>
+
+#include <opencv2/core/mat.hpp>
+#include <opencv2/core/types.hpp>
+
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace graspability {
+
+/// @brief Computes the contact and collision responses T = H_t ⋆ O_t and
+/// C = H_c ⋆ O_c of many states on a batch of levels.
+///
+/// "⋆" is correlation: T(p) = Σ_t H_t(t) O_t(p + t), so the template is laid
+/// on the map as the hand stands, for any (also non point-symmetric) hand.
+/// Implementations: ExactEngine (FFT of every template; Domae et al.) and the
+/// eigen-template engines of eigen/eigen_engine.h. Which one
+/// to build is chosen by Method (search/method.h).
+class ResponseEngine {
+ public:
+  virtual ~ResponseEngine() = default;
+  virtual std::string name() const = 0;
+  /// Template radius R in cells; masks must be padded by it.
+  virtual int padPx() const = 0;
+  /// Sets the masks of a batch of levels (all of the same size). Not thread-safe.
+  virtual void setLevels(const std::vector<LevelMasks>& levels) = 0;
+  /// Calls `sink(level_index_in_batch, T, C)` for every level of the batch,
+  /// with T and C of the map's size (rows × cols, CV_32F, in cells of area).
+  /// Thread-safe: may be called concurrently for different states.
+  virtual void responses(const HandState& state,
+                         const std::function<void(int, const cv::Mat&, const cv::Mat&)>& sink) const = 0;
+  /// Number of states responsesBatch() is fastest with for the current level
+  /// batch (1: no gain from batching).
+  virtual int batchSize() const { return 1; }
+  /// responses() for `count` states at once: calls `sink(state_in_batch,
+  /// level_in_batch, T, C)` for every state and level, in any order. Engines
+  /// whose responses are a matrix product (eigen templates, T' = Q·δ) evaluate
+  /// the whole batch as one matrix-matrix product, which reads Q once for all
+  /// states instead of once per state. The default calls responses() per state.
+  /// Thread-safe like responses(); T and C are valid during the sink call only.
+  virtual void responsesBatch(
+      const HandState* states, int count,
+      const std::function<void(int, int, const cv::Mat&, const cv::Mat&)>& sink) const;
+  /// Contact-region area of `state` in cells, as the engine models it.
+  virtual double contactArea(const HandState& state) const = 0;
+  /// Cell size the engine's templates were made for, metres; 0 if unknown.
+  /// evaluateGraspability() rejects a map of another resolution when this is > 0.
+  virtual double resolution_m() const { return 0.0; }
+  /// T and C of `state` for level `level_in_batch` of the current batch, on
+  /// `window` (map cells; clipped to the map by the caller) only: `t` and `c`
+  /// receive window.height × window.width CV_32F responses equal to the
+  /// window of responses()' maps. Used by the coarse-to-fine refinement
+  /// (refine.h), which evaluates single states on small windows. The default
+  /// runs responses() and crops; engines override it with something cheaper.
+  /// Thread-safe like responses().
+  /// @throws std::invalid_argument for a level index outside the batch or a
+  ///         window outside the map.
+  virtual void windowResponses(const HandState& state, int level_in_batch, const cv::Rect& window,
+                               cv::Mat& t, cv::Mat& c) const;
+
+  /// Threads the engine's own parallel work (the transforms of setLevels())
+  /// may use; 0 = all hardware threads (default). evaluateGraspability() and
+  /// refineCandidates() set it to their thread count before setLevels().
+  void setThreads(int threads) { threads_ = threads; }
+  /// The count set by setThreads().
+  int threads() const { return threads_; }
+
+ private:
+  int threads_ = 0;
+};
+
+}  // namespace graspability

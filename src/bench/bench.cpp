@@ -1,0 +1,431 @@
+/// @file bench/bench.cpp
+/// @brief The experiment harness (bench.h): engines side by side on captures,
+///        hands and resolutions; medians, eq. 13 errors, Markdown and CSV.
+
+#include <graspability/bench/bench.h>
+
+#include <graspability/method.h>
+#include <graspability/search/evaluator.h>
+#include <graspability/ranking/grasp_verifier.h>
+#include <graspability/height_map/height_map_projection.h>
+#include <graspability/pipeline.h>
+#include <graspability/search/refine.h>
+
+#include "detail/angles.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <map>
+#include <memory>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <thread>
+#include <tuple>
+#include <vector>
+
+namespace graspability {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+constexpr double kDeg = detail::kPi / 180.0;
+const char* kCoarseToFine = "coarse-to-fine";
+
+double msSince(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+/// What one configuration detected.
+struct Detection {
+  bool found = false;
+  Grasp grasp;
+};
+
+SearchParams searchParams(const BenchOptions& o, const BenchCapture& c, double step_mm) {
+  SearchParams p;
+  p.width_step_m = step_mm * 1e-3;
+  p.angle_step_rad = step_mm * kDeg;
+  p.max_levels = o.max_levels;
+  p.stop_score = o.stop_score;
+  p.threads = o.threads;
+  p.unknown_is_obstacle = !c.unknown_is_free;
+  return p;
+}
+
+/// One end-to-end run (projection + runPipeline(), the code path of
+/// GraspabilityEstimation::compute()); returns (total ms, search ms).
+std::pair<double, double> runOnce(const BenchCapture& capture, const HandModel& hand,
+                                  const std::string& method, int resolution,
+                                  ResponseEngine& engine, const BenchOptions& o,
+                                  Detection& detection) {
+  const auto t0 = Clock::now();
+  HeightMapParams map_params;
+  map_params.resolution_m = o.cell_m;
+  const HeightMap map =
+      projectHeightMap(*capture.cloud, capture.roi ? &*capture.roi : nullptr, map_params);
+  // 3D check against every input point, as GraspabilityEstimation does.
+  const GraspVerifier verifier(capture.cloud, nullptr, hand);
+  PipelineParams params;
+  params.ranking.top_k = 1;
+  params.verifier = &verifier;
+  if (method == kCoarseToFine) {
+    // The coarse grid, refined down to `resolution` (capped at half the coarse steps).
+    params.search = searchParams(o, capture, o.coarse_step);
+    params.refine = true;
+    params.refine_params.max_candidates = o.refine_candidates;
+    params.refine_params.final_width_step_m = resolution * 1e-3;
+    params.refine_params.final_angle_step_rad = resolution * kDeg;
+  } else {
+    params.search = searchParams(o, capture, resolution);
+  }
+  const PipelineResult result = runPipeline(map, hand, params, engine);
+  const double total_ms = msSince(t0);
+  detection.found = !result.grasps.empty();
+  if (detection.found) detection.grasp = result.grasps.front();
+  return {total_ms, 1e3 * (result.times.evaluate_s + result.times.refine_s)};
+}
+
+std::unique_ptr<ResponseEngine> engineFor(const std::string& method, const HandModel& hand,
+                                          const BenchOptions& o) {
+  const double cell_m = o.cell_m;
+  EigenEngineOptions eigen;
+  eigen.bank.contribution_ratio = method == kCoarseToFine ? o.coarse_contribution_ratio
+                                                          : o.contribution_ratio;
+  if (method == "exact") return makeEngine(Method::Exact, hand, cell_m);
+  if (method == "eigen-linear") return makeEngine(Method::EigenLinear, hand, cell_m, eigen);
+  if (method == "eigen-fit" || method == kCoarseToFine)
+    return makeEngine(Method::EigenFit, hand, cell_m, eigen);
+  throw std::invalid_argument("graspability::runBench: unknown method '" + method +
+                              "' (choices: exact, eigen-linear, eigen-fit, coarse-to-fine)");
+}
+
+std::string cacheKey(const BenchCapture& c, const std::string& hand, const BenchOptions& o) {
+  std::ostringstream s;
+  s << c.name << "_" << hand << "_cell" << o.cell_m * 1e3 << "mm_L" << o.max_levels << "_stop"
+    << o.stop_score << (c.unknown_is_free ? "_ufree" : "_uobst") << (c.roi ? "_roi" : "")
+    << "_n" << c.cloud->size();
+  std::string key = s.str();
+  for (char& ch : key) {
+    if (!std::isalnum(static_cast<unsigned char>(ch)) && ch != '.' && ch != '_' && ch != '-')
+      ch = '_';
+  }
+  return key + ".ref";
+}
+
+/// Cached reference: fingertips (camera frame) only; "none" if no grasp.
+bool loadReference(const std::string& path, Detection& ref, const HandModel& hand) {
+  std::ifstream in(path);
+  if (!in) return false;
+  std::string tag;
+  in >> tag;
+  if (tag == "none") {
+    ref.found = false;
+    return true;
+  }
+  if (tag != "grasp") return false;
+  Grasp g;
+  double px, py, pz;
+  in >> px >> py >> pz >> g.opening_width_m >> g.angle_rad >> g.score >> g.level_m;
+  Eigen::Matrix3d rot;
+  for (int i = 0; i < 9; ++i) in >> rot(i / 3, i % 3);
+  if (!in) return false;
+  g.position_m = {px, py, pz};
+  g.rotation = rot;
+  g.insertion_depth_m = hand.insertionDepth_m();
+  ref.found = true;
+  ref.grasp = g;
+  return true;
+}
+
+void saveReference(const std::string& path, const Detection& ref) {
+  std::ofstream out(path);
+  if (!out) return;  // cache is best effort
+  out << std::setprecision(17);
+  if (!ref.found) {
+    out << "none\n";
+    return;
+  }
+  const Grasp& g = ref.grasp;
+  out << "grasp " << g.position_m.x() << " " << g.position_m.y() << " " << g.position_m.z() << " "
+      << g.opening_width_m << " " << g.angle_rad << " " << g.score << " " << g.level_m;
+  for (int i = 0; i < 9; ++i) out << " " << g.rotation(i / 3, i % 3);
+  out << "\n";
+}
+
+std::string fmt(double v, int precision) {
+  std::ostringstream s;
+  s << std::fixed << std::setprecision(precision) << v;
+  return s.str();
+}
+
+}  // namespace
+
+std::vector<std::string> benchMethodNames() {
+  return {"exact", "eigen-linear", "eigen-fit", kCoarseToFine};
+}
+
+HandModel benchHand(const std::string& name) {
+  if (name == "parallel") return defaultParallelHand();
+  if (name == "three-finger") return HandModel::threeFinger(0.010, 0.015, 0.020, 0.060, 0.030);
+  throw std::invalid_argument("graspability::benchHand: unknown hand '" + name +
+                              "' (choices: parallel, three-finger)");
+}
+
+std::string cpuModel() {
+  std::ifstream in("/proc/cpuinfo");
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind("model name", 0) == 0) {
+      const auto colon = line.find(':');
+      if (colon != std::string::npos) {
+        std::string v = line.substr(colon + 1);
+        v.erase(0, v.find_first_not_of(" \t"));
+        return v;
+      }
+    }
+  }
+  return "unknown";
+}
+
+BenchReport runBench(const std::vector<BenchCapture>& captures, const BenchOptions& o) {
+  if (o.repeats < 1)
+    throw std::invalid_argument("graspability::runBench: repeats = " + std::to_string(o.repeats) +
+                                " must be >= 1");
+  if (!std::isfinite(o.cell_m) || o.cell_m <= 0.0)
+    throw std::invalid_argument("graspability::runBench: cell_m must be finite and > 0");
+  if (o.coarse_step < 1)
+    throw std::invalid_argument("graspability::runBench: coarse_step must be >= 1");
+  for (const double r : {o.contribution_ratio, o.coarse_contribution_ratio}) {
+    if (!std::isfinite(r) || r < 0.0 || r > 1.0)
+      throw std::invalid_argument("graspability::runBench: contribution ratio " + std::to_string(r) +
+                                  " must be in (0, 1], or 0 for the default");
+  }
+  for (int r : o.resolutions) {
+    if (r < 1 || r > 90)
+      throw std::invalid_argument("graspability::runBench: resolution " + std::to_string(r) +
+                                  " must be in [1, 90] (mm and degrees)");
+  }
+  for (const auto& c : captures) {
+    if (!c.cloud || c.cloud->empty())
+      throw std::invalid_argument("graspability::runBench: capture '" + c.name + "' has no points");
+  }
+  for (const auto& m : o.methods) {
+    const auto names = benchMethodNames();
+    if (std::find(names.begin(), names.end(), m) == names.end())
+      throw std::invalid_argument("graspability::runBench: unknown method '" + m +
+                                  "' (choices: exact, eigen-linear, eigen-fit, coarse-to-fine)");
+  }
+  auto log = [&](const std::string& s) {
+    if (o.log) o.log(s);
+  };
+  BenchReport report;
+  report.cpu = cpuModel();
+  report.hardware_threads = static_cast<int>(std::thread::hardware_concurrency());
+  report.threads = o.threads > 0 ? o.threads : std::max(1, report.hardware_threads);
+  report.cell_m = o.cell_m;
+
+  for (const std::string& hand_name : o.hands) {
+    const HandModel hand = benchHand(hand_name);
+    // Engines once per hand and method (the bank build is setup, reported apart).
+    std::map<std::string, std::unique_ptr<ResponseEngine>> engines;
+    std::map<std::string, double> setup_ms;
+    for (const std::string& m : o.methods) {
+      const auto t0 = Clock::now();
+      engines[m] = engineFor(m, hand, o);
+      setup_ms[m] = msSince(t0);
+    }
+    std::unique_ptr<ResponseEngine> reference_engine;
+    for (const BenchCapture& capture : captures) {
+      std::vector<std::pair<BenchRow, Detection>> rows;
+      Detection reference;
+      bool have_reference = false;
+      for (int res : o.resolutions) {
+        for (const std::string& m : o.methods) {
+          BenchRow row;
+          row.capture = capture.name;
+          row.hand = hand_name;
+          row.method = m;
+          row.resolution = res;
+          row.unknown_is_free = capture.unknown_is_free;
+          row.setup_ms = setup_ms[m];
+          const int grid_step = m == kCoarseToFine ? o.coarse_step : res;
+          row.states = static_cast<int>(makeStateGrid(hand, grid_step * 1e-3, grid_step * kDeg).size());
+          std::vector<double> totals, searches;
+          Detection det;
+          for (int k = 0; k < o.repeats; ++k) {
+            const auto [total, search] = runOnce(capture, hand, m, res, *engines[m], o, det);
+            totals.push_back(total);
+            searches.push_back(search);
+          }
+          row.total_ms = median(totals);
+          row.search_ms = median(searches);
+          row.found = det.found;
+          row.score = det.found ? det.grasp.score : 0.0;
+          log(capture.name + " " + hand_name + " " + std::to_string(res) + " " + m + ": " +
+              fmt(row.total_ms, 1) + " ms, score " + fmt(row.score, 3));
+          if (m == "exact" && res == 1) {
+            reference = det;
+            have_reference = true;
+          }
+          rows.emplace_back(row, det);
+        }
+      }
+      HeightMapParams map_params;
+      map_params.resolution_m = o.cell_m;
+      {
+        const HeightMap map =
+            projectHeightMap(*capture.cloud, capture.roi ? &*capture.roi : nullptr, map_params);
+        for (auto& r : rows) {
+          r.first.map_cols = map.cols();
+          r.first.map_rows = map.rows();
+        }
+      }
+      const std::string cache_path =
+          o.cache_dir.empty() ? "" : (std::filesystem::path(o.cache_dir) / cacheKey(capture, hand_name, o)).string();
+      if (!have_reference && !cache_path.empty() && loadReference(cache_path, reference, hand)) {
+        have_reference = true;
+        log(capture.name + " " + hand_name + ": reference from " + cache_path);
+      }
+      if (!have_reference) {
+        log(capture.name + " " + hand_name + ": computing the reference (exact, 1 mm / 1 deg)");
+        if (!reference_engine) reference_engine = makeExactEngine(hand, o.cell_m);
+        runOnce(capture, hand, "exact", 1, *reference_engine, o, reference);
+        have_reference = true;
+      }
+      if (!cache_path.empty()) {
+        std::filesystem::create_directories(o.cache_dir);
+        saveReference(cache_path, reference);
+      }
+      for (auto& [row, det] : rows) {
+        if (reference.found && det.found)
+          row.error_mm = 1e3 * detectionError_m(reference.grasp, det.grasp, hand);
+        report.rows.push_back(row);
+      }
+    }
+  }
+  return report;
+}
+
+namespace {
+
+/// Summary rows: per (hand, resolution, method), medians over captures.
+struct Summary {
+  double total_ms = 0, search_ms = 0, error_mm = -1;
+  int captures = 0, found = 0;
+};
+
+std::map<std::tuple<std::string, int, std::string>, Summary> summarise(const BenchReport& r) {
+  std::map<std::tuple<std::string, int, std::string>, std::vector<const BenchRow*>> groups;
+  for (const auto& row : r.rows) groups[{row.hand, row.resolution, row.method}].push_back(&row);
+  std::map<std::tuple<std::string, int, std::string>, Summary> out;
+  for (const auto& [key, rows] : groups) {
+    Summary s;
+    std::vector<double> t, se, e;
+    for (const BenchRow* row : rows) {
+      t.push_back(row->total_ms);
+      se.push_back(row->search_ms);
+      if (row->error_mm >= 0) e.push_back(row->error_mm);
+      s.found += row->found ? 1 : 0;
+    }
+    s.captures = static_cast<int>(rows.size());
+    s.total_ms = median(t);
+    s.search_ms = median(se);
+    s.error_mm = e.empty() ? -1 : median(e);
+    out[key] = s;
+  }
+  return out;
+}
+
+}  // namespace
+
+std::string benchMarkdown(const BenchReport& r) {
+  std::ostringstream s;
+  s << "CPU: " << r.cpu << "; " << r.threads << " thread(s) used of " << r.hardware_threads
+    << "; height-map cells " << fmt(r.cell_m * 1e3, 1) << " mm.\n";
+  if (!r.command.empty()) s << "Command: `" << r.command << "`\n";
+  s << "\nTimes are medians per capture (height map + search + ranking with the 3D check; "
+       "engine/bank construction excluded, listed as setup). Search = evaluateGraspability "
+       "(+ refinement). Error = eq. 13 against the exact engine at 1 mm / 1°, mm. "
+       "Resolution k = widths by k mm and angles by k° (coarse-to-fine: coarse grid refined to "
+       "k mm / k°). Captures marked * treat unknown cells as free.\n\n";
+  const auto sum = summarise(r);
+  s << "| hand | res | method | captures | found | median total ms | median search ms | "
+       "median error mm |\n|---|---|---|---|---|---|---|---|\n";
+  for (const auto& [key, v] : sum) {
+    const auto& [hand, res, method] = key;
+    s << "| " << hand << " | " << res << " | " << method << " | " << v.captures << " | "
+      << v.found << " | " << fmt(v.total_ms, 1) << " | " << fmt(v.search_ms, 1) << " | "
+      << (v.error_mm >= 0 ? fmt(v.error_mm, 2) : std::string("–")) << " |\n";
+  }
+  // Key ratios per hand (search times, medians over captures).
+  s << "\nKey ratios (median search time, same run):\n\n";
+  std::map<std::string, bool> hands;
+  for (const auto& row : r.rows) hands[row.hand] = true;
+  for (const auto& hand_entry : hands) {
+    // Not a structured binding: clang 14 (C++17) refuses to capture one in a lambda.
+    const std::string& hand = hand_entry.first;
+    auto get = [&](int res, const std::string& m) -> const Summary* {
+      auto it = sum.find({hand, res, m});
+      return it == sum.end() ? nullptr : &it->second;
+    };
+    const Summary* ex1 = get(1, "exact");
+    const Summary* ex2 = get(2, "exact");
+    const Summary* ex5 = get(5, "exact");
+    const Summary* fit1 = get(1, "eigen-fit");
+    const Summary* c2f1 = get(1, kCoarseToFine);
+    if (ex1 && fit1 && fit1->search_ms > 0)
+      s << "- " << hand << ": eigen-fit / exact at 1 mm/1°: "
+        << fmt(fit1->search_ms / ex1->search_ms, 3) << "\n";
+    if (ex1 && c2f1 && c2f1->search_ms > 0)
+      s << "- " << hand << ": exact 1 mm/1° / coarse-to-fine 1 mm/1°: "
+        << fmt(ex1->search_ms / c2f1->search_ms, 1) << "×\n";
+    if (ex5 && c2f1 && c2f1->search_ms > 0)
+      s << "- " << hand << ": exact 5 mm/5° / coarse-to-fine 1 mm/1°: "
+        << fmt(ex5->search_ms / c2f1->search_ms, 2) << "×\n";
+    if (ex2 && c2f1)
+      s << "- " << hand << ": median error coarse-to-fine 1 mm/1° = "
+        << (c2f1->error_mm >= 0 ? fmt(c2f1->error_mm, 2) : std::string("–"))
+        << " mm vs exact 2 mm/2° = " << (ex2->error_mm >= 0 ? fmt(ex2->error_mm, 2) : std::string("–"))
+        << " mm\n";
+  }
+  s << "\nPer capture:\n\n| capture | map | hand | res | method | states | total ms | search ms | "
+       "setup ms | score | error mm |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const auto& row : r.rows) {
+    s << "| " << row.capture << (row.unknown_is_free ? "*" : "") << " | " << row.map_cols << "×"
+      << row.map_rows << " | " << row.hand << " | " << row.resolution << " | " << row.method
+      << " | " << row.states << " | " << fmt(row.total_ms, 1) << " | " << fmt(row.search_ms, 1)
+      << " | " << fmt(row.setup_ms, 0) << " | " << (row.found ? fmt(row.score, 3) : "–") << " | "
+      << (row.error_mm >= 0 ? fmt(row.error_mm, 2) : std::string("–")) << " |\n";
+  }
+  return s.str();
+}
+
+std::string benchCsv(const BenchReport& r) {
+  std::ostringstream s;
+  s << "cpu,threads,cell_mm,capture,unknown_is_free,map_cols,map_rows,hand,resolution,method,"
+       "states,total_ms,search_ms,setup_ms,found,score,error_mm\n";
+  std::string cpu = r.cpu;
+  std::replace(cpu.begin(), cpu.end(), ',', ' ');
+  for (const auto& row : r.rows) {
+    s << cpu << "," << r.threads << "," << r.cell_m * 1e3 << "," << row.capture << ","
+      << (row.unknown_is_free ? 1 : 0) << "," << row.map_cols << "," << row.map_rows << ","
+      << row.hand << "," << row.resolution << "," << row.method << "," << row.states << ","
+      << fmt(row.total_ms, 3) << "," << fmt(row.search_ms, 3) << "," << fmt(row.setup_ms, 1)
+      << "," << (row.found ? 1 : 0) << "," << fmt(row.score, 6) << ","
+      << (row.error_mm >= 0 ? fmt(row.error_mm, 4) : std::string("")) << "\n";
+  }
+  return s.str();
+}
+
+}  // namespace graspability

@@ -1,0 +1,111 @@
+/// @file pipeline.cpp
+/// @brief The detection pipeline on a height map (pipeline.h).
+
+#include <graspability/pipeline.h>
+
+#include <graspability/ranking/grasp_verifier.h>
+
+#include "ranking/rank.h"
+
+#include <algorithm>
+#include <chrono>
+#include <utility>
+
+namespace graspability {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double secondsSince(Clock::time_point& t0) {
+  const Clock::time_point t1 = Clock::now();
+  const double s = std::chrono::duration<double>(t1 - t0).count();
+  t0 = t1;
+  return s;
+}
+
+bool sameBankOptions(const EigenBankOptions& a, const EigenBankOptions& b) {
+  return a.resolution_m == b.resolution_m && a.width_step_m == b.width_step_m &&
+         a.angle_step_rad == b.angle_step_rad && a.contribution_ratio == b.contribution_ratio &&
+         a.eigen_count == b.eigen_count;
+}
+
+bool sameEigenOptions(const EigenEngineOptions& a, const EigenEngineOptions& b) {
+  return sameBankOptions(a.bank, b.bank) && a.bank_path == b.bank_path &&
+         a.fit_order_j == b.fit_order_j && a.fit_order_k == b.fit_order_k;
+}
+
+}  // namespace
+
+RefineParams refineParamsFor(const SearchParams& search, const RefineParams& refine) {
+  RefineParams r = refine;
+  r.initial_width_step_m = search.width_step_m / 2;
+  r.initial_angle_step_rad = search.angle_step_rad / 2;
+  r.final_width_step_m = std::min(r.final_width_step_m, r.initial_width_step_m);
+  r.final_angle_step_rad = std::min(r.final_angle_step_rad, r.initial_angle_step_rad);
+  r.threads = search.threads;
+  return r;
+}
+
+ResponseEngine& EngineCache::get(Method method, const HandModel& hand, double resolution_m,
+                                 const EigenEngineOptions& eigen, const ProgressCallback& progress,
+                                 bool* built) {
+  const bool hit = engine_ && method_ == method && hand_ && *hand_ == hand &&
+                   resolution_m_ == resolution_m && sameEigenOptions(eigen_, eigen);
+  if (built) *built = !hit;
+  if (hit) return *engine_;
+  clear();
+  engine_ = makeEngine(method, hand, resolution_m, eigen, progress);
+  method_ = method;
+  hand_ = hand;
+  resolution_m_ = resolution_m;
+  eigen_ = eigen;
+  return *engine_;
+}
+
+void EngineCache::clear() {
+  engine_.reset();
+  hand_.reset();
+}
+
+PipelineResult runPipeline(const HeightMap& map, const HandModel& hand,
+                           const PipelineParams& params, ResponseEngine& engine) {
+  PipelineResult result;
+  auto t0 = Clock::now();
+
+  // Grid search.
+  const std::vector<HandState> states =
+      makeStateGrid(hand, params.search.width_step_m, params.search.angle_step_rad);
+  EvaluationStats stats;
+  std::vector<Candidate> candidates = evaluateGraspability(map, hand, states, engine, params.search,
+                                                           params.progress, &stats);
+  result.levels_searched = stats.levels_searched;
+  result.times.evaluate_s = secondsSince(t0);
+
+  // Coarse-to-fine.
+  if (params.refine && !candidates.empty()) {
+    candidates = refineCandidates(map, hand, candidates, engine, params.search,
+                                  refineParamsFor(params.search, params.refine_params));
+    result.refined = true;
+    result.times.refine_s = secondsSince(t0);
+  }
+
+  // Ranking with the 3D check.
+  result.candidates = candidates.size();
+  result.grasps = detail::rankAndVerify(candidates, map, hand, params.ranking, params.verifier,
+                                        result.rejected);
+  result.times.rank_verify_s = secondsSince(t0);
+  return result;
+}
+
+PipelineResult runPipeline(const HeightMap& map, const HandModel& hand,
+                           const PipelineParams& params, EngineCache& engines) {
+  auto t0 = Clock::now();
+  ResponseEngine& engine =
+      engines.get(params.method, hand, map.frame.resolution_m, params.eigen, params.progress);
+  const double setup_s = secondsSince(t0);
+  PipelineResult result = runPipeline(map, hand, params, engine);
+  result.times.engine_setup_s = setup_s;
+  return result;
+}
+
+}  // namespace graspability

@@ -1,0 +1,408 @@
+/// @file search/evaluator.cpp
+/// @brief Graspability evaluation (FGE, Domae et al. 2014; paper eqs. 1–3):
+///        level masks, responses from a ResponseEngine, binarisation,
+///        Gaussian smoothing and per-state local maxima, threaded over states.
+
+#include <graspability/search/evaluator.h>
+
+#include "detail/format.h"
+#include "detail/thread_pool.h"
+#include "search/engine_checks.h"
+#include "search/scoring.h"
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <mutex>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <tuple>
+#include <vector>
+
+namespace graspability {
+namespace {
+
+using detail::formatNumber;
+std::string num(double v) { return formatNumber(v); }
+
+[[noreturn]] void badParam(const std::string& field, double value, const std::string& range) {
+  throw std::invalid_argument("graspability::SearchParams::" + field + " = " + num(value) +
+                              " is invalid: must be " + range);
+}
+
+void validatePositive(const std::string& field, double value) {
+  if (!std::isfinite(value) || value <= 0.0) badParam(field, value, "finite and > 0");
+}
+
+void validateLevelParams(const SearchParams& p) {
+  validatePositive("level_step_m", p.level_step_m);
+  if (p.max_levels < 1) badParam("max_levels", p.max_levels, ">= 1");
+}
+
+/// One peak of a G map (cell indices).
+struct Peak {
+  float score;
+  int row, col;
+};
+
+/// Local maxima of G over 3×3 neighbourhoods with G >= min_score, the
+/// strongest `max_peaks` of them. A cell must be >= its later neighbours (raster
+/// order) and > its earlier ones, so a plateau yields its first cell only.
+void findPeaks(const cv::Mat& g, float min_score, int max_peaks, std::vector<Peak>& peaks) {
+  peaks.clear();
+  const int rows = g.rows, cols = g.cols;
+  for (int r = 0; r < rows; ++r) {
+    const float* up = r > 0 ? g.ptr<float>(r - 1) : nullptr;
+    const float* mid = g.ptr<float>(r);
+    const float* down = r + 1 < rows ? g.ptr<float>(r + 1) : nullptr;
+    for (int c = 0; c < cols; ++c) {
+      const float v = mid[c];
+      if (!(v >= min_score) || v <= 0.0f) continue;
+      const int c0 = std::max(c - 1, 0), c1 = std::min(c + 1, cols - 1);
+      bool is_peak = true;
+      if (up) {
+        for (int k = c0; k <= c1 && is_peak; ++k) is_peak = v > up[k];
+      }
+      if (is_peak && c > 0) is_peak = v > mid[c - 1];
+      if (is_peak && c + 1 < cols) is_peak = v >= mid[c + 1];
+      if (is_peak && down) {
+        for (int k = c0; k <= c1 && is_peak; ++k) is_peak = v >= down[k];
+      }
+      if (is_peak) peaks.push_back({v, r, c});
+    }
+  }
+  auto before = [](const Peak& a, const Peak& b) {
+    if (a.score != b.score) return a.score > b.score;
+    return std::tie(a.row, a.col) < std::tie(b.row, b.col);
+  };
+  if (static_cast<int>(peaks.size()) > max_peaks) {
+    std::partial_sort(peaks.begin(), peaks.begin() + max_peaks, peaks.end(), before);
+    peaks.resize(max_peaks);
+  } else {
+    std::sort(peaks.begin(), peaks.end(), before);
+  }
+}
+
+/// Per-worker scratch of the (state, level) map processing.
+struct MapScratch {
+  cv::Mat binary, smoothed;
+  std::vector<Peak> peaks;
+  std::vector<float> contact_bars;  ///< of the states of the current block
+};
+
+}  // namespace
+
+void validateSearchParams(const SearchParams& p) {
+  validatePositive("width_step_m", p.width_step_m);
+  validatePositive("angle_step_rad", p.angle_step_rad);
+  validateLevelParams(p);
+  if (!std::isfinite(p.min_contact_ratio) || p.min_contact_ratio <= 0.0 ||
+      p.min_contact_ratio > 1.0) {
+    badParam("min_contact_ratio", p.min_contact_ratio, "in (0, 1]");
+  }
+  if (!std::isfinite(p.collision_tolerance_cells) || p.collision_tolerance_cells < 0.0) {
+    badParam("collision_tolerance_cells", p.collision_tolerance_cells, "finite and >= 0");
+  }
+  if (!std::isfinite(p.smoothing_sigma_m)) {
+    badParam("smoothing_sigma_m", p.smoothing_sigma_m, "finite (<= 0 for automatic)");
+  }
+  if (!std::isfinite(p.min_score) || p.min_score < 0.0 || p.min_score > 1.0) {
+    badParam("min_score", p.min_score, "in [0, 1]");
+  }
+  if (p.max_peaks_per_map < 1) badParam("max_peaks_per_map", p.max_peaks_per_map, ">= 1");
+  if (!std::isfinite(p.stop_score)) badParam("stop_score", p.stop_score, "finite (<= 0: off)");
+  if (p.threads < 0) badParam("threads", p.threads, ">= 0 (0 = all hardware threads)");
+}
+
+bool candidateBefore(const Candidate& a, const Candidate& b) {
+  if (a.score != b.score) return a.score > b.score;
+  return std::tie(a.level_index, a.row, a.col, a.state_index, a.state.opening_width_m,
+                  a.state.angle_rad) < std::tie(b.level_index, b.row, b.col, b.state_index,
+                                                b.state.opening_width_m, b.state.angle_rad);
+}
+
+std::vector<HandState> makeStateGrid(const HandModel& hand, double width_step_m,
+                                     double angle_step_rad) {
+  if (!std::isfinite(width_step_m) || width_step_m <= 0.0) {
+    throw std::invalid_argument("graspability::makeStateGrid: width_step_m = " +
+                                num(width_step_m) + " must be finite and > 0");
+  }
+  if (!std::isfinite(angle_step_rad) || angle_step_rad <= 0.0) {
+    throw std::invalid_argument("graspability::makeStateGrid: angle_step_rad = " +
+                                num(angle_step_rad) + " must be finite and > 0");
+  }
+  const double d_min = hand.openingMin_m(), d_max = hand.openingMax_m();
+  const double period = hand.symmetryPeriod_rad();
+  // Relative tolerance so that e.g. 20..60 mm by 5 mm gives exactly 9 widths.
+  const double width_tol = 1e-9 * std::max(width_step_m, d_max);
+  std::vector<double> widths;
+  for (long k = 0;; ++k) {
+    const double d = d_min + static_cast<double>(k) * width_step_m;
+    if (d > d_max - width_tol) break;
+    widths.push_back(d);
+    if (widths.size() > 1'000'000) {
+      throw std::invalid_argument("graspability::makeStateGrid: width_step_m = " +
+                                  num(width_step_m) + " gives more than 10^6 widths");
+    }
+  }
+  widths.push_back(d_max);  // the last width is always openingMax (clamped)
+  const double angle_tol = 1e-9 * std::max(angle_step_rad, period);
+  std::vector<double> angles;
+  for (long k = 0;; ++k) {
+    const double a = static_cast<double>(k) * angle_step_rad;
+    if (a >= period - angle_tol) break;
+    angles.push_back(a);
+    if (angles.size() > 1'000'000) {
+      throw std::invalid_argument("graspability::makeStateGrid: angle_step_rad = " +
+                                  num(angle_step_rad) + " gives more than 10^6 angles");
+    }
+  }
+  if (angles.empty()) angles.push_back(0.0);
+  std::vector<HandState> states;
+  states.reserve(widths.size() * angles.size());
+  for (double d : widths) {
+    for (double a : angles) states.push_back({d, a});
+  }
+  return states;
+}
+
+double smoothingSigma_m(const SearchParams& params, const HandModel& hand) {
+  if (!std::isfinite(params.smoothing_sigma_m)) {
+    badParam("smoothing_sigma_m", params.smoothing_sigma_m, "finite (<= 0 for automatic)");
+  }
+  if (params.smoothing_sigma_m > 0.0) return params.smoothing_sigma_m;
+  return 0.5 * hand.fingerBreadth_m() + 0.25 * hand.openingMax_m();
+}
+
+std::vector<double> makeLevels(const HeightMap& map, const HandModel& hand,
+                               const SearchParams& params) {
+  validateLevelParams(params);
+  detail::checkHeightMap(map, "graspability::makeLevels");
+  double floor = std::numeric_limits<double>::infinity();
+  std::vector<float> graspable_heights;  // known, not background
+  const bool has_background = !map.background.empty();
+  for (int r = 0; r < map.rows(); ++r) {
+    const float* o = map.height_m.ptr<float>(r);
+    const unsigned char* bg = has_background ? map.background.ptr<unsigned char>(r) : nullptr;
+    for (int c = 0; c < map.cols(); ++c) {
+      if (!std::isfinite(o[c])) continue;
+      floor = std::min(floor, static_cast<double>(o[c]));
+      if (!(bg && bg[c] != 0)) graspable_heights.push_back(o[c]);
+    }
+  }
+  std::vector<double> levels;
+  if (graspable_heights.empty()) return levels;  // nothing that could be grasped
+  // The top level is the highest height that at least the contact bar's worth
+  // of cells (min_contact_ratio of the smallest state's gap) reach: a level
+  // above it cannot fill any gap, and isolated spikes of sensor noise do not
+  // push the whole search into empty air above the pile.
+  const double res = map.frame.resolution_m;
+  const double min_gap_cells =
+      polygonArea(hand.contactPolygon(HandState{hand.openingMin_m(), 0.0})) / (res * res);
+  const std::size_t k = std::min<std::size_t>(
+      graspable_heights.size(),
+      std::max<std::size_t>(1, static_cast<std::size_t>(
+                                   std::ceil(params.min_contact_ratio * min_gap_cells))));
+  std::nth_element(graspable_heights.begin(), graspable_heights.begin() + (k - 1),
+                   graspable_heights.end(), std::greater<float>());
+  const double top = graspable_heights[k - 1];
+  const double w = hand.insertionDepth_m();
+  const double tol = 1e-9;
+  for (int level = 0; level < params.max_levels; ++level) {
+    const double h = top - static_cast<double>(level) * params.level_step_m;
+    // Fingertips at h − w must stay above the lowest known height; the top level is always kept.
+    if (level > 0 && !(h - w > floor + tol)) break;
+    levels.push_back(h);
+  }
+  return levels;
+}
+
+std::vector<Candidate> evaluateGraspability(const HeightMap& map, const HandModel& hand,
+                                            const std::vector<HandState>& states,
+                                            ResponseEngine& engine, const SearchParams& params,
+                                            const ProgressCallback& progress,
+                                            EvaluationStats* stats) {
+  if (stats) *stats = EvaluationStats{};
+  validateSearchParams(params);
+  detail::checkHeightMap(map, "graspability::evaluateGraspability");
+  if (states.empty()) {
+    throw std::invalid_argument("graspability::evaluateGraspability: the state list is empty");
+  }
+  for (std::size_t i = 0; i < states.size(); ++i) {
+    if (!std::isfinite(states[i].opening_width_m) || states[i].opening_width_m <= 0.0 ||
+        !std::isfinite(states[i].angle_rad)) {
+      throw std::invalid_argument("graspability::evaluateGraspability: state " +
+                                  std::to_string(i) + " (opening_width_m = " +
+                                  num(states[i].opening_width_m) + ", angle_rad = " +
+                                  num(states[i].angle_rad) +
+                                  ") needs a finite opening > 0 and a finite angle");
+    }
+  }
+  detail::checkEngineResolution(map, engine, "graspability::evaluateGraspability");
+  const double res = map.frame.resolution_m;
+  std::vector<Candidate> result;
+  if (map.empty()) return result;
+  const std::vector<double> levels = makeLevels(map, hand, params);
+  if (levels.empty()) return result;
+  if (stats) stats->levels = stats->levels_searched = static_cast<int>(levels.size());
+
+  const detail::SmoothingKernel gauss = detail::smoothingKernel(params, hand, res);
+  const double sigma_cells = gauss.sigma_cells;
+  const cv::Size kernel(2 * gauss.half + 1, 2 * gauss.half + 1);
+  const float collision_tol_f = static_cast<float>(params.collision_tolerance_cells);
+  const float min_score_f = static_cast<float>(params.min_score);
+  const int pad = engine.padPx();
+  const double w = hand.insertionDepth_m();
+
+
+  // B, G and the peaks of one (state, level): appended to `out`.
+  auto processMap = [&](const cv::Mat& t_map, const cv::Mat& c_map, float contact_bar_f,
+                        std::size_t s, int level_index, MapScratch& scratch,
+                        std::vector<Candidate>& out) {
+    if (t_map.size() != map.height_m.size() || c_map.size() != map.height_m.size() ||
+        t_map.type() != CV_32FC1 || c_map.type() != CV_32FC1) {
+      throw std::runtime_error("graspability::evaluateGraspability: engine '" + engine.name() +
+                               "' returned responses of the wrong size");
+    }
+    scratch.binary.create(t_map.size(), CV_32FC1);
+    int r_min = t_map.rows, r_max = -1, c_min = t_map.cols, c_max = -1;
+    for (int r = 0; r < t_map.rows; ++r) {
+      const float* t = t_map.ptr<float>(r);
+      const float* c = c_map.ptr<float>(r);
+      float* b = scratch.binary.ptr<float>(r);
+      for (int k = 0; k < t_map.cols; ++k) {
+        const bool graspable = detail::graspableCell(t[k], c[k], contact_bar_f, collision_tol_f);
+        b[k] = graspable ? 1.0f : 0.0f;
+        if (graspable) {
+          r_min = std::min(r_min, r);
+          r_max = r;
+          c_min = std::min(c_min, k);
+          c_max = std::max(c_max, k);
+        }
+      }
+    }
+    if (r_max < 0) return;  // B empty: G = 0
+    // Every local maximum of G lies inside the bounding box of B: left of the
+    // box (say) every source is to the right, so the kernel, decreasing in
+    // distance, makes G(x+1, y) > G(x, y) wherever G(x, y) > 0; likewise on the
+    // other sides. So G is computed on the box plus a one-cell ring (the
+    // neighbours of the 3×3 maximum test) only, and peaks on that ring (never
+    // maxima, but the window cuts their outer neighbours off) are dropped. B is
+    // 0 outside the box, so a constant-0 border gives the exact G there.
+    const cv::Rect map_rect(0, 0, t_map.cols, t_map.rows);
+    const cv::Rect window =
+        cv::Rect(c_min - 1, r_min - 1, c_max - c_min + 3, r_max - r_min + 3) & map_rect;
+    cv::GaussianBlur(scratch.binary(window), scratch.smoothed, kernel, sigma_cells, sigma_cells,
+                     cv::BORDER_CONSTANT | cv::BORDER_ISOLATED);
+    findPeaks(scratch.smoothed, min_score_f, params.max_peaks_per_map, scratch.peaks);
+    int kept = 0;
+    for (const Peak& p : scratch.peaks) {
+      const int row = p.row + window.y, col = p.col + window.x;
+      if (row < r_min || row > r_max || col < c_min || col > c_max) continue;  // on the ring
+      if (kept++ == params.max_peaks_per_map) break;
+      Candidate cand;
+      cand.col = col + 0.5;
+      cand.row = row + 0.5;
+      cand.state = states[s];
+      cand.state_index = static_cast<int>(s);
+      cand.level_index = level_index;
+      cand.level_m = levels[level_index];
+      cand.score = p.score;
+      cand.resolution_m = res;
+      out.push_back(cand);
+    }
+  };
+
+  std::mutex progress_mutex;
+  std::size_t done_units = 0;
+  std::size_t total_units = states.size() * levels.size();
+  if (progress) progress("search", 0, total_units);
+
+  // Several levels share one template transform; early stopping wants few per batch.
+  const int batch_size = params.stop_score > 0.0 ? 2 : 6;
+  for (std::size_t first = 0; first < levels.size(); first += batch_size) {
+    const std::size_t last = std::min(levels.size(), first + batch_size);
+    std::vector<LevelMasks> masks;
+    masks.reserve(last - first);
+    for (std::size_t k = first; k < last; ++k) {
+      masks.push_back(makeLevelMasks(map, levels[k], w, pad, params.unknown_is_obstacle));
+    }
+    engine.setThreads(params.threads);
+    engine.setLevels(masks);
+    masks.clear();
+
+    // Candidates per state (all levels of the batch), filled by the workers.
+    // Workers take fixed blocks of states: engine.batchSize(), but no more than
+    // ⌈states / 8⌉ so that the threads share the work (the blocks depend on the
+    // state count only, never on the thread count).
+    std::vector<std::vector<Candidate>> per_state(states.size());
+    const std::size_t block = std::min<std::size_t>(
+        static_cast<std::size_t>(std::max(1, engine.batchSize())), (states.size() + 7) / 8);
+    const std::size_t n_blocks = (states.size() + block - 1) / block;
+    // One scratch per worker of the pool (worker w uses scratch[w] only).
+    std::vector<MapScratch> scratch(static_cast<std::size_t>(
+        detail::workerCount(static_cast<int>(n_blocks), params.threads)));
+    detail::parallelFor(static_cast<int>(n_blocks), params.threads, [&](int b, int worker) {
+      MapScratch& ws = scratch[static_cast<std::size_t>(worker)];
+      const std::size_t s0 = static_cast<std::size_t>(b) * block;
+      const int count = static_cast<int>(std::min(block, states.size() - s0));
+      // The object must fill at least min_contact_ratio of each state's gap.
+      ws.contact_bars.resize(count);
+      for (int i = 0; i < count; ++i)
+        ws.contact_bars[i] = detail::contactBar(params, engine, states[s0 + i]);
+      engine.responsesBatch(&states[s0], count, [&](int state_in_batch, int level_in_batch,
+                                                    const cv::Mat& t_map, const cv::Mat& c_map) {
+        if (state_in_batch < 0 || state_in_batch >= count || level_in_batch < 0 ||
+            static_cast<std::size_t>(level_in_batch) >= last - first) {
+          throw std::runtime_error("graspability::evaluateGraspability: engine '" +
+                                   engine.name() + "' reported a state or level outside the batch");
+        }
+        const std::size_t s = s0 + static_cast<std::size_t>(state_in_batch);
+        processMap(t_map, c_map, ws.contact_bars[state_in_batch], s,
+                   static_cast<int>(first) + level_in_batch, ws, per_state[s]);
+      });
+      if (progress) {
+        std::lock_guard<std::mutex> lock(progress_mutex);
+        done_units += static_cast<std::size_t>(count) * (last - first);
+        progress("search", done_units, total_units);
+      }
+    });
+
+    // Early stop: the first level of this batch whose best candidate reaches stop_score.
+    int stop_level = -1;
+    if (params.stop_score > 0.0) {
+      std::vector<double> best(last - first, -1.0);
+      for (const auto& cands : per_state) {
+        for (const Candidate& c : cands) {
+          double& b = best[c.level_index - first];
+          b = std::max(b, c.score);
+        }
+      }
+      for (std::size_t k = 0; k < best.size(); ++k) {
+        if (best[k] >= params.stop_score) {
+          stop_level = static_cast<int>(first + k);
+          break;
+        }
+      }
+    }
+    for (auto& cands : per_state) {
+      for (const Candidate& c : cands) {
+        if (stop_level < 0 || c.level_index <= stop_level) result.push_back(c);
+      }
+    }
+    if (stop_level >= 0) {
+      if (stats) stats->levels_searched = stop_level + 1;
+      if (progress) progress("search", total_units, total_units);  // the levels left are skipped
+      break;
+    }
+  }
+  std::sort(result.begin(), result.end(), candidateBefore);
+  return result;
+}
+
+}  // namespace graspability

@@ -1,0 +1,331 @@
+/// @file search/refine.cpp
+/// @brief Coarse-to-fine refinement of candidates in (x, y, d, θ) on the
+///        engine's continuous model (see refine.h).
+///
+/// For one (d, θ) the engine gives T, C on a window around the centre
+/// (ResponseEngine::windowResponses(); the eigen engine reconstructs the window
+/// only, Σ δ_i(d, θ) q_i), B is thresholded as in evaluateGraspability(), and
+/// the best centre is found over nearby cell centres and then sub-cell
+/// offsets (separable Gaussian sums). Over (d, θ) the search is a hill climb on
+/// the 8-neighbourhood with steps halved from the initial to the final ones.
+
+#include <graspability/search/exact_engine.h>
+#include <graspability/ranking/grasp.h>
+#include <graspability/search/refine.h>
+
+#include "detail/thread_pool.h"
+#include "search/engine_checks.h"
+#include "search/scoring.h"
+#include "detail/angles.h"
+#include "detail/format.h"
+
+#include <opencv2/core.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <memory>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <tuple>
+#include <utility>
+#include <vector>
+
+namespace graspability {
+namespace {
+
+std::string num(double v) { return detail::formatNumber(v); }
+
+[[noreturn]] void badRefine(const std::string& field, double value, const std::string& range) {
+  throw std::invalid_argument("graspability::RefineParams::" + field + " = " + num(value) +
+                              " is invalid: must be " + range);
+}
+
+void validateRefine(const RefineParams& p) {
+  if (p.max_candidates < 1) badRefine("max_candidates", p.max_candidates, ">= 1");
+  auto positive = [](const char* field, double v) {
+    if (!std::isfinite(v) || v <= 0.0) badRefine(field, v, "finite and > 0");
+  };
+  positive("initial_width_step_m", p.initial_width_step_m);
+  positive("initial_angle_step_rad", p.initial_angle_step_rad);
+  positive("final_width_step_m", p.final_width_step_m);
+  positive("final_angle_step_rad", p.final_angle_step_rad);
+  if (p.position_radius_cells < 0 || p.position_radius_cells > 64)
+    badRefine("position_radius_cells", p.position_radius_cells, "in [0, 64]");
+  if (!std::isfinite(p.subcell_step_cells) || p.subcell_step_cells <= 0.0 ||
+      p.subcell_step_cells > 0.5)
+    badRefine("subcell_step_cells", p.subcell_step_cells, "in (0, 0.5]");
+  if (p.max_moves_per_step < 1) badRefine("max_moves_per_step", p.max_moves_per_step, ">= 1");
+  if (p.threads < 0) badRefine("threads", p.threads, ">= 0 (0 = all hardware threads)");
+}
+
+using Gauss = detail::SmoothingKernel;
+
+/// Best centre found for one state.
+struct Scored {
+  double score = -1;
+  double col = 0, row = 0;  // cell coordinates (centre = integer + 0.5)
+};
+
+/// Evaluates states around a centre on one level; per-thread scratch inside.
+class WindowScorer {
+ public:
+  WindowScorer(const HeightMap& map, const ResponseEngine& engine, const SearchParams& params,
+               int level_in_batch, const Gauss& gauss)
+      : map_(map), engine_(engine), params_(params), level_(level_in_batch), gauss_(gauss) {}
+
+  /// Best G of `state` over the cell centres within `radius` cells of cell
+  /// (cc, rr) and then sub-cell offsets down to `subcell` cells. radius = 0
+  /// and subcell = 0 evaluate at (col, row) exactly (see scoreAt()).
+  Scored best(const HandState& state, int cc, int rr, int radius, double subcell) {
+    if (!prepare(state, cc, rr, radius)) return {0.0, cc + 0.5, rr + 0.5};
+    Scored best{-1, 0, 0};
+    for (int dr = -radius; dr <= radius; ++dr) {
+      for (int dc = -radius; dc <= radius; ++dc) {
+        const double col = cc + dc + 0.5, row = rr + dr + 0.5;
+        const double g = gAt(col, row);
+        if (g > best.score) best = {g, col, row};
+      }
+    }
+    // Sub-cell: hill climb on the 8 neighbours, steps 1/2, 1/4, ... cells.
+    for (double step = 0.5; step >= subcell - 1e-12; step *= 0.5) {
+      for (int moves = 0; moves < 8; ++moves) {
+        Scored next = best;
+        for (int k = 0; k < 9; ++k) {
+          if (k == 4) continue;
+          const double col = best.col + (k % 3 - 1) * step, row = best.row + (k / 3 - 1) * step;
+          if (std::abs(col - (cc + 0.5)) > radius + 0.5 || std::abs(row - (rr + 0.5)) > radius + 0.5)
+            continue;
+          const double g = gAt(col, row);
+          if (g > next.score) next = {g, col, row};
+        }
+        if (!(next.score > best.score)) break;
+        best = next;
+      }
+    }
+    return best;
+  }
+
+  double at(const HandState& state, double col, double row) {
+    const int cc = static_cast<int>(std::floor(col)), rr = static_cast<int>(std::floor(row));
+    if (!prepare(state, cc, rr, 0)) return 0.0;
+    return gAt(col, row);
+  }
+
+ private:
+  /// Computes B on the window around cell (cc, rr); false if the window is empty.
+  bool prepare(const HandState& state, int cc, int rr, int radius) {
+    const int half = radius + gauss_.half + 1;
+    const cv::Rect full(cc - half, rr - half, 2 * half + 1, 2 * half + 1);
+    const cv::Rect map_rect(0, 0, map_.cols(), map_.rows());
+    window_ = full & map_rect;
+    if (window_.empty()) return false;
+    engine_.windowResponses(state, level_, window_, t_, c_);
+    const float bar = detail::contactBar(params_, engine_, state);
+    const float tol = static_cast<float>(params_.collision_tolerance_cells);
+    b_.create(window_.size(), CV_32FC1);
+    any_ = false;
+    for (int r = 0; r < window_.height; ++r) {
+      const float* t = t_.ptr<float>(r);
+      const float* c = c_.ptr<float>(r);
+      float* b = b_.ptr<float>(r);
+      for (int k = 0; k < window_.width; ++k) {
+        const bool graspable = detail::graspableCell(t[k], c[k], bar, tol);
+        b[k] = graspable ? 1.0f : 0.0f;
+        any_ = any_ || graspable;
+      }
+    }
+    return true;
+  }
+
+  /// G at a continuous centre: Σ_cells w(Δcol) w(Δrow) B over |Δ| <= half + 1/2.
+  double gAt(double col, double row) {
+    if (!any_) return 0.0;
+    const double reach = gauss_.half + 0.5 + 1e-9;
+    // Cells whose centre i + 0.5 lies within reach of col.
+    const int c0 = std::max(window_.x, static_cast<int>(std::ceil(col - 0.5 - reach)));
+    const int c1 = std::min(window_.x + window_.width - 1,
+                            static_cast<int>(std::floor(col - 0.5 + reach)));
+    const int r0 = std::max(window_.y, static_cast<int>(std::ceil(row - 0.5 - reach)));
+    const int r1 = std::min(window_.y + window_.height - 1,
+                            static_cast<int>(std::floor(row - 0.5 + reach)));
+    if (c0 > c1 || r0 > r1) return 0.0;
+    wx_.resize(c1 - c0 + 1);
+    for (int i = c0; i <= c1; ++i) wx_[i - c0] = gauss_.weight(i + 0.5 - col);
+    double sum = 0;
+    for (int r = r0; r <= r1; ++r) {
+      const float* b = b_.ptr<float>(r - window_.y) + (c0 - window_.x);
+      double row_sum = 0;
+      for (int i = 0; i <= c1 - c0; ++i) row_sum += b[i] * wx_[i];
+      if (row_sum != 0.0) sum += row_sum * gauss_.weight(r + 0.5 - row);
+    }
+    return sum;
+  }
+
+  const HeightMap& map_;
+  const ResponseEngine& engine_;
+  const SearchParams& params_;
+  int level_;
+  Gauss gauss_;
+  cv::Rect window_;
+  cv::Mat t_, c_, b_;
+  bool any_ = false;
+  std::vector<double> wx_;
+};
+
+/// Refines one candidate (its level is level 0 of the engine's batch).
+Candidate refineOne(const Candidate& start, const HeightMap& map, const HandModel& hand,
+                    const ResponseEngine& engine, const SearchParams& params,
+                    const RefineParams& rp, const Gauss& gauss) {
+  WindowScorer scorer(map, engine, params, 0, gauss);
+  const double d_min = hand.openingMin_m(), d_max = hand.openingMax_m();
+  const double period = hand.symmetryPeriod_rad();
+  HandState cur = start.state;
+  int cc = static_cast<int>(std::floor(start.col)), rr = static_cast<int>(std::floor(start.row));
+  const int radius = rp.position_radius_cells;
+  Scored best = scorer.best(cur, cc, rr, radius, rp.subcell_step_cells);
+
+  double sd = std::max(rp.initial_width_step_m, rp.final_width_step_m);
+  double sa = std::max(rp.initial_angle_step_rad, rp.final_angle_step_rad);
+  for (;;) {
+    for (int moves = 0; moves < rp.max_moves_per_step; ++moves) {
+      // The current state around the current centre first (the centre moves
+      // with the best position), so the result is optimal around its own centre.
+      const Scored self = scorer.best(cur, cc, rr, radius, rp.subcell_step_cells);
+      if (self.score > best.score) {
+        best = self;
+        cc = static_cast<int>(std::floor(best.col));
+        rr = static_cast<int>(std::floor(best.row));
+        continue;
+      }
+      HandState next_state = cur;
+      Scored next = best;
+      bool improved = false;
+      for (int k = 0; k < 9; ++k) {
+        if (k == 4) continue;
+        HandState s{std::clamp(cur.opening_width_m + (k % 3 - 1) * sd, d_min, d_max),
+                    detail::wrapAngle(cur.angle_rad + (k / 3 - 1) * sa, period)};
+        if (s.opening_width_m == cur.opening_width_m && (k / 3 - 1) == 0) continue;  // clamped
+        const Scored sc = scorer.best(s, cc, rr, radius, rp.subcell_step_cells);
+        if (sc.score > next.score) {
+          next = sc;
+          next_state = s;
+          improved = true;
+        }
+      }
+      if (!improved) break;
+      cur = next_state;
+      best = next;
+      cc = static_cast<int>(std::floor(best.col));
+      rr = static_cast<int>(std::floor(best.row));
+    }
+    const bool final_steps = sd <= rp.final_width_step_m && sa <= rp.final_angle_step_rad;
+    if (final_steps) break;
+    sd = std::max(0.5 * sd, rp.final_width_step_m);
+    sa = std::max(0.5 * sa, rp.final_angle_step_rad);
+  }
+  Candidate out = start;
+  out.state = cur;
+  out.state_index = -1;
+  out.col = best.col;
+  out.row = best.row;
+  out.score = std::max(best.score, 0.0);
+  return out;
+}
+
+/// Moves of the exact polish at the final steps (each costs 9 exact responses).
+constexpr int kMaxExactPolishMoves = 8;
+
+}  // namespace
+
+double graspabilityAt(const HeightMap& map, const HandModel& hand, const ResponseEngine& engine,
+                      const SearchParams& params, int level_in_batch, const HandState& state,
+                      double col, double row) {
+  detail::checkEngineResolution(map, engine, "graspability::graspabilityAt");
+  if (!std::isfinite(col) || !std::isfinite(row) || !std::isfinite(state.opening_width_m) ||
+      !std::isfinite(state.angle_rad) || state.opening_width_m <= 0.0) {
+    throw std::invalid_argument("graspability::graspabilityAt: centre (" + num(col) + ", " +
+                                num(row) + ") and state (" + num(state.opening_width_m) + " m, " +
+                                num(state.angle_rad) + " rad) must be finite, opening > 0");
+  }
+  const Gauss gauss = detail::smoothingKernel(params, hand, map.frame.resolution_m);
+  WindowScorer scorer(map, engine, params, level_in_batch, gauss);
+  return scorer.at(state, col, row);
+}
+
+std::vector<Candidate> refineCandidates(const HeightMap& map, const HandModel& hand,
+                                        const std::vector<Candidate>& coarse,
+                                        ResponseEngine& engine, const SearchParams& params,
+                                        const RefineParams& refine) {
+  validateRefine(refine);
+  detail::checkEngineResolution(map, engine, "graspability::refineCandidates");
+  validateSearchParams(params);
+  if (coarse.empty() || map.empty()) return coarse;
+
+  RankingParams nms;
+  const std::vector<Candidate> selected =
+      suppressNonMaxima(coarse, hand, nms, refine.max_candidates);
+  const Gauss gauss = detail::smoothingKernel(params, hand, map.frame.resolution_m);
+  const double w = hand.insertionDepth_m();
+  const int pad = engine.padPx();
+
+  // Levels in order of first appearance; each is set alone (cheapest windows).
+  std::map<int, std::vector<std::size_t>> by_level;
+  for (std::size_t i = 0; i < selected.size(); ++i) by_level[selected[i].level_index].push_back(i);
+
+  // Exact re-scoring engine (renders the templates of any state).
+  std::unique_ptr<ResponseEngine> exact;
+  if (refine.rescore_exact && !isExactEngine(engine)) {
+    exact = makeExactEngine(hand, map.frame.resolution_m);
+  }
+  std::vector<Candidate> refined(selected.size());
+  std::vector<char> keep(selected.size(), 1);
+  for (const auto& level_entry : by_level) {
+    // Not a structured binding: clang 14 (C++17) refuses to capture one in a lambda.
+    const auto& members = level_entry.second;
+    std::vector<LevelMasks> masks;
+    masks.push_back(makeLevelMasks(map, selected[members.front()].level_m, w, pad,
+                                   params.unknown_is_obstacle));
+    engine.setThreads(refine.threads);
+    engine.setLevels(masks);
+    const ResponseEngine& const_engine = engine;
+    const int n_members = static_cast<int>(members.size());
+    detail::parallelFor(n_members, refine.threads, [&](int j) {
+      const std::size_t i = members[j];
+      refined[i] = refineOne(selected[i], map, hand, const_engine, params, refine, gauss);
+    });
+    if (!exact) continue;
+
+    // The same level for the exact engine; each candidate's centre searched
+    // again around the refined one, on exact responses of its refined state.
+    std::vector<LevelMasks> exact_masks;
+    exact_masks.push_back(makeLevelMasks(map, selected[members.front()].level_m, w,
+                                         exact->padPx(), params.unknown_is_obstacle));
+    exact->setThreads(refine.threads);
+    exact->setLevels(exact_masks);
+    const ResponseEngine& const_exact = *exact;
+    // Exact polish: the same local search at the final steps only, on exact
+    // responses, from the refined candidate (centre re-searched first).
+    RefineParams polish = refine;
+    polish.initial_width_step_m = refine.final_width_step_m;
+    polish.initial_angle_step_rad = refine.final_angle_step_rad;
+    polish.max_moves_per_step = std::min(refine.max_moves_per_step, kMaxExactPolishMoves);
+    detail::parallelFor(n_members, refine.threads, [&](int j) {
+      Candidate& c = refined[members[j]];
+      c = refineOne(c, map, hand, const_exact, params, polish, gauss);
+      keep[members[j]] = c.score >= params.min_score && c.score > 0.0;
+    });
+  }
+  std::vector<Candidate> out;
+  for (std::size_t i = 0; i < refined.size(); ++i) {
+    if (keep[i]) out.push_back(refined[i]);
+  }
+  std::sort(out.begin(), out.end(), candidateBefore);
+  const std::size_t n_refined = out.size();
+  out.insert(out.end(), coarse.begin(), coarse.end());
+  std::sort(out.begin() + static_cast<std::ptrdiff_t>(n_refined), out.end(), candidateBefore);
+  return out;
+}
+
+}  // namespace graspability
