@@ -350,7 +350,8 @@ TEST(ProjectHeightMap, RefusesHugeMapsBeforeAllocating) {
     const std::string msg = e.what();
     EXPECT_NE(msg.find("cells"), std::string::npos) << msg;
     EXPECT_NE(msg.find(" m x "), std::string::npos) << msg;
-    EXPECT_NE(msg.find("--resolution-mm"), std::string::npos) << msg;
+    // Names the library parameter (the CLI maps it to --resolution-mm).
+    EXPECT_NE(msg.find("HeightMapParams::resolution_m"), std::string::npos) << msg;
     EXPECT_NE(msg.find("region of interest"), std::string::npos) << msg;
   }
   // The limit is exact: the cell count itself passes, one fewer refuses.

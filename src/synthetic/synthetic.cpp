@@ -282,11 +282,12 @@ std::vector<SceneBox> binWallBoxes(const SyntheticScene& scene) {
   return walls;
 }
 
-bool raycastScene(const SyntheticScene& scene, const Eigen::Vector3d& direction, double* t_hit) {
-  const std::vector<SceneBox> walls = binWallBoxes(scene);
+namespace {
+/// Nearest hit along `direction` of the floor (unit normal n, offset c), the
+/// bin walls and the scene's objects; infinity if none.
+double nearestHit(const SyntheticScene& scene, const std::vector<SceneBox>& walls,
+                  const Eigen::Vector3d& n, double c, const Eigen::Vector3d& direction) {
   double best = std::numeric_limits<double>::infinity(), t = 0.0;
-  const Eigen::Vector3d n = scene.floor_normal.normalized();
-  const double c = scene.floor_offset_m / scene.floor_normal.norm();
   if (hitPlane(n, c, direction, t)) best = std::min(best, t);
   for (const auto& w : walls)
     if (hitBox(w, direction, t)) best = std::min(best, t);
@@ -294,6 +295,15 @@ bool raycastScene(const SyntheticScene& scene, const Eigen::Vector3d& direction,
     if (hitBox(b, direction, t)) best = std::min(best, t);
   for (const auto& cyl : scene.cylinders)
     if (hitCylinder(cyl, direction, t)) best = std::min(best, t);
+  return best;
+}
+}  // namespace
+
+bool raycastScene(const SyntheticScene& scene, const Eigen::Vector3d& direction, double* t_hit) {
+  const std::vector<SceneBox> walls = binWallBoxes(scene);
+  const Eigen::Vector3d n = scene.floor_normal.normalized();
+  const double c = scene.floor_offset_m / scene.floor_normal.norm();
+  const double best = nearestHit(scene, walls, n, c, direction);
   if (!(best < std::numeric_limits<double>::infinity())) return false;
   if (t_hit) *t_hit = best;
   return true;
@@ -334,14 +344,7 @@ pcl::PointCloud<pcl::PointXYZ>::Ptr renderScene(const SyntheticScene& scene, std
       const bool dropped = unit(rng) < cam.dropout_fraction;
       pcl::PointXYZ& p = (*cloud)(static_cast<std::size_t>(col), static_cast<std::size_t>(row));
       const Eigen::Vector3d d((col - cam.cx) / cam.fx, (row - cam.cy) / cam.fy, 1.0);
-      double best = std::numeric_limits<double>::infinity(), t = 0.0;
-      if (hitPlane(n, c, d, t)) best = std::min(best, t);
-      for (const auto& w : walls)
-        if (hitBox(w, d, t)) best = std::min(best, t);
-      for (const auto& b : scene.boxes)
-        if (hitBox(b, d, t)) best = std::min(best, t);
-      for (const auto& cyl : scene.cylinders)
-        if (hitCylinder(cyl, d, t)) best = std::min(best, t);
+      const double best = nearestHit(scene, walls, n, c, d);
       if (dropped || !(best < std::numeric_limits<double>::infinity())) {
         p.x = p.y = p.z = nan;
         continue;
