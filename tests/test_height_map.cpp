@@ -2,12 +2,12 @@
 // frame, per-cell maxima against brute force on synthetic scenes of known
 // shape, the size guard, bad points, hole filling, background labelling and
 // the RANSAC support-plane approach.
-#include <graspability/height_map.h>
-#include <graspability/height_map_projection.h>
+#include <graspability/height_map/height_map.h>
+#include <graspability/height_map/height_map_projection.h>
 // The template definitions, for a point type the library does not precompile
 // (PointXYZI); the precompiled types still link to the library (extern template).
-#include <graspability/impl/height_map_projection.hpp>
-#include <graspability/synthetic.h>
+#include <graspability/height_map/impl/height_map_projection.hpp>
+#include <graspability/synthetic/synthetic.h>
 
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>
@@ -350,7 +350,8 @@ TEST(ProjectHeightMap, RefusesHugeMapsBeforeAllocating) {
     const std::string msg = e.what();
     EXPECT_NE(msg.find("cells"), std::string::npos) << msg;
     EXPECT_NE(msg.find(" m x "), std::string::npos) << msg;
-    EXPECT_NE(msg.find("--resolution-mm"), std::string::npos) << msg;
+    // Names the library parameter (the CLI maps it to --resolution-mm).
+    EXPECT_NE(msg.find("HeightMapParams::resolution_m"), std::string::npos) << msg;
     EXPECT_NE(msg.find("region of interest"), std::string::npos) << msg;
   }
   // The limit is exact: the cell count itself passes, one fewer refuses.

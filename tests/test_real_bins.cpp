@@ -3,8 +3,8 @@
 // close to them, and a part hidden in a sensor shadow (checked against the
 // complete rendered scene, not the capture).
 #include <graspability/graspability_estimation.h>
-#include <graspability/io.h>
-#include <graspability/synthetic.h>
+#include <graspability/io/io.h>
+#include <graspability/synthetic/synthetic.h>
 
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
