@@ -259,8 +259,8 @@ pcl::IndicesPtr roiIndices(const pcl::PointCloud<pcl::PointXYZ>& cloud, const Ro
 
 /// Grasps to stdout (table or JSON), the JSON file and the overlay image.
 void writeOutputs(const DetectOptions& o, const std::vector<Grasp>& grasps, const HandModel& hand,
-                  const HeightMap& map) {
-  const std::string json = graspsToJson(grasps, hand, o.input);
+                  const HeightMap& map, const ContainerInfo& container) {
+  const std::string json = graspsToJson(grasps, hand, o.input, &container);
   if (o.json_path == "-") {
     std::cout << json;
   } else {
@@ -409,7 +409,7 @@ void runDetect(const DetectOptions& o, const GlobalOptions& global) {
               << " found in " << fixed(seconds, 2) << " s (method " << toString(method) << ")\n";
   }
 
-  writeOutputs(o, grasps, hand, est.getHeightMap());
+  writeOutputs(o, grasps, hand, est.getHeightMap(), est.getContainer());
 }
 
 }  // namespace

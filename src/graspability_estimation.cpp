@@ -87,7 +87,7 @@ std::string diagnoseNoGrasp(const NoGraspReport& r, const HeightMap& map,
   } else if (r.search.maps_graspable == 0) {
     s << "every place where a part fills the gap collides with the fingers ("
       << r.search.maps_with_contact << " of the (state, level) maps had contact): ";
-    if (r.unknown_fraction > 0.2 && unknown == UnknownCells::Obstacle)
+    if (r.unknown_fraction > 0.01 && unknown == UnknownCells::Obstacle)
       s << (r.unknown_fraction * 100) << " % of the cells are unknown and count as obstacles "
         << "(the default unknown rule, the shadow ceiling, bounds them by the line of sight); ";
     else if (r.unknown_fraction > 0.2)

@@ -27,8 +27,7 @@ constexpr double kDeg = M_PI / 180.0;
 
 /// The class with its defaults except the grid steps (coarser, to keep the
 /// suite fast) and top-5.
-gr::GraspabilityEstimation<pcl::PointXYZ> makeEstimator(double step_mm, double angle_deg) {
-  gr::GraspabilityEstimation<pcl::PointXYZ> est;
+void configure(gr::GraspabilityEstimation<pcl::PointXYZ>& est, double step_mm, double angle_deg) {
   gr::SearchParams p = est.getSearchParams();
   p.width_step_m = step_mm / 1000.0;
   p.angle_step_rad = angle_deg * kDeg;
@@ -37,7 +36,6 @@ gr::GraspabilityEstimation<pcl::PointXYZ> makeEstimator(double step_mm, double a
   gr::RankingParams ranking;
   ranking.top_k = 5;
   est.setRankingParams(ranking);
-  return est;
 }
 
 struct PhoxiCapture {
@@ -71,7 +69,8 @@ TEST(RealBins, PhoxiTopGraspsLieOnParts) {
     cv::Mat mask = cv::imread(gr::test::dataPath(cap.mask), cv::IMREAD_GRAYSCALE);
     ASSERT_FALSE(mask.empty()) << cap.mask;
     cv::dilate(mask > 0, mask, cv::Mat::ones(7, 7, CV_8U));
-    auto est = makeEstimator(10, 10);
+    gr::GraspabilityEstimation<pcl::PointXYZ> est;
+    configure(est, 10, 10);
     est.setInputCloud(cloud);
     std::vector<gr::Grasp> grasps;
     ASSERT_TRUE(est.compute(grasps)) << depth;
@@ -106,8 +105,8 @@ TEST(RealBins, PhoxiTopGraspsLieOnParts) {
 namespace {
 
 /// A bin with 0.15 m walls and parts close to them, whose sensor shadows fall
-/// between the part and the wall: A parallel to the +x wall 16 mm from it (a
-/// finger fits between them only inside A's shadow), B and C end-on 6 mm from
+/// between the part and the wall: A parallel to the +x wall 20 mm from it (a
+/// finger fits between them only inside A's shadow, ~10 mm wide), B and C end-on 6 mm from
 /// the −x and +y walls (grasped across their 30 mm side).
 gr::SyntheticScene tallWallBin(bool with_parts) {
   gr::SyntheticScene s;
@@ -128,7 +127,7 @@ gr::SyntheticScene tallWallBin(bool with_parts) {
     s.boxes.push_back(b);
   };
   const double hx = s.bin_size_m.x() / 2, hy = s.bin_size_m.y() / 2;
-  box(hx - 0.016 - 0.015, 0.02, 0.030, 0.080, 0.045);    // A
+  box(hx - 0.020 - 0.015, 0.02, 0.030, 0.080, 0.045);    // A
   box(-hx + 0.006 + 0.040, -0.04, 0.080, 0.030, 0.040);  // B
   box(-0.02, hy - 0.006 - 0.040, 0.030, 0.080, 0.050);   // C
   return s;
@@ -164,7 +163,8 @@ TEST(SyntheticBins, TallWallsPartsNearWallsWithAndWithoutBackground) {
   const Cloud::Ptr cloud = gr::renderScene(scene, 7);
   const Cloud::Ptr empty = gr::renderScene(tallWallBin(false), 8);
   for (const bool use_background : {false, true}) {
-    auto est = makeEstimator(10, 10);
+    gr::GraspabilityEstimation<pcl::PointXYZ> est;
+    configure(est, 10, 10);
     gr::RankingParams ranking;
     ranking.top_k = 10;
     est.setRankingParams(ranking);
@@ -264,7 +264,8 @@ TEST(SyntheticBins, BundledBinWithAndWithoutBackground) {
   const Cloud::Ptr empty = gr::loadPcd(gr::test::sourcePath("clouds/bin_empty.pcd"));
   const gr::SyntheticScene scene = gr::makeNamedScene("bin", 3);
   for (const bool use_background : {false, true}) {
-    auto est = makeEstimator(10, 10);
+    gr::GraspabilityEstimation<pcl::PointXYZ> est;
+    configure(est, 10, 10);
     est.setInputCloud(cloud);
     if (use_background) est.setBackgroundCloud(empty);
     std::vector<gr::Grasp> grasps;

@@ -79,11 +79,34 @@ nlohmann::ordered_json graspJson(const Grasp& g, const HandModel& hand) {
 }  // namespace
 
 std::string graspsToJson(const std::vector<Grasp>& grasps, const HandModel& hand,
-                         const std::string& input_name) {
+                         const std::string& input_name, const ContainerInfo* container) {
   nlohmann::ordered_json doc;
   doc["input"] = input_name;
   doc["frame"] = "camera (x right, y down, z forward); lengths in metres";
   doc["hand"] = handJson(hand);
+  if (container) {
+    using detail::kPi;
+    const ContainerInfo& c = *container;
+    nlohmann::ordered_json support{{"found", c.support_found}};
+    if (c.support_found) {
+      support["plane_camera"] = nlohmann::ordered_json::array(
+          {number(c.plane_camera[0]), number(c.plane_camera[1]), number(c.plane_camera[2]),
+           number(c.plane_camera[3])});
+      support["tilt_deg"] = number(c.tilt_rad * 180.0 / kPi);
+      support["ripple_m"] = number(c.ripple_m);
+    }
+    doc["support"] = support;
+    nlohmann::ordered_json box{{"found", c.container_found}};
+    if (c.container_found) {
+      box["wall_cells"] = c.wall_cells;
+      box["wall_height_m"] = number(c.wall_height_m);
+      box["excluded_cells"] = c.container_cells;
+      nlohmann::ordered_json outline = nlohmann::ordered_json::array();
+      for (const auto& p : c.floor_outline_cells) outline.push_back(point2(p));
+      box["floor_outline_cells"] = outline;
+    }
+    doc["container"] = box;
+  }
   doc["grasp_count"] = grasps.size();
   nlohmann::ordered_json list = nlohmann::ordered_json::array();
   for (const Grasp& g : grasps) list.push_back(graspJson(g, hand));

@@ -26,7 +26,9 @@ constexpr int kMaxSidePx = 16384;
 const cv::Scalar kBestColour(60, 220, 60);    // BGR green: rank 1
 const cv::Scalar kOtherColour(0, 160, 255);   // BGR orange: the others
 
-/// Grey image of the map: known cells 40..255 by height, unknown 0, background tinted blue.
+/// Grey image of the map: known cells 40..255 by height, unknown 0, background
+/// (empty-bin capture, outside the object mask) tinted blue, a detected
+/// container's walls and rim tinted purple.
 cv::Mat greyMap(const HeightMap& map) {
   double lo = 0, hi = 0;
   const bool any = map.heightRange(lo, hi);
@@ -41,7 +43,12 @@ cv::Mat greyMap(const HeightMap& map) {
       if (!any || !std::isfinite(h[c])) continue;
       const double t = span > 0 ? (h[c] - lo) / span : 1.0;
       const int g = static_cast<int>(std::lround(40.0 + 215.0 * std::clamp(t, 0.0, 1.0)));
-      if (has_bg && map.background.at<unsigned char>(r, c) != 0) {
+      const unsigned char label = has_bg ? map.background.at<unsigned char>(r, c) : 0;
+      if (label == kBackgroundContainer) {
+        px[c] = cv::Vec3b(static_cast<unsigned char>(std::min(255, 90 + g / 2)),
+                          static_cast<unsigned char>(g * 2 / 5),
+                          static_cast<unsigned char>(std::min(255, 70 + g / 2)));
+      } else if (label != 0) {
         px[c] = cv::Vec3b(static_cast<unsigned char>(std::min(255, 110 + g / 2)),
                           static_cast<unsigned char>(g * 3 / 5),
                           static_cast<unsigned char>(g * 3 / 5));

@@ -6,6 +6,7 @@
 
 #include <graspability/ranking/grasp.h>
 #include <graspability/hand/hand_model.h>
+#include <graspability/height_map/container.h>
 #include <graspability/height_map/height_map.h>
 
 #include <pcl/point_cloud.h>
@@ -134,8 +135,12 @@ pcl::IndicesPtr loadObjectMask(const std::string& path, const pcl::PointCloud<pc
 /// approach, closing, breadth, rotation (row-major 3×3), quaternion_xyzw,
 /// opening_width_m, insertion_depth_m, level_m, angle_rad, angle_deg, pixel [col,
 /// row], fingertips_m}]}. Non-finite numbers are written as null.
+/// With `container` (GraspabilityEstimation::getContainer()), a "support" block
+/// (found, plane_camera [nx, ny, nz, d] with n·p + d = 0, tilt_deg, ripple_m) and a
+/// "container" block (found, wall_cells, wall_height_m, floor_outline_cells).
 std::string graspsToJson(const std::vector<Grasp>& grasps, const HandModel& hand,
-                         const std::string& input_name);
+                         const std::string& input_name,
+                         const ContainerInfo* container = nullptr);
 
 /// Overlay: the height map in grey (higher = brighter, unknown black,
 /// background tinted blue) with each grasp's fingers (filled and outlined), a
