@@ -10,6 +10,7 @@
 #include "commands.h"
 #include "progress.h"
 
+#include <graspability/atomic_file.h>
 #include <graspability/eigen_bank.h>
 #include <graspability/eigenfunction.h>
 #include <graspability/hand_model.h>
@@ -57,6 +58,7 @@ struct BuildArgs {
 };
 
 void runBuild(const BuildArgs& a, const GlobalOptions& global) {
+  checkOutputPath(a.out, "bank file");  // before the build, not after it
   const HandModel hand = HandModel::fromFile(a.hand_path);
   EigenBankOptions o;
   o.resolution_m = a.resolution_mm * 1e-3;

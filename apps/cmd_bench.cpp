@@ -7,6 +7,7 @@
 
 #include "commands.h"
 
+#include <graspability/atomic_file.h>
 #include <graspability/bench.h>
 #include <graspability/io.h>
 #include <graspability/synthetic.h>
@@ -93,6 +94,12 @@ BenchCapture loadCapture(const std::string& spec, const BenchCliOptions& o) {
 
 void runBenchCommand(const BenchCliOptions& cli, const GlobalOptions& global,
                      const std::string& command_line) {
+  for (const std::string& path : {cli.out_md, cli.out_csv}) {  // fail before the runs, not after
+    if (path.empty()) continue;
+    const auto parent = std::filesystem::path(path).parent_path();
+    if (!parent.empty()) std::filesystem::create_directories(parent);
+    checkOutputPath(path, "bench table");
+  }
   BenchOptions o;
   o.hands = cli.hands;
   o.resolutions = cli.resolutions;
@@ -126,12 +133,7 @@ void runBenchCommand(const BenchCliOptions& cli, const GlobalOptions& global,
   const std::string md = benchMarkdown(report);
   std::cout << md;
   auto write = [](const std::string& path, const std::string& text) {
-    if (path.empty()) return;
-    const auto parent = std::filesystem::path(path).parent_path();
-    if (!parent.empty()) std::filesystem::create_directories(parent);
-    std::ofstream out(path);
-    if (!out) throw std::runtime_error("graspability bench: cannot write '" + path + "'");
-    out << text;
+    if (!path.empty()) writeFileAtomic(path, text, "bench table");
   };
   write(cli.out_md, md);
   write(cli.out_csv, benchCsv(report));

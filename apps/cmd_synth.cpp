@@ -3,7 +3,10 @@
 
 #include "commands.h"
 
+#include <graspability/atomic_file.h>
 #include <graspability/synthetic.h>
+
+#include <pcl/conversions.h>
 
 #include <pcl/io/pcd_io.h>
 
@@ -11,6 +14,7 @@
 #include <cstdint>
 #include <iostream>
 #include <memory>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 
@@ -30,16 +34,15 @@ void runSynth(const SynthOptions& o, const GlobalOptions& global) {
   scene.camera.noise_sigma_m = o.noise_mm / 1000.0;
   scene.camera.dropout_fraction = o.dropout;
   const pcl::PointCloud<pcl::PointXYZ>::Ptr cloud = renderScene(scene, o.seed);
-  int rc = -1;
-  try {
-    rc = pcl::io::savePCDFileBinaryCompressed(o.out, *cloud);
-  } catch (const std::exception& e) {
-    throw std::runtime_error("cannot write PCD file '" + o.out + "': " + e.what());
+  // Encoded in memory, then replaced atomically: a failed write leaves no 0-byte or partial PCD.
+  pcl::PCLPointCloud2 blob;
+  pcl::toPCLPointCloud2(*cloud, blob);
+  std::ostringstream pcd;
+  pcl::PCDWriter writer;
+  if (writer.writeBinaryCompressed(pcd, blob, cloud->sensor_origin_, cloud->sensor_orientation_) != 0) {
+    throw std::runtime_error("cannot encode the PCD file '" + o.out + "'");
   }
-  if (rc < 0) {
-    throw std::runtime_error("cannot write PCD file '" + o.out +
-                             "' (check that the folder exists and is writable)");
-  }
+  writeFileAtomic(o.out, pcd.str(), "PCD file");
   if (!global.quiet) {
     std::size_t finite = 0;
     for (const auto& p : *cloud) {

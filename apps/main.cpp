@@ -5,6 +5,10 @@
 
 #include "commands.h"
 
+#include <cerrno>
+#include <csignal>
+#include <cstdio>
+#include <cstring>
 #include <exception>
 #include <iostream>
 #include <string>
@@ -14,7 +18,30 @@
 #error "GRASPABILITY_VERSION is not defined: build the CLI with CMake (it sets it from project(VERSION))"
 #endif
 
+namespace {
+
+/// Exit code after flushing standard output: `code` if every byte reached it,
+/// else 1 with a message (a full disk or /dev/full must not exit 0).
+int checkedExit(int code) {
+  errno = 0;
+  std::cout.flush();
+  const bool flushed = std::fflush(stdout) == 0;
+  if (!flushed || !std::cout || std::ferror(stdout)) {
+    const int err = errno;
+    std::cerr << "graspability: error: cannot write to standard output"
+              << (err != 0 ? std::string(": ") + std::strerror(err) : std::string())
+              << " (output lost; check the disk or the pipe it is redirected to)\n";
+    return 1;
+  }
+  return code;
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
+  // Under `ulimit -f` an oversized write must fail with EFBIG (the output
+  // writers then keep the old file and report it) instead of killing the process.
+  std::signal(SIGXFSZ, SIG_IGN);
   CLI::App app{"Robot grasp detection on organized point clouds, depth images and bin height "
                "maps (Fast Graspability Evaluation with eigen templates)",
                "graspability"};
@@ -35,7 +62,7 @@ int main(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     const int code = app.exit(e);  // prints help, version or the usage error
-    return code == 0 ? 0 : 2;
+    return checkedExit(code == 0 ? 0 : 2);
   } catch (const std::exception& e) {
     std::cerr << "graspability: error: " << e.what() << "\n";
     return 1;
@@ -43,5 +70,5 @@ int main(int argc, char** argv) {
     std::cerr << "graspability: error: unknown exception\n";
     return 1;
   }
-  return 0;
+  return checkedExit(0);
 }

@@ -2,6 +2,7 @@
 /// @brief The experiment harness (bench.h): engines side by side on captures,
 ///        hands and resolutions; medians, eq. 13 errors, Markdown and CSV.
 
+#include <graspability/atomic_file.h>
 #include <graspability/bench.h>
 
 #include <graspability/eigen_engine.h>
@@ -166,18 +167,22 @@ bool loadReference(const std::string& path, Detection& ref, const HandModel& han
 }
 
 void saveReference(const std::string& path, const Detection& ref) {
-  std::ofstream out(path);
-  if (!out) return;  // cache is best effort
+  std::ostringstream out;
   out << std::setprecision(17);
   if (!ref.found) {
     out << "none\n";
-    return;
+  } else {
+    const Grasp& g = ref.grasp;
+    out << "grasp " << g.position_m.x() << " " << g.position_m.y() << " " << g.position_m.z() << " "
+        << g.opening_width_m << " " << g.angle_rad << " " << g.score << " " << g.level_m;
+    for (int i = 0; i < 9; ++i) out << " " << g.rotation(i / 3, i % 3);
+    out << "\n";
   }
-  const Grasp& g = ref.grasp;
-  out << "grasp " << g.position_m.x() << " " << g.position_m.y() << " " << g.position_m.z() << " "
-      << g.opening_width_m << " " << g.angle_rad << " " << g.score << " " << g.level_m;
-  for (int i = 0; i < 9; ++i) out << " " << g.rotation(i / 3, i % 3);
-  out << "\n";
+  try {
+    writeFileAtomic(path, out.str(), "reference cache");  // never a truncated cache entry
+  } catch (const std::runtime_error&) {
+    // the cache is best effort
+  }
 }
 
 std::string fmt(double v, int precision) {

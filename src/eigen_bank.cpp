@@ -3,9 +3,11 @@
 ///        SVD, rank by contribution ratio, approximation error (eq. 12) and
 ///        the versioned binary bank file.
 
+#include <graspability/atomic_file.h>
 #include <graspability/eigen_bank.h>
 #include <graspability/template_bank.h>
 
+#include "input_file.h"
 
 #include <Eigen/SVD>
 #include <opencv2/core.hpp>
@@ -429,24 +431,29 @@ void EigenBank::save(const std::string& path) const {
   writeSet(w, collision_);
   const std::string& payload = w.bytes();
 
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out) throw std::runtime_error("graspability: cannot write bank file '" + path + "'");
   const std::uint64_t length = payload.size();
   const std::uint64_t checksum = fnv1a64(payload.data(), payload.size());
-  out.write(kMagic, sizeof(kMagic));
-  out.write(reinterpret_cast<const char*>(&kFormatVersion), sizeof(kFormatVersion));
-  out.write(reinterpret_cast<const char*>(&kByteOrderMark), sizeof(kByteOrderMark));
-  out.write(reinterpret_cast<const char*>(&length), sizeof(length));
-  out.write(payload.data(), static_cast<std::streamsize>(payload.size()));
-  out.write(reinterpret_cast<const char*>(&checksum), sizeof(checksum));
-  out.close();
-  if (!out) throw std::runtime_error("graspability: error while writing bank file '" + path + "'");
+  std::string file;
+  file.reserve(sizeof(kMagic) + 24 + payload.size());
+  file.append(kMagic, sizeof(kMagic));
+  file.append(reinterpret_cast<const char*>(&kFormatVersion), sizeof(kFormatVersion));
+  file.append(reinterpret_cast<const char*>(&kByteOrderMark), sizeof(kByteOrderMark));
+  file.append(reinterpret_cast<const char*>(&length), sizeof(length));
+  file.append(payload);
+  file.append(reinterpret_cast<const char*>(&checksum), sizeof(checksum));
+  writeFileAtomic(path, file, "bank file");  // all or nothing: a failed write keeps the old bank
 }
 
 EigenBank EigenBank::load(const std::string& path) {
   auto fail = [&path](const std::string& what) -> void {
     throw std::runtime_error("graspability: bank file '" + path + "': " + what);
   };
+  // A regular file of at most 4 GiB (not a directory, device or pipe); names the problem.
+  try {
+    detail::checkRegularInput(path, "bank file", detail::kMaxBankFileBytes);
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error("graspability: " + std::string(e.what()));
+  }
   std::ifstream in(path, std::ios::binary);
   if (!in) fail("cannot open (missing or unreadable)");
   in.seekg(0, std::ios::end);

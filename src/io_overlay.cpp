@@ -1,6 +1,7 @@
 /// @file io_overlay.cpp
 /// @brief renderOverlay() and writeImage().
 
+#include <graspability/atomic_file.h>
 #include <graspability/io.h>
 
 #include "io_util.h"
@@ -138,27 +139,40 @@ cv::Mat renderOverlay(const HeightMap& map, const std::vector<Grasp>& grasps, co
   return image;
 }
 
+void checkImageOutputPath(const std::string& path) {
+  const std::string ext = io_detail::lowerExtension(path);
+  bool writer = false;
+  try {
+    writer = !ext.empty() && cv::haveImageWriter(path);
+  } catch (const cv::Exception&) {
+    writer = false;
+  }
+  if (!writer) {
+    throw std::runtime_error("cannot write image " + io_detail::quoted(path) + ": " +
+                             (ext.empty() ? std::string("no extension") : "unknown extension '" + ext + "'") +
+                             " (use .png)");
+  }
+  checkOutputPath(path, "image");
+}
+
 void writeImage(const std::string& path, const cv::Mat& image) {
   const std::string where = io_detail::quoted(path);
   if (image.empty()) throw std::runtime_error("cannot write image " + where + ": the image is empty");
-  namespace fs = std::filesystem;
-  const fs::path parent = fs::path(path).parent_path();
-  std::error_code ec;
-  if (!parent.empty() && !fs::is_directory(parent, ec)) {
-    throw std::runtime_error("cannot write image " + where + ": folder '" + parent.string() +
-                             "' does not exist (create it first)");
-  }
+  checkImageOutputPath(path);
+  std::vector<uchar> bytes;
   bool ok = false;
   try {
-    ok = cv::imwrite(path, image);
+    ok = cv::imencode(io_detail::lowerExtension(path), image, bytes);
   } catch (const cv::Exception& e) {
     throw std::runtime_error("cannot write image " + where +
                              " (unknown extension or unsupported format? use .png): " + e.what());
   }
   if (!ok) {
     throw std::runtime_error("cannot write image " + where +
-                             " (check the extension, e.g. .png, and the folder's permissions)");
+                             " (the encoder refused the image; check the extension, e.g. .png)");
   }
+  writeFileAtomic(path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()),
+                  "image");
 }
 
 }  // namespace graspability

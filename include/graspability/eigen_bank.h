@@ -61,7 +61,8 @@ class EigenBank {
   /// (checksum) or inconsistent file.
   static EigenBank load(const std::string& path);
   /// Writes a bank file (versioned header, hand, resolution, grid, ranks,
-  /// checksum; little-endian float32 matrices).
+  /// checksum; little-endian float32 matrices) with writeFileAtomic(): a
+  /// failed write leaves the previous file intact.
   /// @throws std::runtime_error naming the file if it cannot be written.
   void save(const std::string& path) const;
 

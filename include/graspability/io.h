@@ -135,9 +135,15 @@ std::string graspsToJson(const std::vector<Grasp>& grasps, const HandModel& hand
 cv::Mat renderOverlay(const HeightMap& map, const std::vector<Grasp>& grasps, const HandModel& hand,
                       int min_size_px = 640);
 
-/// Writes an image (format from the extension, as cv::imwrite).
+/// Writes an image (format from the extension, as cv::imwrite), encoded in
+/// memory then written with writeFileAtomic() (a failed write keeps the old file).
 /// @throws std::runtime_error naming the file if it cannot (empty image,
 ///         missing folder, unknown extension, write error).
 void writeImage(const std::string& path, const cv::Mat& image);
+
+/// Checks before a long computation that writeImage() can write `path`: an
+/// extension OpenCV can encode (.png, ...) and checkOutputPath().
+/// @throws std::runtime_error naming the file and the fix.
+void checkImageOutputPath(const std::string& path);
 
 }  // namespace graspability
