@@ -8,10 +8,12 @@
 #include "commands.h"
 #include "progress.h"
 
+#include <graspability/atomic_file.h>
 #include <graspability/eigen_engine.h>
 #include <graspability/graspability_estimation.h>
 #include <graspability/hand_model.h>
 #include <graspability/io.h>
+#include <graspability/work_budget.h>
 
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
@@ -19,7 +21,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
+#include <filesystem>
 #include <iostream>
 #include <memory>
 #include <optional>
@@ -64,6 +66,8 @@ struct DetectOptions {
   bool refine = false;
   double refine_width_mm = 1.0;
   double refine_angle_deg = 1.0;
+  double max_work = kDefaultMaxWork;
+  double max_memory_mb = kDefaultMaxMemory_bytes / (1024.0 * 1024.0);
 
   // Set after parsing: which options were given.
   bool resolution_given = false;
@@ -119,10 +123,14 @@ InputOptions inputOptions(const DetectOptions& o) {
     try {
       in.intrinsics = parseIntrinsics(o.intrinsics);
     } catch (const std::runtime_error& e) {
-      // Malformed numbers are a usage error (exit 2); a missing or bad file is
-      // a runtime error (exit 1).
-      const bool numeric = o.intrinsics.find_first_not_of("0123456789.,+-eE \t") == std::string::npos;
-      if (numeric) throw CLI::ValidationError("--intrinsics", e.what());
+      // Bad inline values (malformed, nan, negative fx) are a usage error
+      // (exit 2); a missing or bad file is a runtime error (exit 1).
+      std::error_code ec;
+      const bool inline_values =
+          !std::filesystem::exists(o.intrinsics, ec) &&
+          (o.intrinsics.find(',') != std::string::npos ||
+           o.intrinsics.find_first_not_of("0123456789.+-eE \t") == std::string::npos);
+      if (inline_values) throw CLI::ValidationError("--intrinsics", e.what());
       throw;
     }
   }
@@ -157,16 +165,46 @@ void printTable(std::ostream& out, const std::vector<Grasp>& grasps) {
   }
 }
 
-std::size_t finiteCount(const pcl::PointCloud<pcl::PointXYZ>& cloud) {
+/// Points the detection can use (isUsablePoint(): the library's one rule).
+std::size_t usableCount(const pcl::PointCloud<pcl::PointXYZ>& cloud) {
   std::size_t n = 0;
   for (const auto& p : cloud) {
-    if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z)) ++n;
+    if (isUsablePoint(p.x, p.y, p.z)) ++n;
   }
   return n;
 }
 
+/// Fails before any loading or search if --json or --image cannot be written.
+void checkOutputPaths(const DetectOptions& o) {
+  if (!o.json_path.empty() && o.json_path != "-") checkOutputPath(o.json_path, "JSON file");
+  if (!o.image_path.empty()) checkImageOutputPath(o.image_path);
+}
+
+/// Table or JSON on stdout, then the JSON and overlay files. Both files are
+/// produced in memory first (an overlay that cannot be encoded fails before
+/// the JSON is written), then each is replaced atomically.
+void writeOutputs(const DetectOptions& o, const std::vector<Grasp>& grasps, const HandModel& hand,
+                  const HeightMap& map) {
+  const std::string json = graspsToJson(grasps, hand, o.input);
+  cv::Mat overlay;
+  if (!o.image_path.empty()) {
+    if (map.empty()) {
+      std::cerr << "graspability: warning: no height map was built, '" << o.image_path
+                << "' not written\n";
+    } else {
+      overlay = renderOverlay(map, grasps, hand);
+    }
+  }
+  if (o.json_path == "-") {
+    std::cout << json;
+  } else {
+    if (!grasps.empty()) printTable(std::cout, grasps);
+    if (!o.json_path.empty()) writeFileAtomic(o.json_path, json, "JSON file");
+  }
+  if (!overlay.empty()) writeImage(o.image_path, overlay);
+}
+
 void runDetect(const DetectOptions& o, const GlobalOptions& global) {
-  const bool json_stdout = o.json_path == "-";
 
   // --- checks between flags (usage errors, exit 2)
   const Method method = methodFromString(o.method);  // validated by IsMember
@@ -228,13 +266,15 @@ void runDetect(const DetectOptions& o, const GlobalOptions& global) {
     resolution_m = o.pixel_mm / 1000.0;
   }
   const InputOptions in_opts = inputOptions(o);
+  checkOutputPaths(o);  // a bad --json/--image fails now, not after the search
 
   // --- inputs (runtime errors, exit 1)
   HandModel hand = o.hand_path.empty() ? defaultParallelHand() : HandModel::fromFile(o.hand_path);
   pcl::PointCloud<pcl::PointXYZ>::Ptr cloud = loadCloud(o.input, in_opts);
   if (!global.quiet) {
     std::cerr << "graspability: loaded '" << o.input << "': " << cloud->width << " x "
-              << cloud->height << " points, " << finiteCount(*cloud) << " finite\n";
+              << cloud->height << " points, " << usableCount(*cloud)
+              << " usable (finite, within 1e6 m)\n";
   }
   pcl::PointCloud<pcl::PointXYZ>::Ptr background;
   if (!o.background.empty()) {
@@ -274,6 +314,8 @@ void runDetect(const DetectOptions& o, const GlobalOptions& global) {
     refine.final_width_step_m = o.refine_width_mm / 1000.0;
     refine.final_angle_step_rad = o.refine_angle_deg * kPi / 180.0;
     est.setRefine(o.refine, refine);
+    est.setMaxWork(o.max_work);
+    est.setMaxMemory(o.max_memory_mb * 1024.0 * 1024.0);
   } catch (const std::invalid_argument& e) {
     throw CLI::ValidationError(e.what());
   }
@@ -282,14 +324,14 @@ void runDetect(const DetectOptions& o, const GlobalOptions& global) {
     auto indices = pcl::make_shared<pcl::Indices>();
     for (std::size_t i = 0; i < cloud->size(); ++i) {
       const pcl::PointXYZ& p = (*cloud)[i];
-      if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) continue;
+      if (!isUsablePoint(p.x, p.y, p.z)) continue;
       const Eigen::Vector3d q(p.x, p.y, p.z);
       if ((q.array() >= roi->min.array()).all() && (q.array() <= roi->max.array()).all()) {
         indices->push_back(static_cast<pcl::index_t>(i));
       }
     }
     if (indices->empty()) {
-      throw std::runtime_error("no finite point of '" + o.input + "' lies inside --roi " + o.roi +
+      throw std::runtime_error("no usable point of '" + o.input + "' lies inside --roi " + o.roi +
                                " (camera frame, metres)");
     }
     if (!global.quiet) {
@@ -316,6 +358,11 @@ void runDetect(const DetectOptions& o, const GlobalOptions& global) {
       std::cerr << "  " << stage << ": " << fixed(s, 4) << "\n";
     }
     std::cerr << "  rejected by the 3D check: " << est.getRejectedCount() << "\n";
+    const WorkEstimate& work = est.getWorkEstimate();
+    std::cerr << "  work estimate: " << work.work << " cell-evaluations (" << work.states
+              << " states x " << work.levels << " levels x " << work.padded_cells
+              << " padded cells), " << fixed(work.memoryBytes() / 1048576.0, 0) << " MiB, "
+              << work.threads << " of " << work.threads_requested << " threads\n";
   }
   if (grasps.empty()) {
     std::cerr << "graspability: no grasp found in '" << o.input << "'\n";
@@ -324,29 +371,7 @@ void runDetect(const DetectOptions& o, const GlobalOptions& global) {
               << " found in " << fixed(seconds, 2) << " s (method " << toString(method) << ")\n";
   }
 
-  const std::string json = graspsToJson(grasps, hand, o.input);
-  if (json_stdout) {
-    std::cout << json;
-  } else {
-    if (!grasps.empty()) printTable(std::cout, grasps);
-    if (!o.json_path.empty()) {
-      std::ofstream out(o.json_path, std::ios::binary);
-      out << json;
-      out.close();
-      if (!out) {
-        throw std::runtime_error("cannot write JSON file '" + o.json_path +
-                                 "' (check that the folder exists and is writable)");
-      }
-    }
-  }
-  if (!o.image_path.empty()) {
-    if (est.getHeightMap().empty()) {
-      std::cerr << "graspability: warning: no height map was built, '" << o.image_path
-                << "' not written\n";
-    } else {
-      writeImage(o.image_path, renderOverlay(est.getHeightMap(), grasps, hand));
-    }
-  }
+  writeOutputs(o, grasps, hand, est.getHeightMap());
 }
 
 }  // namespace
@@ -447,6 +472,16 @@ void addDetectCommand(CLI::App& app, const GlobalOptions& global) {
       ->capture_default_str();
   cmd->add_option("--refine-angle-deg", o->refine_angle_deg, "Final angle step of --refine, degrees")
       ->check(CLI::Range(0.01, 90.0))
+      ->capture_default_str();
+  cmd->add_option("--max-work", o->max_work,
+                  "Work budget in cell-evaluations (states x levels x padded map cells): a search "
+                  "estimated above it is refused before it starts (~1e8 per core-second)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--max-memory-mb", o->max_memory_mb,
+                  "Memory budget of the search, MiB: fewer threads are started when they would "
+                  "exceed it; a search that does not fit with one thread is refused")
+      ->check(CLI::PositiveNumber)
       ->capture_default_str();
   cmd->add_option("--threads", o->threads, "Worker threads (0 = all cores)")
       ->check(CLI::Range(0, 1024))

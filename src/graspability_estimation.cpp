@@ -64,10 +64,7 @@ void checkRankingParams(const RankingParams& p, const char* setter) {
 }
 
 bool SceneBounds::add(double x, double y, double z) {
-  if (!(std::isfinite(x) && std::isfinite(y) && std::isfinite(z)) ||
-      std::abs(x) > kMaxCoordinateM || std::abs(y) > kMaxCoordinateM ||
-      std::abs(z) > kMaxCoordinateM)
-    return false;
+  if (!isUsablePoint(x, y, z)) return false;
   const Eigen::Vector3d p(x, y, z);
   min_m = min_m.cwiseMin(p);
   max_m = max_m.cwiseMax(p);

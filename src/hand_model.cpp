@@ -4,6 +4,8 @@
 
 #include <graspability/hand_model.h>
 
+#include "input_file.h"
+
 #include <yaml-cpp/yaml.h>
 
 #include <Eigen/Geometry>
@@ -31,7 +33,11 @@ constexpr double kTwoPi = 2.0 * kPi;
 /// Limits that keep the quadratic simplicity and symmetry checks (and every
 /// later rasterisation) bounded for any input: far above any real gripper.
 constexpr std::size_t kMaxFingers = 64;
-constexpr std::size_t kMaxPolygonVertices = 10000;
+// Vertex caps bound the O(n^2) simplicity check (at most ~5e5 segment pairs
+// per finger) and the template rendering cost of a hostile hand file (YAML
+// aliases can repeat one large finger many times).
+constexpr std::size_t kMaxPolygonVertices = 1000;
+constexpr std::size_t kMaxTotalVertices = 4096;
 
 /// Shortest decimal text that reads back to exactly `v`.
 std::string formatNumber(double v) {
@@ -376,6 +382,14 @@ HandModel fromYamlNode(const YAML::Node& root, const YamlReader& r) {
         r.fail("key 'fingers' has " + std::to_string(fingers.size()) + " fingers; at most " +
                std::to_string(kMaxFingers) + " are supported");
       }
+      std::size_t total_vertices = 0;
+      for (const YAML::Node& finger : fingers) {
+        if (finger.IsMap() && finger["polygon_mm"].IsSequence()) total_vertices += finger["polygon_mm"].size();
+      }
+      if (total_vertices > kMaxTotalVertices) {
+        r.fail("the fingers have " + std::to_string(total_vertices) + " polygon_mm vertices in total; at most " +
+               std::to_string(kMaxTotalVertices) + " are supported (simplify the outlines)");
+      }
       std::vector<Finger> list;
       for (std::size_t i = 0; i < fingers.size(); ++i) list.push_back(readFinger(r, fingers[i], i));
       return HandModel::polygon(std::move(list), min_mm / 1000.0, max_mm / 1000.0, depth_mm / 1000.0,
@@ -449,6 +463,12 @@ HandModel HandModel::polygon(std::vector<Finger> fingers, double opening_min_m, 
     throwArg(where, "the hand has " + std::to_string(fingers.size()) + " fingers; at most " +
                         std::to_string(kMaxFingers) + " are supported");
   }
+  std::size_t total_vertices = 0;
+  for (const Finger& f : fingers) total_vertices += f.polygon_m.size();
+  if (total_vertices > kMaxTotalVertices) {
+    throwArg(where, "the fingers have " + std::to_string(total_vertices) + " vertices in total; at most " +
+                        std::to_string(kMaxTotalVertices) + " are supported (simplify the outlines)");
+  }
   for (std::size_t i = 0; i < fingers.size(); ++i) {
     checkFinger(where, fingers[i], "finger " + std::to_string(i));
   }
@@ -501,25 +521,20 @@ HandModel HandModel::polygon(std::vector<Finger> fingers, double opening_min_m, 
 }
 
 HandModel HandModel::fromFile(const std::string& path) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) {
-    throw std::runtime_error(path + ": is a directory, not a hand file");
-  }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    throw std::runtime_error(path + ": cannot open hand file (" + std::strerror(errno) + ")");
-  }
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) throw std::runtime_error(path + ": cannot read hand file");
-  return fromYamlString(text.str(), path);
+  // Regular files of at most 1 MiB only (not /dev/zero, a pipe or a directory).
+  return fromYamlString(detail::readSmallInput(path, "hand file", detail::kMaxHandFileBytes), path);
 }
 
 HandModel HandModel::fromYamlString(const std::string& yaml_text, const std::string& source_name) {
   const YamlReader reader(source_name);
   YAML::Node root;
   try {
-    root = YAML::Load(yaml_text);
+    const std::vector<YAML::Node> documents = YAML::LoadAll(yaml_text);
+    if (documents.size() > 1) {
+      reader.fail("holds " + std::to_string(documents.size()) +
+                  " YAML documents (separated by '---'); a hand file holds exactly one");
+    }
+    if (!documents.empty()) root = documents.front();
   } catch (const YAML::Exception& e) {
     reader.fail(std::string("not valid YAML: ") + e.what());
   }

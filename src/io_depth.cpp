@@ -750,12 +750,19 @@ Intrinsics parseIntrinsics(const std::string& text_or_path) {
   std::error_code ec;
   const bool is_file = !text_or_path.empty() && fs::is_regular_file(text_or_path, ec);
   Intrinsics k;
+  if (!is_file && !text_or_path.empty() && fs::exists(text_or_path, ec)) {
+    throw std::runtime_error("intrinsics file " + quoted(text_or_path) +
+                             (fs::is_directory(text_or_path, ec) ? " is a directory"
+                                                                 : " is not a regular file") +
+                             "; " + kIntrinsicsForms);
+  }
   if (is_file) {
     const std::uintmax_t size = io_detail::checkInputFile(text_or_path, "intrinsics");
     const std::string source = "file " + quoted(text_or_path);
     if (size > (1 << 20)) {
       throw std::runtime_error("intrinsics " + source + " is " + std::to_string(size) +
-                               " bytes: too large for an intrinsics file; " + kIntrinsicsForms);
+                               " bytes, more than the 1 MiB an intrinsics file may have; " +
+                               kIntrinsicsForms);
     }
     std::ifstream in(text_or_path, std::ios::binary);
     const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
@@ -876,7 +883,9 @@ pcl::PointCloud<pcl::PointXYZ>::Ptr depthToCloud(const cv::Mat& depth_m,
   for (int v = 0; v < depth_m.rows; ++v) {
     const float* row = depth_m.ptr<float>(v);
     for (int u = 0; u < depth_m.cols; ++u) {
-      pcl::PointXYZ& p = cloud->at(u, v);
+      // Row-major index: at(u, v) refuses 1-row clouds (PCL calls them unorganized).
+      pcl::PointXYZ& p = (*cloud)[static_cast<std::size_t>(v) * static_cast<std::size_t>(depth_m.cols) +
+                                  static_cast<std::size_t>(u)];
       const float z = row[u];
       if (!std::isfinite(z) || z <= 0) {
         p.x = p.y = p.z = kNaN;
@@ -932,7 +941,8 @@ pcl::PointCloud<pcl::PointXYZ>::Ptr loadHeightMapImage(const std::string& path, 
   for (int r = 0; r < values.rows; ++r) {
     const double* row = values.ptr<double>(r);
     for (int c = 0; c < values.cols; ++c) {
-      pcl::PointXYZ& p = cloud->at(c, r);
+      pcl::PointXYZ& p = (*cloud)[static_cast<std::size_t>(r) * static_cast<std::size_t>(values.cols) +
+                                  static_cast<std::size_t>(c)];
       if (zero_is_unknown && row[c] == 0.0) {
         p.x = p.y = p.z = kNaN;
         dense = false;

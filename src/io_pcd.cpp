@@ -18,6 +18,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <map>
 #include <locale>
 #include <sstream>
 #include <stdexcept>
@@ -231,6 +232,20 @@ PcdHeader scanHeader(const std::string& path, std::uintmax_t file_size) {
   if (h.counts.size() != h.fields.size()) {
     fail(path, "header COUNT has " + std::to_string(h.counts.size()) + " entries for " +
                    std::to_string(h.fields.size()) + " FIELDS");
+  }
+  // A repeated field name would be ambiguous (which 'x' holds the coordinate?);
+  // "_" is PCL's padding name and may repeat.
+  {
+    std::map<std::string, std::size_t> first_of;
+    for (std::size_t i = 0; i < h.fields.size(); ++i) {
+      if (h.fields[i] == "_") continue;
+      const auto [it, inserted] = first_of.emplace(h.fields[i], i);
+      if (!inserted) {
+        fail(path, "header FIELDS names '" + h.fields[i] + "' twice (fields " +
+                       std::to_string(it->second + 1) + " and " + std::to_string(i + 1) +
+                       "); each field must be named once");
+      }
+    }
   }
   for (const char* name : {"x", "y", "z"}) {
     const auto it = std::find(h.fields.begin(), h.fields.end(), name);

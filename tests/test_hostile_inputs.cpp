@@ -247,7 +247,7 @@ TEST(HostileCloud, AllNaNGivesNoGraspAndAWarning) {
   const Outcome out = detect(cloud, gr::defaultParallelHand());
   EXPECT_TRUE(out.ok);
   EXPECT_TRUE(out.grasps.empty());
-  EXPECT_CONTAINS(out.log, "no finite point");
+  EXPECT_CONTAINS(out.log, "no usable point");
 }
 
 TEST(HostileCloud, InfAndHugeCoordinatesAreIgnored) {
@@ -290,7 +290,7 @@ TEST(HostileCloud, OnlyGarbageCoordinatesGiveNoGrasp) {
   const Outcome out = detect(cloud, gr::defaultParallelHand());
   EXPECT_TRUE(out.ok);
   EXPECT_TRUE(out.grasps.empty());
-  EXPECT_CONTAINS(out.log, "no finite point");
+  EXPECT_CONTAINS(out.log, "no usable point");
 }
 
 TEST(HostileCloud, MillimetreSceneIsRefusedWithTheFix) {

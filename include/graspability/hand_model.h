@@ -71,11 +71,12 @@ class HandModel {
   /// User-defined hand from finger polygons (metres, finger frames; see
   /// Finger). `symmetry_period_rad` is the smallest rotation that maps the hand
   /// onto itself (2π if none), radians; it must divide 2π and the hand must
-  /// map onto itself under it. Caps: at most 64 fingers, at most 10000
-  /// vertices per polygon.
+  /// map onto itself under it. Caps: at most 64 fingers, at most 1000
+  /// vertices per polygon and 4096 in total (they bound the simplicity check
+  /// and the template rendering).
   /// @throws std::invalid_argument naming the finger and the problem for an
   ///         empty finger list, more than 64 fingers, a polygon with fewer than
-  ///         3 or more than 10000 vertices, a non-simple polygon (crossing
+  ///         3 or more than 1000 vertices, more than 4096 in all, a non-simple polygon (crossing
   ///         edges), zero area, non-finite vertices or a vertex at x < 0, a
   ///         non-positive contact breadth, a bad symmetry period, or bad
   ///         ranges (as for parallel()).
@@ -86,9 +87,11 @@ class HandModel {
   /// (`finger_width_mm`, `direction_deg`, ...). Unknown keys are refused (the
   /// message lists the valid ones), and so are duplicate keys (yaml-cpp alone
   /// would keep the first and silently drop the value edited last). The caps
-  /// of polygon() apply (64 fingers, 10000 vertices per polygon).
+  /// of polygon() apply (64 fingers, 1000 vertices per polygon, 4096 in all).
+  /// The file must be a regular file of at most 1 MiB holding one YAML document.
   /// @throws std::runtime_error naming the file and the key for a missing file,
-  ///         bad YAML, unknown type, a missing, unknown or duplicate key, or a
+  ///         a directory, device or pipe, a file over 1 MiB, bad YAML, a second
+  ///         YAML document, unknown type, a missing, unknown or duplicate key, or a
   ///         bad value (including every check of the constructors).
   static HandModel fromFile(const std::string& path);
   /// Same as fromFile() on YAML text; `source_name` is used in error messages.

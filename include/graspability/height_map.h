@@ -5,9 +5,21 @@
 ///        projection from PCL clouds is in height_map_projection.h.
 
 #include <Eigen/Core>
+#include <cmath>
 #include <opencv2/core/mat.hpp>
 
 namespace graspability {
+
+/// Coordinates beyond this magnitude (metres) are sensor garbage: every stage
+/// (projection, scene bounds, 3D check, CLI counts) skips such points.
+constexpr double kMaxCoordinate_m = 1e6;
+
+/// The one usable-point rule: all three coordinates finite and within
+/// ±kMaxCoordinate_m (camera frame, metres).
+inline bool isUsablePoint(double x, double y, double z) {
+  return std::isfinite(x) && std::isfinite(y) && std::isfinite(z) && std::abs(x) <= kMaxCoordinate_m &&
+         std::abs(y) <= kMaxCoordinate_m && std::abs(z) <= kMaxCoordinate_m;
+}
 
 /// @brief Geometry of a height map in the camera frame.
 ///
