@@ -9,8 +9,10 @@
 #include <graspability/hand_model.h>
 #include <graspability/height_map.h>
 #include <graspability/height_map_projection.h>
+#include <graspability/map_coverage.h>
 #include <graspability/progress.h>
 #include <graspability/refine.h>
+#include <graspability/work_budget.h>
 
 #include <pcl/pcl_base.h>
 #include <pcl/point_cloud.h>
@@ -128,6 +130,27 @@ class GraspabilityEstimation : public pcl::PCLBase<PointT> {
   /// Number of grasps the 3D check removed in the last compute().
   int getRejectedCount() const { return rejected_; }
 
+  /// Work budget of one compute(), in cell-evaluations (states × levels ×
+  /// padded map cells; see work_budget.h): a search estimated above it is
+  /// refused before it starts (compute() returns false with PCL_ERROR giving
+  /// the estimate). Default kDefaultMaxWork (2e10, ~6 min on 2 cores);
+  /// infinity disables the check. @throws std::invalid_argument if not > 0.
+  void setMaxWork(double max_cell_evaluations);
+  double getMaxWork() const { return max_work_; }  ///< cell-evaluations
+  /// Memory budget of the search, bytes (default kDefaultMaxMemory_bytes, 2
+  /// GiB): fewer worker threads are started when shared + threads ×
+  /// per-thread memory would exceed it, and a search that does not fit with
+  /// one thread is refused. @throws std::invalid_argument if not > 0.
+  void setMaxMemory(double max_bytes);
+  double getMaxMemory() const { return max_memory_bytes_; }  ///< bytes
+  /// Estimate of the last compute() (zero before the height map was built):
+  /// work, memory and the threads actually started.
+  const WorkEstimate& getWorkEstimate() const { return work_estimate_; }
+  /// Known cells and one-cell gaps of the last height map (map_coverage.h):
+  /// many gaps (a warning is printed above 5 %) mean the point spacing is
+  /// larger than the cell.
+  const MapCoverage& getMapCoverage() const { return coverage_; }
+
  private:
   HandModel hand_;
   HeightMapParams map_params_;
@@ -148,6 +171,10 @@ class GraspabilityEstimation : public pcl::PCLBase<PointT> {
   HeightMap height_map_;
   std::map<std::string, double> stage_times_;
   int rejected_ = 0;
+  double max_work_ = kDefaultMaxWork;
+  double max_memory_bytes_ = kDefaultMaxMemory_bytes;
+  WorkEstimate work_estimate_;
+  MapCoverage coverage_;
 };
 
 /// A parallel hand like the paper's: 10 mm fingers, 20 mm breadth, 20–60 mm opening, 30 mm insertion

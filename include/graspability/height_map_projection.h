@@ -22,7 +22,14 @@ struct HeightMapParams {
 
 /// Projects the finite points of `cloud` (restricted to `indices` when not
 /// null) into a height map: each cell holds the highest point (largest
-/// −p·a). The map spans the bounding box of the points in (u, v). Points with a
+/// −p·a). The map spans the bounding box of the points in (u, v), grown by
+/// half a cell on every side: its origin (u_min_m, v_min_m) lies half a cell
+/// before the lowest point, so a point lattice with the cell's spacing (a
+/// height-map image at --resolution-mm = --pixel-mm, or any multiple of the
+/// cell) lies on cell centres, exactly one point per cell, never on cell
+/// borders where float rounding would alias two points into one cell and
+/// leave the next empty. A point p lies in cell floor((p·axis_u − u_min_m)/res).
+/// Points with a
 /// non-finite coordinate or one beyond 1e6 m (sensor garbage; the 3D check in
 /// GraspVerifier ignores the same points) are skipped. Camera frame, metres.
 /// @throws std::invalid_argument if there is no finite point, the resolution is

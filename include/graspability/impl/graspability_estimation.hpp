@@ -4,6 +4,8 @@
 
 #include <graspability/grasp_verifier.h>
 #include <graspability/graspability_estimation.h>
+#include <graspability/map_coverage.h>
+#include <graspability/work_budget.h>
 
 #include <pcl/common/io.h>
 #include <pcl/console/print.h>
@@ -49,8 +51,27 @@ std::string checkSceneScale(const SceneBounds& bounds, const HandModel& hand,
                             const HeightMapParams& params);
 }  // namespace detail
 
+/// How to raise the work budget, named in the refusal message.
+constexpr const char* kBudgetKnobs = "setMaxWork() / setMaxMemory() (CLI: --max-work, --max-memory-mb)";
+
 template <typename PointT>
 GraspabilityEstimation<PointT>::GraspabilityEstimation() : hand_(defaultParallelHand()) {}
+
+template <typename PointT>
+void GraspabilityEstimation<PointT>::setMaxWork(double max_cell_evaluations) {
+  if (!(max_cell_evaluations > 0) || std::isnan(max_cell_evaluations))
+    detail::throwSetterError("setMaxWork", "work budget " + std::to_string(max_cell_evaluations) +
+                                               " cell-evaluations must be > 0 (infinity: no limit)");
+  max_work_ = max_cell_evaluations;
+}
+
+template <typename PointT>
+void GraspabilityEstimation<PointT>::setMaxMemory(double max_bytes) {
+  if (!(max_bytes > 0) || std::isnan(max_bytes))
+    detail::throwSetterError("setMaxMemory", "memory budget " + std::to_string(max_bytes) +
+                                                 " bytes must be > 0 (infinity: no limit)");
+  max_memory_bytes_ = max_bytes;
+}
 
 template <typename PointT>
 GraspabilityEstimation<PointT>::~GraspabilityEstimation() = default;
@@ -115,6 +136,8 @@ bool GraspabilityEstimation<PointT>::compute(std::vector<Grasp>& grasps) {
   grasps.clear();
   stage_times_.clear();
   rejected_ = 0;
+  coverage_ = MapCoverage();
+  work_estimate_ = WorkEstimate();
   height_map_ = HeightMap();
   if (!input_) {
     PCL_ERROR("[graspability::GraspabilityEstimation::compute] No input cloud given "
@@ -149,8 +172,8 @@ bool GraspabilityEstimation<PointT>::compute(std::vector<Grasp>& grasps) {
     bounds.add(p.x, p.y, p.z);
   }
   if (bounds.points == 0) {
-    PCL_WARN("[graspability::GraspabilityEstimation::compute] The input has no finite point%s; "
-             "no grasp.\n", roi ? " in the region of interest" : "");
+    PCL_WARN("[graspability::GraspabilityEstimation::compute] The input has no usable point%s "
+             "(finite, every coordinate within 1e6 m); no grasp.\n", roi ? " in the region of interest" : "");
     pcl::PCLBase<PointT>::deinitCompute();
     return true;
   }
@@ -180,6 +203,12 @@ bool GraspabilityEstimation<PointT>::compute(std::vector<Grasp>& grasps) {
       markBackground(height_map_, background_map, background_tolerance_m_);
     }
     lap("height_map");
+    coverage_ = measureCoverage(height_map_);  // point spacing vs cells: warn on many 1-cell gaps
+    if (const std::string gaps = sparseMapWarning(coverage_, map_params.resolution_m); !gaps.empty())
+      PCL_WARN("[graspability::GraspabilityEstimation::compute] %s.\n", gaps.c_str());
+    // Work and memory estimated before any engine or search: refused above the budget.
+    const SearchParams search = budgetedSearchParams(height_map_, hand_, search_params_, max_work_,
+                                                     max_memory_bytes_, kBudgetKnobs, &work_estimate_);
 
     if (!engine_ || engine_resolution_m_ != map_params.resolution_m) {
       engine_ = makeEngine(method_, hand_, map_params.resolution_m, eigen_options_, progress_);
@@ -190,7 +219,7 @@ bool GraspabilityEstimation<PointT>::compute(std::vector<Grasp>& grasps) {
     const std::vector<HandState> states =
         makeStateGrid(hand_, search_params_.width_step_m, search_params_.angle_step_rad);
     std::vector<Candidate> candidates =
-        evaluateGraspability(height_map_, hand_, states, *engine_, search_params_, progress_);
+        evaluateGraspability(height_map_, hand_, states, *engine_, search, progress_);
     lap("evaluate");
     if (refine_ && !candidates.empty()) {
       RefineParams refine = refine_params_;
@@ -199,8 +228,8 @@ bool GraspabilityEstimation<PointT>::compute(std::vector<Grasp>& grasps) {
       refine.final_width_step_m = std::min(refine.final_width_step_m, refine.initial_width_step_m);
       refine.final_angle_step_rad =
           std::min(refine.final_angle_step_rad, refine.initial_angle_step_rad);
-      refine.threads = search_params_.threads;
-      candidates = refineCandidates(height_map_, hand_, candidates, *engine_, search_params_, refine);
+      refine.threads = search.threads;
+      candidates = refineCandidates(height_map_, hand_, candidates, *engine_, search, refine);
       lap("refine");
     }
 

@@ -26,13 +26,11 @@ namespace graspability {
 namespace detail {
 
 /// Coordinates beyond this magnitude (metres) are treated as sensor garbage.
-constexpr double kMaxCoordinateM = 1e6;
+constexpr double kMaxCoordinateM = kMaxCoordinate_m;
 
 template <typename PointT>
 inline bool usablePoint(const PointT& p) {
-  return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z) &&
-         std::abs(p.x) <= kMaxCoordinateM && std::abs(p.y) <= kMaxCoordinateM &&
-         std::abs(p.z) <= kMaxCoordinateM;
+  return isUsablePoint(p.x, p.y, p.z);
 }
 
 /// Calls `fn(point)` for every usable point of the cloud, restricted to `indices`
@@ -108,12 +106,19 @@ HeightMap projectHeightMap(const pcl::PointCloud<PointT>& cloud, const pcl::Indi
   });
   if (n_points == 0) {
     std::ostringstream msg;
-    msg << "graspability::projectHeightMap: no finite point in the cloud (" << cloud.size()
+    msg << "graspability::projectHeightMap: no usable point (finite, within 1e6 m) in the cloud (" << cloud.size()
         << " points" << (indices ? ", " + std::to_string(indices->size()) + " indices" : std::string())
         << ")";
     throw std::invalid_argument(msg.str());
   }
 
+  // Cell rule: the origin lies half a cell before the lowest point, so a point
+  // lattice of the cell's spacing (a height-map image at its pixel size) falls
+  // on cell centres, one point per cell; with the origin at the lowest point
+  // the points would lie on cell borders, where float rounding puts two in
+  // one cell and none in the next.
+  u_min -= 0.5 * f.resolution_m;
+  v_min -= 0.5 * f.resolution_m;
   // Size check before allocating anything.
   const double cols_d = std::floor((u_max - u_min) / f.resolution_m) + 1.0;
   const double rows_d = std::floor((v_max - v_min) / f.resolution_m) + 1.0;
