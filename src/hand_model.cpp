@@ -384,11 +384,14 @@ HandModel fromYamlNode(const YAML::Node& root, const YamlReader& r) {
       }
       std::size_t total_vertices = 0;
       for (const YAML::Node& finger : fingers) {
-        if (finger.IsMap() && finger["polygon_mm"].IsSequence()) total_vertices += finger["polygon_mm"].size();
+        if (!finger.IsMap()) continue;
+        const YAML::Node poly = finger["polygon_mm"];  // invalid when missing: check IsDefined first
+        if (poly.IsDefined() && poly.IsSequence()) total_vertices += poly.size();
       }
       if (total_vertices > kMaxTotalVertices) {
-        r.fail("the fingers have " + std::to_string(total_vertices) + " polygon_mm vertices in total; at most " +
-               std::to_string(kMaxTotalVertices) + " are supported (simplify the outlines)");
+        r.fail("the fingers have " + std::to_string(total_vertices) + " vertices in all (keys polygon_mm); at most " +
+               std::to_string(kMaxTotalVertices) + " in all and " + std::to_string(kMaxPolygonVertices) +
+               " per finger are supported (simplify the outlines)");
       }
       std::vector<Finger> list;
       for (std::size_t i = 0; i < fingers.size(); ++i) list.push_back(readFinger(r, fingers[i], i));

@@ -24,6 +24,8 @@ namespace {
 // Measured (clouds/bin_01.pcd at 0.4 mm, 4.25 M padded cells, 1 level, 54
 // states): peak RSS 318 / 435 / 656 / 1098 MB with 1 / 2 / 4 / 8 threads, i.e.
 // 111 MB per extra thread; the model gives 114 MB.
+// TemplateBank's limit (src/template_bank.cpp, kMaxTemplateSide_px).
+constexpr double kMaxTemplateSideForBudget_px = 4097;
 constexpr double kLevelBytesPerPaddedCell = 16.0;
 constexpr double kThreadBytesPerPaddedCell = 24.0;
 constexpr double kThreadBytesPerCell = 16.0;
@@ -97,6 +99,10 @@ WorkEstimate estimateSearchWork(const HeightMap& map, const HandModel& hand,
 WorkEstimate checkWorkBudget(const HeightMap& map, const HandModel& hand, const SearchParams& params,
                              double max_work, double max_memory_bytes, const std::string& knob) {
   WorkEstimate e = estimateSearchWork(map, hand, params);
+  // Templates beyond the template bank's side limit (2R + 1 > 4097 cells):
+  // the bank refuses them before rendering anything, with a message about the
+  // hand's size that is more useful than a work estimate.
+  if (2.0 * e.radius_px + 1.0 > kMaxTemplateSideForBudget_px) return e;
   const auto describe = [&] {
     std::ostringstream s;
     s << e.states << " states x " << e.levels << " levels x " << e.padded_cells

@@ -312,7 +312,7 @@ TEST(EigenBankFile, RejectsMissingForeignTruncatedAndCorruptedFiles) {
   ASSERT_GT(bytes.size(), 100u);
   const std::string bad = tempPath("bad.bank");
 
-  expectLoadError(tempPath("does_not_exist.bank"), "cannot open");
+  expectLoadError(tempPath("does_not_exist.bank"), "does not exist");
 
   writeBytes(bad, "");
   expectLoadError(bad, "truncated");

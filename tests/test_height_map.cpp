@@ -193,7 +193,8 @@ TEST(ProjectHeightMap, BoxOnFloorHasKnownHeights) {
   EXPECT_EQ(map.frame.resolution_m, res);
   EXPECT_NEAR(map.frame.height_offset_m, -0.8, 1e-6);  // lowest point: the floor at z = 0.8
 
-  // Size from the bounds of the points.
+  // Size from the bounds of the points; the origin lies half a cell before
+  // the lowest point (the projection's cell rule).
   double u_min = 1e9, u_max = -1e9, v_min = 1e9, v_max = -1e9;
   for (const auto& p : cloud->points) {
     u_min = std::min<double>(u_min, p.x);
@@ -201,6 +202,8 @@ TEST(ProjectHeightMap, BoxOnFloorHasKnownHeights) {
     v_min = std::min<double>(v_min, p.y);
     v_max = std::max<double>(v_max, p.y);
   }
+  u_min -= res / 2;
+  v_min -= res / 2;
   EXPECT_EQ(map.cols(), static_cast<int>(std::floor((u_max - u_min) / res)) + 1);
   EXPECT_EQ(map.rows(), static_cast<int>(std::floor((v_max - v_min) / res)) + 1);
   EXPECT_EQ(map.frame.u_min_m, u_min);

@@ -633,7 +633,7 @@ TEST(HostileBank, CutOffForeignAndCorruptedBankFiles) {
   EXPECT_CONTAINS(bankError("trailing.bank", bytes + "x"), "unexpected trailing bytes");
   EXPECT_CONTAINS(bankError("empty.bank", ""), "truncated header (0 bytes");
   const std::string missing = (scratch() / "missing.bank").string();
-  EXPECT_CONTAINS(messageOf<std::runtime_error>([&] { gr::EigenBank::load(missing); }), "cannot open");
+  EXPECT_CONTAINS(messageOf<std::runtime_error>([&] { gr::EigenBank::load(missing); }), "does not exist");
 }
 
 // ---------------------------------------------------------------------------
