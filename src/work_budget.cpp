@@ -19,16 +19,16 @@ namespace {
 // P/2 complex floats = 4 bytes per padded cell.
 //  shared, per level of a batch (6 levels, 2 with stop_score): contact and
 //          collision masks 8 + their spectra 8 = 16 / P; the map 4 / M.
-//  worker: 2 template spectra 8 + correlation buffers 8 + FFT scratch 8 = 24 / P,
-//          T, C, B, G maps 16 / M, two templates.
-// Measured (clouds/bin_01.pcd at 0.4 mm, 4.25 M padded cells, 1 level, 54
-// states): peak RSS 318 / 435 / 656 / 1098 MB with 1 / 2 / 4 / 8 threads, i.e.
-// 111 MB per extra thread; the model gives 114 MB.
+//  worker: 2 template spectra 8 + correlation buffers 8 + FFT scratch 4 = 20 / P,
+//          thread-local T and C maps 8 / M, two templates.
+// Measured (clouds/bin_01.pcd at 0.4 mm: 3.43 M cells, 4.25 M padded cells,
+// 1 level, 54 states): peak RSS 318 / 435 / 656 / 1098 MB with 1 / 2 / 4 / 8
+// threads, i.e. 111 MB per extra thread; the model gives 112 MB.
+constexpr double kLevelBytesPerPaddedCell = 16.0;
+constexpr double kThreadBytesPerPaddedCell = 20.0;
+constexpr double kThreadBytesPerCell = 8.0;
 // TemplateBank's limit (src/template_bank.cpp, kMaxTemplateSide_px).
 constexpr double kMaxTemplateSideForBudget_px = 4097;
-constexpr double kLevelBytesPerPaddedCell = 16.0;
-constexpr double kThreadBytesPerPaddedCell = 24.0;
-constexpr double kThreadBytesPerCell = 16.0;
 // Throughput used in the message only: cell-evaluations per core-second of the
 // exact engine on large maps (measured 2.6e7 on clouds/bin_01.pcd at 0.4 mm,
 // 1.1e8 at 2 mm where the FFTs fit in cache).
