@@ -13,6 +13,7 @@
 #include <graspability/eigen/eigen_bank.h>
 #include <graspability/eigen/eigenfunction.h>
 #include <graspability/hand/hand_model.h>
+#include <graspability/io/atomic_file.h>
 #include <graspability/io/io.h>
 #include <graspability/templates/template_bank.h>
 
@@ -59,6 +60,7 @@ struct BuildArgs {
 };
 
 void runBuild(const BuildArgs& a, const GlobalOptions& global) {
+  checkOutputPath(a.out, "bank file");  // before the build, not after it
   const HandModel hand = HandModel::fromFile(a.hand_path);
   EigenBankOptions o;
   o.resolution_m = a.resolution_mm * 1e-3;

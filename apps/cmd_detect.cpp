@@ -8,6 +8,7 @@
 #include "commands.h"
 #include "progress.h"
 
+#include <graspability/io/atomic_file.h>
 #include <graspability/method.h>
 #include <graspability/graspability_estimation.h>
 #include <graspability/hand/hand_model.h>
@@ -17,6 +18,7 @@
 
 #include <graspability/detail/points.h>
 #include <graspability/limits.h>
+#include <graspability/search/work_budget.h>
 
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
@@ -24,7 +26,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
+#include <filesystem>
 #include <iostream>
 #include <memory>
 #include <optional>
@@ -69,6 +71,8 @@ struct DetectOptions {
   bool refine = false;
   double refine_width_mm = 1.0;
   double refine_angle_deg = 1.0;
+  double max_work = kDefaultMaxWork;
+  double max_memory_mb = kDefaultMaxMemory_bytes / (1024.0 * 1024.0);
 
   // Set after parsing: which options were given.
   bool resolution_given = false;
@@ -124,10 +128,14 @@ InputOptions inputOptions(const DetectOptions& o) {
     try {
       in.intrinsics = parseIntrinsics(o.intrinsics);
     } catch (const std::runtime_error& e) {
-      // Malformed numbers are a usage error (exit 2); a missing or bad file is
-      // a runtime error (exit 1).
-      const bool numeric = o.intrinsics.find_first_not_of("0123456789.,+-eE \t") == std::string::npos;
-      if (numeric) throw CLI::ValidationError("--intrinsics", e.what());
+      // Bad inline values (malformed, nan, negative fx) are a usage error
+      // (exit 2); a missing or bad file is a runtime error (exit 1).
+      std::error_code ec;
+      const bool inline_values =
+          !std::filesystem::exists(o.intrinsics, ec) &&
+          (o.intrinsics.find(',') != std::string::npos ||
+           o.intrinsics.find_first_not_of("0123456789.+-eE \t") == std::string::npos);
+      if (inline_values) throw CLI::ValidationError("--intrinsics", e.what());
       throw;
     }
   }
@@ -172,6 +180,12 @@ std::size_t usableCount(const pcl::PointCloud<pcl::PointXYZ>& cloud) {
 /// A flag range from a library range (limits.h) scaled to the flag's unit.
 CLI::Range flagRange(const ValueRange& range, double scale = 1.0) {
   return CLI::Range(range.min * scale, range.max * scale);
+}
+
+/// Fails before any loading or search if --json or --image cannot be written.
+void checkOutputPaths(const DetectOptions& o) {
+  if (!o.json_path.empty() && o.json_path != "-") checkOutputPath(o.json_path, "JSON file");
+  if (!o.image_path.empty()) checkImageOutputPath(o.image_path);
 }
 
 /// The eigen options the flags give; usage errors for flags of another method.
@@ -222,39 +236,35 @@ pcl::IndicesPtr roiIndices(const pcl::PointCloud<pcl::PointXYZ>& cloud, const Ro
       indices->push_back(i);
   });
   if (indices->empty()) {
-    throw std::runtime_error("no finite point of '" + o.input + "' lies inside --roi " + o.roi +
+    throw std::runtime_error("no usable point of '" + o.input + "' lies inside --roi " + o.roi +
                              " (camera frame, metres)");
   }
   if (!global.quiet) std::cerr << "graspability: --roi keeps " << indices->size() << " points\n";
   return indices;
 }
 
-/// Grasps to stdout (table or JSON), the JSON file and the overlay image.
+/// Table or JSON on stdout, then the JSON and overlay files. Both files are
+/// produced in memory first (an overlay that cannot be encoded fails before
+/// the JSON is written), then each is replaced atomically.
 void writeOutputs(const DetectOptions& o, const std::vector<Grasp>& grasps, const HandModel& hand,
                   const HeightMap& map) {
   const std::string json = graspsToJson(grasps, hand, o.input);
-  if (o.json_path == "-") {
-    std::cout << json;
-  } else {
-    if (!grasps.empty()) printTable(std::cout, grasps);
-    if (!o.json_path.empty()) {
-      std::ofstream out(o.json_path, std::ios::binary);
-      out << json;
-      out.close();
-      if (!out) {
-        throw std::runtime_error("cannot write JSON file '" + o.json_path +
-                                 "' (check that the folder exists and is writable)");
-      }
-    }
-  }
+  cv::Mat overlay;
   if (!o.image_path.empty()) {
     if (map.empty()) {
       std::cerr << "graspability: warning: no height map was built, '" << o.image_path
                 << "' not written\n";
     } else {
-      writeImage(o.image_path, renderOverlay(map, grasps, hand));
+      overlay = renderOverlay(map, grasps, hand);
     }
   }
+  if (o.json_path == "-") {
+    std::cout << json;
+  } else {
+    if (!grasps.empty()) printTable(std::cout, grasps);
+    if (!o.json_path.empty()) writeFileAtomic(o.json_path, json, "JSON file");
+  }
+  if (!overlay.empty()) writeImage(o.image_path, overlay);
 }
 
 void runDetect(const DetectOptions& o, const GlobalOptions& global) {
@@ -286,13 +296,15 @@ void runDetect(const DetectOptions& o, const GlobalOptions& global) {
     resolution_m = o.pixel_mm / 1000.0;
   }
   const InputOptions in_opts = inputOptions(o);
+  checkOutputPaths(o);  // a bad --json/--image fails now, not after the search
 
   // --- inputs (runtime errors, exit 1)
   HandModel hand = o.hand_path.empty() ? defaultParallelHand() : HandModel::fromFile(o.hand_path);
   pcl::PointCloud<pcl::PointXYZ>::Ptr cloud = loadCloud(o.input, in_opts);
   if (!global.quiet) {
     std::cerr << "graspability: loaded '" << o.input << "': " << cloud->width << " x "
-              << cloud->height << " points, " << usableCount(*cloud) << " finite\n";
+              << cloud->height << " points, " << usableCount(*cloud)
+              << " usable (finite, within 1e6 m)\n";
   }
   pcl::PointCloud<pcl::PointXYZ>::Ptr background;
   if (!o.background.empty()) {
@@ -332,6 +344,8 @@ void runDetect(const DetectOptions& o, const GlobalOptions& global) {
     refine.final_width_step_m = o.refine_width_mm / 1000.0;
     refine.final_angle_step_rad = o.refine_angle_deg * kPi / 180.0;
     est.setRefine(o.refine, refine);
+    est.setMaxWork(o.max_work);
+    est.setMaxMemory(o.max_memory_mb * 1024.0 * 1024.0);
   } catch (const std::invalid_argument& e) {
     throw CLI::ValidationError(e.what());
   }
@@ -359,6 +373,11 @@ void runDetect(const DetectOptions& o, const GlobalOptions& global) {
       std::cerr << "  " << stage << ": " << fixed(s, 4) << "\n";
     }
     std::cerr << "  rejected by the 3D check: " << est.getRejectedCount() << "\n";
+    const WorkEstimate& work = est.getWorkEstimate();
+    std::cerr << "  work estimate: " << work.work << " cell-evaluations (" << work.states
+              << " states x " << work.levels << " levels x " << work.padded_cells
+              << " padded cells), " << fixed(work.memoryBytes() / 1048576.0, 0) << " MiB, "
+              << work.threads << " of " << work.threads_requested << " threads\n";
   }
   if (grasps.empty()) {
     std::cerr << "graspability: no grasp found in '" << o.input << "'\n";
@@ -468,6 +487,16 @@ void addDetectCommand(CLI::App& app, const GlobalOptions& global) {
       ->capture_default_str();
   cmd->add_option("--refine-angle-deg", o->refine_angle_deg, "Final angle step of --refine, degrees")
       ->check(CLI::Range(0.01, 90.0))
+      ->capture_default_str();
+  cmd->add_option("--max-work", o->max_work,
+                  "Work budget in cell-evaluations (states x levels x padded map cells): a search "
+                  "estimated above it is refused before it starts (~1e8 per core-second)")
+      ->check(flagRange(limits::kMaxWork))
+      ->capture_default_str();
+  cmd->add_option("--max-memory-mb", o->max_memory_mb,
+                  "Memory budget of the search, MiB: fewer threads are started when they would "
+                  "exceed it; a search that does not fit with one thread is refused")
+      ->check(flagRange(limits::kMaxMemory_bytes, 1.0 / (1024.0 * 1024.0)))
       ->capture_default_str();
   cmd->add_option("--threads", o->threads, "Worker threads (0 = all cores)")
       ->check(flagRange(limits::kThreads))

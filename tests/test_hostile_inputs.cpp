@@ -247,7 +247,7 @@ TEST(HostileCloud, AllNaNGivesNoGraspAndAWarning) {
   const Outcome out = detect(cloud, gr::defaultParallelHand());
   EXPECT_TRUE(out.ok);
   EXPECT_TRUE(out.grasps.empty());
-  EXPECT_CONTAINS(out.log, "no finite point");
+  EXPECT_CONTAINS(out.log, "no usable point");
 }
 
 TEST(HostileCloud, InfAndHugeCoordinatesAreIgnored) {
@@ -290,7 +290,7 @@ TEST(HostileCloud, OnlyGarbageCoordinatesGiveNoGrasp) {
   const Outcome out = detect(cloud, gr::defaultParallelHand());
   EXPECT_TRUE(out.ok);
   EXPECT_TRUE(out.grasps.empty());
-  EXPECT_CONTAINS(out.log, "no finite point");
+  EXPECT_CONTAINS(out.log, "no usable point");
 }
 
 TEST(HostileCloud, MillimetreSceneIsRefusedWithTheFix) {
@@ -633,7 +633,7 @@ TEST(HostileBank, CutOffForeignAndCorruptedBankFiles) {
   EXPECT_CONTAINS(bankError("trailing.bank", bytes + "x"), "unexpected trailing bytes");
   EXPECT_CONTAINS(bankError("empty.bank", ""), "truncated header (0 bytes");
   const std::string missing = (scratch() / "missing.bank").string();
-  EXPECT_CONTAINS(messageOf<std::runtime_error>([&] { gr::EigenBank::load(missing); }), "cannot open");
+  EXPECT_CONTAINS(messageOf<std::runtime_error>([&] { gr::EigenBank::load(missing); }), "does not exist");
 }
 
 // ---------------------------------------------------------------------------

@@ -4,6 +4,8 @@
 ///        home for the library's checks and the CLI's flag ranges (which
 ///        convert them to the flags' units).
 
+#include <limits>
+
 namespace graspability {
 
 /// A closed range [min, max] of a parameter, in the parameter's unit.
@@ -31,6 +33,10 @@ constexpr ValueRange kStopScore{-1.0, 1.0};               ///< SearchParams::sto
 constexpr ValueRange kThreads{0, 1024};                   ///< SearchParams::threads (0 = all)
 constexpr ValueRange kTopK{1, 100000};                    ///< RankingParams::top_k
 constexpr ValueRange kNmsDistance_m{-1.0, 10.0};          ///< RankingParams::nms_distance_m
+/// setMaxWork(), cell-evaluations (infinity: no limit; default kDefaultMaxWork in work_budget.h)
+constexpr ValueRange kMaxWork{1.0, std::numeric_limits<double>::infinity()};
+/// setMaxMemory(), bytes (infinity: no limit; default kDefaultMaxMemory_bytes in work_budget.h)
+constexpr ValueRange kMaxMemory_bytes{1.0, std::numeric_limits<double>::infinity()};
 }  // namespace limits
 
 }  // namespace graspability

@@ -8,6 +8,7 @@
 #include "detail/angles.h"
 #include "detail/format.h"
 #include "hand/hand_limits.h"
+#include "io/input_file.h"
 
 #include <yaml-cpp/yaml.h>
 
@@ -29,6 +30,7 @@ namespace {
 
 using detail::kMaxFingers;
 using detail::kMaxPolygonVertices;
+using detail::kMaxTotalVertices;
 using detail::kPi;
 std::string formatNumber(double v) { return detail::formatShortest(v); }
 
@@ -233,6 +235,17 @@ HandModel fromYamlNode(const YAML::Node& root, const YamlReader& r) {
         r.fail("key 'fingers' has " + std::to_string(fingers.size()) + " fingers; at most " +
                std::to_string(kMaxFingers) + " are supported");
       }
+      std::size_t total_vertices = 0;
+      for (const YAML::Node& finger : fingers) {
+        if (!finger.IsMap()) continue;
+        const YAML::Node poly = finger["polygon_mm"];  // invalid when missing: check IsDefined first
+        if (poly.IsDefined() && poly.IsSequence()) total_vertices += poly.size();
+      }
+      if (total_vertices > kMaxTotalVertices) {
+        r.fail("the fingers have " + std::to_string(total_vertices) + " vertices in all (keys polygon_mm); at most " +
+               std::to_string(kMaxTotalVertices) + " in all and " + std::to_string(kMaxPolygonVertices) +
+               " per finger are supported (simplify the outlines)");
+      }
       std::vector<Finger> list;
       for (std::size_t i = 0; i < fingers.size(); ++i) list.push_back(readFinger(r, fingers[i], i));
       return HandModel::polygon(std::move(list), min_mm / 1000.0, max_mm / 1000.0, depth_mm / 1000.0,
@@ -249,25 +262,20 @@ HandModel fromYamlNode(const YAML::Node& root, const YamlReader& r) {
 // ---------------------------------------------------------------------------
 
 HandModel HandModel::fromFile(const std::string& path) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) {
-    throw std::runtime_error(path + ": is a directory, not a hand file");
-  }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    throw std::runtime_error(path + ": cannot open hand file (" + std::strerror(errno) + ")");
-  }
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) throw std::runtime_error(path + ": cannot read hand file");
-  return fromYamlString(text.str(), path);
+  // Regular files of at most 1 MiB only (not /dev/zero, a pipe or a directory).
+  return fromYamlString(detail::readSmallInput(path, "hand file", detail::kMaxHandFileBytes), path);
 }
 
 HandModel HandModel::fromYamlString(const std::string& yaml_text, const std::string& source_name) {
   const YamlReader reader(source_name);
   YAML::Node root;
   try {
-    root = YAML::Load(yaml_text);
+    const std::vector<YAML::Node> documents = YAML::LoadAll(yaml_text);
+    if (documents.size() > 1) {
+      reader.fail("holds " + std::to_string(documents.size()) +
+                  " YAML documents (separated by '---'); a hand file holds exactly one");
+    }
+    if (!documents.empty()) root = documents.front();
   } catch (const YAML::Exception& e) {
     reader.fail(std::string("not valid YAML: ") + e.what());
   }

@@ -4,9 +4,11 @@
 
 #include <graspability/detail/points.h>
 #include <graspability/graspability_estimation.h>
+#include <graspability/height_map/map_coverage.h>
 #include <graspability/limits.h>
 #include <graspability/pipeline.h>
 #include <graspability/ranking/grasp_verifier.h>
+#include <graspability/search/work_budget.h>
 
 #include <pcl/common/io.h>
 #include <pcl/console/print.h>
@@ -45,8 +47,27 @@ std::string checkSceneScale(const SceneBounds& bounds, const HandModel& hand,
                             const HeightMapParams& params);
 }  // namespace detail
 
+/// How to raise the work budget, named in the refusal message.
+constexpr const char* kBudgetKnobs = "setMaxWork() / setMaxMemory() (CLI: --max-work, --max-memory-mb)";
+
 template <typename PointT>
 GraspabilityEstimation<PointT>::GraspabilityEstimation() : hand_(defaultParallelHand()) {}
+
+template <typename PointT>
+void GraspabilityEstimation<PointT>::setMaxWork(double max_cell_evaluations) {
+  if (!limits::kMaxWork.contains(max_cell_evaluations))
+    detail::throwSetterError("setMaxWork", "work budget " + std::to_string(max_cell_evaluations) +
+                                               " cell-evaluations must be >= 1 (infinity: no limit)");
+  max_work_ = max_cell_evaluations;
+}
+
+template <typename PointT>
+void GraspabilityEstimation<PointT>::setMaxMemory(double max_bytes) {
+  if (!limits::kMaxMemory_bytes.contains(max_bytes))
+    detail::throwSetterError("setMaxMemory", "memory budget " + std::to_string(max_bytes) +
+                                                 " bytes must be >= 1 (infinity: no limit)");
+  max_memory_bytes_ = max_bytes;
+}
 
 template <typename PointT>
 GraspabilityEstimation<PointT>::~GraspabilityEstimation() = default;
@@ -140,8 +161,8 @@ GraspabilityEstimation<PointT>::checkScene(const pcl::Indices* roi) const {
   detail::forEachUsablePoint(*input_, roi, "GraspabilityEstimation::compute",
                              [&](const PointT& p) { bounds.add(p.x, p.y, p.z); });
   if (bounds.points == 0) {
-    PCL_WARN("[graspability::GraspabilityEstimation::compute] The input has no finite point%s; "
-             "no grasp.\n", roi ? " in the region of interest" : "");
+    PCL_WARN("[graspability::GraspabilityEstimation::compute] The input has no usable point%s "
+             "(finite, every coordinate within 1e6 m); no grasp.\n", roi ? " in the region of interest" : "");
     return SceneCheck::Empty;
   }
   const std::string scale_problem = detail::checkSceneScale(bounds, hand_, map_params_);
@@ -174,6 +195,8 @@ bool GraspabilityEstimation<PointT>::compute(std::vector<Grasp>& grasps) {
   grasps.clear();
   stage_times_.clear();
   rejected_ = 0;
+  coverage_ = MapCoverage();
+  work_estimate_ = WorkEstimate();
   height_map_ = HeightMap();
   const pcl::Indices* roi = nullptr;
   if (!checkInput(roi)) return false;
@@ -186,6 +209,13 @@ bool GraspabilityEstimation<PointT>::compute(std::vector<Grasp>& grasps) {
   bool ok = true;
   try {
     project(roi);
+    coverage_ = measureCoverage(height_map_);  // point spacing vs cells: warn on many 1-cell gaps
+    if (const std::string gaps = sparseMapWarning(coverage_, map_params_.resolution_m); !gaps.empty())
+      PCL_WARN("[graspability::GraspabilityEstimation::compute] %s.\n", gaps.c_str());
+    // Work and memory estimated before any engine or search: refused above the budget
+    // (the thread count is lowered to what the memory budget allows).
+    const SearchParams search = budgetedSearchParams(height_map_, hand_, search_params_, max_work_,
+                                                     max_memory_bytes_, kBudgetKnobs, &work_estimate_);
     // Every input point is an obstacle for the 3D check, also outside the region of interest.
     std::unique_ptr<GraspVerifier> verifier;
     if (verify_collisions_) {
@@ -194,7 +224,7 @@ bool GraspabilityEstimation<PointT>::compute(std::vector<Grasp>& grasps) {
       verifier = std::make_unique<GraspVerifier>(xyz, nullptr, hand_);
     }
     PipelineParams params;
-    params.search = search_params_;
+    params.search = search;
     params.ranking = ranking_params_;
     params.method = method_;
     params.eigen = eigen_options_;
