@@ -92,16 +92,22 @@ set(GRASPABILITY_CORE_SOURCES
   src/height_map/height_map_projection.cpp
   src/height_map/shadow_ceiling.cpp
   src/height_map/container.cpp
+  src/height_map/map_coverage.cpp
   src/search/level_masks.cpp
   src/search/response_engine.cpp
   src/search/evaluator.cpp
   src/search/exact_engine.cpp
   src/search/fft_correlator.cpp
   src/search/refine.cpp
+  src/search/work_budget.cpp
   src/ranking/grasp.cpp
   src/ranking/grasp_verifier.cpp
   src/ranking/metrics.cpp
-  src/ranking/rank.cpp)
+  src/ranking/rank.cpp
+  # File writing and reading without PCL (atomic outputs, bounded inputs): in the
+  # core because the bank and hand loaders use them; graspability_io uses them too.
+  src/io/atomic_file.cpp
+  src/io/input_file.cpp)
 add_library(graspability ${GRASPABILITY_CORE_SOURCES})
 add_library(graspability::graspability ALIAS graspability)
 target_include_directories(graspability PUBLIC

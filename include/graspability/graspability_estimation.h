@@ -13,6 +13,8 @@
 #include <graspability/height_map/height_map_projection.h>
 #include <graspability/progress.h>
 #include <graspability/search/refine.h>
+#include <graspability/height_map/map_coverage.h>
+#include <graspability/search/work_budget.h>
 
 #include <pcl/pcl_base.h>
 #include <pcl/point_cloud.h>
@@ -170,6 +172,27 @@ class GraspabilityEstimation : public pcl::PCLBase<PointT> {
   /// Number of grasps the 3D check removed in the last compute().
   int getRejectedCount() const { return rejected_; }
 
+  /// Work budget of one compute(), in cell-evaluations (states × levels ×
+  /// padded map cells; see work_budget.h): a search estimated above it is
+  /// refused before it starts (compute() returns false with PCL_ERROR giving
+  /// the estimate). Default kDefaultMaxWork (2e10, ~6 min on 2 cores);
+  /// infinity disables the check. @throws std::invalid_argument below 1 (limits::kMaxWork).
+  void setMaxWork(double max_cell_evaluations);
+  double getMaxWork() const { return max_work_; }  ///< cell-evaluations
+  /// Memory budget of the search, bytes (default kDefaultMaxMemory_bytes, 2
+  /// GiB): fewer worker threads are started when shared + threads ×
+  /// per-thread memory would exceed it, and a search that does not fit with
+  /// one thread is refused. @throws std::invalid_argument below 1 byte (limits::kMaxMemory_bytes).
+  void setMaxMemory(double max_bytes);
+  double getMaxMemory() const { return max_memory_bytes_; }  ///< bytes
+  /// Estimate of the last compute() (zero before the height map was built):
+  /// work, memory and the threads actually started.
+  const WorkEstimate& getWorkEstimate() const { return work_estimate_; }
+  /// Known cells and one-cell gaps of the last height map (map_coverage.h):
+  /// many gaps (a warning is printed above 5 %) mean the point spacing is
+  /// larger than the cell.
+  const MapCoverage& getMapCoverage() const { return coverage_; }
+
  private:
   enum class SceneCheck { Ok, Empty, Refused };
   /// compute()'s input checks (cloud, indices); PCL_ERROR and false on bad input.
@@ -204,6 +227,10 @@ class GraspabilityEstimation : public pcl::PCLBase<PointT> {
   std::map<std::string, double> stage_times_;
   int rejected_ = 0;
   std::string diagnosis_;
+  double max_work_ = kDefaultMaxWork;
+  double max_memory_bytes_ = kDefaultMaxMemory_bytes;
+  WorkEstimate work_estimate_;
+  MapCoverage coverage_;
 };
 
 }  // namespace graspability

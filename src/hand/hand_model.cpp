@@ -31,6 +31,7 @@ namespace {
 
 using detail::kMaxFingers;
 using detail::kMaxPolygonVertices;
+using detail::kMaxTotalVertices;
 using detail::kPi;
 using detail::kTwoPi;
 
@@ -226,6 +227,12 @@ HandModel HandModel::polygon(std::vector<Finger> fingers, double opening_min_m, 
   if (fingers.size() > kMaxFingers) {
     throwArg(where, "the hand has " + std::to_string(fingers.size()) + " fingers; at most " +
                         std::to_string(kMaxFingers) + " are supported");
+  }
+  std::size_t total_vertices = 0;
+  for (const Finger& f : fingers) total_vertices += f.polygon_m.size();
+  if (total_vertices > kMaxTotalVertices) {
+    throwArg(where, "the fingers have " + std::to_string(total_vertices) + " vertices in total; at most " +
+                        std::to_string(kMaxTotalVertices) + " are supported (simplify the outlines)");
   }
   for (std::size_t i = 0; i < fingers.size(); ++i) {
     checkFinger(where, fingers[i], "finger " + std::to_string(i));

@@ -166,7 +166,9 @@ pcl::PointCloud<pcl::PointXYZ>::Ptr depthToCloud(const cv::Mat& depth_m,
   for (int v = 0; v < depth_m.rows; ++v) {
     const float* row = depth_m.ptr<float>(v);
     for (int u = 0; u < depth_m.cols; ++u) {
-      pcl::PointXYZ& p = cloud->at(u, v);
+      // Row-major index: at(u, v) refuses 1-row clouds (PCL calls them unorganized).
+      pcl::PointXYZ& p = (*cloud)[static_cast<std::size_t>(v) * static_cast<std::size_t>(depth_m.cols) +
+                                  static_cast<std::size_t>(u)];
       const float z = row[u];
       if (!std::isfinite(z) || z <= 0) {
         p.x = p.y = p.z = kNaN;
@@ -222,7 +224,8 @@ pcl::PointCloud<pcl::PointXYZ>::Ptr loadHeightMapImage(const std::string& path, 
   for (int r = 0; r < values.rows; ++r) {
     const double* row = values.ptr<double>(r);
     for (int c = 0; c < values.cols; ++c) {
-      pcl::PointXYZ& p = cloud->at(c, r);
+      pcl::PointXYZ& p = (*cloud)[static_cast<std::size_t>(r) * static_cast<std::size_t>(values.cols) +
+                                  static_cast<std::size_t>(c)];
       if (zero_is_unknown && row[c] == 0.0) {
         p.x = p.y = p.z = kNaN;
         dense = false;

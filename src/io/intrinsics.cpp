@@ -155,12 +155,19 @@ Intrinsics parseIntrinsics(const std::string& text_or_path) {
   std::error_code ec;
   const bool is_file = !text_or_path.empty() && fs::is_regular_file(text_or_path, ec);
   Intrinsics k;
+  if (!is_file && !text_or_path.empty() && fs::exists(text_or_path, ec)) {
+    throw std::runtime_error("intrinsics file " + quoted(text_or_path) +
+                             (fs::is_directory(text_or_path, ec) ? " is a directory"
+                                                                 : " is not a regular file") +
+                             "; " + kIntrinsicsForms);
+  }
   if (is_file) {
     const std::uintmax_t size = io_detail::checkInputFile(text_or_path, "intrinsics");
     const std::string source = "file " + quoted(text_or_path);
     if (size > (1 << 20)) {
       throw std::runtime_error("intrinsics " + source + " is " + std::to_string(size) +
-                               " bytes: too large for an intrinsics file; " + kIntrinsicsForms);
+                               " bytes, more than the 1 MiB an intrinsics file may have; " +
+                               kIntrinsicsForms);
     }
     std::ifstream in(text_or_path, std::ios::binary);
     const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
