@@ -466,3 +466,30 @@ TEST(FgeSearch, BadParametersThrowNamingTheField) {
   expectThrowsNaming([&]() { gr::evaluateGraspability(other_res, hand, states, *engine, ok); },
                      "resolution");
 }
+
+// A part lower than the insertion depth on a floor: with the floor as the
+// support surface the fingers stop just above it (variable insertion) and the
+// part is grasped across its short side; without a support (the paper's fixed
+// insertion) the fingertips would reach into the floor and nothing is found.
+TEST(FgeSearch, ShallowPartIsGraspedWhenTheFingersStopAboveTheSupport) {
+  const auto hand = paperHand();  // w = 30 mm, min grip 10 mm
+  auto map = boxMap(100, 100, 15, 50, 0.02);  // 30 × 100 mm, 20 mm tall
+  auto engine = gr::makeExactEngine(hand, 0.002);
+  gr::SearchParams p;
+  p.threads = 2;
+  const auto states = gr::makeStateGrid(hand, 0.01, 15 * kDeg);
+  EXPECT_TRUE(gr::evaluateGraspability(map, hand, states, *engine, p).empty());
+  map.support_m = cv::Mat(100, 100, CV_32F, cv::Scalar(0.0f));  // the floor
+  auto cands = gr::evaluateGraspability(map, hand, states, *engine, p);
+  ASSERT_FALSE(cands.empty());
+  EXPECT_NEAR(cands.front().col, 50.0, 2.0);
+  EXPECT_NEAR(cands.front().row, 50.0, 6.0);
+  // Across the 30 mm side (closing along the map's columns: angle 0 or π).
+  EXPECT_LT(angleDistance(cands.front().state.angle_rad, 0.0, M_PI), 16 * kDeg);
+  const gr::LevelMaskParams mp = gr::levelMaskParams(map, hand, p);
+  EXPECT_EQ(gr::assignFingertipInsertion(cands, map, hand, mp), 0u);
+  // The fingertips stop 3 mm above the floor: less than w below the level, at least the grip.
+  EXPECT_LT(cands.front().insertion_m, hand.insertionDepth_m());
+  EXPECT_GE(cands.front().insertion_m, hand.minGripDepth_m() - 1e-9);
+  EXPECT_NEAR(cands.front().level_m - cands.front().insertion_m, p.floor_clearance_m, 1e-6);
+}

@@ -31,7 +31,6 @@ void configure(gr::GraspabilityEstimation<pcl::PointXYZ>& est, double step_mm, d
   gr::SearchParams p = est.getSearchParams();
   p.width_step_m = step_mm / 1000.0;
   p.angle_step_rad = angle_deg * kDeg;
-  if (const char* r = std::getenv("GR_RATIO")) p.min_contact_ratio = std::atof(r);
   est.setSearchParams(p);
   gr::RankingParams ranking;
   ranking.top_k = 5;
@@ -144,18 +143,6 @@ int partUnder(const gr::Grasp& g, const gr::SyntheticScene& scene) {
   return -1;
 }
 
-/// Distance (in the plane) from a grasp centre to the nearest part's outline
-/// (negative inside), for boxes standing upright.
-double nearestPart(const gr::Grasp& g, const gr::SyntheticScene& scene) {
-  double best = std::numeric_limits<double>::infinity();
-  for (const auto& b : scene.boxes) {
-    const Eigen::Vector3d d = g.position_m - b.pose.translation();
-    const double dx = std::abs(d.x()) - b.size_m.x() / 2, dy = std::abs(d.y()) - b.size_m.y() / 2;
-    best = std::min(best, std::max(dx, dy));
-  }
-  return best;
-}
-
 }  // namespace
 
 TEST(SyntheticBins, TallWallsPartsNearWallsWithAndWithoutBackground) {
@@ -172,11 +159,10 @@ TEST(SyntheticBins, TallWallsPartsNearWallsWithAndWithoutBackground) {
     if (use_background) est.setBackgroundCloud(empty);
     std::vector<gr::Grasp> grasps;
     ASSERT_TRUE(est.compute(grasps));
-    if (const char* dump = std::getenv("GR_DUMP"))
-      gr::writeImage(std::string(dump) + (use_background ? "_bg.png" : "_nobg.png"),
-                     gr::renderOverlay(est.getHeightMap(), grasps, est.getHand()));
     ASSERT_FALSE(grasps.empty()) << "background " << use_background << ": " << est.getDiagnosis();
-    if (!use_background) EXPECT_TRUE(est.getContainer().container_found);
+    if (!use_background) {
+      EXPECT_TRUE(est.getContainer().container_found);
+    }
     std::vector<int> per_part(scene.boxes.size(), 0);
     for (const auto& g : grasps) {
       const int part = partUnder(g, scene);

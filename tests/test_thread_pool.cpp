@@ -95,7 +95,9 @@ TEST(ThreadPool, RunsEveryIndexOnceOnTheRequestedThreads) {
     for (const auto& h : hits) EXPECT_EQ(h.load(), 1);
     EXPECT_EQ(rec.workers(), threads);
     EXPECT_EQ(static_cast<int>(rec.ids().size()), threads);
-    if (threads == 1) EXPECT_EQ(*rec.ids().begin(), std::this_thread::get_id());
+    if (threads == 1) {
+      EXPECT_EQ(*rec.ids().begin(), std::this_thread::get_id());
+    }
   }
 }
 

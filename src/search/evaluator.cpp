@@ -174,13 +174,6 @@ std::vector<HandState> makeStateGrid(const HandModel& hand, double width_step_m,
   return states;
 }
 
-namespace {
-/// Lowest known height of the map (0 if none).
-double lowestKnownHeight(const HeightMap& map) {
-  double lo = 0, hi = 0;
-  return map.heightRange(lo, hi) ? lo : 0.0;
-}
-}  // namespace
 
 LevelMaskParams levelMaskParams(const HeightMap& map, const HandModel& hand,
                                 const SearchParams& params) {
@@ -188,7 +181,8 @@ LevelMaskParams levelMaskParams(const HeightMap& map, const HandModel& hand,
   p.insertion_depth_m = hand.insertionDepth_m();
   p.min_grip_depth_m = std::min(hand.minGripDepth_m(), p.insertion_depth_m);
   p.floor_clearance_m = params.floor_clearance_m;
-  p.constant_support_m = lowestKnownHeight(map);
+  // Without a support surface the fingers always go w deep (the paper's masks).
+  p.constant_support_m = -std::numeric_limits<double>::infinity();
   p.unknown_is_obstacle = params.unknown_is_obstacle;
   return p;
 }
@@ -283,7 +277,7 @@ std::vector<double> makeLevels(const HeightMap& map, const HandModel& hand,
       }
     }
   }
-  if (!has_support) lowest_support = floor;
+
   std::vector<double> levels;
   if (graspable_heights.empty()) return levels;  // nothing that could be grasped
   // The top level is the highest height that at least the contact bar's worth
@@ -302,12 +296,16 @@ std::vector<double> makeLevels(const HeightMap& map, const HandModel& hand,
   const double top = graspable_heights[k - 1];
   // The lowest level at which the fingers, stopped just above the support,
   // still reach the minimum grip depth; the top level is always kept.
-  const double bottom = lowest_support + params.floor_clearance_m +
-                        std::min(hand.minGripDepth_m(), hand.insertionDepth_m());
+  // Without a support surface (HeightMap::support_m) the fingers always go w
+  // deep: the fingertips at h − w must stay above the lowest known height.
   const double tol = 1e-9;
   for (int level = 0; level < params.max_levels; ++level) {
     const double h = top - static_cast<double>(level) * params.level_step_m;
-    if (level > 0 && !(h >= bottom - tol)) break;
+    const bool grips = has_support ? h >= lowest_support + params.floor_clearance_m +
+                                              std::min(hand.minGripDepth_m(),
+                                                       hand.insertionDepth_m()) - tol
+                                   : h - hand.insertionDepth_m() > floor + tol;
+    if (level > 0 && !grips) break;
     levels.push_back(h);
   }
   return levels;

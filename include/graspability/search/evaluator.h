@@ -81,7 +81,7 @@ std::vector<HandState> makeStateGrid(const HandModel& hand, double width_step_m,
 
 
 /// The LevelMaskParams of a search (hand's w and grip depth, the params'
-/// clearance and unknown rule, the map's lowest known height).
+/// clearance and unknown rule; without map.support_m no support: fixed insertion).
 LevelMaskParams levelMaskParams(const HeightMap& map, const HandModel& hand,
                                 const SearchParams& params);
 
@@ -106,7 +106,8 @@ double smoothingSigma_m(const SearchParams& params, const HandModel& hand);
 
 /// Levels searched, from the top of the pile down: h_k = h_max − k·Δh while
 /// the fingers still reach the minimum grip depth above the support's lowest
-/// point (h_k >= min s + clearance + min grip, see LevelMaskParams), at most
+/// point (h_k >= min s + clearance + min grip, see LevelMaskParams; without a
+/// support surface: while h_k − w stays above the lowest known height), at most
 /// max_levels. h_max is
 /// the highest height reached by at least min_contact_ratio × (the smallest
 /// state's gap area) known non-background cells — no level above it can fill a

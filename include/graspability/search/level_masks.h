@@ -26,7 +26,8 @@ struct LevelMaskParams {
   double insertion_depth_m = 0;  ///< w
   double min_grip_depth_m = 0;   ///< in (0, w]
   double floor_clearance_m = 0;  ///< >= 0
-  /// Support height used where map.support_m is empty (the lowest known height).
+  /// Support height used where map.support_m is empty (−inf: none, the fingers
+  /// always go w deep).
   double constant_support_m = 0;
   bool unknown_is_obstacle = true;  ///< see SearchParams::unknown_is_obstacle
 };
