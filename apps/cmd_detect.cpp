@@ -59,6 +59,7 @@ struct DetectOptions {
   std::string container = "auto";
   std::string sensor_origin;
   std::string mask;
+  double min_contact_mm2 = SearchParams{}.min_contact_area_m2 * 1e6;
   double min_contact_ratio = SearchParams{}.min_contact_ratio;
   std::string bank;
   double contribution_ratio = 0.0;
@@ -262,6 +263,7 @@ void runDetect(const DetectOptions& o, const GlobalOptions& global) {
     search.max_levels = o.max_levels;
     search.threads = o.threads;
     search.unknown_is_obstacle = o.unknown != "free";
+    search.min_contact_area_m2 = o.min_contact_mm2 * 1e-6;
     search.min_contact_ratio = o.min_contact_ratio;
     est.setSearchParams(search);
     est.setUnknownCells(o.unknown == "ceiling"    ? UnknownCells::ShadowCeiling
@@ -442,9 +444,15 @@ void addDetectCommand(CLI::App& app, const GlobalOptions& global) {
                   "or 'free' (never collide; the final 3D check still uses every input point)")
       ->check(CLI::IsMember({"ceiling", "obstacle", "free"}))
       ->capture_default_str();
+  cmd->add_option("--min-contact-mm2", o->min_contact_mm2,
+                  "Contact test: at least this much material (top-view area, mm^2) above the "
+                  "grasp level between the fingers; 0 = any contact (the paper's T > 0)")
+      ->check(CLI::Range(0.0, 1e4))
+      ->capture_default_str();
   cmd->add_option("--min-contact-ratio", o->min_contact_ratio,
-                  "Contact test: the object fills at least this fraction of the gap between the fingers")
-      ->check(CLI::Range(1e-6, 1.0))
+                  "Contact test, optional second bar: the material also fills at least this "
+                  "fraction of the gap between the fingers (0 = off; 0.5 keeps bulky parts only)")
+      ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
   cmd->add_option("--sensor-origin", o->sensor_origin,
                   "Sensor position X,Y,Z in the cloud's frame, metres, for the shadow ceiling "

@@ -117,9 +117,12 @@ void validateSearchParams(const SearchParams& p) {
   validatePositive("width_step_m", p.width_step_m);
   validatePositive("angle_step_rad", p.angle_step_rad);
   validateLevelParams(p);
-  if (!std::isfinite(p.min_contact_ratio) || p.min_contact_ratio <= 0.0 ||
+  if (!std::isfinite(p.min_contact_area_m2) || p.min_contact_area_m2 < 0.0) {
+    badParam("min_contact_area_m2", p.min_contact_area_m2, "finite and >= 0 (0: any contact)");
+  }
+  if (!std::isfinite(p.min_contact_ratio) || p.min_contact_ratio < 0.0 ||
       p.min_contact_ratio > 1.0) {
-    badParam("min_contact_ratio", p.min_contact_ratio, "in (0, 1]");
+    badParam("min_contact_ratio", p.min_contact_ratio, "in [0, 1] (0: off)");
   }
   if (!std::isfinite(p.floor_clearance_m) || p.floor_clearance_m < 0.0) {
     badParam("floor_clearance_m", p.floor_clearance_m, "finite and >= 0");
@@ -136,6 +139,13 @@ void validateSearchParams(const SearchParams& p) {
   if (p.max_peaks_per_map < 1) badParam("max_peaks_per_map", p.max_peaks_per_map, ">= 1");
   if (!std::isfinite(p.stop_score)) badParam("stop_score", p.stop_score, "finite (<= 0: off)");
   if (p.threads < 0) badParam("threads", p.threads, ">= 0 (0 = all hardware threads)");
+}
+
+double contactBarCells(const SearchParams& params, double gap_area_cells, double resolution_m) {
+  const double area_cells = resolution_m > 0.0
+                                ? params.min_contact_area_m2 / (resolution_m * resolution_m)
+                                : 0.0;
+  return std::max({0.5, area_cells, params.min_contact_ratio * gap_area_cells});
 }
 
 bool candidateBefore(const Candidate& a, const Candidate& b) {
@@ -437,7 +447,7 @@ std::vector<double> makeLevels(const HeightMap& map, const HandModel& hand,
   std::vector<double> levels;
   if (graspable_heights.empty()) return levels;  // nothing that could be grasped
   // The top level is the highest height that at least the contact bar's worth
-  // of cells (min_contact_ratio of the smallest state's gap) reach: a level
+  // of cells (contactBarCells() of the smallest state's gap) reach: a level
   // above it cannot fill any gap, and isolated spikes of sensor noise do not
   // push the whole search into empty air above the pile.
   const double res = map.frame.resolution_m;
@@ -446,7 +456,7 @@ std::vector<double> makeLevels(const HeightMap& map, const HandModel& hand,
   const std::size_t k = std::min<std::size_t>(
       graspable_heights.size(),
       std::max<std::size_t>(1, static_cast<std::size_t>(
-                                   std::ceil(params.min_contact_ratio * min_gap_cells))));
+                                   std::ceil(contactBarCells(params, min_gap_cells, res) - 1e-9))));
   std::nth_element(graspable_heights.begin(), graspable_heights.begin() + (k - 1),
                    graspable_heights.end(), std::greater<float>());
   const double top = graspable_heights[k - 1];
@@ -599,11 +609,11 @@ std::vector<Candidate> evaluateGraspability(const HeightMap& map, const HandMode
           if (b >= n_blocks) return;
           const std::size_t s0 = b * block;
           const int count = static_cast<int>(std::min(block, states.size() - s0));
-          // The object must fill at least min_contact_ratio of each state's gap.
+          // The contact bar of each state (contactBarCells(): area and/or gap fraction).
           contact_bars.resize(count);
           for (int i = 0; i < count; ++i) {
-            contact_bars[i] =
-                static_cast<float>(params.min_contact_ratio * engine.contactArea(states[s0 + i]));
+            contact_bars[i] = static_cast<float>(
+                contactBarCells(params, engine.contactArea(states[s0 + i]), res));
           }
           engine.responsesBatch(&states[s0], count, [&](int state_in_batch, int level_in_batch,
                                                         const cv::Mat& t_map, const cv::Mat& c_map) {

@@ -50,6 +50,8 @@ void checkSearchParams(const SearchParams& p, const char* setter) {
   requireRange(setter, "angle_step_rad", p.angle_step_rad, 1e-4, 2 * M_PI, "rad");
   requireRange(setter, "level_step_m", p.level_step_m, 1e-5, 1.0, "m");
   requireRange(setter, "max_levels", p.max_levels, 1, 1000, "levels");
+  requireRange(setter, "min_contact_area_m2", p.min_contact_area_m2, 0.0, 0.01, "m^2");
+  requireRange(setter, "min_contact_ratio", p.min_contact_ratio, 0.0, 1.0, "");
   requireRange(setter, "collision_tolerance_cells", p.collision_tolerance_cells, 0.0, 1e6, "cells");
   requireRange(setter, "smoothing_sigma_m", p.smoothing_sigma_m, -1.0, 1.0, "m");
   requireRange(setter, "min_score", p.min_score, 0.0, 1.0, "");

@@ -138,7 +138,8 @@ class WindowScorer {
     window_ = full & map_rect;
     if (window_.empty()) return false;
     engine_.windowResponses(state, level_, window_, t_, c_);
-    const float bar = static_cast<float>(params_.min_contact_ratio * engine_.contactArea(state));
+    const float bar = static_cast<float>(
+        contactBarCells(params_, engine_.contactArea(state), map_.frame.resolution_m));
     const float tol = static_cast<float>(params_.collision_tolerance_cells);
     b_.create(window_.size(), CV_32FC1);
     any_ = false;

@@ -25,9 +25,17 @@ struct SearchParams {
   double angle_step_rad = 0.0872664626; ///< step of the angles over [0, symmetry period) (default 5°)
   double level_step_m = 0.005;          ///< Δh between levels, from the top of the pile down
   int max_levels = 100;                 ///< at most this many levels are searched (from the top of the pile to the support)
-  /// Contact test: T >= min_contact_ratio × (area of the state's own contact region),
-  /// i.e. the object fills at least this fraction of the gap between the fingers.
-  double min_contact_ratio = 0.5;
+  /// Contact test (see contactBarCells()): the material above the level inside
+  /// the gap between the fingers, T (its top-view area), must be at least this
+  /// many square metres, and never less than half a cell. 0 is the paper's
+  /// plain `T > 0` (any contact). The default, 25 mm², is the cross-section
+  /// of a 2.5 mm wire over a 10 mm stretch: wires, rods and rims pass, a stray
+  /// cell or two of sensor noise does not.
+  double min_contact_area_m2 = 25e-6;
+  /// Optional second bar: T >= min_contact_ratio × (area of the state's own gap),
+  /// i.e. the object fills at least this fraction of the gap. 0 = off (default);
+  /// 0.5 was the former rule (bulky parts only: it rejects wires and rims).
+  double min_contact_ratio = 0.0;
   /// Collision test: C <= collision_tolerance_cells (in cells of area; 0.5 = half a cell touched).
   double collision_tolerance_cells = 0.5;
   /// σ of the Gaussian g of eq. 3, metres. <= 0: automatic = half the finger breadth
@@ -65,7 +73,8 @@ struct Candidate {
 };
 
 /// Checks every field of `params` (steps and level step finite and > 0,
-/// max_levels >= 1, min_contact_ratio in (0, 1], collision tolerance finite and
+/// max_levels >= 1, min_contact_area_m2 finite and >= 0, min_contact_ratio in
+/// [0, 1], floor clearance finite and >= 0, collision tolerance finite and
 /// >= 0, smoothing σ finite, min_score in [0, 1], max_peaks_per_map >= 1,
 /// stop_score finite, threads >= 0). evaluateGraspability() calls it.
 /// @throws std::invalid_argument naming the field, its value and the valid range.
@@ -74,6 +83,16 @@ void validateSearchParams(const SearchParams& params);
 /// The deterministic total order of candidates used by every search: score
 /// descending, ties by level, row, col, state index, width, angle.
 bool candidateBefore(const Candidate& a, const Candidate& b);
+
+/// The contact bar of FGE's contact test, in cells of area (the unit of T):
+/// B requires T >= this. max(0.5 cell, params.min_contact_area_m2 / res²,
+/// params.min_contact_ratio × gap_area_cells), where gap_area_cells is the
+/// state's contact-region area as the engine models it
+/// (ResponseEngine::contactArea()). Half a cell is the raster form of the
+/// paper's `T > 0`: at least one cell of contact, robust to the round-off of
+/// FFT and eigen-template responses. The one bar of evaluateGraspability(),
+/// makeLevels() and the refinement (refine.h), so they agree.
+double contactBarCells(const SearchParams& params, double gap_area_cells, double resolution_m);
 
 /// The states of a search: widths openingMin..openingMax by `width_step_m`
 /// (the last one clamped to openingMax), angles 0, step, ... < symmetry period.
@@ -200,8 +219,8 @@ double smoothingSigma_m(const SearchParams& params, const HandModel& hand);
 /// the fingers still reach the minimum grip depth above the support's lowest
 /// point (h_k >= min s + clearance + min grip, see LevelMaskParams), at most
 /// max_levels. h_max is
-/// the highest height reached by at least min_contact_ratio × (the smallest
-/// state's gap area) known non-background cells — no level above it can fill a
+/// the highest height reached by at least contactBarCells() of the smallest
+/// state's gap (rounded up) known non-background cells — no level above it can fill a
 /// gap, and isolated noise spikes do not lift the search into empty air. The
 /// top level is always kept.
 /// Empty if the map has no known non-background cell.
@@ -213,8 +232,8 @@ std::vector<double> makeLevels(const HeightMap& map, const HandModel& hand,
 /// [T >= contact bar] ∧ [C <= collision tolerance], G = B ⊗ g, and the local
 /// maxima of G. Returns all candidates, sorted by score (descending; ties
 /// broken by level, row, col, state index so that the result does not
-/// depend on the thread count). Contact bar: T >= min_contact_ratio ×
-/// engine.contactArea(state). Local maxima over 3×3 (a plateau gives
+/// depend on the thread count). Contact bar: T >= contactBarCells(params,
+/// engine.contactArea(state), map resolution). Local maxima over 3×3 (a plateau gives
 /// its first cell in raster order), at cell centres. Levels go through
 /// engine.setLevels() in small batches; with stop_score > 0 the levels after the
 /// first one whose best candidate reaches it are dropped (independent of batching).
