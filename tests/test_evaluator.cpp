@@ -297,12 +297,14 @@ TEST(FgeSearch, BoxWiderThanTheHandIsOnlyGraspedAtItsCorners) {
   gr::SearchParams p;
   p.threads = 2;
   const auto states = gr::makeStateGrid(hand, 0.01, 15 * kDeg);
-  // With the default contact bar (the object fills half of the gap) a corner
-  // pinch does not count: no grasp at all.
+  // With the former bar (the object fills half of the gap,
+  // min_contact_ratio = 0.5) a corner pinch does not count: no grasp at all.
+  p.min_contact_ratio = 0.5;
   EXPECT_TRUE(gr::evaluateGraspability(map, hand, states, *engine, p).empty());
-  // With a low bar, FGE can only pinch a corner: both fingers off the box,
-  // the closing axis across the corner's bisector.
-  p.min_contact_ratio = 0.1;
+  // With the default area bar (thin parts, issue 14), as with any low bar,
+  // FGE can only pinch a corner: both fingers off the box, the closing axis
+  // across the corner's bisector.
+  p.min_contact_ratio = gr::SearchParams{}.min_contact_ratio;
   const auto cands = gr::evaluateGraspability(map, hand, states, *engine, p);
   ASSERT_FALSE(cands.empty());
   for (const auto& c : cands) {
@@ -367,7 +369,10 @@ TEST(FgeSearch, MatchesBruteForcePipelineOnRandomMap) {
     engine->setLevels({gr::makeLevelMasks(map, levels[k], hand.insertionDepth_m(), engine->padPx(),
                                           p.unknown_is_obstacle)});
     for (std::size_t s = 0; s < states.size(); ++s) {
-      const double bar = p.min_contact_ratio * engine->contactArea(states[s]);
+      // The contact bar of SearchParams, written out: at least half a cell,
+      // min_contact_area_m2 and min_contact_ratio of the gap.
+      const double bar = std::max({0.5, p.min_contact_area_m2 / (0.002 * 0.002),
+                                   p.min_contact_ratio * engine->contactArea(states[s])});
       std::vector<std::tuple<double, int, int>> peaks;  // score, row, col
       engine->responses(states[s], [&](int, const cv::Mat& t, const cv::Mat& c) {
         cv::Mat b(t.size(), CV_32F), g;
@@ -438,8 +443,10 @@ TEST(FgeSearch, BadParametersThrowNamingTheField) {
       {"angle_step_rad", [](gr::SearchParams& p) { p.angle_step_rad = -1; }},
       {"level_step_m", [](gr::SearchParams& p) { p.level_step_m = std::nan(""); }},
       {"max_levels", [](gr::SearchParams& p) { p.max_levels = 0; }},
-      {"min_contact_ratio", [](gr::SearchParams& p) { p.min_contact_ratio = 0; }},
+      {"min_contact_ratio", [](gr::SearchParams& p) { p.min_contact_ratio = -0.1; }},
       {"min_contact_ratio", [](gr::SearchParams& p) { p.min_contact_ratio = 1.5; }},
+      {"min_contact_area_m2", [](gr::SearchParams& p) { p.min_contact_area_m2 = -1e-6; }},
+      {"min_contact_area_m2", [](gr::SearchParams& p) { p.min_contact_area_m2 = std::nan(""); }},
       {"collision_tolerance_cells", [](gr::SearchParams& p) { p.collision_tolerance_cells = -1; }},
       {"smoothing_sigma_m",
        [](gr::SearchParams& p) { p.smoothing_sigma_m = std::numeric_limits<double>::infinity(); }},

@@ -645,8 +645,10 @@ TEST(HostileParams, SetSearchParamsRefusesWhatTheEvaluatorRefuses) {
     void (*set)(gr::SearchParams&);
   };
   const Case cases[] = {
-      {"min_contact_ratio", [](gr::SearchParams& p) { p.min_contact_ratio = 0.0; }},
+      {"min_contact_ratio", [](gr::SearchParams& p) { p.min_contact_ratio = -0.5; }},
       {"min_contact_ratio", [](gr::SearchParams& p) { p.min_contact_ratio = 1.5; }},
+      {"min_contact_area_m2", [](gr::SearchParams& p) { p.min_contact_area_m2 = -1e-6; }},
+      {"min_contact_area_m2", [](gr::SearchParams& p) { p.min_contact_area_m2 = 25.0; }},  // mm² as m²: a cap of the class
       {"collision_tolerance_cells", [](gr::SearchParams& p) { p.collision_tolerance_cells = -1; }},
       {"stop_score", [](gr::SearchParams& p) { p.stop_score = std::nan(""); }},
       {"threads", [](gr::SearchParams& p) { p.threads = -1; }},
@@ -663,9 +665,10 @@ TEST(HostileParams, SetSearchParamsRefusesWhatTheEvaluatorRefuses) {
     EXPECT_CONTAINS(msg, c.field);
     EXPECT_EQ(est.getSearchParams().max_levels, gr::SearchParams().max_levels);  // old value kept
   }
-  // The largest accepted ratio still detects.
+  // The largest accepted ratio and the paper's T > 0 are accepted.
   gr::SearchParams p = coarseSearch();
   p.min_contact_ratio = 1.0;
+  p.min_contact_area_m2 = 0.0;
   gr::GraspabilityEstimation<pcl::PointXYZ> est;
   EXPECT_NO_THROW(est.setSearchParams(p));
 }

@@ -16,6 +16,7 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <memory>
@@ -83,7 +84,10 @@ cv::Mat bruteForceG(const Scene& s, const HandState& state, double level_m,
   std::vector<LevelMasks> masks{makeLevelMasks(s.map, level_m, s.hand.insertionDepth_m(),
                                                e.padPx(), s.params.unknown_is_obstacle)};
   e.setLevels(masks);
-  const float bar = static_cast<float>(s.params.min_contact_ratio * e.contactArea(state));
+  // The contact bar of SearchParams, written out (half a cell, the area bar, the gap fraction).
+  const double res = s.map.frame.resolution_m;
+  const float bar = static_cast<float>(std::max({0.5, s.params.min_contact_area_m2 / (res * res),
+                                                 s.params.min_contact_ratio * e.contactArea(state)}));
   cv::Mat b;
   e.responses(state, [&](int, const cv::Mat& t, const cv::Mat& c) {
     b = (t >= bar) & (c <= static_cast<float>(s.params.collision_tolerance_cells));
