@@ -159,6 +159,8 @@ TEST_F(Cli, BadFlagValuesExitTwo) {
   expectUsageError(in + " --method eigen-fit --fit-order 4", "--fit-order");
   expectUsageError(in + " --method eigen-fit --contribution-ratio 1.5", "--contribution-ratio");
   expectUsageError(in + " --intrinsics 1,2", "--intrinsics");
+  expectUsageError(in + " --min-contact-mm2 -1", "--min-contact-mm2");
+  expectUsageError(in + " --min-contact-ratio 1.5", "--min-contact-ratio");
   // ... but a missing intrinsics file is a runtime error naming the file.
   const Result missing_k = run(in + " --intrinsics " + file("no_such_camera.intr"));
   EXPECT_EQ(missing_k.code, 1) << missing_k.output;
@@ -235,6 +237,18 @@ TEST_F(Cli, DetectWithEigenFitMethod) {
   const nlohmann::json doc = nlohmann::json::parse(in);
   ASSERT_GE(doc["grasps"].size(), 1u);
   expectBoxGrasp(doc["grasps"][0]);
+}
+
+TEST_F(Cli, ContactRuleFlags) {
+  REQUIRE_CLI();
+  // The paper's plain T > 0 and the former half-gap bar are both selectable;
+  // the box (40 mm across a 60 mm opening) passes both.
+  for (const char* rule : {" --min-contact-mm2 0", " --min-contact-mm2 0 --min-contact-ratio 0.5",
+                           " --min-contact-mm2 20"}) {
+    const Result r = run("detect " + boxScene() + coarse() + rule + " --json -", false);
+    ASSERT_EQ(r.code, 0) << rule << ": " << r.output;
+    EXPECT_GE(nlohmann::json::parse(r.output)["grasps"].size(), 1u) << rule;
+  }
 }
 
 TEST_F(Cli, DetectJsonToStdout) {
