@@ -244,7 +244,7 @@ TEST_F(Cli, ContactRuleFlags) {
   // The paper's plain T > 0 and the former half-gap bar are both selectable;
   // the box (40 mm across a 60 mm opening) passes both.
   for (const char* rule : {" --min-contact-mm2 0", " --min-contact-mm2 0 --min-contact-ratio 0.5",
-                           " --min-contact-mm2 20"}) {
+                           " --min-contact-mm2 50"}) {
     const Result r = run("detect " + boxScene() + coarse() + rule + " --json -", false);
     ASSERT_EQ(r.code, 0) << rule << ": " << r.output;
     EXPECT_GE(nlohmann::json::parse(r.output)["grasps"].size(), 1u) << rule;

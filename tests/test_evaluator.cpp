@@ -311,7 +311,7 @@ TEST(FgeSearch, BoxWiderThanTheHandIsOnlyGraspedAtItsCorners) {
     const double cx = c.col < 60 ? 40 : 80, cy = c.row < 60 ? 40 : 80;
     EXPECT_LT(std::hypot(c.col - cx, c.row - cy), 8.0) << c.col << "," << c.row;
     const double bisector = std::atan2(60 - cy, 60 - cx);
-    EXPECT_LE(angleDistance(c.state.angle_rad, bisector + kPi / 2, kPi), 30 * kDeg)
+    EXPECT_LE(angleDistance(c.state.angle_rad, bisector + kPi / 2, kPi), 30 * kDeg + 1e-9)
         << c.col << "," << c.row << " " << c.state.angle_rad / kDeg;
   }
 }

@@ -28,12 +28,13 @@ struct SearchParams {
   /// Contact test (see contactBarCells()): the material above the level inside
   /// the gap between the fingers, T (its top-view area), must be at least this
   /// many square metres, and never less than half a cell. 0 is the paper's
-  /// plain `T > 0` (any contact). The default, 20 mm² (a 2 mm wire seen over
-  /// 10 mm of the finger breadth), was measured (issue 14): wires, rods and
-  /// rims pass; the few stray cells a background capture leaves on bin walls
-  /// (5 cells of 2 mm) do not. Corners are not rejected by the bar: the
-  /// Gaussian of G puts a box's best grasp at the centre of its feasible region.
-  double min_contact_area_m2 = 20e-6;
+  /// plain `T > 0` (any contact). The default, 50 mm² (a 2.5 mm wire seen over
+  /// 20 mm of the finger breadth), was measured (issue 14): wires, rods and
+  /// rims pass; the stray cells a noisy background capture leaves on bin
+  /// walls (with a part beside the wall: a grasp across the wall) do not, as
+  /// they do at 20 mm². Corners are not rejected by the bar: the Gaussian of G
+  /// puts a box's best grasp at the centre of its feasible region.
+  double min_contact_area_m2 = 50e-6;
   /// Optional second bar: T >= min_contact_ratio × (area of the state's own gap),
   /// i.e. the object fills at least this fraction of the gap. 0 = off (default);
   /// 0.5 was the former rule (bulky parts only: it rejects wires and rims).
