@@ -51,6 +51,9 @@ void checkSearchParams(const SearchParams& p, const char* setter) {
   requireRange(setter, "angle_step_rad", p.angle_step_rad, limits::kAngleStep_rad, "rad");
   requireRange(setter, "level_step_m", p.level_step_m, limits::kLevelStep_m, "m");
   requireRange(setter, "max_levels", p.max_levels, limits::kMaxLevels, "levels");
+  requireRange(setter, "min_contact_area_m2", p.min_contact_area_m2, limits::kMinContactArea_m2,
+               "m^2");
+  requireRange(setter, "min_contact_ratio", p.min_contact_ratio, limits::kMinContactRatio, "");
   requireRange(setter, "collision_tolerance_cells", p.collision_tolerance_cells,
                limits::kCollisionTolerance_cells, "cells");
   requireRange(setter, "smoothing_sigma_m", p.smoothing_sigma_m, limits::kSmoothingSigma_m, "m");
@@ -79,11 +82,13 @@ std::string diagnoseNoGrasp(const NoGraspReport& r, const HeightMap& map,
   } else if (r.search.maps_with_contact == 0) {
     s << "no level fills the hand's gap (" << r.search.levels << " levels searched): the parts are "
       << "too small or too low for this hand (gap " << hand.openingMin_m() * 1000 << "-"
-      << hand.openingMax_m() * 1000 << " mm, contact bar " << params.min_contact_ratio * 100
-      << " % of the gap, fingers gripping at least " << hand.minGripDepth_m() * 1000
-      << " mm above the support + " << params.floor_clearance_m * 1000
-      << " mm clearance); try a smaller hand, a lower min_grip_depth_mm or contact bar, or a finer "
-         "resolution";
+      << hand.openingMax_m() * 1000 << " mm, contact bar " << params.min_contact_area_m2 * 1e6
+      << " mm²";
+    if (params.min_contact_ratio > 0) s << " and " << params.min_contact_ratio * 100 << " % of the gap";
+    s << ", fingers gripping at least " << hand.minGripDepth_m() * 1000 << " mm above the support + "
+      << params.floor_clearance_m * 1000
+      << " mm clearance); try a smaller hand, a lower min_grip_depth_mm or contact bar "
+         "(min_contact_area_m2), or a finer resolution";
   } else if (r.search.maps_graspable == 0) {
     s << "every place where a part fills the gap collides with the fingers ("
       << r.search.maps_with_contact << " of the (state, level) maps had contact): ";

@@ -25,6 +25,8 @@ constexpr ValueRange kWidthStep_m{1e-5, 1.0};             ///< SearchParams::wid
 constexpr ValueRange kAngleStep_rad{1e-4, 2 * 3.14159265358979323846};  ///< SearchParams::angle_step_rad
 constexpr ValueRange kLevelStep_m{1e-5, 1.0};             ///< SearchParams::level_step_m
 constexpr ValueRange kMaxLevels{1, 1000};                 ///< SearchParams::max_levels
+constexpr ValueRange kMinContactArea_m2{0.0, 0.01};       ///< SearchParams::min_contact_area_m2, m²
+constexpr ValueRange kMinContactRatio{0.0, 1.0};          ///< SearchParams::min_contact_ratio
 constexpr ValueRange kCollisionTolerance_cells{0.0, 1e6}; ///< SearchParams::collision_tolerance_cells
 constexpr ValueRange kSmoothingSigma_m{-1.0, 1.0};        ///< SearchParams::smoothing_sigma_m
 constexpr ValueRange kMinScore{0.0, 1.0};                 ///< SearchParams::min_score

@@ -122,7 +122,7 @@ class WindowScorer {
     window_ = full & map_rect;
     if (window_.empty()) return false;
     engine_.windowResponses(state, level_, window_, t_, c_);
-    const float bar = detail::contactBar(params_, engine_, state);
+    const float bar = detail::contactBar(params_, engine_, state, map_.frame.resolution_m);
     const float tol = static_cast<float>(params_.collision_tolerance_cells);
     b_.create(window_.size(), CV_32FC1);
     any_ = false;

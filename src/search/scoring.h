@@ -14,12 +14,12 @@
 
 namespace graspability::detail {
 
-/// The contact bar of `state`: T must reach min_contact_ratio × the engine's
-/// contact area (the object fills that fraction of the gap), in the float
-/// precision of the responses.
+/// The contact bar of `state` in cells of area (contactBarCells(): the
+/// minimum contact area, and optionally a fraction of the engine's gap area),
+/// in the float precision of the responses.
 inline float contactBar(const SearchParams& params, const ResponseEngine& engine,
-                        const HandState& state) {
-  return static_cast<float>(params.min_contact_ratio * engine.contactArea(state));
+                        const HandState& state, double resolution_m) {
+  return static_cast<float>(contactBarCells(params, engine.contactArea(state), resolution_m));
 }
 
 /// B of one cell: T >= the contact bar and C <= the collision tolerance.
