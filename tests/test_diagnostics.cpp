@@ -8,6 +8,7 @@
 #include <pcl/point_types.h>
 
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -32,35 +33,41 @@ std::string diagnose(const Cloud::ConstPtr& cloud, const gr::HandModel& hand,
   EXPECT_TRUE(est.compute(grasps));
   EXPECT_TRUE(grasps.empty());
   EXPECT_EQ(est.getDiagnosis().empty(), !grasps.empty());
-  return est.getDiagnosis();
+  return est.getDiagnosis() + " [" + est.getContainer().summary() + "]";
 }
 
 }  // namespace
 
-TEST(Diagnostics, HandTooLargeForThePartsSaysNoLevelFillsTheGap) {
-  const Cloud::Ptr cloud = gr::renderScene(gr::makeNamedScene("box", 1), 1);
-  // A 0.12 × 0.04 m box between fingers opening 0.3–0.4 m: it never fills half the gap.
-  const gr::HandModel huge = gr::HandModel::parallel(0.02, 0.05, 0.30, 0.40, 0.03);
-  const std::string why = diagnose(cloud, huge);
+TEST(Diagnostics, PartTooLowForTheGripSaysNoLevelFillsTheGap) {
+  // A 5 mm thin plate on the floor: the fingers, stopping 3 mm above the
+  // floor, cannot reach the hand's 10 mm minimum grip depth below its top.
+  gr::SyntheticScene scene = gr::makeNamedScene("box", 1);
+  gr::SceneBox& plate = scene.boxes.at(0);
+  plate.size_m.z() = 0.005;
+  plate.pose.translation().z() = 0.8 - 0.0025;
+  const Cloud::Ptr cloud = gr::renderScene(scene, 1);
+  const std::string why = diagnose(cloud, gr::defaultParallelHand());
   EXPECT_NE(why.find("no level fills the hand's gap"), std::string::npos) << why;
-  EXPECT_NE(why.find("smaller hand"), std::string::npos) << why;
+  EXPECT_NE(why.find("min_grip_depth_mm"), std::string::npos) << why;
 }
 
 TEST(Diagnostics, UnknownCellsAsObstaclesSayEveryPlaceCollides) {
-  // A tall box seen from the side of the optical axis: its shadow lies where
-  // one finger must go; with unknown = obstacle every grasp across it collides.
-  gr::SyntheticScene s;
-  s.camera.width = 320;
-  s.camera.height = 240;
-  s.camera.fx = s.camera.fy = 300.0;
-  s.camera.cx = 159.5;
-  s.camera.cy = 119.5;
-  s.floor_offset_m = -0.6;
-  gr::SceneBox tall;
-  tall.size_m = {0.03, 0.12, 0.15};
-  tall.pose.translation() = Eigen::Vector3d(0.15, 0.0, 0.6 - 0.075);
-  s.boxes = {tall};
-  const Cloud::Ptr cloud = gr::renderScene(s, 2);
+  // The box on its floor with every floor point within 40 mm of the box
+  // removed (no data): with unknown = obstacle every finger placement next to
+  // the box lies in unknown cells.
+  const gr::SyntheticScene scene = gr::makeNamedScene("box", 1);
+  const gr::SceneBox& box = scene.boxes.at(0);
+  Cloud::Ptr cloud = gr::renderScene(scene, 1);
+  const Eigen::Isometry3d to_box = box.pose.inverse();
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (auto& p : *cloud) {
+    if (!std::isfinite(p.z)) continue;
+    const Eigen::Vector3d local = to_box * Eigen::Vector3d(p.x, p.y, p.z);
+    const bool on_box = p.z < 0.8 - 0.002;  // the floor lies at z = 0.8 m
+    const double outside = std::max(std::abs(local.x()) - box.size_m.x() / 2,
+                                    std::abs(local.y()) - box.size_m.y() / 2);
+    if (!on_box && outside < 0.04) p.x = p.y = p.z = nan;
+  }
   const std::string why = diagnose(cloud, gr::defaultParallelHand(), gr::UnknownCells::Obstacle);
   EXPECT_NE(why.find("collides with the fingers"), std::string::npos) << why;
   EXPECT_NE(why.find("unknown"), std::string::npos) << why;

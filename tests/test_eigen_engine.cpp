@@ -345,9 +345,14 @@ TEST(EigenEngine, BestGraspOnABoxAgreesWithTheExactEngine) {
       {parallelHand(), boxMap(res, 0.24, 0.18, 0.0, 0.12, 0.09, 0.12, 0.04, 0.05)},
       {parallelHand(), boxMap(res, 0.24, 0.18, 17.0, 0.115, 0.095, 0.10, 0.035, 0.04)},
       {threeFingerHand(), boxMap(res, 0.24, 0.18, 10.0, 0.121, 0.089, 0.04, 0.04, 0.05)}};
-  g::SearchParams params;
-  params.threads = 2;
   for (const Case& c : cases) {
+    g::SearchParams params;
+    params.threads = 2;
+    // Three fingers on a box: with the default area bar (any 50 mm² of contact)
+    // the feasible set spans many angles and the engines may pick different
+    // near-equal peaks; the bulky-part bar (half the gap filled) makes the box's
+    // centre the one answer, which is what this compares.
+    if (c.hand.type() == g::HandType::ThreeFinger) params.min_contact_ratio = 0.5;
     const auto states = g::makeStateGrid(c.hand, params.width_step_m, params.angle_step_rad);
     const auto exact = g::makeEngine(g::Method::Exact, c.hand, res);
     const auto fit = g::makeEngine(g::Method::EigenFit, c.hand, res);

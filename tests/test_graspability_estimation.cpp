@@ -32,12 +32,15 @@ gr::SearchParams coarseSearch() {
 std::vector<gr::Grasp> detect(const Cloud::ConstPtr& cloud, const gr::HandModel& hand,
                               gr::Method method = gr::Method::Exact,
                               const Cloud::ConstPtr& background = nullptr,
-                              gr::ApproachMode mode = gr::ApproachMode::Fixed, int top_k = 5) {
+                              gr::ApproachMode mode = gr::ApproachMode::Fixed, int top_k = 5,
+                              double min_contact_ratio = 0.0) {
   gr::GraspabilityEstimation<pcl::PointXYZ> est;
   est.setInputCloud(cloud);
   est.setHand(hand);
   est.setResolution(0.002);
-  est.setSearchParams(coarseSearch());
+  gr::SearchParams search = coarseSearch();
+  search.min_contact_ratio = min_contact_ratio;
+  est.setSearchParams(search);
   gr::RankingParams ranking;
   ranking.top_k = top_k;
   est.setRankingParams(ranking);
@@ -108,7 +111,11 @@ TEST(GraspabilityEstimation, BoxOnFloorThreeFingerHand) {
   const gr::SyntheticScene scene = gr::makeNamedScene("box", 1);
   const Cloud::Ptr cloud = gr::renderScene(scene, 1);
   const gr::HandModel hand = threeFinger();
-  const auto grasps = detect(cloud, hand);
+  // The bulky-part bar (the box fills half the hexagonal gap): with the default
+  // area bar any 50 mm² of contact passes and the three-finger hand's best
+  // grasp may turn by up to ~20° on the box (measured; see README, Contact).
+  const auto grasps = detect(cloud, hand, gr::Method::Exact, nullptr, gr::ApproachMode::Fixed, 5,
+                             0.5);
   ASSERT_FALSE(grasps.empty());
   const gr::Grasp& best = grasps.front();
   const gr::SceneBox& box = scene.boxes.at(0);

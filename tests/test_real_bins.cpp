@@ -132,12 +132,16 @@ gr::SyntheticScene tallWallBin(bool with_parts) {
   return s;
 }
 
-/// Index of the part whose footprint holds the grasp centre, −1 if none.
+/// Index of the part whose footprint (grown by 5 mm: the area contact bar lets
+/// the hand close on a part's corner, whose grasp centre lies just beside it)
+/// holds the grasp centre, −1 if none (floor, walls).
 int partUnder(const gr::Grasp& g, const gr::SyntheticScene& scene) {
+  constexpr double kMargin_m = 0.005;
   for (std::size_t i = 0; i < scene.boxes.size(); ++i) {
     const auto& b = scene.boxes[i];
     const Eigen::Vector3d d = g.position_m - b.pose.translation();
-    if (std::abs(d.x()) < b.size_m.x() / 2 && std::abs(d.y()) < b.size_m.y() / 2)
+    if (std::abs(d.x()) < b.size_m.x() / 2 + kMargin_m &&
+        std::abs(d.y()) < b.size_m.y() / 2 + kMargin_m)
       return static_cast<int>(i);
   }
   return -1;
@@ -167,7 +171,9 @@ TEST(SyntheticBins, TallWallsPartsNearWallsWithAndWithoutBackground) {
     for (const auto& g : grasps) {
       const int part = partUnder(g, scene);
       EXPECT_GE(part, 0) << "background " << use_background << " rank " << g.rank
-                         << " is not centred on a part";
+                         << " is not centred on a part: at " << g.position_m.transpose()
+                         << " width " << g.opening_width_m << " angle " << g.angle_rad
+                         << " score " << g.score;
       if (part >= 0) ++per_part[part];
       const auto check = gr::test::bruteForceCheck(*cloud, g, est.getHand());
       EXPECT_EQ(check.finger_points, 0) << "rank " << g.rank;
