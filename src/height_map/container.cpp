@@ -173,8 +173,9 @@ ContainerInfo detectSupportAndContainer(HeightMap& map, const ContainerParams& p
   const std::size_t q95 = residuals.size() * 95 / 100;
   std::nth_element(residuals.begin(), residuals.begin() + q95, residuals.end());
   const float ripple = std::max(0.0f, residuals[q95]);
-  // Under floor cells the support is the cell itself (the fingertips stop on
-  // it); elsewhere (under parts, unknown) the surface raised by the ripple.
+  // Under floor cells (at most the ripple above the surface) the support is the
+  // cell itself (the fingertips stop on it); elsewhere (under parts, unknown)
+  // the surface raised by the ripple.
   cv::Mat surface_map = support.clone();
   support += ripple;
   for (int r = 0; r < rows; ++r) {
@@ -182,7 +183,7 @@ ContainerInfo detectSupportAndContainer(HeightMap& map, const ContainerParams& p
     const float* sf = surface_map.ptr<float>(r);
     float* s = support.ptr<float>(r);
     for (int c = 0; c < cols; ++c)
-      if (std::isfinite(h[c]) && std::abs(h[c] - sf[c]) <= band) s[c] = h[c];
+      if (std::isfinite(h[c]) && h[c] - sf[c] <= ripple && sf[c] - h[c] <= band) s[c] = h[c];
   }
   info.support_found = true;
   info.inlier_fraction = static_cast<double>(residuals.size()) / known;
@@ -242,7 +243,12 @@ ContainerInfo detectSupportAndContainer(HeightMap& map, const ContainerParams& p
     is_floor[l] = !touches_edge && stats.at<int>(l, cv::CC_STAT_AREA) >= min_area;
     if (is_floor[l]) enclosed_area += stats.at<int>(l, cv::CC_STAT_AREA);
   }
-  if (enclosed_area == 0) return info;  // no floor enclosed by walls: no container
+  // No container unless the enclosed floor is a good part of the floor: a few
+  // islands between parts (a cropped view whose floor reaches the edge) are not a bin.
+  int largest_enclosed = 0;
+  for (int l = 1; l < n_labels; ++l)
+    if (is_floor[l]) largest_enclosed = std::max(largest_enclosed, stats.at<int>(l, cv::CC_STAT_AREA));
+  if (enclosed_area == 0 || largest_enclosed < largest / 5) return info;
   const int best = 0, best_area = enclosed_area;  // for the debug output
   (void)best;
   (void)best_area;
