@@ -82,6 +82,7 @@ struct DetectOptions {
   // Set after parsing: which options were given.
   bool resolution_given = false;
   bool depth_scale_given = false;
+  bool container_given = false;
 };
 
 /// Comma-separated numbers of a flag value, all finite, exactly `count` of them.
@@ -364,7 +365,10 @@ void runDetect(const DetectOptions& o, const GlobalOptions& global) {
     est.setUnknownCells(o.unknown == "ceiling"    ? UnknownCells::ShadowCeiling
                         : o.unknown == "obstacle" ? UnknownCells::Obstacle
                                                   : UnknownCells::Free);
-    est.setContainerMode(o.container == "none" ? ContainerMode::None : ContainerMode::Auto);
+    // Height-map images are crops of a bin's inside seen orthographically: the
+    // container is found in camera captures only, unless asked for.
+    const bool container = o.container == "auto" && !(o.heightmap && !o.container_given);
+    est.setContainerMode(container ? ContainerMode::Auto : ContainerMode::None);
     if (!o.sensor_origin.empty()) {
       const std::vector<double> v =
           parseNumbers("--sensor-origin", o.sensor_origin, 3, "X,Y,Z in metres");
@@ -524,10 +528,11 @@ void addDetectCommand(CLI::App& app, const GlobalOptions& global) {
                   "Sensor position X,Y,Z in the cloud's frame, metres, for the shadow ceiling "
                   "(default: the PCD's VIEWPOINT, else 0,0,0: a cloud in its camera frame)")
       ->type_name("X,Y,Z");
-  cmd->add_option("--container", o->container,
+  CLI::Option* container_opt = cmd->add_option("--container", o->container,
                   "Bins: 'auto' finds the support plane and, when walls rise around it, never "
                   "grasps walls or rim (they stay obstacles); 'none' turns it off. --background "
-                  "and --mask take precedence")
+                  "and --mask take precedence. Default auto, none for --heightmap images (crops "
+                  "of a bin's inside)")
       ->check(CLI::IsMember({"auto", "none"}))
       ->capture_default_str();
   cmd->add_option("--mask", o->mask,
@@ -576,9 +581,10 @@ void addDetectCommand(CLI::App& app, const GlobalOptions& global) {
       "Exit codes: 0 success (also when no grasp is found: a message on stderr and an empty "
       "\"grasps\" list in the JSON), 1 runtime error (missing or bad file, failed detection), "
       "2 usage error.");
-  cmd->callback([o, resolution, depth_scale, &global]() {
+  cmd->callback([o, resolution, depth_scale, container_opt, &global]() {
     o->resolution_given = resolution->count() > 0;
     o->depth_scale_given = depth_scale->count() > 0;
+    o->container_given = container_opt->count() > 0;
     runDetect(*o, global);
   });
 }

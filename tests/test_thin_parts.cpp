@@ -66,6 +66,7 @@ std::vector<gr::Grasp> detectWires(const Cloud::ConstPtr& cloud, const gr::HandM
                                    int top_k) {
   gr::GraspabilityEstimation<pcl::PointXYZ> est;
   est.setInputCloud(cloud);
+  est.setContainerMode(gr::ContainerMode::None);  // a height image, as the CLI's --heightmap
   est.setHand(hand);
   est.setResolution(0.001);
   gr::SearchParams p;
@@ -148,6 +149,7 @@ TEST(WireBins, PaperRuleIsSelectableAndTheHalfGapBarFailsOnWires) {
   auto run = [&](double area_m2, double ratio) {
     gr::GraspabilityEstimation<pcl::PointXYZ> est;
     est.setInputCloud(cloud);
+    est.setContainerMode(gr::ContainerMode::None);  // a height image, as the CLI's --heightmap
     est.setHand(hand);
     est.setResolution(0.001);
     gr::SearchParams p;

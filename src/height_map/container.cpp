@@ -243,12 +243,7 @@ ContainerInfo detectSupportAndContainer(HeightMap& map, const ContainerParams& p
     is_floor[l] = !touches_edge && stats.at<int>(l, cv::CC_STAT_AREA) >= min_area;
     if (is_floor[l]) enclosed_area += stats.at<int>(l, cv::CC_STAT_AREA);
   }
-  // No container unless the enclosed floor is a good part of the floor: a few
-  // islands between parts (a cropped view whose floor reaches the edge) are not a bin.
-  int largest_enclosed = 0;
-  for (int l = 1; l < n_labels; ++l)
-    if (is_floor[l]) largest_enclosed = std::max(largest_enclosed, stats.at<int>(l, cv::CC_STAT_AREA));
-  if (enclosed_area == 0 || largest_enclosed < largest / 5) return info;
+  if (enclosed_area == 0) return info;  // no floor enclosed by walls: no container
   const int best = 0, best_area = enclosed_area;  // for the debug output
   (void)best;
   (void)best_area;
