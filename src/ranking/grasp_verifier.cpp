@@ -52,7 +52,9 @@ struct GraspVerifier::Impl {
     approach = a;
     axis_u = a.unitOrthogonal();
     axis_v = a.cross(axis_u);
-    plane_cloud.reset(new pcl::PointCloud<pcl::PointXYZ>);
+    // pcl::make_shared: allocated and freed by the same allocator wherever the
+    // last reference drops (PCL's own code may release it).
+    plane_cloud = pcl::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
     plane_cloud->reserve(points.size());
     heights.clear();
     heights.reserve(points.size());

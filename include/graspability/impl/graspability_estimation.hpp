@@ -262,7 +262,7 @@ bool GraspabilityEstimation<PointT>::compute(std::vector<Grasp>& grasps) {
     // Every input point is an obstacle for the 3D check, also outside the region of interest.
     std::unique_ptr<GraspVerifier> verifier;
     if (verify_collisions_) {
-      pcl::PointCloud<pcl::PointXYZ>::Ptr xyz(new pcl::PointCloud<pcl::PointXYZ>);
+      auto xyz = pcl::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
       pcl::copyPointCloud(*input_, *xyz);
       verifier = std::make_unique<GraspVerifier>(xyz, nullptr, hand_);
     }
