@@ -8,6 +8,9 @@
 # reproducer is copied to <build dir>/fuzz-artifacts/ for fuzz/regressions/.
 # fuzz/regressions/KNOWN_OPEN may give extra libFuzzer flags for a target
 # whose finding is reported but not fixed yet (see that file).
+# The runs are seeded (GRASPABILITY_FUZZ_SEED, default 1) so that a smoke run
+# that passed here explores the same inputs in CI; set another seed (or 0 for
+# libFuzzer's random one) to explore further.
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 if [ $# -lt 1 ]; then
@@ -16,6 +19,7 @@ if [ $# -lt 1 ]; then
 fi
 build="$(cd "$1" && pwd)"
 seconds="${2:-20}"
+seed="${GRASPABILITY_FUZZ_SEED:-1}"
 shift $(( $# >= 2 ? 2 : 1 ))
 targets=("$@")
 if [ ${#targets[@]} -eq 0 ]; then
@@ -57,9 +61,9 @@ for t in "${targets[@]}"; do
   fi
   mkdir -p "$work/$t"
   log="$work/$t.log"
-  echo "fuzz: $t for ${seconds}s ${env_extra[*]:-} ${extra[*]:-}"
+  echo "fuzz: $t for ${seconds}s, seed $seed ${env_extra[*]:-} ${extra[*]:-}"
   set +e
-  (cd "$work" && env "${env_extra[@]}" "$bin" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
+  (cd "$work" && env "${env_extra[@]}" "$bin" -seed="$seed" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
       -malloc_limit_mb=2048 -print_final_stats=1 -artifact_prefix="$artifacts/$t-" \
       "${extra[@]}" "$work/$t" "$here/fuzz/corpus/$t") >"$log" 2>&1
   rc=$?

@@ -290,6 +290,20 @@ TEST(HandYaml, FromFileNamesTheFileInValueErrors) {
   std::remove(path.c_str());
 }
 
+// yaml-cpp 0.7's LoadAll() never returns on these (it yields empty documents
+// forever after the malformed line); fuzz_hand_yaml found it. The reader must
+// end with an error, not hang (ctest's timeout would catch a hang here).
+TEST(HandYaml, TextThatYamlCppCannotEndIsAnErrorNotAHang) {
+  for (const std::string& text : {std::string(" ,"), std::string("# a comment\n , [14, -12]\n")}) {
+    try {
+      (void)HandModel::fromYamlString(text, "comma.yaml");
+      ADD_FAILURE() << "accepted: " << text;
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find("comma.yaml"), std::string::npos) << e.what();
+    }
+  }
+}
+
 TEST(HandYaml, UnparsableYaml) { expectYamlError("type: [parallel\nfinger_width_mm: 3\n", {"not valid YAML"}); }
 
 TEST(HandYaml, NotAMap) {

@@ -347,7 +347,7 @@ TEST_F(Reliability, SecondYamlDocumentAndDuplicatePcdFieldsAreRefused) {
     ADD_FAILURE() << "a second YAML document was ignored";
   } catch (const std::runtime_error& e) {
     EXPECT_CONTAINS(std::string(e.what()), hand);
-    EXPECT_CONTAINS(std::string(e.what()), "2 YAML documents");
+    EXPECT_CONTAINS(std::string(e.what()), "more than one YAML document");
   }
   const std::string pcd = file("dup.pcd");
   std::ofstream(pcd) << "VERSION .7\nFIELDS x y z x\nSIZE 4 4 4 4\nTYPE F F F F\nCOUNT 1 1 1 1\n"

@@ -10,6 +10,7 @@
 #include "hand/hand_limits.h"
 #include "io/input_file.h"
 
+#include <yaml-cpp/eventhandler.h>
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -287,6 +288,33 @@ HandModel fromYamlNode(const YAML::Node& root, const YamlReader& r) {
   r.fail("key 'type' must be one of " + valid_types + ", got '" + type + "'");
 }
 
+/// Counts the YAML documents in @p text, stopping at @p limit: every call of
+/// Parser::HandleNextDocument() is bounded, the loop over them is not.
+class DocumentCounter final : public YAML::EventHandler {
+ public:
+  void OnDocumentStart(const YAML::Mark&) override {}
+  void OnDocumentEnd() override {}
+  void OnNull(const YAML::Mark&, YAML::anchor_t) override {}
+  void OnAlias(const YAML::Mark&, YAML::anchor_t) override {}
+  void OnScalar(const YAML::Mark&, const std::string&, YAML::anchor_t,
+                const std::string&) override {}
+  void OnSequenceStart(const YAML::Mark&, const std::string&, YAML::anchor_t,
+                       YAML::EmitterStyle::value) override {}
+  void OnSequenceEnd() override {}
+  void OnMapStart(const YAML::Mark&, const std::string&, YAML::anchor_t,
+                  YAML::EmitterStyle::value) override {}
+  void OnMapEnd() override {}
+};
+
+int countDocumentsUpTo(const std::string& text, int limit) {
+  std::istringstream in(text);
+  YAML::Parser parser(in);
+  DocumentCounter counter;
+  int documents = 0;
+  while (documents < limit && parser.HandleNextDocument(counter)) ++documents;
+  return documents;
+}
+
 }  // namespace
 
 // ---------------------------------------------------------------------------
@@ -300,12 +328,16 @@ HandModel HandModel::fromYamlString(const std::string& yaml_text, const std::str
   const YamlReader reader(source_name);
   YAML::Node root;
   try {
-    const std::vector<YAML::Node> documents = YAML::LoadAll(yaml_text);
-    if (documents.size() > 1) {
-      reader.fail("holds " + std::to_string(documents.size()) +
-                  " YAML documents (separated by '---'); a hand file holds exactly one");
+    // Not YAML::LoadAll(): yaml-cpp 0.7 (Debian 12) accepts some malformed
+    // text (e.g. a line that starts with " ,") and then returns empty
+    // documents forever, so LoadAll() never ends (jbeder/yaml-cpp PR 1319;
+    // found by fuzz_hand_yaml). The first document is loaded, and a second
+    // one is looked for at most once.
+    if (countDocumentsUpTo(yaml_text, 2) > 1) {
+      reader.fail("holds more than one YAML document (separated by '---'), or text after the "
+                  "first document that yaml-cpp cannot end; a hand file holds exactly one");
     }
-    if (!documents.empty()) root = documents.front();
+    root = YAML::Load(yaml_text);
   } catch (const YAML::Exception& e) {
     reader.fail(std::string("not valid YAML: ") + e.what());
   }
