@@ -73,7 +73,7 @@ struct DetectOptions {
   int eigen_count = 0;
   std::string fit_order;
   int threads = 0;
-  bool refine = false;
+  bool refine = PipelineParams{}.refine;
   double refine_width_mm = 1.0;
   double refine_angle_deg = 1.0;
   double max_work = kDefaultMaxWork;
@@ -185,7 +185,7 @@ std::size_t usableCount(const pcl::PointCloud<pcl::PointXYZ>& cloud) {
 }
 
 /// Flags that are accepted but change nothing for this input or method.
-void warnIneffectiveFlags(const DetectOptions& o, Method method, const GlobalOptions& global) {
+void warnIneffectiveFlags(const DetectOptions& o, const GlobalOptions& global) {
   if (global.quiet) return;
   auto ends_with = [](const std::string& s, const std::string& suffix) {
     return s.size() >= suffix.size() &&
@@ -196,10 +196,6 @@ void warnIneffectiveFlags(const DetectOptions& o, Method method, const GlobalOpt
     std::cerr << "graspability: warning: --depth-scale has no effect on '" << o.input
               << "' (" << (pcd ? "a .pcd holds metres" : "a .npy holds float metres")
               << "; it scales integer depth images)\n";
-  }
-  if (o.refine && method == Method::Exact) {
-    std::cerr << "graspability: warning: --refine with --method exact refines on exact responses "
-                 "only (slow); the coarse-to-fine path is --method eigen-fit with a coarse grid\n";
   }
   if (!o.sensor_origin.empty() && o.unknown != "ceiling") {
     std::cerr << "graspability: warning: --sensor-origin has no effect with --unknown "
@@ -326,7 +322,7 @@ void runDetect(const DetectOptions& o, const GlobalOptions& global) {
     resolution_m = o.pixel_mm / 1000.0;
   }
   const InputOptions in_opts = inputOptions(o);
-  warnIneffectiveFlags(o, method, global);
+  warnIneffectiveFlags(o, global);
   checkOutputPaths(o);  // a bad --json/--image fails now, not after the search
 
   // --- inputs (runtime errors, exit 1)
@@ -555,9 +551,12 @@ void addDetectCommand(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--fit-order", o->fit_order,
                   "Orders J,K of the continuous eigenfunction fit (eigen-fit)")
       ->type_name("J,K");
-  cmd->add_flag("--refine", o->refine,
-               "Coarse-to-fine: refine the best grid peaks in (x, y, width, angle) on the "
-               "continuous model (use with --method eigen-fit and a coarse grid)");
+  cmd->add_flag("--refine,!--no-refine", o->refine,
+               "Coarse-to-fine (default on): the grid (--width-step-mm/--angle-step-deg, "
+               "10 mm/10 deg) finds the peaks, then the best 2 x --top are refined in (x, y, "
+               "width, angle) down to --refine-width-mm/--refine-angle-deg on exact responses. "
+               "--no-refine returns the grid's own peaks (the paper's search; use 5 mm/5 deg "
+               "steps for its precision, at about 2.5x the time)");
   cmd->add_option("--refine-width-mm", o->refine_width_mm, "Final width step of --refine, mm")
       ->check(CLI::Range(0.01, 100.0))
       ->capture_default_str();

@@ -55,8 +55,10 @@ std::size_t dropCentresOffTargets(std::vector<Candidate>& candidates, const Heig
 
 }  // namespace
 
-RefineParams refineParamsFor(const SearchParams& search, const RefineParams& refine) {
+RefineParams refineParamsFor(const SearchParams& search, const RefineParams& refine,
+                             const RankingParams& ranking) {
   RefineParams r = refine;
+  if (r.max_candidates == 0) r.max_candidates = std::max(6, 2 * ranking.top_k);
   r.initial_width_step_m = search.width_step_m / 2;
   r.initial_angle_step_rad = search.angle_step_rad / 2;
   r.final_width_step_m = std::min(r.final_width_step_m, r.initial_width_step_m);
@@ -104,7 +106,7 @@ PipelineResult runPipeline(const HeightMap& map, const HandModel& hand,
   // Coarse-to-fine.
   if (params.refine && !candidates.empty()) {
     candidates = refineCandidates(map, hand, candidates, engine, params.search,
-                                  refineParamsFor(params.search, params.refine_params));
+                                  refineParamsFor(params.search, params.refine_params, params.ranking));
     result.refined = true;
     result.times.refine_s = secondsSince(t0);
   }

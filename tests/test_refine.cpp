@@ -287,7 +287,7 @@ TEST(Refine, BadParametersThrow) {
     }
   };
   RefineParams rp = refineParams(1);
-  rp.max_candidates = 0;
+  rp.max_candidates = -1;
   expectThrow(rp, "max_candidates");
   rp = refineParams(1);
   rp.final_width_step_m = 0;

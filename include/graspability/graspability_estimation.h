@@ -111,10 +111,12 @@ class GraspabilityEstimation : public pcl::PCLBase<PointT> {
   /// The method set by setMethod().
   Method getMethod() const { return method_; }
 
-  /// Coarse-to-fine search: after the grid search, refine the strongest
-  /// candidates in (x, y, d, θ) on the engine's continuous model (best with
-  /// Method::EigenFit). The first local steps are half the grid's steps; the
-  /// final steps are `refine.final_width_step_m` / `final_angle_step_rad`.
+  /// Coarse-to-fine search (on by default): after the grid search (10 mm / 10°
+  /// by default), refine the strongest candidates in (x, y, d, θ) on the
+  /// engine's responses (exact, or the eigen engines' continuous model, then
+  /// exact). The first local steps are half the grid's steps; the final steps
+  /// are `refine.final_width_step_m` / `final_angle_step_rad` (1 mm / 1°).
+  /// setRefine(false) returns the grid's own peaks (the paper's search).
   void setRefine(bool refine, const RefineParams& params = {}) {
     refine_ = refine;
     refine_params_ = params;
@@ -218,7 +220,7 @@ class GraspabilityEstimation : public pcl::PCLBase<PointT> {
   ContainerMode container_mode_ = ContainerMode::Auto;
   ContainerInfo container_;
   pcl::IndicesConstPtr grasp_mask_;
-  bool refine_ = false;
+  bool refine_ = PipelineParams{}.refine;
   RefineParams refine_params_;
   ProgressCallback progress_;
 

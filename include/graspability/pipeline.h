@@ -30,7 +30,9 @@ struct PipelineParams {
   /// The engine, when runPipeline() gets an EngineCache (ignored with an engine).
   Method method = Method::Exact;
   EigenEngineOptions eigen;  ///< options of the eigen engines (with an EngineCache)
-  bool refine = false;       ///< coarse-to-fine: refine the grid's candidates
+  /// Coarse-to-fine (the default): refine the grid's best candidates to
+  /// refine_params' final steps (1 mm / 1°). false: the grid's own candidates.
+  bool refine = true;
   /// The refinement; its initial steps and thread count are derived from
   /// `search` (see refineParamsFor()), its final steps are capped by them.
   RefineParams refine_params;
@@ -65,8 +67,11 @@ struct PipelineResult {
 
 /// The refinement parameters a run uses: `refine` with its first steps half
 /// the grid's steps (search.width_step_m / 2, search.angle_step_rad / 2), its
-/// final steps at most those, and search.threads threads.
-RefineParams refineParamsFor(const SearchParams& search, const RefineParams& refine);
+/// final steps at most those, search.threads threads, and max_candidates 0
+/// (auto) resolved to max(6, 2 × ranking.top_k) so that the refinement keeps
+/// enough candidates for the top-K after suppression and the 3D check.
+RefineParams refineParamsFor(const SearchParams& search, const RefineParams& refine,
+                             const RankingParams& ranking);
 
 /// @brief Keeps the engine of the last run: a run with the same method, hand,
 /// resolution and eigen options reuses it (an eigen engine's bank is built

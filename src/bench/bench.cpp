@@ -89,6 +89,7 @@ std::pair<double, double> runOnce(const BenchCapture& capture, const HandModel& 
     params.refine_params.final_angle_step_rad = resolution * kDeg;
   } else {
     params.search = searchParams(o, capture, resolution);
+    params.refine = false;  // the exhaustive grid of the paper's experiments
   }
   const PipelineResult result = runPipeline(map, hand, params, engine);
   const double total_ms = msSince(t0);

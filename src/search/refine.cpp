@@ -43,7 +43,7 @@ std::string num(double v) { return detail::formatNumber(v); }
 }
 
 void validateRefine(const RefineParams& p) {
-  if (p.max_candidates < 1) badRefine("max_candidates", p.max_candidates, ">= 1");
+  if (p.max_candidates < 0) badRefine("max_candidates", p.max_candidates, ">= 0 (0: auto)");
   auto positive = [](const char* field, double v) {
     if (!std::isfinite(v) || v <= 0.0) badRefine(field, v, "finite and > 0");
   };
@@ -265,7 +265,7 @@ std::vector<Candidate> refineCandidates(const HeightMap& map, const HandModel& h
 
   RankingParams nms;
   const std::vector<Candidate> selected =
-      suppressNonMaxima(coarse, hand, nms, refine.max_candidates);
+      suppressNonMaxima(coarse, hand, nms, refine.max_candidates > 0 ? refine.max_candidates : 6);
   const Gauss gauss = detail::smoothingKernel(params, hand, map.frame.resolution_m);
   const LevelMaskParams mask_params = levelMaskParams(map, hand, params);
   const int pad = engine.padPx();

@@ -19,8 +19,13 @@ namespace graspability {
 
 /// Parameters of the search. Lengths in metres, angles in radians.
 struct SearchParams {
-  double width_step_m = 0.005;          ///< step of the opening widths, from openingMin to openingMax inclusive
-  double angle_step_rad = 0.0872664626; ///< step of the angles over [0, symmetry period) (default 5°)
+  /// Step of the opening widths, from openingMin to openingMax inclusive. The
+  /// default 10 mm (and 10° below) is the coarse pass of the default
+  /// coarse-to-fine run (PipelineParams::refine), which refines the best peaks
+  /// to 1 mm / 1°; the paper's exhaustive grid is 5 mm / 5° without refinement
+  /// (2.5× the time on the PhoXi bins for the same grasps: README "Latency").
+  double width_step_m = 0.010;
+  double angle_step_rad = 0.174532925199; ///< step of the angles over [0, symmetry period) (default 10°)
   double level_step_m = 0.005;          ///< Δh between levels, from the top of the pile down
   int max_levels = 100;                 ///< at most this many levels are searched (from the top of the pile to the support)
   /// Contact test (see contactBarCells()): the material above the level inside

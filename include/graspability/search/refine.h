@@ -23,8 +23,10 @@ namespace graspability {
 /// Parameters of refineCandidates(). Lengths in metres, angles in radians.
 struct RefineParams {
   /// Candidates refined: the strongest this many after non-maximum suppression
-  /// (centre distance < half the smallest opening = same grasp). >= 1.
-  int max_candidates = 6;
+  /// (centre distance < half the smallest opening = same grasp). 0 (the
+  /// default) = auto: max(6, 2 × RankingParams::top_k) in runPipeline()
+  /// (refineParamsFor()), 6 when refineCandidates() is called directly.
+  int max_candidates = 0;
   /// First local-search steps in d and θ (usually half the coarse grid's steps), > 0.
   double initial_width_step_m = 0.005;
   double initial_angle_step_rad = 0.0872664626;  ///< 5°
