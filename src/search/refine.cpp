@@ -185,6 +185,9 @@ Candidate refineOne(const Candidate& start, const HeightMap& map, const HandMode
   int cc = static_cast<int>(std::floor(start.col)), rr = static_cast<int>(std::floor(start.row));
   const int radius = rp.position_radius_cells;
   Scored best = scorer.best(cur, cc, rr, radius, rp.subcell_step_cells);
+  // Where `cur` was last searched around: searching it again around the same
+  // cell gives the same result, so it is skipped (identical output, less work).
+  int searched_cc = cc, searched_rr = rr;
 
   double sd = std::max(rp.initial_width_step_m, rp.final_width_step_m);
   double sa = std::max(rp.initial_angle_step_rad, rp.final_angle_step_rad);
@@ -192,21 +195,35 @@ Candidate refineOne(const Candidate& start, const HeightMap& map, const HandMode
     for (int moves = 0; moves < rp.max_moves_per_step; ++moves) {
       // The current state around the current centre first (the centre moves
       // with the best position), so the result is optimal around its own centre.
-      const Scored self = scorer.best(cur, cc, rr, radius, rp.subcell_step_cells);
-      if (self.score > best.score) {
-        best = self;
-        cc = static_cast<int>(std::floor(best.col));
-        rr = static_cast<int>(std::floor(best.row));
-        continue;
+      if (cc != searched_cc || rr != searched_rr) {
+        const Scored self = scorer.best(cur, cc, rr, radius, rp.subcell_step_cells);
+        searched_cc = cc;
+        searched_rr = rr;
+        if (self.score > best.score) {
+          best = self;
+          cc = static_cast<int>(std::floor(best.col));
+          rr = static_cast<int>(std::floor(best.row));
+          continue;
+        }
       }
       HandState next_state = cur;
       Scored next = best;
       bool improved = false;
+      HandState tried[8];
+      int n_tried = 0;
       for (int k = 0; k < 9; ++k) {
         if (k == 4) continue;
         HandState s{std::clamp(cur.opening_width_m + (k % 3 - 1) * sd, d_min, d_max),
                     detail::wrapAngle(cur.angle_rad + (k / 3 - 1) * sa, period)};
         if (s.opening_width_m == cur.opening_width_m && (k / 3 - 1) == 0) continue;  // clamped
+        // Widths clamped at openingMin/Max (a hand of one width: always) make
+        // neighbours coincide; each distinct state is searched once.
+        bool seen = false;
+        for (int i = 0; i < n_tried; ++i)
+          seen = seen || (tried[i].opening_width_m == s.opening_width_m &&
+                          tried[i].angle_rad == s.angle_rad);
+        if (seen) continue;
+        tried[n_tried++] = s;
         const Scored sc = scorer.best(s, cc, rr, radius, rp.subcell_step_cells);
         if (sc.score > next.score) {
           next = sc;
@@ -217,6 +234,8 @@ Candidate refineOne(const Candidate& start, const HeightMap& map, const HandMode
       if (!improved) break;
       cur = next_state;
       best = next;
+      searched_cc = cc;  // next_state was searched around the old centre
+      searched_rr = rr;
       cc = static_cast<int>(std::floor(best.col));
       rr = static_cast<int>(std::floor(best.row));
     }
