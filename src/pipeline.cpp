@@ -121,6 +121,16 @@ PipelineResult runPipeline(const HeightMap& map, const HandModel& hand,
   // Ranking with the 3D check.
   result.grasps = detail::rankAndVerify(candidates, map, hand, params.ranking, params.verifier,
                                         result.rejected);
+  if (result.refined) {
+    // refineCandidates() lists the refined candidates before the coarse ones
+    // (the fallback of the 3D check); a coarse grasp that survived the
+    // suppression may score higher than a refined one, and ranks say "best
+    // first": by score (stable: ties keep the refined-first order).
+    std::stable_sort(result.grasps.begin(), result.grasps.end(),
+                     [](const Grasp& a, const Grasp& b) { return a.score > b.score; });
+    for (std::size_t i = 0; i < result.grasps.size(); ++i)
+      result.grasps[i].rank = static_cast<int>(i) + 1;
+  }
   result.times.rank_verify_s = secondsSince(t0);
   return result;
 }

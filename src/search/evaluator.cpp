@@ -185,7 +185,7 @@ std::vector<HandState> makeStateGrid(const HandModel& hand, double width_step_m,
 }
 
 
-LevelMaskParams levelMaskParams(const HeightMap& map, const HandModel& hand,
+LevelMaskParams levelMaskParams(const HeightMap& /*map*/, const HandModel& hand,
                                 const SearchParams& params) {
   LevelMaskParams p;
   p.insertion_depth_m = hand.insertionDepth_m();

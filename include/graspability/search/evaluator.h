@@ -23,7 +23,7 @@ struct SearchParams {
   /// default 10 mm (and 10° below) is the coarse pass of the default
   /// coarse-to-fine run (PipelineParams::refine), which refines the best peaks
   /// to 1 mm / 1°; the paper's exhaustive grid is 5 mm / 5° without refinement
-  /// (2.5× the time on the PhoXi bins for the same grasps: README "Latency").
+  /// (about 2× the end-to-end time on the PhoXi bins, grasps on the same parts: README "Latency").
   double width_step_m = 0.010;
   double angle_step_rad = 0.174532925199; ///< step of the angles over [0, symmetry period) (default 10°)
   double level_step_m = 0.005;          ///< Δh between levels, from the top of the pile down
