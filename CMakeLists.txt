@@ -136,6 +136,7 @@ set(GRASPABILITY_IO_SOURCES
   src/io/cloud_input.cpp
   src/io/json.cpp
   src/io/mask.cpp
+  src/io/pose.cpp
   src/io/overlay.cpp)
 add_library(graspability_io ${GRASPABILITY_IO_SOURCES})
 add_library(graspability::io ALIAS graspability_io)

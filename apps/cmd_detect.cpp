@@ -74,6 +74,9 @@ struct DetectOptions {
   std::string fit_order;
   int threads = 0;
   bool refine = PipelineParams{}.refine;
+  std::string camera_pose;
+  double tcp_offset_mm = 0.0;
+  double pregrasp_mm = JsonFrame{}.pregrasp_distance_m * 1000.0;
   double refine_width_mm = 1.0;
   double refine_angle_deg = 1.0;
   double max_work = kDefaultMaxWork;
@@ -274,7 +277,14 @@ pcl::IndicesPtr roiIndices(const pcl::PointCloud<pcl::PointXYZ>& cloud, const Ro
 /// the JSON is written), then each is replaced atomically.
 void writeOutputs(const DetectOptions& o, const std::vector<Grasp>& grasps, const HandModel& hand,
                   const HeightMap& map, const ContainerInfo& container) {
-  const std::string json = graspsToJson(grasps, hand, o.input, &container);
+  JsonFrame frame;
+  if (!o.camera_pose.empty()) {
+    frame.description = "robot base (the camera pose of '" + o.camera_pose +
+                        "', camera to base, applied); lengths in metres";
+  }
+  frame.tcp_offset_m = o.tcp_offset_mm / 1000.0;
+  frame.pregrasp_distance_m = o.pregrasp_mm / 1000.0;
+  const std::string json = graspsToJson(grasps, hand, o.input, &container, &frame);
   cv::Mat overlay;
   if (!o.image_path.empty()) {
     if (map.empty()) {
@@ -327,6 +337,8 @@ void runDetect(const DetectOptions& o, const GlobalOptions& global) {
 
   // --- inputs (runtime errors, exit 1)
   HandModel hand = o.hand_path.empty() ? defaultParallelHand() : HandModel::fromFile(o.hand_path);
+  std::optional<Eigen::Isometry3d> camera_pose;
+  if (!o.camera_pose.empty()) camera_pose = loadPose(o.camera_pose);
   pcl::PointCloud<pcl::PointXYZ>::Ptr cloud = loadCloud(o.input, in_opts);
   if (!global.quiet) {
     std::cerr << "graspability: loaded '" << o.input << "': " << cloud->width << " x "
@@ -391,6 +403,7 @@ void runDetect(const DetectOptions& o, const GlobalOptions& global) {
     throw CLI::ValidationError(e.what());
   }
   if (background) est.setBackgroundCloud(background);
+  if (camera_pose) est.setSensorPose(*camera_pose);
   if (!o.mask.empty()) est.setGraspMask(loadObjectMask(o.mask, *cloud, o.input));
   if (roi) est.setIndices(roiIndices(*cloud, *roi, o, global));
 
@@ -530,6 +543,20 @@ void addDetectCommand(CLI::App& app, const GlobalOptions& global) {
                   "and --mask take precedence. Default auto, none for --heightmap images (crops "
                   "of a bin's inside)")
       ->check(CLI::IsMember({"auto", "none"}))
+      ->capture_default_str();
+  cmd->add_option("--camera-pose", o->camera_pose,
+                  "Camera-to-robot-base pose (4x4 or 3x4 text matrix, metres, e.g. a capture "
+                  "set's camera-N.pose.txt): grasps are reported in the base frame")
+      ->type_name("FILE");
+  cmd->add_option("--tcp-offset-mm", o->tcp_offset_mm,
+                  "Tool-centre point this far back from the fingertip midpoint along the "
+                  "approach (JSON tcp_position_m), mm")
+      ->check(CLI::Range(0.0, 2000.0))
+      ->capture_default_str();
+  cmd->add_option("--pregrasp-mm", o->pregrasp_mm,
+                  "Pre-grasp point this far back from the TCP along the approach (JSON "
+                  "pregrasp_position_m), mm")
+      ->check(CLI::Range(0.0, 2000.0))
       ->capture_default_str();
   cmd->add_option("--mask", o->mask,
                   "Object mask aligned with the depth image or organized cloud (PNG, non-zero = "

@@ -261,6 +261,44 @@ TEST_F(Cli, DetectJsonToStdout) {
   EXPECT_TRUE(doc["hand"].contains("opening_max_m"));
 }
 
+// --camera-pose: the JSON's grasps are the camera-frame ones moved by the
+// pose (a half turn about x and a translation, checked by hand), with the TCP
+// and pre-grasp points back along the approach; a pose in millimetres fails.
+TEST_F(Cli, CameraPosePutsTheGraspsInTheBaseFrame) {
+  REQUIRE_CLI();
+  const std::string pose = file("camera.pose.txt");
+  std::ofstream(pose) << "1 0 0 0.5\n0 -1 0 0.25\n0 0 -1 1.0\n0 0 0 1\n";
+  const std::string args = "detect " + boxScene() + coarse() + " --json -";
+  const Result cam = run(args, false);
+  const Result base = run(args + " --camera-pose " + pose + " --tcp-offset-mm 20 --pregrasp-mm 80", false);
+  ASSERT_EQ(cam.code, 0) << cam.output;
+  ASSERT_EQ(base.code, 0) << base.output;
+  const nlohmann::json c = nlohmann::json::parse(cam.output), b = nlohmann::json::parse(base.output);
+  EXPECT_NE(b["frame"].get<std::string>().find("robot base"), std::string::npos) << b["frame"];
+  ASSERT_EQ(b["grasps"].size(), c["grasps"].size());
+  ASSERT_GE(b["grasps"].size(), 1u);
+  for (std::size_t k = 0; k < b["grasps"].size(); ++k) {
+    const auto& pc = c["grasps"][k]["position_m"];
+    const auto& pb = b["grasps"][k]["position_m"];
+    EXPECT_NEAR(pb[0].get<double>(), 0.5 + pc[0].get<double>(), 1e-9);
+    EXPECT_NEAR(pb[1].get<double>(), 0.25 - pc[1].get<double>(), 1e-9);
+    EXPECT_NEAR(pb[2].get<double>(), 1.0 - pc[2].get<double>(), 1e-9);
+    const auto& a = b["grasps"][k]["approach"];
+    EXPECT_NEAR(a[2].get<double>(), -c["grasps"][k]["approach"][2].get<double>(), 1e-9);
+    for (int i = 0; i < 3; ++i) {
+      const double p = pb[i].get<double>(), ai = a[i].get<double>();
+      EXPECT_NEAR(b["grasps"][k]["tcp_position_m"][i].get<double>(), p - 0.020 * ai, 1e-9);
+      EXPECT_NEAR(b["grasps"][k]["pregrasp_position_m"][i].get<double>(), p - 0.100 * ai, 1e-9);
+    }
+  }
+  const std::string mm = file("camera_mm.pose.txt");
+  std::ofstream(mm) << "1 0 0 500\n0 -1 0 250\n0 0 -1 1000\n0 0 0 1\n";
+  const Result bad = run(args + " --camera-pose " + mm);
+  EXPECT_EQ(bad.code, 1) << bad.output;
+  EXPECT_NE(bad.output.find(mm), std::string::npos) << bad.output;
+  EXPECT_NE(bad.output.find("in mm?"), std::string::npos) << bad.output;
+}
+
 TEST_F(Cli, NoGraspIsNotAnError) {
   REQUIRE_CLI();
   // A flat height map: nothing stands out, so nothing can be grasped.

@@ -137,6 +137,17 @@ class GraspabilityEstimation : public pcl::PCLBase<PointT> {
   void setSensorOrigin(const Eigen::Vector3d& origin_m);
   /// Forgets setSensorOrigin(): back to the default.
   void clearSensorOrigin() { sensor_origin_set_ = false; }
+  /// The camera's pose in the robot's base frame (camera to base, metres; see
+  /// loadPose()). compute() then returns the grasps in the base frame
+  /// (transformGrasp(): position, rotation and so the fingertips; the search,
+  /// the 3D check and setSensorOrigin() stay in the cloud's frame).
+  /// @throws std::invalid_argument naming the problem if it is not a rigid
+  ///         transform in metres (rigidTransformProblem()); the old pose stays.
+  void setSensorPose(const Eigen::Isometry3d& base_from_camera);
+  /// Forgets setSensorPose(): grasps in the cloud's (camera) frame again.
+  void clearSensorPose() { sensor_pose_.reset(); }
+  /// The pose set by setSensorPose(), if any.
+  const std::optional<Eigen::Isometry3d>& getSensorPose() const { return sensor_pose_; }
   /// Container detection (default ContainerMode::Auto). A background cloud
   /// (setBackgroundCloud()) takes precedence: then no container is labelled.
   void setContainerMode(ContainerMode mode) { container_mode_ = mode; }
@@ -220,6 +231,7 @@ class GraspabilityEstimation : public pcl::PCLBase<PointT> {
   ContainerMode container_mode_ = ContainerMode::Auto;
   ContainerInfo container_;
   pcl::IndicesConstPtr grasp_mask_;
+  std::optional<Eigen::Isometry3d> sensor_pose_;
   bool refine_ = PipelineParams{}.refine;
   RefineParams refine_params_;
   ProgressCallback progress_;

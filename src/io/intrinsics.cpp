@@ -39,8 +39,10 @@ const char* const kIntrinsicsForms =
     "expected \"fx,fy,cx,cy\" (4 numbers, pixels), a gqcnn .intr JSON file "
     "(_fx _fy _cx _cy) or a text file with a 3x3 camera matrix";
 
-/// Splits text on commas and blanks and parses every token as a double;
-/// false if a token is not a number.
+}  // namespace
+
+namespace io_detail {
+
 bool parseNumberList(const std::string& text, std::vector<double>& out) {
   out.clear();
   std::string normalised = text;
@@ -57,6 +59,12 @@ bool parseNumberList(const std::string& text, std::vector<double>& out) {
   }
   return true;
 }
+
+}  // namespace io_detail
+
+namespace {
+
+using io_detail::parseNumberList;
 
 void validateIntrinsics(const Intrinsics& k, const std::string& source) {
   auto bad = [&](const std::string& what, double v) {

@@ -8,6 +8,7 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 namespace graspability::io_detail {
 
@@ -16,6 +17,10 @@ namespace graspability::io_detail {
 /// ("point cloud", "depth image", ...).
 /// @throws std::runtime_error naming the file, the problem and a fix.
 std::uintmax_t checkInputFile(const std::string& path, const std::string& what);
+
+/// Splits text on commas and blanks and parses every token as a double
+/// (classic locale); false if a token is not a number (intrinsics.cpp).
+bool parseNumberList(const std::string& text, std::vector<double>& out);
 
 /// Lower-case extension of `path` including the dot (".pcd"), or "" if none.
 std::string lowerExtension(const std::string& path);

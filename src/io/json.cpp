@@ -48,7 +48,7 @@ nlohmann::ordered_json handJson(const HandModel& hand) {
           {"fingers", fingers}};
 }
 
-nlohmann::ordered_json graspJson(const Grasp& g, const HandModel& hand) {
+nlohmann::ordered_json graspJson(const Grasp& g, const HandModel& hand, const JsonFrame& frame) {
   nlohmann::ordered_json rotation = nlohmann::ordered_json::array();
   for (int r = 0; r < 3; ++r) {
     rotation.push_back(nlohmann::ordered_json::array(
@@ -61,6 +61,9 @@ nlohmann::ordered_json graspJson(const Grasp& g, const HandModel& hand) {
   return {{"rank", g.rank},
           {"score", number(g.score)},
           {"position_m", vec(g.position_m)},
+          {"tcp_position_m", vec(g.tcpPosition_m(frame.tcp_offset_m))},
+          {"pregrasp_position_m",
+           vec(g.pregraspPosition_m(frame.tcp_offset_m, frame.pregrasp_distance_m))},
           {"approach", vec(g.approach())},
           {"closing", vec(g.closing())},
           {"breadth", vec(g.breadth())},
@@ -79,10 +82,12 @@ nlohmann::ordered_json graspJson(const Grasp& g, const HandModel& hand) {
 }  // namespace
 
 std::string graspsToJson(const std::vector<Grasp>& grasps, const HandModel& hand,
-                         const std::string& input_name, const ContainerInfo* container) {
+                         const std::string& input_name, const ContainerInfo* container,
+                         const JsonFrame* frame) {
+  const JsonFrame out_frame = frame ? *frame : JsonFrame{};
   nlohmann::ordered_json doc;
   doc["input"] = input_name;
-  doc["frame"] = "camera (x right, y down, z forward); lengths in metres";
+  doc["frame"] = out_frame.description;
   doc["hand"] = handJson(hand);
   if (container) {
     using detail::kPi;
@@ -109,7 +114,7 @@ std::string graspsToJson(const std::vector<Grasp>& grasps, const HandModel& hand
   }
   doc["grasp_count"] = grasps.size();
   nlohmann::ordered_json list = nlohmann::ordered_json::array();
-  for (const Grasp& g : grasps) list.push_back(graspJson(g, hand));
+  for (const Grasp& g : grasps) list.push_back(graspJson(g, hand, out_frame));
   doc["grasps"] = list;
   // Replace invalid UTF-8 in file names instead of throwing.
   return doc.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n";

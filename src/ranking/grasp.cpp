@@ -24,6 +24,51 @@ std::vector<Eigen::Vector3d> Grasp::fingertips(const HandModel& hand) const {
   return out;
 }
 
+Eigen::Isometry3d Grasp::pose() const {
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  t.linear() = rotation;
+  t.translation() = position_m;
+  return t;
+}
+
+std::string rigidTransformProblem(const Eigen::Matrix4d& m) {
+  if (!m.allFinite()) return "it holds a value that is not a finite number";
+  if (m.row(3) != Eigen::RowVector4d(0, 0, 0, 1)) {
+    std::ostringstream os;
+    os << "its last row is " << m(3, 0) << " " << m(3, 1) << " " << m(3, 2) << " " << m(3, 3)
+       << ", not 0 0 0 1";
+    return os.str();
+  }
+  const Eigen::Matrix3d r = m.topLeftCorner<3, 3>();
+  const double orth = (r.transpose() * r - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
+  if (orth > 1e-4) {
+    std::ostringstream os;
+    os << "its rotation is not orthonormal (max |R^T R - I| = " << orth
+       << "; a scaled or sheared matrix is not a pose)";
+    return os.str();
+  }
+  if (r.determinant() < 0) return "its rotation is a reflection (determinant -1)";
+  const double t = m.topRightCorner<3, 1>().norm();
+  if (t > 100.0) {
+    std::ostringstream os;
+    os << "its translation is " << t << " m from the origin; poses are in metres (is it in mm?)";
+    return os.str();
+  }
+  return "";
+}
+
+Grasp transformGrasp(const Grasp& grasp, const Eigen::Isometry3d& target_from_camera) {
+  const std::string problem = rigidTransformProblem(target_from_camera.matrix());
+  if (!problem.empty()) {
+    throw std::invalid_argument("graspability::transformGrasp: the transform is not a rigid "
+                                "transform in metres: " + problem);
+  }
+  Grasp out = grasp;
+  out.position_m = target_from_camera * grasp.position_m;
+  out.rotation = target_from_camera.linear() * grasp.rotation;
+  return out;
+}
+
 Grasp backProject(const Candidate& candidate, const HeightMap& map, const HandModel& hand) {
   const HeightMapFrame& frame = map.frame;
   Grasp g;

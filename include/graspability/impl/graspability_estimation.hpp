@@ -130,6 +130,16 @@ void GraspabilityEstimation<PointT>::setMethod(Method method, const EigenEngineO
 }
 
 template <typename PointT>
+void GraspabilityEstimation<PointT>::setSensorPose(const Eigen::Isometry3d& base_from_camera) {
+  const std::string problem = rigidTransformProblem(base_from_camera.matrix());
+  if (!problem.empty()) {
+    detail::throwSetterError("setSensorPose",
+                             "the camera pose must be a rigid transform in metres: " + problem);
+  }
+  sensor_pose_ = base_from_camera;
+}
+
+template <typename PointT>
 void GraspabilityEstimation<PointT>::setSensorOrigin(const Eigen::Vector3d& origin_m) {
   if (!origin_m.allFinite())
     detail::throwSetterError("setSensorOrigin", "sensor origin must be finite (metres)");
@@ -283,6 +293,9 @@ bool GraspabilityEstimation<PointT>::compute(std::vector<Grasp>& grasps) {
     if (result.refined) stage_times_["refine"] += result.times.refine_s;
     stage_times_["rank_verify"] += result.times.rank_verify_s;
     grasps = result.grasps;
+    if (sensor_pose_) {
+      for (Grasp& g : grasps) g = transformGrasp(g, *sensor_pose_);
+    }
     rejected_ = result.rejected;
     if (grasps.empty()) {
       detail::NoGraspReport report;

@@ -128,6 +128,23 @@ pcl::PointCloud<pcl::PointXYZ>::Ptr loadCloud(const std::string& path, const Inp
 pcl::IndicesPtr loadObjectMask(const std::string& path, const pcl::PointCloud<pcl::PointXYZ>& cloud,
                                const std::string& cloud_name);
 
+/// Reads a camera pose: the camera-to-robot-base transform (hand-eye
+/// calibration; the `camera-N.pose.txt` of capture sets) as a 4×4 text matrix
+/// (row-major, commas or blanks) or its top 3 rows (12 numbers), metres. For
+/// GraspabilityEstimation::setSensorPose() and `detect --camera-pose`.
+/// @throws std::runtime_error naming the file for a missing or unreadable
+///         file, a count other than 12 or 16, or a matrix that is not a rigid
+///         transform in metres (rigidTransformProblem()).
+Eigen::Isometry3d loadPose(const std::string& path);
+
+/// The frame and offsets graspsToJson() writes the grasps in.
+struct JsonFrame {
+  /// The "frame" value: what the positions and rotations are relative to.
+  std::string description = "camera (x right, y down, z forward); lengths in metres";
+  double tcp_offset_m = 0.0;         ///< Grasp::tcpPosition_m() offset, metres (>= 0)
+  double pregrasp_distance_m = 0.1;  ///< Grasp::pregraspPosition_m() distance, metres (>= 0)
+};
+
 /// JSON document of a detection (see README "JSON output"), pretty-printed:
 /// {"input", "hand": {type, finger_width_m, finger_breadth_m, opening_min_m,
 /// opening_max_m, insertion_depth_m, symmetry_period_rad, fingers: [{direction_rad,
@@ -138,9 +155,12 @@ pcl::IndicesPtr loadObjectMask(const std::string& path, const pcl::PointCloud<pc
 /// With `container` (GraspabilityEstimation::getContainer()), a "support" block
 /// (found, plane_camera [nx, ny, nz, d] with n·p + d = 0, tilt_deg, ripple_m) and a
 /// "container" block (found, wall_cells, wall_height_m, floor_outline_cells).
+/// With `frame`, its description and each grasp's "tcp_position_m" and
+/// "pregrasp_position_m" (defaults of JsonFrame without it).
 std::string graspsToJson(const std::vector<Grasp>& grasps, const HandModel& hand,
                          const std::string& input_name,
-                         const ContainerInfo* container = nullptr);
+                         const ContainerInfo* container = nullptr,
+                         const JsonFrame* frame = nullptr);
 
 /// Overlay: the height map in grey (higher = brighter, unknown black,
 /// background tinted blue) with each grasp's fingers (filled and outlined), a

@@ -39,7 +39,34 @@ struct Grasp {
   Eigen::Quaterniond quaternion() const { return Eigen::Quaterniond(rotation).normalized(); }
   /// Camera-frame fingertip centres (contact-edge centres at depth h − w), metres.
   std::vector<Eigen::Vector3d> fingertips(const HandModel& hand) const;
+  /// The grasp as a rigid transform: rotation (closing, breadth, approach) and
+  /// translation position_m, in the grasp's frame (camera, or the frame of
+  /// transformGrasp()).
+  Eigen::Isometry3d pose() const;
+  /// The tool-centre point: `tcp_offset_m` back from position_m along the
+  /// approach (towards the robot; 0 = the fingertip midpoint itself), metres.
+  Eigen::Vector3d tcpPosition_m(double tcp_offset_m) const {
+    return position_m - tcp_offset_m * approach();
+  }
+  /// The pre-grasp point: `distance_m` further back than the TCP along the
+  /// approach (the robot moves from there along approach() to tcpPosition_m()).
+  Eigen::Vector3d pregraspPosition_m(double tcp_offset_m, double distance_m) const {
+    return tcpPosition_m(tcp_offset_m) - distance_m * approach();
+  }
 };
+
+/// Why `transform` is not a rigid transform in metres ("" if it is): every
+/// entry finite, last row 0 0 0 1, rotation orthonormal (max |RᵀR − I| <=
+/// 1e-4) with determinant +1, translation under 100 m (a pose in millimetres
+/// is refused).
+std::string rigidTransformProblem(const Eigen::Matrix4d& transform);
+
+/// `grasp` in another frame: position_m, rotation (and so fingertips())
+/// mapped by `target_from_camera` (e.g. the camera-to-robot-base pose of a
+/// hand-eye calibration); level_m, angle_rad and pixel stay height-map
+/// quantities.
+/// @throws std::invalid_argument if rigidTransformProblem() finds a problem.
+Grasp transformGrasp(const Grasp& grasp, const Eigen::Isometry3d& target_from_camera);
 
 /// Turns a candidate into a camera-frame grasp: position = frame.cellToPoint(col,
 /// row, level − w); closing = frame.planeDirection(θ + φ0) with φ0 finger 0's
