@@ -163,14 +163,16 @@ target_link_libraries(graspability_bench PUBLIC graspability)
 if(GRASPABILITY_BUILD_APPS)
   find_package(CLI11 REQUIRED)
   set(GRASPABILITY_APP_SOURCES apps/main.cpp apps/cmd_bank.cpp apps/cmd_bench.cpp apps/cmd_detect.cpp
-      apps/cmd_synth.cpp)
+      apps/cmd_synth.cpp apps/hand_lookup.cpp)
   add_executable(graspability_cli ${GRASPABILITY_APP_SOURCES})
   set_target_properties(graspability_cli PROPERTIES OUTPUT_NAME graspability)
   # The CLI shares the private one-line helpers of src/detail (angles, number formatting).
   target_include_directories(graspability_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
   target_compile_options(graspability_cli PRIVATE ${GRASPABILITY_WARNINGS})
   # `graspability --version` prints the version of project() above.
-  target_compile_definitions(graspability_cli PRIVATE GRASPABILITY_VERSION="${PROJECT_VERSION}")
+  target_compile_definitions(graspability_cli PRIVATE GRASPABILITY_VERSION="${PROJECT_VERSION}"
+    # `--hand NAME` of a build-tree binary (the installed one finds share/graspability/hands first).
+    GRASPABILITY_SOURCE_HANDS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/hands")
   target_link_libraries(graspability_cli PRIVATE graspability_io graspability_bench graspability_synthetic
     CLI11::CLI11 nlohmann_json::nlohmann_json)
   graspability_add_sanitizer_defaults(graspability_cli)

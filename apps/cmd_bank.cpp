@@ -61,7 +61,7 @@ struct BuildArgs {
 
 void runBuild(const BuildArgs& a, const GlobalOptions& global) {
   checkOutputPath(a.out, "bank file");  // before the build, not after it
-  const HandModel hand = HandModel::fromFile(a.hand_path);
+  const HandModel hand = loadHandArgument(a.hand_path);
   EigenBankOptions o;
   o.resolution_m = a.resolution_mm * 1e-3;
   o.width_step_m = a.width_step_mm * 1e-3;
@@ -301,7 +301,7 @@ void addBankCommand(CLI::App& app, const GlobalOptions& global) {
   auto b = std::make_shared<BuildArgs>();
   CLI::App* build = bank->add_subcommand("build", "Render a hand's training templates, decompose them by "
                                                   "SVD and write a bank file");
-  build->add_option("--hand", b->hand_path, "Hand file (YAML)")->required()->type_name("FILE.yaml");
+  build->add_option("--hand", b->hand_path, "Hand file (YAML) or a shipped hand's name")->required()->type_name("FILE.yaml");
   build->add_option("--resolution-mm", b->resolution_mm, "Template cell size, mm (must match detect's)")
       ->check(CLI::Range(0.05, 50.0))
       ->capture_default_str();

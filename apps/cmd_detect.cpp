@@ -50,6 +50,7 @@ struct DetectOptions {
   double level_step_mm = SearchParams{}.level_step_m * 1000.0;
   int max_levels = SearchParams{}.max_levels;
   int top = RankingParams{}.top_k;
+  double nms_distance_mm = 0.0;
   std::string json_path;
   std::string image_path;
   std::string intrinsics;
@@ -336,7 +337,7 @@ void runDetect(const DetectOptions& o, const GlobalOptions& global) {
   checkOutputPaths(o);  // a bad --json/--image fails now, not after the search
 
   // --- inputs (runtime errors, exit 1)
-  HandModel hand = o.hand_path.empty() ? defaultParallelHand() : HandModel::fromFile(o.hand_path);
+  HandModel hand = o.hand_path.empty() ? defaultParallelHand() : loadHandArgument(o.hand_path);
   std::optional<Eigen::Isometry3d> camera_pose;
   if (!o.camera_pose.empty()) camera_pose = loadPose(o.camera_pose);
   pcl::PointCloud<pcl::PointXYZ>::Ptr cloud = loadCloud(o.input, in_opts);
@@ -384,6 +385,7 @@ void runDetect(const DetectOptions& o, const GlobalOptions& global) {
     }
     RankingParams ranking = est.getRankingParams();
     ranking.top_k = o.top;
+    ranking.nms_distance_m = o.nms_distance_mm / 1000.0;
     est.setRankingParams(ranking);
     est.setApproachMode(approach_mode);
     if (approach_mode == ApproachMode::Fixed) est.setApproachAxis(approach);
@@ -455,8 +457,9 @@ void addDetectCommand(CLI::App& app, const GlobalOptions& global) {
                 "--intrinsics) or a bin height-map image (--heightmap)");
   cmd->add_option("input", o->input, "Input file")->required()->type_name("FILE");
   cmd->add_option("--hand", o->hand_path,
-                  "Hand file (YAML); default: parallel hand, 10 mm fingers, 20 mm breadth, "
-                  "20-60 mm opening, 30 mm insertion")
+                  "Hand file (YAML) or a shipped hand's name (parallel, parallel_wide, "
+                  "three_finger, fge_wire_bin, polygon_example); default: parallel hand, 10 mm "
+                  "fingers, 20 mm breadth, 20-60 mm opening, 30 mm insertion")
       ->type_name("FILE.yaml");
   cmd->add_option("--method", o->method, "Response engine")
       ->check(CLI::IsMember({"exact", "eigen-grid", "eigen-linear", "eigen-fit"}))
@@ -479,6 +482,11 @@ void addDetectCommand(CLI::App& app, const GlobalOptions& global) {
       ->capture_default_str();
   cmd->add_option("--top", o->top, "Grasps reported at most")
       ->check(flagRange(limits::kTopK))
+      ->capture_default_str();
+  cmd->add_option("--nms-distance-mm", o->nms_distance_mm,
+                  "Grasps whose centres are closer than this are the same grasp (the weaker is "
+                  "dropped); 0 = half the hand's smallest opening")
+      ->check(CLI::Range(0.0, limits::kNmsDistance_m.max * 1000.0))
       ->capture_default_str();
   cmd->add_option("--json", o->json_path, "Write the grasps as JSON to FILE ('-': stdout)")
       ->type_name("FILE|-");

@@ -4,6 +4,12 @@
 // "graspability: error: ..." and exits 1; CLI11 usage errors exit 2).
 #include <CLI/CLI.hpp>
 
+#include <string>
+
+namespace graspability {
+class HandModel;
+}
+
 namespace graspability::cli {
 
 /// Common flags of every subcommand.
@@ -11,6 +17,13 @@ struct GlobalOptions {
   bool quiet = false;    ///< no progress on stderr
   bool verbose = false;  ///< stage timings on stderr
 };
+
+/// `--hand` values: a hand YAML file, or the name of a shipped hand
+/// ("parallel_wide", "parallel_wide.yaml") looked up in the installed
+/// share/graspability/hands (next to the binary's bin/) and, for a build-tree
+/// binary, the source tree's hands/ (hand_lookup.cpp).
+/// @throws std::runtime_error naming the value and the shipped names.
+HandModel loadHandArgument(const std::string& arg);
 
 void addDetectCommand(CLI::App& app, const GlobalOptions& global);
 void addSynthCommand(CLI::App& app, const GlobalOptions& global);

@@ -4,6 +4,8 @@
 
 #include <graspability/io/io.h>
 
+#include "support/grasp_checks.h"
+
 #include <gtest/gtest.h>
 #include <unistd.h>
 #include <nlohmann/json.hpp>
@@ -21,6 +23,7 @@
 #include <vector>
 
 namespace fs = std::filesystem;
+namespace gr = graspability;
 
 namespace {
 
@@ -297,6 +300,35 @@ TEST_F(Cli, CameraPosePutsTheGraspsInTheBaseFrame) {
   EXPECT_EQ(bad.code, 1) << bad.output;
   EXPECT_NE(bad.output.find(mm), std::string::npos) << bad.output;
   EXPECT_NE(bad.output.find("in mm?"), std::string::npos) << bad.output;
+}
+
+// --hand NAME finds a shipped hand (same grasps as its file); an unknown
+// name lists the shipped ones. --nms-distance-mm keeps grasps that far apart.
+TEST_F(Cli, HandByNameAndNmsDistance) {
+  REQUIRE_CLI();
+  const std::string args = "detect " + boxScene() + coarse() + " --json -";
+  const Result by_name = run(args + " --hand parallel_wide", false);
+  const Result by_file = run(args + " --hand " + gr::test::sourcePath("hands/parallel_wide.yaml"), false);
+  ASSERT_EQ(by_name.code, 0) << by_name.output;
+  ASSERT_EQ(by_file.code, 0) << by_file.output;
+  EXPECT_EQ(nlohmann::json::parse(by_name.output)["grasps"],
+            nlohmann::json::parse(by_file.output)["grasps"]);
+  const Result unknown = run(args + " --hand no_such_hand");
+  EXPECT_EQ(unknown.code, 1) << unknown.output;
+  EXPECT_NE(unknown.output.find("no_such_hand"), std::string::npos) << unknown.output;
+  EXPECT_NE(unknown.output.find("parallel_wide"), std::string::npos) << unknown.output;
+  const Result far = run(args + " --nms-distance-mm 40", false);
+  ASSERT_EQ(far.code, 0) << far.output;
+  const nlohmann::json grasps = nlohmann::json::parse(far.output)["grasps"];
+  for (std::size_t i = 0; i < grasps.size(); ++i) {
+    for (std::size_t j = i + 1; j < grasps.size(); ++j) {
+      const auto& a = grasps[i]["pixel"];
+      const auto& b = grasps[j]["pixel"];
+      const double cells = std::hypot(a[0].get<double>() - b[0].get<double>(),
+                                      a[1].get<double>() - b[1].get<double>());
+      EXPECT_GE(cells * 4.0, 40.0 - 1e-6) << i << " " << j;  // 4 mm cells (coarse())
+    }
+  }
 }
 
 TEST_F(Cli, NoGraspIsNotAnError) {

@@ -64,6 +64,8 @@ enum class ContainerMode {
 template <typename PointT>
 class GraspabilityEstimation : public pcl::PCLBase<PointT> {
  public:
+  using Ptr = pcl::shared_ptr<GraspabilityEstimation<PointT>>;
+  using ConstPtr = pcl::shared_ptr<const GraspabilityEstimation<PointT>>;
   using PointCloud = pcl::PointCloud<PointT>;
   using PointCloudConstPtr = typename PointCloud::ConstPtr;
   using pcl::PCLBase<PointT>::input_;
