@@ -43,8 +43,7 @@ std::size_t dropCentresOffTargets(std::vector<Candidate>& candidates, const Heig
   for (const Candidate& c : candidates) {
     const int col = static_cast<int>(std::floor(c.col)), row = static_cast<int>(std::floor(c.row));
     if (col >= 0 && col < map.cols() && row >= 0 && row < map.rows()) {
-      const unsigned char label = map.background.at<unsigned char>(row, col);
-      if (label == kBackgroundMask || label == kBackgroundContainer) continue;
+      if (!isGraspTarget(map.background.at<unsigned char>(row, col))) continue;
     }
     candidates[kept++] = c;
   }

@@ -316,6 +316,49 @@ TEST(FgeSearch, BoxWiderThanTheHandIsOnlyGraspedAtItsCorners) {
   }
 }
 
+// Only the neighbourhood of the cells that may hold a grasp centre is searched
+// (isGraspTarget()): the same scene with 60 cells of a container's floor
+// (labelled, never a target) added around it gives the same best grasps (the
+// search window's margin covers the template and the Gaussian), every
+// candidate lies on a target cell, and a map without targets gives none.
+TEST(FgeSearch, LabelledBorderIsNotSearchedAndDoesNotChangeTheGrasps) {
+  const gr::HandModel hand = paperHand();
+  // The box with floor far enough around it that no hand near it reaches
+  // the map's edge (outside the map is an obstacle).
+  const gr::HeightMap plain = boxMap(120, 110, 20, 30, 0.05);
+  gr::HeightMap bordered = boxMap(120 + 120, 110 + 120, 20, 30, 0.05);
+  bordered.background = cv::Mat(bordered.height_m.size(), CV_8UC1, cv::Scalar(gr::kBackgroundContainer));
+  bordered.background(cv::Rect(60, 60, 110, 120)).setTo(0);
+  auto engine = gr::makeExactEngine(hand, 0.002);
+  const auto states = gr::makeStateGrid(hand, 0.010, 15 * kDeg);
+  gr::SearchParams p;
+  p.threads = 2;
+  p.max_levels = 3;
+  p.max_peaks_per_map = 1;
+  const auto a = gr::evaluateGraspability(plain, hand, states, *engine, p);
+  const auto b = gr::evaluateGraspability(bordered, hand, states, *engine, p);
+  ASSERT_FALSE(a.empty());
+  ASSERT_FALSE(b.empty());
+  for (const gr::Candidate& c : b) {
+    const int col = static_cast<int>(std::floor(c.col)), row = static_cast<int>(std::floor(c.row));
+    EXPECT_TRUE(gr::isGraspTarget(bordered.background.at<unsigned char>(row, col)))
+        << "candidate at (" << c.col << ", " << c.row << ")";
+  }
+  // The best grasps agree (FFT sizes differ, so scores within float rounding).
+  const std::size_t n = std::min<std::size_t>(5, std::min(a.size(), b.size()));
+  for (std::size_t i = 0; i < n; ++i) {
+    EXPECT_NEAR(b[i].col - 60.0, a[i].col, 1e-9) << i;
+    EXPECT_NEAR(b[i].row - 60.0, a[i].row, 1e-9) << i;
+    EXPECT_EQ(b[i].state_index, a[i].state_index) << i;
+    EXPECT_EQ(b[i].level_index, a[i].level_index) << i;
+    EXPECT_NEAR(b[i].score, a[i].score, 1e-4) << i;
+  }
+  // Everything labelled: nothing to search.
+  gr::HeightMap none = bordered;
+  none.background = cv::Mat(none.height_m.size(), CV_8UC1, cv::Scalar(gr::kBackgroundMask));
+  EXPECT_TRUE(gr::evaluateGraspability(none, hand, states, *engine, p).empty());
+}
+
 TEST(FgeSearch, UnknownCellsBlockWhenObstacle) {
   // The box is ringed by unknown cells where the fingers would go.
   const auto hand = paperHand();

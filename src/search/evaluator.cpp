@@ -51,7 +51,7 @@ struct Peak {
 };
 
 /// Local maxima of G over 3×3 neighbourhoods with G >= min_score, the
-/// strongest `max_peaks` of them. A cell must be >= its later neighbours (raster
+/// strongest `max_peaks` of them (all of them, sorted, for max_peaks < 0). A cell must be >= its later neighbours (raster
 /// order) and > its earlier ones, so a plateau yields its first cell only.
 void findPeaks(const cv::Mat& g, float min_score, int max_peaks, std::vector<Peak>& peaks) {
   peaks.clear();
@@ -80,7 +80,7 @@ void findPeaks(const cv::Mat& g, float min_score, int max_peaks, std::vector<Pea
     if (a.score != b.score) return a.score > b.score;
     return std::tie(a.row, a.col) < std::tie(b.row, b.col);
   };
-  if (static_cast<int>(peaks.size()) > max_peaks) {
+  if (max_peaks >= 0 && static_cast<int>(peaks.size()) > max_peaks) {
     std::partial_sort(peaks.begin(), peaks.begin() + max_peaks, peaks.end(), before);
     peaks.resize(max_peaks);
   } else {
@@ -321,6 +321,46 @@ std::vector<double> makeLevels(const HeightMap& map, const HandModel& hand,
   return levels;
 }
 
+namespace {
+
+/// The part of the map the search needs: the bounding box of the cells that
+/// may hold a grasp centre (isGraspTarget()), widened by `margin` cells and
+/// clipped to the map; the whole map without background labels, an empty
+/// rectangle when no cell is a target.
+cv::Rect searchWindow(const HeightMap& map, int margin) {
+  const cv::Rect full(0, 0, map.cols(), map.rows());
+  if (map.background.empty()) return full;
+  int r_min = map.rows(), r_max = -1, c_min = map.cols(), c_max = -1;
+  for (int r = 0; r < map.rows(); ++r) {
+    const unsigned char* bg = map.background.ptr<unsigned char>(r);
+    for (int c = 0; c < map.cols(); ++c) {
+      if (!isGraspTarget(bg[c])) continue;
+      r_min = std::min(r_min, r);
+      r_max = r;
+      c_min = std::min(c_min, c);
+      c_max = std::max(c_max, c);
+    }
+  }
+  if (r_max < 0) return cv::Rect();
+  return cv::Rect(c_min - margin, r_min - margin, c_max - c_min + 1 + 2 * margin,
+                  r_max - r_min + 1 + 2 * margin) &
+         full;
+}
+
+/// The cells of `window` of every layer of `map` (views, no copy), for the
+/// level masks only: the frame is `map`'s (its origin is not moved).
+HeightMap windowView(const HeightMap& map, const cv::Rect& window) {
+  HeightMap out;
+  out.frame = map.frame;
+  out.height_m = map.height_m(window);
+  if (!map.background.empty()) out.background = map.background(window);
+  if (!map.unknown_ceiling_m.empty()) out.unknown_ceiling_m = map.unknown_ceiling_m(window);
+  if (!map.support_m.empty()) out.support_m = map.support_m(window);
+  return out;
+}
+
+}  // namespace
+
 std::vector<Candidate> evaluateGraspability(const HeightMap& map, const HandModel& hand,
                                             const std::vector<HandState>& states,
                                             ResponseEngine& engine, const SearchParams& params,
@@ -369,13 +409,23 @@ std::vector<Candidate> evaluateGraspability(const HeightMap& map, const HandMode
   const float min_score_f = static_cast<float>(params.min_score);
   const int pad = engine.padPx();
   const LevelMaskParams mask_params = levelMaskParams(map, hand, params);
+  // Only cells that may hold a grasp centre are searched: a peak elsewhere
+  // (a container's rim, outside the object mask) is never a grasp, so it does
+  // not take one of the max_peaks_per_map places either. The responses are
+  // computed on their bounding box plus the template radius and the
+  // Gaussian's reach (+1 for the 3x3 peak test), which gives those cells the
+  // responses, G and peaks of the whole map (the masks are per cell).
+  const cv::Rect window = searchWindow(map, pad + gauss.half + 1);
+  if (window.empty()) return result;  // no cell may hold a grasp centre
+  const HeightMap search_map = windowView(map, window);
+  const bool has_targets = !map.background.empty();
 
 
   // B, G and the peaks of one (state, level): appended to `out`.
   auto processMap = [&](const cv::Mat& t_map, const cv::Mat& c_map, float contact_bar_f,
                         std::size_t s, int level_index, MapScratch& scratch,
                         std::vector<Candidate>& out) {
-    if (t_map.size() != map.height_m.size() || c_map.size() != map.height_m.size() ||
+    if (t_map.size() != search_map.height_m.size() || c_map.size() != search_map.height_m.size() ||
         t_map.type() != CV_32FC1 || c_map.type() != CV_32FC1) {
       throw std::runtime_error("graspability::evaluateGraspability: engine '" + engine.name() +
                                "' returned responses of the wrong size");
@@ -410,19 +460,24 @@ std::vector<Candidate> evaluateGraspability(const HeightMap& map, const HandMode
     // maxima, but the window cuts their outer neighbours off) are dropped. B is
     // 0 outside the box, so a constant-0 border gives the exact G there.
     const cv::Rect map_rect(0, 0, t_map.cols, t_map.rows);
-    const cv::Rect window =
+    const cv::Rect b_box =
         cv::Rect(c_min - 1, r_min - 1, c_max - c_min + 3, r_max - r_min + 3) & map_rect;
-    cv::GaussianBlur(scratch.binary(window), scratch.smoothed, kernel, sigma_cells, sigma_cells,
+    cv::GaussianBlur(scratch.binary(b_box), scratch.smoothed, kernel, sigma_cells, sigma_cells,
                      cv::BORDER_CONSTANT | cv::BORDER_ISOLATED);
-    findPeaks(scratch.smoothed, min_score_f, params.max_peaks_per_map, scratch.peaks);
+    // All peaks: those on non-target cells are skipped below before counting.
+    findPeaks(scratch.smoothed, min_score_f, has_targets ? -1 : params.max_peaks_per_map,
+              scratch.peaks);
     int kept = 0;
     for (const Peak& p : scratch.peaks) {
-      const int row = p.row + window.y, col = p.col + window.x;
+      const int row = p.row + b_box.y, col = p.col + b_box.x;
       if (row < r_min || row > r_max || col < c_min || col > c_max) continue;  // on the ring
+      const int map_row = row + window.y, map_col = col + window.x;  // whole-map cell
+      if (has_targets && !isGraspTarget(map.background.at<unsigned char>(map_row, map_col)))
+        continue;  // never a grasp centre
       if (kept++ == params.max_peaks_per_map) break;
       Candidate cand;
-      cand.col = col + 0.5;
-      cand.row = row + 0.5;
+      cand.col = map_col + 0.5;
+      cand.row = map_row + 0.5;
       cand.state = states[s];
       cand.state_index = static_cast<int>(s);
       cand.level_index = level_index;
@@ -445,7 +500,7 @@ std::vector<Candidate> evaluateGraspability(const HeightMap& map, const HandMode
     std::vector<LevelMasks> masks;
     masks.reserve(last - first);
     for (std::size_t k = first; k < last; ++k) {
-      masks.push_back(makeLevelMasks(map, levels[k], pad, mask_params));
+      masks.push_back(makeLevelMasks(search_map, levels[k], pad, mask_params));
     }
     engine.setThreads(params.threads);
     engine.setLevels(masks);

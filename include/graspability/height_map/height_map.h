@@ -82,6 +82,13 @@ constexpr unsigned char kBackgroundCapture = 255;    ///< at or below the empty-
 constexpr unsigned char kBackgroundContainer = 128;  ///< wall or rim of a detected container
 constexpr unsigned char kBackgroundMask = 64;        ///< outside the user's object mask
 
+/// Whether a grasp centre may lie on a cell of this HeightMap::background
+/// label: not on a container's walls or rim, not outside the object mask
+/// (cells of the empty-bin capture may hold centres).
+inline bool isGraspTarget(unsigned char background_label) {
+  return background_label != kBackgroundContainer && background_label != kBackgroundMask;
+}
+
 /// Bounds the unknown cells of `map` by the sensor's lines of sight (the
 /// "shadow ceiling", DESIGN.md §2) and fills map.unknown_ceiling_m. Every
 /// point of `points` (camera frame, metres: the points that made the map) was

@@ -58,7 +58,10 @@ struct SearchParams {
   /// deep, down to HandModel::minGripDepth_m(). >= 0.
   double floor_clearance_m = 0.003;
   double min_score = 0.05;              ///< candidates need G >= min_score
-  int max_peaks_per_map = 8;            ///< strongest local maxima kept per (state, level)
+  /// Strongest local maxima kept per (state, level), among cells that may hold
+  /// a grasp centre (isGraspTarget(): peaks on a container's rim or outside the
+  /// object mask do not count).
+  int max_peaks_per_map = 8;
   /// Stop at the first level (from the top) that yields a candidate with G >= this; <= 0: search all levels.
   double stop_score = 0.0;
   int threads = 0;                      ///< worker threads; 0 = all hardware threads
