@@ -1,6 +1,7 @@
 // Grasps in the robot's base frame: loadPose() (4x4 / 3x4 text matrices),
 // transformGrasp() checked by hand, and a real capture (the ARC tote with its
-// camera-0.pose.txt) whose base-frame grasps land inside the tote.
+// camera-0.pose.txt) whose base-frame grasps land inside the tote, each
+// checked against the capture's points.
 #include <graspability/graspability_estimation.h>
 #include <graspability/io/io.h>
 
@@ -136,6 +137,13 @@ TEST(RobotFrame, ArcToteGraspsComeOutInTheBaseFrameInsideTheTote) {
   std::vector<gr::Grasp> camera_grasps, base_grasps;
   ASSERT_TRUE(est.compute(camera_grasps));
   ASSERT_FALSE(camera_grasps.empty()) << est.getDiagnosis();
+  // Each camera-frame grasp is collision-free against the capture's points,
+  // with material between the fingers (brute force, not the height map).
+  for (const gr::Grasp& g : camera_grasps) {
+    const auto check = gr::test::bruteForceCheck(*cloud, g, est.getHand());
+    EXPECT_EQ(check.finger_points, 0) << "rank " << g.rank;
+    EXPECT_GT(check.gap_points, 0) << "rank " << g.rank;
+  }
   est.setSensorPose(pose);
   ASSERT_TRUE(est.compute(base_grasps));
   ASSERT_EQ(base_grasps.size(), camera_grasps.size());
