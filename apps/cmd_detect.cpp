@@ -378,6 +378,10 @@ void runDetect(const DetectOptions& o, const GlobalOptions& global) {
     // container is found in camera captures only, unless asked for.
     const bool container = o.container == "auto" && !(o.heightmap && !o.container_given);
     est.setContainerMode(container ? ContainerMode::Auto : ContainerMode::None);
+    // A height-map image is seen straight down everywhere (no shadows), unless
+    // --sensor-origin places a camera.
+    est.setSensorView(o.heightmap && o.sensor_origin.empty() ? SensorView::Orthographic
+                                                               : SensorView::Perspective);
     if (!o.sensor_origin.empty()) {
       const std::vector<double> v =
           parseNumbers("--sensor-origin", o.sensor_origin, 3, "X,Y,Z in metres");
@@ -527,7 +531,9 @@ void addDetectCommand(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--unknown", o->unknown,
                   "Cells without data: 'ceiling' (default: bounded by the sensor's line of sight "
                   "that grazes the occluding edge; small dropouts take their highest neighbour; "
-                  "cells nothing bounds are obstacles), 'obstacle' (every unknown cell collides) "
+                  "cells nothing bounds are obstacles; a --heightmap image is seen straight "
+                  "down, without shadows: larger dropouts lie at its lowest known height), "
+                  "'obstacle' (every unknown cell collides) "
                   "or 'free' (never collide; the final 3D check still uses every input point)")
       ->check(CLI::IsMember({"ceiling", "obstacle", "free"}))
       ->capture_default_str();
@@ -543,7 +549,8 @@ void addDetectCommand(CLI::App& app, const GlobalOptions& global) {
       ->capture_default_str();
   cmd->add_option("--sensor-origin", o->sensor_origin,
                   "Sensor position X,Y,Z in the cloud's frame, metres, for the shadow ceiling "
-                  "(default: the PCD's VIEWPOINT, else 0,0,0: a cloud in its camera frame)")
+                  "(default: the PCD's VIEWPOINT, else 0,0,0: a cloud in its camera frame; "
+                  "with --heightmap it replaces the straight-down view)")
       ->type_name("X,Y,Z");
   CLI::Option* container_opt = cmd->add_option("--container", o->container,
                   "Bins: 'auto' finds the support plane and, when walls rise around it, never "

@@ -690,3 +690,30 @@ TEST(EstimateSupportApproach, ErrorsAreClear) {
   EXPECT_THROW(gr::estimateSupportApproach(*cloud, nullptr, 0.0), std::invalid_argument);
   EXPECT_THROW(gr::estimateSupportApproach(*cloud, nullptr, std::nan("")), std::invalid_argument);
 }
+
+// A top-down height image has no shadows: a one-cell dropout on a surface
+// takes its highest known neighbour, a wide dropout the lowest known height,
+// and a map with nothing known is an obstacle everywhere.
+TEST(OrthographicCeiling, SmallHolesTakeTheirNeighboursLargeOnesTheFloor) {
+  gr::HeightMap map;
+  map.frame.resolution_m = 0.001;
+  map.height_m = cv::Mat(40, 40, CV_32F, cv::Scalar(0.010f));  // floor at 10 mm
+  map.height_m(cv::Rect(5, 5, 6, 6)).setTo(0.050f);            // a 50 mm block
+  map.height_m.at<float>(7, 7) = kNaN;                          // a dropout on the block
+  map.height_m(cv::Rect(20, 20, 15, 15)).setTo(kNaN);           // a wide dropout
+  map.height_m.at<float>(3, 30) = 0.004f;                       // the lowest known cell
+  gr::computeOrthographicCeiling(map, 2);
+  ASSERT_EQ(map.unknown_ceiling_m.size(), map.height_m.size());
+  EXPECT_FLOAT_EQ(map.unknown_ceiling_m.at<float>(7, 7), 0.050f);
+  EXPECT_FLOAT_EQ(map.unknown_ceiling_m.at<float>(27, 27), 0.004f);  // far from any data
+  EXPECT_FLOAT_EQ(map.unknown_ceiling_m.at<float>(20, 20), 0.010f);  // a corner: its neighbours
+  EXPECT_FLOAT_EQ(map.unknown_ceiling_m.at<float>(0, 0), 0.010f);    // known: its own height
+
+  gr::HeightMap none;
+  none.frame.resolution_m = 0.001;
+  none.height_m = cv::Mat(8, 8, CV_32F, cv::Scalar(kNaN));
+  gr::computeOrthographicCeiling(none, 2);
+  EXPECT_TRUE(std::isinf(none.unknown_ceiling_m.at<float>(4, 4)));
+  gr::HeightMap empty;
+  EXPECT_THROW(gr::computeOrthographicCeiling(empty, 2), std::invalid_argument);
+}

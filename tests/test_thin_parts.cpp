@@ -61,12 +61,14 @@ int gapPointsAtLevel(const Cloud& cloud, const gr::Grasp& g, const gr::HandModel
 /// The CLI's search for the upstream parameters of issue 14: 1 mm cells,
 /// 45° angle steps, 6 mm levels, 11 levels (`--heightmap --pixel-mm 1
 /// --height-step-mm 0.3 --zero-is-unknown --angle-step-deg 45 --level-step-mm 6
-/// --max-levels 11`), default contact rule, unknown cells under the shadow ceiling.
+/// --max-levels 11`), default contact rule, unknown cells bounded as in a
+/// top-down view (SensorView::Orthographic, as the CLI's --heightmap).
 std::vector<gr::Grasp> detectWires(const Cloud::ConstPtr& cloud, const gr::HandModel& hand,
                                    int top_k) {
   gr::GraspabilityEstimation<pcl::PointXYZ> est;
   est.setInputCloud(cloud);
   est.setContainerMode(gr::ContainerMode::None);  // a height image, as the CLI's --heightmap
+  est.setSensorView(gr::SensorView::Orthographic);  // seen straight down, as --heightmap
   est.setHand(hand);
   est.setResolution(0.001);
   gr::SearchParams p;
@@ -120,12 +122,10 @@ TEST_P(WireBins, ValidGraspsOnThePeersOwnScenes) {
 // depth.png with the upstream hand: the peer's result.png shows 5 grasps.
 INSTANTIATE_TEST_SUITE_P(
     Issue14, WireBins,
-    // Issue 14 asks for >= 5 on depth.png with the upstream hand. Measured: 5 on
-    // the thin-parts branch alone, 4 after the merge with the half-cell map
-    // origin of issue 13 (the 5th had G = 0.068, just above min_score, and its
-    // level moved by 0.3 mm). The bar here is what the merged code gives; the
-    // gap to the issue's target is reported in its closing note.
-    ::testing::Values(WireCase{"fast-graspability-baseline/depth.png", true, 4},
+    // Issue 14 asks for >= 5 on depth.png with the upstream hand (as its
+    // result.png) and >= 3 on each wire bin with either hand. Measured with the
+    // straight-down view (SensorView::Orthographic): 8, 10, 10, 10, 10, 10.
+    ::testing::Values(WireCase{"fast-graspability-baseline/depth.png", true, 5},
                       WireCase{"fast-graspability-baseline/depth.png", false, 3},
                       WireCase{"bin-picking-robot/depth6.png", true, 3},
                       WireCase{"bin-picking-robot/depth6.png", false, 3},
@@ -150,6 +150,7 @@ TEST(WireBins, PaperRuleIsSelectableAndTheHalfGapBarFailsOnWires) {
     gr::GraspabilityEstimation<pcl::PointXYZ> est;
     est.setInputCloud(cloud);
     est.setContainerMode(gr::ContainerMode::None);  // a height image, as the CLI's --heightmap
+    est.setSensorView(gr::SensorView::Orthographic);
     est.setHand(hand);
     est.setResolution(0.001);
     gr::SearchParams p;

@@ -44,6 +44,17 @@ enum class UnknownCells {
   Free       ///< unknown cells never collide (the 3D check still uses every point)
 };
 
+/// How the input was seen, for the unknown cells of UnknownCells::ShadowCeiling.
+enum class SensorView {
+  /// From one point (a camera: setSensorOrigin()): shadows behind edges are
+  /// bounded by the line of sight (computeShadowCeiling()). Default.
+  Perspective,
+  /// Straight down the approach axis everywhere (a top-down height image):
+  /// no shadows; small dropouts take their highest known neighbour, larger
+  /// ones the lowest known height (computeOrthographicCeiling()).
+  Orthographic
+};
+
 /// Container (bin) handling.
 enum class ContainerMode {
   Auto,  ///< find the support plane and, if walls rise around it, exclude walls and rim (default)
@@ -139,6 +150,10 @@ class GraspabilityEstimation : public pcl::PCLBase<PointT> {
   void setSensorOrigin(const Eigen::Vector3d& origin_m);
   /// Forgets setSensorOrigin(): back to the default.
   void clearSensorOrigin() { sensor_origin_set_ = false; }
+  /// How the input was seen (default SensorView::Perspective); Orthographic
+  /// for top-down height images (loadHeightMapImage(), the CLI's --heightmap).
+  void setSensorView(SensorView view) { sensor_view_ = view; }
+  SensorView getSensorView() const { return sensor_view_; }  ///< see setSensorView()
   /// The camera's pose in the robot's base frame (camera to base, metres; see
   /// loadPose()). compute() then returns the grasps in the base frame
   /// (transformGrasp(): position, rotation and so the fingertips; the search,
@@ -229,6 +244,7 @@ class GraspabilityEstimation : public pcl::PCLBase<PointT> {
   bool verify_collisions_ = true;
   UnknownCells unknown_cells_ = UnknownCells::ShadowCeiling;
   bool sensor_origin_set_ = false;
+  SensorView sensor_view_ = SensorView::Perspective;
   Eigen::Vector3d sensor_origin_m_ = Eigen::Vector3d::Zero();
   ContainerMode container_mode_ = ContainerMode::Auto;
   ContainerInfo container_;

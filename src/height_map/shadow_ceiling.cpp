@@ -14,6 +14,41 @@
 
 namespace graspability {
 
+namespace {
+
+/// Fills map.unknown_ceiling_m from the ray bound `ray_ceiling` (CV_32F, -inf
+/// where no ray passes; empty: none), the small-hole bound (highest known
+/// neighbour within `hole_passes` cells) and `unbounded` for unknown cells
+/// that neither bounds.
+void writeUnknownCeiling(HeightMap& map, const cv::Mat& ray_ceiling, int hole_passes,
+                         float unbounded) {
+  const float neg_inf = -std::numeric_limits<float>::infinity();
+  const int rows = map.rows(), cols = map.cols();
+  HeightMap holes;
+  holes.frame = map.frame;
+  holes.height_m = map.height_m.clone();
+  fillSmallHoles(holes, std::max(0, hole_passes));
+
+  map.unknown_ceiling_m.create(rows, cols, CV_32F);
+  for (int rr = 0; rr < rows; ++rr) {
+    const float* hgt = map.height_m.ptr<float>(rr);
+    const float* ceil_row = ray_ceiling.empty() ? nullptr : ray_ceiling.ptr<float>(rr);
+    const float* hole_row = holes.height_m.ptr<float>(rr);
+    float* out = map.unknown_ceiling_m.ptr<float>(rr);
+    for (int c = 0; c < cols; ++c) {
+      if (std::isfinite(hgt[c])) {
+        out[c] = hgt[c];  // known: its own height (not used for unknown handling)
+        continue;
+      }
+      float bound = ceil_row ? ceil_row[c] : neg_inf;
+      if (std::isfinite(hole_row[c])) bound = std::max(bound, hole_row[c]);
+      out[c] = bound == neg_inf ? unbounded : bound;
+    }
+  }
+}
+
+}  // namespace
+
 void computeShadowCeiling(HeightMap& map, const std::vector<Eigen::Vector3f>& points,
                           const Eigen::Vector3d& sensor_origin_m, int hole_passes) {
   if (map.empty()) {
@@ -73,28 +108,22 @@ void computeShadowCeiling(HeightMap& map, const std::vector<Eigen::Vector3f>& po
   cv::dilate(ray, ceiling, cv::Mat(), cv::Point(-1, -1), 1, cv::BORDER_CONSTANT,
              cv::Scalar(neg_inf));
 
-  // Small dropouts: the highest known neighbour within `hole_passes` cells.
-  HeightMap holes;
-  holes.frame = map.frame;
-  holes.height_m = map.height_m.clone();
-  fillSmallHoles(holes, std::max(0, hole_passes));
+  writeUnknownCeiling(map, ceiling, hole_passes, pos_inf);
+}
 
-  map.unknown_ceiling_m.create(rows, cols, CV_32F);
-  for (int rr = 0; rr < rows; ++rr) {
-    const float* hgt = map.height_m.ptr<float>(rr);
-    const float* ceil_row = ceiling.ptr<float>(rr);
-    const float* hole_row = holes.height_m.ptr<float>(rr);
-    float* out = map.unknown_ceiling_m.ptr<float>(rr);
-    for (int c = 0; c < cols; ++c) {
-      if (std::isfinite(hgt[c])) {
-        out[c] = hgt[c];  // known: its own height (not used for unknown handling)
-        continue;
-      }
-      float bound = ceil_row[c];
-      if (std::isfinite(hole_row[c])) bound = std::max(bound, hole_row[c]);
-      out[c] = bound == neg_inf ? pos_inf : bound;
-    }
+void computeOrthographicCeiling(HeightMap& map, int hole_passes) {
+  if (map.empty()) {
+    throw std::invalid_argument("graspability::computeOrthographicCeiling: the height map is empty");
   }
+  const float pos_inf = std::numeric_limits<float>::infinity();
+  double lowest = 0, highest = 0;
+  if (!map.heightRange(lowest, highest)) {
+    map.unknown_ceiling_m = cv::Mat(map.rows(), map.cols(), CV_32F, cv::Scalar(pos_inf));
+    return;
+  }
+  // Vertical rays hide nothing below any point: no ray bound, only the holes'
+  // and, beyond them, the lowest known height.
+  writeUnknownCeiling(map, cv::Mat(), hole_passes, static_cast<float>(lowest));
 }
 
 }  // namespace graspability

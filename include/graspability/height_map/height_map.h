@@ -105,6 +105,18 @@ inline bool isGraspTarget(unsigned char background_label) {
 void computeShadowCeiling(HeightMap& map, const std::vector<Eigen::Vector3f>& points,
                           const Eigen::Vector3d& sensor_origin_m, int hole_passes = 2);
 
+/// The unknown-cell bound of a top-down height image (an orthographic view:
+/// every ray runs straight down the approach axis), filling
+/// map.unknown_ceiling_m. Vertical rays cast no shadow, so no surface hides
+/// below another: an unknown cell is a surface the sensor could not measure
+/// or lies below its range. Cells within `hole_passes` cells of known ones
+/// (small dropouts, as in computeShadowCeiling()) take at least their highest
+/// known neighbour; farther cells take the map's lowest known height (the
+/// floor: such images write what lies below their range as their lowest
+/// value). A map without known cells gets +inf (obstacle) everywhere.
+/// @throws std::invalid_argument for an empty map.
+void computeOrthographicCeiling(HeightMap& map, int hole_passes = 2);
+
 /// Builds an orthonormal right-handed frame (axis_u, axis_v, approach) from a
 /// unit approach axis: for the camera +z this gives axis_u = +x, axis_v = +y;
 /// in general axis_u is camera +x projected onto the plane (or +y if x is

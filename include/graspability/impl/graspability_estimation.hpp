@@ -223,7 +223,9 @@ void GraspabilityEstimation<PointT>::project(const pcl::Indices* roi) {
     const HeightMap object_map = projectIntoFrame(*input_, height_map_, grasp_mask_.get());
     markOutsideMask(height_map_, object_map);
   }
-  if (unknown_cells_ == UnknownCells::ShadowCeiling) {
+  if (unknown_cells_ == UnknownCells::ShadowCeiling && sensor_view_ == SensorView::Orthographic) {
+    computeOrthographicCeiling(height_map_, std::max(2, map_params.fill_holes_px));
+  } else if (unknown_cells_ == UnknownCells::ShadowCeiling) {
     Eigen::Vector3d origin = sensor_origin_m_;
     if (!sensor_origin_set_) {
       const Eigen::Vector4f& o = input_->sensor_origin_;
