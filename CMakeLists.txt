@@ -137,7 +137,8 @@ set(GRASPABILITY_IO_SOURCES
   src/io/json.cpp
   src/io/mask.cpp
   src/io/pose.cpp
-  src/io/overlay.cpp)
+  src/io/overlay.cpp
+  src/io/camera_view.cpp)
 add_library(graspability_io ${GRASPABILITY_IO_SOURCES})
 add_library(graspability::io ALIAS graspability_io)
 graspability_library_defaults(graspability_io)

@@ -53,6 +53,8 @@ struct DetectOptions {
   double nms_distance_mm = 0.0;
   std::string json_path;
   std::string image_path;
+  std::string camera_image_path;
+  std::string ply_path;
   std::string intrinsics;
   double depth_scale = 0.0;
   bool heightmap = false;
@@ -216,6 +218,47 @@ CLI::Range flagRange(const ValueRange& range, double scale = 1.0) {
 void checkOutputPaths(const DetectOptions& o) {
   if (!o.json_path.empty() && o.json_path != "-") checkOutputPath(o.json_path, "JSON file");
   if (!o.image_path.empty()) checkImageOutputPath(o.image_path);
+  if (!o.camera_image_path.empty()) checkImageOutputPath(o.camera_image_path);
+  if (!o.ply_path.empty()) checkOutputPath(o.ply_path, "PLY file");
+}
+
+std::string unknownCellsName(UnknownCells u) {
+  switch (u) {
+    case UnknownCells::ShadowCeiling: return "shadow_ceiling";
+    case UnknownCells::Obstacle: return "obstacle";
+    case UnknownCells::Free: return "free";
+  }
+  return "?";
+}
+
+/// The JSON's "parameters": what the estimator ran with, read back from it.
+DetectionRecord describeDetection(const GraspabilityEstimation<pcl::PointXYZ>& est) {
+  DetectionRecord r;
+  r.version = GRASPABILITY_VERSION;
+  r.method = toString(est.getMethod());
+  r.resolution_m = est.getResolution();
+  const SearchParams& s = est.getSearchParams();
+  r.width_step_m = s.width_step_m;
+  r.angle_step_rad = s.angle_step_rad;
+  r.level_step_m = s.level_step_m;
+  r.max_levels = s.max_levels;
+  r.min_contact_area_m2 = s.min_contact_area_m2;
+  r.min_contact_ratio = s.min_contact_ratio;
+  r.min_score = s.min_score;
+  r.levels_searched = est.getWorkEstimate().levels;
+  r.threads = est.getWorkEstimate().threads;
+  r.refine = est.getRefine();
+  r.refine_width_step_m = est.getRefineParams().final_width_step_m;
+  r.refine_angle_step_rad = est.getRefineParams().final_angle_step_rad;
+  r.unknown_cells = unknownCellsName(est.getUnknownCells());
+  r.sensor_view = est.getSensorView() == SensorView::Orthographic ? "orthographic" : "perspective";
+  r.approach_mode = est.getApproachMode() == ApproachMode::SupportPlane ? "support_plane" : "fixed";
+  r.approach_axis = est.getUsedApproachAxis();
+  r.container_mode = est.getContainerMode() == ContainerMode::Auto ? "auto" : "none";
+  r.top_k = est.getRankingParams().top_k;
+  const double nms = est.getRankingParams().nms_distance_m;  // <= 0: half the smallest opening
+  r.nms_distance_m = nms > 0.0 ? nms : 0.5 * est.getHand().openingMin_m();
+  return r;
 }
 
 /// The eigen options the flags give; usage errors for flags of another method.
@@ -277,15 +320,30 @@ pcl::IndicesPtr roiIndices(const pcl::PointCloud<pcl::PointXYZ>& cloud, const Ro
 /// produced in memory first (an overlay that cannot be encoded fails before
 /// the JSON is written), then each is replaced atomically.
 void writeOutputs(const DetectOptions& o, const std::vector<Grasp>& grasps, const HandModel& hand,
-                  const HeightMap& map, const ContainerInfo& container) {
+                  const GraspabilityEstimation<pcl::PointXYZ>& est,
+                  const pcl::PointCloud<pcl::PointXYZ>& cloud, const ImageProjection& projection,
+                  const std::optional<Eigen::Isometry3d>& camera_pose) {
+  const HeightMap& map = est.getHeightMap();
   JsonFrame frame;
+  frame.image = projection;
+  if (camera_pose) frame.to_cloud = camera_pose->inverse();
+  // The 3D views draw in the cloud's frame.
+  std::vector<Grasp> in_cloud = grasps;
+  if (camera_pose) {
+    for (Grasp& g : in_cloud) g = transformGrasp(g, frame.to_cloud);
+  }
+  cv::Mat camera_overlay;
+  if (!o.camera_image_path.empty()) {
+    camera_overlay = renderCameraOverlay(cloud, projection, in_cloud, hand);
+  }
   if (!o.camera_pose.empty()) {
     frame.description = "robot base (the camera pose of '" + o.camera_pose +
                         "', camera to base, applied); lengths in metres";
   }
   frame.tcp_offset_m = o.tcp_offset_mm / 1000.0;
   frame.pregrasp_distance_m = o.pregrasp_mm / 1000.0;
-  const std::string json = graspsToJson(grasps, hand, o.input, &container, &frame);
+  const DetectionRecord record = describeDetection(est);
+  const std::string json = graspsToJson(grasps, hand, o.input, &est.getContainer(), &frame, &record);
   cv::Mat overlay;
   if (!o.image_path.empty()) {
     if (map.empty()) {
@@ -302,6 +360,8 @@ void writeOutputs(const DetectOptions& o, const std::vector<Grasp>& grasps, cons
     if (!o.json_path.empty()) writeFileAtomic(o.json_path, json, "JSON file");
   }
   if (!overlay.empty()) writeImage(o.image_path, overlay);
+  if (!camera_overlay.empty()) writeImage(o.camera_image_path, camera_overlay);
+  if (!o.ply_path.empty()) writeGraspPly(o.ply_path, cloud, in_cloud, hand);
 }
 
 void runDetect(const DetectOptions& o, const GlobalOptions& global) {
@@ -341,6 +401,16 @@ void runDetect(const DetectOptions& o, const GlobalOptions& global) {
   std::optional<Eigen::Isometry3d> camera_pose;
   if (!o.camera_pose.empty()) camera_pose = loadPose(o.camera_pose);
   pcl::PointCloud<pcl::PointXYZ>::Ptr cloud = loadCloud(o.input, in_opts);
+  // The input image's pixels (image_pixel, --camera-image): a pinhole or top view fitted
+  // from the organized cloud itself.
+  const ImageProjection projection = fitImageProjection(*cloud);
+  if (!o.camera_image_path.empty() && !projection.valid()) {
+    throw std::runtime_error(
+        "'" + o.input + "' has no image to draw on (" +
+        (cloud->height <= 1 ? std::string("an unorganized cloud")
+                            : "its pixels follow neither a pinhole camera nor a top view") +
+        "); drop --camera-image, or use --image for the height-map view");
+  }
   if (!global.quiet) {
     std::cerr << "graspability: loaded '" << o.input << "': " << cloud->width << " x "
               << cloud->height << " points, " << usableCount(*cloud)
@@ -449,7 +519,7 @@ void runDetect(const DetectOptions& o, const GlobalOptions& global) {
               << " found in " << fixed(seconds, 2) << " s (method " << toString(method) << ")\n";
   }
 
-  writeOutputs(o, grasps, hand, est.getHeightMap(), est.getContainer());
+  writeOutputs(o, grasps, hand, est, *cloud, projection, camera_pose);
 }
 
 }  // namespace
@@ -494,6 +564,14 @@ void addDetectCommand(CLI::App& app, const GlobalOptions& global) {
       ->capture_default_str();
   cmd->add_option("--json", o->json_path, "Write the grasps as JSON to FILE ('-': stdout)")
       ->type_name("FILE|-");
+  cmd->add_option("--camera-image", o->camera_image_path,
+                  "Write an overlay of the grasps on the input's own image (depth images, "
+                  "organized clouds, height-map images): the fingers as projected 3D boxes")
+      ->type_name("FILE.png");
+  cmd->add_option("--ply", o->ply_path,
+                  "Write a PLY of the cloud and each grasp's fingers as rank-coloured boxes "
+                  "(MeshLab, CloudCompare; the cloud's frame)")
+      ->type_name("FILE.ply");
   cmd->add_option("--image", o->image_path, "Write an overlay of the grasps on the height map")
       ->type_name("FILE.png");
   CLI::Option* intrinsics = cmd->add_option(

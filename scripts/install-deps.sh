@@ -6,7 +6,7 @@ PKGS=(
   build-essential cmake pkg-config git
   libpcl-dev libeigen3-dev libopencv-dev libfftw3-dev
   libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libopenblas-serial-dev
-  libgtest-dev libgmock-dev libbenchmark-dev
+  libgtest-dev libgmock-dev libbenchmark-dev libvalijson-dev
   clang libclang-rt-14-dev llvm
 )
 # clang + libclang-rt-14-dev: the sanitizer/libFuzzer build of scripts/test.sh;

@@ -1,5 +1,11 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
+# valijson (header-only): test_cli validates the JSON against docs/grasps.schema.json.
+find_path(GRASPABILITY_VALIJSON_INCLUDE_DIR valijson/validator.hpp)
+if(NOT GRASPABILITY_VALIJSON_INCLUDE_DIR)
+  message(FATAL_ERROR "graspability tests: valijson not found (Debian: apt-get install "
+                      "libvalijson-dev, or run scripts/install-deps.sh)")
+endif()
 
 # Every tests/test_<name>.cpp is one gtest executable. tests/support/*.cpp is
 # shared helper code (scene checks) linked into each of them.
@@ -17,6 +23,7 @@ foreach(test_source ${GRASPABILITY_TESTS})
   add_executable(${test_name} ${test_source})
   target_compile_options(${test_name} PRIVATE ${GRASPABILITY_WARNINGS})
   target_include_directories(${test_name} PRIVATE ${PROJECT_SOURCE_DIR}/src)
+  target_include_directories(${test_name} SYSTEM PRIVATE ${GRASPABILITY_VALIJSON_INCLUDE_DIR})
   target_link_libraries(${test_name} PRIVATE graspability_test_support graspability_io
     graspability_bench graspability_synthetic nlohmann_json::nlohmann_json GTest::gtest_main
     # Tests may include the library's internal headers (src/**/*.h), whose inline

@@ -9,6 +9,13 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 #include <nlohmann/json.hpp>
+#include <pcl/PolygonMesh.h>
+#include <pcl/io/pcd_io.h>
+#include <pcl/io/ply_io.h>
+#include <valijson/adapters/nlohmann_json_adapter.hpp>
+#include <valijson/schema.hpp>
+#include <valijson/schema_parser.hpp>
+#include <valijson/validator.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
@@ -351,4 +358,133 @@ TEST_F(Cli, DetectWithRoiOutsideTheCloudFails) {
   const Result r = run("detect " + boxScene() + coarse() + " --roi 5,5,5,6,6,6");
   EXPECT_EQ(r.code, 1) << r.output;
   EXPECT_NE(r.output.find("--roi"), std::string::npos) << r.output;
+}
+
+namespace {
+
+/// Validates `doc` against docs/grasps.schema.json (valijson); "" when valid,
+/// else the first errors with their JSON paths.
+std::string schemaErrors(const nlohmann::json& doc) {
+  std::ifstream in(gr::test::sourcePath("docs/grasps.schema.json"));
+  const nlohmann::json schema_doc = nlohmann::json::parse(in);
+  valijson::Schema schema;
+  valijson::SchemaParser parser;
+  valijson::adapters::NlohmannJsonAdapter schema_adapter(schema_doc);
+  parser.populateSchema(schema_adapter, schema);
+  valijson::Validator validator;
+  valijson::ValidationResults results;
+  valijson::adapters::NlohmannJsonAdapter adapter(doc);
+  if (validator.validate(schema, adapter, &results)) return "";
+  std::string out;
+  valijson::ValidationResults::Error e;
+  for (int n = 0; n < 5 && results.popError(e); ++n) {
+    std::string at;
+    for (const std::string& c : e.context) at += c;
+    out += at + ": " + e.description + "\n";
+  }
+  return out;
+}
+
+}  // namespace
+
+// The JSON validates against docs/grasps.schema.json and records how it was
+// made (read back from the estimator); the schema refuses a document that
+// breaks it. image_pixel is the pinhole projection of the grasp's position
+// (the synthetic camera's intrinsics, fitted from the organized cloud).
+TEST_F(Cli, JsonValidatesAgainstTheSchemaAndRecordsItsParameters) {
+  REQUIRE_CLI();
+  const std::string overlay = file("camera_overlay.png"), ply = file("grasps.ply");
+  const Result r = run("detect " + boxScene() + coarse() + " --json - --camera-image " + overlay +
+                           " --ply " + ply + " --nms-distance-mm 12",
+                       false);
+  ASSERT_EQ(r.code, 0) << r.output;
+  nlohmann::json doc = nlohmann::json::parse(r.output);
+  EXPECT_EQ(schemaErrors(doc), "");
+  EXPECT_EQ(doc["schema_version"], gr::kJsonSchemaVersion);
+  const auto& p = doc["parameters"];
+  EXPECT_EQ(p["method"], "exact");
+  EXPECT_NEAR(p["resolution_m"].get<double>(), 0.004, 1e-12);
+  EXPECT_NEAR(p["angle_step_deg"].get<double>(), 30.0, 1e-9);
+  EXPECT_EQ(p["max_levels"], 3);
+  EXPECT_EQ(p["top_k"], 3);
+  EXPECT_NEAR(p["nms_distance_m"].get<double>(), 0.012, 1e-12);
+  EXPECT_EQ(p["refine"], true);
+  EXPECT_EQ(p["approach_mode"], "fixed");
+  EXPECT_NEAR(p["approach_axis"][2].get<double>(), 1.0, 1e-12);
+  EXPECT_EQ(p["unknown_cells"], "shadow_ceiling");
+
+  // image_pixel against the cloud's own pixels: the organized cloud's point at
+  // that pixel lies on the ray through the grasp position.
+  const auto cloud = gr::loadPcd(boxScene());
+  const gr::ImageProjection k = gr::fitImageProjection(*cloud);
+  ASSERT_EQ(k.model, gr::ImageProjection::Model::Pinhole);
+  EXPECT_LT(k.rms_px, 1e-3);
+  ASSERT_GE(doc["grasps"].size(), 1u);
+  const cv::Mat image = cv::imread(overlay, cv::IMREAD_COLOR);
+  ASSERT_FALSE(image.empty());
+  const int scale = image.cols / static_cast<int>(cloud->width);
+  ASSERT_GE(scale, 1);
+  for (const auto& g : doc["grasps"]) {
+    const auto& pos = g["position_m"];
+    const double x = pos[0], y = pos[1], z = pos[2];
+    const double u = g["image_pixel"][0], v = g["image_pixel"][1];
+    EXPECT_NEAR(u, k.fx * x / z + k.cx, 1e-6);
+    EXPECT_NEAR(v, k.fy * y / z + k.cy, 1e-6);
+    EXPECT_GE(u, 0.0);
+    EXPECT_LT(u, cloud->width);
+    EXPECT_GE(v, 0.0);
+    EXPECT_LT(v, cloud->height);
+    if (g["rank"] == 1) {
+      // The line between the fingertips passes through the position's pixel: green there.
+      const int cu = static_cast<int>((u + 0.5) * scale), cv_ = static_cast<int>((v + 0.5) * scale);
+      int green = 0;
+      for (int dv = -2; dv <= 2; ++dv)
+        for (int du = -2; du <= 2; ++du) {
+          const cv::Vec3b c = image.at<cv::Vec3b>(cv_ + dv, cu + du);
+          if (c[1] > c[0] + 60 && c[1] > c[2] + 60) ++green;
+        }
+      EXPECT_GT(green, 0) << "no rank-1 colour at (" << u << ", " << v << ")";
+    }
+  }
+  // The PLY: the cloud's finite points, then 8 corners and 12 triangles per finger.
+  pcl::PolygonMesh mesh;
+  ASSERT_EQ(pcl::io::loadPLYFile(ply, mesh), 0);
+  std::size_t finite = 0;
+  for (const auto& pt : *cloud) finite += std::isfinite(pt.x) && std::isfinite(pt.y) && std::isfinite(pt.z);
+  const std::size_t grasps = doc["grasps"].size();
+  EXPECT_EQ(mesh.cloud.width * mesh.cloud.height, finite + grasps * 2 * 8);
+  EXPECT_EQ(mesh.polygons.size(), grasps * 2 * 12);
+
+  // The schema is not a check that cannot fail.
+  nlohmann::json broken = doc;
+  broken["grasps"][0]["score"] = "high";
+  EXPECT_NE(schemaErrors(broken), "");
+  broken = doc;
+  broken.erase("schema_version");
+  EXPECT_NE(schemaErrors(broken), "");
+  broken = doc;
+  broken["parameters"]["method"] = "magic";
+  EXPECT_NE(schemaErrors(broken), "");
+}
+
+// An unorganized cloud has no image: image_pixel is null, and --camera-image
+// is refused before the search with the reason and the other view.
+TEST_F(Cli, UnorganizedCloudHasNoImagePixelAndNoCameraImage) {
+  REQUIRE_CLI();
+  auto cloud = gr::loadPcd(boxScene());
+  pcl::PointCloud<pcl::PointXYZ> flat;
+  for (const auto& pt : *cloud)
+    if (std::isfinite(pt.z)) flat.push_back(pt);
+  const std::string path = file("box_unorganized.pcd");
+  ASSERT_EQ(pcl::io::savePCDFileBinary(path, flat), 0);
+  const Result r = run("detect " + path + coarse() + " --json -", false);
+  ASSERT_EQ(r.code, 0) << r.output;
+  const nlohmann::json doc = nlohmann::json::parse(r.output);
+  EXPECT_EQ(schemaErrors(doc), "");
+  ASSERT_GE(doc["grasps"].size(), 1u);
+  EXPECT_TRUE(doc["grasps"][0]["image_pixel"].is_null());
+  const Result bad = run("detect " + path + coarse() + " --camera-image " + file("no.png"));
+  EXPECT_EQ(bad.code, 1) << bad.output;
+  EXPECT_NE(bad.output.find("has no image to draw on"), std::string::npos) << bad.output;
+  EXPECT_NE(bad.output.find("--image"), std::string::npos) << bad.output;
 }

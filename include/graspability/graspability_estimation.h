@@ -135,6 +135,7 @@ class GraspabilityEstimation : public pcl::PCLBase<PointT> {
     refine_params_ = params;
   }
   bool getRefine() const { return refine_; }  ///< whether setRefine(true) is in effect
+  const RefineParams& getRefineParams() const { return refine_params_; }  ///< see setRefine()
 
   /// Empty-bin capture from the same camera: cells at or below it (plus
   /// `tolerance_m`, metres, in [0, 0.1]) are obstacles, never contact.
@@ -194,6 +195,12 @@ class GraspabilityEstimation : public pcl::PCLBase<PointT> {
 
   /// The height map of the last compute() (for overlays); empty before one.
   const HeightMap& getHeightMap() const { return height_map_; }
+  /// The approach axis the last compute() used (unit, camera frame): the
+  /// support plane's normal with ApproachMode::SupportPlane; before any
+  /// compute(), getApproachAxis().
+  Eigen::Vector3d getUsedApproachAxis() const {
+    return height_map_.empty() ? map_params_.approach : height_map_.frame.approach;
+  }
   /// Seconds spent in each stage of the last compute().
   const std::map<std::string, double>& getStageTimes() const { return stage_times_; }
   /// Why the last compute() found no grasp: which stage removed the candidates

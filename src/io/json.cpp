@@ -48,6 +48,40 @@ nlohmann::ordered_json handJson(const HandModel& hand) {
           {"fingers", fingers}};
 }
 
+/// [u, v] of the grasp's position in the input image, or null.
+nlohmann::ordered_json imagePixel(const Grasp& g, const JsonFrame& frame) {
+  Eigen::Vector2d uv;
+  if (!frame.image.project(frame.to_cloud * g.position_m, uv)) return nullptr;
+  return point2(uv);
+}
+
+nlohmann::ordered_json parametersJson(const DetectionRecord& r) {
+  using detail::kPi;
+  return {{"library_version", r.version},
+          {"method", r.method},
+          {"resolution_m", number(r.resolution_m)},
+          {"width_step_m", number(r.width_step_m)},
+          {"angle_step_rad", number(r.angle_step_rad)},
+          {"angle_step_deg", number(r.angle_step_rad * 180.0 / kPi)},
+          {"level_step_m", number(r.level_step_m)},
+          {"max_levels", r.max_levels},
+          {"levels_searched", r.levels_searched},
+          {"refine", r.refine},
+          {"refine_width_step_m", number(r.refine_width_step_m)},
+          {"refine_angle_step_rad", number(r.refine_angle_step_rad)},
+          {"min_contact_area_m2", number(r.min_contact_area_m2)},
+          {"min_contact_ratio", number(r.min_contact_ratio)},
+          {"min_score", number(r.min_score)},
+          {"unknown_cells", r.unknown_cells},
+          {"sensor_view", r.sensor_view},
+          {"approach_mode", r.approach_mode},
+          {"approach_axis", vec(r.approach_axis)},
+          {"container_mode", r.container_mode},
+          {"top_k", r.top_k},
+          {"nms_distance_m", number(r.nms_distance_m)},
+          {"threads", r.threads}};
+}
+
 nlohmann::ordered_json graspJson(const Grasp& g, const HandModel& hand, const JsonFrame& frame) {
   nlohmann::ordered_json rotation = nlohmann::ordered_json::array();
   for (int r = 0; r < 3; ++r) {
@@ -76,6 +110,7 @@ nlohmann::ordered_json graspJson(const Grasp& g, const HandModel& hand, const Js
           {"angle_rad", number(g.angle_rad)},
           {"angle_deg", number(g.angle_rad * 180.0 / kPi)},
           {"pixel", point2(g.pixel)},
+          {"image_pixel", imagePixel(g, frame)},
           {"fingertips_m", tips}};
 }
 
@@ -83,11 +118,13 @@ nlohmann::ordered_json graspJson(const Grasp& g, const HandModel& hand, const Js
 
 std::string graspsToJson(const std::vector<Grasp>& grasps, const HandModel& hand,
                          const std::string& input_name, const ContainerInfo* container,
-                         const JsonFrame* frame) {
+                         const JsonFrame* frame, const DetectionRecord* record) {
   const JsonFrame out_frame = frame ? *frame : JsonFrame{};
   nlohmann::ordered_json doc;
+  doc["schema_version"] = kJsonSchemaVersion;
   doc["input"] = input_name;
   doc["frame"] = out_frame.description;
+  if (record) doc["parameters"] = parametersJson(*record);
   doc["hand"] = handJson(hand);
   if (container) {
     using detail::kPi;

@@ -24,6 +24,21 @@ std::vector<Eigen::Vector3d> Grasp::fingertips(const HandModel& hand) const {
   return out;
 }
 
+std::vector<std::vector<Eigen::Vector3d>> Grasp::fingerPrisms(const HandModel& hand,
+                                                              double height_m) const {
+  Eigen::Vector3d ex, ey;
+  detail::graspHandAxes(*this, hand, ex, ey);
+  std::vector<std::vector<Eigen::Vector3d>> out;
+  for (const Polygon2d& poly : hand.fingerPolygons(HandState{opening_width_m, 0.0})) {
+    std::vector<Eigen::Vector3d> prism;
+    prism.reserve(2 * poly.size());
+    for (const Eigen::Vector2d& c : poly) prism.push_back(detail::graspHandPoint(*this, ex, ey, c));
+    for (std::size_t i = 0; i < poly.size(); ++i) prism.push_back(prism[i] - height_m * approach());
+    out.push_back(std::move(prism));
+  }
+  return out;
+}
+
 Eigen::Isometry3d Grasp::pose() const {
   Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
   t.linear() = rotation;

@@ -137,13 +137,73 @@ pcl::IndicesPtr loadObjectMask(const std::string& path, const pcl::PointCloud<pc
 ///         transform in metres (rigidTransformProblem()).
 Eigen::Isometry3d loadPose(const std::string& path);
 
+/// How an organized cloud's points map to its image pixels (u, v) = (column,
+/// row): a pinhole (u = fx·x/z + cx, v = fy·y/z + cy: depth images, camera
+/// PCDs) or an orthographic top view (u = fx·x + cx, v = fy·y + cy: height-map
+/// images), fitted from the cloud itself by fitImageProjection().
+struct ImageProjection {
+  enum class Model { None, Pinhole, Orthographic };
+  Model model = Model::None;  ///< None: the cloud has no image (unorganized, or no fit)
+  double fx = 0, fy = 0, cx = 0, cy = 0;  ///< pixels (per metre for Orthographic)
+  int width = 0, height = 0;              ///< the image's size, pixels
+  double rms_px = 0;                      ///< fit residual, pixels
+  bool valid() const { return model != Model::None; }
+  /// The pixel of a point in the cloud's frame (metres); false when behind the
+  /// camera or without a model.
+  bool project(const Eigen::Vector3d& p_m, Eigen::Vector2d& uv) const;
+};
+
+/// Fits the pixel mapping of an organized cloud (width × height > 1 row) by
+/// least squares over its finite points, u and v separately: the pinhole
+/// model if its RMS residual is at most `max_rms_px`, else the orthographic
+/// one if it is, else none (also for an unorganized cloud or fewer than 10
+/// usable points). Exact for clouds made from depth images with intrinsics
+/// and for height-map images.
+ImageProjection fitImageProjection(const pcl::PointCloud<pcl::PointXYZ>& cloud,
+                                   double max_rms_px = 0.5);
+
 /// The frame and offsets graspsToJson() writes the grasps in.
 struct JsonFrame {
   /// The "frame" value: what the positions and rotations are relative to.
   std::string description = "camera (x right, y down, z forward); lengths in metres";
   double tcp_offset_m = 0.0;         ///< Grasp::tcpPosition_m() offset, metres (>= 0)
   double pregrasp_distance_m = 0.1;  ///< Grasp::pregraspPosition_m() distance, metres (>= 0)
+  /// The input's pixel mapping (fitImageProjection()): each grasp gets
+  /// "image_pixel" [u, v] of its position (null without a model).
+  ImageProjection image;
+  /// From the grasps' frame back to the cloud's (the inverse of a camera
+  /// pose; identity for camera-frame grasps), before projecting to the image.
+  Eigen::Isometry3d to_cloud = Eigen::Isometry3d::Identity();
 };
+
+/// How a detection was made, for the JSON's "parameters" block. Filled by
+/// the caller from the estimator it ran (the CLI: describeDetection() in
+/// apps/). Lengths in metres, angles in radians.
+struct DetectionRecord {
+  std::string version;        ///< library version, e.g. "0.1.0"
+  std::string method;         ///< toString(Method)
+  double resolution_m = 0;    ///< height-map cell size
+  double width_step_m = 0;    ///< grid width step
+  double angle_step_rad = 0;  ///< grid angle step
+  double level_step_m = 0;
+  int max_levels = 0;
+  int levels_searched = 0;    ///< levels the search ran (WorkEstimate::levels)
+  bool refine = false;
+  double refine_width_step_m = 0, refine_angle_step_rad = 0;
+  double min_contact_area_m2 = 0, min_contact_ratio = 0, min_score = 0;
+  std::string unknown_cells;   ///< "shadow_ceiling", "obstacle" or "free"
+  std::string sensor_view;     ///< "perspective" or "orthographic"
+  std::string approach_mode;   ///< "fixed" or "support_plane"
+  Eigen::Vector3d approach_axis = Eigen::Vector3d::UnitZ();  ///< the axis used (cloud frame)
+  std::string container_mode;  ///< "auto" or "none"
+  int top_k = 0;
+  double nms_distance_m = 0;
+  int threads = 0;             ///< worker threads used
+};
+
+/// Version of the JSON document graspsToJson() writes ("schema_version";
+/// docs/grasps.schema.json describes it).
+constexpr int kJsonSchemaVersion = 2;
 
 /// JSON document of a detection (see README "JSON output"), pretty-printed:
 /// {"input", "hand": {type, finger_width_m, finger_breadth_m, opening_min_m,
@@ -157,10 +217,37 @@ struct JsonFrame {
 /// "container" block (found, wall_cells, wall_height_m, floor_outline_cells).
 /// With `frame`, its description and each grasp's "tcp_position_m" and
 /// "pregrasp_position_m" (defaults of JsonFrame without it).
+/// With `record`, a "parameters" block (DetectionRecord; keys with units).
+/// The document starts with "schema_version" (kJsonSchemaVersion).
 std::string graspsToJson(const std::vector<Grasp>& grasps, const HandModel& hand,
                          const std::string& input_name,
                          const ContainerInfo* container = nullptr,
-                         const JsonFrame* frame = nullptr);
+                         const JsonFrame* frame = nullptr,
+                         const DetectionRecord* record = nullptr);
+
+/// Overlay on the input's own image view (an organized cloud with an image
+/// projection): its depth in grey (near = bright, no data black), each grasp's
+/// fingers as projected 3D boxes from the fingertips up `finger_height_m`
+/// (filled and outlined; grasps given in the cloud's frame), a line between
+/// the fingertips and the rank with its score; rank 1 green, the others orange.
+/// Scaled up by the smallest integer so that the image is at least
+/// `min_size_px` wide. BGR 8-bit.
+/// @throws std::invalid_argument without a projection model or for a cloud
+///         that is not organized.
+cv::Mat renderCameraOverlay(const pcl::PointCloud<pcl::PointXYZ>& cloud,
+                            const ImageProjection& projection, const std::vector<Grasp>& grasps,
+                            const HandModel& hand, double finger_height_m = 0.04,
+                            int min_size_px = 640);
+
+/// Writes a binary PLY for 3D viewers (MeshLab, CloudCompare): the cloud's
+/// finite points in grey, then each grasp's fingers as closed prisms (the
+/// finger cross-sections from the fingertips up `finger_height_m`, triangle
+/// faces) coloured by rank (rank 1 green, then through orange to red).
+/// Written with writeFileAtomic().
+/// @throws std::runtime_error naming the file if it cannot be written.
+void writeGraspPly(const std::string& path, const pcl::PointCloud<pcl::PointXYZ>& cloud,
+                   const std::vector<Grasp>& grasps, const HandModel& hand,
+                   double finger_height_m = 0.04);
 
 /// Overlay: the height map in grey (higher = brighter, unknown black,
 /// background tinted blue) with each grasp's fingers (filled and outlined), a

@@ -39,6 +39,11 @@ struct Grasp {
   Eigen::Quaterniond quaternion() const { return Eigen::Quaterniond(rotation).normalized(); }
   /// Camera-frame fingertip centres (contact-edge centres at depth h − w), metres.
   std::vector<Eigen::Vector3d> fingertips(const HandModel& hand) const;
+  /// Each finger as a prism, in the grasp's frame, metres: its cross-section's
+  /// corners at the fingertips' depth, then the same corners `height_m` back
+  /// along the approach (2·n points for an n-gon).
+  std::vector<std::vector<Eigen::Vector3d>> fingerPrisms(const HandModel& hand,
+                                                         double height_m) const;
   /// The grasp as a rigid transform: rotation (closing, breadth, approach) and
   /// translation position_m, in the grasp's frame (camera, or the frame of
   /// transformGrasp()).
