@@ -54,6 +54,7 @@ struct DetectOptions {
   std::string json_path;
   std::string image_path;
   std::string camera_image_path;
+  bool no_bank_cache = false;
   std::string ply_path;
   std::string intrinsics;
   double depth_scale = 0.0;
@@ -285,6 +286,7 @@ EigenEngineOptions eigenOptions(const DetectOptions& o, Method method) {
                                "give either --contribution-ratio or --eigen-count, not both");
   }
   EigenEngineOptions eigen_options;
+  eigen_options.use_cache = !o.no_bank_cache;
   if (!o.fit_order.empty()) {
     const std::vector<double> jk = parseNumbers("--fit-order", o.fit_order, 2, "J,K");
     if (jk[0] != std::floor(jk[0]) || jk[1] != std::floor(jk[1]) || jk[0] < 0 || jk[0] > 20 ||
@@ -659,6 +661,10 @@ void addDetectCommand(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--fill-holes", o->fill_holes, "Fill unknown holes up to ~2*PX cells wide")
       ->check(flagRange(limits::kFillHoles_px))
       ->capture_default_str();
+  cmd->add_flag("--no-bank-cache", o->no_bank_cache,
+                "Eigen methods: build the bank instead of reusing the cached one (the cache "
+                "folder is $GRASPABILITY_CACHE_DIR, else $XDG_CACHE_HOME/graspability/banks, else "
+                "~/.cache/graspability/banks; files are checksummed, a bad one is rebuilt)");
   cmd->add_option("--bank", o->bank,
                   "Eigen bank file for the eigen methods (see graspability bank); must match the "
                   "hand and --resolution-mm")

@@ -2,6 +2,7 @@
 // (eq. 12), training grid and the bank file format.
 
 #include <graspability/eigen/eigen_bank.h>
+#include <graspability/method.h>
 #include <graspability/templates/template_bank.h>
 
 #include <gtest/gtest.h>
@@ -454,4 +455,64 @@ TEST(BankCommand, BuildInfoPlotAndErrors) {
   fs::remove(out);
   fs::remove(err);
   fs::remove_all(plots);
+}
+
+// The bank cache of makeEngine(): built once, then reused from memory, then
+// (after the memory is cleared, as in a new process) loaded from its file
+// with the same matrices; a corrupted file is rebuilt and replaced, and
+// use_cache = false always builds.
+TEST(BankCache, BuiltOnceThenMemoryThenDiskAndACorruptFileIsRebuilt) {
+  const fs::path dir = fs::temp_directory_path() / ("graspability_bank_cache_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  const g::HandModel hand = g::HandModel::parallel(0.010, 0.020, 0.020, 0.060, 0.030);
+  g::EigenEngineOptions options;
+  options.cache_dir = dir.string();
+  options.bank.width_step_m = 0.010;
+  options.bank.angle_step_rad = 15.0 * M_PI / 180.0;
+  const double res = 0.004;
+  g::clearBankCache();
+  auto e1 = g::makeEngine(g::Method::EigenFit, hand, res, options);
+  EXPECT_EQ(g::bankCacheStats().builds, 1);
+  std::vector<fs::path> files;
+  for (const auto& entry : fs::directory_iterator(dir)) files.push_back(entry.path());
+  ASSERT_EQ(files.size(), 1u);
+  EXPECT_EQ(files[0].extension(), ".bank");
+
+  auto e2 = g::makeEngine(g::Method::EigenLinear, hand, res, options);  // same bank, other model
+  EXPECT_EQ(g::bankCacheStats().memory_hits, 1);
+  EXPECT_EQ(g::bankCacheStats().builds, 1);
+
+  g::clearBankCache();
+  auto e3 = g::makeEngine(g::Method::EigenFit, hand, res, options);
+  EXPECT_EQ(g::bankCacheStats().disk_hits, 1);
+  EXPECT_EQ(g::bankCacheStats().builds, 0);
+  g::EigenBankOptions built_options = options.bank;
+  built_options.resolution_m = res;
+  const g::EigenBank built = g::EigenBank::build(hand, built_options);
+  const g::EigenBank loaded = g::EigenBank::load(files[0].string());
+  EXPECT_TRUE(loaded.contact().templates == built.contact().templates);
+  EXPECT_TRUE(loaded.collision().delta == built.collision().delta);
+
+  // Another resolution is another bank.
+  auto e4 = g::makeEngine(g::Method::EigenFit, hand, 0.005, options);
+  EXPECT_EQ(g::bankCacheStats().builds, 1);
+
+  // A flipped byte fails the checksum: rebuilt and replaced, not an error.
+  {
+    std::fstream f(files[0], std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(static_cast<std::streamoff>(fs::file_size(files[0]) / 2));
+    f.put('\x5a');
+  }
+  EXPECT_THROW(g::EigenBank::load(files[0].string()), std::runtime_error);
+  g::clearBankCache();
+  auto e5 = g::makeEngine(g::Method::EigenFit, hand, res, options);
+  EXPECT_EQ(g::bankCacheStats().rejected_files, 1);
+  EXPECT_EQ(g::bankCacheStats().builds, 1);
+  EXPECT_NO_THROW(g::EigenBank::load(files[0].string()));
+
+  options.use_cache = false;
+  g::clearBankCache();
+  auto e6 = g::makeEngine(g::Method::EigenFit, hand, res, options);
+  EXPECT_EQ(g::bankCacheStats().builds + g::bankCacheStats().memory_hits, 0);
+  fs::remove_all(dir);
 }

@@ -23,8 +23,29 @@ std::string toString(Method method);
 /// @throws std::invalid_argument naming the value and the choices.
 Method methodFromString(const std::string& name);
 
+/// The default on-disk folder of the bank cache: $GRASPABILITY_CACHE_DIR if
+/// set, else $XDG_CACHE_HOME/graspability/banks, else
+/// $HOME/.cache/graspability/banks; "" when none of them is set.
+std::string bankCacheFolder();
+
+/// What the bank cache did since the process started (or clearBankCache()).
+struct BankCacheStats {
+  int memory_hits = 0;  ///< banks reused from memory
+  int disk_hits = 0;    ///< banks loaded from the cache folder (checksum verified)
+  int builds = 0;       ///< banks built (a miss, or a cache file that failed to load)
+  int rejected_files = 0;  ///< cache files that failed to load or did not match, rebuilt
+};
+BankCacheStats bankCacheStats();
+/// Forgets the in-memory banks and the statistics (the files stay).
+void clearBankCache();
+
 /// Any engine: Exact ignores `eigen`; the eigen methods load `eigen.bank_path`
-/// or build a bank for (hand, resolution_m).
+/// or get a bank for (hand, resolution_m, eigen.bank's training grid and
+/// ratio): from the process's memory, else from the cache folder
+/// (`<key>.bank`, key = a hash of the hand's YAML, those options and the bank
+/// format; a file whose checksum, hand or resolution does not match is
+/// rebuilt and replaced), else built, then kept in both. eigen.use_cache =
+/// false always builds.
 /// @throws std::runtime_error if a bank file does not match the hand or resolution
 ///         (the message names both), or cannot be loaded.
 /// `progress`, if set, receives EigenBank::build()'s stage "bank" when an

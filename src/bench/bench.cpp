@@ -102,6 +102,7 @@ std::unique_ptr<ResponseEngine> engineFor(const std::string& method, const HandM
                                           const BenchOptions& o) {
   const double cell_m = o.cell_m;
   EigenEngineOptions eigen;
+  eigen.use_cache = false;  // the bank build is the setup the bench reports
   eigen.bank.contribution_ratio = method == kCoarseToFine ? o.coarse_contribution_ratio
                                                           : o.contribution_ratio;
   if (method == "exact") return makeEngine(Method::Exact, hand, cell_m);
