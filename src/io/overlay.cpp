@@ -12,6 +12,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <stdexcept>
 #include <string>
@@ -137,7 +138,9 @@ cv::Mat renderOverlay(const HeightMap& map, const std::vector<Grasp>& grasps, co
     const cv::Point centre = toImage(g->pixel.x(), g->pixel.y(), scale);
     const cv::Point text_at(centre.x / (1 << kShift) + 2 * thickness,
                             centre.y / (1 << kShift) - 2 * thickness);
-    const std::string label = std::to_string(g->rank);
+    char label_text[32];
+    std::snprintf(label_text, sizeof label_text, "%d (%.2f)", g->rank, g->score);
+    const std::string label = label_text;  // the legend: rank and score
     cv::putText(image, label, text_at, cv::FONT_HERSHEY_SIMPLEX, font_scale, cv::Scalar(0, 0, 0),
                 thickness + 2, cv::LINE_AA);
     cv::putText(image, label, text_at, cv::FONT_HERSHEY_SIMPLEX, font_scale, colour, thickness,

@@ -251,7 +251,7 @@ void writeGraspPly(const std::string& path, const pcl::PointCloud<pcl::PointXYZ>
 
 /// Overlay: the height map in grey (higher = brighter, unknown black,
 /// background tinted blue) with each grasp's fingers (filled and outlined), a
-/// line between its fingertips and its rank drawn; rank 1 in green, the others
+/// line between its fingertips and its rank and score drawn; rank 1 in green, the others
 /// in orange. BGR 8-bit; each cell becomes an s × s block with the smallest
 /// integer s >= 1 that makes the image at least `min_size_px` wide.
 /// @throws std::invalid_argument for an empty map or min_size_px outside [1, 16384].
