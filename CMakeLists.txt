@@ -108,14 +108,22 @@ set(GRASPABILITY_CORE_SOURCES
   # core because the bank and hand loaders use them; graspability_io uses them too.
   src/io/atomic_file.cpp
   src/io/input_file.cpp)
+# graspability/version.h: GRASPABILITY_VERSION "x.y.z" and _MAJOR/_MINOR/_PATCH
+# from project(VERSION); installed with the headers.
+configure_file(cmake/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/include/graspability/version.h @ONLY)
 add_library(graspability ${GRASPABILITY_CORE_SOURCES})
 add_library(graspability::graspability ALIAS graspability)
 target_include_directories(graspability PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 graspability_library_defaults(graspability)
-target_compile_definitions(graspability PUBLIC ${PCL_DEFINITIONS})
-target_include_directories(graspability SYSTEM PUBLIC ${PCL_INCLUDE_DIRS})
+# PCL's include directories and definitions come with its component targets
+# (pcl_common, ...); no ${PCL_DEFINITIONS} or ${PCL_INCLUDE_DIRS} of our own:
+# PUBLIC they would be exported into the installed targets (DISABLE_PCAP,
+# DISABLE_PNG, the absolute paths of VTK's headers) and reach every consumer.
+# The version header generated below (graspability/version.h).
+target_include_directories(graspability PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/include>)
 target_link_libraries(graspability
   PUBLIC Eigen3::Eigen opencv_core opencv_imgproc
          pcl_common pcl_kdtree pcl_search pcl_sample_consensus pcl_segmentation
@@ -169,8 +177,8 @@ if(GRASPABILITY_BUILD_APPS)
   # The CLI shares the private one-line helpers of src/detail (angles, number formatting).
   target_include_directories(graspability_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
   target_compile_options(graspability_cli PRIVATE ${GRASPABILITY_WARNINGS})
-  # `graspability --version` prints the version of project() above.
-  target_compile_definitions(graspability_cli PRIVATE GRASPABILITY_VERSION="${PROJECT_VERSION}"
+  # `graspability --version` prints GRASPABILITY_VERSION of the generated graspability/version.h.
+  target_compile_definitions(graspability_cli PRIVATE
     # `--hand NAME` of a build-tree binary (the installed one finds share/graspability/hands first).
     GRASPABILITY_SOURCE_HANDS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/hands")
   target_link_libraries(graspability_cli PRIVATE graspability_io graspability_bench graspability_synthetic
@@ -196,7 +204,17 @@ endif()
 include(CMakePackageConfigHelpers)
 # bench/: the harness of the CLI, not installed.
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} PATTERN bench EXCLUDE)
-install(TARGETS graspability graspability_io graspability_synthetic EXPORT graspabilityTargets
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/include/graspability/version.h
+  DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/graspability)
+install(FILES LICENSE DESTINATION ${CMAKE_INSTALL_DOCDIR})
+# Two export sets: the core (and the synthetic scenes, which need nothing more)
+# and the io component, so that the package config loads pcl_io, VTK and
+# opencv_imgcodecs only for find_package(graspability COMPONENTS io).
+install(TARGETS graspability graspability_synthetic EXPORT graspabilityTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS graspability_io EXPORT graspabilityIoTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
@@ -205,7 +223,9 @@ if(GRASPABILITY_BUILD_APPS)
 endif()
 install(DIRECTORY hands/ DESTINATION ${CMAKE_INSTALL_DATADIR}/graspability/hands)
 install(EXPORT graspabilityTargets NAMESPACE graspability::
-  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/graspability)
+  FILE graspability-targets.cmake DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/graspability)
+install(EXPORT graspabilityIoTargets NAMESPACE graspability::
+  FILE graspability-io-targets.cmake DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/graspability)
 set(GRASPABILITY_HANDS_INSTALL_DIR ${CMAKE_INSTALL_DATADIR}/graspability/hands)
 set(GRASPABILITY_CLI_INSTALL_DIR ${CMAKE_INSTALL_BINDIR})
 configure_package_config_file(cmake/graspability-config.cmake.in

@@ -5,6 +5,8 @@
 
 #include "commands.h"
 
+#include <graspability/version.h>
+
 #include <cerrno>
 #include <csignal>
 #include <cstdio>
@@ -12,11 +14,6 @@
 #include <exception>
 #include <iostream>
 #include <string>
-
-// Set by CMakeLists.txt from project(VERSION): the one place the version is kept.
-#ifndef GRASPABILITY_VERSION
-#error "GRASPABILITY_VERSION is not defined: build the CLI with CMake (it sets it from project(VERSION))"
-#endif
 
 namespace {
 
