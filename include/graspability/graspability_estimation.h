@@ -3,6 +3,10 @@
 /// @brief The PCL-facing class: organized (or unorganized) cloud in, ranked
 ///        collision-checked 3D grasps out.
 
+#include <graspability/detail/precompile.h>
+#if !GRASPABILITY_DETAIL_HEADER_ONLY
+#include <graspability/detail/point_types.h>  // the static_assert's list and the extern templates
+#endif
 #include <graspability/height_map/container.h>
 #include <graspability/method.h>
 #include <graspability/pipeline.h>
@@ -74,6 +78,15 @@ enum class ContainerMode {
 /// but every input point is used for the final 3D collision check.
 template <typename PointT>
 class GraspabilityEstimation : public pcl::PCLBase<PointT> {
+#if !GRASPABILITY_DETAIL_HEADER_ONLY
+  static_assert(detail::kPrecompiledPoint<PointT>,
+                "graspability::GraspabilityEstimation<PointT>: the library is precompiled for "
+                GRASPABILITY_PRECOMPILED_POINT_TYPE_NAMES " only. For another point type, define "
+                "PCL_NO_PRECOMPILE or GRASPABILITY_NO_PRECOMPILE before including graspability "
+                "headers (CMake: target_compile_definitions(<target> PRIVATE PCL_NO_PRECOMPILE)); "
+                "the templates are then compiled in your code.");
+#endif
+
  public:
   using Ptr = pcl::shared_ptr<GraspabilityEstimation<PointT>>;
   using ConstPtr = pcl::shared_ptr<const GraspabilityEstimation<PointT>>;
@@ -267,6 +280,14 @@ class GraspabilityEstimation : public pcl::PCLBase<PointT> {
 
 }  // namespace graspability
 
-#ifdef GRASPABILITY_NO_PRECOMPILE
+#if GRASPABILITY_DETAIL_HEADER_ONLY  // PCL_NO_PRECOMPILE or GRASPABILITY_NO_PRECOMPILE
 #include <graspability/impl/graspability_estimation.hpp>
+#else
+// Precompiled in the library (src/graspability_estimation.cpp) for the point
+// types of detail/point_types.h; the static_assert above names the fix for others.
+namespace graspability {
+#define GRASPABILITY_DECLARE_GraspabilityEstimation(T) extern template class GraspabilityEstimation<T>;
+GRASPABILITY_PRECOMPILED_POINT_TYPES(GRASPABILITY_DECLARE_GraspabilityEstimation)
+#undef GRASPABILITY_DECLARE_GraspabilityEstimation
+}  // namespace graspability
 #endif

@@ -3,6 +3,7 @@
 /// @brief Projection of PCL clouds (organized or not) into a HeightMap; the
 ///        only stage besides the PCL class that is templated on PointT.
 
+#include <graspability/detail/precompile.h>
 #include <graspability/height_map/height_map.h>
 
 #include <pcl/point_cloud.h>
@@ -87,13 +88,14 @@ Eigen::Vector3d estimateSupportApproach(const pcl::PointCloud<PointT>& cloud,
 
 }  // namespace graspability
 
-#ifdef GRASPABILITY_NO_PRECOMPILE
+#if GRASPABILITY_DETAIL_HEADER_ONLY  // PCL_NO_PRECOMPILE or GRASPABILITY_NO_PRECOMPILE
 #include <graspability/height_map/impl/height_map_projection.hpp>
 #else
 #include <graspability/detail/point_types.h>
 namespace graspability {
 // Precompiled in the library (src/height_map/height_map_projection.cpp). For another point
-// type, define GRASPABILITY_NO_PRECOMPILE or include impl/height_map_projection.hpp.
+// type, define PCL_NO_PRECOMPILE or GRASPABILITY_NO_PRECOMPILE, or include
+// impl/height_map_projection.hpp.
 #define GRASPABILITY_DECLARE_PROJECTION(T)                                                      \
   extern template HeightMap projectHeightMap<T>(const pcl::PointCloud<T>&, const pcl::Indices*, \
                                                 const HeightMapParams&);                        \
