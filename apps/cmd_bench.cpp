@@ -4,6 +4,10 @@
 // or synthetic scenes "synthetic:NAME:SEED" (rendered with renderScene()).
 // Depth images are real sensor captures: their unknown cells are treated as
 // free (structured-light shadows), the synthetic ones keep the default.
+// Nothing is implied: --captures is required, and depth images need
+// --intrinsics. The tables go to --out-md / --out-csv (default bench.md and
+// bench.csv in the current folder), the reference cache to --cache-dir
+// (default bench-cache/ in the current folder).
 
 #include "commands.h"
 
@@ -32,9 +36,10 @@ struct BenchCliOptions {
   std::vector<int> resolutions{10, 5, 2, 1};
   std::vector<std::string> methods;
   int repeats = 3;
-  std::string out_md = "docs/bench.md", out_csv = "docs/bench.csv";
-  std::string cache_dir = "build/bench-cache";
-  std::string intrinsics = "../shared/data/gqcnn/calib/phoxi.intr";
+  // Outputs go to the current folder unless told otherwise; no input is implied.
+  std::string out_md = "bench.md", out_csv = "bench.csv";
+  std::string cache_dir = "bench-cache";
+  std::string intrinsics;  ///< required for depth-image captures
   double cell_mm = 2.0;
   int threads = 0;
   int max_levels = 12;
@@ -42,31 +47,6 @@ struct BenchCliOptions {
   double contribution_ratio = 0.0, coarse_contribution_ratio = 0.0;
   bool quick = false;
 };
-
-const char* kPhoxi[] = {
-    "../shared/data/gqcnn/examples/clutter/phoxi/dex-net_4.0/depth_0.npy",
-    "../shared/data/gqcnn/examples/clutter/phoxi/dex-net_4.0/depth_1.npy",
-    "../shared/data/gqcnn/examples/clutter/phoxi/fcgqcnn/depth_0.npy",
-};
-
-std::vector<std::string> defaultCaptures(bool quick) {
-  std::vector<std::string> out;
-  if (quick) {
-    out.push_back(std::filesystem::exists("clouds/bin_01.pcd") ? "clouds/bin_01.pcd"
-                                                                : "synthetic:bin:1");
-    out.push_back(kPhoxi[0]);
-    return out;
-  }
-  for (int k = 1; k <= 9; ++k) {
-    const std::string p = "clouds/bin_0" + std::to_string(k) + ".pcd";
-    if (std::filesystem::exists(p)) out.push_back(p);
-  }
-  if (out.empty()) {
-    for (int seed = 1; seed <= 3; ++seed) out.push_back("synthetic:bin:" + std::to_string(seed));
-  }
-  for (const char* p : kPhoxi) out.push_back(p);
-  return out;
-}
 
 BenchCapture loadCapture(const std::string& spec, const BenchCliOptions& o) {
   BenchCapture c;
@@ -84,7 +64,14 @@ BenchCapture loadCapture(const std::string& spec, const BenchCliOptions& o) {
   const std::string ext = path.extension().string();
   InputOptions in;
   const bool depth = ext == ".npy" || ext == ".png" || ext == ".tif" || ext == ".tiff";
-  if (depth) in.intrinsics = parseIntrinsics(o.intrinsics);
+  if (depth) {
+    if (o.intrinsics.empty()) {
+      throw std::invalid_argument("bench: the depth image " + spec +
+                                  " needs the camera intrinsics: add --intrinsics FILE (e.g. "
+                                  "../shared/data/gqcnn/calib/phoxi.intr for the PhoXi captures)");
+    }
+    in.intrinsics = parseIntrinsics(o.intrinsics);
+  }
   c.cloud = loadCloud(spec, in);
   c.unknown_is_free = depth;
   // Name: parent folder + stem, e.g. "dex-net_4.0/depth_0".
@@ -114,9 +101,8 @@ void runBenchCommand(const BenchCliOptions& cli, const GlobalOptions& global,
   o.cache_dir = cli.cache_dir;
   if (!global.quiet) o.log = [](const std::string& s) { std::cerr << "bench: " << s << "\n"; };
 
-  std::vector<std::string> specs = cli.captures.empty() ? defaultCaptures(cli.quick) : cli.captures;
   std::vector<BenchCapture> captures;
-  for (const auto& s : specs) captures.push_back(loadCapture(s, cli));
+  for (const auto& s : cli.captures) captures.push_back(loadCapture(s, cli));
 
   const BenchReport probe{cpuModel(), 0, 0, 0, "", {}};
   std::cout << "CPU: " << probe.cpu << "\nthreads: "
@@ -147,10 +133,11 @@ void addBenchCommand(CLI::App& app, const GlobalOptions& global) {
       "bench", "Time every engine and the coarse-to-fine search side by side, with the detection "
                "error (eq. 13) against the exact engine at 1 mm/1 deg; Markdown and CSV out");
   cmd->add_option("--captures", o->captures,
-                  "Captures: .pcd files, depth images (.npy/.png/.tif, real: unknown = free) or "
-                  "synthetic:NAME:SEED (default: clouds/bin_0*.pcd or 3 synthetic bins, and the "
-                  "3 PhoXi captures)")
-      ->delimiter(',');
+                  "Captures, required: .pcd files, depth images (.npy/.png/.tif with --intrinsics; "
+                  "real: unknown = free) or synthetic:NAME:SEED, e.g. --captures "
+                  "clouds/bin_01.pcd,synthetic:bin:2")
+      ->delimiter(',')
+      ->required();
   cmd->add_option("--hands", o->hands, "parallel and/or three-finger")->delimiter(',');
   cmd->add_option("--resolutions", o->resolutions, "State-grid steps k (k mm and k deg)")
       ->delimiter(',');
@@ -164,10 +151,12 @@ void addBenchCommand(CLI::App& app, const GlobalOptions& global) {
       ->check(CLI::Range(1e-6, 1.0));
   cmd->add_option("--repeats", o->repeats, "Timed runs per configuration (median)")
       ->check(CLI::Range(1, 1000));
-  cmd->add_option("--out-md", o->out_md, "Markdown table file ('' = none)");
-  cmd->add_option("--out-csv", o->out_csv, "CSV file ('' = none)");
-  cmd->add_option("--cache-dir", o->cache_dir, "Cache of the 1 mm/1 deg exact reference grasps");
-  cmd->add_option("--intrinsics", o->intrinsics, "Intrinsics of depth-image captures");
+  cmd->add_option("--out-md", o->out_md, "Markdown table file ('' = none)")->capture_default_str();
+  cmd->add_option("--out-csv", o->out_csv, "CSV file ('' = none)")->capture_default_str();
+  cmd->add_option("--cache-dir", o->cache_dir,
+                  "Cache of the 1 mm/1 deg exact reference grasps ('' = none)")->capture_default_str();
+  cmd->add_option("--intrinsics", o->intrinsics,
+                  "Intrinsics file of the depth-image captures (required with any)");
   cmd->add_option("--cell-mm", o->cell_mm, "Height-map cell size, mm")->check(CLI::Range(0.2, 50.0));
   cmd->add_option("--threads", o->threads, "Worker threads (0 = all)")->check(CLI::Range(0, 1024));
   cmd->add_option("--max-levels", o->max_levels, "Levels searched at most")->check(CLI::Range(1, 1000));
@@ -175,8 +164,9 @@ void addBenchCommand(CLI::App& app, const GlobalOptions& global) {
                   "Stop at the first level with a grasp scoring at least this (0 = off)")
       ->check(CLI::Range(0.0, 1.0));
   cmd->add_flag("--quick", o->quick,
-                "Preset that runs in a few minutes: 2 captures (a synthetic bin, a PhoXi "
-                "capture), resolutions 5,2,1, 1 repeat, 4 mm cells, early stop at the first level with a grasp of G >= 0.1 (--stop-score 0.1)");
+                "Preset that runs in a few minutes on 1-2 captures: resolutions 5,2,1, 1 repeat, "
+                "4 mm cells, early stop at the first level with a grasp of G >= 0.1 "
+                "(--stop-score 0.1)");
   cmd->callback([o, cmd, &global]() {
     BenchCliOptions run = *o;
     if (run.quick) {
