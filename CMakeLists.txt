@@ -76,7 +76,8 @@ endfunction()
 
 # ---------------------------------------------------------------------------
 # Core library: everything from the hand model to ranked 3D grasps.
-# It links PCL's common/kdtree/search/segmentation but not pcl_io (no VTK).
+# It links PCL's common/kdtree/search/sample_consensus (segmentation privately)
+# but not pcl_io: no VTK in its users' builds.
 set(GRASPABILITY_CORE_SOURCES
   src/graspability_estimation.cpp
   src/method.cpp
@@ -124,10 +125,13 @@ graspability_library_defaults(graspability)
 # The version header generated below (graspability/version.h).
 target_include_directories(graspability PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/include>)
+# pcl_segmentation only PRIVATE (grasp_verifier.cpp's polygon test): through
+# pcl_features and pcl_2d it links VTK, whose MPI target needs the C language,
+# into every consumer. The headers use pcl_sample_consensus's RANSAC directly.
 target_link_libraries(graspability
   PUBLIC Eigen3::Eigen opencv_core opencv_imgproc
-         pcl_common pcl_kdtree pcl_search pcl_sample_consensus pcl_segmentation
-  PRIVATE yaml-cpp PkgConfig::FFTW3F Threads::Threads)
+         pcl_common pcl_kdtree pcl_search pcl_sample_consensus
+  PRIVATE pcl_segmentation yaml-cpp PkgConfig::FFTW3F Threads::Threads)
 if(GRASPABILITY_WITH_OPENBLAS)
   target_include_directories(graspability SYSTEM PRIVATE ${GRASPABILITY_CBLAS_INCLUDE_DIR})
   target_link_libraries(graspability PRIVATE ${GRASPABILITY_OPENBLAS_LIBRARY})

@@ -7,11 +7,11 @@
 #include <graspability/detail/points.h>
 #include <graspability/height_map/height_map_projection.h>
 
-#include <pcl/ModelCoefficients.h>
-#include <pcl/PointIndices.h>
-#include <pcl/sample_consensus/method_types.h>
-#include <pcl/sample_consensus/model_types.h>
-#include <pcl/segmentation/sac_segmentation.h>
+// RANSAC from pcl_sample_consensus directly, not through pcl::SACSegmentation:
+// pcl_segmentation links pcl_features and so VTK (and VTK's MPI, which needs
+// the C language) into every user of the core.
+#include <pcl/sample_consensus/ransac.h>
+#include <pcl/sample_consensus/sac_model_plane.h>
 
 #include <opencv2/core.hpp>
 
@@ -171,29 +171,33 @@ Eigen::Vector3d estimateSupportApproach(const pcl::PointCloud<PointT>& cloud,
     throw std::runtime_error(msg.str());
   }
 
-  // The plane segmentation wants a shared pointer; a non-owning alias avoids a copy.
+  // The plane model wants a shared pointer; a non-owning alias avoids a copy.
   typename pcl::PointCloud<PointT>::ConstPtr input(&cloud, [](const pcl::PointCloud<PointT>*) {});
-  // SACSegmentation(random = false) seeds its generators with 12345 and runs
-  // RANSAC single-threaded by default: the result is deterministic.
-  pcl::SACSegmentation<PointT> seg;
-  seg.setOptimizeCoefficients(true);
-  seg.setModelType(pcl::SACMODEL_PLANE);
-  seg.setMethodType(pcl::SAC_RANSAC);
-  seg.setDistanceThreshold(distance_threshold_m);
-  seg.setMaxIterations(1000);
-  seg.setInputCloud(input);
-  seg.setIndices(finite);
-  pcl::PointIndices inliers;
-  pcl::ModelCoefficients coefficients;
-  seg.segment(inliers, coefficients);
-  if (inliers.indices.size() < 3 || coefficients.values.size() < 4) {
+  // What pcl::SACSegmentation (SACMODEL_PLANE, SAC_RANSAC, optimized
+  // coefficients, random = false) does, step by step: the generators are
+  // seeded with 12345, so the result is deterministic.
+  typename pcl::SampleConsensusModelPlane<PointT>::Ptr model(
+      new pcl::SampleConsensusModelPlane<PointT>(input, *finite, /*random=*/false));
+  pcl::RandomSampleConsensus<PointT> ransac(model, distance_threshold_m);
+  ransac.setProbability(0.99);
+  ransac.setMaxIterations(1000);
+  pcl::Indices inliers;
+  Eigen::VectorXf coefficients;
+  if (ransac.computeModel(0)) {
+    ransac.getInliers(inliers);
+    Eigen::VectorXf raw;
+    ransac.getModelCoefficients(raw);
+    model->optimizeModelCoefficients(inliers, raw, coefficients);
+    model->selectWithinDistance(coefficients, distance_threshold_m, inliers);  // refined inliers
+  }
+  if (inliers.size() < 3 || coefficients.size() < 4) {
     std::ostringstream msg;
     msg << "graspability::estimateSupportApproach: no plane found among " << finite->size()
         << " finite points at a distance threshold of " << distance_threshold_m
         << " m (is a table or bin floor in view? try a larger threshold)";
     throw std::runtime_error(msg.str());
   }
-  Eigen::Vector3d normal(coefficients.values[0], coefficients.values[1], coefficients.values[2]);
+  Eigen::Vector3d normal(coefficients[0], coefficients[1], coefficients[2]);
   const double norm = normal.norm();
   if (!std::isfinite(norm) || norm < 1e-12) {
     throw std::runtime_error(
@@ -201,15 +205,15 @@ Eigen::Vector3d estimateSupportApproach(const pcl::PointCloud<PointT>& cloud,
   }
   normal /= norm;
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
-  for (const auto idx : inliers.indices) {
+  for (const auto idx : inliers) {
     const PointT& p = cloud[static_cast<std::size_t>(idx)];
     centroid += Eigen::Vector3d(p.x, p.y, p.z);
   }
-  centroid /= static_cast<double>(inliers.indices.size());
+  centroid /= static_cast<double>(inliers.size());
   if (normal.dot(centroid) < 0.0) normal = -normal;  // point away from the camera
   if (inlier_fraction)
     *inlier_fraction =
-        static_cast<double>(inliers.indices.size()) / static_cast<double>(finite->size());
+        static_cast<double>(inliers.size()) / static_cast<double>(finite->size());
   return normal;
 }
 
