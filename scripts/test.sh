@@ -40,12 +40,16 @@ stage "2/4 install and consumer project"
 prefix="$(mktemp -d)"
 trap 'rm -rf "$prefix"' EXIT
 cmake --install build --prefix "$prefix" >/dev/null
-cmake -S tests/consumer -B build/consumer -DCMAKE_BUILD_TYPE=Release \
-  -DCMAKE_PREFIX_PATH="$prefix" >/dev/null
-cmake --build build/consumer -j"$jobs"
-consumer_args=()
-if [ -f clouds/box.pcd ]; then consumer_args=(clouds/box.pcd); fi
-build/consumer/graspability_consumer "${consumer_args[@]}"
+test -f "$prefix/share/doc/graspability/LICENSE" || { echo "test.sh: LICENSE not installed" >&2; exit 1; }
+# tests/consumer/core: LANGUAGES CXX, the core only (PointXYZI with PCL_NO_PRECOMPILE);
+# tests/consumer/io: COMPONENTS io, a PassThrough -> setIndices pipeline on box.pcd.
+for consumer in core io; do
+  cmake -S tests/consumer/$consumer -B build/consumer-$consumer -DCMAKE_BUILD_TYPE=Release \
+    -DCMAKE_PREFIX_PATH="$prefix" >/dev/null
+  cmake --build build/consumer-$consumer -j"$jobs"
+done
+build/consumer-core/graspability_consumer_core
+build/consumer-io/graspability_consumer clouds/box.pcd
 "$prefix/bin/graspability" --help >/dev/null
 
 if [ "$quick" -eq 1 ]; then
