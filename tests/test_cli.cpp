@@ -3,6 +3,7 @@
 // tests/CMakeLists.txt); the tests skip when it is unset.
 
 #include <graspability/io/io.h>
+#include <graspability/version.h>
 
 #include "support/grasp_checks.h"
 
@@ -105,11 +106,27 @@ TEST_F(Cli, UsageVersionAndHelp) {
   expectUsageError("frobnicate", "subcommand");
   const Result version = run("--version");
   EXPECT_EQ(version.code, 0);
-  EXPECT_NE(version.output.find("graspability "), std::string::npos) << version.output;
+  EXPECT_NE(version.output.find(std::string("graspability ") + GRASPABILITY_VERSION), std::string::npos)
+      << version.output;
   const Result help = run("detect --help");
   EXPECT_EQ(help.code, 0);
   EXPECT_NE(help.output.find("--intrinsics"), std::string::npos);
   expectUsageError("--quiet --verbose synth --scene box --out " + file("x.pcd"), "--quiet");
+}
+
+// bench reads only what it is given and writes to the current folder by default.
+TEST_F(Cli, BenchNamesItsCapturesAndOutputs) {
+  REQUIRE_CLI();
+  expectUsageError("bench --hands parallel", "--captures");
+  const Result no_intrinsics = run("bench --captures " + file("depth_0.npy"));
+  EXPECT_EQ(no_intrinsics.code, 1) << no_intrinsics.output;
+  EXPECT_NE(no_intrinsics.output.find("--intrinsics"), std::string::npos) << no_intrinsics.output;
+  const Result help = run("bench --help");
+  EXPECT_EQ(help.code, 0);
+  for (const char* default_output : {"bench.md", "bench.csv", "bench-cache"})
+    EXPECT_NE(help.output.find(default_output), std::string::npos) << default_output << "\n" << help.output;
+  EXPECT_EQ(help.output.find("docs/"), std::string::npos) << help.output;
+  EXPECT_EQ(help.output.find("shared/data"), std::string::npos) << help.output;
 }
 
 TEST_F(Cli, MissingAndBadInputFilesExitOne) {
