@@ -76,7 +76,8 @@ endfunction()
 
 # ---------------------------------------------------------------------------
 # Core library: everything from the hand model to ranked 3D grasps.
-# It links PCL's common/kdtree/search/segmentation but not pcl_io (no VTK).
+# It links PCL's common/kdtree/search/sample_consensus (segmentation privately)
+# but not pcl_io: no VTK in its users' builds.
 set(GRASPABILITY_CORE_SOURCES
   src/graspability_estimation.cpp
   src/method.cpp
@@ -108,18 +109,29 @@ set(GRASPABILITY_CORE_SOURCES
   # core because the bank and hand loaders use them; graspability_io uses them too.
   src/io/atomic_file.cpp
   src/io/input_file.cpp)
+# graspability/version.h: GRASPABILITY_VERSION "x.y.z" and _MAJOR/_MINOR/_PATCH
+# from project(VERSION); installed with the headers.
+configure_file(cmake/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/include/graspability/version.h @ONLY)
 add_library(graspability ${GRASPABILITY_CORE_SOURCES})
 add_library(graspability::graspability ALIAS graspability)
 target_include_directories(graspability PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 graspability_library_defaults(graspability)
-target_compile_definitions(graspability PUBLIC ${PCL_DEFINITIONS})
-target_include_directories(graspability SYSTEM PUBLIC ${PCL_INCLUDE_DIRS})
+# PCL's include directories and definitions come with its component targets
+# (pcl_common, ...); no ${PCL_DEFINITIONS} or ${PCL_INCLUDE_DIRS} of our own:
+# PUBLIC they would be exported into the installed targets (DISABLE_PCAP,
+# DISABLE_PNG, the absolute paths of VTK's headers) and reach every consumer.
+# The version header generated below (graspability/version.h).
+target_include_directories(graspability PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/include>)
+# pcl_segmentation only PRIVATE (grasp_verifier.cpp's polygon test): through
+# pcl_features and pcl_2d it links VTK, whose MPI target needs the C language,
+# into every consumer. The headers use pcl_sample_consensus's RANSAC directly.
 target_link_libraries(graspability
   PUBLIC Eigen3::Eigen opencv_core opencv_imgproc
-         pcl_common pcl_kdtree pcl_search pcl_sample_consensus pcl_segmentation
-  PRIVATE yaml-cpp PkgConfig::FFTW3F Threads::Threads)
+         pcl_common pcl_kdtree pcl_search pcl_sample_consensus
+  PRIVATE pcl_segmentation yaml-cpp PkgConfig::FFTW3F Threads::Threads)
 if(GRASPABILITY_WITH_OPENBLAS)
   target_include_directories(graspability SYSTEM PRIVATE ${GRASPABILITY_CBLAS_INCLUDE_DIR})
   target_link_libraries(graspability PRIVATE ${GRASPABILITY_OPENBLAS_LIBRARY})
@@ -170,8 +182,8 @@ if(GRASPABILITY_BUILD_APPS)
   # The CLI shares the private one-line helpers of src/detail (angles, number formatting).
   target_include_directories(graspability_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
   target_compile_options(graspability_cli PRIVATE ${GRASPABILITY_WARNINGS})
-  # `graspability --version` prints the version of project() above.
-  target_compile_definitions(graspability_cli PRIVATE GRASPABILITY_VERSION="${PROJECT_VERSION}"
+  # `graspability --version` prints GRASPABILITY_VERSION of the generated graspability/version.h.
+  target_compile_definitions(graspability_cli PRIVATE
     # `--hand NAME` of a build-tree binary (the installed one finds share/graspability/hands first).
     GRASPABILITY_SOURCE_HANDS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/hands")
   target_link_libraries(graspability_cli PRIVATE graspability_io graspability_bench graspability_synthetic
@@ -197,7 +209,17 @@ endif()
 include(CMakePackageConfigHelpers)
 # bench/: the harness of the CLI, not installed.
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} PATTERN bench EXCLUDE)
-install(TARGETS graspability graspability_io graspability_synthetic EXPORT graspabilityTargets
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/include/graspability/version.h
+  DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/graspability)
+install(FILES LICENSE DESTINATION ${CMAKE_INSTALL_DOCDIR})
+# Two export sets: the core (and the synthetic scenes, which need nothing more)
+# and the io component, so that the package config loads pcl_io, VTK and
+# opencv_imgcodecs only for find_package(graspability COMPONENTS io).
+install(TARGETS graspability graspability_synthetic EXPORT graspabilityTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS graspability_io EXPORT graspabilityIoTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
@@ -206,7 +228,9 @@ if(GRASPABILITY_BUILD_APPS)
 endif()
 install(DIRECTORY hands/ DESTINATION ${CMAKE_INSTALL_DATADIR}/graspability/hands)
 install(EXPORT graspabilityTargets NAMESPACE graspability::
-  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/graspability)
+  FILE graspability-targets.cmake DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/graspability)
+install(EXPORT graspabilityIoTargets NAMESPACE graspability::
+  FILE graspability-io-targets.cmake DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/graspability)
 set(GRASPABILITY_HANDS_INSTALL_DIR ${CMAKE_INSTALL_DATADIR}/graspability/hands)
 set(GRASPABILITY_CLI_INSTALL_DIR ${CMAKE_INSTALL_BINDIR})
 configure_package_config_file(cmake/graspability-config.cmake.in
