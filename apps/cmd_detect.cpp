@@ -13,6 +13,7 @@
 #include <graspability/graspability_estimation.h>
 #include <graspability/hand/hand_model.h>
 #include <graspability/io/io.h>
+#include <graspability/version.h>
 
 #include "detail/angles.h"
 
