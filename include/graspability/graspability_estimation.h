@@ -184,6 +184,10 @@ class GraspabilityEstimation : public pcl::PCLBase<PointT> {
   /// Why the last compute() found no grasp: which stage removed the candidates
   /// and the likely fix (empty when it found grasps).
   const std::string& getDiagnosis() const { return diagnosis_; }
+  /// Why the last compute() returned false: the message it printed with
+  /// PCL_ERROR (empty after a compute() that returned true). For callers that
+  /// report errors themselves (e.g. the Python bindings raise it).
+  const std::string& getError() const { return error_; }
   /// Number of grasps the 3D check removed in the last compute().
   int getRejectedCount() const { return rejected_; }
 
@@ -212,8 +216,10 @@ class GraspabilityEstimation : public pcl::PCLBase<PointT> {
   enum class SceneCheck { Ok, Empty, Refused };
   /// compute()'s input checks (cloud, indices); PCL_ERROR and false on bad input.
   bool checkInput(const pcl::Indices*& roi);
+  /// Keeps `message` for getError() and prints it with PCL_ERROR.
+  void fail(const std::string& message);
   /// Usable points and their scale (PCL_WARN for none, PCL_ERROR for millimetres).
-  SceneCheck checkScene(const pcl::Indices* roi) const;
+  SceneCheck checkScene(const pcl::Indices* roi);
   /// Approach axis, height map and background marks of the current input.
   void project(const pcl::Indices* roi);
 
@@ -243,6 +249,7 @@ class GraspabilityEstimation : public pcl::PCLBase<PointT> {
   std::map<std::string, double> stage_times_;
   int rejected_ = 0;
   std::string diagnosis_;
+  std::string error_;
   double max_work_ = kDefaultMaxWork;
   double max_memory_bytes_ = kDefaultMaxMemory_bytes;
   WorkEstimate work_estimate_;

@@ -159,26 +159,31 @@ void GraspabilityEstimation<PointT>::setBackgroundCloud(PointCloudConstPtr backg
 }
 
 template <typename PointT>
+void GraspabilityEstimation<PointT>::fail(const std::string& message) {
+  error_ = message;
+  PCL_ERROR("[graspability::GraspabilityEstimation::compute] %s\n", message.c_str());
+}
+
+template <typename PointT>
 bool GraspabilityEstimation<PointT>::checkInput(const pcl::Indices*& roi) {
   if (!input_) {
-    PCL_ERROR("[graspability::GraspabilityEstimation::compute] No input cloud given "
-              "(call setInputCloud first).\n");
+    fail("No input cloud given (call setInputCloud first).");
     return false;
   }
   if (input_->empty()) {
-    PCL_ERROR("[graspability::GraspabilityEstimation::compute] The input cloud is empty.\n");
+    fail("The input cloud is empty.");
     return false;
   }
   if (!pcl::PCLBase<PointT>::initCompute()) {
-    PCL_ERROR("[graspability::GraspabilityEstimation::compute] Bad input: invalid indices.\n");
+    fail("Bad input: invalid indices.");
     return false;
   }
   roi = use_indices_ ? indices_.get() : nullptr;
   if (roi) {
     const std::ptrdiff_t bad = detail::firstIndexOutOfRange(*roi, input_->size());
     if (bad >= 0) {
-      PCL_ERROR("[graspability::GraspabilityEstimation::compute] Index %d is outside the "
-                "cloud of %zu points.\n", static_cast<int>((*roi)[bad]), input_->size());
+      fail("Index " + std::to_string((*roi)[bad]) + " is outside the cloud of " +
+           std::to_string(input_->size()) + " points.");
       pcl::PCLBase<PointT>::deinitCompute();
       return false;
     }
@@ -188,7 +193,7 @@ bool GraspabilityEstimation<PointT>::checkInput(const pcl::Indices*& roi) {
 
 template <typename PointT>
 typename GraspabilityEstimation<PointT>::SceneCheck
-GraspabilityEstimation<PointT>::checkScene(const pcl::Indices* roi) const {
+GraspabilityEstimation<PointT>::checkScene(const pcl::Indices* roi) {
   detail::SceneBounds bounds;
   detail::forEachUsablePoint(*input_, roi, "GraspabilityEstimation::compute",
                              [&](const PointT& p) { bounds.add(p.x, p.y, p.z); });
@@ -199,7 +204,7 @@ GraspabilityEstimation<PointT>::checkScene(const pcl::Indices* roi) const {
   }
   const std::string scale_problem = detail::checkSceneScale(bounds, hand_, map_params_);
   if (!scale_problem.empty()) {
-    PCL_ERROR("[graspability::GraspabilityEstimation::compute] %s\n", scale_problem.c_str());
+    fail(scale_problem);
     return SceneCheck::Refused;
   }
   return SceneCheck::Ok;
@@ -245,6 +250,7 @@ template <typename PointT>
 bool GraspabilityEstimation<PointT>::compute(std::vector<Grasp>& grasps) {
   grasps.clear();
   diagnosis_.clear();
+  error_.clear();
   container_ = ContainerInfo();
   stage_times_.clear();
   rejected_ = 0;
@@ -314,7 +320,7 @@ bool GraspabilityEstimation<PointT>::compute(std::vector<Grasp>& grasps) {
                diagnosis_.c_str());
     }
   } catch (const std::exception& e) {
-    PCL_ERROR("[graspability::GraspabilityEstimation::compute] %s\n", e.what());
+    fail(e.what());
     grasps.clear();
     ok = false;
   }
