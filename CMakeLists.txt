@@ -160,6 +160,13 @@ add_library(graspability_bench STATIC src/bench/bench.cpp)
 graspability_library_defaults(graspability_bench)
 target_link_libraries(graspability_bench PUBLIC graspability)
 
+# The estimator set-up of `graspability detect` (detect/detect_settings.h),
+# shared by the CLI and the Python module so both run the same search; not installed.
+add_library(graspability_detect_settings STATIC src/detect/detect_settings.cpp)
+graspability_library_defaults(graspability_detect_settings)
+target_include_directories(graspability_detect_settings PUBLIC ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(graspability_detect_settings PUBLIC graspability)
+
 if(GRASPABILITY_BUILD_APPS)
   find_package(CLI11 REQUIRED)
   set(GRASPABILITY_APP_SOURCES apps/main.cpp apps/cmd_bank.cpp apps/cmd_bench.cpp apps/cmd_detect.cpp
@@ -174,7 +181,7 @@ if(GRASPABILITY_BUILD_APPS)
     # `--hand NAME` of a build-tree binary (the installed one finds share/graspability/hands first).
     GRASPABILITY_SOURCE_HANDS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/hands")
   target_link_libraries(graspability_cli PRIVATE graspability_io graspability_bench graspability_synthetic
-    CLI11::CLI11 nlohmann_json::nlohmann_json)
+    graspability_detect_settings CLI11::CLI11 nlohmann_json::nlohmann_json)
   graspability_add_sanitizer_defaults(graspability_cli)
 endif()
 

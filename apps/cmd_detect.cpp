@@ -15,6 +15,7 @@
 #include <graspability/io/io.h>
 
 #include "detail/angles.h"
+#include "detect/detect_settings.h"
 
 #include <graspability/detail/points.h>
 #include <graspability/limits.h>
@@ -40,16 +41,17 @@ namespace {
 
 using graspability::detail::kPi;
 
+/// The flags; the estimator's defaults are DetectSettings' (detect/detect_settings.h).
 struct DetectOptions {
   std::string input;
   std::string hand_path;
   std::string method = "exact";
-  double width_step_mm = SearchParams{}.width_step_m * 1000.0;
-  double angle_step_deg = SearchParams{}.angle_step_rad * 180.0 / kPi;
-  double resolution_mm = 2.0;
-  double level_step_mm = SearchParams{}.level_step_m * 1000.0;
-  int max_levels = SearchParams{}.max_levels;
-  int top = RankingParams{}.top_k;
+  double width_step_mm = DetectSettings{}.width_step_mm;
+  double angle_step_deg = DetectSettings{}.angle_step_deg;
+  double resolution_mm = DetectSettings{}.resolution_mm;
+  double level_step_mm = DetectSettings{}.level_step_mm;
+  int max_levels = DetectSettings{}.max_levels;
+  int top = DetectSettings{}.top;
   double nms_distance_mm = 0.0;
   std::string json_path;
   std::string image_path;
@@ -67,21 +69,21 @@ struct DetectOptions {
   std::string container = "auto";
   std::string sensor_origin;
   std::string mask;
-  double min_contact_mm2 = SearchParams{}.min_contact_area_m2 * 1e6;
-  double min_contact_ratio = SearchParams{}.min_contact_ratio;
+  double min_contact_mm2 = DetectSettings{}.min_contact_mm2;
+  double min_contact_ratio = DetectSettings{}.min_contact_ratio;
   std::string bank;
   double contribution_ratio = 0.0;
   int eigen_count = 0;
   std::string fit_order;
   int threads = 0;
-  bool refine = PipelineParams{}.refine;
+  bool refine = DetectSettings{}.refine;
   std::string camera_pose;
   double tcp_offset_mm = 0.0;
   double pregrasp_mm = JsonFrame{}.pregrasp_distance_m * 1000.0;
-  double refine_width_mm = 1.0;
-  double refine_angle_deg = 1.0;
-  double max_work = kDefaultMaxWork;
-  double max_memory_mb = kDefaultMaxMemory_bytes / (1024.0 * 1024.0);
+  double refine_width_mm = DetectSettings{}.refine_width_mm;
+  double refine_angle_deg = DetectSettings{}.refine_angle_deg;
+  double max_work = DetectSettings{}.max_work;
+  double max_memory_mb = DetectSettings{}.max_memory_mb;
 
   // Set after parsing: which options were given.
   bool resolution_given = false;
@@ -322,7 +324,7 @@ void runDetect(const DetectOptions& o, const GlobalOptions& global) {
       throw CLI::ValidationError("--approach", "'" + o.approach + "' is the zero vector");
     }
   }
-  double resolution_m = o.resolution_mm / 1000.0;
+  double resolution_mm = o.resolution_mm;
   if (!o.resolution_given && o.heightmap) {
     if (!limits::kResolution_m.contains(o.pixel_mm / 1000.0)) {
       std::ostringstream msg;
@@ -330,7 +332,7 @@ void runDetect(const DetectOptions& o, const GlobalOptions& global) {
           << "detection uses by default for --heightmap; give --resolution-mm";
       throw CLI::ValidationError("--pixel-mm", msg.str());
     }
-    resolution_m = o.pixel_mm / 1000.0;
+    resolution_mm = o.pixel_mm;
   }
   const InputOptions in_opts = inputOptions(o);
   warnIneffectiveFlags(o, global);
@@ -360,47 +362,42 @@ void runDetect(const DetectOptions& o, const GlobalOptions& global) {
   try {
     est.setInputCloud(cloud);
     est.setHand(hand);
-    est.setResolution(resolution_m);
-    SearchParams search = est.getSearchParams();
-    search.width_step_m = o.width_step_mm / 1000.0;
-    search.angle_step_rad = o.angle_step_deg * kPi / 180.0;
-    search.level_step_m = o.level_step_mm / 1000.0;
-    search.max_levels = o.max_levels;
-    search.threads = o.threads;
-    search.unknown_is_obstacle = o.unknown != "free";
-    search.min_contact_area_m2 = o.min_contact_mm2 * 1e-6;
-    search.min_contact_ratio = o.min_contact_ratio;
-    est.setSearchParams(search);
-    est.setUnknownCells(o.unknown == "ceiling"    ? UnknownCells::ShadowCeiling
-                        : o.unknown == "obstacle" ? UnknownCells::Obstacle
-                                                  : UnknownCells::Free);
+    DetectSettings settings;
+    settings.method = method;
+    settings.resolution_mm = resolution_mm;
+    settings.width_step_mm = o.width_step_mm;
+    settings.angle_step_deg = o.angle_step_deg;
+    settings.level_step_mm = o.level_step_mm;
+    settings.max_levels = o.max_levels;
+    settings.threads = o.threads;
+    settings.unknown = o.unknown == "ceiling"    ? UnknownCells::ShadowCeiling
+                       : o.unknown == "obstacle" ? UnknownCells::Obstacle
+                                                 : UnknownCells::Free;
+    settings.min_contact_mm2 = o.min_contact_mm2;
+    settings.min_contact_ratio = o.min_contact_ratio;
     // Height-map images are crops of a bin's inside seen orthographically: the
     // container is found in camera captures only, unless asked for.
-    const bool container = o.container == "auto" && !(o.heightmap && !o.container_given);
-    est.setContainerMode(container ? ContainerMode::Auto : ContainerMode::None);
+    settings.container = o.container == "auto" && !(o.heightmap && !o.container_given);
     if (!o.sensor_origin.empty()) {
       const std::vector<double> v =
           parseNumbers("--sensor-origin", o.sensor_origin, 3, "X,Y,Z in metres");
-      est.setSensorOrigin(Eigen::Vector3d(v[0], v[1], v[2]));
+      settings.sensor_origin_m = Eigen::Vector3d(v[0], v[1], v[2]);
     }
-    RankingParams ranking = est.getRankingParams();
-    ranking.top_k = o.top;
-    ranking.nms_distance_m = o.nms_distance_mm / 1000.0;
-    est.setRankingParams(ranking);
-    est.setApproachMode(approach_mode);
-    if (approach_mode == ApproachMode::Fixed) est.setApproachAxis(approach);
-    est.setFillHoles(o.fill_holes);
-    eigen_options.bank_path = o.bank;
-    eigen_options.bank.resolution_m = resolution_m;
-    if (o.contribution_ratio > 0) eigen_options.bank.contribution_ratio = o.contribution_ratio;
-    if (o.eigen_count > 0) eigen_options.bank.eigen_count = o.eigen_count;
-    est.setMethod(method, eigen_options);
-    RefineParams refine;
-    refine.final_width_step_m = o.refine_width_mm / 1000.0;
-    refine.final_angle_step_rad = o.refine_angle_deg * kPi / 180.0;
-    est.setRefine(o.refine, refine);
-    est.setMaxWork(o.max_work);
-    est.setMaxMemory(o.max_memory_mb * 1024.0 * 1024.0);
+    settings.top = o.top;
+    settings.nms_distance_mm = o.nms_distance_mm;
+    settings.approach_mode = approach_mode;
+    settings.approach = approach;
+    settings.fill_holes = o.fill_holes;
+    settings.eigen = eigen_options;
+    settings.bank = o.bank;
+    settings.contribution_ratio = o.contribution_ratio;
+    settings.eigen_count = o.eigen_count;
+    settings.refine = o.refine;
+    settings.refine_width_mm = o.refine_width_mm;
+    settings.refine_angle_deg = o.refine_angle_deg;
+    settings.max_work = o.max_work;
+    settings.max_memory_mb = o.max_memory_mb;
+    configureEstimation(est, settings);
   } catch (const std::invalid_argument& e) {
     throw CLI::ValidationError(e.what());
   }

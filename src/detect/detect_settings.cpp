@@ -1,0 +1,47 @@
+#include "detect/detect_settings.h"
+
+namespace graspability {
+
+void configureEstimation(GraspabilityEstimation<pcl::PointXYZ>& est, const DetectSettings& s) {
+  using detail::kPi;
+  const double resolution_m = s.resolution_mm / 1000.0;
+  est.setResolution(resolution_m);
+  SearchParams search = est.getSearchParams();
+  search.width_step_m = s.width_step_mm / 1000.0;
+  search.angle_step_rad = s.angle_step_deg * kPi / 180.0;
+  search.level_step_m = s.level_step_mm / 1000.0;
+  search.max_levels = s.max_levels;
+  search.threads = s.threads;
+  search.unknown_is_obstacle = s.unknown != UnknownCells::Free;
+  search.min_contact_area_m2 = s.min_contact_mm2 * 1e-6;
+  search.min_contact_ratio = s.min_contact_ratio;
+  est.setSearchParams(search);
+  est.setUnknownCells(s.unknown);
+  est.setContainerMode(s.container ? ContainerMode::Auto : ContainerMode::None);
+  if (s.sensor_origin_m) {
+    est.setSensorOrigin(*s.sensor_origin_m);
+  } else {
+    est.clearSensorOrigin();
+  }
+  RankingParams ranking = est.getRankingParams();
+  ranking.top_k = s.top;
+  ranking.nms_distance_m = s.nms_distance_mm / 1000.0;
+  est.setRankingParams(ranking);
+  est.setApproachMode(s.approach_mode);
+  if (s.approach_mode == ApproachMode::Fixed) est.setApproachAxis(s.approach);
+  est.setFillHoles(s.fill_holes);
+  EigenEngineOptions eigen_options = s.eigen;
+  eigen_options.bank_path = s.bank;
+  eigen_options.bank.resolution_m = resolution_m;
+  if (s.contribution_ratio > 0) eigen_options.bank.contribution_ratio = s.contribution_ratio;
+  if (s.eigen_count > 0) eigen_options.bank.eigen_count = s.eigen_count;
+  est.setMethod(s.method, eigen_options);
+  RefineParams refine;
+  refine.final_width_step_m = s.refine_width_mm / 1000.0;
+  refine.final_angle_step_rad = s.refine_angle_deg * kPi / 180.0;
+  est.setRefine(s.refine, refine);
+  est.setMaxWork(s.max_work);
+  est.setMaxMemory(s.max_memory_mb * 1024.0 * 1024.0);
+}
+
+}  // namespace graspability
