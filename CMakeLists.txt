@@ -12,6 +12,8 @@ option(GRASPABILITY_BUILD_TESTS "Build the unit tests" ON)
 option(GRASPABILITY_BUILD_APPS "Build the graspability command-line tool" ON)
 option(GRASPABILITY_BUILD_BENCHMARKS "Build the Google Benchmark micro-benchmarks" OFF)
 option(GRASPABILITY_BUILD_FUZZERS "Build the libFuzzer targets in fuzz/ (clang only)" OFF)
+option(GRASPABILITY_BUILD_PYTHON
+       "Build the graspability Python module (python/; needs pybind11, Python 3 and NumPy)" ON)
 # Shared by default: the private dependencies (yaml-cpp, FFTW, nlohmann_json)
 # then stay out of consumers' link lines. Static builds work too; the package
 # config then finds those dependencies for the consumer.
@@ -188,6 +190,35 @@ endif()
 if(GRASPABILITY_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+
+# Python bindings: the `graspability` module (python/), on when pybind11, the
+# interpreter with its development files and NumPy are found. Debian's
+# /usr/bin/python3 by default (python3-numpy, python3-pytest: see
+# scripts/install-deps.sh); -DPython3_EXECUTABLE=... picks another one.
+if(GRASPABILITY_BUILD_PYTHON AND NOT GRASPABILITY_SANITIZE STREQUAL "")
+  # An instrumented module cannot be loaded by an uninstrumented interpreter.
+  message(STATUS "graspability: Python module skipped in the sanitizer build")
+  set(GRASPABILITY_BUILD_PYTHON OFF)
+endif()
+if(GRASPABILITY_BUILD_PYTHON)
+  if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python interpreter of the graspability module")
+  endif()
+  find_package(Python3 COMPONENTS Interpreter Development.Module NumPy)
+  if(Python3_FOUND)
+    find_package(pybind11 CONFIG)
+  endif()
+  if(NOT Python3_FOUND OR NOT pybind11_FOUND)
+    message(WARNING "graspability: Python module skipped: needs Python 3 with its development "
+                    "files and NumPy, and pybind11 (Debian: apt-get install python3-dev "
+                    "python3-numpy pybind11-dev, or run scripts/install-deps.sh)")
+    set(GRASPABILITY_BUILD_PYTHON OFF)
+  else()
+    message(STATUS "graspability: Python module for ${Python3_EXECUTABLE} (${Python3_VERSION}, "
+                   "NumPy ${Python3_NumPy_VERSION}, pybind11 ${pybind11_VERSION})")
+    add_subdirectory(python)  # after tests/: its pytest run is a CTest test too
+  endif()
 endif()
 
 if(GRASPABILITY_BUILD_BENCHMARKS)

@@ -8,9 +8,12 @@ PKGS=(
   libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libopenblas-serial-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   clang libclang-rt-14-dev llvm
+  pybind11-dev python3-dev python3-numpy python3-pytest
 )
 # clang + libclang-rt-14-dev: the sanitizer/libFuzzer build of scripts/test.sh;
 # llvm: llvm-symbolizer, for symbolized sanitizer reports.
+# pybind11-dev python3-dev python3-numpy: the Python module (python/), built for
+# /usr/bin/python3; python3-pytest runs its tests (tests/python).
 missing=()
 for p in "${PKGS[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -4,7 +4,7 @@
 #   1. Release build (GCC) and every test with CTest;
 #   2. `cmake --install` to a temporary prefix, then tests/consumer builds
 #      against the installed package (find_package(graspability)) and runs a
-#      detection;
+#      detection, and the installed Python module (if built) runs one too;
 #   3. a clang build with AddressSanitizer + UndefinedBehaviorSanitizer (and
 #      libFuzzer instrumentation) running every test again, plus the replay of
 #      the fuzz seeds and regressions;
@@ -47,6 +47,19 @@ consumer_args=()
 if [ -f clouds/box.pcd ]; then consumer_args=(clouds/box.pcd); fi
 build/consumer/graspability_consumer "${consumer_args[@]}"
 "$prefix/bin/graspability" --help >/dev/null
+# The Python module, when the build made one: imported from the prefix, a tiny detection.
+python="$(sed -n 's/^Python3_EXECUTABLE:FILEPATH=//p' build/CMakeCache.txt)"
+if [ -d build/python ] && [ -n "$python" ]; then
+  PYTHONPATH="$prefix/lib/python3/dist-packages" "$python" - "$prefix" <<'PY'
+import sys
+import graspability as gr
+assert gr.__file__.startswith(sys.argv[1]), gr.__file__
+points = gr.load_pcd("clouds/box.pcd")
+result = gr.detect(points, gr.Hand.from_file(sys.argv[1] + "/share/graspability/hands/parallel.yaml"), top=1)
+assert len(result) == 1 and result.positions.shape == (1, 3), result
+print("test.sh: installed Python module", gr.__file__, "->", result[0])
+PY
+fi
 
 if [ "$quick" -eq 1 ]; then
   echo "test.sh: sanitizer and fuzz stages skipped (--quick; run scripts/test.sh for all four)"
