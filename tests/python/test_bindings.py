@@ -155,23 +155,26 @@ def test_detect_depth_on_a_phoxi_npy_equals_the_cli():
 def test_detect_depth_with_mask_and_approach_auto_equals_the_cli():
     doc, _ = run_cli_json(need(PHOXI_DEPTH).relative_to(REPO), "--intrinsics",
                           need(PHOXI_INTR).relative_to(REPO), "--mask",
-                          need(PHOXI_MASK).relative_to(REPO), "--approach", "auto", "--top", 3)
+                          need(PHOXI_MASK).relative_to(REPO), "--approach", "auto", "--top", 3,
+                          "--resolution-mm", 4, "--angle-step-deg", 15)
     depth = np.load(str(PHOXI_DEPTH))
     # The same intrinsics as a matrix K, the same mask as a file name.
     k = np.array([[552.5, 0, 255.5], [0, 552.5, 191.75], [0, 0, 1]])
-    result = gr.detect_depth(depth, k, mask=str(PHOXI_MASK), approach="auto", top=3)
+    result = gr.detect_depth(depth, k, mask=str(PHOXI_MASK), approach="auto", top=3,
+                             resolution_mm=4, angle_step_deg=15)
     assert_same_as_cli(result, doc)
 
 
 def test_integer_depth_with_a_scale_equals_float_metres():
-    depth = np.load(str(need(PHOXI_DEPTH)))[:, :, 0]
-    k = (552.5, 552.5, 255.5, 191.75)
+    depth = np.load(str(need(PHOXI_DEPTH)))[100:300, 100:400, 0]  # a crop: a quicker search
+    k = (552.5, 552.5, 155.5, 91.75)
     mm = np.round(depth * 1000).astype(np.uint16)
-    as_int = gr.detect_depth(mm, k, top=3)  # uint16: depth_scale 0.001 by default
-    as_float = gr.detect_depth(mm.astype(np.float32) / np.float32(1000), k, top=3)
+    fast = {"top": 3, "resolution_mm": 4}
+    as_int = gr.detect_depth(mm, k, **fast)  # uint16: depth_scale 0.001 by default
+    as_float = gr.detect_depth(mm.astype(np.float32) / np.float32(1000), k, **fast)
     assert len(as_int) == 3
     np.testing.assert_allclose(as_int.positions, as_float.positions, atol=1e-6)
-    as_scaled = gr.detect_depth(mm, k, depth_scale=0.001, top=3)
+    as_scaled = gr.detect_depth(mm, k, depth_scale=0.001, **fast)
     np.testing.assert_array_equal(as_scaled.positions, as_int.positions)
 
 
@@ -230,7 +233,7 @@ def test_the_search_releases_the_gil():
     ticks = []
 
     def search():
-        gr.detect(points, top=10, refine=True, width_step_mm=2, angle_step_deg=3)
+        gr.detect(points, top=10)
         done.set()
 
     worker = threading.Thread(target=search)
