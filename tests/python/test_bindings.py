@@ -315,3 +315,17 @@ def test_failed_detection_raises_the_library_message():
         gr.detect(box_points() * 1000)
     with pytest.raises(ValueError, match="roi="):
         gr.detect(box_points(), roi=(10, 10, 10, 11, 11, 11))
+
+
+def test_detect_with_background_roi_and_an_eigen_method_equals_the_cli():
+    roi = (-0.2, -0.2, 0.3, 0.2, 0.2, 1.5)
+    doc, _ = run_cli_json("clouds/bin_01.pcd", "--background", "clouds/bin_empty.pcd", "--top", 3,
+                          "--method", "eigen-grid", "--contribution-ratio", 0.5, "--roi",
+                          ",".join(map(str, roi)), "--sensor-origin", "0,0,0.01", "--container",
+                          "none", "--fill-holes", 1)
+    result = gr.detect(gr.load_pcd(str(REPO / "clouds" / "bin_01.pcd")), top=3,
+                       background=gr.load_pcd(str(REPO / "clouds" / "bin_empty.pcd")),
+                       method="eigen-grid", contribution_ratio=0.5, roi=roi,
+                       sensor_origin=(0, 0, 0.01), container="none", fill_holes=1)
+    assert len(result) == 3
+    assert_same_as_cli(result, doc)
