@@ -30,11 +30,14 @@
 #include <pybind11/stl.h>
 
 #include <array>
+#include <atomic>
+#include <chrono>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <functional>
+#include <future>
 #include <limits>
 #include <map>
 #include <optional>
@@ -185,6 +188,18 @@ cv::Mat depthFromArray(const py::array& depth, std::optional<double> depth_scale
 Intrinsics intrinsicsFrom(const py::handle& k) {
   if (py::isinstance<py::str>(k)) {
     const std::string text = k.cast<std::string>();
+    std::error_code ec;
+    const bool inline_values =
+        !std::filesystem::exists(text, ec) &&
+        (text.find(',') != std::string::npos ||
+         text.find_first_not_of("0123456789.+-eE \t") == std::string::npos);
+    if (inline_values) {  // "fx,fy,cx,cy": bad numbers are a bad value, not a missing file
+      try {
+        return parseIntrinsics(text);
+      } catch (const std::runtime_error& e) {
+        throw py::value_error(std::string("K: ") + e.what());
+      }
+    }
     return loadingFile(text, [&] { return parseIntrinsics(text); });
   }
   const py::array a = py::array::ensure(k);
@@ -254,7 +269,13 @@ double toNumber(const std::string& key, const py::handle& v) {
     throw py::type_error(key + "= must be a number; got " +
                          py::str(py::type::of(v).attr("__name__")).cast<std::string>());
   }
-  return v.cast<double>();
+  try {
+    return v.cast<double>();
+  } catch (const py::cast_error&) {
+    throw py::type_error(key + "= must be a number");
+  } catch (const py::error_already_set&) {
+    throw py::type_error(key + "= must be a number");
+  }
 }
 
 double number(const std::string& key, const py::handle& v, double min, double max,
@@ -715,6 +736,34 @@ Eigen::Isometry3d poseFrom(const py::handle& pose) {
   return iso;
 }
 
+/// est.compute() without the GIL, on a thread of its own, while this thread
+/// checks for signals (Ctrl-C) every 50 ms: a pending KeyboardInterrupt (or
+/// any exception a signal handler raises) abandons the search through the
+/// progress callback and is raised here.
+bool computeInterruptibly(GraspabilityEstimation<pcl::PointXYZ>& est, std::vector<Grasp>& grasps) {
+  std::atomic<bool> cancel{false};
+  est.setProgressCallback([&cancel](const char*, std::size_t, std::size_t) {
+    if (cancel.load()) throw std::runtime_error("interrupted");
+  });
+  bool ok = false;
+  bool interrupted = false;
+  {
+    py::gil_scoped_release release;
+    std::future<bool> search = std::async(std::launch::async, [&] { return est.compute(grasps); });
+    while (search.wait_for(std::chrono::milliseconds(50)) != std::future_status::ready) {
+      if (interrupted) continue;
+      py::gil_scoped_acquire acquire;
+      if (PyErr_CheckSignals() != 0) {  // the error stays set until it is raised below
+        interrupted = true;
+        cancel = true;
+      }
+    }
+    ok = search.get();
+  }
+  if (interrupted) throw py::error_already_set();
+  return ok;
+}
+
 Detection run(const Cloud::Ptr& cloud, const HandModel& hand, const Request& r,
               const std::function<Cloud::Ptr(const py::handle&)>& background_cloud) {
   GraspabilityEstimation<pcl::PointXYZ> est;
@@ -734,11 +783,7 @@ Detection run(const Cloud::Ptr& cloud, const HandModel& hand, const Request& r,
   out.frame.pregrasp_distance_m = r.pregrasp_mm / 1000.0;
 
   std::vector<Grasp> grasps;
-  bool ok = false;
-  {
-    py::gil_scoped_release release;
-    ok = est.compute(grasps);
-  }
+  const bool ok = computeInterruptibly(est, grasps);
   if (!ok) {
     // The library's message names its parameters; their keyword arguments:
     throw std::runtime_error("detection failed: " + est.getError() +
@@ -959,7 +1004,8 @@ PYBIND11_MODULE(graspability, m) {
        "x, y, z in metres (float32 or float64; NaN = no point), as load_pcd() returns. hand\n"
        "is a Hand, a hand file name or None (the default parallel hand). Returns a Detection.\n"
        "Raises ValueError/TypeError for a bad array or option value, RuntimeError (with the\n"
-       "library's message) when the detection fails. The GIL is released during the search.\n\n"
+       "library's message) when the detection fails. The GIL is released during the search;\n"
+       "Ctrl-C (KeyboardInterrupt) abandons it.\n\n"
        "Options (keyword only; the CLI flag in brackets, same units and defaults):\n" +
        opts).c_str());
   m.def(

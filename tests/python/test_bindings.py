@@ -329,3 +329,28 @@ def test_detect_with_background_roi_and_an_eigen_method_equals_the_cli():
                        sensor_origin=(0, 0, 0.01), container="none", fill_holes=1)
     assert len(result) == 3
     assert_same_as_cli(result, doc)
+
+
+def test_inline_intrinsics_text_and_its_errors():
+    depth = np.load(str(need(PHOXI_DEPTH)))[100:300, 100:400, 0]
+    fast = {"top": 2, "resolution_mm": 4}
+    a = gr.detect_depth(depth, "552.5,552.5,155.5,91.75", **fast)
+    b = gr.detect_depth(depth, (552.5, 552.5, 155.5, 91.75), **fast)
+    np.testing.assert_array_equal(a.positions, b.positions)
+    with pytest.raises(ValueError, match="K: "):
+        gr.detect_depth(depth, "552.5,552.5")
+    with pytest.raises(TypeError, match="top= must be a number"):
+        gr.detect(box_points(), top=np.arange(3))
+
+
+def test_ctrl_c_abandons_a_long_search():
+    import _thread
+    points = box_points()
+    timer = threading.Timer(0.5, _thread.interrupt_main)
+    start = time.monotonic()
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        # A fine grid without refinement: far longer than the 0.5 s before the interrupt.
+        gr.detect(points, refine=False, width_step_mm=0.5, angle_step_deg=0.5, threads=1)
+    timer.join()
+    assert time.monotonic() - start < 10
