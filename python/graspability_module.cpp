@@ -775,7 +775,11 @@ Detection run(const Cloud::Ptr& cloud, const HandModel& hand, const Request& r,
   out.hand = hand;
   if (!r.camera_pose.is_none()) {
     est.setSensorPose(poseFrom(r.camera_pose));
-    out.frame.description = "robot base (camera_pose, camera to base, applied); lengths in metres";
+    // As the CLI's JSON: the pose file's name, when the pose came from one.
+    const std::string source = py::isinstance<py::str>(r.camera_pose)
+                                   ? "the camera pose of '" + r.camera_pose.cast<std::string>() + "'"
+                                   : std::string("camera_pose");
+    out.frame.description = "robot base (" + source + ", camera to base, applied); lengths in metres";
   }
   if (!r.mask.is_none()) est.setGraspMask(maskIndices(r.mask, *cloud));
   if (r.roi) est.setIndices(roiIndices(*cloud, *r.roi));

@@ -139,7 +139,14 @@ def test_detect_with_options_equals_the_cli(tmp_path):
                        tcp_offset_mm=120, pregrasp_mm=50, threads=2)
     assert len(result) > 0
     assert_same_as_cli(result, doc)
-    assert result.frame.startswith("robot base")
+    assert result.frame == "robot base (camera_pose, camera to base, applied); lengths in metres"
+    # The pose as a file: the same grasps and the CLI's frame description.
+    from_file = gr.detect(box_points(), str(REPO / "hands" / "parallel_wide.yaml"), top=4,
+                          refine=False, width_step_mm=5, angle_step_deg=15, resolution_mm=3,
+                          unknown="obstacle", nms_distance_mm=25, camera_pose=str(pose_file),
+                          tcp_offset_mm=120, pregrasp_mm=50, threads=2)
+    np.testing.assert_array_equal(from_file.positions, result.positions)
+    assert from_file.frame == doc["frame"]
 
 
 def test_detect_depth_on_a_phoxi_npy_equals_the_cli():
