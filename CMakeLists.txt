@@ -139,7 +139,8 @@ set(GRASPABILITY_IO_SOURCES
   src/io/json.cpp
   src/io/mask.cpp
   src/io/pose.cpp
-  src/io/overlay.cpp)
+  src/io/overlay.cpp
+  src/io/camera_view.cpp)
 add_library(graspability_io ${GRASPABILITY_IO_SOURCES})
 add_library(graspability::io ALIAS graspability_io)
 graspability_library_defaults(graspability_io)
@@ -167,7 +168,7 @@ target_link_libraries(graspability_bench PUBLIC graspability)
 add_library(graspability_detect_settings STATIC src/detect/detect_settings.cpp)
 graspability_library_defaults(graspability_detect_settings)
 target_include_directories(graspability_detect_settings PUBLIC ${PROJECT_SOURCE_DIR}/src)
-target_link_libraries(graspability_detect_settings PUBLIC graspability)
+target_link_libraries(graspability_detect_settings PUBLIC graspability_io)
 
 if(GRASPABILITY_BUILD_APPS)
   find_package(CLI11 REQUIRED)

@@ -55,6 +55,8 @@ struct DetectOptions {
   double nms_distance_mm = 0.0;
   std::string json_path;
   std::string image_path;
+  std::string camera_image_path;
+  std::string ply_path;
   std::string intrinsics;
   double depth_scale = 0.0;
   bool heightmap = false;
@@ -218,6 +220,8 @@ CLI::Range flagRange(const ValueRange& range, double scale = 1.0) {
 void checkOutputPaths(const DetectOptions& o) {
   if (!o.json_path.empty() && o.json_path != "-") checkOutputPath(o.json_path, "JSON file");
   if (!o.image_path.empty()) checkImageOutputPath(o.image_path);
+  if (!o.camera_image_path.empty()) checkImageOutputPath(o.camera_image_path);
+  if (!o.ply_path.empty()) checkOutputPath(o.ply_path, "PLY file");
 }
 
 /// The eigen options the flags give; usage errors for flags of another method.
@@ -279,15 +283,30 @@ pcl::IndicesPtr roiIndices(const pcl::PointCloud<pcl::PointXYZ>& cloud, const Ro
 /// produced in memory first (an overlay that cannot be encoded fails before
 /// the JSON is written), then each is replaced atomically.
 void writeOutputs(const DetectOptions& o, const std::vector<Grasp>& grasps, const HandModel& hand,
-                  const HeightMap& map, const ContainerInfo& container) {
+                  const GraspabilityEstimation<pcl::PointXYZ>& est,
+                  const pcl::PointCloud<pcl::PointXYZ>& cloud, const ImageProjection& projection,
+                  const std::optional<Eigen::Isometry3d>& camera_pose) {
+  const HeightMap& map = est.getHeightMap();
   JsonFrame frame;
+  frame.image = projection;
+  if (camera_pose) frame.to_cloud = camera_pose->inverse();
+  // The 3D views draw in the cloud's frame.
+  std::vector<Grasp> in_cloud = grasps;
+  if (camera_pose) {
+    for (Grasp& g : in_cloud) g = transformGrasp(g, frame.to_cloud);
+  }
+  cv::Mat camera_overlay;
+  if (!o.camera_image_path.empty()) {
+    camera_overlay = renderCameraOverlay(cloud, projection, in_cloud, hand);
+  }
   if (!o.camera_pose.empty()) {
     frame.description = "robot base (the camera pose of '" + o.camera_pose +
                         "', camera to base, applied); lengths in metres";
   }
   frame.tcp_offset_m = o.tcp_offset_mm / 1000.0;
   frame.pregrasp_distance_m = o.pregrasp_mm / 1000.0;
-  const std::string json = graspsToJson(grasps, hand, o.input, &container, &frame);
+  const DetectionRecord record = describeDetection(est, GRASPABILITY_VERSION);
+  const std::string json = graspsToJson(grasps, hand, o.input, &est.getContainer(), &frame, &record);
   cv::Mat overlay;
   if (!o.image_path.empty()) {
     if (map.empty()) {
@@ -304,6 +323,8 @@ void writeOutputs(const DetectOptions& o, const std::vector<Grasp>& grasps, cons
     if (!o.json_path.empty()) writeFileAtomic(o.json_path, json, "JSON file");
   }
   if (!overlay.empty()) writeImage(o.image_path, overlay);
+  if (!camera_overlay.empty()) writeImage(o.camera_image_path, camera_overlay);
+  if (!o.ply_path.empty()) writeGraspPly(o.ply_path, cloud, in_cloud, hand);
 }
 
 void runDetect(const DetectOptions& o, const GlobalOptions& global) {
@@ -343,6 +364,16 @@ void runDetect(const DetectOptions& o, const GlobalOptions& global) {
   std::optional<Eigen::Isometry3d> camera_pose;
   if (!o.camera_pose.empty()) camera_pose = loadPose(o.camera_pose);
   pcl::PointCloud<pcl::PointXYZ>::Ptr cloud = loadCloud(o.input, in_opts);
+  // The input image's pixels (image_pixel, --camera-image): a pinhole or top view fitted
+  // from the organized cloud itself.
+  const ImageProjection projection = fitImageProjection(*cloud);
+  if (!o.camera_image_path.empty() && !projection.valid()) {
+    throw std::runtime_error(
+        "'" + o.input + "' has no image to draw on (" +
+        (cloud->height <= 1 ? std::string("an unorganized cloud")
+                            : "its pixels follow neither a pinhole camera nor a top view") +
+        "); drop --camera-image, or use --image for the height-map view");
+  }
   if (!global.quiet) {
     std::cerr << "graspability: loaded '" << o.input << "': " << cloud->width << " x "
               << cloud->height << " points, " << usableCount(*cloud)
@@ -378,6 +409,10 @@ void runDetect(const DetectOptions& o, const GlobalOptions& global) {
     // Height-map images are crops of a bin's inside seen orthographically: the
     // container is found in camera captures only, unless asked for.
     settings.container = o.container == "auto" && !(o.heightmap && !o.container_given);
+    // A height-map image is seen straight down everywhere (no shadows), unless
+    // --sensor-origin places a camera.
+    settings.sensor_view = o.heightmap && o.sensor_origin.empty() ? SensorView::Orthographic
+                                                                  : SensorView::Perspective;
     if (!o.sensor_origin.empty()) {
       const std::vector<double> v =
           parseNumbers("--sensor-origin", o.sensor_origin, 3, "X,Y,Z in metres");
@@ -442,7 +477,7 @@ void runDetect(const DetectOptions& o, const GlobalOptions& global) {
               << " found in " << fixed(seconds, 2) << " s (method " << toString(method) << ")\n";
   }
 
-  writeOutputs(o, grasps, hand, est.getHeightMap(), est.getContainer());
+  writeOutputs(o, grasps, hand, est, *cloud, projection, camera_pose);
 }
 
 }  // namespace
@@ -487,6 +522,14 @@ void addDetectCommand(CLI::App& app, const GlobalOptions& global) {
       ->capture_default_str();
   cmd->add_option("--json", o->json_path, "Write the grasps as JSON to FILE ('-': stdout)")
       ->type_name("FILE|-");
+  cmd->add_option("--camera-image", o->camera_image_path,
+                  "Write an overlay of the grasps on the input's own image (depth images, "
+                  "organized clouds, height-map images): the fingers as projected 3D boxes")
+      ->type_name("FILE.png");
+  cmd->add_option("--ply", o->ply_path,
+                  "Write a PLY of the cloud and each grasp's fingers as rank-coloured boxes "
+                  "(MeshLab, CloudCompare; the cloud's frame)")
+      ->type_name("FILE.ply");
   cmd->add_option("--image", o->image_path, "Write an overlay of the grasps on the height map")
       ->type_name("FILE.png");
   CLI::Option* intrinsics = cmd->add_option(
@@ -524,7 +567,9 @@ void addDetectCommand(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--unknown", o->unknown,
                   "Cells without data: 'ceiling' (default: bounded by the sensor's line of sight "
                   "that grazes the occluding edge; small dropouts take their highest neighbour; "
-                  "cells nothing bounds are obstacles), 'obstacle' (every unknown cell collides) "
+                  "cells nothing bounds are obstacles; a --heightmap image is seen straight "
+                  "down, without shadows: larger dropouts lie at its lowest known height), "
+                  "'obstacle' (every unknown cell collides) "
                   "or 'free' (never collide; the final 3D check still uses every input point)")
       ->check(CLI::IsMember({"ceiling", "obstacle", "free"}))
       ->capture_default_str();
@@ -540,7 +585,8 @@ void addDetectCommand(CLI::App& app, const GlobalOptions& global) {
       ->capture_default_str();
   cmd->add_option("--sensor-origin", o->sensor_origin,
                   "Sensor position X,Y,Z in the cloud's frame, metres, for the shadow ceiling "
-                  "(default: the PCD's VIEWPOINT, else 0,0,0: a cloud in its camera frame)")
+                  "(default: the PCD's VIEWPOINT, else 0,0,0: a cloud in its camera frame; "
+                  "with --heightmap it replaces the straight-down view)")
       ->type_name("X,Y,Z");
   CLI::Option* container_opt = cmd->add_option("--container", o->container,
                   "Bins: 'auto' finds the support plane and, when walls rise around it, never "

@@ -643,6 +643,7 @@ struct Detection {
   HandModel hand = defaultParallelHand();
   ContainerInfo container;
   JsonFrame frame;
+  DetectionRecord record;
   std::string diagnosis;
   std::map<std::string, double> stage_times;
   int rejected = 0;
@@ -774,7 +775,9 @@ Detection run(const Cloud::Ptr& cloud, const HandModel& hand, const Request& r,
   Detection out;
   out.hand = hand;
   if (!r.camera_pose.is_none()) {
-    est.setSensorPose(poseFrom(r.camera_pose));
+    const Eigen::Isometry3d pose = poseFrom(r.camera_pose);
+    est.setSensorPose(pose);
+    out.frame.to_cloud = pose.inverse();  // image_pixel: back to the cloud's frame first
     // As the CLI's JSON: the pose file's name, when the pose came from one.
     const std::string source = py::isinstance<py::str>(r.camera_pose)
                                    ? "the camera pose of '" + r.camera_pose.cast<std::string>() + "'"
@@ -783,6 +786,7 @@ Detection run(const Cloud::Ptr& cloud, const HandModel& hand, const Request& r,
   }
   if (!r.mask.is_none()) est.setGraspMask(maskIndices(r.mask, *cloud));
   if (r.roi) est.setIndices(roiIndices(*cloud, *r.roi));
+  out.frame.image = fitImageProjection(*cloud);  // image_pixel in the JSON, as the CLI's
   out.frame.tcp_offset_m = r.tcp_offset_mm / 1000.0;
   out.frame.pregrasp_distance_m = r.pregrasp_mm / 1000.0;
 
@@ -801,6 +805,7 @@ Detection run(const Cloud::Ptr& cloud, const HandModel& hand, const Request& r,
     p.pregrasp_position_m = g.pregraspPosition_m(out.frame.tcp_offset_m, out.frame.pregrasp_distance_m);
     out.grasps.push_back(std::move(p));
   }
+  out.record = describeDetection(est, GRASPABILITY_VERSION);
   out.container = est.getContainer();
   out.diagnosis = est.getDiagnosis();
   out.stage_times = est.getStageTimes();
@@ -976,7 +981,8 @@ PYBIND11_MODULE(graspability, m) {
       .def(
           "to_json",
           [](const Detection& d, const std::string& input_name) {
-            return graspsToJson(d.plainGrasps(), d.hand, input_name, &d.container, &d.frame);
+            return graspsToJson(d.plainGrasps(), d.hand, input_name, &d.container, &d.frame,
+                                &d.record);
           },
           py::arg("input_name") = "<array>",
           "The JSON document `graspability detect --json` writes for this detection.")

@@ -44,6 +44,17 @@ enum class UnknownCells {
   Free       ///< unknown cells never collide (the 3D check still uses every point)
 };
 
+/// How the input was seen, for the unknown cells of UnknownCells::ShadowCeiling.
+enum class SensorView {
+  /// From one point (a camera: setSensorOrigin()): shadows behind edges are
+  /// bounded by the line of sight (computeShadowCeiling()). Default.
+  Perspective,
+  /// Straight down the approach axis everywhere (a top-down height image):
+  /// no shadows; small dropouts take their highest known neighbour, larger
+  /// ones the lowest known height (computeOrthographicCeiling()).
+  Orthographic
+};
+
 /// Container (bin) handling.
 enum class ContainerMode {
   Auto,  ///< find the support plane and, if walls rise around it, exclude walls and rim (default)
@@ -124,6 +135,7 @@ class GraspabilityEstimation : public pcl::PCLBase<PointT> {
     refine_params_ = params;
   }
   bool getRefine() const { return refine_; }  ///< whether setRefine(true) is in effect
+  const RefineParams& getRefineParams() const { return refine_params_; }  ///< see setRefine()
 
   /// Empty-bin capture from the same camera: cells at or below it (plus
   /// `tolerance_m`, metres, in [0, 0.1]) are obstacles, never contact.
@@ -139,6 +151,10 @@ class GraspabilityEstimation : public pcl::PCLBase<PointT> {
   void setSensorOrigin(const Eigen::Vector3d& origin_m);
   /// Forgets setSensorOrigin(): back to the default.
   void clearSensorOrigin() { sensor_origin_set_ = false; }
+  /// How the input was seen (default SensorView::Perspective); Orthographic
+  /// for top-down height images (loadHeightMapImage(), the CLI's --heightmap).
+  void setSensorView(SensorView view) { sensor_view_ = view; }
+  SensorView getSensorView() const { return sensor_view_; }  ///< see setSensorView()
   /// The camera's pose in the robot's base frame (camera to base, metres; see
   /// loadPose()). compute() then returns the grasps in the base frame
   /// (transformGrasp(): position, rotation and so the fingertips; the search,
@@ -179,6 +195,12 @@ class GraspabilityEstimation : public pcl::PCLBase<PointT> {
 
   /// The height map of the last compute() (for overlays); empty before one.
   const HeightMap& getHeightMap() const { return height_map_; }
+  /// The approach axis the last compute() used (unit, camera frame): the
+  /// support plane's normal with ApproachMode::SupportPlane; before any
+  /// compute(), getApproachAxis().
+  Eigen::Vector3d getUsedApproachAxis() const {
+    return height_map_.empty() ? map_params_.approach : height_map_.frame.approach;
+  }
   /// Seconds spent in each stage of the last compute().
   const std::map<std::string, double>& getStageTimes() const { return stage_times_; }
   /// Why the last compute() found no grasp: which stage removed the candidates
@@ -235,6 +257,7 @@ class GraspabilityEstimation : public pcl::PCLBase<PointT> {
   bool verify_collisions_ = true;
   UnknownCells unknown_cells_ = UnknownCells::ShadowCeiling;
   bool sensor_origin_set_ = false;
+  SensorView sensor_view_ = SensorView::Perspective;
   Eigen::Vector3d sensor_origin_m_ = Eigen::Vector3d::Zero();
   ContainerMode container_mode_ = ContainerMode::Auto;
   ContainerInfo container_;

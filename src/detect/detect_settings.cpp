@@ -18,6 +18,7 @@ void configureEstimation(GraspabilityEstimation<pcl::PointXYZ>& est, const Detec
   est.setSearchParams(search);
   est.setUnknownCells(s.unknown);
   est.setContainerMode(s.container ? ContainerMode::Auto : ContainerMode::None);
+  est.setSensorView(s.sensor_view);
   if (s.sensor_origin_m) {
     est.setSensorOrigin(*s.sensor_origin_m);
   } else {
@@ -42,6 +43,49 @@ void configureEstimation(GraspabilityEstimation<pcl::PointXYZ>& est, const Detec
   est.setRefine(s.refine, refine);
   est.setMaxWork(s.max_work);
   est.setMaxMemory(s.max_memory_mb * 1024.0 * 1024.0);
+}
+
+namespace {
+
+std::string unknownCellsName(UnknownCells u) {
+  switch (u) {
+    case UnknownCells::ShadowCeiling: return "shadow_ceiling";
+    case UnknownCells::Obstacle: return "obstacle";
+    case UnknownCells::Free: return "free";
+  }
+  return "?";
+}
+
+}  // namespace
+
+DetectionRecord describeDetection(const GraspabilityEstimation<pcl::PointXYZ>& est,
+                                  const std::string& version) {
+  DetectionRecord r;
+  r.version = version;
+  r.method = toString(est.getMethod());
+  r.resolution_m = est.getResolution();
+  const SearchParams& s = est.getSearchParams();
+  r.width_step_m = s.width_step_m;
+  r.angle_step_rad = s.angle_step_rad;
+  r.level_step_m = s.level_step_m;
+  r.max_levels = s.max_levels;
+  r.min_contact_area_m2 = s.min_contact_area_m2;
+  r.min_contact_ratio = s.min_contact_ratio;
+  r.min_score = s.min_score;
+  r.levels_searched = est.getWorkEstimate().levels;
+  r.threads = est.getWorkEstimate().threads;
+  r.refine = est.getRefine();
+  r.refine_width_step_m = est.getRefineParams().final_width_step_m;
+  r.refine_angle_step_rad = est.getRefineParams().final_angle_step_rad;
+  r.unknown_cells = unknownCellsName(est.getUnknownCells());
+  r.sensor_view = est.getSensorView() == SensorView::Orthographic ? "orthographic" : "perspective";
+  r.approach_mode = est.getApproachMode() == ApproachMode::SupportPlane ? "support_plane" : "fixed";
+  r.approach_axis = est.getUsedApproachAxis();
+  r.container_mode = est.getContainerMode() == ContainerMode::Auto ? "auto" : "none";
+  r.top_k = est.getRankingParams().top_k;
+  const double nms = est.getRankingParams().nms_distance_m;  // <= 0: half the smallest opening
+  r.nms_distance_m = nms > 0.0 ? nms : 0.5 * est.getHand().openingMin_m();
+  return r;
 }
 
 }  // namespace graspability

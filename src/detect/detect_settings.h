@@ -7,6 +7,7 @@
 
 #include <graspability/eigen/eigen_engine.h>
 #include <graspability/graspability_estimation.h>
+#include <graspability/io/io.h>
 #include <graspability/method.h>
 #include <graspability/pipeline.h>
 #include <graspability/ranking/grasp.h>
@@ -38,6 +39,8 @@ struct DetectSettings {
   double min_contact_mm2 = SearchParams{}.min_contact_area_m2 * 1e6;  ///< --min-contact-mm2
   double min_contact_ratio = SearchParams{}.min_contact_ratio;      ///< --min-contact-ratio
   bool container = true;                      ///< --container auto (true) or none (false)
+  /// How the input was seen: Orthographic for --heightmap images without --sensor-origin.
+  SensorView sensor_view = SensorView::Perspective;
   std::optional<Eigen::Vector3d> sensor_origin_m;                   ///< --sensor-origin, metres
   int top = RankingParams{}.top_k;                                  ///< --top
   double nms_distance_mm = 0.0;               ///< --nms-distance-mm (0 = half the smallest opening)
@@ -65,5 +68,10 @@ struct DetectSettings {
 ///         outside their ranges (limits.h), naming the library's parameter.
 void configureEstimation(GraspabilityEstimation<pcl::PointXYZ>& est,
                          const DetectSettings& settings);
+
+/// The JSON's "parameters" block (DetectionRecord): what `est` ran with, read
+/// back from it after compute(); `version` is the library version to record.
+DetectionRecord describeDetection(const GraspabilityEstimation<pcl::PointXYZ>& est,
+                                  const std::string& version);
 
 }  // namespace graspability
