@@ -12,6 +12,8 @@ option(GRASPABILITY_BUILD_TESTS "Build the unit tests" ON)
 option(GRASPABILITY_BUILD_APPS "Build the graspability command-line tool" ON)
 option(GRASPABILITY_BUILD_BENCHMARKS "Build the Google Benchmark micro-benchmarks" OFF)
 option(GRASPABILITY_BUILD_FUZZERS "Build the libFuzzer targets in fuzz/ (clang only)" OFF)
+option(GRASPABILITY_BUILD_PYTHON
+       "Build the graspability Python module (python/; needs pybind11, Python 3 and NumPy)" ON)
 # Shared by default: the private dependencies (yaml-cpp, FFTW, nlohmann_json)
 # then stay out of consumers' link lines. Static builds work too; the package
 # config then finds those dependencies for the consumer.
@@ -173,6 +175,13 @@ add_library(graspability_bench STATIC src/bench/bench.cpp)
 graspability_library_defaults(graspability_bench)
 target_link_libraries(graspability_bench PUBLIC graspability)
 
+# The estimator set-up of `graspability detect` (detect/detect_settings.h),
+# shared by the CLI and the Python module so both run the same search; not installed.
+add_library(graspability_detect_settings STATIC src/detect/detect_settings.cpp)
+graspability_library_defaults(graspability_detect_settings)
+target_include_directories(graspability_detect_settings PUBLIC ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(graspability_detect_settings PUBLIC graspability_io)
+
 if(GRASPABILITY_BUILD_APPS)
   find_package(CLI11 REQUIRED)
   set(GRASPABILITY_APP_SOURCES apps/main.cpp apps/cmd_bank.cpp apps/cmd_bench.cpp apps/cmd_detect.cpp
@@ -187,13 +196,42 @@ if(GRASPABILITY_BUILD_APPS)
     # `--hand NAME` of a build-tree binary (the installed one finds share/graspability/hands first).
     GRASPABILITY_SOURCE_HANDS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/hands")
   target_link_libraries(graspability_cli PRIVATE graspability_io graspability_bench graspability_synthetic
-    CLI11::CLI11 nlohmann_json::nlohmann_json)
+    graspability_detect_settings CLI11::CLI11 nlohmann_json::nlohmann_json)
   graspability_add_sanitizer_defaults(graspability_cli)
 endif()
 
 if(GRASPABILITY_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+
+# Python bindings: the `graspability` module (python/), on when pybind11, the
+# interpreter with its development files and NumPy are found. Debian's
+# /usr/bin/python3 by default (python3-numpy, python3-pytest: see
+# scripts/install-deps.sh); -DPython3_EXECUTABLE=... picks another one.
+if(GRASPABILITY_BUILD_PYTHON AND NOT GRASPABILITY_SANITIZE STREQUAL "")
+  # An instrumented module cannot be loaded by an uninstrumented interpreter.
+  message(STATUS "graspability: Python module skipped in the sanitizer build")
+  set(GRASPABILITY_BUILD_PYTHON OFF)
+endif()
+if(GRASPABILITY_BUILD_PYTHON)
+  if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python interpreter of the graspability module")
+  endif()
+  find_package(Python3 COMPONENTS Interpreter Development.Module NumPy)
+  if(Python3_FOUND)
+    find_package(pybind11 CONFIG)
+  endif()
+  if(NOT Python3_FOUND OR NOT pybind11_FOUND)
+    message(WARNING "graspability: Python module skipped: needs Python 3 with its development "
+                    "files and NumPy, and pybind11 (Debian: apt-get install python3-dev "
+                    "python3-numpy pybind11-dev, or run scripts/install-deps.sh)")
+    set(GRASPABILITY_BUILD_PYTHON OFF)
+  else()
+    message(STATUS "graspability: Python module for ${Python3_EXECUTABLE} (${Python3_VERSION}, "
+                   "NumPy ${Python3_NumPy_VERSION}, pybind11 ${pybind11_VERSION})")
+    add_subdirectory(python)  # after tests/: its pytest run is a CTest test too
+  endif()
 endif()
 
 if(GRASPABILITY_BUILD_BENCHMARKS)

@@ -16,6 +16,7 @@
 #include <graspability/version.h>
 
 #include "detail/angles.h"
+#include "detect/detect_settings.h"
 
 #include <graspability/detail/points.h>
 #include <graspability/limits.h>
@@ -41,16 +42,17 @@ namespace {
 
 using graspability::detail::kPi;
 
+/// The flags; the estimator's defaults are DetectSettings' (detect/detect_settings.h).
 struct DetectOptions {
   std::string input;
   std::string hand_path;
   std::string method = "exact";
-  double width_step_mm = SearchParams{}.width_step_m * 1000.0;
-  double angle_step_deg = SearchParams{}.angle_step_rad * 180.0 / kPi;
-  double resolution_mm = 2.0;
-  double level_step_mm = SearchParams{}.level_step_m * 1000.0;
-  int max_levels = SearchParams{}.max_levels;
-  int top = RankingParams{}.top_k;
+  double width_step_mm = DetectSettings{}.width_step_mm;
+  double angle_step_deg = DetectSettings{}.angle_step_deg;
+  double resolution_mm = DetectSettings{}.resolution_mm;
+  double level_step_mm = DetectSettings{}.level_step_mm;
+  int max_levels = DetectSettings{}.max_levels;
+  int top = DetectSettings{}.top;
   double nms_distance_mm = 0.0;
   std::string json_path;
   std::string image_path;
@@ -71,21 +73,21 @@ struct DetectOptions {
   std::string container = "auto";
   std::string sensor_origin;
   std::string mask;
-  double min_contact_mm2 = SearchParams{}.min_contact_area_m2 * 1e6;
-  double min_contact_ratio = SearchParams{}.min_contact_ratio;
+  double min_contact_mm2 = DetectSettings{}.min_contact_mm2;
+  double min_contact_ratio = DetectSettings{}.min_contact_ratio;
   std::string bank;
   double contribution_ratio = 0.0;
   int eigen_count = 0;
   std::string fit_order;
   int threads = 0;
-  bool refine = PipelineParams{}.refine;
+  bool refine = DetectSettings{}.refine;
   std::string camera_pose;
   double tcp_offset_mm = 0.0;
   double pregrasp_mm = JsonFrame{}.pregrasp_distance_m * 1000.0;
-  double refine_width_mm = 1.0;
-  double refine_angle_deg = 1.0;
-  double max_work = kDefaultMaxWork;
-  double max_memory_mb = kDefaultMaxMemory_bytes / (1024.0 * 1024.0);
+  double refine_width_mm = DetectSettings{}.refine_width_mm;
+  double refine_angle_deg = DetectSettings{}.refine_angle_deg;
+  double max_work = DetectSettings{}.max_work;
+  double max_memory_mb = DetectSettings{}.max_memory_mb;
 
   // Set after parsing: which options were given.
   bool resolution_given = false;
@@ -224,45 +226,6 @@ void checkOutputPaths(const DetectOptions& o) {
   if (!o.ply_path.empty()) checkOutputPath(o.ply_path, "PLY file");
 }
 
-std::string unknownCellsName(UnknownCells u) {
-  switch (u) {
-    case UnknownCells::ShadowCeiling: return "shadow_ceiling";
-    case UnknownCells::Obstacle: return "obstacle";
-    case UnknownCells::Free: return "free";
-  }
-  return "?";
-}
-
-/// The JSON's "parameters": what the estimator ran with, read back from it.
-DetectionRecord describeDetection(const GraspabilityEstimation<pcl::PointXYZ>& est) {
-  DetectionRecord r;
-  r.version = GRASPABILITY_VERSION;
-  r.method = toString(est.getMethod());
-  r.resolution_m = est.getResolution();
-  const SearchParams& s = est.getSearchParams();
-  r.width_step_m = s.width_step_m;
-  r.angle_step_rad = s.angle_step_rad;
-  r.level_step_m = s.level_step_m;
-  r.max_levels = s.max_levels;
-  r.min_contact_area_m2 = s.min_contact_area_m2;
-  r.min_contact_ratio = s.min_contact_ratio;
-  r.min_score = s.min_score;
-  r.levels_searched = est.getWorkEstimate().levels;
-  r.threads = est.getWorkEstimate().threads;
-  r.refine = est.getRefine();
-  r.refine_width_step_m = est.getRefineParams().final_width_step_m;
-  r.refine_angle_step_rad = est.getRefineParams().final_angle_step_rad;
-  r.unknown_cells = unknownCellsName(est.getUnknownCells());
-  r.sensor_view = est.getSensorView() == SensorView::Orthographic ? "orthographic" : "perspective";
-  r.approach_mode = est.getApproachMode() == ApproachMode::SupportPlane ? "support_plane" : "fixed";
-  r.approach_axis = est.getUsedApproachAxis();
-  r.container_mode = est.getContainerMode() == ContainerMode::Auto ? "auto" : "none";
-  r.top_k = est.getRankingParams().top_k;
-  const double nms = est.getRankingParams().nms_distance_m;  // <= 0: half the smallest opening
-  r.nms_distance_m = nms > 0.0 ? nms : 0.5 * est.getHand().openingMin_m();
-  return r;
-}
-
 /// The eigen options the flags give; usage errors for flags of another method.
 EigenEngineOptions eigenOptions(const DetectOptions& o, Method method) {
   const bool eigen = method != Method::Exact;
@@ -345,7 +308,7 @@ void writeOutputs(const DetectOptions& o, const std::vector<Grasp>& grasps, cons
   }
   frame.tcp_offset_m = o.tcp_offset_mm / 1000.0;
   frame.pregrasp_distance_m = o.pregrasp_mm / 1000.0;
-  const DetectionRecord record = describeDetection(est);
+  const DetectionRecord record = describeDetection(est, GRASPABILITY_VERSION);
   const std::string json = graspsToJson(grasps, hand, o.input, &est.getContainer(), &frame, &record);
   cv::Mat overlay;
   if (!o.image_path.empty()) {
@@ -385,7 +348,7 @@ void runDetect(const DetectOptions& o, const GlobalOptions& global) {
       throw CLI::ValidationError("--approach", "'" + o.approach + "' is the zero vector");
     }
   }
-  double resolution_m = o.resolution_mm / 1000.0;
+  double resolution_mm = o.resolution_mm;
   if (!o.resolution_given && o.heightmap) {
     if (!limits::kResolution_m.contains(o.pixel_mm / 1000.0)) {
       std::ostringstream msg;
@@ -393,7 +356,7 @@ void runDetect(const DetectOptions& o, const GlobalOptions& global) {
           << "detection uses by default for --heightmap; give --resolution-mm";
       throw CLI::ValidationError("--pixel-mm", msg.str());
     }
-    resolution_m = o.pixel_mm / 1000.0;
+    resolution_mm = o.pixel_mm;
   }
   const InputOptions in_opts = inputOptions(o);
   warnIneffectiveFlags(o, global);
@@ -433,51 +396,46 @@ void runDetect(const DetectOptions& o, const GlobalOptions& global) {
   try {
     est.setInputCloud(cloud);
     est.setHand(hand);
-    est.setResolution(resolution_m);
-    SearchParams search = est.getSearchParams();
-    search.width_step_m = o.width_step_mm / 1000.0;
-    search.angle_step_rad = o.angle_step_deg * kPi / 180.0;
-    search.level_step_m = o.level_step_mm / 1000.0;
-    search.max_levels = o.max_levels;
-    search.threads = o.threads;
-    search.unknown_is_obstacle = o.unknown != "free";
-    search.min_contact_area_m2 = o.min_contact_mm2 * 1e-6;
-    search.min_contact_ratio = o.min_contact_ratio;
-    est.setSearchParams(search);
-    est.setUnknownCells(o.unknown == "ceiling"    ? UnknownCells::ShadowCeiling
-                        : o.unknown == "obstacle" ? UnknownCells::Obstacle
-                                                  : UnknownCells::Free);
+    DetectSettings settings;
+    settings.method = method;
+    settings.resolution_mm = resolution_mm;
+    settings.width_step_mm = o.width_step_mm;
+    settings.angle_step_deg = o.angle_step_deg;
+    settings.level_step_mm = o.level_step_mm;
+    settings.max_levels = o.max_levels;
+    settings.threads = o.threads;
+    settings.unknown = o.unknown == "ceiling"    ? UnknownCells::ShadowCeiling
+                       : o.unknown == "obstacle" ? UnknownCells::Obstacle
+                                                 : UnknownCells::Free;
+    settings.min_contact_mm2 = o.min_contact_mm2;
+    settings.min_contact_ratio = o.min_contact_ratio;
     // Height-map images are crops of a bin's inside seen orthographically: the
     // container is found in camera captures only, unless asked for.
-    const bool container = o.container == "auto" && !(o.heightmap && !o.container_given);
-    est.setContainerMode(container ? ContainerMode::Auto : ContainerMode::None);
+    settings.container = o.container == "auto" && !(o.heightmap && !o.container_given);
     // A height-map image is seen straight down everywhere (no shadows), unless
     // --sensor-origin places a camera.
-    est.setSensorView(o.heightmap && o.sensor_origin.empty() ? SensorView::Orthographic
-                                                               : SensorView::Perspective);
+    settings.sensor_view = o.heightmap && o.sensor_origin.empty() ? SensorView::Orthographic
+                                                                  : SensorView::Perspective;
     if (!o.sensor_origin.empty()) {
       const std::vector<double> v =
           parseNumbers("--sensor-origin", o.sensor_origin, 3, "X,Y,Z in metres");
-      est.setSensorOrigin(Eigen::Vector3d(v[0], v[1], v[2]));
+      settings.sensor_origin_m = Eigen::Vector3d(v[0], v[1], v[2]);
     }
-    RankingParams ranking = est.getRankingParams();
-    ranking.top_k = o.top;
-    ranking.nms_distance_m = o.nms_distance_mm / 1000.0;
-    est.setRankingParams(ranking);
-    est.setApproachMode(approach_mode);
-    if (approach_mode == ApproachMode::Fixed) est.setApproachAxis(approach);
-    est.setFillHoles(o.fill_holes);
-    eigen_options.bank_path = o.bank;
-    eigen_options.bank.resolution_m = resolution_m;
-    if (o.contribution_ratio > 0) eigen_options.bank.contribution_ratio = o.contribution_ratio;
-    if (o.eigen_count > 0) eigen_options.bank.eigen_count = o.eigen_count;
-    est.setMethod(method, eigen_options);
-    RefineParams refine;
-    refine.final_width_step_m = o.refine_width_mm / 1000.0;
-    refine.final_angle_step_rad = o.refine_angle_deg * kPi / 180.0;
-    est.setRefine(o.refine, refine);
-    est.setMaxWork(o.max_work);
-    est.setMaxMemory(o.max_memory_mb * 1024.0 * 1024.0);
+    settings.top = o.top;
+    settings.nms_distance_mm = o.nms_distance_mm;
+    settings.approach_mode = approach_mode;
+    settings.approach = approach;
+    settings.fill_holes = o.fill_holes;
+    settings.eigen = eigen_options;
+    settings.bank = o.bank;
+    settings.contribution_ratio = o.contribution_ratio;
+    settings.eigen_count = o.eigen_count;
+    settings.refine = o.refine;
+    settings.refine_width_mm = o.refine_width_mm;
+    settings.refine_angle_deg = o.refine_angle_deg;
+    settings.max_work = o.max_work;
+    settings.max_memory_mb = o.max_memory_mb;
+    configureEstimation(est, settings);
   } catch (const std::invalid_argument& e) {
     throw CLI::ValidationError(e.what());
   }
