@@ -202,10 +202,11 @@ void warnIneffectiveFlags(const DetectOptions& o, const GlobalOptions& global) {
            s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
   };
   const bool pcd = ends_with(o.input, ".pcd") || ends_with(o.input, ".PCD");
-  if (o.depth_scale_given && (pcd || ends_with(o.input, ".npy"))) {
+  // (A .npy is scaled too: integer arrays by default 0.001, float ones 1, and
+  // --depth-scale replaces either.)
+  if (o.depth_scale_given && pcd) {
     std::cerr << "graspability: warning: --depth-scale has no effect on '" << o.input
-              << "' (" << (pcd ? "a .pcd holds metres" : "a .npy holds float metres")
-              << "; it scales integer depth images)\n";
+              << "' (a .pcd holds metres; it scales depth images)\n";
   }
   if (!o.sensor_origin.empty() && o.unknown != "ceiling") {
     std::cerr << "graspability: warning: --sensor-origin has no effect with --unknown "

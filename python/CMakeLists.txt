@@ -9,7 +9,6 @@ set(GRASPABILITY_PYTHON_INSTALL_DIR "lib/python3/dist-packages" CACHE STRING
 # NO_EXTRAS: no LTO (the libraries are shared anyway) and a faster build.
 pybind11_add_module(graspability_python MODULE NO_EXTRAS graspability_module.cpp)
 target_compile_options(graspability_python PRIVATE ${GRASPABILITY_WARNINGS})
-target_compile_definitions(graspability_python PRIVATE GRASPABILITY_VERSION="${PROJECT_VERSION}")
 target_link_libraries(graspability_python PRIVATE graspability_io graspability_detect_settings)
 # The installed module finds the installed libraries of ${CMAKE_INSTALL_LIBDIR}.
 file(RELATIVE_PATH _graspability_python_to_lib "/${GRASPABILITY_PYTHON_INSTALL_DIR}"

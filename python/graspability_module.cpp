@@ -12,6 +12,7 @@
 #include <graspability/io/io.h>
 #include <graspability/limits.h>
 #include <graspability/method.h>
+#include <graspability/version.h>
 
 #include <graspability/detail/points.h>
 

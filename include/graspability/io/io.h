@@ -177,8 +177,9 @@ struct JsonFrame {
 };
 
 /// How a detection was made, for the JSON's "parameters" block. Filled by
-/// the caller from the estimator it ran (the CLI: describeDetection() in
-/// apps/). Lengths in metres, angles in radians.
+/// the caller from the estimator it ran (the CLI and the Python module:
+/// describeDetection() of src/detect/detect_settings.h, internal). Lengths
+/// in metres, angles in radians.
 struct DetectionRecord {
   std::string version;        ///< library version, e.g. "0.1.0"
   std::string method;         ///< toString(Method)
