@@ -4,6 +4,7 @@
 #include <graspability/method.h>
 
 #include <graspability/eigen/eigen_bank.h>
+#include <graspability/version.h>
 
 #include "eigen/describe.h"
 
@@ -41,7 +42,8 @@ std::string fnv1aHex(const std::string& text) {
 std::string bankKey(const HandModel& hand, double resolution_m, const EigenBankOptions& o) {
   std::ostringstream s;
   s.precision(17);
-  s << "graspability-bank-v1\n" << hand.toYamlString() << "\nresolution_m " << resolution_m
+  // The library version too: a newer build may build banks differently.
+  s << "graspability-bank-v1 " << GRASPABILITY_VERSION << "\n" << hand.toYamlString() << "\nresolution_m " << resolution_m
     << "\nwidth_step_m " << o.width_step_m << "\nangle_step_rad " << o.angle_step_rad
     << "\ncontribution_ratio " << o.contribution_ratio << "\neigen_count " << o.eigen_count;
   return s.str();

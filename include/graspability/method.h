@@ -42,8 +42,8 @@ void clearBankCache();
 /// Any engine: Exact ignores `eigen`; the eigen methods load `eigen.bank_path`
 /// or get a bank for (hand, resolution_m, eigen.bank's training grid and
 /// ratio): from the process's memory, else from the cache folder
-/// (`<key>.bank`, key = a hash of the hand's YAML, those options and the bank
-/// format; a file whose checksum, hand or resolution does not match is
+/// (`<key>.bank`, key = a hash of the hand's YAML, those options, the bank
+/// format and the library version; a file whose checksum, hand or resolution does not match is
 /// rebuilt and replaced), else built, then kept in both. eigen.use_cache =
 /// false always builds.
 /// @throws std::runtime_error if a bank file does not match the hand or resolution
