@@ -296,6 +296,7 @@ TEST(MakeEngine, BuildsOrLoadsAndChecksTheBank) {
   // The loaded bank has 12 components: compare with an engine built the same way.
   g::EigenEngineOptions built;
   built.bank.eigen_count = 12;
+  built.use_cache = false;  // built here, not a cached bank from another build
   const auto rebuilt = g::makeEngine(g::Method::EigenFit, hand, res, built);
   const g::HeightMap map = blocksMap(res, 20, 24, 10);
   const auto levels = masksFor(map, hand, loaded->padPx(), {0.05});

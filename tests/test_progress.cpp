@@ -152,6 +152,7 @@ TEST(SearchProgress, EigenMethodReportsTheBankBuildThenTheSearch) {
   est.setSearchParams(p);
   gr::EigenEngineOptions eigen;
   eigen.bank.eigen_count = 4;
+  eigen.use_cache = false;  // a bank from the cache (memory or disk) reports no build
   est.setMethod(gr::Method::EigenFit, eigen);
   std::vector<Call> calls;
   est.setProgressCallback([&](const char* stage, std::size_t done, std::size_t total) {
