@@ -35,24 +35,30 @@ find_package(Threads REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(FFTW3F REQUIRED IMPORTED_TARGET fftw3f)
 
-# OpenBLAS, serial flavour (no threads of its own: the evaluator runs one
-# product per worker thread), multiplies the eigen engine's matrices with
-# kernels it picks at run time for the CPU (AVX2, AVX-512, ...). Without it the
-# eigen engine falls back to Eigen's own product (baseline SSE2 code).
-option(GRASPABILITY_WITH_OPENBLAS "Use OpenBLAS (serial) for the eigen engine's matrix products" ON)
-if(GRASPABILITY_WITH_OPENBLAS)
-  set(_openblas_hint ${CMAKE_LIBRARY_ARCHITECTURE}/openblas-serial)
-  find_path(GRASPABILITY_CBLAS_INCLUDE_DIR cblas.h
-            PATHS /usr/include/${_openblas_hint} /usr/include/openblas NO_DEFAULT_PATH)
-  find_library(GRASPABILITY_OPENBLAS_LIBRARY openblas
-               PATHS /usr/lib/${_openblas_hint} NO_DEFAULT_PATH)
-  if(NOT GRASPABILITY_CBLAS_INCLUDE_DIR OR NOT GRASPABILITY_OPENBLAS_LIBRARY)
-    message(WARNING "graspability: serial OpenBLAS not found (Debian: apt-get install "
-                    "libopenblas-serial-dev, or run scripts/install-deps.sh); building the "
+# BLIS, serial flavour (no threads of its own: the evaluator runs one product
+# per worker thread), multiplies the eigen engine's matrices with kernels it
+# picks at run time for the CPU (Haswell, Zen, Skylake-X, ...). The engine calls
+# its native API (bli_sgemm), so a BLAS that another library of the process
+# loads (OpenCV and NumPy load OpenBLAS's cblas_sgemm) cannot stand in for it.
+# Not OpenBLAS: Debian 12's serial OpenBLAS is built without USE_LOCKING, and
+# concurrent sgemm calls into it return wrong products now and then (measured:
+# test EigenEngine.ConcurrentBatchesEqualSequentialOnes). Without BLIS the
+# engine falls back to Eigen's own product (baseline SSE2 code).
+option(GRASPABILITY_WITH_BLIS "Use BLIS (serial) for the eigen engine's matrix products" ON)
+if(GRASPABILITY_WITH_BLIS)
+  set(_blis_hint ${CMAKE_LIBRARY_ARCHITECTURE}/blis-serial)
+  find_path(GRASPABILITY_BLIS_INCLUDE_DIR blis.h
+            PATHS /usr/include/${_blis_hint} /usr/include/blis /usr/local/include/blis
+            NO_DEFAULT_PATH)
+  find_library(GRASPABILITY_BLIS_LIBRARY blis
+               PATHS /usr/lib/${_blis_hint} /usr/local/lib NO_DEFAULT_PATH)
+  if(NOT GRASPABILITY_BLIS_INCLUDE_DIR OR NOT GRASPABILITY_BLIS_LIBRARY)
+    message(WARNING "graspability: serial BLIS not found (Debian: apt-get install "
+                    "libblis-serial-dev, or run scripts/install-deps.sh); building the "
                     "eigen engine with Eigen's own (slower) matrix product")
-    set(GRASPABILITY_WITH_OPENBLAS OFF)
+    set(GRASPABILITY_WITH_BLIS OFF)
   else()
-    message(STATUS "graspability: OpenBLAS ${GRASPABILITY_OPENBLAS_LIBRARY}")
+    message(STATUS "graspability: BLIS ${GRASPABILITY_BLIS_LIBRARY}")
   endif()
 endif()
 
@@ -134,10 +140,10 @@ target_link_libraries(graspability
   PUBLIC Eigen3::Eigen opencv_core opencv_imgproc
          pcl_common pcl_kdtree pcl_search pcl_sample_consensus
   PRIVATE pcl_segmentation yaml-cpp PkgConfig::FFTW3F Threads::Threads)
-if(GRASPABILITY_WITH_OPENBLAS)
-  target_include_directories(graspability SYSTEM PRIVATE ${GRASPABILITY_CBLAS_INCLUDE_DIR})
-  target_link_libraries(graspability PRIVATE ${GRASPABILITY_OPENBLAS_LIBRARY})
-  target_compile_definitions(graspability PRIVATE GRASPABILITY_HAVE_CBLAS=1)
+if(GRASPABILITY_WITH_BLIS)
+  target_include_directories(graspability SYSTEM PRIVATE ${GRASPABILITY_BLIS_INCLUDE_DIR})
+  target_link_libraries(graspability PRIVATE ${GRASPABILITY_BLIS_LIBRARY})
+  target_compile_definitions(graspability PRIVATE GRASPABILITY_HAVE_BLIS=1)
 endif()
 
 # I/O library: PCD and depth images in, JSON and PNG out (pulls pcl_io).

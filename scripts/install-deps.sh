@@ -5,7 +5,7 @@ set -euo pipefail
 PKGS=(
   build-essential cmake pkg-config git
   libpcl-dev libeigen3-dev libopencv-dev libfftw3-dev
-  libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libopenblas-serial-dev
+  libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libblis-serial-dev
   libgtest-dev libgmock-dev libbenchmark-dev libvalijson-dev
   clang libclang-rt-14-dev llvm
   pybind11-dev python3-dev python3-numpy python3-pytest

@@ -12,6 +12,7 @@
 #include <opencv2/core.hpp>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -228,6 +229,50 @@ TEST(EigenEngine, ConcurrentResponsesEqualSequentialOnes) {
     EXPECT_EQ(maxAbsDiff(sequential[k].t[0], parallel[k].t[0]), 0.0);
     EXPECT_EQ(maxAbsDiff(sequential[k].c[0], parallel[k].c[0]), 0.0);
   }
+}
+
+// The batched product (a BLAS sgemm per level and matrix) runs on every worker
+// of the search at once. Debian 12's serial OpenBLAS is built without locking,
+// and concurrent calls into it gave wrong maps now and then (a grasp list that
+// changed from run to run): the batches of 4 threads must equal one thread's.
+TEST(EigenEngine, ConcurrentBatchesEqualSequentialOnes) {
+  const g::HandModel hand = parallelHand();
+  const double res = 0.004;
+  const auto bank = bankOf(hand, res, 0, 0.8);
+  const auto engine = g::makeEigenEngine(bank, g::EigenfunctionKind::Continuous);
+  const g::HeightMap map = blocksMap(res, 40, 60, 9);
+  engine->setLevels(masksFor(map, hand, engine->padPx(), {0.05, 0.03}));
+  const int batch = 16, batches = 4;
+  std::vector<g::HandState> states;
+  for (int k = 0; k < batch * batches; ++k) states.push_back({0.02 + 0.0006 * k, 0.05 * k});
+  // maps[b]: the batch's maps in sink order (state, level), T and C side by side.
+  auto run = [&](int b) {
+    std::vector<cv::Mat> maps;
+    engine->responsesBatch(&states[static_cast<std::size_t>(b) * batch], batch,
+                           [&](int, int, const cv::Mat& t, const cv::Mat& c) {
+                             cv::Mat both;
+                             cv::hconcat(t, c, both);
+                             maps.push_back(both);
+                           });
+    return maps;
+  };
+  std::vector<std::vector<cv::Mat>> sequential;
+  for (int b = 0; b < batches; ++b) sequential.push_back(run(b));
+  std::atomic<int> mismatches{0};
+  std::vector<std::thread> pool;
+  for (int w = 0; w < 4; ++w) {
+    pool.emplace_back([&, w] {
+      for (int round = 0; round < 1500; ++round) {
+        const int b = (w + round) % batches;
+        const std::vector<cv::Mat> maps = run(b);
+        for (std::size_t i = 0; i < maps.size(); ++i)
+          if (cv::norm(maps[i], sequential[b][i], cv::NORM_INF) != 0.0) ++mismatches;
+      }
+    });
+  }
+  for (auto& t : pool) t.join();
+  EXPECT_EQ(mismatches.load(), 0) << "maps that differ from the one-thread batch (of "
+                                  << 4 * 1500 * 2 * batch << ")";
 }
 
 TEST(EigenEngine, RejectsBadLevels) {

@@ -8,7 +8,6 @@
 /// product per level and matrix: T' = Q_t δ_t(d, θ), C' = Q_c δ_c(d, θ).
 
 #include <graspability/method.h>
-#include <graspability/method.h>
 
 #include "eigen/describe.h"
 #include "detail/thread_pool.h"
@@ -17,8 +16,8 @@
 
 #include <opencv2/core.hpp>
 
-#ifdef GRASPABILITY_HAVE_CBLAS
-#include <cblas.h>
+#ifdef GRASPABILITY_HAVE_BLIS
+#include <blis.h>
 #endif
 
 #include <algorithm>
@@ -145,7 +144,7 @@ class EigenEngine final : public ResponseEngine {
   }
 
   /// T' = Q_t Δ_t and C' = Q_c Δ_c for a batch: one matrix-matrix product
-  /// (OpenBLAS sgemm, or Eigen's blocked product without it) per level and matrix; column s of the result is
+  /// (BLIS sgemm, or Eigen's blocked product without it) per level and matrix; column s of the result is
   /// state s's map (pixels in row-major order, so it is wrapped, not copied).
   void responsesBatch(const HandState* states, int count,
                       const std::function<void(int, int, const cv::Mat&, const cv::Mat&)>& sink)
@@ -178,11 +177,15 @@ class EigenEngine final : public ResponseEngine {
 
   /// r = q · delta (all column-major, r already sized).
   static void multiply(const Eigen::MatrixXf& q, const Eigen::MatrixXf& delta, Eigen::MatrixXf& r) {
-#ifdef GRASPABILITY_HAVE_CBLAS
-    cblas_sgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, static_cast<blasint>(q.rows()),
-                static_cast<blasint>(delta.cols()), static_cast<blasint>(q.cols()), 1.0f, q.data(),
-                static_cast<blasint>(q.rows()), delta.data(), static_cast<blasint>(delta.rows()),
-                0.0f, r.data(), static_cast<blasint>(r.rows()));
+#ifdef GRASPABILITY_HAVE_BLIS
+    // BLIS's typed API (thread-safe; strides: row 1, column = leading dimension).
+    // It takes non-const pointers but reads a, b, alpha and beta only.
+    float one = 1.0f, zero = 0.0f;
+    bli_sgemm(BLIS_NO_TRANSPOSE, BLIS_NO_TRANSPOSE, static_cast<dim_t>(q.rows()),
+              static_cast<dim_t>(delta.cols()), static_cast<dim_t>(q.cols()), &one,
+              const_cast<float*>(q.data()), 1, static_cast<inc_t>(q.rows()),
+              const_cast<float*>(delta.data()), 1, static_cast<inc_t>(delta.rows()), &zero,
+              r.data(), 1, static_cast<inc_t>(r.rows()));
 #else
     r.noalias() = q * delta;
 #endif
