@@ -229,7 +229,7 @@ void checkOutputPaths(const DetectOptions& o) {
 
 /// The eigen options the flags give; usage errors for flags of another method.
 EigenEngineOptions eigenOptions(const DetectOptions& o, Method method) {
-  const bool eigen = method != Method::Exact;
+  const bool eigen = isEigenMethod(method);
   if (!eigen) {
     for (const auto& [given, flag] :
          {std::pair{!o.bank.empty(), "--bank"},
@@ -497,8 +497,11 @@ void addDetectCommand(CLI::App& app, const GlobalOptions& global) {
                   "three_finger, fge_wire_bin, polygon_example); default: parallel hand, 10 mm "
                   "fingers, 20 mm breadth, 20-60 mm opening, 30 mm insertion")
       ->type_name("FILE.yaml");
-  cmd->add_option("--method", o->method, "Response engine")
-      ->check(CLI::IsMember({"exact", "eigen-grid", "eigen-linear", "eigen-fit"}))
+  cmd->add_option("--method", o->method,
+                  "Response engine: exact (box sums on turned masks for a parallel hand, a few "
+                  "lookups per cell; FFT for other hands), exact-fft (FFT of every template, "
+                  "Domae et al.), or an eigen-template engine")
+      ->check(CLI::IsMember(methodNames()))
       ->capture_default_str();
   cmd->add_option("--width-step-mm", o->width_step_mm, "Opening-width step, mm")
       ->check(flagRange(limits::kWidthStep_m, 1000.0))

@@ -349,10 +349,9 @@ const std::vector<Option>& options() {
          [](const py::handle& v, Request& r) {
            r.settings.top = integer("top", v, limits::kTopK.min, limits::kTopK.max);
          }},
-        {"method", "'exact'", "'exact', 'eigen-grid', 'eigen-linear' or 'eigen-fit' (--method)",
+        {"method", "'exact'", "'exact', 'exact-fft', 'eigen-grid', 'eigen-linear' or 'eigen-fit' (--method)",
          [](const py::handle& v, Request& r) {
-           r.settings.method = methodFromString(
-               choice("method", v, {"exact", "eigen-grid", "eigen-linear", "eigen-fit"}));
+           r.settings.method = methodFromString(choice("method", v, methodNames()));
          }},
         {"resolution_mm", shortNumber(d.resolution_mm), "height-map cell size, mm (--resolution-mm)",
          [](const py::handle& v, Request& r) {
@@ -539,7 +538,7 @@ Request readOptions(const py::kwargs& kwargs) {
     found->read(value, r);
   }
   const DetectSettings& s = r.settings;
-  if (s.method == Method::Exact) {
+  if (!isEigenMethod(s.method)) {
     for (const auto& [given, key] :
          {std::pair{!s.bank.empty(), "bank"}, std::pair{s.contribution_ratio > 0, "contribution_ratio"},
           std::pair{s.eigen_count > 0, "eigen_count"}, std::pair{r.fit_order_j.has_value(), "fit_order"}}) {

@@ -149,6 +149,7 @@ void clearBankCache() {
 std::string toString(Method method) {
   switch (method) {
     case Method::Exact: return "exact";
+    case Method::ExactFft: return "exact-fft";
     case Method::EigenGrid: return "eigen-grid";
     case Method::EigenLinear: return "eigen-linear";
     case Method::EigenFit: return "eigen-fit";
@@ -156,13 +157,25 @@ std::string toString(Method method) {
   return "unknown";
 }
 
+std::vector<std::string> methodNames() {
+  std::vector<std::string> out;
+  for (Method m : {Method::Exact, Method::ExactFft, Method::EigenGrid, Method::EigenLinear,
+                   Method::EigenFit}) {
+    out.push_back(toString(m));
+  }
+  return out;
+}
+
+bool isEigenMethod(Method method) { return method != Method::Exact && method != Method::ExactFft; }
+
 Method methodFromString(const std::string& name) {
-  if (name == "exact") return Method::Exact;
-  if (name == "eigen-grid") return Method::EigenGrid;
-  if (name == "eigen-linear") return Method::EigenLinear;
-  if (name == "eigen-fit") return Method::EigenFit;
-  throw std::invalid_argument("graspability: unknown method '" + name +
-                              "' (choices: exact, eigen-grid, eigen-linear, eigen-fit)");
+  for (Method m : {Method::Exact, Method::ExactFft, Method::EigenGrid, Method::EigenLinear,
+                   Method::EigenFit}) {
+    if (name == toString(m)) return m;
+  }
+  std::string choices;
+  for (const std::string& n : methodNames()) choices += (choices.empty() ? "" : ", ") + n;
+  throw std::invalid_argument("graspability: unknown method '" + name + "' (choices: " + choices + ")");
 }
 
 std::unique_ptr<ResponseEngine> makeEngine(Method method, const HandModel& hand, double resolution_m,
@@ -170,7 +183,10 @@ std::unique_ptr<ResponseEngine> makeEngine(Method method, const HandModel& hand,
                                            const ProgressCallback& progress) {
   EigenfunctionKind kind = EigenfunctionKind::Continuous;
   switch (method) {
-    case Method::Exact: return makeExactEngine(hand, resolution_m);
+    case Method::Exact:
+      return supportsBoxEngine(hand) ? makeBoxEngine(hand, resolution_m)
+                                     : makeExactEngine(hand, resolution_m);
+    case Method::ExactFft: return makeExactEngine(hand, resolution_m);
     case Method::EigenGrid: kind = EigenfunctionKind::Grid; break;
     case Method::EigenLinear: kind = EigenfunctionKind::Bilinear; break;
     case Method::EigenFit: kind = EigenfunctionKind::Continuous; break;

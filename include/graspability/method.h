@@ -12,14 +12,21 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 namespace graspability {
 
-/// The engines `detect --method` offers.
-enum class Method { Exact, EigenGrid, EigenLinear, EigenFit };
+/// The engines `detect --method` offers. Exact: the fastest exact engine for
+/// the hand (box sums for a hand of supportsBoxEngine(), else FFT); ExactFft:
+/// the FFT engine whatever the hand (Domae et al.), e.g. to compare the two.
+enum class Method { Exact, ExactFft, EigenGrid, EigenLinear, EigenFit };
 
-/// "exact", "eigen-grid", "eigen-linear", "eigen-fit".
+/// "exact", "exact-fft", "eigen-grid", "eigen-linear", "eigen-fit".
 std::string toString(Method method);
+/// The names toString() gives, in the enum's order (CLI and Python choices).
+std::vector<std::string> methodNames();
+/// Whether `method` runs an eigen-template engine (needs a bank).
+bool isEigenMethod(Method method);
 /// @throws std::invalid_argument naming the value and the choices.
 Method methodFromString(const std::string& name);
 

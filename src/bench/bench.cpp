@@ -105,7 +105,7 @@ std::unique_ptr<ResponseEngine> engineFor(const std::string& method, const HandM
   eigen.use_cache = false;  // the bank build is the setup the bench reports
   eigen.bank.contribution_ratio = method == kCoarseToFine ? o.coarse_contribution_ratio
                                                           : o.contribution_ratio;
-  if (method == "exact") return makeEngine(Method::Exact, hand, cell_m);
+  if (method == "exact") return makeEngine(Method::ExactFft, hand, cell_m);  // the paper's baseline
   if (method == "eigen-linear") return makeEngine(Method::EigenLinear, hand, cell_m, eigen);
   if (method == "eigen-fit" || method == kCoarseToFine)
     return makeEngine(Method::EigenFit, hand, cell_m, eigen);

@@ -493,6 +493,19 @@ std::vector<Candidate> evaluateGraspability(const HeightMap& map, const HandMode
   std::size_t total_units = states.size() * levels.size();
   if (progress) progress("search", 0, total_units);
 
+  // The order in which the workers' blocks take the states: as given, or by
+  // angle for an engine that shares work between one angle's states (the
+  // candidates keep their own state index either way).
+  std::vector<std::size_t> order(states.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  if (engine.groupsStatesByAngle()) {
+    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+      return states[a].angle_rad < states[b].angle_rad;
+    });
+  }
+  std::vector<HandState> ordered(states.size());
+  for (std::size_t i = 0; i < order.size(); ++i) ordered[i] = states[order[i]];
+
   // Several levels share one template transform; early stopping wants few per batch.
   const int batch_size = params.stop_score > 0.0 ? 2 : 6;
   for (std::size_t first = 0; first < levels.size(); first += batch_size) {
@@ -511,8 +524,15 @@ std::vector<Candidate> evaluateGraspability(const HeightMap& map, const HandMode
     // ⌈states / 8⌉ so that the threads share the work (the blocks depend on the
     // state count only, never on the thread count).
     std::vector<std::vector<Candidate>> per_state(states.size());
-    const std::size_t block = std::min<std::size_t>(
+    std::size_t block = std::min<std::size_t>(
         static_cast<std::size_t>(std::max(1, engine.batchSize())), (states.size() + 7) / 8);
+    if (engine.groupsStatesByAngle() && !states.empty()) {
+      // Whole angles per block (their states share the turned masks).
+      std::size_t per_angle = 1;
+      while (per_angle < ordered.size() && ordered[per_angle].angle_rad == ordered[0].angle_rad)
+        ++per_angle;
+      block = (block + per_angle - 1) / per_angle * per_angle;
+    }
     const std::size_t n_blocks = (states.size() + block - 1) / block;
     // One scratch per worker of the pool (worker w uses scratch[w] only).
     std::vector<MapScratch> scratch(static_cast<std::size_t>(
@@ -524,15 +544,15 @@ std::vector<Candidate> evaluateGraspability(const HeightMap& map, const HandMode
       // The contact bar of each state (contactBarCells()).
       ws.contact_bars.resize(count);
       for (int i = 0; i < count; ++i)
-        ws.contact_bars[i] = detail::contactBar(params, engine, states[s0 + i], res);
-      engine.responsesBatch(&states[s0], count, [&](int state_in_batch, int level_in_batch,
+        ws.contact_bars[i] = detail::contactBar(params, engine, ordered[s0 + i], res);
+      engine.responsesBatch(&ordered[s0], count, [&](int state_in_batch, int level_in_batch,
                                                     const cv::Mat& t_map, const cv::Mat& c_map) {
         if (state_in_batch < 0 || state_in_batch >= count || level_in_batch < 0 ||
             static_cast<std::size_t>(level_in_batch) >= last - first) {
           throw std::runtime_error("graspability::evaluateGraspability: engine '" +
                                    engine.name() + "' reported a state or level outside the batch");
         }
-        const std::size_t s = s0 + static_cast<std::size_t>(state_in_batch);
+        const std::size_t s = order[s0 + static_cast<std::size_t>(state_in_batch)];
         processMap(t_map, c_map, ws.contact_bars[state_in_batch], s,
                    static_cast<int>(first) + level_in_batch, ws, per_state[s]);
       });

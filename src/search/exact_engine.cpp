@@ -12,7 +12,10 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
+#include <cmath>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -22,51 +25,16 @@ namespace {
 
 using detail::FftCorrelator;
 
-class ExactEngine final : public ResponseEngine {
+/// What the exact engines share: the templates rendered with exact area
+/// coverage (TemplateBank), the current batch of masks, and windows
+/// correlated directly with the rendered templates (windowResponses()), so the
+/// refinement's windows are exact whichever exact engine ran the search.
+class TemplateEngine : public ResponseEngine {
  public:
-  ExactEngine(const HandModel& hand, double resolution_m) : bank_(hand, resolution_m) {}
+  TemplateEngine(const HandModel& hand, double resolution_m) : bank_(hand, resolution_m) {}
 
-  std::string name() const override { return "exact"; }
   int padPx() const override { return bank_.radius_px(); }
   double resolution_m() const override { return bank_.resolution_m(); }
-
-  void setLevels(const std::vector<LevelMasks>& levels) override {
-    const int size = bank_.size_px();
-    const cv::Size padded = detail::checkLevelBatch("ExactEngine", levels, size, padPx());
-    if (levels.empty()) {
-      contact_spectra_.clear();
-      collision_spectra_.clear();
-      masks_.clear();
-      return;
-    }
-    if (!correlator_ || correlator_->paddedSize() != padded) {
-      // FFTW_ESTIMATE: plans (and so the float results) do not depend on timing measurements.
-      correlator_ = std::make_unique<FftCorrelator>(padded, size);
-    }
-    contact_spectra_.resize(levels.size());
-    collision_spectra_.resize(levels.size());
-    masks_.assign(levels.begin(), levels.end());  // shallow: cv::Mat shares the data
-    for (std::size_t i = 0; i < levels.size(); ++i) {
-      correlator_->transformImage(levels[i].contact, contact_spectra_[i]);
-      correlator_->transformImage(levels[i].collision, collision_spectra_[i]);
-    }
-  }
-
-  void responses(const HandState& state,
-                 const std::function<void(int, const cv::Mat&, const cv::Mat&)>& sink) const override {
-    if (contact_spectra_.empty()) return;
-    // Per-thread scratch: responses() runs concurrently for different states.
-    thread_local cv::Mat contact_tmpl, collision_tmpl, t_map, c_map;
-    thread_local FftCorrelator::Spectrum contact_spec, collision_spec;
-    bank_.render(state, contact_tmpl, collision_tmpl);
-    correlator_->transformTemplate(contact_tmpl, contact_spec);
-    correlator_->transformTemplate(collision_tmpl, collision_spec);
-    for (std::size_t i = 0; i < contact_spectra_.size(); ++i) {
-      correlator_->correlate(contact_spectra_[i], contact_spec, t_map);
-      correlator_->correlate(collision_spectra_[i], collision_spec, c_map);
-      sink(static_cast<int>(i), t_map, c_map);
-    }
-  }
 
   /// Correlates the state's templates with the masks under the window only
   /// (cv::filter2D on the window plus the template's extent; OpenCV switches to
@@ -102,11 +70,423 @@ class ExactEngine final : public ResponseEngine {
     return cv::sum(pair.contact)[0];
   }
 
- private:
+ protected:
   TemplateBank bank_;
+  std::vector<LevelMasks> masks_;  // the current batch (shallow: cv::Mat shares the data)
+};
+
+/// FFT engine: every state's templates transformed and multiplied with the
+/// shared transform of each mask.
+class ExactEngine final : public TemplateEngine {
+ public:
+  ExactEngine(const HandModel& hand, double resolution_m) : TemplateEngine(hand, resolution_m) {}
+
+  std::string name() const override { return "exact"; }
+
+  void setLevels(const std::vector<LevelMasks>& levels) override {
+    const int size = bank_.size_px();
+    const cv::Size padded = detail::checkLevelBatch("ExactEngine", levels, size, padPx());
+    if (levels.empty()) {
+      contact_spectra_.clear();
+      collision_spectra_.clear();
+      masks_.clear();
+      return;
+    }
+    if (!correlator_ || correlator_->paddedSize() != padded) {
+      // FFTW_ESTIMATE: plans (and so the float results) do not depend on timing measurements.
+      correlator_ = std::make_unique<FftCorrelator>(padded, size);
+    }
+    contact_spectra_.resize(levels.size());
+    collision_spectra_.resize(levels.size());
+    masks_.assign(levels.begin(), levels.end());
+    for (std::size_t i = 0; i < levels.size(); ++i) {
+      correlator_->transformImage(levels[i].contact, contact_spectra_[i]);
+      correlator_->transformImage(levels[i].collision, collision_spectra_[i]);
+    }
+  }
+
+  void responses(const HandState& state,
+                 const std::function<void(int, const cv::Mat&, const cv::Mat&)>& sink) const override {
+    if (contact_spectra_.empty()) return;
+    // Per-thread scratch: responses() runs concurrently for different states.
+    thread_local cv::Mat contact_tmpl, collision_tmpl, t_map, c_map;
+    thread_local FftCorrelator::Spectrum contact_spec, collision_spec;
+    bank_.render(state, contact_tmpl, collision_tmpl);
+    correlator_->transformTemplate(contact_tmpl, contact_spec);
+    correlator_->transformTemplate(collision_tmpl, collision_spec);
+    for (std::size_t i = 0; i < contact_spectra_.size(); ++i) {
+      correlator_->correlate(contact_spectra_[i], contact_spec, t_map);
+      correlator_->correlate(collision_spectra_[i], collision_spec, c_map);
+      sink(static_cast<int>(i), t_map, c_map);
+    }
+  }
+
+ private:
   std::unique_ptr<FftCorrelator> correlator_;
   std::vector<FftCorrelator::Spectrum> contact_spectra_, collision_spectra_;
-  std::vector<LevelMasks> masks_;  // the current batch (for windowResponses)
+};
+
+/// Added before truncating to int so that truncation is floor() (masks and
+/// turned grids are far smaller than this many cells; std::floor is a call
+/// without SSE4.1).
+constexpr int kFloorOffset = 1 << 20;
+
+/// dst(k, l) = src at the cell containing the point A·(l, k, 1) (pixel (c, r)
+/// spans [c − ½, c + ½] × [r − ½, r + ½]), 0 outside src. Single-threaded: it
+/// runs inside the search's workers.
+void sampleNearest(const cv::Mat& src, const cv::Matx23d& a, cv::Mat& dst) {
+  for (int k = 0; k < dst.rows; ++k) {
+    float* out = dst.ptr<float>(k);
+    // x, y at l = 0, +½ for the cell rounding (floor(x + ½)).
+    const double x0 = a(0, 1) * k + a(0, 2) + 0.5 + kFloorOffset;
+    const double y0 = a(1, 1) * k + a(1, 2) + 0.5 + kFloorOffset;
+    for (int l = 0; l < dst.cols; ++l) {
+      const int c = static_cast<int>(x0 + a(0, 0) * l) - kFloorOffset;
+      const int r = static_cast<int>(y0 + a(1, 0) * l) - kFloorOffset;
+      out[l] = (c >= 0 && r >= 0 && c < src.cols && r < src.rows) ? src.at<float>(r, c) : 0.0f;
+    }
+  }
+}
+
+/// A sum of a piecewise-constant row over [n + lo, n + hi] for the nodes n in
+/// [n_begin, n_end): `row` has N cells (cell n spans [n − ½, n + ½]);
+/// `prefix` its N + 1 sums (prefix[m] = Σ_{k<m} row[k]); out[n] = ∫ (or += ∫
+/// when `accumulate`). Nodes whose bounds leave [0, N] are left alone (the
+/// caller's margins keep them unused).
+void boxSums(const float* row, const float* prefix, int n_cells, int n_begin, int n_end, double lo,
+             double hi, bool accumulate, float* out) {
+  // S(n + o) = prefix[n + q] + f · row[n + q], q = ⌊o + ½⌋, f = o + ½ − q.
+  const int q_lo = static_cast<int>(std::floor(lo + 0.5)), q_hi = static_cast<int>(std::floor(hi + 0.5));
+  const float f_lo = static_cast<float>(lo + 0.5 - q_lo), f_hi = static_cast<float>(hi + 0.5 - q_hi);
+  // Both n + q_lo and n + q_hi must index a cell: 0 <= n + q, n + q <= N − 1.
+  const int n0 = std::max(n_begin, -std::min(q_lo, q_hi));
+  const int n1 = std::min(n_end, n_cells - std::max(q_lo, q_hi));
+  const float* p_hi = prefix + q_hi;
+  const float* r_hi = row + q_hi;
+  const float* p_lo = prefix + q_lo;
+  const float* r_lo = row + q_lo;
+  if (accumulate) {
+    for (int n = n0; n < n1; ++n) out[n] += (p_hi[n] + f_hi * r_hi[n]) - (p_lo[n] + f_lo * r_lo[n]);
+  } else {
+    for (int n = n0; n < n1; ++n) out[n] = (p_hi[n] + f_hi * r_hi[n]) - (p_lo[n] + f_lo * r_lo[n]);
+  }
+}
+
+/// Where each map cell samples the turned grid: the top-left node of its
+/// 2 × 2 bilinear neighbourhood (−1: outside the grid) and the weights; and,
+/// per turned row, the nodes [begin, end) any cell reads.
+struct TurnedLookup {
+  std::vector<int> node;
+  std::vector<float> wl, wk;
+  std::vector<int> row_begin, row_end;
+
+  /// For the map cells (i, j) at node coordinates A·(j, i, 1), on an
+  /// n_rows × n_cols grid.
+  void build(const cv::Matx23d& a, int rows, int cols, int n_rows, int n_cols) {
+    const std::size_t n = static_cast<std::size_t>(rows) * static_cast<std::size_t>(cols);
+    node.resize(n);
+    wl.resize(n);
+    wk.resize(n);
+    row_begin.assign(static_cast<std::size_t>(n_rows), n_cols);
+    row_end.assign(static_cast<std::size_t>(n_rows), 0);
+    for (int i = 0; i < rows; ++i) {
+      const double l0 = a(0, 1) * i + a(0, 2), k0 = a(1, 1) * i + a(1, 2);
+      for (int j = 0; j < cols; ++j) {
+        const std::size_t at = static_cast<std::size_t>(i) * static_cast<std::size_t>(cols) +
+                               static_cast<std::size_t>(j);
+        const double lf = l0 + a(0, 0) * j, kf = k0 + a(1, 0) * j;
+        const int l = static_cast<int>(lf + kFloorOffset) - kFloorOffset;
+        const int k = static_cast<int>(kf + kFloorOffset) - kFloorOffset;
+        if (l < 0 || k < 0 || l + 1 >= n_cols || k + 1 >= n_rows) {
+          node[at] = -1;
+          continue;
+        }
+        node[at] = k * n_cols + l;
+        wl[at] = static_cast<float>(lf - l);
+        wk[at] = static_cast<float>(kf - k);
+        for (int kk : {k, k + 1}) {
+          row_begin[static_cast<std::size_t>(kk)] = std::min(row_begin[static_cast<std::size_t>(kk)], l);
+          row_end[static_cast<std::size_t>(kk)] = std::max(row_end[static_cast<std::size_t>(kk)], l + 2);
+        }
+      }
+    }
+  }
+
+  /// t, c (rows × cols) = bilinear samples of ft, fc (continuous n_rows × n_cols).
+  void sample(const cv::Mat& ft, const cv::Mat& fc, cv::Mat& t, cv::Mat& c) const {
+    const int step = ft.cols;
+    const float* pt = ft.ptr<float>();
+    const float* pc = fc.ptr<float>();
+    float* out_t = t.ptr<float>();
+    float* out_c = c.ptr<float>();
+    for (std::size_t at = 0; at < node.size(); ++at) {
+      const int n = node[at];
+      if (n < 0) {
+        out_t[at] = out_c[at] = 0.0f;
+        continue;
+      }
+      const float u = wl[at], v = wk[at];
+      const float* a = pt + n;
+      const float* b = pc + n;
+      const float top_t = a[0] + u * (a[1] - a[0]), bot_t = a[step] + u * (a[step + 1] - a[step]);
+      const float top_c = b[0] + u * (b[1] - b[0]), bot_c = b[step] + u * (b[step + 1] - b[step]);
+      out_t[at] = top_t + v * (bot_t - top_t);
+      out_c[at] = top_c + v * (bot_c - top_c);
+    }
+  }
+};
+
+/// The rectangles of a two-finger hand whose fingers are rectangles facing
+/// each other, in the hand frame rotated by `phi0_rad` (the + finger's
+/// direction): at opening d the contact region is ξ ∈ [−d/2, d/2],
+/// η ∈ [−b/2, b/2]; finger k covers ξ ∈ d/2·s_k + [x0, x1]·s_k... stored as
+/// offsets from ±d/2 (metres).
+struct BoxHand {
+  double phi0_rad = 0;
+  double contact_half_breadth_m = 0;
+  struct FingerBox {
+    double sign = 1;           ///< +1: at +d/2 along ξ; −1: at −d/2
+    double x0 = 0, x1 = 0;     ///< extent along ξ beyond the contact face: [s(d/2 + x0), s(d/2 + x1)]
+    double y0 = 0, y1 = 0;     ///< extent along η (already mirrored for s = −1)
+  };
+  std::vector<FingerBox> fingers;
+};
+
+bool nearlySame(double a, double b) { return std::abs(a - b) <= 1e-9 * std::max({1.0, std::abs(a), std::abs(b)}); }
+
+/// The BoxHand of `hand`, if its regions are rectangles in one frame: two
+/// fingers at directions φ and φ + π, each an axis-aligned rectangle in its
+/// frame that stays outside the gap (x >= 0), with equal contact breadths.
+std::optional<BoxHand> boxHandOf(const HandModel& hand) {
+  const std::vector<Finger>& fingers = hand.fingers();
+  if (fingers.size() != 2) return std::nullopt;
+  const double phi0 = fingers[0].direction_rad;
+  double turn = std::remainder(fingers[1].direction_rad - phi0 - M_PI, 2 * M_PI);
+  if (std::abs(turn) > 1e-12) return std::nullopt;
+  if (!nearlySame(fingers[0].contact_breadth_m, fingers[1].contact_breadth_m)) return std::nullopt;
+  BoxHand out;
+  out.phi0_rad = phi0;
+  out.contact_half_breadth_m = 0.5 * fingers[0].contact_breadth_m;
+  for (std::size_t k = 0; k < 2; ++k) {
+    const Polygon2d& p = fingers[k].polygon_m;
+    if (p.size() != 4) return std::nullopt;
+    double x0 = p[0].x(), x1 = x0, y0 = p[0].y(), y1 = y0;
+    for (const auto& v : p) {
+      x0 = std::min(x0, v.x());
+      x1 = std::max(x1, v.x());
+      y0 = std::min(y0, v.y());
+      y1 = std::max(y1, v.y());
+    }
+    // An axis-aligned rectangle: every vertex on a corner of its bounding box.
+    for (const auto& v : p) {
+      const bool on_x = nearlySame(v.x(), x0) || nearlySame(v.x(), x1);
+      const bool on_y = nearlySame(v.y(), y0) || nearlySame(v.y(), y1);
+      if (!on_x || !on_y) return std::nullopt;
+    }
+    if (!nearlySame(std::abs(polygonArea(p)), (x1 - x0) * (y1 - y0))) return std::nullopt;
+    if (x0 < 0) return std::nullopt;  // reaches into the gap: may overlap the other finger
+    BoxHand::FingerBox f;
+    f.sign = k == 0 ? 1.0 : -1.0;
+    f.x0 = x0;
+    f.x1 = x1;
+    // Finger k's frame: x along s·u, y along s·v (v = u rotated by +90°).
+    f.y0 = k == 0 ? y0 : -y1;
+    f.y1 = k == 0 ? y1 : -y0;
+    out.fingers.push_back(f);
+  }
+  return out;
+}
+
+/// Exact FGE by box sums, for hands whose contact and finger regions are
+/// rectangles in one frame (BoxHand). Per angle θ each level's masks are
+/// resampled once onto a grid turned by θ (nearest cell; the rasterisation
+/// difference to the FFT engine), their sums across the closing axis and
+/// prefix sums along it are taken, and every opening's T and C is then two and
+/// four lookups per node (rectangles with fractional edges, exact on the
+/// turned grid), turned back onto the map by bilinear interpolation. The cost
+/// per state and level is a few passes over the map, independent of the
+/// template's size. Windows (the refinement) are exact as in ExactEngine.
+class BoxEngine final : public TemplateEngine {
+ public:
+  BoxEngine(const HandModel& hand, double resolution_m, BoxHand box)
+      : TemplateEngine(hand, resolution_m), box_(std::move(box)) {}
+
+  std::string name() const override { return "exact-box"; }
+  int batchSize() const override { return 64; }
+  bool groupsStatesByAngle() const override { return true; }
+
+  void setLevels(const std::vector<LevelMasks>& levels) override {
+    detail::checkLevelBatch("BoxEngine", levels, bank_.size_px(), padPx());
+    masks_.assign(levels.begin(), levels.end());
+  }
+
+  void responses(const HandState& state,
+                 const std::function<void(int, const cv::Mat&, const cv::Mat&)>& sink) const override {
+    responsesBatch(&state, 1, [&](int, int level, const cv::Mat& t, const cv::Mat& c) { sink(level, t, c); });
+  }
+
+  void responsesBatch(const HandState* states, int count,
+                      const std::function<void(int, int, const cv::Mat&, const cv::Mat&)>& sink)
+      const override {
+    if (masks_.empty() || count <= 0) return;
+    for (int i = 0; i < count; ++i) {
+      if (!std::isfinite(states[i].opening_width_m) || !std::isfinite(states[i].angle_rad)) {
+        throw std::invalid_argument("graspability::BoxEngine: state must be finite, got d = " +
+                                    std::to_string(states[i].opening_width_m) + " m, θ = " +
+                                    std::to_string(states[i].angle_rad) + " rad");
+      }
+    }
+    // States of one angle share the turned masks: in order of angle.
+    std::vector<int> order(static_cast<std::size_t>(count));
+    for (int i = 0; i < count; ++i) order[static_cast<std::size_t>(i)] = i;
+    std::stable_sort(order.begin(), order.end(),
+                     [&](int a, int b) { return states[a].angle_rad < states[b].angle_rad; });
+    for (std::size_t g0 = 0; g0 < order.size();) {
+      std::size_t g1 = g0 + 1;
+      while (g1 < order.size() && states[order[g1]].angle_rad == states[order[g0]].angle_rad) ++g1;
+      angleGroup(states, order.data() + g0, static_cast<int>(g1 - g0), sink);
+      g0 = g1;
+    }
+  }
+
+ private:
+  struct Scratch {
+    cv::Mat turned_t, turned_c;        // masks on the turned grid
+    cv::Mat across_t;                  // contact: sum over η ∈ [−b/2, b/2], per node
+    std::vector<cv::Mat> across_c;     // per distinct finger η range
+    cv::Mat prefix_t;                  // prefix sums along ξ of across_t (cols + 1)
+    std::vector<cv::Mat> prefix_c;
+    cv::Mat col_prefix;                // prefix sums along η of one column
+    cv::Mat f_t, f_c, t_map, c_map;    // per state: on the turned grid, then on the map
+    TurnedLookup lookup;               // per angle: where the map cells sample the grid
+  };
+
+  /// Sum over η ∈ [node + lo, node + hi] of `turned` (cells), for every node.
+  static void acrossSums(const cv::Mat& turned, double lo, double hi, cv::Mat& col_prefix, cv::Mat& out) {
+    const int rows = turned.rows, cols = turned.cols;
+    out.create(rows, cols, CV_32F);
+    out.setTo(0);
+    // Column-wise: prefix over rows, kept row-major (rows + 1) × cols.
+    col_prefix.create(rows + 1, cols, CV_32F);
+    col_prefix.row(0).setTo(0);
+    for (int r = 0; r < rows; ++r) {
+      const float* g = turned.ptr<float>(r);
+      const float* p = col_prefix.ptr<float>(r);
+      float* q = col_prefix.ptr<float>(r + 1);
+      for (int c = 0; c < cols; ++c) q[c] = p[c] + g[c];
+    }
+    const int q_lo = static_cast<int>(std::floor(lo + 0.5)), q_hi = static_cast<int>(std::floor(hi + 0.5));
+    const float f_lo = static_cast<float>(lo + 0.5 - q_lo), f_hi = static_cast<float>(hi + 0.5 - q_hi);
+    const int r0 = std::max(0, -std::min(q_lo, q_hi));
+    const int r1 = std::min(rows, rows - std::max(q_lo, q_hi));
+    for (int r = r0; r < r1; ++r) {
+      const float* p_hi = col_prefix.ptr<float>(r + q_hi);
+      const float* g_hi = turned.ptr<float>(r + q_hi);
+      const float* p_lo = col_prefix.ptr<float>(r + q_lo);
+      const float* g_lo = turned.ptr<float>(r + q_lo);
+      float* o = out.ptr<float>(r);
+      for (int c = 0; c < cols; ++c) o[c] = (p_hi[c] + f_hi * g_hi[c]) - (p_lo[c] + f_lo * g_lo[c]);
+    }
+  }
+
+  static void rowPrefix(const cv::Mat& in, cv::Mat& out) {
+    out.create(in.rows, in.cols + 1, CV_32F);
+    for (int r = 0; r < in.rows; ++r) {
+      const float* a = in.ptr<float>(r);
+      float* p = out.ptr<float>(r);
+      double sum = 0;  // double: one row of the turned grid can hold ~10^5 cells of area
+      p[0] = 0;
+      for (int c = 0; c < in.cols; ++c) p[c + 1] = static_cast<float>(sum += a[c]);
+    }
+  }
+
+  void angleGroup(const HandState* states, const int* members, int n_members,
+                  const std::function<void(int, int, const cv::Mat&, const cv::Mat&)>& sink) const {
+    thread_local Scratch s;
+    const double inv_res = 1.0 / bank_.resolution_m();
+    const int pad = padPx();
+    const cv::Size padded = masks_.front().contact.size();
+    const int rows = padded.height - bank_.size_px() + 1, cols = padded.width - bank_.size_px() + 1;
+    const double a = states[members[0]].angle_rad + box_.phi0_rad;
+    const double ux = std::cos(a), uy = std::sin(a);  // ξ axis in (col, row) pixel units
+    const double vx = -uy, vy = ux;                    // η axis
+    // The turned grid: node (k, l) at ξ = ξ0 + l, η = η0 + k, covering the
+    // padded masks' corners plus a margin of the template radius (lookups of
+    // nodes that the map samples stay inside it).
+    double xi_min = 1e300, xi_max = -1e300, eta_min = 1e300, eta_max = -1e300;
+    for (double x : {-0.5, padded.width - 0.5}) {
+      for (double y : {-0.5, padded.height - 0.5}) {
+        const double xi = x * ux + y * uy, eta = x * vx + y * vy;
+        xi_min = std::min(xi_min, xi);
+        xi_max = std::max(xi_max, xi);
+        eta_min = std::min(eta_min, eta);
+        eta_max = std::max(eta_max, eta);
+      }
+    }
+    const int margin = pad + 2;
+    const double xi0 = std::floor(xi_min) - margin, eta0 = std::floor(eta_min) - margin;
+    const int n_cols = static_cast<int>(std::ceil(xi_max) - xi0) + margin + 1;
+    const int n_rows = static_cast<int>(std::ceil(eta_max) - eta0) + margin + 1;
+    // dst (l, k) → padded pixel (x, y) = (ξ0 + l)·u + (η0 + k)·v.
+    const cv::Matx23d to_masks(ux, vx, xi0 * ux + eta0 * vx, uy, vy, xi0 * uy + eta0 * vy);
+    // Map cell (j, i) is centred on padded pixel (j + R, i + R): its node is
+    // l = (j + R)·u_x + (i + R)·u_y − ξ0, k = (j + R)·v_x + (i + R)·v_y − η0.
+    const cv::Matx23d to_turned(ux, uy, pad * (ux + uy) - xi0, vx, vy, pad * (vx + vy) - eta0);
+    const double half_b = box_.contact_half_breadth_m * inv_res;
+    s.lookup.build(to_turned, rows, cols, n_rows, n_cols);
+
+    for (std::size_t level = 0; level < masks_.size(); ++level) {
+      const LevelMasks& m = masks_[level];
+      s.turned_t.create(n_rows, n_cols, CV_32F);
+      s.turned_c.create(n_rows, n_cols, CV_32F);
+      sampleNearest(m.contact, to_masks, s.turned_t);
+      sampleNearest(m.collision, to_masks, s.turned_c);
+      acrossSums(s.turned_t, -half_b, half_b, s.col_prefix, s.across_t);
+      rowPrefix(s.across_t, s.prefix_t);
+      s.across_c.resize(box_.fingers.size());
+      s.prefix_c.resize(box_.fingers.size());
+      for (std::size_t f = 0; f < box_.fingers.size(); ++f) {
+        const BoxHand::FingerBox& fb = box_.fingers[f];
+        if (f > 0 && nearlySame(fb.y0, box_.fingers[0].y0) && nearlySame(fb.y1, box_.fingers[0].y1)) {
+          s.across_c[f] = s.across_c[0];  // the same η range: shared
+          s.prefix_c[f] = s.prefix_c[0];
+          continue;
+        }
+        if (f > 0 && s.across_c[f].data == s.across_c[0].data) {  // shared at an earlier call
+          s.across_c[f] = cv::Mat();
+          s.prefix_c[f] = cv::Mat();
+        }
+        acrossSums(s.turned_c, fb.y0 * inv_res, fb.y1 * inv_res, s.col_prefix, s.across_c[f]);
+        rowPrefix(s.across_c[f], s.prefix_c[f]);
+      }
+      for (int j = 0; j < n_members; ++j) {
+        const int i = members[j];
+        const double half_d = 0.5 * states[i].opening_width_m * inv_res;
+        s.f_t.create(n_rows, n_cols, CV_32F);
+        s.f_c.create(n_rows, n_cols, CV_32F);
+        for (int k = 0; k < n_rows; ++k) {
+          const int l0 = s.lookup.row_begin[static_cast<std::size_t>(k)];
+          const int l1 = s.lookup.row_end[static_cast<std::size_t>(k)];
+          if (l0 >= l1) continue;  // no map cell reads this row
+          boxSums(s.across_t.ptr<float>(k), s.prefix_t.ptr<float>(k), n_cols, l0, l1, -half_d, half_d,
+                  false, s.f_t.ptr<float>(k));
+          for (std::size_t f = 0; f < box_.fingers.size(); ++f) {
+            const BoxHand::FingerBox& fb = box_.fingers[f];
+            // Finger at s·(d/2 + [x0, x1]) along ξ.
+            const double e0 = fb.sign * (half_d + fb.x0 * inv_res), e1 = fb.sign * (half_d + fb.x1 * inv_res);
+            boxSums(s.across_c[f].ptr<float>(k), s.prefix_c[f].ptr<float>(k), n_cols, l0, l1,
+                    std::min(e0, e1), std::max(e0, e1), f > 0, s.f_c.ptr<float>(k));
+          }
+        }
+        s.t_map.create(rows, cols, CV_32F);
+        s.c_map.create(rows, cols, CV_32F);
+        s.lookup.sample(s.f_t, s.f_c, s.t_map, s.c_map);
+        sink(i, static_cast<int>(level), s.t_map, s.c_map);
+      }
+    }
+  }
+
+  BoxHand box_;
 };
 
 }  // namespace
@@ -115,8 +495,21 @@ std::unique_ptr<ResponseEngine> makeExactEngine(const HandModel& hand, double re
   return std::make_unique<ExactEngine>(hand, resolution_m);
 }
 
+bool supportsBoxEngine(const HandModel& hand) { return boxHandOf(hand).has_value(); }
+
+std::unique_ptr<ResponseEngine> makeBoxEngine(const HandModel& hand, double resolution_m) {
+  std::optional<BoxHand> box = boxHandOf(hand);
+  if (!box) {
+    throw std::invalid_argument(
+        "graspability::makeBoxEngine: the box-sum engine needs two facing fingers that are "
+        "rectangles (a parallel hand); this " + hand.typeName() +
+        " hand is not (use the FFT engine, method exact-fft)");
+  }
+  return std::make_unique<BoxEngine>(hand, resolution_m, std::move(*box));
+}
+
 bool isExactEngine(const ResponseEngine& engine) {
-  return dynamic_cast<const ExactEngine*>(&engine) != nullptr;
+  return dynamic_cast<const TemplateEngine*>(&engine) != nullptr;
 }
 
 }  // namespace graspability

@@ -48,6 +48,10 @@ class ResponseEngine {
   virtual void responsesBatch(
       const HandState* states, int count,
       const std::function<void(int, int, const cv::Mat&, const cv::Mat&)>& sink) const;
+  /// Whether responsesBatch() shares work between the states of one angle
+  /// (the box-sum engine turns the masks once per angle): the evaluator then
+  /// fills its blocks in order of angle. Results do not depend on it.
+  virtual bool groupsStatesByAngle() const { return false; }
   /// Contact-region area of `state` in cells, as the engine models it.
   virtual double contactArea(const HandState& state) const = 0;
   /// Cell size the engine's templates were made for, metres; 0 if unknown.

@@ -1,0 +1,234 @@
+// Tests of the box-sum exact engine (makeBoxEngine, search/exact_engine.h):
+// which hands it takes, its responses against the FFT engine and against a
+// brute-force integral of the masks over the hand's rectangles, thread
+// independence, and the search it drives (method "exact").
+
+#include <graspability/method.h>
+#include <graspability/search/evaluator.h>
+#include <graspability/search/exact_engine.h>
+#include <graspability/hand/hand_model.h>
+#include <graspability/templates/template_bank.h>
+
+#include <gtest/gtest.h>
+#include <opencv2/core.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <random>
+#include <thread>
+#include <vector>
+
+namespace g = graspability;
+
+namespace {
+
+g::HandModel parallelHand() { return g::HandModel::parallel(0.01, 0.02, 0.02, 0.06, 0.03); }
+
+/// Floor at 0 with random blocks (heights 2–7 cm); seed-determined.
+g::HeightMap blocksMap(double res, int rows, int cols, unsigned seed) {
+  g::HeightMap map;
+  map.frame.resolution_m = res;
+  map.height_m = cv::Mat(rows, cols, CV_32F, cv::Scalar(0));
+  std::mt19937 rng(seed);
+  std::uniform_int_distribution<int> ur(0, rows - 1), uc(0, cols - 1), us(3, 14);
+  std::uniform_real_distribution<float> uh(0.02f, 0.07f);
+  for (int k = 0; k < 10; ++k) {
+    const cv::Rect r(uc(rng), ur(rng), us(rng), us(rng));
+    map.height_m(r & cv::Rect(0, 0, cols, rows)).setTo(uh(rng));
+  }
+  return map;
+}
+
+struct Maps {
+  cv::Mat t, c;
+};
+
+/// T and C of one state on a one-level batch.
+Maps responsesOf(g::ResponseEngine& engine, const g::HeightMap& map, double level_m,
+                 const g::HandState& state) {
+  const g::HandModel hand = parallelHand();
+  engine.setLevels({g::makeLevelMasks(map, level_m, hand.insertionDepth_m(), engine.padPx(), true)});
+  Maps out;
+  engine.responses(state, [&](int, const cv::Mat& t, const cv::Mat& c) {
+    out.t = t.clone();
+    out.c = c.clone();
+  });
+  return out;
+}
+
+/// Σ_t H(t) O(p + t) at map cell (row, col) by direct summation: the exact
+/// integral of the piecewise-constant mask over the state's polygons, H being
+/// their exact area coverage (TemplateBank).
+double bruteSum(const cv::Mat& padded_mask, const cv::Mat& tmpl, int row, int col) {
+  double sum = 0;
+  for (int i = 0; i < tmpl.rows; ++i) {
+    for (int j = 0; j < tmpl.cols; ++j)
+      sum += static_cast<double>(tmpl.at<float>(i, j)) * padded_mask.at<float>(row + i, col + j);
+  }
+  return sum;
+}
+
+}  // namespace
+
+TEST(BoxEngine, TakesTwoFacingRectangularFingersOnly) {
+  EXPECT_TRUE(g::supportsBoxEngine(parallelHand()));
+  EXPECT_TRUE(g::supportsBoxEngine(g::defaultParallelHand()));
+  const g::HandModel three = g::HandModel::threeFinger(0.01, 0.015, 0.02, 0.06, 0.03);
+  EXPECT_FALSE(g::supportsBoxEngine(three));
+  EXPECT_THROW(g::makeBoxEngine(three, 0.004), std::invalid_argument);
+  // Fingers of a non-rectangular cross-section: the FFT engine's job.
+  g::Finger wedge;
+  wedge.direction_rad = 0;
+  wedge.polygon_m = {{0, -0.01}, {0.01, -0.005}, {0.01, 0.005}, {0, 0.01}};
+  wedge.contact_breadth_m = 0.02;
+  g::Finger other = wedge;
+  other.direction_rad = M_PI;
+  const g::HandModel wedges = g::HandModel::polygon({wedge, other}, 0.02, 0.06, 0.03, M_PI);
+  EXPECT_FALSE(g::supportsBoxEngine(wedges));
+  // Method "exact" picks the fastest exact engine for the hand; "exact-fft" always the FFT one.
+  EXPECT_EQ(g::makeEngine(g::Method::Exact, parallelHand(), 0.004)->name(), "exact-box");
+  EXPECT_EQ(g::makeEngine(g::Method::Exact, three, 0.004)->name(), "exact");
+  EXPECT_EQ(g::makeEngine(g::Method::ExactFft, parallelHand(), 0.004)->name(), "exact");
+  EXPECT_TRUE(g::isExactEngine(*g::makeBoxEngine(parallelHand(), 0.004)));
+  EXPECT_EQ(g::methodFromString("exact-fft"), g::Method::ExactFft);
+}
+
+// At multiples of 90° the turned grid is the map's grid: no resampling, so the
+// box sums equal the FFT engine's correlation (float rounding only).
+TEST(BoxEngine, EqualsTheFftEngineAtRightAngles) {
+  const double res = 0.004;
+  const g::HandModel hand = parallelHand();
+  const g::HeightMap map = blocksMap(res, 50, 70, 3);
+  const auto box = g::makeBoxEngine(hand, res);
+  const auto fft = g::makeExactEngine(hand, res);
+  for (double angle : {0.0, M_PI / 2, M_PI, 3 * M_PI / 2}) {
+    for (double width : {0.02, 0.033, 0.047, 0.06}) {
+      const g::HandState s{width, angle};
+      const Maps a = responsesOf(*box, map, 0.03, s);
+      const Maps b = responsesOf(*fft, map, 0.03, s);
+      EXPECT_LT(cv::norm(a.t, b.t, cv::NORM_INF), 2e-3) << "d = " << width << ", θ = " << angle;
+      EXPECT_LT(cv::norm(a.c, b.c, cv::NORM_INF), 2e-3) << "d = " << width << ", θ = " << angle;
+    }
+  }
+}
+
+// At other angles the masks are resampled onto the turned grid (nearest cell):
+// both engines are checked against a brute-force integral of the masks over
+// the state's rectangles. The FFT engine's area-coverage templates are exact;
+// the box sums differ by the resampling, a fraction of the rectangles'
+// perimeter in cells.
+TEST(BoxEngine, AgreesWithABruteForceIntegralWithinTheRasterisationDifference) {
+  const double res = 0.004;
+  const g::HandModel hand = parallelHand();
+  const g::HeightMap map = blocksMap(res, 40, 56, 11);
+  const auto box = g::makeBoxEngine(hand, res);
+  const auto fft = g::makeExactEngine(hand, res);
+  const int pad = box->padPx();
+  const g::LevelMasks masks = g::makeLevelMasks(map, 0.05, hand.insertionDepth_m(), pad, true);
+  std::mt19937 rng(5);
+  std::uniform_int_distribution<int> ur(0, map.height_m.rows - 1), uc(0, map.height_m.cols - 1);
+  double worst_fft = 0, worst_box_t = 0, worst_box_c = 0, sum_box = 0;
+  int n = 0;
+  for (double angle : {0.3, 0.7854, 1.2, 2.5}) {
+    for (double width : {0.025, 0.05}) {
+      const g::HandState s{width, angle};
+      const Maps a = responsesOf(*box, map, 0.05, s);
+      const Maps b = responsesOf(*fft, map, 0.05, s);
+      const g::TemplatePair tmpl = g::TemplateBank(hand, res).render(s);
+      // Perimeter of the rectangles in cells: the bound of the resampling error.
+      const double perim_t = 2 * (width + hand.fingerBreadth_m()) / res;
+      const double perim_c = 4 * (hand.fingerWidth_m() + hand.fingerBreadth_m()) / res;
+      for (int k = 0; k < 12; ++k) {
+        const int r = ur(rng), c = uc(rng);
+        const double t_true = bruteSum(masks.contact, tmpl.contact, r, c);
+        const double c_true = bruteSum(masks.collision, tmpl.collision, r, c);
+        worst_fft = std::max({worst_fft, std::abs(b.t.at<float>(r, c) - t_true),
+                              std::abs(b.c.at<float>(r, c) - c_true)});
+        worst_box_t = std::max(worst_box_t, std::abs(a.t.at<float>(r, c) - t_true) / perim_t);
+        worst_box_c = std::max(worst_box_c, std::abs(a.c.at<float>(r, c) - c_true) / perim_c);
+        sum_box += std::abs(a.t.at<float>(r, c) - t_true);
+        ++n;
+      }
+    }
+  }
+  std::printf("[ report ] |FFT - brute| max %.4f cells; |box - brute| max %.3f (T), %.3f (C) "
+              "of the perimeter, mean %.3f cells (T)\n",
+              worst_fft, worst_box_t, worst_box_c, sum_box / n);
+  EXPECT_LT(worst_fft, 2e-3);  // float FFT rounding
+  EXPECT_LT(worst_box_t, 0.15);
+  EXPECT_LT(worst_box_c, 0.15);
+  EXPECT_GT(n, 0);
+}
+
+TEST(BoxEngine, BatchesFromSeveralThreadsEqualOneThreads) {
+  const double res = 0.004;
+  const g::HandModel hand = parallelHand();
+  const g::HeightMap map = blocksMap(res, 60, 80, 21);
+  const auto box = g::makeBoxEngine(hand, res);
+  box->setLevels({g::makeLevelMasks(map, 0.03, hand.insertionDepth_m(), box->padPx(), true),
+                  g::makeLevelMasks(map, 0.05, hand.insertionDepth_m(), box->padPx(), true)});
+  const std::vector<g::HandState> states = g::makeStateGrid(hand, 0.01, 0.35);
+  auto run = [&](std::size_t first, std::size_t count) {
+    std::vector<cv::Mat> out(2 * count);
+    box->responsesBatch(&states[first], static_cast<int>(count),
+                        [&](int s, int level, const cv::Mat& t, const cv::Mat& c) {
+                          cv::hconcat(t, c, out[2 * static_cast<std::size_t>(s) + level]);
+                        });
+    return out;
+  };
+  const std::vector<cv::Mat> one = run(0, states.size());
+  std::vector<std::vector<cv::Mat>> parts(4);
+  const std::size_t per = (states.size() + 3) / 4;
+  std::vector<std::thread> pool;
+  for (std::size_t w = 0; w < 4; ++w) {
+    pool.emplace_back([&, w] {
+      const std::size_t first = std::min(states.size(), w * per);
+      parts[w] = run(first, std::min(per, states.size() - first));
+    });
+  }
+  for (auto& t : pool) t.join();
+  std::size_t at = 0;
+  for (const auto& part : parts) {
+    for (const cv::Mat& m : part) {
+      ASSERT_LT(at, one.size());
+      EXPECT_EQ(cv::norm(m, one[at], cv::NORM_INF), 0.0) << "map " << at;
+      ++at;
+    }
+  }
+  EXPECT_EQ(at, one.size());
+}
+
+// The search with the box engine finds the FFT engine's grasp on a box on a
+// floor (the rasterisation difference moves the best cell by at most one),
+// and its candidates do not depend on the thread count.
+TEST(BoxEngine, SearchFindsTheFftEnginesGraspOnABox) {
+  const double res = 0.002;
+  const g::HandModel hand = parallelHand();
+  g::HeightMap map;
+  map.frame.resolution_m = res;
+  map.height_m = cv::Mat(90, 110, CV_32F, cv::Scalar(0));
+  map.height_m(cv::Rect(40, 30, 20, 30)).setTo(0.05);  // 40 × 60 mm box, 50 mm high
+  const std::vector<g::HandState> states = g::makeStateGrid(hand, 0.005, M_PI / 18);
+  g::SearchParams params;
+  params.level_step_m = 0.01;
+  const auto box = g::makeEngine(g::Method::Exact, hand, res);
+  const auto fft = g::makeEngine(g::Method::ExactFft, hand, res);
+  params.threads = 1;
+  const auto a = g::evaluateGraspability(map, hand, states, *box, params);
+  const auto b = g::evaluateGraspability(map, hand, states, *fft, params);
+  params.threads = 2;
+  const auto a2 = g::evaluateGraspability(map, hand, states, *box, params);
+  ASSERT_FALSE(a.empty());
+  ASSERT_FALSE(b.empty());
+  EXPECT_NEAR(a.front().score, b.front().score, 0.05);
+  EXPECT_LE(std::hypot(a.front().col - b.front().col, a.front().row - b.front().row), 1.5);
+  EXPECT_NEAR(a.front().state.opening_width_m, b.front().state.opening_width_m, 0.0051);
+  EXPECT_NEAR(std::remainder(a.front().state.angle_rad - b.front().state.angle_rad, M_PI), 0.0, 0.18);
+  ASSERT_EQ(a.size(), a2.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].score, a2[i].score);
+    EXPECT_EQ(a[i].col, a2[i].col);
+    EXPECT_EQ(a[i].state_index, a2[i].state_index);
+  }
+}
