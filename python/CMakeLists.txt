@@ -24,7 +24,8 @@ if(GRASPABILITY_BUILD_TESTS)
   # the data (../shared/data) and the CLI (GRASPABILITY_CLI) themselves.
   set(_graspability_python_env
     "PYTHONPATH=$<TARGET_FILE_DIR:graspability_python>"
-    "PYTHONDONTWRITEBYTECODE=1")
+    "PYTHONDONTWRITEBYTECODE=1"
+    "GRASPABILITY_CACHE_DIR=${CMAKE_BINARY_DIR}/test-bank-cache")
   if(TARGET graspability_cli)
     list(APPEND _graspability_python_env "GRASPABILITY_CLI=$<TARGET_FILE:graspability_cli>")
   endif()

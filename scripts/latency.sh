@@ -25,6 +25,7 @@ for f in depth_0.npy depth_1.npy; do
 done
 configs=(
   "default (10 mm/10 deg grid + refine to 1 mm/1 deg)|"
+  "default, FFT engine (--method exact-fft)|--method exact-fft"
   "grid 10 mm/10 deg, no refine|--no-refine"
   "exhaustive 5 mm/5 deg, no refine (the paper's grid; default before)|--no-refine --width-step-mm 5 --angle-step-deg 5"
 )

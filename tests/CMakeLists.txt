@@ -17,6 +17,7 @@ target_compile_definitions(graspability_test_support PUBLIC
   GRASPABILITY_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   GRASPABILITY_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
 
+set(GRASPABILITY_TEST_BANK_CACHE ${CMAKE_BINARY_DIR}/test-bank-cache)
 file(GLOB GRASPABILITY_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 foreach(test_source ${GRASPABILITY_TESTS})
   get_filename_component(test_name ${test_source} NAME_WE)
@@ -31,10 +32,11 @@ foreach(test_source ${GRASPABILITY_TESTS})
     # dependencies on.
     PkgConfig::FFTW3F)
   graspability_add_sanitizer_defaults(${test_name})
+  # Each build's tests keep their own bank cache (a Release build's banks are
+  # not a sanitizer build's), not the user's ~/.cache.
+  set(_test_env "GRASPABILITY_CACHE_DIR=${GRASPABILITY_TEST_BANK_CACHE}")
   if(TARGET graspability_cli)
-    gtest_discover_tests(${test_name} DISCOVERY_TIMEOUT 60
-      PROPERTIES ENVIRONMENT "GRASPABILITY_CLI=$<TARGET_FILE:graspability_cli>")
-  else()
-    gtest_discover_tests(${test_name} DISCOVERY_TIMEOUT 60)
+    list(APPEND _test_env "GRASPABILITY_CLI=$<TARGET_FILE:graspability_cli>")
   endif()
+  gtest_discover_tests(${test_name} DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "${_test_env}")
 endforeach()

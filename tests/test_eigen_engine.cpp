@@ -316,8 +316,9 @@ TEST(EigenEngine, RejectsBadLevels) {
 TEST(MakeEngine, BuildsOrLoadsAndChecksTheBank) {
   const g::HandModel hand = parallelHand();
   const double res = 0.004;
-  const auto exact = g::makeEngine(g::Method::Exact, hand, res);
+  const auto exact = g::makeEngine(g::Method::ExactFft, hand, res);
   EXPECT_EQ(exact->name(), "exact");
+  EXPECT_EQ(g::makeEngine(g::Method::Exact, hand, res)->name(), "exact-box");  // a parallel hand
   for (auto m : {g::Method::EigenGrid, g::Method::EigenLinear, g::Method::EigenFit}) {
     const auto e = g::makeEngine(m, hand, res);
     EXPECT_EQ(e->name(), g::toString(m));
@@ -400,7 +401,8 @@ TEST(EigenEngine, BestGraspOnABoxAgreesWithTheExactEngine) {
     // centre the one answer, which is what this compares.
     if (c.hand.type() == g::HandType::ThreeFinger) params.min_contact_ratio = 0.5;
     const auto states = g::makeStateGrid(c.hand, params.width_step_m, params.angle_step_rad);
-    const auto exact = g::makeEngine(g::Method::Exact, c.hand, res);
+    // The FFT engine: the eigen templates approximate its templates.
+    const auto exact = g::makeEngine(g::Method::ExactFft, c.hand, res);
     const auto fit = g::makeEngine(g::Method::EigenFit, c.hand, res);
     const auto reference = g::evaluateGraspability(c.map, c.hand, states, *exact, params);
     const auto detected = g::evaluateGraspability(c.map, c.hand, states, *fit, params);

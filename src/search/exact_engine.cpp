@@ -132,15 +132,19 @@ class ExactEngine final : public TemplateEngine {
 constexpr int kFloorOffset = 1 << 20;
 
 /// dst(k, l) = src at the cell containing the point A·(l, k, 1) (pixel (c, r)
-/// spans [c − ½, c + ½] × [r − ½, r + ½]), 0 outside src. Single-threaded: it
-/// runs inside the search's workers.
-void sampleNearest(const cv::Mat& src, const cv::Matx23d& a, cv::Mat& dst) {
-  for (int k = 0; k < dst.rows; ++k) {
+/// spans [c − ½, c + ½] × [r − ½, r + ½]), 0 outside src, for the rows k in
+/// [k0, k1) and there the nodes [begin[k], end[k]) only (0 elsewhere in the
+/// row). Single-threaded: it runs inside the search's workers.
+void sampleNearest(const cv::Mat& src, const cv::Matx23d& a, int k0, int k1, const std::vector<int>& begin,
+                   const std::vector<int>& end, cv::Mat& dst) {
+  for (int k = k0; k < k1; ++k) {
     float* out = dst.ptr<float>(k);
+    const int l0 = begin[static_cast<std::size_t>(k)], l1 = end[static_cast<std::size_t>(k)];
+    std::fill(out, out + dst.cols, 0.0f);
     // x, y at l = 0, +½ for the cell rounding (floor(x + ½)).
     const double x0 = a(0, 1) * k + a(0, 2) + 0.5 + kFloorOffset;
     const double y0 = a(1, 1) * k + a(1, 2) + 0.5 + kFloorOffset;
-    for (int l = 0; l < dst.cols; ++l) {
+    for (int l = l0; l < l1; ++l) {
       const int c = static_cast<int>(x0 + a(0, 0) * l) - kFloorOffset;
       const int r = static_cast<int>(y0 + a(1, 0) * l) - kFloorOffset;
       out[l] = (c >= 0 && r >= 0 && c < src.cols && r < src.rows) ? src.at<float>(r, c) : 0.0f;
@@ -350,26 +354,61 @@ class BoxEngine final : public TemplateEngine {
   }
 
  private:
-  struct Scratch {
-    cv::Mat turned_t, turned_c;        // masks on the turned grid
-    cv::Mat across_t;                  // contact: sum over η ∈ [−b/2, b/2], per node
-    std::vector<cv::Mat> across_c;     // per distinct finger η range
-    cv::Mat prefix_t;                  // prefix sums along ξ of across_t (cols + 1)
-    std::vector<cv::Mat> prefix_c;
-    cv::Mat col_prefix;                // prefix sums along η of one column
-    cv::Mat f_t, f_c, t_map, c_map;    // per state: on the turned grid, then on the map
-    TurnedLookup lookup;               // per angle: where the map cells sample the grid
+
+  /// The part of the turned grid one angle needs: F on the nodes the map
+  /// cells sample (TurnedLookup's rows), the sums across and along on those
+  /// plus the hand's reach, the turned masks on those plus the reach across.
+  struct Region {
+    int f_row0 = 0, f_row1 = 0;        ///< rows of F (and of the sums across), [f_row0, f_row1)
+    int g_row0 = 0, g_row1 = 0;        ///< rows of the turned masks
+    std::vector<int> sum_begin, sum_end;  ///< per row: nodes of the prefix sums along ξ
+    std::vector<int> g_begin, g_end;      ///< per row: nodes of the turned masks
+
+    /// `reach`: the largest offset (cells) of any rectangle edge from the
+    /// hand centre, across or along.
+    void build(const TurnedLookup& lookup, int n_rows, int n_cols, int reach) {
+      const int r = reach + 2;
+      f_row0 = n_rows;
+      f_row1 = 0;
+      sum_begin.assign(static_cast<std::size_t>(n_rows), 0);
+      sum_end.assign(static_cast<std::size_t>(n_rows), 0);
+      for (int k = 0; k < n_rows; ++k) {
+        const int l0 = lookup.row_begin[static_cast<std::size_t>(k)];
+        const int l1 = lookup.row_end[static_cast<std::size_t>(k)];
+        if (l0 >= l1) continue;
+        f_row0 = std::min(f_row0, k);
+        f_row1 = k + 1;
+        sum_begin[static_cast<std::size_t>(k)] = std::max(0, l0 - r);
+        sum_end[static_cast<std::size_t>(k)] = std::min(n_cols, l1 + r);
+      }
+      if (f_row0 >= f_row1) f_row0 = f_row1 = 0;
+      g_row0 = std::max(0, f_row0 - r);
+      g_row1 = std::min(n_rows, f_row1 + r);
+      g_begin.assign(static_cast<std::size_t>(n_rows), 0);
+      g_end.assign(static_cast<std::size_t>(n_rows), 0);
+      for (int k = g_row0; k < g_row1; ++k) {
+        int lo = n_cols, hi = 0;
+        for (int kk = std::max(f_row0, k - r); kk < std::min(f_row1, k + r + 1); ++kk) {
+          if (sum_begin[static_cast<std::size_t>(kk)] >= sum_end[static_cast<std::size_t>(kk)]) continue;
+          lo = std::min(lo, sum_begin[static_cast<std::size_t>(kk)]);
+          hi = std::max(hi, sum_end[static_cast<std::size_t>(kk)]);
+        }
+        g_begin[static_cast<std::size_t>(k)] = lo < hi ? lo : 0;
+        g_end[static_cast<std::size_t>(k)] = lo < hi ? hi : 0;
+      }
+    }
   };
 
-  /// Sum over η ∈ [node + lo, node + hi] of `turned` (cells), for every node.
-  static void acrossSums(const cv::Mat& turned, double lo, double hi, cv::Mat& col_prefix, cv::Mat& out) {
+  /// Sum over η ∈ [node + lo, node + hi] of `turned` (cells), for the nodes
+  /// of the region's F rows (turned is 0 outside its rows' ranges).
+  static void acrossSums(const cv::Mat& turned, const Region& region, double lo, double hi,
+                         cv::Mat& col_prefix, cv::Mat& out) {
     const int rows = turned.rows, cols = turned.cols;
     out.create(rows, cols, CV_32F);
-    out.setTo(0);
-    // Column-wise: prefix over rows, kept row-major (rows + 1) × cols.
+    // Column-wise: prefix over the mask rows, kept row-major (rows + 1) × cols.
     col_prefix.create(rows + 1, cols, CV_32F);
-    col_prefix.row(0).setTo(0);
-    for (int r = 0; r < rows; ++r) {
+    col_prefix.row(region.g_row0).setTo(0);
+    for (int r = region.g_row0; r < region.g_row1; ++r) {
       const float* g = turned.ptr<float>(r);
       const float* p = col_prefix.ptr<float>(r);
       float* q = col_prefix.ptr<float>(r + 1);
@@ -377,8 +416,8 @@ class BoxEngine final : public TemplateEngine {
     }
     const int q_lo = static_cast<int>(std::floor(lo + 0.5)), q_hi = static_cast<int>(std::floor(hi + 0.5));
     const float f_lo = static_cast<float>(lo + 0.5 - q_lo), f_hi = static_cast<float>(hi + 0.5 - q_hi);
-    const int r0 = std::max(0, -std::min(q_lo, q_hi));
-    const int r1 = std::min(rows, rows - std::max(q_lo, q_hi));
+    const int r0 = std::max(region.f_row0, region.g_row0 - std::min(q_lo, q_hi));
+    const int r1 = std::min(region.f_row1, region.g_row1 - std::max(q_lo, q_hi));
     for (int r = r0; r < r1; ++r) {
       const float* p_hi = col_prefix.ptr<float>(r + q_hi);
       const float* g_hi = turned.ptr<float>(r + q_hi);
@@ -389,16 +428,33 @@ class BoxEngine final : public TemplateEngine {
     }
   }
 
-  static void rowPrefix(const cv::Mat& in, cv::Mat& out) {
+  /// Prefix sums along ξ of `in` on each F row's nodes [sum_begin, sum_end):
+  /// out(k, l) = Σ_{sum_begin ≤ c < l} in(k, c) for l in [sum_begin, sum_end]
+  /// (differences, all the box sums use, are those of the full prefix).
+  static void rowPrefix(const cv::Mat& in, const Region& region, cv::Mat& out) {
     out.create(in.rows, in.cols + 1, CV_32F);
-    for (int r = 0; r < in.rows; ++r) {
+    for (int r = region.f_row0; r < region.f_row1; ++r) {
+      const int c0 = region.sum_begin[static_cast<std::size_t>(r)];
+      const int c1 = region.sum_end[static_cast<std::size_t>(r)];
       const float* a = in.ptr<float>(r);
       float* p = out.ptr<float>(r);
       double sum = 0;  // double: one row of the turned grid can hold ~10^5 cells of area
-      p[0] = 0;
-      for (int c = 0; c < in.cols; ++c) p[c + 1] = static_cast<float>(sum += a[c]);
+      p[c0] = 0;
+      for (int c = c0; c < c1; ++c) p[c + 1] = static_cast<float>(sum += a[c]);
     }
   }
+
+  struct Scratch {
+    cv::Mat turned_t, turned_c;        // masks on the turned grid
+    cv::Mat across_t;                  // contact: sum over η ∈ [−b/2, b/2], per node
+    std::vector<cv::Mat> across_c;     // per distinct finger η range
+    cv::Mat prefix_t;                  // prefix sums along ξ of across_t (cols + 1)
+    std::vector<cv::Mat> prefix_c;
+    cv::Mat col_prefix;                // prefix sums along η of one column
+    cv::Mat f_t, f_c, t_map, c_map;    // per state: on the turned grid, then on the map
+    TurnedLookup lookup;               // per angle: where the map cells sample the grid
+    Region region;                     // per angle: the nodes computed
+  };
 
   void angleGroup(const HandState* states, const int* members, int n_members,
                   const std::function<void(int, int, const cv::Mat&, const cv::Mat&)>& sink) const {
@@ -434,15 +490,17 @@ class BoxEngine final : public TemplateEngine {
     const cv::Matx23d to_turned(ux, uy, pad * (ux + uy) - xi0, vx, vy, pad * (vx + vy) - eta0);
     const double half_b = box_.contact_half_breadth_m * inv_res;
     s.lookup.build(to_turned, rows, cols, n_rows, n_cols);
+    s.region.build(s.lookup, n_rows, n_cols, pad);
 
     for (std::size_t level = 0; level < masks_.size(); ++level) {
       const LevelMasks& m = masks_[level];
       s.turned_t.create(n_rows, n_cols, CV_32F);
       s.turned_c.create(n_rows, n_cols, CV_32F);
-      sampleNearest(m.contact, to_masks, s.turned_t);
-      sampleNearest(m.collision, to_masks, s.turned_c);
-      acrossSums(s.turned_t, -half_b, half_b, s.col_prefix, s.across_t);
-      rowPrefix(s.across_t, s.prefix_t);
+      const Region& rg = s.region;
+      sampleNearest(m.contact, to_masks, rg.g_row0, rg.g_row1, rg.g_begin, rg.g_end, s.turned_t);
+      sampleNearest(m.collision, to_masks, rg.g_row0, rg.g_row1, rg.g_begin, rg.g_end, s.turned_c);
+      acrossSums(s.turned_t, rg, -half_b, half_b, s.col_prefix, s.across_t);
+      rowPrefix(s.across_t, rg, s.prefix_t);
       s.across_c.resize(box_.fingers.size());
       s.prefix_c.resize(box_.fingers.size());
       for (std::size_t f = 0; f < box_.fingers.size(); ++f) {
@@ -456,15 +514,15 @@ class BoxEngine final : public TemplateEngine {
           s.across_c[f] = cv::Mat();
           s.prefix_c[f] = cv::Mat();
         }
-        acrossSums(s.turned_c, fb.y0 * inv_res, fb.y1 * inv_res, s.col_prefix, s.across_c[f]);
-        rowPrefix(s.across_c[f], s.prefix_c[f]);
+        acrossSums(s.turned_c, rg, fb.y0 * inv_res, fb.y1 * inv_res, s.col_prefix, s.across_c[f]);
+        rowPrefix(s.across_c[f], rg, s.prefix_c[f]);
       }
       for (int j = 0; j < n_members; ++j) {
         const int i = members[j];
         const double half_d = 0.5 * states[i].opening_width_m * inv_res;
         s.f_t.create(n_rows, n_cols, CV_32F);
         s.f_c.create(n_rows, n_cols, CV_32F);
-        for (int k = 0; k < n_rows; ++k) {
+        for (int k = s.region.f_row0; k < s.region.f_row1; ++k) {
           const int l0 = s.lookup.row_begin[static_cast<std::size_t>(k)];
           const int l1 = s.lookup.row_end[static_cast<std::size_t>(k)];
           if (l0 >= l1) continue;  // no map cell reads this row

@@ -1,9 +1,10 @@
 // Micro-benchmarks of the stages on a synthetic bin at 2 mm cells, parallel
-// hand: level masks, exact and eigen-fit responses of one state, one full
+// hand: level masks, exact (FFT and box-sum) and eigen-fit responses, one full
 // evaluateGraspability level at 5 mm/5°, and the refinement of the best
 // coarse candidates. Run: build/tests/benchmarks/graspability_microbench.
 #include <graspability/method.h>
 #include <graspability/search/evaluator.h>
+#include <graspability/search/exact_engine.h>
 #include <graspability/height_map/height_map_projection.h>
 #include <graspability/search/refine.h>
 #include <graspability/synthetic/synthetic.h>
@@ -22,13 +23,14 @@ struct Fixture {
   HandModel hand = HandModel::parallel(0.010, 0.020, 0.020, 0.060, 0.030);
   HeightMap map;
   std::vector<LevelMasks> masks;
-  std::unique_ptr<ResponseEngine> exact, fit;
+  std::unique_ptr<ResponseEngine> exact, box, fit;  // FFT, box sums, eigen-fit
   Fixture() {
     const auto cloud = renderScene(makeNamedScene("bin", 1), 1);
     HeightMapParams mp;
     mp.resolution_m = 0.002;
     map = projectHeightMap(*cloud, nullptr, mp);
     exact = makeExactEngine(hand, 0.002);
+    box = makeBoxEngine(hand, 0.002);
     fit = makeEngine(Method::EigenFit, hand, 0.002);
     SearchParams p;
     const auto levels = makeLevels(map, hand, p);
@@ -78,6 +80,22 @@ void BM_EigenFitSetLevel(benchmark::State& st) {
 }
 BENCHMARK(BM_EigenFitSetLevel)->Unit(benchmark::kMillisecond);
 
+// One angle's openings (5, 6, ..., 60 mm at 10 mm steps: the search's 10 mm
+// grid), the block the box-sum engine shares its turned masks over.
+void angleGroupOf(benchmark::State& st, ResponseEngine& e) {
+  e.setLevels(fx().masks);
+  std::vector<HandState> states;
+  for (double d = 0.02; d <= 0.0601; d += 0.01) states.push_back({d, 33 * kDeg});
+  for (auto _ : st) {
+    e.responsesBatch(states.data(), static_cast<int>(states.size()),
+                     [](int, int, const cv::Mat& t, const cv::Mat&) { benchmark::DoNotOptimize(t.data); });
+  }
+}
+void BM_ExactFftAngleGroup(benchmark::State& st) { angleGroupOf(st, *fx().exact); }
+void BM_ExactBoxAngleGroup(benchmark::State& st) { angleGroupOf(st, *fx().box); }
+BENCHMARK(BM_ExactFftAngleGroup)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ExactBoxAngleGroup)->Unit(benchmark::kMillisecond);
+
 void evaluateOneLevel(benchmark::State& st, ResponseEngine& e, double step) {
   auto& f = fx();
   SearchParams p;
@@ -87,7 +105,9 @@ void evaluateOneLevel(benchmark::State& st, ResponseEngine& e, double step) {
 }
 void BM_EvaluateExact5mm(benchmark::State& st) { evaluateOneLevel(st, *fx().exact, 5); }
 void BM_EvaluateEigenFit5mm(benchmark::State& st) { evaluateOneLevel(st, *fx().fit, 5); }
+void BM_EvaluateExactBox5mm(benchmark::State& st) { evaluateOneLevel(st, *fx().box, 5); }
 BENCHMARK(BM_EvaluateExact5mm)->Unit(benchmark::kMillisecond)->Iterations(2);
+BENCHMARK(BM_EvaluateExactBox5mm)->Unit(benchmark::kMillisecond)->Iterations(2);
 BENCHMARK(BM_EvaluateEigenFit5mm)->Unit(benchmark::kMillisecond)->Iterations(2);
 
 void BM_RefineTop6(benchmark::State& st) {
