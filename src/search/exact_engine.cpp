@@ -172,6 +172,9 @@ void boxSums(const float* row, const float* prefix, int n_cells, int n_begin, in
   if (accumulate) {
     for (int n = n0; n < n1; ++n) out[n] += (p_hi[n] + f_hi * r_hi[n]) - (p_lo[n] + f_lo * r_lo[n]);
   } else {
+    // Nodes of the range the bounds cut off are 0, never left unset.
+    for (int n = n_begin; n < std::min(n0, n_end); ++n) out[n] = 0.0f;
+    for (int n = std::max(n1, n_begin); n < n_end; ++n) out[n] = 0.0f;
     for (int n = n0; n < n1; ++n) out[n] = (p_hi[n] + f_hi * r_hi[n]) - (p_lo[n] + f_lo * r_lo[n]);
   }
 }
@@ -418,6 +421,10 @@ class BoxEngine final : public TemplateEngine {
     const float f_lo = static_cast<float>(lo + 0.5 - q_lo), f_hi = static_cast<float>(hi + 0.5 - q_hi);
     const int r0 = std::max(region.f_row0, region.g_row0 - std::min(q_lo, q_hi));
     const int r1 = std::min(region.f_row1, region.g_row1 - std::max(q_lo, q_hi));
+    // F rows the bounds cut off (none with the grid's margins) are 0, not unset.
+    for (int r = region.f_row0; r < region.f_row1; ++r) {
+      if (r < r0 || r >= r1) out.row(r).setTo(0);
+    }
     for (int r = r0; r < r1; ++r) {
       const float* p_hi = col_prefix.ptr<float>(r + q_hi);
       const float* g_hi = turned.ptr<float>(r + q_hi);
