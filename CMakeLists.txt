@@ -26,7 +26,7 @@ set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
-find_package(PCL 1.12 REQUIRED COMPONENTS common io kdtree search sample_consensus segmentation)
+find_package(PCL 1.12 REQUIRED COMPONENTS common io kdtree search sample_consensus)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
@@ -84,7 +84,7 @@ endfunction()
 
 # ---------------------------------------------------------------------------
 # Core library: everything from the hand model to ranked 3D grasps.
-# It links PCL's common/kdtree/search/sample_consensus (segmentation privately)
+# It links PCL's common/kdtree/search/sample_consensus
 # but not pcl_io: no VTK in its users' builds.
 set(GRASPABILITY_CORE_SOURCES
   src/graspability_estimation.cpp
@@ -133,13 +133,13 @@ graspability_library_defaults(graspability)
 # The version header generated below (graspability/version.h).
 target_include_directories(graspability PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/include>)
-# pcl_segmentation only PRIVATE (grasp_verifier.cpp's polygon test): through
-# pcl_features and pcl_2d it links VTK, whose MPI target needs the C language,
-# into every consumer. The headers use pcl_sample_consensus's RANSAC directly.
+# No pcl_segmentation (it pulls pcl_features, pcl_2d and VTK, and its
+# relocations alone cost about 0.15 s at every process start): the 3D check's
+# polygon test is OpenCV's. The headers use pcl_sample_consensus's RANSAC directly.
 target_link_libraries(graspability
   PUBLIC Eigen3::Eigen opencv_core opencv_imgproc
          pcl_common pcl_kdtree pcl_search pcl_sample_consensus
-  PRIVATE pcl_segmentation yaml-cpp PkgConfig::FFTW3F Threads::Threads)
+  PRIVATE yaml-cpp PkgConfig::FFTW3F Threads::Threads)
 if(GRASPABILITY_WITH_BLIS)
   target_include_directories(graspability SYSTEM PRIVATE ${GRASPABILITY_BLIS_INCLUDE_DIR})
   target_link_libraries(graspability PRIVATE ${GRASPABILITY_BLIS_LIBRARY})

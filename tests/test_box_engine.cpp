@@ -232,3 +232,67 @@ TEST(BoxEngine, SearchFindsTheFftEnginesGraspOnABox) {
     EXPECT_EQ(a[i].state_index, a2[i].state_index);
   }
 }
+
+// graspableBatch() skips T and C where B cannot be 1; it must give the B (and
+// the any-contact flag) of the default, which binarises responsesBatch()'s
+// full maps, bit for bit: for contact bars from none (0, where even the cells
+// off the turned grid pass) to unreachable, with and without a collision
+// tolerance, at angles on and off the axes.
+TEST(BoxEngine, GraspableBatchEqualsTheBinarisedResponses) {
+  const double res = 0.004;
+  const g::HandModel hand = parallelHand();
+  const g::HeightMap map = blocksMap(res, 60, 80, 7);
+  const auto box = g::makeBoxEngine(hand, res);
+  box->setLevels({g::makeLevelMasks(map, 0.02, hand.insertionDepth_m(), box->padPx(), true),
+                  g::makeLevelMasks(map, 0.045, hand.insertionDepth_m(), box->padPx(), true),
+                  g::makeLevelMasks(map, 0.07, hand.insertionDepth_m(), box->padPx(), true)});
+  const std::vector<g::HandState> states = g::makeStateGrid(hand, 0.01, 0.35);
+  struct Out {
+    cv::Mat b;
+    cv::Rect box;
+    cv::Size size;
+    bool any_contact = false;
+    bool seen = false;
+  };
+  int graspable_maps = 0, contact_maps = 0, maps = 0;
+  for (float bar : {0.0f, 0.5f, 4.0f, 30.0f, 1e9f}) {
+    for (float tol : {0.0f, 3.0f}) {
+      const std::vector<float> bars(states.size(), bar);
+      auto run = [&](bool fast) {
+        std::vector<Out> out(3 * states.size());
+        auto sink = [&](int s, int level, const g::ResponseEngine::GraspableMap& m) {
+          Out& o = out[3 * static_cast<std::size_t>(s) + static_cast<std::size_t>(level)];
+          o.b = m.b.clone();
+          o.box = m.box;
+          o.size = m.size;
+          o.any_contact = m.any_contact;
+          o.seen = true;
+        };
+        const int n = static_cast<int>(states.size());
+        if (fast) {
+          box->graspableBatch(states.data(), n, bars.data(), tol, sink);
+        } else {
+          box->ResponseEngine::graspableBatch(states.data(), n, bars.data(), tol, sink);
+        }
+        return out;
+      };
+      const std::vector<Out> fast = run(true), slow = run(false);
+      for (std::size_t i = 0; i < fast.size(); ++i) {
+        SCOPED_TRACE("bar " + std::to_string(bar) + ", tolerance " + std::to_string(tol) +
+                     ", map " + std::to_string(i));
+        ASSERT_TRUE(fast[i].seen && slow[i].seen);
+        EXPECT_EQ(fast[i].size, slow[i].size);
+        EXPECT_EQ(fast[i].any_contact, slow[i].any_contact);
+        ASSERT_EQ(fast[i].box, slow[i].box);
+        if (!slow[i].box.empty()) EXPECT_EQ(cv::norm(fast[i].b, slow[i].b, cv::NORM_INF), 0.0);
+        ++maps;
+        contact_maps += slow[i].any_contact;
+        graspable_maps += !slow[i].box.empty();
+      }
+    }
+  }
+  // The cases are not vacuous: some maps have contact without B, some have B.
+  EXPECT_GT(graspable_maps, 0);
+  EXPECT_GT(contact_maps, graspable_maps);
+  EXPECT_LT(graspable_maps, maps);
+}

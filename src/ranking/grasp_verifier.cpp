@@ -11,7 +11,8 @@
 #include "ranking/grasp_frame.h"
 
 #include <pcl/kdtree/kdtree_flann.h>
-#include <pcl/segmentation/extract_polygonal_prism_data.h>
+
+#include <opencv2/imgproc.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -78,10 +79,8 @@ struct GraspVerifier::Impl {
     centre /= static_cast<double>(polygon.size());
     double radius = 0.0;
     for (const auto& v : polygon) radius = std::max(radius, (v - centre).norm());
-    pcl::PointCloud<pcl::PointXYZ> poly_cloud;
-    for (const auto& v : polygon) {
-      poly_cloud.push_back(pcl::PointXYZ(static_cast<float>(v.x()), static_cast<float>(v.y()), 0.0f));
-    }
+    std::vector<cv::Point2f> contour;
+    for (const auto& v : polygon) contour.emplace_back(static_cast<float>(v.x()), static_cast<float>(v.y()));
     pcl::Indices found;
     std::vector<float> sq_dist;
     const pcl::PointXYZ query(static_cast<float>(centre.x()), static_cast<float>(centre.y()), 0.0f);
@@ -91,8 +90,9 @@ struct GraspVerifier::Impl {
     for (const auto i : found) {
       if (!(heights[i] > tip_height + margin_m)) continue;
       const Eigen::Vector2d p = toPlane(points[i]);
-      const pcl::PointXYZ q(static_cast<float>(p.x()), static_cast<float>(p.y()), 0.0f);
-      if (!pcl::isXYPointIn2DXYPolygon(q, poly_cloud)) continue;
+      // Inside or on the boundary (OpenCV's test; a point on a finger's edge collides).
+      const cv::Point2f q(static_cast<float>(p.x()), static_cast<float>(p.y()));
+      if (cv::pointPolygonTest(contour, q, false) < 0) continue;
       if (margin_m > 0.0) {
         bool deep = true;
         for (std::size_t k = 0, j = polygon.size() - 1; k < polygon.size() && deep; j = k++) {

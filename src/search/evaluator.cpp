@@ -421,37 +421,22 @@ std::vector<Candidate> evaluateGraspability(const HeightMap& map, const HandMode
   const bool has_targets = !map.background.empty();
 
 
-  // B, G and the peaks of one (state, level): appended to `out`.
-  auto processMap = [&](const cv::Mat& t_map, const cv::Mat& c_map, float contact_bar_f,
-                        std::size_t s, int level_index, MapScratch& scratch,
-                        std::vector<Candidate>& out) {
-    if (t_map.size() != search_map.height_m.size() || c_map.size() != search_map.height_m.size() ||
-        t_map.type() != CV_32FC1 || c_map.type() != CV_32FC1) {
+  // G and the peaks of one (state, level) from its B: appended to `out`.
+  const cv::Size map_size = search_map.height_m.size();
+  auto processMap = [&](const ResponseEngine::GraspableMap& gm, std::size_t s, int level_index,
+                        MapScratch& scratch, std::vector<Candidate>& out) {
+    const cv::Rect map_rect(0, 0, map_size.width, map_size.height);
+    const bool box_ok = gm.box.empty() || ((gm.box & map_rect) == gm.box &&
+                                           gm.b.size() == gm.box.size() && gm.b.type() == CV_32FC1);
+    if (gm.size != map_size || !box_ok) {
       throw std::runtime_error("graspability::evaluateGraspability: engine '" + engine.name() +
-                               "' returned responses of the wrong size");
+                               "' returned a graspable map of the wrong size");
     }
-    scratch.binary.create(t_map.size(), CV_32FC1);
-    int r_min = t_map.rows, r_max = -1, c_min = t_map.cols, c_max = -1;
-    bool any_contact = false;
-    for (int r = 0; r < t_map.rows; ++r) {
-      const float* t = t_map.ptr<float>(r);
-      const float* c = c_map.ptr<float>(r);
-      float* b = scratch.binary.ptr<float>(r);
-      for (int k = 0; k < t_map.cols; ++k) {
-        any_contact |= t[k] >= contact_bar_f;
-        const bool graspable = detail::graspableCell(t[k], c[k], contact_bar_f, collision_tol_f);
-        b[k] = graspable ? 1.0f : 0.0f;
-        if (graspable) {
-          r_min = std::min(r_min, r);
-          r_max = r;
-          c_min = std::min(c_min, k);
-          c_max = std::max(c_max, k);
-        }
-      }
-    }
-    if (any_contact) maps_with_contact.fetch_add(1, std::memory_order_relaxed);
-    if (r_max < 0) return;  // B empty: G = 0
+    if (gm.any_contact) maps_with_contact.fetch_add(1, std::memory_order_relaxed);
+    if (gm.box.empty()) return;  // B empty: G = 0
     maps_graspable.fetch_add(1, std::memory_order_relaxed);
+    const int r_min = gm.box.y, r_max = gm.box.y + gm.box.height - 1;
+    const int c_min = gm.box.x, c_max = gm.box.x + gm.box.width - 1;
     // Every local maximum of G lies inside the bounding box of B: left of the
     // box (say) every source is to the right, so the kernel, decreasing in
     // distance, makes G(x+1, y) > G(x, y) wherever G(x, y) > 0; likewise on the
@@ -459,10 +444,12 @@ std::vector<Candidate> evaluateGraspability(const HeightMap& map, const HandMode
     // neighbours of the 3×3 maximum test) only, and peaks on that ring (never
     // maxima, but the window cuts their outer neighbours off) are dropped. B is
     // 0 outside the box, so a constant-0 border gives the exact G there.
-    const cv::Rect map_rect(0, 0, t_map.cols, t_map.rows);
     const cv::Rect b_box =
         cv::Rect(c_min - 1, r_min - 1, c_max - c_min + 3, r_max - r_min + 3) & map_rect;
-    cv::GaussianBlur(scratch.binary(b_box), scratch.smoothed, kernel, sigma_cells, sigma_cells,
+    scratch.binary.create(b_box.size(), CV_32FC1);
+    scratch.binary.setTo(0);
+    gm.b.copyTo(scratch.binary(gm.box - b_box.tl()));
+    cv::GaussianBlur(scratch.binary, scratch.smoothed, kernel, sigma_cells, sigma_cells,
                      cv::BORDER_CONSTANT | cv::BORDER_ISOLATED);
     // All peaks: those on non-target cells are skipped below before counting.
     findPeaks(scratch.smoothed, min_score_f, has_targets ? -1 : params.max_peaks_per_map,
@@ -545,16 +532,16 @@ std::vector<Candidate> evaluateGraspability(const HeightMap& map, const HandMode
       ws.contact_bars.resize(count);
       for (int i = 0; i < count; ++i)
         ws.contact_bars[i] = detail::contactBar(params, engine, ordered[s0 + i], res);
-      engine.responsesBatch(&ordered[s0], count, [&](int state_in_batch, int level_in_batch,
-                                                    const cv::Mat& t_map, const cv::Mat& c_map) {
+      engine.graspableBatch(&ordered[s0], count, ws.contact_bars.data(), collision_tol_f,
+                            [&](int state_in_batch, int level_in_batch,
+                                const ResponseEngine::GraspableMap& gm) {
         if (state_in_batch < 0 || state_in_batch >= count || level_in_batch < 0 ||
             static_cast<std::size_t>(level_in_batch) >= last - first) {
           throw std::runtime_error("graspability::evaluateGraspability: engine '" +
                                    engine.name() + "' reported a state or level outside the batch");
         }
         const std::size_t s = order[s0 + static_cast<std::size_t>(state_in_batch)];
-        processMap(t_map, c_map, ws.contact_bars[state_in_batch], s,
-                   static_cast<int>(first) + level_in_batch, ws, per_state[s]);
+        processMap(gm, s, static_cast<int>(first) + level_in_batch, ws, per_state[s]);
       });
       if (progress) {
         std::lock_guard<std::mutex> lock(progress_mutex);

@@ -8,6 +8,7 @@
 
 #include "search/engine_checks.h"
 #include "search/fft_correlator.h"
+#include "search/scoring.h"
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
@@ -131,23 +132,50 @@ class ExactEngine final : public TemplateEngine {
 /// without SSE4.1).
 constexpr int kFloorOffset = 1 << 20;
 
-/// dst(k, l) = src at the cell containing the point A·(l, k, 1) (pixel (c, r)
-/// spans [c − ½, c + ½] × [r − ½, r + ½]), 0 outside src, for the rows k in
-/// [k0, k1) and there the nodes [begin[k], end[k]) only (0 elsewhere in the
-/// row). Single-threaded: it runs inside the search's workers.
-void sampleNearest(const cv::Mat& src, const cv::Matx23d& a, int k0, int k1, const std::vector<int>& begin,
-                   const std::vector<int>& end, cv::Mat& dst) {
+/// The nearest-cell lookups of a turned grid: index(k, l) = r·cols + c of the
+/// src_rows × src_cols image cell containing the point A·(l, k, 1) (pixel
+/// (c, r) spans [c − ½, c + ½] × [r − ½, r + ½]), −1 outside it, for the rows
+/// k in [k0, k1) and there the nodes [begin[k], end[k]) only. Built once per
+/// angle; every level's masks are then gathered through it (gatherNearest()).
+void nearestIndex(const cv::Matx23d& a, int src_rows, int src_cols, int k0, int k1,
+                  const std::vector<int>& begin, const std::vector<int>& end, int n_cols,
+                  std::vector<int>& index) {
+  index.resize(static_cast<std::size_t>(std::max(k1, 0)) * static_cast<std::size_t>(n_cols));
   for (int k = k0; k < k1; ++k) {
-    float* out = dst.ptr<float>(k);
+    int* out = index.data() + static_cast<std::size_t>(k) * static_cast<std::size_t>(n_cols);
     const int l0 = begin[static_cast<std::size_t>(k)], l1 = end[static_cast<std::size_t>(k)];
-    std::fill(out, out + dst.cols, 0.0f);
     // x, y at l = 0, +½ for the cell rounding (floor(x + ½)).
     const double x0 = a(0, 1) * k + a(0, 2) + 0.5 + kFloorOffset;
     const double y0 = a(1, 1) * k + a(1, 2) + 0.5 + kFloorOffset;
     for (int l = l0; l < l1; ++l) {
       const int c = static_cast<int>(x0 + a(0, 0) * l) - kFloorOffset;
       const int r = static_cast<int>(y0 + a(1, 0) * l) - kFloorOffset;
-      out[l] = (c >= 0 && r >= 0 && c < src.cols && r < src.rows) ? src.at<float>(r, c) : 0.0f;
+      out[l] = (c >= 0 && r >= 0 && c < src_cols && r < src_rows) ? r * src_cols + c : -1;
+    }
+  }
+}
+
+/// dst_t(k, l), dst_c(k, l) = src_t, src_c (continuous, of nearestIndex()'s
+/// size) at the cell index(k, l), 0 outside them, on the rows [k0, k1) and
+/// there the nodes [begin[k], end[k]) (0 elsewhere in the row).
+void gatherNearest(const cv::Mat& src_t, const cv::Mat& src_c, const std::vector<int>& index, int k0,
+                   int k1, const std::vector<int>& begin, const std::vector<int>& end, cv::Mat& dst_t,
+                   cv::Mat& dst_c) {
+  const float* st = src_t.ptr<float>();
+  const float* sc = src_c.ptr<float>();
+  const int n_cols = dst_t.cols;
+  for (int k = k0; k < k1; ++k) {
+    float* out_t = dst_t.ptr<float>(k);
+    float* out_c = dst_c.ptr<float>(k);
+    std::fill(out_t, out_t + n_cols, 0.0f);
+    std::fill(out_c, out_c + n_cols, 0.0f);
+    const int* in = index.data() + static_cast<std::size_t>(k) * static_cast<std::size_t>(n_cols);
+    const int l0 = begin[static_cast<std::size_t>(k)], l1 = end[static_cast<std::size_t>(k)];
+    for (int l = l0; l < l1; ++l) {
+      const int i = in[l];
+      if (i < 0) continue;
+      out_t[l] = st[i];
+      out_c[l] = sc[i];
     }
   }
 }
@@ -219,6 +247,14 @@ struct TurnedLookup {
     }
   }
 
+  /// The bilinear sample of f (rows `step` floats apart) at the cell whose
+  /// top-left node is f + n and whose weights are u, v. The one formula of
+  /// sample() and of the box engine's graspableBatch(), so both give the same floats.
+  static float bilinear(const float* f, int step, float u, float v) {
+    const float top = f[0] + u * (f[1] - f[0]), bot = f[step] + u * (f[step + 1] - f[step]);
+    return top + v * (bot - top);
+  }
+
   /// t, c (rows × cols) = bilinear samples of ft, fc (continuous n_rows × n_cols).
   void sample(const cv::Mat& ft, const cv::Mat& fc, cv::Mat& t, cv::Mat& c) const {
     const int step = ft.cols;
@@ -232,13 +268,8 @@ struct TurnedLookup {
         out_t[at] = out_c[at] = 0.0f;
         continue;
       }
-      const float u = wl[at], v = wk[at];
-      const float* a = pt + n;
-      const float* b = pc + n;
-      const float top_t = a[0] + u * (a[1] - a[0]), bot_t = a[step] + u * (a[step + 1] - a[step]);
-      const float top_c = b[0] + u * (b[1] - b[0]), bot_c = b[step] + u * (b[step + 1] - b[step]);
-      out_t[at] = top_t + v * (bot_t - top_t);
-      out_c[at] = top_c + v * (bot_c - top_c);
+      out_t[at] = bilinear(pt + n, step, wl[at], wk[at]);
+      out_c[at] = bilinear(pc + n, step, wl[at], wk[at]);
     }
   }
 };
@@ -325,6 +356,10 @@ class BoxEngine final : public TemplateEngine {
   void setLevels(const std::vector<LevelMasks>& levels) override {
     detail::checkLevelBatch("BoxEngine", levels, bank_.size_px(), padPx());
     masks_.assign(levels.begin(), levels.end());
+    for (LevelMasks& m : masks_) {  // gatherNearest() indexes them as one block
+      if (!m.contact.isContinuous()) m.contact = m.contact.clone();
+      if (!m.collision.isContinuous()) m.collision = m.collision.clone();
+    }
   }
 
   void responses(const HandState& state,
@@ -335,6 +370,31 @@ class BoxEngine final : public TemplateEngine {
   void responsesBatch(const HandState* states, int count,
                       const std::function<void(int, int, const cv::Mat&, const cv::Mat&)>& sink)
       const override {
+    forEachAngle(states, count, Output{&sink, nullptr, 0.0f, nullptr});
+  }
+
+  /// B without the full T and C maps: per state and level, T on the turned
+  /// grid first; C only on the nodes next to one whose T reaches the contact
+  /// bar; and T and C turned back (by TurnedLookup's bilinear formula, so B is
+  /// the default's bit for bit) only on the map cells whose four nodes hold
+  /// both a node with T at the bar and one with C within the tolerance: the
+  /// bilinear sample lies between its nodes' values, so B is 0 on every other cell.
+  void graspableBatch(const HandState* states, int count, const float* contact_bars,
+                      float collision_tolerance,
+                      const std::function<void(int, int, const GraspableMap&)>& sink) const override {
+    forEachAngle(states, count, Output{nullptr, contact_bars, collision_tolerance, &sink});
+  }
+
+ private:
+  /// Where angleGroup() delivers: T and C maps (`responses`), or B (`graspable`).
+  struct Output {
+    const std::function<void(int, int, const cv::Mat&, const cv::Mat&)>* responses;
+    const float* contact_bars;
+    float collision_tolerance;
+    const std::function<void(int, int, const GraspableMap&)>* graspable;
+  };
+
+  void forEachAngle(const HandState* states, int count, const Output& output) const {
     if (masks_.empty() || count <= 0) return;
     for (int i = 0; i < count; ++i) {
       if (!std::isfinite(states[i].opening_width_m) || !std::isfinite(states[i].angle_rad)) {
@@ -351,12 +411,10 @@ class BoxEngine final : public TemplateEngine {
     for (std::size_t g0 = 0; g0 < order.size();) {
       std::size_t g1 = g0 + 1;
       while (g1 < order.size() && states[order[g1]].angle_rad == states[order[g0]].angle_rad) ++g1;
-      angleGroup(states, order.data() + g0, static_cast<int>(g1 - g0), sink);
+      angleGroup(states, order.data() + g0, static_cast<int>(g1 - g0), output);
       g0 = g1;
     }
   }
-
- private:
 
   /// The part of the turned grid one angle needs: F on the nodes the map
   /// cells sample (TurnedLookup's rows), the sums across and along on those
@@ -461,10 +519,131 @@ class BoxEngine final : public TemplateEngine {
     cv::Mat f_t, f_c, t_map, c_map;    // per state: on the turned grid, then on the map
     TurnedLookup lookup;               // per angle: where the map cells sample the grid
     Region region;                     // per angle: the nodes computed
+    std::vector<int> mask_index;       // per angle: the mask cell of each node (nearestIndex())
+    // graspableBatch() only:
+    cv::Mat flags;                     // per node: bit 0 T >= bar, bit 1 C <= tolerance
+    cv::Mat quad;                      // per node: the flags of the 2 × 2 nodes from it, or-ed
+    std::vector<int> t_lo, t_hi;       // per row: nodes [t_lo, t_hi) span those with bit 0
+    std::vector<int> cells;            // graspable map cells (row-major index)
+    cv::Mat b;                         // B on its bounding box
   };
 
-  void angleGroup(const HandState* states, const int* members, int n_members,
-                  const std::function<void(int, int, const cv::Mat&, const cv::Mat&)>& sink) const {
+  /// B of one state on one level from its F_t (all sampled nodes) and the
+  /// per-finger sums; computes F_c where B needs it (graspableBatch()).
+  void graspableMap(Scratch& s, int rows, int cols, double half_d, float bar, float tol,
+                    GraspableMap& out) const {
+    const double inv_res = 1.0 / bank_.resolution_m();
+    const Region& rg = s.region;
+    const int n_rows = s.f_t.rows, n_cols = s.f_t.cols;
+    s.flags.create(n_rows, n_cols, CV_8U);
+    s.t_lo.assign(static_cast<std::size_t>(n_rows), 0);
+    s.t_hi.assign(static_cast<std::size_t>(n_rows), 0);
+    bool any_t = false;
+    for (int k = rg.f_row0; k < rg.f_row1; ++k) {
+      unsigned char* fl = s.flags.ptr<unsigned char>(k);
+      std::fill(fl, fl + n_cols, static_cast<unsigned char>(0));
+      const int l0 = s.lookup.row_begin[static_cast<std::size_t>(k)];
+      const int l1 = s.lookup.row_end[static_cast<std::size_t>(k)];
+      if (l0 >= l1) continue;  // no map cell reads this row
+      const float* ft = s.f_t.ptr<float>(k);
+      for (int l = l0; l < l1; ++l) fl[l] = ft[l] >= bar ? 1 : 0;
+      unsigned char* first = std::find(fl + l0, fl + l1, 1);
+      if (first == fl + l1) continue;
+      unsigned char* last = fl + l1;
+      while (*(last - 1) == 0) --last;
+      s.t_lo[static_cast<std::size_t>(k)] = static_cast<int>(first - fl);
+      s.t_hi[static_cast<std::size_t>(k)] = static_cast<int>(last - fl);
+      any_t = true;
+    }
+    out.size = cv::Size(cols, rows);
+    out.box = cv::Rect();
+    out.b = cv::Mat();
+    out.any_contact = false;
+    // Cells off the turned grid have T = C = 0 (TurnedLookup::sample()).
+    const bool off_grid_contact = 0.0f >= bar;
+    const bool off_grid_graspable = detail::graspableCell(0.0f, 0.0f, bar, tol);
+    if (!any_t && !off_grid_contact) return;  // T < bar on every node, so on every cell
+    // F_c on the nodes within one row and one node of a T node at the bar:
+    // all four nodes of every cell that has one such node.
+    for (int k = rg.f_row0; k < rg.f_row1; ++k) {
+      int lo = n_cols, hi = 0;
+      for (int kk = std::max(rg.f_row0, k - 1); kk <= std::min(rg.f_row1 - 1, k + 1); ++kk) {
+        const std::size_t at = static_cast<std::size_t>(kk);
+        if (s.t_lo[at] >= s.t_hi[at]) continue;
+        lo = std::min(lo, s.t_lo[at] - 1);
+        hi = std::max(hi, s.t_hi[at] + 1);
+      }
+      lo = std::max(lo, s.lookup.row_begin[static_cast<std::size_t>(k)]);
+      hi = std::min(hi, s.lookup.row_end[static_cast<std::size_t>(k)]);
+      if (lo >= hi) continue;
+      collisionRow(s, k, lo, hi, half_d, inv_res);
+      const float* fc = s.f_c.ptr<float>(k);
+      unsigned char* fl = s.flags.ptr<unsigned char>(k);
+      for (int l = lo; l < hi; ++l) fl[l] |= fc[l] <= tol ? 2 : 0;
+    }
+    // Per cell's top-left node: the flags of its four nodes, or-ed.
+    s.quad.create(n_rows, n_cols, CV_8U);
+    for (int k = rg.f_row0; k + 1 < rg.f_row1; ++k) {
+      const int l0 = s.lookup.row_begin[static_cast<std::size_t>(k)];
+      const int l1 = s.lookup.row_end[static_cast<std::size_t>(k)];
+      const unsigned char* up = s.flags.ptr<unsigned char>(k);
+      const unsigned char* down = s.flags.ptr<unsigned char>(k + 1);
+      unsigned char* q = s.quad.ptr<unsigned char>(k);
+      for (int l = l0; l + 1 < l1; ++l) q[l] = static_cast<unsigned char>(up[l] | up[l + 1] | down[l] | down[l + 1]);
+    }
+    // The map cells: bilinear T and C where the four nodes allow B = 1.
+    const int step = n_cols;
+    const unsigned char* fl = s.quad.ptr<unsigned char>();
+    const float* pt = s.f_t.ptr<float>();
+    const float* pc = s.f_c.ptr<float>();
+    const TurnedLookup& lk = s.lookup;
+    s.cells.clear();
+    bool any_contact = false;
+    for (std::size_t at = 0; at < lk.node.size(); ++at) {
+      const int n = lk.node[at];
+      if (n < 0) {
+        any_contact |= off_grid_contact;
+        if (off_grid_graspable) s.cells.push_back(static_cast<int>(at));
+        continue;
+      }
+      const int f = fl[n];
+      if (!(f & 1) || (any_contact && f != 3)) continue;
+      const float t = TurnedLookup::bilinear(pt + n, step, lk.wl[at], lk.wk[at]);
+      any_contact |= t >= bar;
+      if (f == 3 &&
+          detail::graspableCell(t, TurnedLookup::bilinear(pc + n, step, lk.wl[at], lk.wk[at]), bar, tol))
+        s.cells.push_back(static_cast<int>(at));
+    }
+    out.any_contact = any_contact;
+    if (s.cells.empty()) return;
+    int r_min = rows, r_max = -1, c_min = cols, c_max = -1;
+    for (int at : s.cells) {
+      const int r = at / cols, c = at % cols;
+      r_min = std::min(r_min, r);
+      r_max = std::max(r_max, r);
+      c_min = std::min(c_min, c);
+      c_max = std::max(c_max, c);
+    }
+    out.box = cv::Rect(c_min, r_min, c_max - c_min + 1, r_max - r_min + 1);
+    s.b.create(out.box.size(), CV_32F);
+    s.b.setTo(0);
+    for (int at : s.cells) s.b.at<float>(at / cols - r_min, at % cols - c_min) = 1.0f;
+    out.b = s.b;
+  }
+
+  /// F_c of one turned row on the nodes [l0, l1): the sum of the fingers' rectangles.
+  void collisionRow(Scratch& s, int k, int l0, int l1, double half_d, double inv_res) const {
+    const int n_cols = s.f_c.cols;
+    for (std::size_t f = 0; f < box_.fingers.size(); ++f) {
+      const BoxHand::FingerBox& fb = box_.fingers[f];
+      // Finger at s·(d/2 + [x0, x1]) along ξ.
+      const double e0 = fb.sign * (half_d + fb.x0 * inv_res), e1 = fb.sign * (half_d + fb.x1 * inv_res);
+      boxSums(s.across_c[f].ptr<float>(k), s.prefix_c[f].ptr<float>(k), n_cols, l0, l1,
+              std::min(e0, e1), std::max(e0, e1), f > 0, s.f_c.ptr<float>(k));
+    }
+  }
+
+  void angleGroup(const HandState* states, const int* members, int n_members, const Output& output) const {
     thread_local Scratch s;
     const double inv_res = 1.0 / bank_.resolution_m();
     const int pad = padPx();
@@ -498,14 +677,16 @@ class BoxEngine final : public TemplateEngine {
     const double half_b = box_.contact_half_breadth_m * inv_res;
     s.lookup.build(to_turned, rows, cols, n_rows, n_cols);
     s.region.build(s.lookup, n_rows, n_cols, pad);
+    nearestIndex(to_masks, padded.height, padded.width, s.region.g_row0, s.region.g_row1,
+                 s.region.g_begin, s.region.g_end, n_cols, s.mask_index);
 
     for (std::size_t level = 0; level < masks_.size(); ++level) {
       const LevelMasks& m = masks_[level];
       s.turned_t.create(n_rows, n_cols, CV_32F);
       s.turned_c.create(n_rows, n_cols, CV_32F);
       const Region& rg = s.region;
-      sampleNearest(m.contact, to_masks, rg.g_row0, rg.g_row1, rg.g_begin, rg.g_end, s.turned_t);
-      sampleNearest(m.collision, to_masks, rg.g_row0, rg.g_row1, rg.g_begin, rg.g_end, s.turned_c);
+      gatherNearest(m.contact, m.collision, s.mask_index, rg.g_row0, rg.g_row1, rg.g_begin, rg.g_end,
+                    s.turned_t, s.turned_c);
       acrossSums(s.turned_t, rg, -half_b, half_b, s.col_prefix, s.across_t);
       rowPrefix(s.across_t, rg, s.prefix_t);
       s.across_c.resize(box_.fingers.size());
@@ -535,18 +716,18 @@ class BoxEngine final : public TemplateEngine {
           if (l0 >= l1) continue;  // no map cell reads this row
           boxSums(s.across_t.ptr<float>(k), s.prefix_t.ptr<float>(k), n_cols, l0, l1, -half_d, half_d,
                   false, s.f_t.ptr<float>(k));
-          for (std::size_t f = 0; f < box_.fingers.size(); ++f) {
-            const BoxHand::FingerBox& fb = box_.fingers[f];
-            // Finger at s·(d/2 + [x0, x1]) along ξ.
-            const double e0 = fb.sign * (half_d + fb.x0 * inv_res), e1 = fb.sign * (half_d + fb.x1 * inv_res);
-            boxSums(s.across_c[f].ptr<float>(k), s.prefix_c[f].ptr<float>(k), n_cols, l0, l1,
-                    std::min(e0, e1), std::max(e0, e1), f > 0, s.f_c.ptr<float>(k));
-          }
+          if (output.responses) collisionRow(s, k, l0, l1, half_d, inv_res);
         }
-        s.t_map.create(rows, cols, CV_32F);
-        s.c_map.create(rows, cols, CV_32F);
-        s.lookup.sample(s.f_t, s.f_c, s.t_map, s.c_map);
-        sink(i, static_cast<int>(level), s.t_map, s.c_map);
+        if (output.responses) {
+          s.t_map.create(rows, cols, CV_32F);
+          s.c_map.create(rows, cols, CV_32F);
+          s.lookup.sample(s.f_t, s.f_c, s.t_map, s.c_map);
+          (*output.responses)(i, static_cast<int>(level), s.t_map, s.c_map);
+        } else {
+          thread_local GraspableMap gm;
+          graspableMap(s, rows, cols, half_d, output.contact_bars[i], output.collision_tolerance, gm);
+          (*output.graspable)(i, static_cast<int>(level), gm);
+        }
       }
     }
   }

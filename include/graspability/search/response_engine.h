@@ -48,6 +48,29 @@ class ResponseEngine {
   virtual void responsesBatch(
       const HandState* states, int count,
       const std::function<void(int, int, const cv::Mat&, const cv::Mat&)>& sink) const;
+  /// B of eq. 2 of one (state, level), as graspableBatch() reports it.
+  struct GraspableMap {
+    /// B on `box` only (box.height × box.width, CV_32F, 1 = graspable, 0
+    /// not); B is 0 everywhere outside `box`. Valid during the sink call only.
+    cv::Mat b;
+    /// Map cells of the bounding box of B's 1s; empty when no cell is graspable.
+    cv::Rect box;
+    /// The size of the whole map (that of responses()' T and C).
+    cv::Size size;
+    /// Whether some cell's T reaches its contact bar (graspable or not).
+    bool any_contact = false;
+  };
+  /// The graspable maps B of `count` states on every level of the batch
+  /// (paper eq. 2: T >= contact_bars[i] and C <= collision_tolerance, as
+  /// detail::graspableCell()): calls `sink(state_in_batch, level_in_batch,
+  /// map)` for every state and level, in any order. The default binarises
+  /// responsesBatch()'s T and C; an engine that can tell where B is 0 without
+  /// turning T and C into full maps (the box-sum engine) overrides it. It must
+  /// give the same B and any_contact as the default. Thread-safe like
+  /// responses().
+  virtual void graspableBatch(const HandState* states, int count, const float* contact_bars,
+                              float collision_tolerance,
+                              const std::function<void(int, int, const GraspableMap&)>& sink) const;
   /// Whether responsesBatch() shares work between the states of one angle
   /// (the box-sum engine turns the masks once per angle): the evaluator then
   /// fills its blocks in order of angle. Results do not depend on it.
