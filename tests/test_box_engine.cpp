@@ -284,7 +284,9 @@ TEST(BoxEngine, GraspableBatchEqualsTheBinarisedResponses) {
         EXPECT_EQ(fast[i].size, slow[i].size);
         EXPECT_EQ(fast[i].any_contact, slow[i].any_contact);
         ASSERT_EQ(fast[i].box, slow[i].box);
-        if (!slow[i].box.empty()) EXPECT_EQ(cv::norm(fast[i].b, slow[i].b, cv::NORM_INF), 0.0);
+        if (!slow[i].box.empty()) {
+          EXPECT_EQ(cv::norm(fast[i].b, slow[i].b, cv::NORM_INF), 0.0);
+        }
         ++maps;
         contact_maps += slow[i].any_contact;
         graspable_maps += !slow[i].box.empty();

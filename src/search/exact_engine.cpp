@@ -526,6 +526,11 @@ class BoxEngine final : public TemplateEngine {
     std::vector<int> t_lo, t_hi;       // per row: nodes [t_lo, t_hi) span those with bit 0
     std::vector<int> cells;            // graspable map cells (row-major index)
     cv::Mat b;                         // B on its bounding box
+    /// Per angle: node (l, k) → map cell (j, i) = R^T·(l − l0, k − k0), R the
+    /// rotation of TurnedLookup's transform and (l0, k0) its offset.
+    struct Inverse {
+      double ux = 1, uy = 0, vx = 0, vy = 1, l0 = 0, k0 = 0;
+    } inverse;
   };
 
   /// B of one state on one level from its F_t (all sampled nodes) and the
@@ -581,15 +586,22 @@ class BoxEngine final : public TemplateEngine {
       unsigned char* fl = s.flags.ptr<unsigned char>(k);
       for (int l = lo; l < hi; ++l) fl[l] |= fc[l] <= tol ? 2 : 0;
     }
-    // Per cell's top-left node: the flags of its four nodes, or-ed.
+    // Per cell's top-left node: the flags of its four nodes, or-ed; and the
+    // count of those with a T node at the bar.
     s.quad.create(n_rows, n_cols, CV_8U);
+    std::size_t touching = 0;
     for (int k = rg.f_row0; k + 1 < rg.f_row1; ++k) {
       const int l0 = s.lookup.row_begin[static_cast<std::size_t>(k)];
       const int l1 = s.lookup.row_end[static_cast<std::size_t>(k)];
       const unsigned char* up = s.flags.ptr<unsigned char>(k);
       const unsigned char* down = s.flags.ptr<unsigned char>(k + 1);
       unsigned char* q = s.quad.ptr<unsigned char>(k);
-      for (int l = l0; l + 1 < l1; ++l) q[l] = static_cast<unsigned char>(up[l] | up[l + 1] | down[l] | down[l + 1]);
+      int in_row = 0;
+      for (int l = l0; l + 1 < l1; ++l) {
+        q[l] = static_cast<unsigned char>(up[l] | up[l + 1] | down[l] | down[l + 1]);
+        in_row += q[l] & 1;
+      }
+      touching += static_cast<std::size_t>(in_row);
     }
     // The map cells: bilinear T and C where the four nodes allow B = 1.
     const int step = n_cols;
@@ -599,6 +611,53 @@ class BoxEngine final : public TemplateEngine {
     const TurnedLookup& lk = s.lookup;
     s.cells.clear();
     bool any_contact = false;
+    // One cell's T (and C if the four nodes allow B = 1), `n` its top-left node.
+    auto visit = [&](std::size_t at, int n, int f) {
+      const float t = TurnedLookup::bilinear(pt + n, step, lk.wl[at], lk.wk[at]);
+      any_contact |= t >= bar;
+      if (f == 3 &&
+          detail::graspableCell(t, TurnedLookup::bilinear(pc + n, step, lk.wl[at], lk.wk[at]), bar, tol))
+        s.cells.push_back(static_cast<int>(at));
+    };
+    // Few such nodes: the cells are found from the nodes (the cells whose
+    // top-left node a node is lie in the map-frame image of its unit square),
+    // not by a pass over every cell. kNodeCost: one node's search relative to
+    // the dense pass's cost per cell.
+    constexpr std::size_t kNodeCost = 12;
+    if (!off_grid_contact && touching * kNodeCost < lk.node.size()) {
+      const Scratch::Inverse& inv = s.inverse;
+      for (int k = rg.f_row0; k + 1 < rg.f_row1; ++k) {
+        const int l0 = lk.row_begin[static_cast<std::size_t>(k)];
+        const int l1 = lk.row_end[static_cast<std::size_t>(k)];
+        const unsigned char* q = s.quad.ptr<unsigned char>(k);
+        for (int l = l0; l + 1 < l1; ++l) {
+          const int f = q[l];
+          if (!(f & 1) || (any_contact && f != 3)) continue;
+          // The square [l, l + 1] × [k, k + 1] in map cells (j, i), a little widened.
+          double j_lo = 1e300, j_hi = -1e300, i_lo = 1e300, i_hi = -1e300;
+          for (int corner = 0; corner < 4; ++corner) {
+            const double ll = l + (corner & 1) - inv.l0, kk = k + (corner >> 1) - inv.k0;
+            const double j = inv.ux * ll + inv.vx * kk, i = inv.uy * ll + inv.vy * kk;
+            j_lo = std::min(j_lo, j);
+            j_hi = std::max(j_hi, j);
+            i_lo = std::min(i_lo, i);
+            i_hi = std::max(i_hi, i);
+          }
+          const int n = k * n_cols + l;
+          const int j0 = std::max(0, static_cast<int>(std::ceil(j_lo - 1e-6)));
+          const int j1 = std::min(cols - 1, static_cast<int>(std::floor(j_hi + 1e-6)));
+          const int i0 = std::max(0, static_cast<int>(std::ceil(i_lo - 1e-6)));
+          const int i1 = std::min(rows - 1, static_cast<int>(std::floor(i_hi + 1e-6)));
+          for (int i = i0; i <= i1; ++i) {
+            for (int j = j0; j <= j1; ++j) {
+              const std::size_t at = static_cast<std::size_t>(i) * static_cast<std::size_t>(cols) +
+                                     static_cast<std::size_t>(j);
+              if (lk.node[at] == n) visit(at, n, f);
+            }
+          }
+        }
+      }
+    } else {
     for (std::size_t at = 0; at < lk.node.size(); ++at) {
       const int n = lk.node[at];
       if (n < 0) {
@@ -608,11 +667,8 @@ class BoxEngine final : public TemplateEngine {
       }
       const int f = fl[n];
       if (!(f & 1) || (any_contact && f != 3)) continue;
-      const float t = TurnedLookup::bilinear(pt + n, step, lk.wl[at], lk.wk[at]);
-      any_contact |= t >= bar;
-      if (f == 3 &&
-          detail::graspableCell(t, TurnedLookup::bilinear(pc + n, step, lk.wl[at], lk.wk[at]), bar, tol))
-        s.cells.push_back(static_cast<int>(at));
+      visit(at, n, f);
+    }
     }
     out.any_contact = any_contact;
     if (s.cells.empty()) return;
@@ -676,6 +732,7 @@ class BoxEngine final : public TemplateEngine {
     const cv::Matx23d to_turned(ux, uy, pad * (ux + uy) - xi0, vx, vy, pad * (vx + vy) - eta0);
     const double half_b = box_.contact_half_breadth_m * inv_res;
     s.lookup.build(to_turned, rows, cols, n_rows, n_cols);
+    s.inverse = Scratch::Inverse{ux, uy, vx, vy, to_turned(0, 2), to_turned(1, 2)};
     s.region.build(s.lookup, n_rows, n_cols, pad);
     nearestIndex(to_masks, padded.height, padded.width, s.region.g_row0, s.region.g_row1,
                  s.region.g_begin, s.region.g_end, n_cols, s.mask_index);

@@ -126,6 +126,8 @@ class WindowScorer {
     const float tol = static_cast<float>(params_.collision_tolerance_cells);
     b_.create(window_.size(), CV_32FC1);
     any_ = false;
+    row_lo_.assign(static_cast<std::size_t>(window_.height), window_.width);
+    row_hi_.assign(static_cast<std::size_t>(window_.height), -1);
     for (int r = 0; r < window_.height; ++r) {
       const float* t = t_.ptr<float>(r);
       const float* c = c_.ptr<float>(r);
@@ -133,6 +135,10 @@ class WindowScorer {
       for (int k = 0; k < window_.width; ++k) {
         const bool graspable = detail::graspableCell(t[k], c[k], bar, tol);
         b[k] = graspable ? 1.0f : 0.0f;
+        if (graspable) {
+          row_lo_[static_cast<std::size_t>(r)] = std::min(row_lo_[static_cast<std::size_t>(r)], k);
+          row_hi_[static_cast<std::size_t>(r)] = k;
+        }
         any_ = any_ || graspable;
       }
     }
@@ -155,9 +161,14 @@ class WindowScorer {
     for (int i = c0; i <= c1; ++i) wx_[i - c0] = gauss_.weight(i + 0.5 - col);
     double sum = 0;
     for (int r = r0; r <= r1; ++r) {
+      // Only the row's span of 1s: the 0s outside it add exactly +0.
+      const std::size_t wr = static_cast<std::size_t>(r - window_.y);
+      const int i0 = std::max(0, row_lo_[wr] + window_.x - c0);
+      const int i1 = std::min(c1 - c0, row_hi_[wr] + window_.x - c0);
+      if (i0 > i1) continue;
       const float* b = b_.ptr<float>(r - window_.y) + (c0 - window_.x);
       double row_sum = 0;
-      for (int i = 0; i <= c1 - c0; ++i) row_sum += b[i] * wx_[i];
+      for (int i = i0; i <= i1; ++i) row_sum += b[i] * wx_[i];
       if (row_sum != 0.0) sum += row_sum * gauss_.weight(r + 0.5 - row);
     }
     return sum;
@@ -170,6 +181,7 @@ class WindowScorer {
   Gauss gauss_;
   cv::Rect window_;
   cv::Mat t_, c_, b_;
+  std::vector<int> row_lo_, row_hi_;  ///< per window row: the first and last 1 of B (lo > hi: none)
   bool any_ = false;
   std::vector<double> wx_;
 };
