@@ -34,9 +34,13 @@ foreach(test_source ${GRASPABILITY_TESTS})
   graspability_add_sanitizer_defaults(${test_name})
   # Each build's tests keep their own bank cache (a Release build's banks are
   # not a sanitizer build's), not the user's ~/.cache.
-  set(_test_env "GRASPABILITY_CACHE_DIR=${GRASPABILITY_TEST_BANK_CACHE}")
+  # Two properties of one value each: a list of two in ENVIRONMENT loses its
+  # second entry on the way through gtest_discover_tests() (the tests needing
+  # GRASPABILITY_CLI then skipped, silently, from 6ae5cba until this fix).
+  set(_test_properties ENVIRONMENT_MODIFICATION
+      "GRASPABILITY_CACHE_DIR=set:${GRASPABILITY_TEST_BANK_CACHE}")
   if(TARGET graspability_cli)
-    list(APPEND _test_env "GRASPABILITY_CLI=$<TARGET_FILE:graspability_cli>")
+    list(APPEND _test_properties ENVIRONMENT "GRASPABILITY_CLI=$<TARGET_FILE:graspability_cli>")
   endif()
-  gtest_discover_tests(${test_name} DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "${_test_env}")
+  gtest_discover_tests(${test_name} DISCOVERY_TIMEOUT 60 PROPERTIES ${_test_properties})
 endforeach()

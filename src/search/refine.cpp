@@ -196,7 +196,26 @@ Candidate refineOne(const Candidate& start, const HeightMap& map, const HandMode
   HandState cur = start.state;
   int cc = static_cast<int>(std::floor(start.col)), rr = static_cast<int>(std::floor(start.row));
   const int radius = rp.position_radius_cells;
-  Scored best = scorer.best(cur, cc, rr, radius, rp.subcell_step_cells);
+  // The searches done so far: the hill climb meets the same state around the
+  // same cell again (a move's neighbours overlap the last ones), and a search
+  // is a function of (state, cell), so its result is reused, not recomputed.
+  struct Searched {
+    HandState state;
+    int cc, rr;
+    Scored result;
+  };
+  std::vector<Searched> searched;
+  auto search = [&](const HandState& s, int c, int r) {
+    for (const Searched& e : searched) {
+      if (e.cc == c && e.rr == r && e.state.opening_width_m == s.opening_width_m &&
+          e.state.angle_rad == s.angle_rad)
+        return e.result;
+    }
+    const Scored result = scorer.best(s, c, r, radius, rp.subcell_step_cells);
+    searched.push_back({s, c, r, result});
+    return result;
+  };
+  Scored best = search(cur, cc, rr);
   // Where `cur` was last searched around: searching it again around the same
   // cell gives the same result, so it is skipped (identical output, less work).
   int searched_cc = cc, searched_rr = rr;
@@ -208,7 +227,7 @@ Candidate refineOne(const Candidate& start, const HeightMap& map, const HandMode
       // The current state around the current centre first (the centre moves
       // with the best position), so the result is optimal around its own centre.
       if (cc != searched_cc || rr != searched_rr) {
-        const Scored self = scorer.best(cur, cc, rr, radius, rp.subcell_step_cells);
+        const Scored self = search(cur, cc, rr);
         searched_cc = cc;
         searched_rr = rr;
         if (self.score > best.score) {
@@ -236,7 +255,7 @@ Candidate refineOne(const Candidate& start, const HeightMap& map, const HandMode
                           tried[i].angle_rad == s.angle_rad);
         if (seen) continue;
         tried[n_tried++] = s;
-        const Scored sc = scorer.best(s, cc, rr, radius, rp.subcell_step_cells);
+        const Scored sc = search(s, cc, rr);
         if (sc.score > next.score) {
           next = sc;
           next_state = s;
