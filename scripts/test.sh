@@ -76,7 +76,11 @@ CC=clang CXX=clang++ cmake -S . -B build-sanitize -DCMAKE_BUILD_TYPE=RelWithDebI
   -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g" -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" \
   -DGRASPABILITY_BUILD_TESTS=ON -DGRASPABILITY_BUILD_FUZZERS=ON >/dev/null
 cmake --build build-sanitize -j"$jobs"
-ctest --test-dir build-sanitize --output-on-failure -j"$jobs" --timeout 900
+# The wire bins of bin-picking-robot (depth6, depth10: four full searches at
+# 1 mm cells, 2-3 minutes each here) repeat depth.png's code path under the
+# sanitizers; stage 1 runs them all.
+ctest --test-dir build-sanitize --output-on-failure -j"$jobs" --timeout 900 \
+  -E 'Issue14/WireBins\.ValidGraspsOnThePeersOwnScenes/depth(6|10)_'
 
 stage "4/4 fuzz smoke"
 bash scripts/fuzz.sh build-sanitize "${GRASPABILITY_FUZZ_SECONDS:-20}"
