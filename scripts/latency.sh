@@ -28,6 +28,7 @@ configs=(
   "default, FFT engine (--method exact-fft)|--method exact-fft"
   "grid 10 mm/10 deg, no refine|--no-refine"
   "exhaustive 5 mm/5 deg, no refine (the paper's grid; default before)|--no-refine --width-step-mm 5 --angle-step-deg 5"
+  "exhaustive 5 mm/5 deg, no refine, FFT engine|--method exact-fft --no-refine --width-step-mm 5 --angle-step-deg 5"
 )
 
 tmp="$(mktemp -d)"

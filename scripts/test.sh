@@ -12,9 +12,9 @@
 # By default (this is what `.ci/run` runs) all four stages; `--quick` runs
 # stages 1 and 2 only (no clang build, no fuzzing). `--full` is accepted as a
 # synonym of the default. GRASPABILITY_FUZZ_SECONDS sets the time per fuzz
-# target (default 20). On 2 cores the whole run takes about 25 minutes
-# (stages 1-2 about 10, stage 3 about 13: 7 build + 6 tests, stage 4 about 2;
-# see fuzz/README.md).
+# target (default 20). On 2 cores the whole run took 39-62 minutes in
+# December 2026 (stage 3, the sanitizer build and tests, about 60 % of it;
+# stage 4 about 2; see fuzz/README.md).
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$here"
