@@ -37,6 +37,8 @@ foreach(test_source ${GRASPABILITY_TESTS})
   # Two properties of one value each: a list of two in ENVIRONMENT loses its
   # second entry on the way through gtest_discover_tests() (the tests needing
   # GRASPABILITY_CLI then skipped, silently, from 6ae5cba until this fix).
+  # ENVIRONMENT_MODIFICATION needs CTest >= 3.22 (Debian 12: 3.25); an older
+  # CTest ignores it and the tests share the user's bank cache.
   set(_test_properties ENVIRONMENT_MODIFICATION
       "GRASPABILITY_CACHE_DIR=set:${GRASPABILITY_TEST_BANK_CACHE}")
   if(TARGET graspability_cli)

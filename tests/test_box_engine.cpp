@@ -246,7 +246,13 @@ TEST(BoxEngine, GraspableBatchEqualsTheBinarisedResponses) {
   box->setLevels({g::makeLevelMasks(map, 0.02, hand.insertionDepth_m(), box->padPx(), true),
                   g::makeLevelMasks(map, 0.045, hand.insertionDepth_m(), box->padPx(), true),
                   g::makeLevelMasks(map, 0.07, hand.insertionDepth_m(), box->padPx(), true)});
-  const std::vector<g::HandState> states = g::makeStateGrid(hand, 0.01, 0.35);
+  std::vector<g::HandState> states = g::makeStateGrid(hand, 0.01, 0.35);
+  // Angles a hair off the axes (cos or sin about 1e-12: cells whose node
+  // coordinates fall a rounding step below an integer) and openings whose
+  // half is no whole number of cells (fractional rectangle edges).
+  for (double angle : {1e-12, M_PI / 2 - 1e-12, M_PI / 4}) {
+    for (double width : {0.0213, 0.0351, 0.0599}) states.push_back({width, angle});
+  }
   struct Out {
     cv::Mat b;
     cv::Rect box;
@@ -256,7 +262,7 @@ TEST(BoxEngine, GraspableBatchEqualsTheBinarisedResponses) {
   };
   int graspable_maps = 0, contact_maps = 0, maps = 0;
   for (float bar : {0.0f, 0.5f, 4.0f, 30.0f, 1e9f}) {
-    for (float tol : {0.0f, 3.0f}) {
+    for (float tol : {0.0f, 0.25f, 3.0f}) {
       const std::vector<float> bars(states.size(), bar);
       auto run = [&](bool fast) {
         std::vector<Out> out(3 * states.size());

@@ -15,6 +15,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <stdexcept>
@@ -540,6 +541,13 @@ class BoxEngine final : public TemplateEngine {
     const double inv_res = 1.0 / bank_.resolution_m();
     const Region& rg = s.region;
     const int n_rows = s.f_t.rows, n_cols = s.f_t.cols;
+    // The flags allow for the float rounding of the bilinear formula (a
+    // sample can leave its nodes' range by a few ulp of their magnitude, at
+    // most the template's area): a node flagged needlessly costs one more
+    // sample, and B itself is decided on the samples.
+    const float slack = 8.0f * std::numeric_limits<float>::epsilon() *
+                        static_cast<float>(bank_.size_px()) * static_cast<float>(bank_.size_px());
+    const float t_flag = bar - slack, c_flag = tol + slack;
     s.flags.create(n_rows, n_cols, CV_8U);
     s.t_lo.assign(static_cast<std::size_t>(n_rows), 0);
     s.t_hi.assign(static_cast<std::size_t>(n_rows), 0);
@@ -551,7 +559,7 @@ class BoxEngine final : public TemplateEngine {
       const int l1 = s.lookup.row_end[static_cast<std::size_t>(k)];
       if (l0 >= l1) continue;  // no map cell reads this row
       const float* ft = s.f_t.ptr<float>(k);
-      for (int l = l0; l < l1; ++l) fl[l] = ft[l] >= bar ? 1 : 0;
+      for (int l = l0; l < l1; ++l) fl[l] = ft[l] >= t_flag ? 1 : 0;
       unsigned char* first = std::find(fl + l0, fl + l1, 1);
       if (first == fl + l1) continue;
       unsigned char* last = fl + l1;
@@ -584,7 +592,7 @@ class BoxEngine final : public TemplateEngine {
       collisionRow(s, k, lo, hi, half_d, inv_res);
       const float* fc = s.f_c.ptr<float>(k);
       unsigned char* fl = s.flags.ptr<unsigned char>(k);
-      for (int l = lo; l < hi; ++l) fl[l] |= fc[l] <= tol ? 2 : 0;
+      for (int l = lo; l < hi; ++l) fl[l] |= fc[l] <= c_flag ? 2 : 0;
     }
     // Per cell's top-left node: the flags of its four nodes, or-ed; and the
     // count of those with a T node at the bar.
