@@ -635,10 +635,19 @@ class BoxEngine final : public TemplateEngine {
     if (!off_grid_contact && touching * kNodeCost < lk.node.size()) {
       const Scratch::Inverse& inv = s.inverse;
       for (int k = rg.f_row0; k + 1 < rg.f_row1; ++k) {
-        const int l0 = lk.row_begin[static_cast<std::size_t>(k)];
-        const int l1 = lk.row_end[static_cast<std::size_t>(k)];
+        // Only the quads that can hold a flagged node of rows k and k + 1:
+        // those from one before the rows' first flagged node to their last.
+        int lo = n_cols, hi = 0;
+        for (int kk : {k, k + 1}) {
+          const std::size_t at = static_cast<std::size_t>(kk);
+          if (s.t_lo[at] >= s.t_hi[at]) continue;
+          lo = std::min(lo, s.t_lo[at] - 1);
+          hi = std::max(hi, s.t_hi[at]);
+        }
+        lo = std::max(lo, lk.row_begin[static_cast<std::size_t>(k)]);
+        hi = std::min(hi, lk.row_end[static_cast<std::size_t>(k)] - 1);
         const unsigned char* q = s.quad.ptr<unsigned char>(k);
-        for (int l = l0; l + 1 < l1; ++l) {
+        for (int l = lo; l < hi; ++l) {
           const int f = q[l];
           if (!(f & 1) || (any_contact && f != 3)) continue;
           // The square [l, l + 1] × [k, k + 1] in map cells (j, i), a little widened.
