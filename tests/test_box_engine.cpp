@@ -243,9 +243,14 @@ TEST(BoxEngine, GraspableBatchEqualsTheBinarisedResponses) {
   const g::HandModel hand = parallelHand();
   const g::HeightMap map = blocksMap(res, 60, 80, 7);
   const auto box = g::makeBoxEngine(hand, res);
-  box->setLevels({g::makeLevelMasks(map, 0.02, hand.insertionDepth_m(), box->padPx(), true),
-                  g::makeLevelMasks(map, 0.045, hand.insertionDepth_m(), box->padPx(), true),
-                  g::makeLevelMasks(map, 0.07, hand.insertionDepth_m(), box->padPx(), true)});
+  // Levels with contact on much of the map, on a few blocks, on the highest
+  // block's top only, and on none (the blocks are lower than 7 cm).
+  const std::vector<double> levels{0.02, 0.045, 0.066, 0.0695, 0.08};
+  std::vector<g::LevelMasks> masks;
+  for (double level : levels)
+    masks.push_back(g::makeLevelMasks(map, level, hand.insertionDepth_m(), box->padPx(), true));
+  box->setLevels(masks);
+  const std::size_t n_levels = levels.size();
   std::vector<g::HandState> states = g::makeStateGrid(hand, 0.01, 0.35);
   // Angles a hair off the axes (cos or sin about 1e-12: cells whose node
   // coordinates fall a rounding step below an integer) and openings whose
@@ -265,9 +270,9 @@ TEST(BoxEngine, GraspableBatchEqualsTheBinarisedResponses) {
     for (float tol : {0.0f, 0.25f, 3.0f}) {
       const std::vector<float> bars(states.size(), bar);
       auto run = [&](bool fast) {
-        std::vector<Out> out(3 * states.size());
+        std::vector<Out> out(n_levels * states.size());
         auto sink = [&](int s, int level, const g::ResponseEngine::GraspableMap& m) {
-          Out& o = out[3 * static_cast<std::size_t>(s) + static_cast<std::size_t>(level)];
+          Out& o = out[n_levels * static_cast<std::size_t>(s) + static_cast<std::size_t>(level)];
           o.b = m.b.clone();
           o.box = m.box;
           o.size = m.size;

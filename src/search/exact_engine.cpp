@@ -20,6 +20,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace graspability {
@@ -361,6 +362,8 @@ class BoxEngine final : public TemplateEngine {
       if (!m.contact.isContinuous()) m.contact = m.contact.clone();
       if (!m.collision.isContinuous()) m.collision = m.collision.clone();
     }
+    contact_boxes_.resize(masks_.size());
+    for (std::size_t i = 0; i < masks_.size(); ++i) contact_boxes_[i] = nonzeroBox(masks_[i].contact);
   }
 
   void responses(const HandState& state,
@@ -525,6 +528,12 @@ class BoxEngine final : public TemplateEngine {
     cv::Mat flags;                     // per node: bit 0 T >= bar, bit 1 C <= tolerance
     cv::Mat quad;                      // per node: the flags of the 2 × 2 nodes from it, or-ed
     std::vector<int> t_lo, t_hi;       // per row: nodes [t_lo, t_hi) span those with bit 0
+    /// Per level: the nodes [f_begin, f_end) of each row on which F_t is
+    /// computed: the row's sampled nodes (TurnedLookup), or only those near
+    /// the level's contact cells (contactSpans()); and the map cells whose
+    /// T may reach the bar (all cells without that restriction).
+    std::vector<int> f_begin, f_end;
+    cv::Rect t_cells;
     std::vector<int> cells;            // graspable map cells (row-major index)
     cv::Mat b;                         // B on its bounding box
     /// Per angle: node (l, k) → map cell (j, i) = R^T·(l − l0, k − k0), R the
@@ -534,7 +543,29 @@ class BoxEngine final : public TemplateEngine {
     } inverse;
   };
 
-  /// B of one state on one level from its F_t (all sampled nodes) and the
+  /// How far the node flags reach below the bar and above the tolerance.
+  float flagSlack() const {
+    return 8.0f * std::numeric_limits<float>::epsilon() * static_cast<float>(bank_.size_px()) *
+           static_cast<float>(bank_.size_px());
+  }
+
+  /// The quads (top-left nodes l) of row k that can hold a node of rows k
+  /// and k + 1 with bit 0: [first, second), from one before the rows' first
+  /// such node to their last.
+  static std::pair<int, int> quadSpan(const Scratch& s, int k) {
+    int lo = std::numeric_limits<int>::max(), hi = 0;
+    for (int kk : {k, k + 1}) {
+      const std::size_t at = static_cast<std::size_t>(kk);
+      if (s.t_lo[at] >= s.t_hi[at]) continue;
+      lo = std::min(lo, s.t_lo[at] - 1);
+      hi = std::max(hi, s.t_hi[at]);
+    }
+    lo = std::max(lo, s.lookup.row_begin[static_cast<std::size_t>(k)]);
+    hi = std::min(hi, s.lookup.row_end[static_cast<std::size_t>(k)] - 1);
+    return {lo, hi};
+  }
+
+  /// B of one state on one level from its F_t (s.f_begin/f_end) and the
   /// per-finger sums; computes F_c where B needs it (graspableBatch()).
   void graspableMap(Scratch& s, int rows, int cols, double half_d, float bar, float tol,
                     GraspableMap& out) const {
@@ -545,8 +576,7 @@ class BoxEngine final : public TemplateEngine {
     // sample can leave its nodes' range by a few ulp of their magnitude, at
     // most the template's area): a node flagged needlessly costs one more
     // sample, and B itself is decided on the samples.
-    const float slack = 8.0f * std::numeric_limits<float>::epsilon() *
-                        static_cast<float>(bank_.size_px()) * static_cast<float>(bank_.size_px());
+    const float slack = flagSlack();
     const float t_flag = bar - slack, c_flag = tol + slack;
     s.flags.create(n_rows, n_cols, CV_8U);
     s.t_lo.assign(static_cast<std::size_t>(n_rows), 0);
@@ -555,9 +585,9 @@ class BoxEngine final : public TemplateEngine {
     for (int k = rg.f_row0; k < rg.f_row1; ++k) {
       unsigned char* fl = s.flags.ptr<unsigned char>(k);
       std::fill(fl, fl + n_cols, static_cast<unsigned char>(0));
-      const int l0 = s.lookup.row_begin[static_cast<std::size_t>(k)];
-      const int l1 = s.lookup.row_end[static_cast<std::size_t>(k)];
-      if (l0 >= l1) continue;  // no map cell reads this row
+      const int l0 = s.f_begin[static_cast<std::size_t>(k)];
+      const int l1 = s.f_end[static_cast<std::size_t>(k)];
+      if (l0 >= l1) continue;  // F_t is 0 on this row, or no map cell reads it
       const float* ft = s.f_t.ptr<float>(k);
       for (int l = l0; l < l1; ++l) fl[l] = ft[l] >= t_flag ? 1 : 0;
       unsigned char* first = std::find(fl + l0, fl + l1, 1);
@@ -596,16 +626,21 @@ class BoxEngine final : public TemplateEngine {
     }
     // Per cell's top-left node: the flags of its four nodes, or-ed; and the
     // count of those with a T node at the bar.
+    // Only quads that can hold bit 0 are formed (the others are 0: without
+    // bit 0 a quad is never read further).
     s.quad.create(n_rows, n_cols, CV_8U);
     std::size_t touching = 0;
     for (int k = rg.f_row0; k + 1 < rg.f_row1; ++k) {
-      const int l0 = s.lookup.row_begin[static_cast<std::size_t>(k)];
-      const int l1 = s.lookup.row_end[static_cast<std::size_t>(k)];
       const unsigned char* up = s.flags.ptr<unsigned char>(k);
       const unsigned char* down = s.flags.ptr<unsigned char>(k + 1);
       unsigned char* q = s.quad.ptr<unsigned char>(k);
+      std::fill(q + s.lookup.row_begin[static_cast<std::size_t>(k)],
+                q + std::max(s.lookup.row_begin[static_cast<std::size_t>(k)],
+                             s.lookup.row_end[static_cast<std::size_t>(k)]),
+                static_cast<unsigned char>(0));
+      const auto [lo, hi] = quadSpan(s, k);
       int in_row = 0;
-      for (int l = l0; l + 1 < l1; ++l) {
+      for (int l = lo; l < hi; ++l) {
         q[l] = static_cast<unsigned char>(up[l] | up[l + 1] | down[l] | down[l + 1]);
         in_row += q[l] & 1;
       }
@@ -635,17 +670,7 @@ class BoxEngine final : public TemplateEngine {
     if (!off_grid_contact && touching * kNodeCost < lk.node.size()) {
       const Scratch::Inverse& inv = s.inverse;
       for (int k = rg.f_row0; k + 1 < rg.f_row1; ++k) {
-        // Only the quads that can hold a flagged node of rows k and k + 1:
-        // those from one before the rows' first flagged node to their last.
-        int lo = n_cols, hi = 0;
-        for (int kk : {k, k + 1}) {
-          const std::size_t at = static_cast<std::size_t>(kk);
-          if (s.t_lo[at] >= s.t_hi[at]) continue;
-          lo = std::min(lo, s.t_lo[at] - 1);
-          hi = std::max(hi, s.t_hi[at]);
-        }
-        lo = std::max(lo, lk.row_begin[static_cast<std::size_t>(k)]);
-        hi = std::min(hi, lk.row_end[static_cast<std::size_t>(k)] - 1);
+        const auto [lo, hi] = quadSpan(s, k);
         const unsigned char* q = s.quad.ptr<unsigned char>(k);
         for (int l = lo; l < hi; ++l) {
           const int f = q[l];
@@ -675,17 +700,23 @@ class BoxEngine final : public TemplateEngine {
         }
       }
     } else {
-    for (std::size_t at = 0; at < lk.node.size(); ++at) {
-      const int n = lk.node[at];
-      if (n < 0) {
-        any_contact |= off_grid_contact;
-        if (off_grid_graspable) s.cells.push_back(static_cast<int>(at));
-        continue;
+      // The cells whose T may reach the bar (all of them unless contactSpans() ran).
+      const cv::Rect& tc = s.t_cells;
+      for (int i = tc.y; i < tc.y + tc.height; ++i) {
+        for (int j = tc.x; j < tc.x + tc.width; ++j) {
+          const std::size_t at = static_cast<std::size_t>(i) * static_cast<std::size_t>(cols) +
+                                 static_cast<std::size_t>(j);
+          const int n = lk.node[at];
+          if (n < 0) {
+            any_contact |= off_grid_contact;
+            if (off_grid_graspable) s.cells.push_back(static_cast<int>(at));
+            continue;
+          }
+          const int f = fl[n];
+          if (!(f & 1) || (any_contact && f != 3)) continue;
+          visit(at, n, f);
+        }
       }
-      const int f = fl[n];
-      if (!(f & 1) || (any_contact && f != 3)) continue;
-      visit(at, n, f);
-    }
     }
     out.any_contact = any_contact;
     if (s.cells.empty()) return;
@@ -753,9 +784,37 @@ class BoxEngine final : public TemplateEngine {
     s.region.build(s.lookup, n_rows, n_cols, pad);
     nearestIndex(to_masks, padded.height, padded.width, s.region.g_row0, s.region.g_row1,
                  s.region.g_begin, s.region.g_end, n_cols, s.mask_index);
+    // With every contact bar above the flags' slack, only the nodes near a
+    // level's contact cells can be flagged (contactSpans()); elsewhere F_t is
+    // exactly 0 and B is 0.
+    bool near_contact = output.graspable != nullptr;
+    double half_d_max = 0;
+    for (int j = 0; j < n_members; ++j) {
+      const int i = members[j];
+      half_d_max = std::max(half_d_max, 0.5 * states[i].opening_width_m * inv_res);
+      if (near_contact && !(output.contact_bars[i] - flagSlack() > 0.0f)) near_contact = false;
+    }
 
     for (std::size_t level = 0; level < masks_.size(); ++level) {
       const LevelMasks& m = masks_[level];
+      if (near_contact && contact_boxes_[level].empty()) {
+        // No contact cell: T = 0 everywhere, below every bar.
+        thread_local GraspableMap none;
+        none.size = cv::Size(cols, rows);
+        none.box = cv::Rect();
+        none.b = cv::Mat();
+        none.any_contact = false;
+        for (int j = 0; j < n_members; ++j) (*output.graspable)(members[j], static_cast<int>(level), none);
+        continue;
+      }
+      if (near_contact) {
+        contactSpans(s, contact_boxes_[level], ux, uy, xi0, eta0, pad, rows, cols, half_d_max + 1.0,
+                     half_b + 1.0);
+      } else {
+        s.f_begin = s.lookup.row_begin;
+        s.f_end = s.lookup.row_end;
+        s.t_cells = cv::Rect(0, 0, cols, rows);
+      }
       s.turned_t.create(n_rows, n_cols, CV_32F);
       s.turned_c.create(n_rows, n_cols, CV_32F);
       const Region& rg = s.region;
@@ -785,9 +844,9 @@ class BoxEngine final : public TemplateEngine {
         s.f_t.create(n_rows, n_cols, CV_32F);
         s.f_c.create(n_rows, n_cols, CV_32F);
         for (int k = s.region.f_row0; k < s.region.f_row1; ++k) {
-          const int l0 = s.lookup.row_begin[static_cast<std::size_t>(k)];
-          const int l1 = s.lookup.row_end[static_cast<std::size_t>(k)];
-          if (l0 >= l1) continue;  // no map cell reads this row
+          const int l0 = s.f_begin[static_cast<std::size_t>(k)];
+          const int l1 = s.f_end[static_cast<std::size_t>(k)];
+          if (l0 >= l1) continue;  // no map cell reads this row (or F_t is 0 on it)
           boxSums(s.across_t.ptr<float>(k), s.prefix_t.ptr<float>(k), n_cols, l0, l1, -half_d, half_d,
                   false, s.f_t.ptr<float>(k));
           if (output.responses) collisionRow(s, k, l0, l1, half_d, inv_res);
@@ -806,7 +865,93 @@ class BoxEngine final : public TemplateEngine {
     }
   }
 
+  /// The bounding box of the cells of `m` (CV_32F) that are not 0 (NaN counts as not 0).
+  static cv::Rect nonzeroBox(const cv::Mat& m) {
+    int r_min = m.rows, r_max = -1, c_min = m.cols, c_max = -1;
+    for (int r = 0; r < m.rows; ++r) {
+      const float* row = m.ptr<float>(r);
+      const float* end = row + m.cols;
+      const float* first = std::find_if(row, end, [](float v) { return v != 0.0f; });
+      if (first == end) continue;
+      const float* last = end;
+      while (*(last - 1) == 0.0f) --last;
+      r_min = std::min(r_min, r);
+      r_max = r;
+      c_min = std::min(c_min, static_cast<int>(first - row));
+      c_max = std::max(c_max, static_cast<int>(last - row) - 1);
+    }
+    return r_max < 0 ? cv::Rect() : cv::Rect(c_min, r_min, c_max - c_min + 1, r_max - r_min + 1);
+  }
+
+  /// The nodes on which F_t can be other than 0 when the contact mask is 0
+  /// outside `box` (padded pixels), per F row: [f_begin, f_end) within the
+  /// row's sampled nodes. A turned node takes the mask cell containing its
+  /// point, so the turned contact mask is 0 outside Q, the image of the box's
+  /// square [x0 − ½, x1 + ½] × [y0 − ½, y1 + ½] on the turned grid. The sums
+  /// across reach `reach_k` rows and those along `reach_l` nodes (both with a
+  /// node to spare): outside the band they make, every sum adds exact zeros
+  /// and F_t is exactly 0, as in the full computation. Also the map cells
+  /// whose sample can reach such a node (s.t_cells).
+  void contactSpans(Scratch& s, const cv::Rect& box, double ux, double uy, double xi0, double eta0,
+                    int pad, int rows, int cols, double reach_l, double reach_k) const {
+    const Region& rg = s.region;
+    const TurnedLookup& lk = s.lookup;
+    const int n_rows = static_cast<int>(lk.row_begin.size());
+    s.f_begin.assign(static_cast<std::size_t>(n_rows), 0);
+    s.f_end.assign(static_cast<std::size_t>(n_rows), 0);
+    const double vx = -uy, vy = ux;
+    const double x0 = box.x - 0.5, x1 = box.x + box.width - 0.5;
+    const double y0 = box.y - 0.5, y1 = box.y + box.height - 0.5;
+    // Q's corners (l, k), in order around it.
+    const double cx[4] = {x0, x1, x1, x0}, cy[4] = {y0, y0, y1, y1};
+    double ql[4], qk[4];
+    for (int i = 0; i < 4; ++i) {
+      ql[i] = cx[i] * ux + cy[i] * uy - xi0;
+      qk[i] = cx[i] * vx + cy[i] * vy - eta0;
+    }
+    const double dk = reach_k + 1.0, dl = reach_l + 1.0;
+    for (int k = rg.f_row0; k < rg.f_row1; ++k) {
+      const int b0 = lk.row_begin[static_cast<std::size_t>(k)], b1 = lk.row_end[static_cast<std::size_t>(k)];
+      if (b0 >= b1) continue;
+      // Q's extent along l within the rows [k − dk, k + dk]: its corners in the
+      // band and its edges' crossings of the band's two lines.
+      const double lo_k = k - dk, hi_k = k + dk;
+      double lo = 1e300, hi = -1e300;
+      for (int i = 0; i < 4; ++i) {
+        if (qk[i] >= lo_k && qk[i] <= hi_k) {
+          lo = std::min(lo, ql[i]);
+          hi = std::max(hi, ql[i]);
+        }
+        const int j = (i + 1) % 4;
+        if (qk[i] == qk[j]) continue;
+        for (double y : {lo_k, hi_k}) {
+          const double t = (y - qk[i]) / (qk[j] - qk[i]);
+          if (t < 0.0 || t > 1.0) continue;
+          const double l = ql[i] + t * (ql[j] - ql[i]);
+          lo = std::min(lo, l);
+          hi = std::max(hi, l);
+        }
+      }
+      if (lo > hi) continue;
+      const int begin = std::max(b0, static_cast<int>(std::floor(lo - dl)));
+      const int end = std::min(b1, static_cast<int>(std::ceil(hi + dl)) + 1);
+      if (begin >= end) continue;
+      s.f_begin[static_cast<std::size_t>(k)] = begin;
+      s.f_end[static_cast<std::size_t>(k)] = end;
+    }
+    // Map cell (j, i) is padded pixel (j + R, i + R); its four nodes lie
+    // within a node of its point, which lies within dl + dk + 2 (along and
+    // across) of Q, so within dl + dk + 2 pixels of the square along x and y.
+    const double e = dl + dk + 2.0;
+    const int j0 = std::max(0, static_cast<int>(std::floor(x0 - e)) - pad);
+    const int j1 = std::min(cols - 1, static_cast<int>(std::ceil(x1 + e)) - pad);
+    const int i0 = std::max(0, static_cast<int>(std::floor(y0 - e)) - pad);
+    const int i1 = std::min(rows - 1, static_cast<int>(std::ceil(y1 + e)) - pad);
+    s.t_cells = j0 <= j1 && i0 <= i1 ? cv::Rect(j0, i0, j1 - j0 + 1, i1 - i0 + 1) : cv::Rect();
+  }
+
   BoxHand box_;
+  std::vector<cv::Rect> contact_boxes_;  ///< per level of the batch: nonzeroBox() of the contact mask
 };
 
 }  // namespace
