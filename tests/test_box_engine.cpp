@@ -249,8 +249,17 @@ TEST(BoxEngine, GraspableBatchEqualsTheBinarisedResponses) {
   std::vector<g::LevelMasks> masks;
   for (double level : levels)
     masks.push_back(g::makeLevelMasks(map, level, hand.insertionDepth_m(), box->padPx(), true));
+  // And masks no level gives: contact on the padding's corner and edge only
+  // (beyond the cells the map samples) plus one block inside.
+  g::LevelMasks edge = masks[1];
+  edge.contact = cv::Mat::zeros(edge.contact.size(), CV_32F);
+  const int pad = box->padPx();
+  edge.contact(cv::Rect(0, 0, pad, pad / 2)).setTo(1.0f);
+  edge.contact(cv::Rect(edge.contact.cols - 3, pad, 3, 9)).setTo(1.0f);
+  edge.contact(cv::Rect(pad + 20, pad + 25, 6, 4)).setTo(1.0f);
+  masks.push_back(edge);
   box->setLevels(masks);
-  const std::size_t n_levels = levels.size();
+  const std::size_t n_levels = masks.size();
   std::vector<g::HandState> states = g::makeStateGrid(hand, 0.01, 0.35);
   // Angles a hair off the axes (cos or sin about 1e-12: cells whose node
   // coordinates fall a rounding step below an integer) and openings whose

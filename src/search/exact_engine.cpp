@@ -182,6 +182,27 @@ void gatherNearest(const cv::Mat& src_t, const cv::Mat& src_c, const std::vector
   }
 }
 
+/// dst(k, l) = src at the cell index(k, l) (0 outside it) on the rows
+/// [k0, k1) and there the nodes [max(begin[k], c0), min(end[k], c1)); 0 on
+/// the rest of [c0, c1).
+void gatherNearest(const cv::Mat& src, const std::vector<int>& index, int k0, int k1,
+                   const std::vector<int>& begin, const std::vector<int>& end, int c0, int c1,
+                   cv::Mat& dst) {
+  const float* sv = src.ptr<float>();
+  const int n_cols = dst.cols;
+  for (int k = k0; k < k1; ++k) {
+    float* out = dst.ptr<float>(k);
+    std::fill(out + c0, out + c1, 0.0f);
+    const int* in = index.data() + static_cast<std::size_t>(k) * static_cast<std::size_t>(n_cols);
+    const int l0 = std::max(begin[static_cast<std::size_t>(k)], c0);
+    const int l1 = std::min(end[static_cast<std::size_t>(k)], c1);
+    for (int l = l0; l < l1; ++l) {
+      const int i = in[l];
+      if (i >= 0) out[l] = sv[i];
+    }
+  }
+}
+
 /// A sum of a piecewise-constant row over [n + lo, n + hi] for the nodes n in
 /// [n_begin, n_end): `row` has N cells (cell n spans [n − ½, n + ½]);
 /// `prefix` its N + 1 sums (prefix[m] = Σ_{k<m} row[k]); out[n] = ∫ (or += ∫
@@ -468,24 +489,32 @@ class BoxEngine final : public TemplateEngine {
   /// of the region's F rows (turned is 0 outside its rows' ranges).
   static void acrossSums(const cv::Mat& turned, const Region& region, double lo, double hi,
                          cv::Mat& col_prefix, cv::Mat& out) {
+    acrossSums(turned, region.g_row0, region.g_row1, region.f_row0, region.f_row1, 0, turned.cols, lo,
+               hi, col_prefix, out);
+  }
+
+  /// The same from the mask rows [g0, g1) (the prefix starts at g0) for the
+  /// F rows [f0, f1) and the columns [c0, c1) only.
+  static void acrossSums(const cv::Mat& turned, int g0, int g1, int f0, int f1, int c0, int c1,
+                         double lo, double hi, cv::Mat& col_prefix, cv::Mat& out) {
     const int rows = turned.rows, cols = turned.cols;
     out.create(rows, cols, CV_32F);
     // Column-wise: prefix over the mask rows, kept row-major (rows + 1) × cols.
     col_prefix.create(rows + 1, cols, CV_32F);
-    col_prefix.row(region.g_row0).setTo(0);
-    for (int r = region.g_row0; r < region.g_row1; ++r) {
+    std::fill(col_prefix.ptr<float>(g0) + c0, col_prefix.ptr<float>(g0) + c1, 0.0f);
+    for (int r = g0; r < g1; ++r) {
       const float* g = turned.ptr<float>(r);
       const float* p = col_prefix.ptr<float>(r);
       float* q = col_prefix.ptr<float>(r + 1);
-      for (int c = 0; c < cols; ++c) q[c] = p[c] + g[c];
+      for (int c = c0; c < c1; ++c) q[c] = p[c] + g[c];
     }
     const int q_lo = static_cast<int>(std::floor(lo + 0.5)), q_hi = static_cast<int>(std::floor(hi + 0.5));
     const float f_lo = static_cast<float>(lo + 0.5 - q_lo), f_hi = static_cast<float>(hi + 0.5 - q_hi);
-    const int r0 = std::max(region.f_row0, region.g_row0 - std::min(q_lo, q_hi));
-    const int r1 = std::min(region.f_row1, region.g_row1 - std::max(q_lo, q_hi));
+    const int r0 = std::max(f0, g0 - std::min(q_lo, q_hi));
+    const int r1 = std::min(f1, g1 - std::max(q_lo, q_hi));
     // F rows the bounds cut off (none with the grid's margins) are 0, not unset.
-    for (int r = region.f_row0; r < region.f_row1; ++r) {
-      if (r < r0 || r >= r1) out.row(r).setTo(0);
+    for (int r = f0; r < f1; ++r) {
+      if (r < r0 || r >= r1) std::fill(out.ptr<float>(r) + c0, out.ptr<float>(r) + c1, 0.0f);
     }
     for (int r = r0; r < r1; ++r) {
       const float* p_hi = col_prefix.ptr<float>(r + q_hi);
@@ -493,7 +522,7 @@ class BoxEngine final : public TemplateEngine {
       const float* p_lo = col_prefix.ptr<float>(r + q_lo);
       const float* g_lo = turned.ptr<float>(r + q_lo);
       float* o = out.ptr<float>(r);
-      for (int c = 0; c < cols; ++c) o[c] = (p_hi[c] + f_hi * g_hi[c]) - (p_lo[c] + f_lo * g_lo[c]);
+      for (int c = c0; c < c1; ++c) o[c] = (p_hi[c] + f_hi * g_hi[c]) - (p_lo[c] + f_lo * g_lo[c]);
     }
   }
 
@@ -501,10 +530,17 @@ class BoxEngine final : public TemplateEngine {
   /// out(k, l) = Σ_{sum_begin ≤ c < l} in(k, c) for l in [sum_begin, sum_end]
   /// (differences, all the box sums use, are those of the full prefix).
   static void rowPrefix(const cv::Mat& in, const Region& region, cv::Mat& out) {
+    rowPrefix(in, region.f_row0, region.f_row1, region.sum_begin, region.sum_end, out);
+  }
+
+  /// The same on the rows [f0, f1), from begin[k] to end[k] on row k.
+  static void rowPrefix(const cv::Mat& in, int f0, int f1, const std::vector<int>& begin,
+                        const std::vector<int>& end, cv::Mat& out) {
     out.create(in.rows, in.cols + 1, CV_32F);
-    for (int r = region.f_row0; r < region.f_row1; ++r) {
-      const int c0 = region.sum_begin[static_cast<std::size_t>(r)];
-      const int c1 = region.sum_end[static_cast<std::size_t>(r)];
+    for (int r = f0; r < f1; ++r) {
+      const int c0 = begin[static_cast<std::size_t>(r)];
+      const int c1 = end[static_cast<std::size_t>(r)];
+      if (c0 >= c1) continue;
       const float* a = in.ptr<float>(r);
       float* p = out.ptr<float>(r);
       double sum = 0;  // double: one row of the turned grid can hold ~10^5 cells of area
@@ -534,6 +570,13 @@ class BoxEngine final : public TemplateEngine {
     /// T may reach the bar (all cells without that restriction).
     std::vector<int> f_begin, f_end;
     cv::Rect t_cells;
+    /// With contactSpans(): the prefix along on [p_begin, p_end) per row, on
+    /// the F rows [f_row0, f_row1) and the nodes [c0, c1), from the sums
+    /// across the mask rows [g_row0, g_row1).
+    std::vector<int> p_begin, p_end;
+    struct Near {
+      int f_row0 = 0, f_row1 = 0, g_row0 = 0, g_row1 = 0, c0 = 0, c1 = 0;
+    } near;
     std::vector<int> cells;            // graspable map cells (row-major index)
     cv::Mat b;                         // B on its bounding box
     /// Per angle: node (l, k) → map cell (j, i) = R^T·(l − l0, k − k0), R the
@@ -818,10 +861,24 @@ class BoxEngine final : public TemplateEngine {
       s.turned_t.create(n_rows, n_cols, CV_32F);
       s.turned_c.create(n_rows, n_cols, CV_32F);
       const Region& rg = s.region;
-      gatherNearest(m.contact, m.collision, s.mask_index, rg.g_row0, rg.g_row1, rg.g_begin, rg.g_end,
-                    s.turned_t, s.turned_c);
-      acrossSums(s.turned_t, rg, -half_b, half_b, s.col_prefix, s.across_t);
-      rowPrefix(s.across_t, rg, s.prefix_t);
+      if (near_contact) {
+        // The contact side near the contact cells only (contactSpans()).
+        const Scratch::Near& nr = s.near;
+        gatherNearest(m.collision, s.mask_index, rg.g_row0, rg.g_row1, rg.g_begin, rg.g_end, 0, n_cols,
+                      s.turned_c);
+        if (nr.f_row0 < nr.f_row1) {
+          gatherNearest(m.contact, s.mask_index, nr.g_row0, nr.g_row1, rg.g_begin, rg.g_end, nr.c0, nr.c1,
+                        s.turned_t);
+          acrossSums(s.turned_t, nr.g_row0, nr.g_row1, nr.f_row0, nr.f_row1, nr.c0, nr.c1, -half_b, half_b,
+                     s.col_prefix, s.across_t);
+          rowPrefix(s.across_t, nr.f_row0, nr.f_row1, s.p_begin, s.p_end, s.prefix_t);
+        }
+      } else {
+        gatherNearest(m.contact, m.collision, s.mask_index, rg.g_row0, rg.g_row1, rg.g_begin, rg.g_end,
+                      s.turned_t, s.turned_c);
+        acrossSums(s.turned_t, rg, -half_b, half_b, s.col_prefix, s.across_t);
+        rowPrefix(s.across_t, rg, s.prefix_t);
+      }
       s.across_c.resize(box_.fingers.size());
       s.prefix_c.resize(box_.fingers.size());
       for (std::size_t f = 0; f < box_.fingers.size(); ++f) {
@@ -899,6 +956,10 @@ class BoxEngine final : public TemplateEngine {
     const int n_rows = static_cast<int>(lk.row_begin.size());
     s.f_begin.assign(static_cast<std::size_t>(n_rows), 0);
     s.f_end.assign(static_cast<std::size_t>(n_rows), 0);
+    s.p_begin.assign(static_cast<std::size_t>(n_rows), 0);
+    s.p_end.assign(static_cast<std::size_t>(n_rows), 0);
+    s.near = Scratch::Near{};
+    s.near.c0 = std::numeric_limits<int>::max();
     const double vx = -uy, vy = ux;
     const double x0 = box.x - 0.5, x1 = box.x + box.width - 0.5;
     const double y0 = box.y - 0.5, y1 = box.y + box.height - 0.5;
@@ -936,8 +997,30 @@ class BoxEngine final : public TemplateEngine {
       const int begin = std::max(b0, static_cast<int>(std::floor(lo - dl)));
       const int end = std::min(b1, static_cast<int>(std::ceil(hi + dl)) + 1);
       if (begin >= end) continue;
-      s.f_begin[static_cast<std::size_t>(k)] = begin;
-      s.f_end[static_cast<std::size_t>(k)] = end;
+      const std::size_t at = static_cast<std::size_t>(k);
+      s.f_begin[at] = begin;
+      s.f_end[at] = end;
+      // The prefix along: the box sums of [begin, end) read it on
+      // [begin − reach, end + reach]; it starts where the sums across are
+      // still 0 (left of Q's band), so its values are the full row's.
+      const int reach = static_cast<int>(std::ceil(dl));
+      s.p_begin[at] = std::max(rg.sum_begin[at], std::min(begin - reach, static_cast<int>(std::floor(lo)) - 2));
+      s.p_end[at] = std::min(rg.sum_end[at], end + reach);
+      if (s.p_begin[at] >= s.p_end[at]) continue;
+      s.near.f_row0 = std::min(s.near.f_row0, k);
+      s.near.f_row1 = k + 1;
+      s.near.c0 = std::min(s.near.c0, s.p_begin[at]);
+      s.near.c1 = std::max(s.near.c1, s.p_end[at]);
+    }
+    // The mask rows of the sums across: from where the contact mask is
+    // still 0 (above Q) to the reach below the last F row.
+    double k_min = qk[0];
+    for (double v : qk) k_min = std::min(k_min, v);
+    const int reach_rows = static_cast<int>(std::ceil(dk)) + 1;
+    if (s.near.f_row0 < s.near.f_row1) {
+      s.near.g_row0 = std::max(rg.g_row0, std::min(s.near.f_row0 - reach_rows,
+                                                   static_cast<int>(std::floor(k_min)) - 2));
+      s.near.g_row1 = std::min(rg.g_row1, s.near.f_row1 + reach_rows);
     }
     // Map cell (j, i) is padded pixel (j + R, i + R); its four nodes lie
     // within a node of its point, which lies within dl + dk + 2 (along and
