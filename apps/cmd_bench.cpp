@@ -16,15 +16,19 @@
 #include <graspability/io/io.h>
 #include <graspability/synthetic/synthetic.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <memory>
+#include <set>
 #include <sstream>
 #include <stdexcept>
 #include <string>
 #include <thread>
+#include <unistd.h>
 #include <vector>
 
 namespace graspability::cli {
@@ -46,7 +50,188 @@ struct BenchCliOptions {
   double stop_score = 0.0;
   double contribution_ratio = 0.0, coarse_contribution_ratio = 0.0;
   bool quick = false;
+  bool latency = false;
+  std::vector<std::string> configs;  ///< --latency: configuration names (default: all)
 };
+
+/// One configuration of `bench --latency`: `detect` with these flags.
+struct LatencyConfig {
+  std::string name, description;
+  std::vector<std::string> flags;
+};
+
+const std::vector<LatencyConfig>& latencyConfigs() {
+  static const std::vector<LatencyConfig> configs{
+      {"default", "default: 10 mm/10 deg grid, refined to 1 mm/1 deg (box-sum engine)", {}},
+      {"default-fft", "the default with the FFT engine", {"--method", "exact-fft"}},
+      {"grid", "10 mm/10 deg grid, no refinement", {"--no-refine"}},
+      {"exhaustive-5", "exhaustive 5 mm/5 deg, no refinement (the paper's grid)",
+       {"--no-refine", "--width-step-mm", "5", "--angle-step-deg", "5"}},
+      {"exhaustive-5-fft", "exhaustive 5 mm/5 deg, no refinement, FFT engine",
+       {"--method", "exact-fft", "--no-refine", "--width-step-mm", "5", "--angle-step-deg", "5"}},
+      {"eigen-fit", "the earlier coarse-to-fine: eigen-fit 10 mm/10 deg grid, refined",
+       {"--method", "eigen-fit"}},
+  };
+  return configs;
+}
+
+std::string latencyConfigNames() {
+  std::string names;
+  for (const LatencyConfig& c : latencyConfigs()) names += (names.empty() ? "" : ", ") + c.name;
+  return names;
+}
+
+double medianOf(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+std::string ms(double seconds) {
+  std::ostringstream out;
+  out.setf(std::ios::fixed);
+  out.precision(0);
+  out << seconds * 1000.0;
+  return out.str();
+}
+
+/// `bench --latency`: `detect` run in this process through its own command
+/// (the same flags, code and outputs as on the command line, minus the
+/// process start), `repeats` timed runs per capture and configuration after
+/// one untimed run (file caches, bank), the configurations interleaved so
+/// that machine load hits them alike; medians.
+void runLatencyBench(const BenchCliOptions& cli, const std::string& command_line) {
+  std::vector<const LatencyConfig*> configs;
+  if (cli.configs.empty()) {
+    for (const LatencyConfig& c : latencyConfigs()) configs.push_back(&c);
+  } else {
+    for (const std::string& name : cli.configs) {
+      const auto& all = latencyConfigs();
+      auto it = std::find_if(all.begin(), all.end(), [&](const LatencyConfig& c) { return c.name == name; });
+      if (it == all.end()) {
+        throw CLI::ValidationError("--configs", "'" + name + "' is not a configuration; known: " +
+                                                    latencyConfigNames());
+      }
+      configs.push_back(&*it);
+    }
+  }
+  for (const std::string& spec : cli.captures) {
+    if (spec.rfind("synthetic:", 0) == 0) {
+      throw CLI::ValidationError("--captures", "bench --latency times `detect` on files; '" + spec +
+                                                   "' is a synthetic scene (give .pcd or depth images)");
+    }
+    const std::string ext = std::filesystem::path(spec).extension().string();
+    const bool depth = ext == ".npy" || ext == ".png" || ext == ".tif" || ext == ".tiff";
+    if (depth && cli.intrinsics.empty()) {
+      throw CLI::ValidationError("--intrinsics", "the depth image " + spec +
+                                                     " needs the camera intrinsics: add --intrinsics FILE");
+    }
+  }
+  for (const std::string& path : {cli.out_md, cli.out_csv}) {  // fail before the runs, not after
+    if (path.empty()) continue;
+    const auto parent = std::filesystem::path(path).parent_path();
+    if (!parent.empty()) std::filesystem::create_directories(parent);
+    checkOutputPath(path, "bench table");
+  }
+  const std::filesystem::path tmp = std::filesystem::temp_directory_path() /
+                                    ("graspability-latency-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(tmp);
+  struct RemoveTmp {
+    std::filesystem::path dir;
+    ~RemoveTmp() {
+      std::error_code ec;
+      std::filesystem::remove_all(dir, ec);
+    }
+  } remove_tmp{tmp};
+  const std::string json_path = (tmp / "grasps.json").string();
+
+  struct Runs {
+    std::vector<double> total, load, compute, output;
+    std::map<std::string, std::vector<double>> stages;
+    std::size_t grasps = 0;
+  };
+  const int threads = cli.threads > 0 ? cli.threads : static_cast<int>(std::thread::hardware_concurrency());
+  std::ostringstream md, csv;
+  md << "CPU: " << cpuModel() << "; " << threads << " threads (hardware "
+     << std::thread::hardware_concurrency() << "); " << cli.repeats
+     << " timed runs each after one untimed, medians, in ms; `detect` in one process (no process "
+        "start)\n\n"
+     << "command: " << command_line << "\n\n"
+     << "| capture | configuration | total | load | compute | search | refine | JSON | grasps |\n"
+     << "|---|---|---:|---:|---:|---:|---:|---:|---:|\n";
+  // CSV: one row per timed run, a column per stage (the union of the stages seen).
+  struct CsvRow {
+    std::string capture, config;
+    int run;
+    double total, load, compute, output;
+    std::map<std::string, double> stages;
+    std::size_t grasps;
+  };
+  std::vector<CsvRow> csv_rows;
+  std::set<std::string> stage_names;
+  for (const std::string& spec : cli.captures) {
+    std::vector<Runs> runs(configs.size());
+    for (int r = 0; r <= cli.repeats; ++r) {  // run 0: untimed
+      for (std::size_t c = 0; c < configs.size(); ++c) {
+        std::vector<std::string> args{"detect", spec, "--json", json_path};
+        const std::string ext = std::filesystem::path(spec).extension().string();
+        if (!cli.intrinsics.empty() &&
+            (ext == ".npy" || ext == ".png" || ext == ".tif" || ext == ".tiff")) {
+          args.insert(args.end(), {"--intrinsics", cli.intrinsics});
+        }
+        if (cli.threads > 0) args.insert(args.end(), {"--threads", std::to_string(cli.threads)});
+        args.insert(args.end(), configs[c]->flags.begin(), configs[c]->flags.end());
+        GlobalOptions quiet;
+        quiet.quiet = true;
+        DetectTimes times;
+        CLI::App app("graspability");
+        addDetectCommand(app, quiet, &times);
+        app.require_subcommand(1);
+        std::reverse(args.begin(), args.end());  // CLI11 takes the arguments reversed
+        const auto t0 = std::chrono::steady_clock::now();
+        app.parse(args);
+        const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        if (r == 0) continue;
+        Runs& out = runs[c];
+        out.total.push_back(total);
+        out.load.push_back(times.load_s);
+        out.compute.push_back(times.compute_s);
+        out.output.push_back(times.output_s);
+        for (const auto& [stage, seconds] : times.stages) out.stages[stage].push_back(seconds);
+        out.grasps = times.grasps;
+        csv_rows.push_back({spec, configs[c]->name, r, total, times.load_s, times.compute_s,
+                            times.output_s, times.stages, times.grasps});
+        for (const auto& entry : times.stages) stage_names.insert(entry.first);
+      }
+    }
+    for (std::size_t c = 0; c < configs.size(); ++c) {
+      Runs& out = runs[c];
+      auto stage = [&](const std::string& name) {
+        auto it = out.stages.find(name);
+        return it == out.stages.end() ? std::string("-") : ms(medianOf(it->second));
+      };
+      md << "| " << spec << " | " << configs[c]->description << " | " << ms(medianOf(out.total)) << " | "
+         << ms(medianOf(out.load)) << " | " << ms(medianOf(out.compute)) << " | " << stage("evaluate")
+         << " | " << stage("refine") << " | " << ms(medianOf(out.output)) << " | " << out.grasps << " |\n";
+    }
+  }
+  csv << "capture,configuration,run,total_ms,load_ms,compute_ms,output_ms";
+  for (const std::string& name : stage_names) csv << "," << name << "_ms";
+  csv << ",grasps\n";
+  for (const CsvRow& row : csv_rows) {
+    csv << row.capture << "," << row.config << "," << row.run << "," << ms(row.total) << ","
+        << ms(row.load) << "," << ms(row.compute) << "," << ms(row.output);
+    for (const std::string& name : stage_names) {
+      auto it = row.stages.find(name);
+      csv << "," << (it == row.stages.end() ? std::string() : ms(it->second));
+    }
+    csv << "," << row.grasps << "\n";
+  }
+  std::cout << md.str();
+  if (!cli.out_md.empty()) writeFileAtomic(cli.out_md, md.str(), "bench table");
+  if (!cli.out_csv.empty()) writeFileAtomic(cli.out_csv, csv.str(), "bench table");
+}
 
 BenchCapture loadCapture(const std::string& spec, const BenchCliOptions& o) {
   BenchCapture c;
@@ -81,6 +266,10 @@ BenchCapture loadCapture(const std::string& spec, const BenchCliOptions& o) {
 
 void runBenchCommand(const BenchCliOptions& cli, const GlobalOptions& global,
                      const std::string& command_line) {
+  if (cli.latency) {
+    runLatencyBench(cli, command_line);
+    return;
+  }
   for (const std::string& path : {cli.out_md, cli.out_csv}) {  // fail before the runs, not after
     if (path.empty()) continue;
     const auto parent = std::filesystem::path(path).parent_path();
@@ -163,12 +352,24 @@ void addBenchCommand(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--stop-score", o->stop_score,
                   "Stop at the first level with a grasp scoring at least this (0 = off)")
       ->check(CLI::Range(0.0, 1.0));
+  cmd->add_flag("--latency", o->latency,
+                "Time `detect` end to end instead (load -> JSON, in this process) and per stage, "
+                "on --captures files, in the configurations of --configs; --repeats runs each "
+                "(default 5 here), medians");
+  cmd->add_option("--configs", o->configs,
+                  "With --latency: configurations to time (default: all): " + latencyConfigNames())
+      ->delimiter(',');
   cmd->add_flag("--quick", o->quick,
                 "Preset that runs in a few minutes on 1-2 captures: resolutions 5,2,1, 1 repeat, "
                 "4 mm cells, early stop at the first level with a grasp of G >= 0.1 "
                 "(--stop-score 0.1)");
   cmd->callback([o, cmd, &global]() {
     BenchCliOptions run = *o;
+    if (run.latency && cmd->count("--repeats") == 0) run.repeats = 5;
+    if (!run.latency && !run.configs.empty()) {
+      throw CLI::ValidationError("--configs", "needs --latency (the configurations of `detect` it times)");
+    }
+    if (run.latency && run.quick) throw CLI::ValidationError("--quick", "does not apply to --latency");
     if (run.quick) {
       if (cmd->count("--resolutions") == 0) run.resolutions = {5, 2, 1};
       if (cmd->count("--repeats") == 0) run.repeats = 1;
@@ -182,6 +383,7 @@ void addBenchCommand(CLI::App& app, const GlobalOptions& global) {
     for (const auto* opt : cmd->get_options()) {
       if (opt->count() == 0 || opt->get_name() == "--quick" || opt->get_name() == "--help") continue;
       line << " " << opt->get_name();
+      if (opt->get_expected_max() == 0) continue;  // a flag: its name says it
       for (const auto& r : opt->results()) line << " " << r;
     }
     runBenchCommand(run, global, line.str());

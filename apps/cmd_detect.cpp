@@ -289,7 +289,7 @@ pcl::IndicesPtr roiIndices(const pcl::PointCloud<pcl::PointXYZ>& cloud, const Ro
 void writeOutputs(const DetectOptions& o, const std::vector<Grasp>& grasps, const HandModel& hand,
                   const GraspabilityEstimation<pcl::PointXYZ>& est,
                   const pcl::PointCloud<pcl::PointXYZ>& cloud, const ImageProjection& projection,
-                  const std::optional<Eigen::Isometry3d>& camera_pose) {
+                  const std::optional<Eigen::Isometry3d>& camera_pose, bool print_table) {
   const HeightMap& map = est.getHeightMap();
   JsonFrame frame;
   frame.image = projection;
@@ -323,7 +323,7 @@ void writeOutputs(const DetectOptions& o, const std::vector<Grasp>& grasps, cons
   if (o.json_path == "-") {
     std::cout << json;
   } else {
-    if (!grasps.empty()) printTable(std::cout, grasps);
+    if (!grasps.empty() && print_table) printTable(std::cout, grasps);
     if (!o.json_path.empty()) writeFileAtomic(o.json_path, json, "JSON file");
   }
   if (!overlay.empty()) writeImage(o.image_path, overlay);
@@ -331,7 +331,8 @@ void writeOutputs(const DetectOptions& o, const std::vector<Grasp>& grasps, cons
   if (!o.ply_path.empty()) writeGraspPly(o.ply_path, cloud, in_cloud, hand);
 }
 
-void runDetect(const DetectOptions& o, const GlobalOptions& global) {
+void runDetect(const DetectOptions& o, const GlobalOptions& global, DetectTimes* times) {
+  using Clock = std::chrono::steady_clock;
   // --- checks between flags (usage errors, exit 2)
   const Method method = methodFromString(o.method);  // validated by IsMember
   EigenEngineOptions eigen_options = eigenOptions(o, method);
@@ -367,6 +368,7 @@ void runDetect(const DetectOptions& o, const GlobalOptions& global) {
   HandModel hand = o.hand_path.empty() ? defaultParallelHand() : loadHandArgument(o.hand_path);
   std::optional<Eigen::Isometry3d> camera_pose;
   if (!o.camera_pose.empty()) camera_pose = loadPose(o.camera_pose);
+  const auto t_load = Clock::now();
   pcl::PointCloud<pcl::PointXYZ>::Ptr cloud = loadCloud(o.input, in_opts);
   // The input image's pixels (image_pixel, --camera-image): a pinhole or top view fitted
   // from the organized cloud itself.
@@ -391,6 +393,8 @@ void runDetect(const DetectOptions& o, const GlobalOptions& global) {
                 << background->width << " x " << background->height << " points\n";
     }
   }
+
+  if (times) times->load_s = std::chrono::duration<double>(Clock::now() - t_load).count();
 
   // --- estimation set-up (setter errors come from flag values: exit 2)
   GraspabilityEstimation<pcl::PointXYZ> est;
@@ -445,7 +449,6 @@ void runDetect(const DetectOptions& o, const GlobalOptions& global) {
   if (!o.mask.empty()) est.setGraspMask(loadObjectMask(o.mask, *cloud, o.input));
   if (roi) est.setIndices(roiIndices(*cloud, *roi, o, global));
 
-  using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
   std::vector<Grasp> grasps;
   ProgressLine progress(std::cerr, ProgressLine::stderrWanted(global.quiet));
@@ -481,12 +484,19 @@ void runDetect(const DetectOptions& o, const GlobalOptions& global) {
               << " found in " << fixed(seconds, 2) << " s (method " << toString(method) << ")\n";
   }
 
-  writeOutputs(o, grasps, hand, est, *cloud, projection, camera_pose);
+  const auto t_out = Clock::now();
+  writeOutputs(o, grasps, hand, est, *cloud, projection, camera_pose, times == nullptr);
+  if (times) {
+    times->compute_s = seconds;
+    times->output_s = std::chrono::duration<double>(Clock::now() - t_out).count();
+    times->stages = est.getStageTimes();
+    times->grasps = grasps.size();
+  }
 }
 
 }  // namespace
 
-void addDetectCommand(CLI::App& app, const GlobalOptions& global) {
+void addDetectCommand(CLI::App& app, const GlobalOptions& global, DetectTimes* times) {
   auto o = std::make_shared<DetectOptions>();
   CLI::App* cmd = app.add_subcommand(
       "detect", "Find grasps on a point cloud (.pcd), a depth image (.png/.tif/.tiff/.npy with "
@@ -669,11 +679,11 @@ void addDetectCommand(CLI::App& app, const GlobalOptions& global) {
       "Exit codes: 0 success (also when no grasp is found: a message on stderr and an empty "
       "\"grasps\" list in the JSON), 1 runtime error (missing or bad file, failed detection), "
       "2 usage error.");
-  cmd->callback([o, resolution, depth_scale, container_opt, &global]() {
+  cmd->callback([o, resolution, depth_scale, container_opt, &global, times]() {
     o->resolution_given = resolution->count() > 0;
     o->depth_scale_given = depth_scale->count() > 0;
     o->container_given = container_opt->count() > 0;
-    runDetect(*o, global);
+    runDetect(*o, global, times);
   });
 }
 

@@ -4,6 +4,8 @@
 // "graspability: error: ..." and exits 1; CLI11 usage errors exit 2).
 #include <CLI/CLI.hpp>
 
+#include <cstddef>
+#include <map>
 #include <string>
 
 namespace graspability {
@@ -25,7 +27,18 @@ struct GlobalOptions {
 /// @throws std::runtime_error naming the value and the shipped names.
 HandModel loadHandArgument(const std::string& arg);
 
-void addDetectCommand(CLI::App& app, const GlobalOptions& global);
+/// What one `detect` run measured (for `bench --latency`), in seconds.
+struct DetectTimes {
+  double load_s = 0;     ///< reading the input (and any background), fitting its image projection
+  double compute_s = 0;  ///< GraspabilityEstimation::compute(): projection to ranking
+  double output_s = 0;   ///< the JSON and the other outputs asked for, written
+  std::map<std::string, double> stages;  ///< GraspabilityEstimation::getStageTimes()
+  std::size_t grasps = 0;
+};
+
+/// `times`: where each run of the command records its times (the grasp
+/// table is then not printed); null for the command line.
+void addDetectCommand(CLI::App& app, const GlobalOptions& global, DetectTimes* times = nullptr);
 void addSynthCommand(CLI::App& app, const GlobalOptions& global);
 void addBankCommand(CLI::App& app, const GlobalOptions& global);
 void addBenchCommand(CLI::App& app, const GlobalOptions& global);

@@ -27,6 +27,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <string>
 #include <vector>
 
@@ -134,6 +135,47 @@ TEST_F(Cli, BenchNamesItsCapturesAndOutputs) {
     EXPECT_NE(help.output.find(default_output), std::string::npos) << default_output << "\n" << help.output;
   EXPECT_EQ(help.output.find("docs/"), std::string::npos) << help.output;
   EXPECT_EQ(help.output.find("shared/data"), std::string::npos) << help.output;
+}
+
+// bench --latency runs `detect` itself, in-process: the grasps it reports are
+// those of the command, and every timed run is in the CSV.
+TEST_F(Cli, BenchLatencyTimesTheDetectCommand) {
+  REQUIRE_CLI();
+  const std::string box = boxScene();
+  const std::string md = file("latency.md"), csv = file("latency.csv");
+  const Result r = run("bench --latency --captures " + box + " --configs grid --repeats 2 --threads 1 "
+                       "--out-md " + md + " --out-csv " + csv);
+  ASSERT_EQ(r.code, 0) << r.output;
+  const Result detect = run("detect " + box + " --no-refine --threads 1 --json -", false);
+  ASSERT_EQ(detect.code, 0);
+  const auto count_at = detect.output.find("\"grasp_count\":");
+  ASSERT_NE(count_at, std::string::npos) << detect.output;
+  const int grasps = std::stoi(detect.output.substr(count_at + 14));
+  ASSERT_GT(grasps, 0);
+  std::ifstream md_in(md);
+  std::string md_text((std::istreambuf_iterator<char>(md_in)), std::istreambuf_iterator<char>());
+  const std::string row = "| " + box + " | 10 mm/10 deg grid, no refinement | ";
+  const auto row_at = md_text.find(row);
+  ASSERT_NE(row_at, std::string::npos) << md_text;
+  const std::string line = md_text.substr(row_at, md_text.find('\n', row_at) - row_at);
+  const std::string last = line.substr(line.rfind('|', line.size() - 2) + 1);
+  EXPECT_EQ(std::stoi(last), grasps) << line;
+  // One row per timed run, with the search stage's time among its columns.
+  std::ifstream csv_in(csv);
+  std::string header, csv_line;
+  ASSERT_TRUE(std::getline(csv_in, header));
+  EXPECT_NE(header.find(",evaluate_ms,"), std::string::npos) << header;
+  int timed = 0;
+  while (std::getline(csv_in, csv_line)) {
+    EXPECT_EQ(csv_line.rfind(box + ",grid,", 0), 0u) << csv_line;
+    EXPECT_EQ(csv_line.substr(csv_line.rfind(',') + 1), std::to_string(grasps)) << csv_line;
+    ++timed;
+  }
+  EXPECT_EQ(timed, 2);
+  expectUsageError("bench --latency --captures " + box + " --configs fastest", "default, default-fft");
+  expectUsageError("bench --captures " + box + " --configs grid", "needs --latency");
+  expectUsageError("bench --latency --captures synthetic:bin:1", "synthetic scene");
+  expectUsageError("bench --latency --captures " + file("depth_0.npy"), "--intrinsics");
 }
 
 TEST_F(Cli, MissingAndBadInputFilesExitOne) {
