@@ -49,6 +49,7 @@ struct BenchCliOptions {
   int max_levels = 12;
   double stop_score = 0.0;
   double contribution_ratio = 0.0, coarse_contribution_ratio = 0.0;
+  double tie_ratio = 0.05;
   bool quick = false;
   bool latency = false;
   std::vector<std::string> configs;  ///< --latency: configuration names (default: all)
@@ -287,6 +288,7 @@ void runBenchCommand(const BenchCliOptions& cli, const GlobalOptions& global,
   o.stop_score = cli.stop_score;
   o.contribution_ratio = cli.contribution_ratio;
   o.coarse_contribution_ratio = cli.coarse_contribution_ratio;
+  o.tie_ratio = cli.tie_ratio;
   o.cache_dir = cli.cache_dir;
   if (!global.quiet) o.log = [](const std::string& s) { std::cerr << "bench: " << s << "\n"; };
 
@@ -320,7 +322,8 @@ void addBenchCommand(CLI::App& app, const GlobalOptions& global) {
   auto o = std::make_shared<BenchCliOptions>();
   CLI::App* cmd = app.add_subcommand(
       "bench", "Time every engine and the coarse-to-fine search side by side, with the detection "
-               "error (eq. 13) against the exact engine at 1 mm/1 deg; Markdown and CSV out");
+               "error (eq. 13, and tie-aware) against the exact engine at 1 mm/1 deg; Markdown "
+               "and CSV out; or (--latency) time `detect` end to end");
   cmd->add_option("--captures", o->captures,
                   "Captures, required: .pcd files, depth images (.npy/.png/.tif with --intrinsics; "
                   "real: unknown = free) or synthetic:NAME:SEED, e.g. --captures "
@@ -338,6 +341,11 @@ void addBenchCommand(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--coarse-contribution-ratio", o->coarse_contribution_ratio,
                   "Contribution ratio of the coarse-to-fine search's bank (default: the bank's)")
       ->check(CLI::Range(1e-6, 1.0));
+  cmd->add_option("--tie-ratio", o->tie_ratio,
+                  "Tie-aware error: the reference's grasps scoring within this fraction of its "
+                  "best count as equally right")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
   cmd->add_option("--repeats", o->repeats, "Timed runs per configuration (median)")
       ->check(CLI::Range(1, 1000));
   cmd->add_option("--out-md", o->out_md, "Markdown table file ('' = none)")->capture_default_str();

@@ -11,6 +11,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace graspability {
 namespace {
@@ -51,6 +52,31 @@ TEST(Bench, ThreeFingerErrorIgnoresCyclicRelabelling) {
   const Grasp b = someGrasp(0.2 + 2.0 * M_PI / 3.0);
   EXPECT_NEAR(detectionError_m(a, b, hand), 0.0, 1e-9);
   EXPECT_GT(detectionError_m(a, someGrasp(0.2 + M_PI / 3.0), hand), 0.01);
+}
+
+// The tie-aware error counts any reference grasp within the tie ratio of the
+// best score as right: a swap of two near-ties is no error, a third-best grasp
+// far below the best still is.
+TEST(Bench, TieAwareErrorTakesTheNearestNearTie) {
+  const HandModel hand = benchHand("parallel");
+  Grasp best = someGrasp(0.3), tie = someGrasp(0.3), weak = someGrasp(0.3);
+  best.score = 0.50;
+  tie.score = 0.48;  // within 5 % of the best
+  weak.score = 0.30;
+  tie.position_m += Eigen::Vector3d(0.10, 0.0, 0.0);   // another part, 100 mm away
+  weak.position_m += Eigen::Vector3d(0.0, 0.10, 0.0);
+  const std::vector<Grasp> ranked{best, tie, weak};
+  Grasp near_tie = tie;
+  near_tie.position_m += Eigen::Vector3d(0.003, 0.004, 0.0);
+  EXPECT_NEAR(tieAwareError_m(ranked, near_tie, hand, 0.05), 0.005 * std::sqrt(2.0), 1e-9);
+  EXPECT_GT(detectionError_m(best, near_tie, hand), 0.09);  // eq. 13 alone: a part's spacing
+  // Ratio 0: only the best counts, as in eq. 13.
+  EXPECT_NEAR(tieAwareError_m(ranked, near_tie, hand, 0.0), detectionError_m(best, near_tie, hand), 1e-12);
+  // A grasp on the weak part is far from every near-tie.
+  EXPECT_NEAR(tieAwareError_m(ranked, weak, hand, 0.05),
+              std::min(detectionError_m(best, weak, hand), detectionError_m(tie, weak, hand)), 1e-12);
+  EXPECT_THROW(tieAwareError_m({}, best, hand, 0.05), std::invalid_argument);
+  EXPECT_THROW(tieAwareError_m(ranked, best, hand, 1.5), std::invalid_argument);
 }
 
 TEST(Bench, HandsAndOptionErrors) {
@@ -104,6 +130,9 @@ TEST(Bench, TinyRunIsConsistent) {
     EXPECT_GE(row.total_ms, row.search_ms);
     if (row.found) {
       EXPECT_GE(row.error_mm, 0.0);
+      // The reference's best is one of its near-ties: never above eq. 13.
+      EXPECT_GE(row.tie_error_mm, 0.0);
+      EXPECT_LE(row.tie_error_mm, row.error_mm + 1e-9);
     }
   }
   EXPECT_EQ(r.rows[0].states, 5 * 18);

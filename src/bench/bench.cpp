@@ -20,6 +20,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
+#include <limits>
 #include <map>
 #include <memory>
 #include <sstream>
@@ -50,7 +51,8 @@ double median(std::vector<double> v) {
 /// What one configuration detected.
 struct Detection {
   bool found = false;
-  Grasp grasp;
+  Grasp grasp;                ///< the best (ranked[0])
+  std::vector<Grasp> ranked;  ///< all ranked grasps, best first
 };
 
 SearchParams searchParams(const BenchOptions& o, const BenchCapture& c, double step_mm) {
@@ -78,7 +80,7 @@ std::pair<double, double> runOnce(const BenchCapture& capture, const HandModel& 
   // 3D check against every input point, as GraspabilityEstimation does.
   const GraspVerifier verifier(capture.cloud, nullptr, hand);
   PipelineParams params;
-  params.ranking.top_k = 1;
+  params.ranking.top_k = o.ranked_grasps;
   params.verifier = &verifier;
   if (method == kCoarseToFine) {
     // The coarse grid, refined down to `resolution` (capped at half the coarse steps).
@@ -94,6 +96,7 @@ std::pair<double, double> runOnce(const BenchCapture& capture, const HandModel& 
   const PipelineResult result = runPipeline(map, hand, params, engine);
   const double total_ms = msSince(t0);
   detection.found = !result.grasps.empty();
+  detection.ranked = result.grasps;
   if (detection.found) detection.grasp = result.grasps.front();
   return {total_ms, 1e3 * (result.times.evaluate_s + result.times.refine_s)};
 }
@@ -123,42 +126,43 @@ std::string cacheKey(const BenchCapture& c, const std::string& hand, const Bench
     if (!std::isalnum(static_cast<unsigned char>(ch)) && ch != '.' && ch != '_' && ch != '-')
       ch = '_';
   }
-  return key + ".ref";
+  return key + "_top" + std::to_string(o.ranked_grasps) + ".ref";
 }
 
-/// Cached reference: fingertips (camera frame) only; "none" if no grasp.
+/// Cached reference: "grasps N", then per ranked grasp its pose, opening,
+/// angle, score and level (enough for eq. 13 and the ties); N = 0: no grasp.
 bool loadReference(const std::string& path, Detection& ref, const HandModel& hand) {
   std::ifstream in(path);
   if (!in) return false;
   std::string tag;
-  in >> tag;
-  if (tag == "none") {
-    ref.found = false;
-    return true;
+  int n = -1;
+  in >> tag >> n;
+  if (tag != "grasps" || !in || n < 0 || n > 100000) return false;
+  std::vector<Grasp> ranked;
+  for (int k = 0; k < n; ++k) {
+    Grasp g;
+    double px, py, pz;
+    in >> px >> py >> pz >> g.opening_width_m >> g.angle_rad >> g.score >> g.level_m;
+    Eigen::Matrix3d rot;
+    for (int i = 0; i < 9; ++i) in >> rot(i / 3, i % 3);
+    if (!in) return false;
+    g.position_m = {px, py, pz};
+    g.rotation = rot;
+    g.insertion_depth_m = hand.insertionDepth_m();
+    ranked.push_back(g);
   }
-  if (tag != "grasp") return false;
-  Grasp g;
-  double px, py, pz;
-  in >> px >> py >> pz >> g.opening_width_m >> g.angle_rad >> g.score >> g.level_m;
-  Eigen::Matrix3d rot;
-  for (int i = 0; i < 9; ++i) in >> rot(i / 3, i % 3);
-  if (!in) return false;
-  g.position_m = {px, py, pz};
-  g.rotation = rot;
-  g.insertion_depth_m = hand.insertionDepth_m();
-  ref.found = true;
-  ref.grasp = g;
+  ref.ranked = ranked;
+  ref.found = !ranked.empty();
+  if (ref.found) ref.grasp = ranked.front();
   return true;
 }
 
 void saveReference(const std::string& path, const Detection& ref) {
   std::ostringstream out;
   out << std::setprecision(17);
-  if (!ref.found) {
-    out << "none\n";
-  } else {
-    const Grasp& g = ref.grasp;
-    out << "grasp " << g.position_m.x() << " " << g.position_m.y() << " " << g.position_m.z() << " "
+  out << "grasps " << ref.ranked.size() << "\n";
+  for (const Grasp& g : ref.ranked) {
+    out << g.position_m.x() << " " << g.position_m.y() << " " << g.position_m.z() << " "
         << g.opening_width_m << " " << g.angle_rad << " " << g.score << " " << g.level_m;
     for (int i = 0; i < 9; ++i) out << " " << g.rotation(i / 3, i % 3);
     out << "\n";
@@ -205,7 +209,28 @@ std::string cpuModel() {
   return "unknown";
 }
 
+double tieAwareError_m(const std::vector<Grasp>& reference_ranked, const Grasp& detected,
+                       const HandModel& hand, double tie_ratio) {
+  if (reference_ranked.empty())
+    throw std::invalid_argument("graspability::tieAwareError_m: the reference has no grasp");
+  if (!(tie_ratio >= 0.0 && tie_ratio <= 1.0))
+    throw std::invalid_argument("graspability::tieAwareError_m: tie_ratio = " + std::to_string(tie_ratio) +
+                                " must be in [0, 1]");
+  double best = reference_ranked.front().score;
+  for (const Grasp& g : reference_ranked) best = std::max(best, g.score);
+  const double bar = (1.0 - tie_ratio) * best;
+  double error = std::numeric_limits<double>::infinity();
+  for (const Grasp& g : reference_ranked) {
+    if (g.score >= bar) error = std::min(error, detectionError_m(g, detected, hand));
+  }
+  return error;
+}
+
 BenchReport runBench(const std::vector<BenchCapture>& captures, const BenchOptions& o) {
+  if (!(o.tie_ratio >= 0.0 && o.tie_ratio <= 1.0))
+    throw std::invalid_argument("graspability::runBench: tie_ratio must be in [0, 1]");
+  if (o.ranked_grasps < 1)
+    throw std::invalid_argument("graspability::runBench: ranked_grasps must be >= 1");
   if (o.repeats < 1)
     throw std::invalid_argument("graspability::runBench: repeats = " + std::to_string(o.repeats) +
                                 " must be >= 1");
@@ -315,8 +340,10 @@ BenchReport runBench(const std::vector<BenchCapture>& captures, const BenchOptio
         saveReference(cache_path, reference);
       }
       for (auto& [row, det] : rows) {
-        if (reference.found && det.found)
+        if (reference.found && det.found) {
           row.error_mm = 1e3 * detectionError_m(reference.grasp, det.grasp, hand);
+          row.tie_error_mm = 1e3 * tieAwareError_m(reference.ranked, det.grasp, hand, o.tie_ratio);
+        }
         report.rows.push_back(row);
       }
     }
@@ -328,7 +355,7 @@ namespace {
 
 /// Summary rows: per (hand, resolution, method), medians over captures.
 struct Summary {
-  double total_ms = 0, search_ms = 0, error_mm = -1;
+  double total_ms = 0, search_ms = 0, error_mm = -1, tie_error_mm = -1;
   int captures = 0, found = 0;
 };
 
@@ -338,17 +365,19 @@ std::map<std::tuple<std::string, int, std::string>, Summary> summarise(const Ben
   std::map<std::tuple<std::string, int, std::string>, Summary> out;
   for (const auto& [key, rows] : groups) {
     Summary s;
-    std::vector<double> t, se, e;
+    std::vector<double> t, se, e, te;
     for (const BenchRow* row : rows) {
       t.push_back(row->total_ms);
       se.push_back(row->search_ms);
       if (row->error_mm >= 0) e.push_back(row->error_mm);
+      if (row->tie_error_mm >= 0) te.push_back(row->tie_error_mm);
       s.found += row->found ? 1 : 0;
     }
     s.captures = static_cast<int>(rows.size());
     s.total_ms = median(t);
     s.search_ms = median(se);
     s.error_mm = e.empty() ? -1 : median(e);
+    s.tie_error_mm = te.empty() ? -1 : median(te);
     out[key] = s;
   }
   return out;
@@ -363,17 +392,20 @@ std::string benchMarkdown(const BenchReport& r) {
   if (!r.command.empty()) s << "Command: `" << r.command << "`\n";
   s << "\nTimes are medians per capture (height map + search + ranking with the 3D check; "
        "engine/bank construction excluded, listed as setup). Search = evaluateGraspability "
-       "(+ refinement). Error = eq. 13 against the exact engine at 1 mm / 1°, mm. "
+       "(+ refinement). Error = eq. 13 against the exact engine at 1 mm / 1°, mm; tie-aware "
+       "error = eq. 13 to the nearest of its ranked grasps scoring within the tie ratio of its "
+       "best. "
        "Resolution k = widths by k mm and angles by k° (coarse-to-fine: coarse grid refined to "
        "k mm / k°). Captures marked * treat unknown cells as free.\n\n";
   const auto sum = summarise(r);
   s << "| hand | res | method | captures | found | median total ms | median search ms | "
-       "median error mm |\n|---|---|---|---|---|---|---|---|\n";
+       "median error mm | median tie-aware error mm |\n|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& [key, v] : sum) {
     const auto& [hand, res, method] = key;
     s << "| " << hand << " | " << res << " | " << method << " | " << v.captures << " | "
       << v.found << " | " << fmt(v.total_ms, 1) << " | " << fmt(v.search_ms, 1) << " | "
-      << (v.error_mm >= 0 ? fmt(v.error_mm, 2) : std::string("–")) << " |\n";
+      << (v.error_mm >= 0 ? fmt(v.error_mm, 2) : std::string("–")) << " | "
+      << (v.tie_error_mm >= 0 ? fmt(v.tie_error_mm, 2) : std::string("–")) << " |\n";
   }
   // Key ratios per hand (search times, medians over captures).
   s << "\nKey ratios (median search time, same run):\n\n";
@@ -404,16 +436,19 @@ std::string benchMarkdown(const BenchReport& r) {
       s << "- " << hand << ": median error coarse-to-fine 1 mm/1° = "
         << (c2f1->error_mm >= 0 ? fmt(c2f1->error_mm, 2) : std::string("–"))
         << " mm vs exact 2 mm/2° = " << (ex2->error_mm >= 0 ? fmt(ex2->error_mm, 2) : std::string("–"))
-        << " mm\n";
+        << " mm (tie-aware: "
+        << (c2f1->tie_error_mm >= 0 ? fmt(c2f1->tie_error_mm, 2) : std::string("–")) << " vs "
+        << (ex2->tie_error_mm >= 0 ? fmt(ex2->tie_error_mm, 2) : std::string("–")) << " mm)\n";
   }
   s << "\nPer capture:\n\n| capture | map | hand | res | method | states | total ms | search ms | "
-       "setup ms | score | error mm |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
+       "setup ms | score | error mm | tie-aware error mm |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& row : r.rows) {
     s << "| " << row.capture << (row.unknown_is_free ? "*" : "") << " | " << row.map_cols << "×"
       << row.map_rows << " | " << row.hand << " | " << row.resolution << " | " << row.method
       << " | " << row.states << " | " << fmt(row.total_ms, 1) << " | " << fmt(row.search_ms, 1)
       << " | " << fmt(row.setup_ms, 0) << " | " << (row.found ? fmt(row.score, 3) : "–") << " | "
-      << (row.error_mm >= 0 ? fmt(row.error_mm, 2) : std::string("–")) << " |\n";
+      << (row.error_mm >= 0 ? fmt(row.error_mm, 2) : std::string("–")) << " | "
+      << (row.tie_error_mm >= 0 ? fmt(row.tie_error_mm, 2) : std::string("–")) << " |\n";
   }
   return s.str();
 }
@@ -421,7 +456,7 @@ std::string benchMarkdown(const BenchReport& r) {
 std::string benchCsv(const BenchReport& r) {
   std::ostringstream s;
   s << "cpu,threads,cell_mm,capture,unknown_is_free,map_cols,map_rows,hand,resolution,method,"
-       "states,total_ms,search_ms,setup_ms,found,score,error_mm\n";
+       "states,total_ms,search_ms,setup_ms,found,score,error_mm,tie_error_mm\n";
   std::string cpu = r.cpu;
   std::replace(cpu.begin(), cpu.end(), ',', ' ');
   for (const auto& row : r.rows) {
@@ -430,7 +465,8 @@ std::string benchCsv(const BenchReport& r) {
       << row.hand << "," << row.resolution << "," << row.method << "," << row.states << ","
       << fmt(row.total_ms, 3) << "," << fmt(row.search_ms, 3) << "," << fmt(row.setup_ms, 1)
       << "," << (row.found ? 1 : 0) << "," << fmt(row.score, 6) << ","
-      << (row.error_mm >= 0 ? fmt(row.error_mm, 4) : std::string("")) << "\n";
+      << (row.error_mm >= 0 ? fmt(row.error_mm, 4) : std::string("")) << ","
+      << (row.tie_error_mm >= 0 ? fmt(row.tie_error_mm, 4) : std::string("")) << "\n";
   }
   return s.str();
 }

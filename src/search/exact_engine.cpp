@@ -708,9 +708,11 @@ class BoxEngine final : public TemplateEngine {
     // Few such nodes: the cells are found from the nodes (the cells whose
     // top-left node a node is lie in the map-frame image of its unit square),
     // not by a pass over every cell. kNodeCost: one node's search relative to
-    // the dense pass's cost per cell.
-    constexpr std::size_t kNodeCost = 12;
-    if (!off_grid_contact && touching * kNodeCost < lk.node.size()) {
+    // the dense pass's cost per cell (callgrind, default detect on the PhoXi
+    // depth_0 without refinement, engine instructions: 8.04 G at 12, 7.77 G at
+    // 6, 6.76 G at 3, 5.86 G at 2 and at 1).
+    constexpr std::size_t kNodeCost = 2;
+    if (!off_grid_contact && touching * kNodeCost < static_cast<std::size_t>(s.t_cells.area())) {
       const Scratch::Inverse& inv = s.inverse;
       for (int k = rg.f_row0; k + 1 < rg.f_row1; ++k) {
         const auto [lo, hi] = quadSpan(s, k);

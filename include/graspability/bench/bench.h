@@ -54,6 +54,10 @@ struct BenchOptions {
   /// polished on exact responses, so a lower rank may do); 0 = the default.
   double coarse_contribution_ratio = 0.0;
   std::string cache_dir;            ///< reference grasps are cached here ("" = no cache)
+  /// The tie-aware error: the reference's grasps within this fraction of its
+  /// best score count as equally right (tieAwareError_m()).
+  double tie_ratio = 0.05;
+  int ranked_grasps = 10;           ///< grasps each run ranks (top-K), the reference's ties among them
   std::function<void(const std::string&)> log;  ///< progress lines (may be empty)
 };
 
@@ -70,7 +74,18 @@ struct BenchRow {
   bool found = false;        ///< a grasp was detected
   double score = 0;          ///< G of the detected grasp
   double error_mm = -1;      ///< eq. 13 against the reference, mm (−1: no grasp or no reference)
+  /// eq. 13 against the nearest of the reference's near-ties (tieAwareError_m()), mm (−1: none).
+  double tie_error_mm = -1;
 };
+
+/// The tie-aware detection error: eq. 13 (detectionError_m()) from `detected`
+/// to the nearest grasp of `reference_ranked` (the reference's ranked grasps,
+/// best first) whose score is at least (1 − tie_ratio) × the best score. A
+/// scene with near-equal grasps on different parts then does not count a
+/// swap of two near-ties as an error of a part's spacing.
+/// @throws std::invalid_argument for an empty reference, or tie_ratio outside [0, 1].
+double tieAwareError_m(const std::vector<Grasp>& reference_ranked, const Grasp& detected,
+                       const HandModel& hand, double tie_ratio);
 
 /// Everything the bench measured.
 struct BenchReport {
