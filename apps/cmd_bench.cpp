@@ -333,7 +333,9 @@ void addBenchCommand(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--hands", o->hands, "parallel and/or three-finger")->delimiter(',');
   cmd->add_option("--resolutions", o->resolutions, "State-grid steps k (k mm and k deg)")
       ->delimiter(',');
-  cmd->add_option("--methods", o->methods, "exact, eigen-linear, eigen-fit, coarse-to-fine")
+  cmd->add_option("--methods", o->methods,
+                  "exact (FFT), exact-box (detect's engine), eigen-linear, eigen-fit, "
+                  "coarse-to-fine (eigen-fit grid, refined), coarse-to-fine-exact (detect's default)")
       ->delimiter(',');
   cmd->add_option("--contribution-ratio", o->contribution_ratio,
                   "Eigen-template contribution ratio of eigen-linear/eigen-fit (default: the bank's)")

@@ -116,13 +116,13 @@ TEST(Bench, TinyRunIsConsistent) {
   BenchOptions o;
   o.hands = {"parallel"};
   o.resolutions = {10};
-  o.methods = {"eigen-fit", "coarse-to-fine"};
+  o.methods = {"eigen-fit", "coarse-to-fine", "exact-box", "coarse-to-fine-exact"};
   o.repeats = 1;
   o.cell_m = 0.004;
   o.max_levels = 2;
   o.coarse_step = 20;
   const BenchReport r = runBench({c}, o);
-  ASSERT_EQ(r.rows.size(), 2u);
+  ASSERT_EQ(r.rows.size(), 4u);
   EXPECT_FALSE(r.cpu.empty());
   for (const auto& row : r.rows) {
     EXPECT_EQ(row.capture, "box");
@@ -135,12 +135,17 @@ TEST(Bench, TinyRunIsConsistent) {
       EXPECT_LE(row.tie_error_mm, row.error_mm + 1e-9);
     }
   }
-  EXPECT_EQ(r.rows[0].states, 5 * 18);
+  EXPECT_EQ(r.rows[0].states, 5 * 18);  // 10 mm / 10°
+  EXPECT_EQ(r.rows[2].states, 5 * 18);
+  EXPECT_EQ(r.rows[1].states, r.rows[3].states);  // both coarse-to-fine: the 20 mm / 20° grid
+  EXPECT_LT(r.rows[3].states, r.rows[2].states);
   const std::string csv = benchCsv(r);
-  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 3);
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 5);
   const std::string md = benchMarkdown(r);
   EXPECT_NE(md.find(r.cpu), std::string::npos);
   EXPECT_NE(md.find("coarse-to-fine"), std::string::npos);
+  EXPECT_NE(md.find("coarse-to-fine-exact"), std::string::npos);
+  EXPECT_NE(md.find("tie-aware"), std::string::npos);
 }
 
 }  // namespace

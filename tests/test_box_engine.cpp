@@ -15,6 +15,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <random>
 #include <thread>
 #include <vector>
@@ -317,4 +318,47 @@ TEST(BoxEngine, GraspableBatchEqualsTheBinarisedResponses) {
   EXPECT_GT(graspable_maps, 0);
   EXPECT_GT(contact_maps, graspable_maps);
   EXPECT_LT(graspable_maps, maps);
+}
+
+// The refinement's windows (windowResponses(), shared by both exact engines)
+// are the direct sum Σ_t H(t) O(p + t) with the rendered templates, on every
+// cell of the window, for the parallel hand and for the three-finger hand
+// (whose templates are no rectangles).
+TEST(ExactEngines, WindowResponsesAreTheDirectSum) {
+  const double res = 0.004;
+  const g::HeightMap map = blocksMap(res, 40, 52, 5);
+  const g::HandModel three = g::HandModel::threeFinger(0.01, 0.015, 0.02, 0.06, 0.03);
+  struct Case {
+    g::HandModel hand;
+    std::unique_ptr<g::ResponseEngine> engine;
+  };
+  std::vector<Case> cases;
+  cases.push_back({parallelHand(), g::makeBoxEngine(parallelHand(), res)});
+  cases.push_back({parallelHand(), g::makeExactEngine(parallelHand(), res)});
+  cases.push_back({three, g::makeExactEngine(three, res)});
+  for (Case& k : cases) {
+    SCOPED_TRACE(k.engine->name() + " " + k.hand.typeName());
+    const g::LevelMasks level = g::makeLevelMasks(map, 0.03, k.hand.insertionDepth_m(), k.engine->padPx(), true);
+    k.engine->setLevels({level});
+    const g::TemplateBank bank(k.hand, res);
+    for (const g::HandState st : {g::HandState{0.037, 0.3}, g::HandState{0.06, 2.0}, g::HandState{0.02, 0.0}}) {
+      const g::TemplatePair tmpl = bank.render(st);
+      const cv::Rect win(3, 5, 17, 9);
+      cv::Mat t, c;
+      k.engine->windowResponses(st, 0, win, t, c);
+      ASSERT_EQ(t.size(), win.size());
+      ASSERT_EQ(c.size(), win.size());
+      double t_max = 0;
+      for (int i = 0; i < win.height; ++i) {
+        for (int j = 0; j < win.width; ++j) {
+          const double bt = bruteSum(level.contact, tmpl.contact, win.y + i, win.x + j);
+          const double bc = bruteSum(level.collision, tmpl.collision, win.y + i, win.x + j);
+          EXPECT_NEAR(t.at<float>(i, j), bt, 1e-4 * std::max(1.0, bt)) << i << " " << j;
+          EXPECT_NEAR(c.at<float>(i, j), bc, 1e-4 * std::max(1.0, bc)) << i << " " << j;
+          t_max = std::max(t_max, bt);
+        }
+      }
+      EXPECT_GT(t_max, 1.0);  // the window sees contact
+    }
+  }
 }

@@ -35,7 +35,18 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 constexpr double kDeg = detail::kPi / 180.0;
-const char* kCoarseToFine = "coarse-to-fine";
+const char* kCoarseToFine = "coarse-to-fine";              // eigen-fit grid, refined
+const char* kCoarseToFineExact = "coarse-to-fine-exact";   // the default engine's grid, refined exactly
+
+bool isCoarseToFine(const std::string& method) {
+  return method == kCoarseToFine || method == kCoarseToFineExact;
+}
+
+std::string methodChoices() {
+  std::string s;
+  for (const std::string& m : benchMethodNames()) s += (s.empty() ? "" : ", ") + m;
+  return s;
+}
 
 double msSince(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
@@ -82,7 +93,7 @@ std::pair<double, double> runOnce(const BenchCapture& capture, const HandModel& 
   PipelineParams params;
   params.ranking.top_k = o.ranked_grasps;
   params.verifier = &verifier;
-  if (method == kCoarseToFine) {
+  if (isCoarseToFine(method)) {
     // The coarse grid, refined down to `resolution` (capped at half the coarse steps).
     params.search = searchParams(o, capture, o.coarse_step);
     params.refine = true;
@@ -109,11 +120,13 @@ std::unique_ptr<ResponseEngine> engineFor(const std::string& method, const HandM
   eigen.bank.contribution_ratio = method == kCoarseToFine ? o.coarse_contribution_ratio
                                                           : o.contribution_ratio;
   if (method == "exact") return makeEngine(Method::ExactFft, hand, cell_m);  // the paper's baseline
+  // detect's default engine: box sums for rectangle hands, else the FFT engine.
+  if (method == "exact-box" || method == kCoarseToFineExact) return makeEngine(Method::Exact, hand, cell_m);
   if (method == "eigen-linear") return makeEngine(Method::EigenLinear, hand, cell_m, eigen);
   if (method == "eigen-fit" || method == kCoarseToFine)
     return makeEngine(Method::EigenFit, hand, cell_m, eigen);
   throw std::invalid_argument("graspability::runBench: unknown method '" + method +
-                              "' (choices: exact, eigen-linear, eigen-fit, coarse-to-fine)");
+                              "' (choices: " + methodChoices() + ")");
 }
 
 std::string cacheKey(const BenchCapture& c, const std::string& hand, const BenchOptions& o) {
@@ -183,7 +196,7 @@ std::string fmt(double v, int precision) {
 }  // namespace
 
 std::vector<std::string> benchMethodNames() {
-  return {"exact", "eigen-linear", "eigen-fit", kCoarseToFine};
+  return {"exact", "exact-box", "eigen-linear", "eigen-fit", kCoarseToFine, kCoarseToFineExact};
 }
 
 HandModel benchHand(const std::string& name) {
@@ -256,7 +269,7 @@ BenchReport runBench(const std::vector<BenchCapture>& captures, const BenchOptio
     const auto names = benchMethodNames();
     if (std::find(names.begin(), names.end(), m) == names.end())
       throw std::invalid_argument("graspability::runBench: unknown method '" + m +
-                                  "' (choices: exact, eigen-linear, eigen-fit, coarse-to-fine)");
+                                  "' (choices: " + methodChoices() + ")");
   }
   auto log = [&](const std::string& s) {
     if (o.log) o.log(s);
@@ -291,7 +304,7 @@ BenchReport runBench(const std::vector<BenchCapture>& captures, const BenchOptio
           row.resolution = res;
           row.unknown_is_free = capture.unknown_is_free;
           row.setup_ms = setup_ms[m];
-          const int grid_step = m == kCoarseToFine ? o.coarse_step : res;
+          const int grid_step = isCoarseToFine(m) ? o.coarse_step : res;
           row.states = static_cast<int>(makeStateGrid(hand, grid_step * 1e-3, grid_step * kDeg).size());
           std::vector<double> totals, searches;
           Detection det;
@@ -392,7 +405,10 @@ std::string benchMarkdown(const BenchReport& r) {
   if (!r.command.empty()) s << "Command: `" << r.command << "`\n";
   s << "\nTimes are medians per capture (height map + search + ranking with the 3D check; "
        "engine/bank construction excluded, listed as setup). Search = evaluateGraspability "
-       "(+ refinement). Error = eq. 13 against the exact engine at 1 mm / 1°, mm; tie-aware "
+       "(+ refinement). exact = the FFT engine (the paper's), exact-box = detect's default "
+       "engine (box sums for rectangle hands, else FFT); coarse-to-fine = eigen-fit 10 mm/10° "
+       "grid refined on the eigen model then polished exactly, coarse-to-fine-exact = detect's "
+       "default (exact-box grid refined on exact responses). Error = eq. 13 against the exact engine at 1 mm / 1°, mm; tie-aware "
        "error = eq. 13 to the nearest of its ranked grasps scoring within the tie ratio of its "
        "best. "
        "Resolution k = widths by k mm and angles by k° (coarse-to-fine: coarse grid refined to "
@@ -422,23 +438,29 @@ std::string benchMarkdown(const BenchReport& r) {
     const Summary* ex2 = get(2, "exact");
     const Summary* ex5 = get(5, "exact");
     const Summary* fit1 = get(1, "eigen-fit");
-    const Summary* c2f1 = get(1, kCoarseToFine);
+    const Summary* box5 = get(5, "exact-box");
     if (ex1 && fit1 && fit1->search_ms > 0)
       s << "- " << hand << ": eigen-fit / exact at 1 mm/1°: "
         << fmt(fit1->search_ms / ex1->search_ms, 3) << "\n";
-    if (ex1 && c2f1 && c2f1->search_ms > 0)
-      s << "- " << hand << ": exact 1 mm/1° / coarse-to-fine 1 mm/1°: "
-        << fmt(ex1->search_ms / c2f1->search_ms, 1) << "×\n";
-    if (ex5 && c2f1 && c2f1->search_ms > 0)
-      s << "- " << hand << ": exact 5 mm/5° / coarse-to-fine 1 mm/1°: "
-        << fmt(ex5->search_ms / c2f1->search_ms, 2) << "×\n";
-    if (ex2 && c2f1)
-      s << "- " << hand << ": median error coarse-to-fine 1 mm/1° = "
-        << (c2f1->error_mm >= 0 ? fmt(c2f1->error_mm, 2) : std::string("–"))
-        << " mm vs exact 2 mm/2° = " << (ex2->error_mm >= 0 ? fmt(ex2->error_mm, 2) : std::string("–"))
-        << " mm (tie-aware: "
-        << (c2f1->tie_error_mm >= 0 ? fmt(c2f1->tie_error_mm, 2) : std::string("–")) << " vs "
-        << (ex2->tie_error_mm >= 0 ? fmt(ex2->tie_error_mm, 2) : std::string("–")) << " mm)\n";
+    if (ex5 && box5 && box5->search_ms > 0)
+      s << "- " << hand << ": exact (FFT) / exact-box at 5 mm/5°: "
+        << fmt(ex5->search_ms / box5->search_ms, 2) << "×\n";
+    for (const char* c2f : {kCoarseToFine, kCoarseToFineExact}) {
+      const Summary* c2f1 = get(1, c2f);
+      if (ex1 && c2f1 && c2f1->search_ms > 0)
+        s << "- " << hand << ": exact 1 mm/1° / " << c2f << " 1 mm/1°: "
+          << fmt(ex1->search_ms / c2f1->search_ms, 1) << "×\n";
+      if (ex5 && c2f1 && c2f1->search_ms > 0)
+        s << "- " << hand << ": exact 5 mm/5° / " << c2f << " 1 mm/1°: "
+          << fmt(ex5->search_ms / c2f1->search_ms, 2) << "×\n";
+      if (ex2 && c2f1)
+        s << "- " << hand << ": median error " << c2f << " 1 mm/1° = "
+          << (c2f1->error_mm >= 0 ? fmt(c2f1->error_mm, 2) : std::string("–"))
+          << " mm vs exact 2 mm/2° = " << (ex2->error_mm >= 0 ? fmt(ex2->error_mm, 2) : std::string("–"))
+          << " mm (tie-aware: "
+          << (c2f1->tie_error_mm >= 0 ? fmt(c2f1->tie_error_mm, 2) : std::string("–")) << " vs "
+          << (ex2->tie_error_mm >= 0 ? fmt(ex2->tie_error_mm, 2) : std::string("–")) << " mm)\n";
+    }
   }
   s << "\nPer capture:\n\n| capture | map | hand | res | method | states | total ms | search ms | "
        "setup ms | score | error mm | tie-aware error mm |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n";

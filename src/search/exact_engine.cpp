@@ -39,10 +39,12 @@ class TemplateEngine : public ResponseEngine {
   int padPx() const override { return bank_.radius_px(); }
   double resolution_m() const override { return bank_.resolution_m(); }
 
-  /// Correlates the state's templates with the masks under the window only
-  /// (cv::filter2D on the window plus the template's extent; OpenCV switches to
-  /// a DFT for large kernels), instead of two full-map inverse FFTs: the
-  /// refinement's exact polish evaluates many single states on small windows.
+  /// Correlates the state's templates with the masks under the window only,
+  /// instead of two full-map inverse FFTs: the refinement's exact polish
+  /// evaluates many single states on small windows. A template is mostly runs
+  /// of one value along its rows (the inside of each region, 1) and a rim of
+  /// partly covered cells, so the correlation is taken as row prefix sums of
+  /// the masks over each run plus the rim's cells one by one (correlateRuns()).
   void windowResponses(const HandState& state, int level_in_batch, const cv::Rect& window,
                        cv::Mat& t, cv::Mat& c) const override {
     const int size = bank_.size_px();
@@ -52,20 +54,69 @@ class TemplateEngine : public ResponseEngine {
     detail::checkWindowArguments("graspability::ExactEngine::windowResponses", level_in_batch,
                                  n_levels, window, cols, rows);
     const LevelMasks& level = masks_[level_in_batch];
-    thread_local cv::Mat contact_tmpl, collision_tmpl, full;
+    thread_local cv::Mat contact_tmpl, collision_tmpl;
     bank_.render(state, contact_tmpl, collision_tmpl);
     // Map cell p looks at padded cells p .. p + size − 1: the crop covers the
-    // window plus the template's extent, and an anchor at the kernel's corner
-    // makes filter2D's output (i, j) = Σ K(u, v) crop(i + u, j + v) — the
-    // correlation T(p) = Σ_t H(t) O(p + t) — without touching the border.
+    // window plus the template's extent, and T(p) = Σ_t H(t) O(p + t).
     const cv::Rect crop(window.x, window.y, window.width + size - 1, window.height + size - 1);
-    const cv::Rect out(0, 0, window.width, window.height);
-    cv::filter2D(level.contact(crop), full, CV_32F, contact_tmpl, cv::Point(0, 0), 0.0,
-                 cv::BORDER_CONSTANT);
-    full(out).copyTo(t);
-    cv::filter2D(level.collision(crop), full, CV_32F, collision_tmpl, cv::Point(0, 0), 0.0,
-                 cv::BORDER_CONSTANT);
-    full(out).copyTo(c);
+    correlateRuns(level.contact(crop), contact_tmpl, window.size(), t);
+    correlateRuns(level.collision(crop), collision_tmpl, window.size(), c);
+  }
+
+  /// out(i, j) = Σ_{u, v} h(u, v) · in(i + u, j + v) for out of `size` (in is
+  /// size + h's extent − 1), summed in double: each maximal run of equal
+  /// values of a row of h (two cells or more) as its value times a difference
+  /// of row prefix sums of `in`, the other cells of h one by one.
+  static void correlateRuns(const cv::Mat& in, const cv::Mat& h, cv::Size size, cv::Mat& out) {
+    struct Run {
+      int u, v0, v1;  // row, columns [v0, v1)
+      double w;
+    };
+    thread_local std::vector<Run> runs;
+    thread_local std::vector<double> prefix, acc;
+    runs.clear();
+    for (int u = 0; u < h.rows; ++u) {
+      const float* hr = h.ptr<float>(u);
+      for (int v = 0; v < h.cols;) {
+        if (hr[v] == 0.0f) {
+          ++v;
+          continue;
+        }
+        int e = v + 1;
+        while (e < h.cols && hr[e] == hr[v]) ++e;
+        runs.push_back({u, v, e, static_cast<double>(hr[v])});
+        v = e;
+      }
+    }
+    // Row prefix sums of `in`: prefix[r · stride + k] = Σ_{j < k} in(r, j).
+    const int stride = in.cols + 1;
+    prefix.resize(static_cast<std::size_t>(in.rows) * static_cast<std::size_t>(stride));
+    for (int r = 0; r < in.rows; ++r) {
+      const float* a = in.ptr<float>(r);
+      double* p = prefix.data() + static_cast<std::size_t>(r) * static_cast<std::size_t>(stride);
+      double sum = 0;
+      p[0] = 0;
+      for (int k = 0; k < in.cols; ++k) p[k + 1] = sum += a[k];
+    }
+    out.create(size, CV_32F);
+    acc.resize(static_cast<std::size_t>(size.width));
+    for (int i = 0; i < size.height; ++i) {
+      std::fill(acc.begin(), acc.end(), 0.0);
+      for (const Run& run : runs) {
+        const int r = i + run.u;
+        if (run.v1 - run.v0 == 1) {  // a single cell
+          const float* a = in.ptr<float>(r) + run.v0;
+          for (int j = 0; j < size.width; ++j) acc[j] += run.w * a[j];
+        } else {
+          const double* p = prefix.data() + static_cast<std::size_t>(r) * static_cast<std::size_t>(stride);
+          const double* hi = p + run.v1;
+          const double* lo = p + run.v0;
+          for (int j = 0; j < size.width; ++j) acc[j] += run.w * (hi[j] - lo[j]);
+        }
+      }
+      float* o = out.ptr<float>(i);
+      for (int j = 0; j < size.width; ++j) o[j] = static_cast<float>(acc[j]);
+    }
   }
 
   double contactArea(const HandState& state) const override {

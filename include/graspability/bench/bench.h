@@ -31,7 +31,11 @@ struct BenchCapture {
   std::optional<pcl::Indices> roi;  ///< region of interest (points projected), or all points
 };
 
-/// The methods of the bench: "exact", "eigen-linear", "eigen-fit", "coarse-to-fine".
+/// The methods of the bench: "exact" (the FFT engine, the paper's baseline),
+/// "exact-box" (detect's default engine: box sums for rectangle hands, else
+/// FFT), "eigen-linear", "eigen-fit", "coarse-to-fine" (an eigen-fit coarse
+/// grid refined on the eigen model, then exactly) and "coarse-to-fine-exact"
+/// (detect's default: the exact-box coarse grid refined on exact responses).
 std::vector<std::string> benchMethodNames();
 
 /// Options of runBench().
