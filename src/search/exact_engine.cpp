@@ -64,9 +64,10 @@ class TemplateEngine : public ResponseEngine {
   }
 
   /// out(i, j) = Σ_{u, v} h(u, v) · in(i + u, j + v) for out of `size` (in is
-  /// size + h's extent − 1), summed in double: each maximal run of equal
-  /// values of a row of h (two cells or more) as its value times a difference
-  /// of row prefix sums of `in`, the other cells of h one by one.
+  /// size + h's extent − 1): each maximal run of equal values of a row of h
+  /// (two cells or more) as its value times a difference of row prefix sums
+  /// of `in` (in double: exact for 0/1 masks), the other cells of h (the
+  /// regions' rims) one by one in float.
   static void correlateRuns(const cv::Mat& in, const cv::Mat& h, cv::Size size, cv::Mat& out) {
     struct Run {
       int u, v0, v1;  // row, columns [v0, v1)
@@ -74,6 +75,7 @@ class TemplateEngine : public ResponseEngine {
     };
     thread_local std::vector<Run> runs;
     thread_local std::vector<double> prefix, acc;
+    thread_local std::vector<float> rim;
     runs.clear();
     for (int u = 0; u < h.rows; ++u) {
       const float* hr = h.ptr<float>(u);
@@ -100,13 +102,16 @@ class TemplateEngine : public ResponseEngine {
     }
     out.create(size, CV_32F);
     acc.resize(static_cast<std::size_t>(size.width));
+    rim.resize(static_cast<std::size_t>(size.width));
     for (int i = 0; i < size.height; ++i) {
       std::fill(acc.begin(), acc.end(), 0.0);
+      std::fill(rim.begin(), rim.end(), 0.0f);
       for (const Run& run : runs) {
         const int r = i + run.u;
         if (run.v1 - run.v0 == 1) {  // a single cell
           const float* a = in.ptr<float>(r) + run.v0;
-          for (int j = 0; j < size.width; ++j) acc[j] += run.w * a[j];
+          const float w = static_cast<float>(run.w);
+          for (int j = 0; j < size.width; ++j) rim[j] += w * a[j];
         } else {
           const double* p = prefix.data() + static_cast<std::size_t>(r) * static_cast<std::size_t>(stride);
           const double* hi = p + run.v1;
@@ -115,7 +120,7 @@ class TemplateEngine : public ResponseEngine {
         }
       }
       float* o = out.ptr<float>(i);
-      for (int j = 0; j < size.width; ++j) o[j] = static_cast<float>(acc[j]);
+      for (int j = 0; j < size.width; ++j) o[j] = static_cast<float>(acc[j] + rim[j]);
     }
   }
 
