@@ -28,6 +28,7 @@
 #include <stdexcept>
 #include <string>
 #include <thread>
+#include <cstdlib>
 #include <unistd.h>
 #include <vector>
 
@@ -135,9 +136,13 @@ void runLatencyBench(const BenchCliOptions& cli, const std::string& command_line
     if (!parent.empty()) std::filesystem::create_directories(parent);
     checkOutputPath(path, "bench table");
   }
-  const std::filesystem::path tmp = std::filesystem::temp_directory_path() /
-                                    ("graspability-latency-" + std::to_string(::getpid()));
-  std::filesystem::create_directories(tmp);
+  std::string tmp_template =
+      (std::filesystem::temp_directory_path() / "graspability-latency-XXXXXX").string();
+  if (::mkdtemp(tmp_template.data()) == nullptr) {
+    throw std::runtime_error("bench --latency: cannot create a temporary folder like '" +
+                             tmp_template + "' for the JSON files (set TMPDIR to a writable folder)");
+  }
+  const std::filesystem::path tmp = tmp_template;
   struct RemoveTmp {
     std::filesystem::path dir;
     ~RemoveTmp() {
@@ -335,7 +340,8 @@ void addBenchCommand(CLI::App& app, const GlobalOptions& global) {
       ->delimiter(',');
   cmd->add_option("--methods", o->methods,
                   "exact (FFT), exact-box (detect's engine), eigen-linear, eigen-fit, "
-                  "coarse-to-fine (eigen-fit grid, refined), coarse-to-fine-exact (detect's default)")
+                  "coarse-to-fine (eigen-fit grid, refined), coarse-to-fine-exact (detect's grid and "
+                  "engine, refined)")
       ->delimiter(',');
   cmd->add_option("--contribution-ratio", o->contribution_ratio,
                   "Eigen-template contribution ratio of eigen-linear/eigen-fit (default: the bank's)")
@@ -379,7 +385,16 @@ void addBenchCommand(CLI::App& app, const GlobalOptions& global) {
     if (!run.latency && !run.configs.empty()) {
       throw CLI::ValidationError("--configs", "needs --latency (the configurations of `detect` it times)");
     }
-    if (run.latency && run.quick) throw CLI::ValidationError("--quick", "does not apply to --latency");
+    if (run.latency) {
+      // The latency runs are `detect` with its own defaults: the experiment's options do not apply.
+      for (const char* name : {"--quick", "--hands", "--resolutions", "--methods", "--cell-mm",
+                               "--max-levels", "--stop-score", "--tie-ratio", "--cache-dir",
+                               "--contribution-ratio", "--coarse-contribution-ratio"}) {
+        if (cmd->count(name) > 0)
+          throw CLI::ValidationError(name, "does not apply to --latency (it times `detect` with "
+                                           "its defaults; see --configs)");
+      }
+    }
     if (run.quick) {
       if (cmd->count("--resolutions") == 0) run.resolutions = {5, 2, 1};
       if (cmd->count("--repeats") == 0) run.repeats = 1;

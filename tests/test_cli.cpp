@@ -174,6 +174,7 @@ TEST_F(Cli, BenchLatencyTimesTheDetectCommand) {
   EXPECT_EQ(timed, 2);
   expectUsageError("bench --latency --captures " + box + " --configs fastest", "default, default-fft");
   expectUsageError("bench --captures " + box + " --configs grid", "needs --latency");
+  expectUsageError("bench --latency --captures " + box + " --hands parallel", "does not apply to --latency");
   expectUsageError("bench --latency --captures synthetic:bin:1", "synthetic scene");
   expectUsageError("bench --latency --captures " + file("depth_0.npy"), "--intrinsics");
 }

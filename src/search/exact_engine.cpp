@@ -1017,6 +1017,7 @@ class BoxEngine final : public TemplateEngine {
     s.p_begin.assign(static_cast<std::size_t>(n_rows), 0);
     s.p_end.assign(static_cast<std::size_t>(n_rows), 0);
     s.near = Scratch::Near{};
+    s.near.f_row0 = std::numeric_limits<int>::max();  // min over the rows found
     s.near.c0 = std::numeric_limits<int>::max();
     const double vx = -uy, vy = ux;
     const double x0 = box.x - 0.5, x1 = box.x + box.width - 0.5;

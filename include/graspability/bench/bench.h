@@ -35,7 +35,9 @@ struct BenchCapture {
 /// "exact-box" (detect's default engine: box sums for rectangle hands, else
 /// FFT), "eigen-linear", "eigen-fit", "coarse-to-fine" (an eigen-fit coarse
 /// grid refined on the eigen model, then exactly) and "coarse-to-fine-exact"
-/// (detect's default: the exact-box coarse grid refined on exact responses).
+/// (detect's default grid and engine: the exact-box coarse grid refined on
+/// exact responses; like "coarse-to-fine" it refines `refine_candidates`,
+/// where detect refines max(6, 2 × --top)).
 std::vector<std::string> benchMethodNames();
 
 /// Options of runBench().
