@@ -362,3 +362,63 @@ TEST(ExactEngines, WindowResponsesAreTheDirectSum) {
     }
   }
 }
+
+// windowGraspable() (the refinement's B) computes C only where T reaches the
+// bar; it must be bit for bit the binarised windowResponses(), also where the
+// bar leaves whole rows or the whole window without contact.
+TEST(ExactEngines, WindowGraspableIsTheBinarisedWindow) {
+  const double res = 0.004;
+  const g::HeightMap map = blocksMap(res, 40, 52, 5);
+  const g::HandModel three = g::HandModel::threeFinger(0.01, 0.015, 0.02, 0.06, 0.03);
+  struct Case {
+    g::HandModel hand;
+    std::unique_ptr<g::ResponseEngine> engine;
+  };
+  std::vector<Case> cases;
+  cases.push_back({parallelHand(), g::makeBoxEngine(parallelHand(), res)});
+  cases.push_back({parallelHand(), g::makeExactEngine(parallelHand(), res)});
+  cases.push_back({three, g::makeExactEngine(three, res)});
+  int graspable_cells = 0, contact_cut_cells = 0;
+  for (Case& k : cases) {
+    SCOPED_TRACE(k.engine->name() + " " + k.hand.typeName());
+    std::vector<g::LevelMasks> levels;
+    for (const double level_m : {0.03, 0.05, 0.065})
+      levels.push_back(g::makeLevelMasks(map, level_m, k.hand.insertionDepth_m(), k.engine->padPx(), true));
+    k.engine->setLevels(levels);
+    for (int li = 0; li < 3; ++li) {
+    for (const g::HandState st : {g::HandState{0.037, 0.3}, g::HandState{0.06, 2.0}, g::HandState{0.02, 0.0}}) {
+      for (const cv::Rect win : {cv::Rect(3, 5, 17, 9), cv::Rect(0, 0, 52, 40), cv::Rect(30, 20, 1, 20)}) {
+        cv::Mat t, c;
+        k.engine->windowResponses(st, li, win, t, c);
+        double t_max = 0;
+        cv::minMaxLoc(t, nullptr, &t_max);
+        for (const float bar : {0.5f, 12.0f, static_cast<float>(0.7 * t_max), static_cast<float>(t_max + 1)}) {
+          for (const float tol : {0.0f, 1.5f}) {
+            cv::Mat b;
+            k.engine->windowGraspable(st, li, win, bar, tol, b);
+            ASSERT_EQ(b.size(), win.size());
+            ASSERT_EQ(b.type(), CV_32FC1);
+            for (int i = 0; i < win.height; ++i) {
+              for (int j = 0; j < win.width; ++j) {
+                const bool want = t.at<float>(i, j) >= bar && c.at<float>(i, j) <= tol;
+                ASSERT_EQ(b.at<float>(i, j), want ? 1.0f : 0.0f)
+                    << "cell " << i << " " << j << " bar " << bar << " tol " << tol;
+                graspable_cells += want;
+                contact_cut_cells += t.at<float>(i, j) >= bar && !want;
+              }
+            }
+          }
+        }
+      }
+    }
+    }
+    cv::Mat b;
+    EXPECT_THROW(k.engine->windowGraspable(g::HandState{0.04, 0.0}, 3, cv::Rect(0, 0, 4, 4), 0.5f, 0.0f, b),
+                 std::invalid_argument);
+    EXPECT_THROW(k.engine->windowGraspable(g::HandState{0.04, 0.0}, 0, cv::Rect(50, 0, 4, 4), 0.5f, 0.0f, b),
+                 std::invalid_argument);
+  }
+  // Both outcomes occur where T reaches the bar, so a C summed wrongly shows.
+  EXPECT_GT(graspable_cells, 100);
+  EXPECT_GT(contact_cut_cells, 100);
+}

@@ -16,10 +16,13 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -47,28 +50,55 @@ class TemplateEngine : public ResponseEngine {
   /// the masks over each run plus the rim's cells one by one (correlateRuns()).
   void windowResponses(const HandState& state, int level_in_batch, const cv::Rect& window,
                        cv::Mat& t, cv::Mat& c) const override {
-    const int size = bank_.size_px();
-    const int n_levels = static_cast<int>(masks_.size());
-    const int cols = n_levels > 0 ? masks_.front().contact.cols - size + 1 : 0;
-    const int rows = n_levels > 0 ? masks_.front().contact.rows - size + 1 : 0;
-    detail::checkWindowArguments("graspability::ExactEngine::windowResponses", level_in_batch,
-                                 n_levels, window, cols, rows);
-    const LevelMasks& level = masks_[level_in_batch];
-    thread_local cv::Mat contact_tmpl, collision_tmpl;
-    bank_.render(state, contact_tmpl, collision_tmpl);
-    // Map cell p looks at padded cells p .. p + size − 1: the crop covers the
-    // window plus the template's extent, and T(p) = Σ_t H(t) O(p + t).
-    const cv::Rect crop(window.x, window.y, window.width + size - 1, window.height + size - 1);
-    correlateRuns(level.contact(crop), contact_tmpl, window.size(), t);
-    correlateRuns(level.collision(crop), collision_tmpl, window.size(), c);
+    const WindowInput in =
+        windowInput("graspability::ExactEngine::windowResponses", state, level_in_batch, window);
+    correlateRuns(in.contact, *in.contact_tmpl, window.size(), t, nullptr);
+    correlateRuns(in.collision, *in.collision_tmpl, window.size(), c, nullptr);
+  }
+
+  /// T on the whole window, then C only in each row's span of cells whose T
+  /// reaches the bar: every cell of C is summed as in windowResponses() (the
+  /// same runs in the same order), so B is bit for bit the binarised one.
+  void windowGraspable(const HandState& state, int level_in_batch, const cv::Rect& window,
+                       float contact_bar, float collision_tolerance, cv::Mat& b) const override {
+    const WindowInput in =
+        windowInput("graspability::ExactEngine::windowGraspable", state, level_in_batch, window);
+    thread_local cv::Mat t, c;
+    thread_local std::vector<std::pair<int, int>> spans;
+    correlateRuns(in.contact, *in.contact_tmpl, window.size(), t, nullptr);
+    spans.assign(static_cast<std::size_t>(window.height), {0, 0});
+    bool any = false;
+    for (int i = 0; i < window.height; ++i) {
+      const float* tr = t.ptr<float>(i);
+      int j0 = 0, j1 = window.width;
+      while (j0 < j1 && !(tr[j0] >= contact_bar)) ++j0;
+      while (j1 > j0 && !(tr[j1 - 1] >= contact_bar)) --j1;
+      spans[static_cast<std::size_t>(i)] = {j0, j1};
+      any = any || j0 < j1;
+    }
+    b.create(window.size(), CV_32FC1);
+    b.setTo(0.0f);
+    if (!any) return;
+    correlateRuns(in.collision, *in.collision_tmpl, window.size(), c, &spans);
+    for (int i = 0; i < window.height; ++i) {
+      const auto [j0, j1] = spans[static_cast<std::size_t>(i)];
+      const float* tr = t.ptr<float>(i);
+      const float* cr = c.ptr<float>(i);
+      float* br = b.ptr<float>(i);
+      for (int j = j0; j < j1; ++j)
+        br[j] = detail::graspableCell(tr[j], cr[j], contact_bar, collision_tolerance) ? 1.0f : 0.0f;
+    }
   }
 
   /// out(i, j) = Σ_{u, v} h(u, v) · in(i + u, j + v) for out of `size` (in is
   /// size + h's extent − 1): each maximal run of equal values of a row of h
   /// (two cells or more) as its value times a difference of row prefix sums
   /// of `in` (in double: exact for 0/1 masks), the other cells of h (the
-  /// regions' rims) one by one in float.
-  static void correlateRuns(const cv::Mat& in, const cv::Mat& h, cv::Size size, cv::Mat& out) {
+  /// regions' rims) one by one in float. With `spans`, row i of `out` is
+  /// computed on the columns [spans[i].first, spans[i].second) only (the rest
+  /// is left unset); each cell's sum is the same either way.
+  static void correlateRuns(const cv::Mat& in, const cv::Mat& h, cv::Size size, cv::Mat& out,
+                            const std::vector<std::pair<int, int>>* spans) {
     struct Run {
       int u, v0, v1;  // row, columns [v0, v1)
       double w;
@@ -77,6 +107,7 @@ class TemplateEngine : public ResponseEngine {
     thread_local std::vector<double> prefix, acc;
     thread_local std::vector<float> rim;
     runs.clear();
+    int u_min = h.rows, u_max = -1;
     for (int u = 0; u < h.rows; ++u) {
       const float* hr = h.ptr<float>(u);
       for (int v = 0; v < h.cols;) {
@@ -87,49 +118,110 @@ class TemplateEngine : public ResponseEngine {
         int e = v + 1;
         while (e < h.cols && hr[e] == hr[v]) ++e;
         runs.push_back({u, v, e, static_cast<double>(hr[v])});
+        u_min = std::min(u_min, u);
+        u_max = u;
         v = e;
       }
     }
-    // Row prefix sums of `in`: prefix[r · stride + k] = Σ_{j < k} in(r, j).
+    // The rows of `out` to compute, and the rows of `in` they read.
+    int i_first = 0, i_last = size.height - 1;
+    if (spans) {
+      while (i_first <= i_last && (*spans)[static_cast<std::size_t>(i_first)].first >=
+                                      (*spans)[static_cast<std::size_t>(i_first)].second)
+        ++i_first;
+      while (i_last >= i_first && (*spans)[static_cast<std::size_t>(i_last)].first >=
+                                      (*spans)[static_cast<std::size_t>(i_last)].second)
+        --i_last;
+    }
+    out.create(size, CV_32F);
+    if (i_first > i_last) return;
+    // Row prefix sums of `in`: prefix[r · stride + k] = Σ_{j < k} in(r, j),
+    // on the rows the runs read (each row's sums are its own).
     const int stride = in.cols + 1;
     prefix.resize(static_cast<std::size_t>(in.rows) * static_cast<std::size_t>(stride));
-    for (int r = 0; r < in.rows; ++r) {
+    const int r_begin = u_max >= 0 ? i_first + u_min : 0;
+    const int r_end = u_max >= 0 ? std::min(in.rows, i_last + u_max + 1) : 0;
+    for (int r = r_begin; r < r_end; ++r) {
       const float* a = in.ptr<float>(r);
       double* p = prefix.data() + static_cast<std::size_t>(r) * static_cast<std::size_t>(stride);
       double sum = 0;
       p[0] = 0;
       for (int k = 0; k < in.cols; ++k) p[k + 1] = sum += a[k];
     }
-    out.create(size, CV_32F);
     acc.resize(static_cast<std::size_t>(size.width));
     rim.resize(static_cast<std::size_t>(size.width));
-    for (int i = 0; i < size.height; ++i) {
-      std::fill(acc.begin(), acc.end(), 0.0);
-      std::fill(rim.begin(), rim.end(), 0.0f);
+    for (int i = i_first; i <= i_last; ++i) {
+      int j0 = 0, j1 = size.width;
+      if (spans) std::tie(j0, j1) = (*spans)[static_cast<std::size_t>(i)];
+      if (j0 >= j1) continue;
+      std::fill(acc.begin() + j0, acc.begin() + j1, 0.0);
+      std::fill(rim.begin() + j0, rim.begin() + j1, 0.0f);
       for (const Run& run : runs) {
         const int r = i + run.u;
         if (run.v1 - run.v0 == 1) {  // a single cell
           const float* a = in.ptr<float>(r) + run.v0;
           const float w = static_cast<float>(run.w);
-          for (int j = 0; j < size.width; ++j) rim[j] += w * a[j];
+          for (int j = j0; j < j1; ++j) rim[j] += w * a[j];
         } else {
           const double* p = prefix.data() + static_cast<std::size_t>(r) * static_cast<std::size_t>(stride);
           const double* hi = p + run.v1;
           const double* lo = p + run.v0;
-          for (int j = 0; j < size.width; ++j) acc[j] += run.w * (hi[j] - lo[j]);
+          for (int j = j0; j < j1; ++j) acc[j] += run.w * (hi[j] - lo[j]);
         }
       }
       float* o = out.ptr<float>(i);
-      for (int j = 0; j < size.width; ++j) o[j] = static_cast<float>(acc[j] + rim[j]);
+      for (int j = j0; j < j1; ++j) o[j] = static_cast<float>(acc[j] + rim[j]);
     }
   }
 
+  /// The gap's area in cells (the sum of the rendered contact template),
+  /// remembered per state: the search asks for every state's contact bar once
+  /// per level batch, and the refinement once per window.
   double contactArea(const HandState& state) const override {
+    const std::pair<double, double> key(state.opening_width_m, state.angle_rad);
+    const bool cacheable = std::isfinite(key.first) && std::isfinite(key.second);
+    if (cacheable) {
+      std::lock_guard<std::mutex> lock(area_mutex_);
+      const auto it = areas_.find(key);
+      if (it != areas_.end()) return it->second;
+    }
     const TemplatePair pair = bank_.render(state);
-    return cv::sum(pair.contact)[0];
+    const double area = cv::sum(pair.contact)[0];
+    if (cacheable) {
+      std::lock_guard<std::mutex> lock(area_mutex_);
+      if (areas_.size() >= kMaxCachedAreas) areas_.clear();  // bounded in long-lived engines
+      areas_.emplace(key, area);
+    }
+    return area;
   }
 
  protected:
+  /// The mask crops a window reads and the state's templates (rendered into
+  /// per-thread scratch), after checking the arguments.
+  struct WindowInput {
+    cv::Mat contact, collision;
+    const cv::Mat* contact_tmpl;
+    const cv::Mat* collision_tmpl;
+  };
+  WindowInput windowInput(const char* where, const HandState& state, int level_in_batch,
+                          const cv::Rect& window) const {
+    const int size = bank_.size_px();
+    const int n_levels = static_cast<int>(masks_.size());
+    const int cols = n_levels > 0 ? masks_.front().contact.cols - size + 1 : 0;
+    const int rows = n_levels > 0 ? masks_.front().contact.rows - size + 1 : 0;
+    detail::checkWindowArguments(where, level_in_batch, n_levels, window, cols, rows);
+    const LevelMasks& level = masks_[level_in_batch];
+    thread_local cv::Mat contact_tmpl, collision_tmpl;
+    bank_.render(state, contact_tmpl, collision_tmpl);
+    // Map cell p looks at padded cells p .. p + size − 1: the crop covers the
+    // window plus the template's extent, and T(p) = Σ_t H(t) O(p + t).
+    const cv::Rect crop(window.x, window.y, window.width + size - 1, window.height + size - 1);
+    return {level.contact(crop), level.collision(crop), &contact_tmpl, &collision_tmpl};
+  }
+
+  static constexpr std::size_t kMaxCachedAreas = 1 << 16;
+  mutable std::mutex area_mutex_;
+  mutable std::map<std::pair<double, double>, double> areas_;
   TemplateBank bank_;
   std::vector<LevelMasks> masks_;  // the current batch (shallow: cv::Mat shares the data)
 };

@@ -3,7 +3,7 @@
 ///        engine's continuous model (see refine.h).
 ///
 /// For one (d, θ) the engine gives T, C on a window around the centre
-/// (ResponseEngine::windowResponses(); the eigen engine reconstructs the window
+/// (ResponseEngine::windowGraspable(); the eigen engine reconstructs the window
 /// only, Σ δ_i(d, θ) q_i), B is thresholded as in evaluateGraspability(), and
 /// the best centre is found over nearby cell centres and then sub-cell
 /// offsets (separable Gaussian sums). Over (d, θ) the search is a hill climb on
@@ -121,26 +121,21 @@ class WindowScorer {
     const cv::Rect map_rect(0, 0, map_.cols(), map_.rows());
     window_ = full & map_rect;
     if (window_.empty()) return false;
-    engine_.windowResponses(state, level_, window_, t_, c_);
     const float bar = detail::contactBar(params_, engine_, state, map_.frame.resolution_m);
     const float tol = static_cast<float>(params_.collision_tolerance_cells);
-    b_.create(window_.size(), CV_32FC1);
+    engine_.windowGraspable(state, level_, window_, bar, tol, b_);
     any_ = false;
     row_lo_.assign(static_cast<std::size_t>(window_.height), window_.width);
     row_hi_.assign(static_cast<std::size_t>(window_.height), -1);
     for (int r = 0; r < window_.height; ++r) {
-      const float* t = t_.ptr<float>(r);
-      const float* c = c_.ptr<float>(r);
-      float* b = b_.ptr<float>(r);
-      for (int k = 0; k < window_.width; ++k) {
-        const bool graspable = detail::graspableCell(t[k], c[k], bar, tol);
-        b[k] = graspable ? 1.0f : 0.0f;
-        if (graspable) {
-          row_lo_[static_cast<std::size_t>(r)] = std::min(row_lo_[static_cast<std::size_t>(r)], k);
-          row_hi_[static_cast<std::size_t>(r)] = k;
-        }
-        any_ = any_ || graspable;
-      }
+      const float* b = b_.ptr<float>(r);
+      int lo = 0, hi = window_.width - 1;
+      while (lo <= hi && b[lo] == 0.0f) ++lo;
+      while (hi >= lo && b[hi] == 0.0f) --hi;
+      if (lo > hi) continue;
+      row_lo_[static_cast<std::size_t>(r)] = lo;
+      row_hi_[static_cast<std::size_t>(r)] = hi;
+      any_ = true;
     }
     return true;
   }
@@ -180,7 +175,7 @@ class WindowScorer {
   int level_;
   Gauss gauss_;
   cv::Rect window_;
-  cv::Mat t_, c_, b_;
+  cv::Mat b_;
   std::vector<int> row_lo_, row_hi_;  ///< per window row: the first and last 1 of B (lo > hi: none)
   bool any_ = false;
   std::vector<double> wx_;

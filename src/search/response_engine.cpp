@@ -93,4 +93,19 @@ void ResponseEngine::windowResponses(const HandState& state, int level_in_batch,
   }
 }
 
+void ResponseEngine::windowGraspable(const HandState& state, int level_in_batch,
+                                     const cv::Rect& window, float contact_bar,
+                                     float collision_tolerance, cv::Mat& b) const {
+  thread_local cv::Mat t, c;
+  windowResponses(state, level_in_batch, window, t, c);
+  b.create(t.size(), CV_32FC1);
+  for (int r = 0; r < t.rows; ++r) {
+    const float* tr = t.ptr<float>(r);
+    const float* cr = c.ptr<float>(r);
+    float* br = b.ptr<float>(r);
+    for (int k = 0; k < t.cols; ++k)
+      br[k] = detail::graspableCell(tr[k], cr[k], contact_bar, collision_tolerance) ? 1.0f : 0.0f;
+  }
+}
+
 }  // namespace graspability

@@ -91,6 +91,15 @@ class ResponseEngine {
   ///         window outside the map.
   virtual void windowResponses(const HandState& state, int level_in_batch, const cv::Rect& window,
                                cv::Mat& t, cv::Mat& c) const;
+  /// B of `state` on `window` for level `level_in_batch` (T >= `contact_bar`
+  /// and C <= `collision_tolerance`, as detail::graspableCell()): `b`
+  /// receives window.height × window.width CV_32F, 1 = graspable, 0 not,
+  /// equal to binarising windowResponses()' T and C. The default does just
+  /// that; the exact engines compute C only in each row's span of cells whose
+  /// T reaches the bar (elsewhere B is 0 whatever C is). The refinement calls
+  /// it for every window. Thread-safe and throws like windowResponses().
+  virtual void windowGraspable(const HandState& state, int level_in_batch, const cv::Rect& window,
+                               float contact_bar, float collision_tolerance, cv::Mat& b) const;
 
   /// Threads the engine's own parallel work (the transforms of setLevels())
   /// may use; 0 = all hardware threads (default). evaluateGraspability() and
