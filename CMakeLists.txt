@@ -158,14 +158,26 @@ set(GRASPABILITY_IO_SOURCES
   src/io/mask.cpp
   src/io/pose.cpp
   src/io/overlay.cpp
-  src/io/camera_view.cpp)
+  src/io/camera_view.cpp
+  src/io/image_codecs.cpp)
 add_library(graspability_io ${GRASPABILITY_IO_SOURCES})
 add_library(graspability::io ALIAS graspability_io)
 graspability_library_defaults(graspability_io)
 target_link_libraries(graspability_io
-  PUBLIC graspability pcl_io opencv_imgcodecs
-  PRIVATE nlohmann_json::nlohmann_json)
+  PUBLIC graspability pcl_io
+  PRIVATE nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
 set_target_properties(graspability_io PROPERTIES EXPORT_NAME io)
+# OpenCV's imgcodecs (PNG/TIFF) pulls in ~140 shared libraries (GDAL, GDCM,
+# ...), 75 % of the process start: graspability_io opens it through this
+# plugin on the first image read or written (src/io/image_codecs.h), and the
+# plugin sits next to libgraspability_io in the build and install folders.
+add_library(graspability_imgcodecs MODULE src/io/imgcodecs_plugin.cpp)
+target_compile_options(graspability_imgcodecs PRIVATE ${GRASPABILITY_WARNINGS})
+target_link_libraries(graspability_imgcodecs PRIVATE opencv_core opencv_imgcodecs)
+set_target_properties(graspability_imgcodecs PROPERTIES CXX_VISIBILITY_PRESET hidden)
+target_compile_definitions(graspability_io PRIVATE
+  GRASPABILITY_IMGCODECS_PLUGIN="$<TARGET_FILE_NAME:graspability_imgcodecs>")
+add_dependencies(graspability_io graspability_imgcodecs)
 
 # Synthetic scenes with known answers (tests, `graspability synth`, examples):
 # an optional installed library, not part of the core.
@@ -267,6 +279,8 @@ install(TARGETS graspability_io EXPORT graspabilityIoTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+# Not exported: opened by libgraspability_io from its own folder.
+install(TARGETS graspability_imgcodecs LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 if(GRASPABILITY_BUILD_APPS)
   install(TARGETS graspability_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endif()

@@ -51,6 +51,10 @@ done
 build/consumer-core/graspability_consumer_core
 build/consumer-io/graspability_consumer clouds/box.pcd
 "$prefix/bin/graspability" --help >/dev/null
+# Image outputs through the installed image-codecs plugin (opened on first use).
+"$prefix/bin/graspability" -q detect clouds/box.pcd --resolution-mm 4 --max-levels 3 --top 1 \
+  --image "$prefix/overlay.png" >/dev/null
+test -s "$prefix/overlay.png" || { echo "test.sh: the installed CLI wrote no overlay" >&2; exit 1; }
 # The Python module, when the build made one: imported from the prefix, a tiny detection.
 python="$(sed -n 's/^Python3_EXECUTABLE:FILEPATH=//p' build/CMakeCache.txt)"
 if [ -d build/python ] && [ -n "$python" ]; then

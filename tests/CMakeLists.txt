@@ -11,7 +11,9 @@ endif()
 # shared helper code (scene checks) linked into each of them.
 file(GLOB GRASPABILITY_TEST_SUPPORT CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp)
 add_library(graspability_test_support STATIC ${GRASPABILITY_TEST_SUPPORT})
-target_link_libraries(graspability_test_support PUBLIC graspability_io graspability_synthetic GTest::gtest)
+# opencv_imgcodecs: tests write and read their own images (the library opens it lazily).
+target_link_libraries(graspability_test_support PUBLIC graspability_io graspability_synthetic GTest::gtest
+  opencv_imgcodecs)
 target_include_directories(graspability_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(graspability_test_support PUBLIC
   GRASPABILITY_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

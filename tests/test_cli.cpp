@@ -122,6 +122,40 @@ TEST_F(Cli, UsageVersionAndHelp) {
   expectUsageError("--quiet --verbose synth --scene box --out " + file("x.pcd"), "--quiet");
 }
 
+// OpenCV's imgcodecs (and its ~140 libraries) is opened only when an image
+// is read or written (src/io/image_codecs.h): glibc's loader lists every
+// object it loads under LD_DEBUG=files.
+TEST_F(Cli, ImageCodecsLoadOnlyForImages) {
+  REQUIRE_CLI();
+  const std::string scene = boxScene();
+  auto loaded = [](const std::string& args) {
+    const std::string command = "LD_DEBUG=files '" + cliPath() + "' " + args + " 2>&1";
+    Result r;
+    FILE* pipe = popen(command.c_str(), "r");
+    if (pipe == nullptr) return r;
+    char buffer[4096];
+    std::size_t n = 0;
+    while ((n = fread(buffer, 1, sizeof(buffer), pipe)) > 0) r.output.append(buffer, n);
+    const int status = pclose(pipe);
+    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    return r;
+  };
+  const Result plain = loaded("-q detect " + scene + coarse() + " --json " + file("codecs.json"));
+  ASSERT_EQ(plain.code, 0) << plain.output;
+  ASSERT_NE(plain.output.find("libgraspability_io"), std::string::npos)
+      << "LD_DEBUG=files lists no loaded objects:\n" << plain.output.substr(0, 2000);
+  EXPECT_EQ(plain.output.find("libopencv_imgcodecs"), std::string::npos);
+  EXPECT_EQ(plain.output.find("libgraspability_imgcodecs"), std::string::npos);
+
+  const std::string png = file("codecs.png");
+  const Result image = loaded("-q detect " + scene + coarse() + " --image " + png);
+  ASSERT_EQ(image.code, 0) << image.output.substr(0, 2000);
+  EXPECT_NE(image.output.find("libgraspability_imgcodecs"), std::string::npos);
+  EXPECT_NE(image.output.find("libopencv_imgcodecs"), std::string::npos);
+  const cv::Mat decoded = cv::imread(png, cv::IMREAD_COLOR);
+  EXPECT_FALSE(decoded.empty()) << png;
+}
+
 // bench reads only what it is given and writes to the current folder by default.
 TEST_F(Cli, BenchNamesItsCapturesAndOutputs) {
   REQUIRE_CLI();

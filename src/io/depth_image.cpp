@@ -6,6 +6,7 @@
 #include <graspability/io/io.h>
 
 #include "io/io_util.h"
+#include "io/image_codecs.h"
 
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
@@ -37,12 +38,12 @@ using io_detail::readNpy;
 
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 
-/// checkImageHeader(), then cv::imread.
+/// checkImageHeader(), then cv::imread (through io_detail::imreadImage()).
 cv::Mat readImage(const std::string& path, std::uintmax_t file_size, const std::string& what) {
   checkImageHeader(path, file_size, what);
   cv::Mat image;
   try {
-    image = cv::imread(path, cv::IMREAD_ANYDEPTH | cv::IMREAD_ANYCOLOR);
+    image = io_detail::imreadImage(path, cv::IMREAD_ANYDEPTH | cv::IMREAD_ANYCOLOR);
   } catch (const cv::Exception& e) {
     throw std::runtime_error(what + " " + quoted(path) + ": OpenCV cannot read it: " + e.what());
   }

@@ -2,6 +2,7 @@
 /// @brief Object masks (segmentation images) aligned with organized clouds.
 
 #include <graspability/io/io.h>
+#include "io/image_codecs.h"
 
 #include <opencv2/imgcodecs.hpp>
 
@@ -31,7 +32,7 @@ pcl::IndicesPtr loadObjectMask(const std::string& path, const pcl::PointCloud<pc
                              std::to_string(cloud.width) + " x " + std::to_string(cloud.height) +
                              " points)");
   }
-  const cv::Mat mask = cv::imread(path, cv::IMREAD_GRAYSCALE);
+  const cv::Mat mask = io_detail::imreadImage(path, cv::IMREAD_GRAYSCALE);
   if (mask.empty()) {
     throw std::runtime_error("cannot read mask '" + path + "' as an image (PNG or TIFF expected)");
   }

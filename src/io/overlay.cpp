@@ -5,6 +5,7 @@
 #include <graspability/io/io.h>
 
 #include "io/io_util.h"
+#include "io/image_codecs.h"
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -153,7 +154,7 @@ void checkImageOutputPath(const std::string& path) {
   const std::string ext = io_detail::lowerExtension(path);
   bool writer = false;
   try {
-    writer = !ext.empty() && cv::haveImageWriter(path);
+    writer = !ext.empty() && io_detail::haveImageWriter(path);
   } catch (const cv::Exception&) {
     writer = false;
   }
@@ -172,7 +173,7 @@ void writeImage(const std::string& path, const cv::Mat& image) {
   std::vector<uchar> bytes;
   bool ok = false;
   try {
-    ok = cv::imencode(io_detail::lowerExtension(path), image, bytes);
+    ok = io_detail::imencodeImage(io_detail::lowerExtension(path), image, bytes);
   } catch (const cv::Exception& e) {
     throw std::runtime_error("cannot write image " + where +
                              " (unknown extension or unsupported format? use .png): " + e.what());

@@ -1,0 +1,27 @@
+/// @file io/imgcodecs_plugin.cpp
+/// @brief The plugin libgraspability_imgcodecs: OpenCV's image codecs behind
+///        three unmangled entry points, opened by image_codecs.cpp on first
+///        use so that a run without images does not load imgcodecs' ~140
+///        shared libraries.
+
+#include <opencv2/imgcodecs.hpp>
+
+#include <string>
+#include <vector>
+
+#define GRASPABILITY_PLUGIN_EXPORT extern "C" __attribute__((visibility("default")))
+
+GRASPABILITY_PLUGIN_EXPORT void graspability_imgcodecs_imread(const std::string& path, int flags,
+                                                              cv::Mat& out) {
+  out = cv::imread(path, flags);
+}
+
+GRASPABILITY_PLUGIN_EXPORT bool graspability_imgcodecs_imencode(const std::string& ext,
+                                                                const cv::Mat& image,
+                                                                std::vector<unsigned char>& bytes) {
+  return cv::imencode(ext, image, bytes);
+}
+
+GRASPABILITY_PLUGIN_EXPORT bool graspability_imgcodecs_have_writer(const std::string& path) {
+  return cv::haveImageWriter(path);
+}
