@@ -392,8 +392,10 @@ TEST(ExactEngines, WindowGraspableIsTheBinarisedWindow) {
         k.engine->windowResponses(st, li, win, t, c);
         double t_max = 0;
         cv::minMaxLoc(t, nullptr, &t_max);
-        for (const float bar : {0.5f, 12.0f, static_cast<float>(0.7 * t_max), static_cast<float>(t_max + 1)}) {
-          for (const float tol : {0.0f, 1.5f}) {
+        // A tiny bar and a huge tolerance make B = [T > 0]: every cell the
+        // template reaches counts, also at the edge of the contact's reach.
+        for (const float bar : {1e-3f, 0.5f, 12.0f, static_cast<float>(0.7 * t_max), static_cast<float>(t_max + 1)}) {
+          for (const float tol : {0.0f, 1.5f, 1e9f}) {
             cv::Mat b;
             k.engine->windowGraspable(st, li, win, bar, tol, b);
             ASSERT_EQ(b.size(), win.size());
@@ -421,4 +423,38 @@ TEST(ExactEngines, WindowGraspableIsTheBinarisedWindow) {
   // Both outcomes occur where T reaches the bar, so a C summed wrongly shows.
   EXPECT_GT(graspable_cells, 100);
   EXPECT_GT(contact_cut_cells, 100);
+
+  // One block inside the window: the cells T reaches end inside it on every
+  // side, so the reach of the contact is checked at all four edges.
+  g::HeightMap block;
+  block.frame.resolution_m = res;
+  block.height_m = cv::Mat(40, 52, CV_32F, cv::Scalar(0));
+  block.height_m(cv::Rect(22, 17, 6, 4)).setTo(0.05f);
+  for (Case& k : cases) {
+    SCOPED_TRACE(k.engine->name() + " " + k.hand.typeName() + " one block");
+    k.engine->setLevels({g::makeLevelMasks(block, 0.04, k.hand.insertionDepth_m(), k.engine->padPx(), true)});
+    const cv::Rect win(0, 0, 52, 40);
+    for (const g::HandState st : {g::HandState{0.037, 0.3}, g::HandState{0.06, 2.0}, g::HandState{0.02, 0.0}}) {
+      cv::Mat t, c, b;
+      k.engine->windowResponses(st, 0, win, t, c);
+      k.engine->windowGraspable(st, 0, win, 1e-3f, 1e9f, b);
+      int reached = 0, row_min = win.height, row_max = -1, col_min = win.width, col_max = -1;
+      for (int i = 0; i < win.height; ++i) {
+        for (int j = 0; j < win.width; ++j) {
+          const bool want = t.at<float>(i, j) >= 1e-3f;
+          ASSERT_EQ(b.at<float>(i, j), want ? 1.0f : 0.0f) << "cell " << i << " " << j;
+          if (!want) continue;
+          ++reached;
+          row_min = std::min(row_min, i);
+          row_max = std::max(row_max, i);
+          col_min = std::min(col_min, j);
+          col_max = std::max(col_max, j);
+        }
+      }
+      EXPECT_GT(reached, 10);
+      EXPECT_TRUE(row_min > 0 && col_min > 0 && row_max < win.height - 1 && col_max < win.width - 1)
+          << "T reaches the window's edge: rows " << row_min << ".." << row_max << ", cols "
+          << col_min << ".." << col_max;
+    }
+  }
 }

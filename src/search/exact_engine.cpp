@@ -31,6 +31,24 @@ namespace {
 
 using detail::FftCorrelator;
 
+/// The bounding box of the cells of `m` (CV_32F) that are not 0 (NaN counts as not 0).
+cv::Rect nonzeroBox(const cv::Mat& m) {
+  int r_min = m.rows, r_max = -1, c_min = m.cols, c_max = -1;
+  for (int r = 0; r < m.rows; ++r) {
+    const float* row = m.ptr<float>(r);
+    const float* end = row + m.cols;
+    const float* first = std::find_if(row, end, [](float v) { return v != 0.0f; });
+    if (first == end) continue;
+    const float* last = end;
+    while (*(last - 1) == 0.0f) --last;
+    r_min = std::min(r_min, r);
+    r_max = r;
+    c_min = std::min(c_min, static_cast<int>(first - row));
+    c_max = std::max(c_max, static_cast<int>(last - row) - 1);
+  }
+  return r_max < 0 ? cv::Rect() : cv::Rect(c_min, r_min, c_max - c_min + 1, r_max - r_min + 1);
+}
+
 /// What the exact engines share: the templates rendered with exact area
 /// coverage (TemplateBank), the current batch of masks, and windows
 /// correlated directly with the rendered templates (windowResponses()), so the
@@ -56,28 +74,46 @@ class TemplateEngine : public ResponseEngine {
     correlateRuns(in.collision, *in.collision_tmpl, window.size(), c, nullptr);
   }
 
-  /// T on the whole window, then C only in each row's span of cells whose T
-  /// reaches the bar: every cell of C is summed as in windowResponses() (the
-  /// same runs in the same order), so B is bit for bit the binarised one.
+  /// T where the template can reach a contact cell (0 elsewhere), then C only
+  /// in each row's span of cells whose T reaches the bar: every cell of T and
+  /// C that is computed is summed as in windowResponses() (the same runs in
+  /// the same order), so B is bit for bit the binarised one.
   void windowGraspable(const HandState& state, int level_in_batch, const cv::Rect& window,
                        float contact_bar, float collision_tolerance, cv::Mat& b) const override {
     const WindowInput in =
         windowInput("graspability::ExactEngine::windowGraspable", state, level_in_batch, window);
     thread_local cv::Mat t, c;
     thread_local std::vector<std::pair<int, int>> spans;
-    correlateRuns(in.contact, *in.contact_tmpl, window.size(), t, nullptr);
-    spans.assign(static_cast<std::size_t>(window.height), {0, 0});
-    bool any = false;
-    for (int i = 0; i < window.height; ++i) {
-      const float* tr = t.ptr<float>(i);
-      int j0 = 0, j1 = window.width;
-      while (j0 < j1 && !(tr[j0] >= contact_bar)) ++j0;
-      while (j1 > j0 && !(tr[j1 - 1] >= contact_bar)) --j1;
-      spans[static_cast<std::size_t>(i)] = {j0, j1};
-      any = any || j0 < j1;
-    }
     b.create(window.size(), CV_32FC1);
     b.setTo(0.0f);
+    // T(i, j) reads the contact crop at (i + u, j + v) for the template's
+    // nonzero cells (u, v): away from the crop's nonzero box every term is
+    // an exact 0 (0 · h, and differences of equal prefix sums), so T = 0
+    // there and, with a bar above 0, B = 0. T is summed near contact only.
+    const cv::Rect contact_box = nonzeroBox(in.contact);
+    const cv::Rect tmpl_box = nonzeroBox(*in.contact_tmpl);
+    if (contact_bar > 0.0f && (contact_box.empty() || tmpl_box.empty())) return;
+    spans.assign(static_cast<std::size_t>(window.height), {0, window.width});
+    if (contact_bar > 0.0f) {
+      const int i0 = std::max(0, contact_box.y - (tmpl_box.y + tmpl_box.height - 1));
+      const int i1 = std::min(window.height, contact_box.y + contact_box.height - tmpl_box.y);
+      const int j0 = std::max(0, contact_box.x - (tmpl_box.x + tmpl_box.width - 1));
+      const int j1 = std::min(window.width, contact_box.x + contact_box.width - tmpl_box.x);
+      if (i0 >= i1 || j0 >= j1) return;
+      for (int i = 0; i < window.height; ++i)
+        spans[static_cast<std::size_t>(i)] = i >= i0 && i < i1 ? std::make_pair(j0, j1) : std::make_pair(0, 0);
+    }
+    correlateRuns(in.contact, *in.contact_tmpl, window.size(), t, &spans);
+    bool any = false;
+    // Then each row's span of cells whose T reaches the bar (within the
+    // computed span: the rest of T is 0, below the bar).
+    for (int i = 0; i < window.height; ++i) {
+      auto& [j0, j1] = spans[static_cast<std::size_t>(i)];
+      const float* tr = t.ptr<float>(i);
+      while (j0 < j1 && !(tr[j0] >= contact_bar)) ++j0;
+      while (j1 > j0 && !(tr[j1 - 1] >= contact_bar)) --j1;
+      any = any || j0 < j1;
+    }
     if (!any) return;
     correlateRuns(in.collision, *in.collision_tmpl, window.size(), c, &spans);
     for (int i = 0; i < window.height; ++i) {
@@ -1070,24 +1106,6 @@ class BoxEngine final : public TemplateEngine {
         }
       }
     }
-  }
-
-  /// The bounding box of the cells of `m` (CV_32F) that are not 0 (NaN counts as not 0).
-  static cv::Rect nonzeroBox(const cv::Mat& m) {
-    int r_min = m.rows, r_max = -1, c_min = m.cols, c_max = -1;
-    for (int r = 0; r < m.rows; ++r) {
-      const float* row = m.ptr<float>(r);
-      const float* end = row + m.cols;
-      const float* first = std::find_if(row, end, [](float v) { return v != 0.0f; });
-      if (first == end) continue;
-      const float* last = end;
-      while (*(last - 1) == 0.0f) --last;
-      r_min = std::min(r_min, r);
-      r_max = r;
-      c_min = std::min(c_min, static_cast<int>(first - row));
-      c_max = std::max(c_max, static_cast<int>(last - row) - 1);
-    }
-    return r_max < 0 ? cv::Rect() : cv::Rect(c_min, r_min, c_max - c_min + 1, r_max - r_min + 1);
   }
 
   /// The nodes on which F_t can be other than 0 when the contact mask is 0
