@@ -239,11 +239,25 @@ TEST(BoxEngine, SearchFindsTheFftEnginesGraspOnABox) {
 // full maps, bit for bit: for contact bars from none (0, where even the cells
 // off the turned grid pass) to unreachable, with and without a collision
 // tolerance, at angles on and off the axes.
-TEST(BoxEngine, GraspableBatchEqualsTheBinarisedResponses) {
+// Both exact engines override graspableBatch() (the box engine works near
+// contact only; the FFT engine skips C where no T reaches the bar and T on
+// levels without contact): B must be the default's, the binarised responses.
+TEST(ExactEngines, GraspableBatchEqualsTheBinarisedResponses) {
   const double res = 0.004;
-  const g::HandModel hand = parallelHand();
   const g::HeightMap map = blocksMap(res, 60, 80, 7);
-  const auto box = g::makeBoxEngine(hand, res);
+  const g::HandModel three = g::HandModel::threeFinger(0.01, 0.015, 0.02, 0.06, 0.03);
+  struct Case {
+    g::HandModel hand;
+    std::unique_ptr<g::ResponseEngine> engine;
+  };
+  std::vector<Case> cases;
+  cases.push_back({parallelHand(), g::makeBoxEngine(parallelHand(), res)});
+  cases.push_back({parallelHand(), g::makeExactEngine(parallelHand(), res)});
+  cases.push_back({three, g::makeExactEngine(three, res)});
+  for (Case& k : cases) {
+  SCOPED_TRACE(k.engine->name() + " " + k.hand.typeName());
+  const g::HandModel& hand = k.hand;
+  g::ResponseEngine* box = k.engine.get();
   // Levels with contact on much of the map, on a few blocks, on the highest
   // block's top only, and on none (the blocks are lower than 7 cm).
   const std::vector<double> levels{0.02, 0.045, 0.066, 0.0695, 0.08};
@@ -318,6 +332,7 @@ TEST(BoxEngine, GraspableBatchEqualsTheBinarisedResponses) {
   EXPECT_GT(graspable_maps, 0);
   EXPECT_GT(contact_maps, graspable_maps);
   EXPECT_LT(graspable_maps, maps);
+  }
 }
 
 // The refinement's windows (windowResponses(), shared by both exact engines)

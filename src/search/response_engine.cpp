@@ -34,30 +34,7 @@ void ResponseEngine::graspableBatch(
                                "' returned a state outside the batch or T and C of different "
                                "sizes or types");
     }
-    const float bar = contact_bars[i];
-    binary.create(t_map.size(), CV_32FC1);
-    int r_min = t_map.rows, r_max = -1, c_min = t_map.cols, c_max = -1;
-    bool any_contact = false;
-    for (int r = 0; r < t_map.rows; ++r) {
-      const float* t = t_map.ptr<float>(r);
-      const float* c = c_map.ptr<float>(r);
-      float* b = binary.ptr<float>(r);
-      for (int k = 0; k < t_map.cols; ++k) {
-        any_contact |= t[k] >= bar;
-        const bool graspable = detail::graspableCell(t[k], c[k], bar, collision_tolerance);
-        b[k] = graspable ? 1.0f : 0.0f;
-        if (graspable) {
-          r_min = std::min(r_min, r);
-          r_max = r;
-          c_min = std::min(c_min, k);
-          c_max = std::max(c_max, k);
-        }
-      }
-    }
-    map.size = t_map.size();
-    map.any_contact = any_contact;
-    map.box = r_max < 0 ? cv::Rect() : cv::Rect(c_min, r_min, c_max - c_min + 1, r_max - r_min + 1);
-    map.b = r_max < 0 ? cv::Mat() : binary(map.box);
+    detail::binariseMap(t_map, c_map, contact_bars[i], collision_tolerance, binary, map);
     sink(i, level, map);
   });
 }

@@ -27,6 +27,37 @@ inline bool graspableCell(float t, float c, float contact_bar, float collision_t
   return t >= contact_bar && c <= collision_tolerance;
 }
 
+/// B of a whole (state, level) map from its T and C, as graspableBatch()
+/// reports it: `binary` receives B, `map` its box, size and any_contact (a
+/// cell whose T reaches the bar, graspable or not).
+inline void binariseMap(const cv::Mat& t_map, const cv::Mat& c_map, float contact_bar,
+                        float collision_tolerance, cv::Mat& binary,
+                        ResponseEngine::GraspableMap& map) {
+  binary.create(t_map.size(), CV_32FC1);
+  int r_min = t_map.rows, r_max = -1, c_min = t_map.cols, c_max = -1;
+  bool any_contact = false;
+  for (int r = 0; r < t_map.rows; ++r) {
+    const float* t = t_map.ptr<float>(r);
+    const float* c = c_map.ptr<float>(r);
+    float* b = binary.ptr<float>(r);
+    for (int k = 0; k < t_map.cols; ++k) {
+      any_contact |= t[k] >= contact_bar;
+      const bool graspable = graspableCell(t[k], c[k], contact_bar, collision_tolerance);
+      b[k] = graspable ? 1.0f : 0.0f;
+      if (graspable) {
+        r_min = std::min(r_min, r);
+        r_max = r;
+        c_min = std::min(c_min, k);
+        c_max = std::max(c_max, k);
+      }
+    }
+  }
+  map.size = t_map.size();
+  map.any_contact = any_contact;
+  map.box = r_max < 0 ? cv::Rect() : cv::Rect(c_min, r_min, c_max - c_min + 1, r_max - r_min + 1);
+  map.b = r_max < 0 ? cv::Mat() : binary(map.box);
+}
+
 /// The Gaussian g of eq. 3 on the cell grid: σ in cells, truncated at
 /// `half` = max(1, ⌈3σ⌉) cells, normalised over the integer offsets
 /// −half..half of one axis (as cv::GaussianBlur normalises its kernel).
