@@ -2,7 +2,10 @@
 /// @file io/io.h
 /// @brief Inputs (PCD clouds, depth images with intrinsics, bin-picking height
 ///        map images) and outputs (JSON, overlay PNG). Lives in
-///        graspability::io (links pcl_io and OpenCV imgcodecs).
+///        graspability::io (links pcl_io; OpenCV's imgcodecs is opened on the
+///        first image read or written, through the plugin
+///        libgraspability_imgcodecs installed next to libgraspability_io, and a
+///        missing plugin is a std::runtime_error naming it).
 
 #include <graspability/ranking/grasp.h>
 #include <graspability/hand/hand_model.h>
