@@ -97,8 +97,10 @@ void computeShadowCeiling(HeightMap& map, const std::vector<Eigen::Vector3f>& po
       row += dv * step;
       h += dh * step;
       if (h < stop_height) break;
-      const int c = static_cast<int>(std::floor(col)), rr = static_cast<int>(std::floor(row));
-      if (c < 0 || c >= cols || rr < 0 || rr >= rows) break;
+      // Off the map: floor(col) < 0 or >= cols exactly when col < 0 or
+      // >= cols; on it, truncation is floor (and std::floor is a call here).
+      if (!(col >= 0.0 && col < cols && row >= 0.0 && row < rows)) break;
+      const int c = static_cast<int>(col), rr = static_cast<int>(row);
       float& cell = ray.at<float>(rr, c);
       cell = std::max(cell, static_cast<float>(h));
     }
