@@ -168,16 +168,27 @@ target_link_libraries(graspability_io
   PRIVATE nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
 set_target_properties(graspability_io PROPERTIES EXPORT_NAME io)
 # OpenCV's imgcodecs (PNG/TIFF) pulls in ~140 shared libraries (GDAL, GDCM,
-# ...), 75 % of the process start: graspability_io opens it through this
-# plugin on the first image read or written (src/io/image_codecs.h), and the
-# plugin sits next to libgraspability_io in the build and install folders.
-add_library(graspability_imgcodecs MODULE src/io/imgcodecs_plugin.cpp)
-target_compile_options(graspability_imgcodecs PRIVATE ${GRASPABILITY_WARNINGS})
-target_link_libraries(graspability_imgcodecs PRIVATE opencv_core opencv_imgcodecs)
-set_target_properties(graspability_imgcodecs PROPERTIES CXX_VISIBILITY_PRESET hidden)
-target_compile_definitions(graspability_io PRIVATE
-  GRASPABILITY_IMGCODECS_PLUGIN="$<TARGET_FILE_NAME:graspability_imgcodecs>")
-add_dependencies(graspability_io graspability_imgcodecs)
+# ...), 75 % of the process start: a shared graspability_io opens it through
+# this plugin on the first image read or written (src/io/image_codecs.h), and
+# the plugin sits next to libgraspability_io in the build and install folders.
+# Its file name carries the version, and it answers with the version and
+# OpenCV's it was built with before it is used. A static graspability_io
+# (BUILD_SHARED_LIBS=OFF) links imgcodecs directly: there is no library folder
+# to find a plugin in.
+if(BUILD_SHARED_LIBS)
+  add_library(graspability_imgcodecs MODULE src/io/imgcodecs_plugin.cpp)
+  target_compile_options(graspability_imgcodecs PRIVATE ${GRASPABILITY_WARNINGS})
+  target_include_directories(graspability_imgcodecs PRIVATE ${PROJECT_BINARY_DIR}/include)
+  target_link_libraries(graspability_imgcodecs PRIVATE opencv_core opencv_imgcodecs)
+  set_target_properties(graspability_imgcodecs PROPERTIES CXX_VISIBILITY_PRESET hidden
+    OUTPUT_NAME "graspability_imgcodecs-${PROJECT_VERSION}")
+  target_compile_definitions(graspability_io PRIVATE
+    GRASPABILITY_IMGCODECS_PLUGIN="$<TARGET_FILE_NAME:graspability_imgcodecs>")
+  add_dependencies(graspability_io graspability_imgcodecs)
+else()
+  target_link_libraries(graspability_io PUBLIC opencv_imgcodecs)
+  target_compile_definitions(graspability_io PRIVATE GRASPABILITY_IMGCODECS_DIRECT=1)
+endif()
 
 # Synthetic scenes with known answers (tests, `graspability synth`, examples):
 # an optional installed library, not part of the core.
@@ -280,7 +291,9 @@ install(TARGETS graspability_io EXPORT graspabilityIoTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 # Not exported: opened by libgraspability_io from its own folder.
-install(TARGETS graspability_imgcodecs LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+if(TARGET graspability_imgcodecs)
+  install(TARGETS graspability_imgcodecs LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+endif()
 if(GRASPABILITY_BUILD_APPS)
   install(TARGETS graspability_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endif()

@@ -15,6 +15,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <memory>
 #include <random>
 #include <thread>
@@ -409,7 +410,10 @@ TEST(ExactEngines, WindowGraspableIsTheBinarisedWindow) {
         cv::minMaxLoc(t, nullptr, &t_max);
         // A tiny bar and a huge tolerance make B = [T > 0]: every cell the
         // template reaches counts, also at the edge of the contact's reach.
-        for (const float bar : {1e-3f, 0.5f, 12.0f, static_cast<float>(0.7 * t_max), static_cast<float>(t_max + 1)}) {
+        // And bars of 0 (every cell reaches it: T on the whole window) and NaN (none).
+        for (const float bar : {1e-3f, 0.5f, 12.0f, static_cast<float>(0.7 * t_max),
+                                static_cast<float>(t_max + 1), 0.0f,
+                                std::numeric_limits<float>::quiet_NaN()}) {
           for (const float tol : {0.0f, 1.5f, 1e9f}) {
             cv::Mat b;
             k.engine->windowGraspable(st, li, win, bar, tol, b);

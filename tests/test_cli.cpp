@@ -53,9 +53,10 @@ std::string cliPath() {
   } while (0)
 
 /// Runs the tool with `args`; output is stdout, plus stderr when `with_stderr`.
-Result run(const std::string& args, bool with_stderr = true) {
-  const std::string command =
-      "'" + cliPath() + "' " + args + (with_stderr ? " 2>&1" : " 2>/dev/null");
+/// `env` (e.g. "env VAR=value") is put before the command.
+Result run(const std::string& args, bool with_stderr = true, const std::string& env = "") {
+  const std::string command = (env.empty() ? "" : env + " ") + "'" + cliPath() + "' " + args +
+                              (with_stderr ? " 2>&1" : " 2>/dev/null");
   Result r;
   FILE* pipe = popen(command.c_str(), "r");
   if (pipe == nullptr) return r;
@@ -128,22 +129,16 @@ TEST_F(Cli, UsageVersionAndHelp) {
 TEST_F(Cli, ImageCodecsLoadOnlyForImages) {
   REQUIRE_CLI();
   const std::string scene = boxScene();
+  // LD_DEBUG_OUTPUT would send the loader's lines to a file instead of stderr.
   auto loaded = [](const std::string& args) {
-    const std::string command = "LD_DEBUG=files '" + cliPath() + "' " + args + " 2>&1";
-    Result r;
-    FILE* pipe = popen(command.c_str(), "r");
-    if (pipe == nullptr) return r;
-    char buffer[4096];
-    std::size_t n = 0;
-    while ((n = fread(buffer, 1, sizeof(buffer), pipe)) > 0) r.output.append(buffer, n);
-    const int status = pclose(pipe);
-    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    return r;
+    return run(args, true, "env -u LD_DEBUG_OUTPUT LD_DEBUG=files");
   };
   const Result plain = loaded("-q detect " + scene + coarse() + " --json " + file("codecs.json"));
   ASSERT_EQ(plain.code, 0) << plain.output;
-  ASSERT_NE(plain.output.find("libgraspability_io"), std::string::npos)
+  ASSERT_NE(plain.output.find("libopencv_core"), std::string::npos)
       << "LD_DEBUG=files lists no loaded objects:\n" << plain.output.substr(0, 2000);
+  if (plain.output.find("libgraspability_io") == std::string::npos)
+    GTEST_SKIP() << "a static graspability_io links imgcodecs directly (no plugin)";
   EXPECT_EQ(plain.output.find("libopencv_imgcodecs"), std::string::npos);
   EXPECT_EQ(plain.output.find("libgraspability_imgcodecs"), std::string::npos);
 

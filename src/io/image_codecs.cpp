@@ -4,11 +4,33 @@
 
 #include "io/image_codecs.h"
 
+#include <string>
+#include <vector>
+
+#if defined(GRASPABILITY_IMGCODECS_DIRECT)
+// A static graspability_io links imgcodecs (no library folder to find a plugin in).
+#include <opencv2/imgcodecs.hpp>
+
+namespace graspability::io_detail {
+
+cv::Mat imreadImage(const std::string& path, int flags) { return cv::imread(path, flags); }
+
+bool imencodeImage(const std::string& ext, const cv::Mat& image, std::vector<unsigned char>& bytes) {
+  return cv::imencode(ext, image, bytes);
+}
+
+bool haveImageWriter(const std::string& path) { return cv::haveImageWriter(path); }
+
+}  // namespace graspability::io_detail
+
+#else
+#include <graspability/version.h>
+
+#include <opencv2/core/version.hpp>
+
 #include <dlfcn.h>
 
 #include <stdexcept>
-#include <string>
-#include <vector>
 
 #ifndef GRASPABILITY_IMGCODECS_PLUGIN
 #error "GRASPABILITY_IMGCODECS_PLUGIN (the plugin's file name) must be defined by the build"
@@ -16,6 +38,8 @@
 
 namespace graspability::io_detail {
 namespace {
+
+using AbiFn = const char* (*)();
 
 using ImreadFn = void (*)(const std::string&, int, cv::Mat&);
 using ImencodeFn = bool (*)(const std::string&, const cv::Mat&, std::vector<unsigned char>&);
@@ -57,17 +81,29 @@ Codecs load() {
         ", needed to read and write PNG/TIFF images; it is built and installed next to "
         "libgraspability_io):" + errors);
   }
-  Codecs c;
+  auto fail = [&](const std::string& why) {
+    dlclose(handle);
+    throw std::runtime_error("graspability's image codecs plugin " + name + " " + why);
+  };
   auto symbol = [&](const char* sym) {
     dlerror();
     void* p = dlsym(handle, sym);
     if (!p) {
       const char* e = dlerror();
-      throw std::runtime_error("graspability's image codecs plugin " + name + " lacks " + sym +
-                               " (a plugin of another version?): " + (e ? e : "not found"));
+      fail(std::string("lacks ") + sym + " (a plugin of another version?): " +
+           (e ? e : "not found"));
     }
     return p;
   };
+  // std::string and cv::Mat cross the boundary: the plugin must be this
+  // build's (the same graspability and OpenCV versions).
+  const std::string want = "graspability " GRASPABILITY_VERSION ", OpenCV " CV_VERSION;
+  const char* have = reinterpret_cast<AbiFn>(symbol("graspability_imgcodecs_abi"))();
+  if (!have || want != have) {
+    fail(std::string("was built for ") + (have ? have : "an unknown version") + ", not " + want +
+         " (a plugin of another install on the loader's path?)");
+  }
+  Codecs c;
   c.imread = reinterpret_cast<ImreadFn>(symbol("graspability_imgcodecs_imread"));
   c.imencode = reinterpret_cast<ImencodeFn>(symbol("graspability_imgcodecs_imencode"));
   c.have_writer = reinterpret_cast<HaveWriterFn>(symbol("graspability_imgcodecs_have_writer"));
@@ -94,3 +130,5 @@ bool imencodeImage(const std::string& ext, const cv::Mat& image, std::vector<uns
 bool haveImageWriter(const std::string& path) { return codecs().have_writer(path); }
 
 }  // namespace graspability::io_detail
+
+#endif  // GRASPABILITY_IMGCODECS_DIRECT

@@ -11,10 +11,14 @@
 /// opened with dlopen() the first time an image is read or written: a run on a
 /// .npy or .pcd without image outputs never loads it.
 ///
-/// The plugin is looked for next to the library that holds this code (the
-/// build folder, or the installed library folder), then on the loader's
-/// search path. The functions throw what OpenCV throws (cv::Exception), and
-/// std::runtime_error naming the plugin when it cannot be loaded.
+/// The plugin (its file name carries the version) is looked for next to the
+/// library that holds this code (the build folder, or the installed library
+/// folder), then on the loader's search path, and used only if it reports the
+/// graspability and OpenCV versions of this build (std::string and cv::Mat
+/// cross the boundary). The functions throw what OpenCV throws
+/// (cv::Exception), and std::runtime_error naming the plugin when it cannot be
+/// loaded. A static graspability_io (GRASPABILITY_IMGCODECS_DIRECT) links
+/// imgcodecs and calls it directly.
 
 #include <opencv2/core/mat.hpp>
 

@@ -65,9 +65,9 @@ class ResponseEngine {
   /// detail::graspableCell()): calls `sink(state_in_batch, level_in_batch,
   /// map)` for every state and level, in any order. The default binarises
   /// responsesBatch()'s T and C; an engine that can tell where B is 0 without
-  /// turning T and C into full maps (the box-sum engine) overrides it. It must
-  /// give the same B and any_contact as the default. Thread-safe like
-  /// responses().
+  /// turning T and C into full maps (the box-sum engine), or without C where no
+  /// T reaches the bar (the FFT engine), overrides it. It must give the same B
+  /// and any_contact as the default. Thread-safe like responses().
   virtual void graspableBatch(const HandState* states, int count, const float* contact_bars,
                               float collision_tolerance,
                               const std::function<void(int, int, const GraspableMap&)>& sink) const;
