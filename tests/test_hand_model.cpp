@@ -144,6 +144,10 @@ TEST(HandModel, FactoriesRejectBadValuesNamingTheParameter) {
       {0.01, inf, 0.02, 0.06, 0.03, "finger_breadth_m"},  {0.01, 0.02, -1, 0.06, 0.03, "opening_min_m"},
       {0.01, 0.02, 0.02, nan, 0.03, "opening_max_m"},     {0.01, 0.02, 0.02, 0.06, 0, "insertion_depth_m"},
       {0.01, 0.02, 0.07, 0.06, 0.03, "opening_min_m (0.07) must not exceed opening_max_m"},
+      // Finite but absurd sizes: a 200 m finger, and one whose radius overflows.
+      {200, 0.02, 0.02, 0.06, 0.03, "at most 100 m is supported"},
+      {1e230, 0.02, 0.02, 0.06, 0.03, "reaches inf m from its centre"},
+      {0.01, 0.02, 0.02, 300, 0.03, "at most 100 m is supported"},
   };
   for (const auto& c : cases) {
     for (int kind = 0; kind < 2; ++kind) {
@@ -335,6 +339,12 @@ TEST(HandYaml, BuiltInKeyErrors) {
       expectYamlError(replaceLine(base, key, key + ": -3"), {"key '" + key + "'", "positive", "got '-3'"});
       expectYamlError(replaceLine(base, key, key + ": 0"), {"key '" + key + "'", "positive", "got '0'"});
     }
+    // A size in metres where millimetres are expected is caught (fuzz
+    // regression huge-finger-width-overflows-radius.yaml: 3.3e233 mm).
+    expectYamlError(replaceLine(base, "finger_width_mm", "finger_width_mm: 3.3e233"),
+                    {"at most 100 m is supported", "millimetres"});
+    expectYamlError(replaceLine(base, "opening_max_mm", "opening_max_mm: 250000"),
+                    {"at most 100 m is supported"});
     expectYamlError(replaceLine(base, "opening_min_mm", "opening_min_mm: 61"),
                     {"'opening_min_mm' (61) must not exceed 'opening_max_mm' (60)"});
     expectYamlError(base + "finger_widht_mm: 10\n",

@@ -354,10 +354,19 @@ TEST(HostileCloud, HandLargerThanTheSceneGivesNoGraspAndAWarning) {
 }
 
 TEST(HostileCloud, HandTooLargeForTemplatesIsRefused) {
-  // 1e300 mm fingers are finite and positive: the hand file loads, but no
-  // template can hold it at any resolution.
+  // 1e300 mm fingers are finite and positive, but no hand reaches beyond
+  // 100 m: the hand file is refused when it is read.
+  try {
+    gr::HandModel::fromYamlString(
+        "type: parallel\nfinger_width_mm: 1e300\nfinger_breadth_mm: 20\nopening_min_mm: 20\n"
+        "opening_max_mm: 60\ninsertion_depth_mm: 30\n");
+    ADD_FAILURE() << "a 1e300 mm finger was accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_CONTAINS(std::string(e.what()), "at most 100 m is supported");
+  }
+  // 50 m fingers load, but no template at 2 mm cells can hold them.
   const gr::HandModel absurd = gr::HandModel::fromYamlString(
-      "type: parallel\nfinger_width_mm: 1e300\nfinger_breadth_mm: 20\nopening_min_mm: 20\n"
+      "type: parallel\nfinger_width_mm: 50000\nfinger_breadth_mm: 20\nopening_min_mm: 20\n"
       "opening_max_mm: 60\ninsertion_depth_mm: 30\n");
   const Outcome out = detect(boxScene(), absurd);
   EXPECT_FALSE(out.ok);

@@ -59,6 +59,20 @@ void checkRanges(const std::string& where, double opening_min_m, double opening_
   }
 }
 
+/// Hands reach at most this far from their centre (at the widest opening):
+/// larger sizes are unit mistakes, and far larger ones overflow the geometry
+/// (a finger 1e230 m wide has an infinite radius).
+constexpr double kMaxHandRadius_m = 100.0;
+
+void checkSize(const std::string& where, double max_radius_m) {
+  if (!std::isfinite(max_radius_m) || max_radius_m > kMaxHandRadius_m) {
+    throwArg(where, "the hand reaches " + formatNumber(max_radius_m) +
+                        " m from its centre at its widest opening; at most " +
+                        formatNumber(kMaxHandRadius_m) +
+                        " m is supported (a unit mistake? hand files give millimetres)");
+  }
+}
+
 /// Cross product z of (b − a) × (c − a).
 double cross(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& c) {
   return (b.x() - a.x()) * (c.y() - a.y()) - (b.y() - a.y()) * (c.x() - a.x());
@@ -205,6 +219,7 @@ HandModel HandModel::rectangularFingers(const char* where, HandType type, int fi
   h.symmetry_period_rad_ = kTwoPi / fingers;
   h.finger_width_m_ = finger_width_m;
   h.finger_breadth_m_ = finger_breadth_m;
+  checkSize(where, h.maxRadius_m());
   return h;
 }
 
@@ -282,6 +297,7 @@ HandModel HandModel::polygon(std::vector<Finger> fingers, double opening_min_m, 
     h.finger_breadth_m_ = std::max(h.finger_breadth_m_, f.contact_breadth_m);
   }
   h.fingers_ = std::move(fingers);
+  checkSize(where, h.maxRadius_m());
   return h;
 }
 
