@@ -42,6 +42,22 @@ g::HeightMap blocksMap(double res, int rows, int cols, unsigned seed) {
   return map;
 }
 
+/// The exact engines on which the window and graspable-batch tests run: the
+/// box engine and the FFT engine for the parallel hand, the FFT engine for the
+/// three-finger hand (whose templates are no rectangles).
+struct EngineCase {
+  g::HandModel hand;
+  std::unique_ptr<g::ResponseEngine> engine;
+};
+std::vector<EngineCase> exactEngineCases(double res) {
+  const g::HandModel three = g::HandModel::threeFinger(0.01, 0.015, 0.02, 0.06, 0.03);
+  std::vector<EngineCase> cases;
+  cases.push_back({parallelHand(), g::makeBoxEngine(parallelHand(), res)});
+  cases.push_back({parallelHand(), g::makeExactEngine(parallelHand(), res)});
+  cases.push_back({three, g::makeExactEngine(three, res)});
+  return cases;
+}
+
 struct Maps {
   cv::Mat t, c;
 };
@@ -246,16 +262,8 @@ TEST(BoxEngine, SearchFindsTheFftEnginesGraspOnABox) {
 TEST(ExactEngines, GraspableBatchEqualsTheBinarisedResponses) {
   const double res = 0.004;
   const g::HeightMap map = blocksMap(res, 60, 80, 7);
-  const g::HandModel three = g::HandModel::threeFinger(0.01, 0.015, 0.02, 0.06, 0.03);
-  struct Case {
-    g::HandModel hand;
-    std::unique_ptr<g::ResponseEngine> engine;
-  };
-  std::vector<Case> cases;
-  cases.push_back({parallelHand(), g::makeBoxEngine(parallelHand(), res)});
-  cases.push_back({parallelHand(), g::makeExactEngine(parallelHand(), res)});
-  cases.push_back({three, g::makeExactEngine(three, res)});
-  for (Case& k : cases) {
+  std::vector<EngineCase> cases = exactEngineCases(res);
+  for (EngineCase& k : cases) {
   SCOPED_TRACE(k.engine->name() + " " + k.hand.typeName());
   const g::HandModel& hand = k.hand;
   g::ResponseEngine* box = k.engine.get();
@@ -343,16 +351,8 @@ TEST(ExactEngines, GraspableBatchEqualsTheBinarisedResponses) {
 TEST(ExactEngines, WindowResponsesAreTheDirectSum) {
   const double res = 0.004;
   const g::HeightMap map = blocksMap(res, 40, 52, 5);
-  const g::HandModel three = g::HandModel::threeFinger(0.01, 0.015, 0.02, 0.06, 0.03);
-  struct Case {
-    g::HandModel hand;
-    std::unique_ptr<g::ResponseEngine> engine;
-  };
-  std::vector<Case> cases;
-  cases.push_back({parallelHand(), g::makeBoxEngine(parallelHand(), res)});
-  cases.push_back({parallelHand(), g::makeExactEngine(parallelHand(), res)});
-  cases.push_back({three, g::makeExactEngine(three, res)});
-  for (Case& k : cases) {
+  std::vector<EngineCase> cases = exactEngineCases(res);
+  for (EngineCase& k : cases) {
     SCOPED_TRACE(k.engine->name() + " " + k.hand.typeName());
     const g::LevelMasks level = g::makeLevelMasks(map, 0.03, k.hand.insertionDepth_m(), k.engine->padPx(), true);
     k.engine->setLevels({level});
@@ -385,17 +385,9 @@ TEST(ExactEngines, WindowResponsesAreTheDirectSum) {
 TEST(ExactEngines, WindowGraspableIsTheBinarisedWindow) {
   const double res = 0.004;
   const g::HeightMap map = blocksMap(res, 40, 52, 5);
-  const g::HandModel three = g::HandModel::threeFinger(0.01, 0.015, 0.02, 0.06, 0.03);
-  struct Case {
-    g::HandModel hand;
-    std::unique_ptr<g::ResponseEngine> engine;
-  };
-  std::vector<Case> cases;
-  cases.push_back({parallelHand(), g::makeBoxEngine(parallelHand(), res)});
-  cases.push_back({parallelHand(), g::makeExactEngine(parallelHand(), res)});
-  cases.push_back({three, g::makeExactEngine(three, res)});
+  std::vector<EngineCase> cases = exactEngineCases(res);
   int graspable_cells = 0, contact_cut_cells = 0;
-  for (Case& k : cases) {
+  for (EngineCase& k : cases) {
     SCOPED_TRACE(k.engine->name() + " " + k.hand.typeName());
     std::vector<g::LevelMasks> levels;
     for (const double level_m : {0.03, 0.05, 0.065})
@@ -449,7 +441,7 @@ TEST(ExactEngines, WindowGraspableIsTheBinarisedWindow) {
   block.frame.resolution_m = res;
   block.height_m = cv::Mat(40, 52, CV_32F, cv::Scalar(0));
   block.height_m(cv::Rect(22, 17, 6, 4)).setTo(0.05f);
-  for (Case& k : cases) {
+  for (EngineCase& k : cases) {
     SCOPED_TRACE(k.engine->name() + " " + k.hand.typeName() + " one block");
     k.engine->setLevels({g::makeLevelMasks(block, 0.04, k.hand.insertionDepth_m(), k.engine->padPx(), true)});
     const cv::Rect win(0, 0, 52, 40);
