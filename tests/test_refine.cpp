@@ -197,6 +197,55 @@ TEST(Refine, ResultDoesNotDependOnThreadCount) {
   }
 }
 
+// The refinement sets its candidates' levels in batches (levelBatchSize()) and
+// refines a batch's candidates side by side: each comes out as if it had been
+// refined alone (one level set), for the eigen engine with the exact polish
+// and for the box-sum engine.
+TEST(Refine, CandidatesOfSeveralLevelsRefineAsEachAlone) {
+  Scene& s = scene();
+  // Coarse candidates on 12 levels; the best of each level that lies apart
+  // from those picked before (20 mm: suppressNonMaxima() keeps them all).
+  SearchParams deep = s.params;
+  deep.max_levels = 12;
+  const auto coarse = evaluateGraspability(s.map, s.hand, makeStateGrid(s.hand, 0.010, 10 * kDeg),
+                                           *s.engine, deep);
+  std::vector<Candidate> picked;
+  for (const Candidate& c : coarse) {
+    if (std::none_of(picked.begin(), picked.end(), [&](const Candidate& p) {
+          return p.level_index == c.level_index ||
+                 std::hypot(p.col - c.col, p.row - c.row) * c.resolution_m < 0.020;
+        }))
+      picked.push_back(c);
+  }
+  ASSERT_GE(picked.size(), 3u);
+  auto box = makeEngine(Method::Exact, s.hand, 0.002);
+  ASSERT_EQ(box->name(), "exact-box");
+  for (ResponseEngine* engine : {s.engine.get(), box.get()}) {
+    RefineParams rp = refineParams(2, true);
+    rp.max_candidates = static_cast<int>(picked.size());
+    const auto together = refinedOnly(refineCandidates(s.map, s.hand, picked, *engine, deep, rp));
+    std::vector<Candidate> alone;
+    for (const Candidate& c : picked) {
+      for (const Candidate& r : refinedOnly(refineCandidates(s.map, s.hand, {c}, *engine, deep, rp)))
+        alone.push_back(r);
+    }
+    std::vector<int> levels;
+    for (const Candidate& r : together) {
+      if (std::find(levels.begin(), levels.end(), r.level_index) == levels.end())
+        levels.push_back(r.level_index);
+      const bool found = std::any_of(alone.begin(), alone.end(), [&](const Candidate& a) {
+        return a.level_index == r.level_index && a.col == r.col && a.row == r.row &&
+               a.score == r.score && a.state.opening_width_m == r.state.opening_width_m &&
+               a.state.angle_rad == r.state.angle_rad;
+      });
+      EXPECT_TRUE(found) << engine->name() << ": refined candidate at level " << r.level_index
+                         << " (" << r.col << ", " << r.row << "), score " << r.score
+                         << " differs from the same candidate refined alone";
+    }
+    EXPECT_GE(levels.size(), 3u) << engine->name();
+  }
+}
+
 TEST(Refine, RefinedFirstThenAllCoarseCandidatesEachSortedByScore) {
   Scene& s = scene();
   for (bool rescore : {false, true}) {

@@ -494,14 +494,14 @@ std::vector<Candidate> evaluateGraspability(const HeightMap& map, const HandMode
   for (std::size_t i = 0; i < order.size(); ++i) ordered[i] = states[order[i]];
 
   // Several levels share one template transform; early stopping wants few per batch.
-  const int batch_size = params.stop_score > 0.0 ? 2 : 6;
+  const int batch_size = params.stop_score > 0.0 ? 2 : std::max(1, engine.levelBatchSize());
   for (std::size_t first = 0; first < levels.size(); first += batch_size) {
     const std::size_t last = std::min(levels.size(), first + batch_size);
-    std::vector<LevelMasks> masks;
-    masks.reserve(last - first);
-    for (std::size_t k = first; k < last; ++k) {
-      masks.push_back(makeLevelMasks(search_map, levels[k], pad, mask_params));
-    }
+    std::vector<LevelMasks> masks(last - first);
+    detail::parallelFor(static_cast<int>(last - first), params.threads, [&](int k) {
+      masks[static_cast<std::size_t>(k)] =
+          makeLevelMasks(search_map, levels[first + static_cast<std::size_t>(k)], pad, mask_params);
+    });
     engine.setThreads(params.threads);
     engine.setLevels(masks);
     masks.clear();
@@ -514,11 +514,12 @@ std::vector<Candidate> evaluateGraspability(const HeightMap& map, const HandMode
     std::size_t block = std::min<std::size_t>(
         static_cast<std::size_t>(std::max(1, engine.batchSize())), (states.size() + 7) / 8);
     if (engine.groupsStatesByAngle() && !states.empty()) {
-      // Whole angles per block (their states share the turned masks).
+      // One angle per block: its states share the turned masks, and angles
+      // share nothing, so smaller blocks only balance the threads better.
       std::size_t per_angle = 1;
       while (per_angle < ordered.size() && ordered[per_angle].angle_rad == ordered[0].angle_rad)
         ++per_angle;
-      block = (block + per_angle - 1) / per_angle * per_angle;
+      block = per_angle;
     }
     const std::size_t n_blocks = (states.size() + block - 1) / block;
     // One scratch per worker of the pool (worker w uses scratch[w] only).

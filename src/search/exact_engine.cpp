@@ -608,6 +608,10 @@ class BoxEngine final : public TemplateEngine {
 
   std::string name() const override { return "exact-box"; }
   int batchSize() const override { return 64; }
+  /// Per level the masks only (8 bytes per padded cell; the FFT engine keeps
+  /// their spectra too, 16): twice its levels in the same memory, and the
+  /// turned grid of each angle is built once for them all.
+  int levelBatchSize() const override { return 12; }
   bool groupsStatesByAngle() const override { return true; }
 
   void setLevels(const std::vector<LevelMasks>& levels) override {
@@ -768,19 +772,63 @@ class BoxEngine final : public TemplateEngine {
   }
 
   /// The same on the rows [f0, f1), from begin[k] to end[k] on row k.
+  ///
+  /// Each row's sum is one chain of dependent additions (in double: one row
+  /// of the turned grid can hold ~10^5 cells of area), so a row alone runs at
+  /// the adder's latency. Four rows are summed side by side on the columns
+  /// they share (each row's head and tail alone): the same additions in the
+  /// same order per row, so the same prefix bit for bit, at the adder's
+  /// throughput.
   static void rowPrefix(const cv::Mat& in, int f0, int f1, const std::vector<int>& begin,
                         const std::vector<int>& end, cv::Mat& out) {
     out.create(in.rows, in.cols + 1, CV_32F);
+    constexpr int kLanes = 4;
+    int rows[kLanes];
+    int n = 0;
+    auto flush = [&]() {
+      const float* a[kLanes];
+      float* p[kLanes];
+      double sum[kLanes];
+      int c0[kLanes], c1[kLanes];
+      int m0 = std::numeric_limits<int>::min(), m1 = std::numeric_limits<int>::max();
+      for (int i = 0; i < n; ++i) {
+        c0[i] = begin[static_cast<std::size_t>(rows[i])];
+        c1[i] = end[static_cast<std::size_t>(rows[i])];
+        a[i] = in.ptr<float>(rows[i]);
+        p[i] = out.ptr<float>(rows[i]);
+        p[i][c0[i]] = 0;
+        sum[i] = 0;
+        m0 = std::max(m0, c0[i]);
+        m1 = std::min(m1, c1[i]);
+      }
+      if (n < kLanes || m0 >= m1) m0 = m1 = std::numeric_limits<int>::max();  // rows alone
+      for (int i = 0; i < n; ++i) {  // heads (whole rows when alone)
+        for (int c = c0[i], e = std::min(c1[i], m0); c < e; ++c)
+          p[i][c + 1] = static_cast<float>(sum[i] += a[i][c]);
+      }
+      if (m0 < m1) {
+        double s0 = sum[0], s1 = sum[1], s2 = sum[2], s3 = sum[3];
+        const float *a0 = a[0], *a1 = a[1], *a2 = a[2], *a3 = a[3];
+        float *p0 = p[0], *p1 = p[1], *p2 = p[2], *p3 = p[3];
+        for (int c = m0; c < m1; ++c) {
+          p0[c + 1] = static_cast<float>(s0 += a0[c]);
+          p1[c + 1] = static_cast<float>(s1 += a1[c]);
+          p2[c + 1] = static_cast<float>(s2 += a2[c]);
+          p3[c + 1] = static_cast<float>(s3 += a3[c]);
+        }
+        sum[0] = s0, sum[1] = s1, sum[2] = s2, sum[3] = s3;
+        for (int i = 0; i < n; ++i) {  // tails
+          for (int c = m1; c < c1[i]; ++c) p[i][c + 1] = static_cast<float>(sum[i] += a[i][c]);
+        }
+      }
+      n = 0;
+    };
     for (int r = f0; r < f1; ++r) {
-      const int c0 = begin[static_cast<std::size_t>(r)];
-      const int c1 = end[static_cast<std::size_t>(r)];
-      if (c0 >= c1) continue;
-      const float* a = in.ptr<float>(r);
-      float* p = out.ptr<float>(r);
-      double sum = 0;  // double: one row of the turned grid can hold ~10^5 cells of area
-      p[c0] = 0;
-      for (int c = c0; c < c1; ++c) p[c + 1] = static_cast<float>(sum += a[c]);
+      if (begin[static_cast<std::size_t>(r)] >= end[static_cast<std::size_t>(r)]) continue;
+      rows[n++] = r;
+      if (n == kLanes) flush();
     }
+    if (n > 0) flush();
   }
 
   struct Scratch {
@@ -1026,8 +1074,16 @@ class BoxEngine final : public TemplateEngine {
     }
   }
 
-  void angleGroup(const HandState* states, const int* members, int n_members, const Output& output) const {
+  /// The calling thread's scratch. Not inlined, so that the compiler cannot
+  /// specialise the functions taking it for the thread-local's address and
+  /// recompute that address (__tls_get_addr) at each use.
+  [[gnu::noinline]] static Scratch& threadScratch() {
     thread_local Scratch s;
+    return s;
+  }
+
+  void angleGroup(const HandState* states, const int* members, int n_members, const Output& output) const {
+    Scratch& s = threadScratch();
     const double inv_res = 1.0 / bank_.resolution_m();
     const int pad = padPx();
     const cv::Size padded = masks_.front().contact.size();

@@ -183,9 +183,9 @@ class WindowScorer {
 
 /// Refines one candidate (its level is level 0 of the engine's batch).
 Candidate refineOne(const Candidate& start, const HeightMap& map, const HandModel& hand,
-                    const ResponseEngine& engine, const SearchParams& params,
+                    const ResponseEngine& engine, int level_in_batch, const SearchParams& params,
                     const RefineParams& rp, const Gauss& gauss) {
-  WindowScorer scorer(map, engine, params, 0, gauss);
+  WindowScorer scorer(map, engine, params, level_in_batch, gauss);
   const double d_min = hand.openingMin_m(), d_max = hand.openingMax_m();
   const double period = hand.symmetryPeriod_rad();
   HandState cur = start.state;
@@ -313,11 +313,38 @@ std::vector<Candidate> refineCandidates(const HeightMap& map, const HandModel& h
       suppressNonMaxima(coarse, hand, nms, refine.max_candidates > 0 ? refine.max_candidates : 6);
   const Gauss gauss = detail::smoothingKernel(params, hand, map.frame.resolution_m);
   const LevelMaskParams mask_params = levelMaskParams(map, hand, params);
-  const int pad = engine.padPx();
 
-  // Levels in order of first appearance; each is set alone (cheapest windows).
+  // The candidates' levels, in batches of the engine's levelBatchSize() (as
+  // the grid search sets them): all candidates of a batch are refined in parallel, whatever
+  // their level. Each candidate's result depends on its own level's masks
+  // only, so neither the batches nor the thread count change it.
   std::map<int, std::vector<std::size_t>> by_level;
   for (std::size_t i = 0; i < selected.size(); ++i) by_level[selected[i].level_index].push_back(i);
+  struct Member {
+    std::size_t candidate;
+    int level_in_batch;
+  };
+  std::vector<std::vector<double>> batch_levels;  // level heights per batch
+  std::vector<std::vector<Member>> batch_members;
+  const std::size_t per_batch = static_cast<std::size_t>(std::max(1, engine.levelBatchSize()));
+  for (const auto& level_entry : by_level) {
+    if (batch_levels.empty() || batch_levels.back().size() == per_batch) {
+      batch_levels.emplace_back();
+      batch_members.emplace_back();
+    }
+    const int level_in_batch = static_cast<int>(batch_levels.back().size());
+    batch_levels.back().push_back(selected[level_entry.second.front()].level_m);
+    for (std::size_t i : level_entry.second) batch_members.back().push_back({i, level_in_batch});
+  }
+  auto setBatch = [&](ResponseEngine& e, const std::vector<double>& heights) {
+    std::vector<LevelMasks> masks(heights.size());
+    detail::parallelFor(static_cast<int>(heights.size()), refine.threads, [&](int k) {
+      masks[static_cast<std::size_t>(k)] = makeLevelMasks(map, heights[static_cast<std::size_t>(k)],
+                                                          e.padPx(), mask_params);
+    });
+    e.setThreads(refine.threads);
+    e.setLevels(masks);
+  };
 
   // Exact re-scoring engine (renders the templates of any state).
   std::unique_ptr<ResponseEngine> exact;
@@ -326,39 +353,33 @@ std::vector<Candidate> refineCandidates(const HeightMap& map, const HandModel& h
   }
   std::vector<Candidate> refined(selected.size());
   std::vector<char> keep(selected.size(), 1);
-  for (const auto& level_entry : by_level) {
-    // Not a structured binding: clang 14 (C++17) refuses to capture one in a lambda.
-    const auto& members = level_entry.second;
-    std::vector<LevelMasks> masks;
-    masks.push_back(makeLevelMasks(map, selected[members.front()].level_m, pad, mask_params));
-    engine.setThreads(refine.threads);
-    engine.setLevels(masks);
-    const ResponseEngine& const_engine = engine;
+  // Exact polish: the same local search at the final steps only, on exact
+  // responses, from the refined candidate (centre re-searched first).
+  RefineParams polish = refine;
+  polish.initial_width_step_m = refine.final_width_step_m;
+  polish.initial_angle_step_rad = refine.final_angle_step_rad;
+  polish.max_moves_per_step = std::min(refine.max_moves_per_step, kMaxExactPolishMoves);
+  for (std::size_t b = 0; b < batch_levels.size(); ++b) {
+    const std::vector<Member>& members = batch_members[b];
     const int n_members = static_cast<int>(members.size());
+    setBatch(engine, batch_levels[b]);
+    const ResponseEngine& const_engine = engine;
     detail::parallelFor(n_members, refine.threads, [&](int j) {
-      const std::size_t i = members[j];
-      refined[i] = refineOne(selected[i], map, hand, const_engine, params, refine, gauss);
+      const Member& m = members[static_cast<std::size_t>(j)];
+      refined[m.candidate] = refineOne(selected[m.candidate], map, hand, const_engine, m.level_in_batch,
+                                       params, refine, gauss);
     });
     if (!exact) continue;
 
-    // The same level for the exact engine; each candidate's centre searched
+    // The same levels for the exact engine; each candidate's centre searched
     // again around the refined one, on exact responses of its refined state.
-    std::vector<LevelMasks> exact_masks;
-    exact_masks.push_back(
-        makeLevelMasks(map, selected[members.front()].level_m, exact->padPx(), mask_params));
-    exact->setThreads(refine.threads);
-    exact->setLevels(exact_masks);
+    setBatch(*exact, batch_levels[b]);
     const ResponseEngine& const_exact = *exact;
-    // Exact polish: the same local search at the final steps only, on exact
-    // responses, from the refined candidate (centre re-searched first).
-    RefineParams polish = refine;
-    polish.initial_width_step_m = refine.final_width_step_m;
-    polish.initial_angle_step_rad = refine.final_angle_step_rad;
-    polish.max_moves_per_step = std::min(refine.max_moves_per_step, kMaxExactPolishMoves);
     detail::parallelFor(n_members, refine.threads, [&](int j) {
-      Candidate& c = refined[members[j]];
-      c = refineOne(c, map, hand, const_exact, params, polish, gauss);
-      keep[members[j]] = c.score >= params.min_score && c.score > 0.0;
+      const Member& m = members[static_cast<std::size_t>(j)];
+      Candidate& c = refined[m.candidate];
+      c = refineOne(c, map, hand, const_exact, m.level_in_batch, params, polish, gauss);
+      keep[m.candidate] = c.score >= params.min_score && c.score > 0.0;
     });
   }
   std::vector<Candidate> out;

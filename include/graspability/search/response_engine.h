@@ -39,6 +39,13 @@ class ResponseEngine {
   /// Number of states responsesBatch() is fastest with for the current level
   /// batch (1: no gain from batching).
   virtual int batchSize() const { return 1; }
+  /// Number of levels evaluateGraspability() and refineCandidates() set at
+  /// once (setLevels()). Work that a batch's levels share (a template's
+  /// transform, the box-sum engine's turned grid per angle) is done once per
+  /// batch, and the engine's memory grows with it: 6 by default (masks and
+  /// their spectra, or the eigen engines' maps, per level); the box-sum
+  /// engine keeps the masks only and takes 12 in the same memory.
+  virtual int levelBatchSize() const { return 6; }
   /// responses() for `count` states at once: calls `sink(state_in_batch,
   /// level_in_batch, T, C)` for every state and level, in any order. Engines
   /// whose responses are a matrix product (eigen templates, T' = Q·δ) evaluate
