@@ -139,7 +139,7 @@ class TemplateEngine : public ResponseEngine {
       int u, v0, v1;  // row, columns [v0, v1)
       double w;
     };
-    thread_local std::vector<Run> runs;
+    thread_local std::vector<Run> runs, singles, longer;
     thread_local std::vector<double> prefix, acc;
     thread_local std::vector<float> rim;
     runs.clear();
@@ -186,24 +186,52 @@ class TemplateEngine : public ResponseEngine {
     }
     acc.resize(static_cast<std::size_t>(size.width));
     rim.resize(static_cast<std::size_t>(size.width));
+    // The single cells add to `rim` and the longer runs to `acc`, each in the
+    // order of `runs`; four at a time per pass over the row (the same
+    // additions in the same order for every cell, so the same sums, with a
+    // quarter of the loads and stores of the accumulator).
+    singles.clear();
+    longer.clear();
+    for (const Run& run : runs) (run.v1 - run.v0 == 1 ? singles : longer).push_back(run);
+    constexpr std::size_t kGroup = 4;
     for (int i = i_first; i <= i_last; ++i) {
       int j0 = 0, j1 = size.width;
       if (spans) std::tie(j0, j1) = (*spans)[static_cast<std::size_t>(i)];
       if (j0 >= j1) continue;
       std::fill(acc.begin() + j0, acc.begin() + j1, 0.0);
       std::fill(rim.begin() + j0, rim.begin() + j1, 0.0f);
-      for (const Run& run : runs) {
-        const int r = i + run.u;
-        if (run.v1 - run.v0 == 1) {  // a single cell
-          const float* a = in.ptr<float>(r) + run.v0;
-          const float w = static_cast<float>(run.w);
-          for (int j = j0; j < j1; ++j) rim[j] += w * a[j];
-        } else {
-          const double* p = prefix.data() + static_cast<std::size_t>(r) * static_cast<std::size_t>(stride);
-          const double* hi = p + run.v1;
-          const double* lo = p + run.v0;
-          for (int j = j0; j < j1; ++j) acc[j] += run.w * (hi[j] - lo[j]);
+      auto cell = [&](const Run& run) { return in.ptr<float>(i + run.u) + run.v0; };
+      std::size_t k = 0;
+      for (; k + kGroup <= singles.size(); k += kGroup) {
+        const float *a0 = cell(singles[k]), *a1 = cell(singles[k + 1]), *a2 = cell(singles[k + 2]),
+                    *a3 = cell(singles[k + 3]);
+        const float w0 = static_cast<float>(singles[k].w), w1 = static_cast<float>(singles[k + 1].w),
+                    w2 = static_cast<float>(singles[k + 2].w), w3 = static_cast<float>(singles[k + 3].w);
+        for (int j = j0; j < j1; ++j) rim[j] = (((rim[j] + w0 * a0[j]) + w1 * a1[j]) + w2 * a2[j]) + w3 * a3[j];
+      }
+      for (; k < singles.size(); ++k) {
+        const float* a = cell(singles[k]);
+        const float w = static_cast<float>(singles[k].w);
+        for (int j = j0; j < j1; ++j) rim[j] += w * a[j];
+      }
+      auto row = [&](const Run& run) {
+        return prefix.data() + static_cast<std::size_t>(i + run.u) * static_cast<std::size_t>(stride);
+      };
+      k = 0;
+      for (; k + kGroup <= longer.size(); k += kGroup) {
+        const Run &r0 = longer[k], &r1 = longer[k + 1], &r2 = longer[k + 2], &r3 = longer[k + 3];
+        const double *h0 = row(r0) + r0.v1, *l0 = row(r0) + r0.v0, *h1 = row(r1) + r1.v1, *l1 = row(r1) + r1.v0;
+        const double *h2 = row(r2) + r2.v1, *l2 = row(r2) + r2.v0, *h3 = row(r3) + r3.v1, *l3 = row(r3) + r3.v0;
+        for (int j = j0; j < j1; ++j) {
+          acc[j] = (((acc[j] + r0.w * (h0[j] - l0[j])) + r1.w * (h1[j] - l1[j])) + r2.w * (h2[j] - l2[j])) +
+                   r3.w * (h3[j] - l3[j]);
         }
+      }
+      for (; k < longer.size(); ++k) {
+        const double* hi = row(longer[k]) + longer[k].v1;
+        const double* lo = row(longer[k]) + longer[k].v0;
+        const double w = longer[k].w;
+        for (int j = j0; j < j1; ++j) acc[j] += w * (hi[j] - lo[j]);
       }
       float* o = out.ptr<float>(i);
       for (int j = j0; j < j1; ++j) o[j] = static_cast<float>(acc[j] + rim[j]);

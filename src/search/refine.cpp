@@ -181,7 +181,7 @@ class WindowScorer {
   std::vector<double> wx_;
 };
 
-/// Refines one candidate (its level is level 0 of the engine's batch).
+/// Refines one candidate, whose level is level `level_in_batch` of the engine's batch.
 Candidate refineOne(const Candidate& start, const HeightMap& map, const HandModel& hand,
                     const ResponseEngine& engine, int level_in_batch, const SearchParams& params,
                     const RefineParams& rp, const Gauss& gauss) {
