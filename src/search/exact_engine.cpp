@@ -15,6 +15,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <limits>
 #include <map>
 #include <memory>
@@ -896,6 +898,18 @@ class BoxEngine final : public TemplateEngine {
     } inverse;
   };
 
+  /// Whether one of the eight quads at `q` is visited by graspableMap()'s
+  /// node search: one with bit 0 (T at the bar), or once a cell's T reached
+  /// the bar, one with both bits (3).
+  static bool anyQuadToVisit(const unsigned char* q, bool any_contact) {
+    constexpr std::uint64_t kOnes = 0x0101010101010101ull, kHigh = 0x8080808080808080ull;
+    std::uint64_t w;
+    std::memcpy(&w, q, sizeof w);
+    if (!any_contact) return (w & kOnes) != 0;
+    const std::uint64_t x = w ^ (3 * kOnes);  // a byte of 3 becomes 0
+    return ((x - kOnes) & ~x & kHigh) != 0;   // some byte is 0
+  }
+
   /// How far the node flags reach below the bar and above the tolerance.
   float flagSlack() const {
     return 8.0f * std::numeric_limits<float>::epsilon() * static_cast<float>(bank_.size_px()) *
@@ -1028,6 +1042,11 @@ class BoxEngine final : public TemplateEngine {
         const auto [lo, hi] = quadSpan(s, k);
         const unsigned char* q = s.quad.ptr<unsigned char>(k);
         for (int l = lo; l < hi; ++l) {
+          // Eight quads at once past those none of which is visited below.
+          if (((l - lo) & 7) == 0 && hi - l >= 8 && !anyQuadToVisit(q + l, any_contact)) {
+            l += 7;
+            continue;
+          }
           const int f = q[l];
           if (!(f & 1) || (any_contact && f != 3)) continue;
           // The square [l, l + 1] × [k, k + 1] in map cells (j, i), a little widened.
