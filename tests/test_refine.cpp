@@ -197,10 +197,43 @@ TEST(Refine, ResultDoesNotDependOnThreadCount) {
   }
 }
 
+/// An engine that forwards to another but takes `levels` levels per batch.
+class SmallBatchEngine final : public ResponseEngine {
+ public:
+  SmallBatchEngine(ResponseEngine& inner, int levels) : inner_(inner), levels_(levels) {}
+  std::string name() const override { return "small-batch(" + inner_.name() + ")"; }
+  int padPx() const override { return inner_.padPx(); }
+  int levelBatchSize() const override { return levels_; }
+  void setLevels(const std::vector<LevelMasks>& levels) override {
+    if (static_cast<int>(levels.size()) > levels_) throw std::logic_error("batch larger than asked for");
+    inner_.setLevels(levels);
+  }
+  void responses(const HandState& state,
+                 const std::function<void(int, const cv::Mat&, const cv::Mat&)>& sink) const override {
+    inner_.responses(state, sink);
+  }
+  void windowGraspable(const HandState& state, int level_in_batch, const cv::Rect& window,
+                       float contact_bar, float collision_tolerance, cv::Mat& b) const override {
+    inner_.windowGraspable(state, level_in_batch, window, contact_bar, collision_tolerance, b);
+  }
+  double contactArea(const HandState& state) const override { return inner_.contactArea(state); }
+  double resolution_m() const override { return inner_.resolution_m(); }
+
+ private:
+  ResponseEngine& inner_;
+  int levels_;
+};
+
+bool sameCandidate(const Candidate& a, const Candidate& b) {
+  return a.level_index == b.level_index && a.col == b.col && a.row == b.row && a.score == b.score &&
+         a.state.opening_width_m == b.state.opening_width_m && a.state.angle_rad == b.state.angle_rad;
+}
+
 // The refinement sets its candidates' levels in batches (levelBatchSize()) and
 // refines a batch's candidates side by side: each comes out as if it had been
-// refined alone (one level set), for the eigen engine with the exact polish
-// and for the box-sum engine.
+// refined alone (one level set), whatever the batches and the thread count,
+// for the eigen engine with the exact polish and for the box-sum engine, with
+// their own batch sizes and with batches of 2 levels.
 TEST(Refine, CandidatesOfSeveralLevelsRefineAsEachAlone) {
   Scene& s = scene();
   // Coarse candidates on 12 levels; the best of each level that lies apart
@@ -220,29 +253,41 @@ TEST(Refine, CandidatesOfSeveralLevelsRefineAsEachAlone) {
   ASSERT_GE(picked.size(), 3u);
   auto box = makeEngine(Method::Exact, s.hand, 0.002);
   ASSERT_EQ(box->name(), "exact-box");
-  for (ResponseEngine* engine : {s.engine.get(), box.get()}) {
+  SmallBatchEngine eigen_by_2(*s.engine, 2), box_by_2(*box, 2);
+  for (ResponseEngine* engine : {static_cast<ResponseEngine*>(s.engine.get()), box.get(),
+                                 static_cast<ResponseEngine*>(&eigen_by_2),
+                                 static_cast<ResponseEngine*>(&box_by_2)}) {
     RefineParams rp = refineParams(2, true);
     rp.max_candidates = static_cast<int>(picked.size());
     const auto together = refinedOnly(refineCandidates(s.map, s.hand, picked, *engine, deep, rp));
+    rp.threads = 1;
+    const auto one_thread = refinedOnly(refineCandidates(s.map, s.hand, picked, *engine, deep, rp));
     std::vector<Candidate> alone;
     for (const Candidate& c : picked) {
       for (const Candidate& r : refinedOnly(refineCandidates(s.map, s.hand, {c}, *engine, deep, rp)))
         alone.push_back(r);
     }
+    ASSERT_EQ(together.size(), alone.size()) << engine->name();
+    ASSERT_EQ(together.size(), one_thread.size()) << engine->name();
     std::vector<int> levels;
-    for (const Candidate& r : together) {
+    std::vector<char> matched(alone.size(), 0);
+    for (std::size_t i = 0; i < together.size(); ++i) {
+      const Candidate& r = together[i];
+      EXPECT_TRUE(sameCandidate(r, one_thread[i])) << engine->name() << ": candidate " << i
+                                                   << " differs between 2 threads and 1";
       if (std::find(levels.begin(), levels.end(), r.level_index) == levels.end())
         levels.push_back(r.level_index);
-      const bool found = std::any_of(alone.begin(), alone.end(), [&](const Candidate& a) {
-        return a.level_index == r.level_index && a.col == r.col && a.row == r.row &&
-               a.score == r.score && a.state.opening_width_m == r.state.opening_width_m &&
-               a.state.angle_rad == r.state.angle_rad;
-      });
+      bool found = false;
+      for (std::size_t k = 0; k < alone.size() && !found; ++k) {
+        if (matched[k] || !sameCandidate(alone[k], r)) continue;
+        matched[k] = 1;
+        found = true;
+      }
       EXPECT_TRUE(found) << engine->name() << ": refined candidate at level " << r.level_index
                          << " (" << r.col << ", " << r.row << "), score " << r.score
                          << " differs from the same candidate refined alone";
     }
-    EXPECT_GE(levels.size(), 3u) << engine->name();
+    EXPECT_GE(levels.size(), 3u) << engine->name();  // so batches of 2 levels are crossed
   }
 }
 

@@ -497,6 +497,9 @@ std::vector<Candidate> evaluateGraspability(const HeightMap& map, const HandMode
   const int batch_size = params.stop_score > 0.0 ? 2 : std::max(1, engine.levelBatchSize());
   for (std::size_t first = 0; first < levels.size(); first += batch_size) {
     const std::size_t last = std::min(levels.size(), first + batch_size);
+    // The last batch is released first: one batch of masks is held at a time
+    // (the memory estimateSearchWork() models).
+    engine.setLevels({});
     std::vector<LevelMasks> masks(last - first);
     detail::parallelFor(static_cast<int>(last - first), params.threads, [&](int k) {
       masks[static_cast<std::size_t>(k)] =
@@ -508,7 +511,8 @@ std::vector<Candidate> evaluateGraspability(const HeightMap& map, const HandMode
 
     // Candidates per state (all levels of the batch), filled by the workers.
     // Workers take fixed blocks of states: engine.batchSize(), but no more than
-    // ⌈states / 8⌉ so that the threads share the work (the blocks depend on the
+    // ⌈states / 8⌉ so that the threads share the work, or for an engine that
+    // groups states by angle one angle's states (the blocks depend on the
     // state count only, never on the thread count).
     std::vector<std::vector<Candidate>> per_state(states.size());
     std::size_t block = std::min<std::size_t>(

@@ -314,10 +314,16 @@ std::vector<Candidate> refineCandidates(const HeightMap& map, const HandModel& h
   const Gauss gauss = detail::smoothingKernel(params, hand, map.frame.resolution_m);
   const LevelMaskParams mask_params = levelMaskParams(map, hand, params);
 
-  // The candidates' levels, in batches of the engine's levelBatchSize() (as
-  // the grid search sets them): all candidates of a batch are refined in parallel, whatever
-  // their level. Each candidate's result depends on its own level's masks
-  // only, so neither the batches nor the thread count change it.
+  // Exact re-scoring engine (renders the templates of any state).
+  std::unique_ptr<ResponseEngine> exact;
+  if (refine.rescore_exact && !isExactEngine(engine)) {
+    exact = makeExactEngine(hand, map.frame.resolution_m);
+  }
+
+  // The candidates' levels, in batches of levelBatchSize() (as the grid
+  // search sets them): all candidates of a batch are refined in parallel,
+  // whatever their level. Each candidate's result depends on its own level's
+  // masks only, so neither the batches nor the thread count change it.
   std::map<int, std::vector<std::size_t>> by_level;
   for (std::size_t i = 0; i < selected.size(); ++i) by_level[selected[i].level_index].push_back(i);
   struct Member {
@@ -326,7 +332,10 @@ std::vector<Candidate> refineCandidates(const HeightMap& map, const HandModel& h
   };
   std::vector<std::vector<double>> batch_levels;  // level heights per batch
   std::vector<std::vector<Member>> batch_members;
-  const std::size_t per_batch = static_cast<std::size_t>(std::max(1, engine.levelBatchSize()));
+  // Batches that both engines take.
+  const int batch_levels_max =
+      exact ? std::min(engine.levelBatchSize(), exact->levelBatchSize()) : engine.levelBatchSize();
+  const std::size_t per_batch = static_cast<std::size_t>(std::max(1, batch_levels_max));
   for (const auto& level_entry : by_level) {
     if (batch_levels.empty() || batch_levels.back().size() == per_batch) {
       batch_levels.emplace_back();
@@ -346,11 +355,6 @@ std::vector<Candidate> refineCandidates(const HeightMap& map, const HandModel& h
     e.setLevels(masks);
   };
 
-  // Exact re-scoring engine (renders the templates of any state).
-  std::unique_ptr<ResponseEngine> exact;
-  if (refine.rescore_exact && !isExactEngine(engine)) {
-    exact = makeExactEngine(hand, map.frame.resolution_m);
-  }
   std::vector<Candidate> refined(selected.size());
   std::vector<char> keep(selected.size(), 1);
   // Exact polish: the same local search at the final steps only, on exact
@@ -369,6 +373,7 @@ std::vector<Candidate> refineCandidates(const HeightMap& map, const HandModel& h
       refined[m.candidate] = refineOne(selected[m.candidate], map, hand, const_engine, m.level_in_batch,
                                        params, refine, gauss);
     });
+    engine.setLevels({});  // one engine's batch held at a time
     if (!exact) continue;
 
     // The same levels for the exact engine; each candidate's centre searched
@@ -381,6 +386,7 @@ std::vector<Candidate> refineCandidates(const HeightMap& map, const HandModel& h
       c = refineOne(c, map, hand, const_exact, m.level_in_batch, params, polish, gauss);
       keep[m.candidate] = c.score >= params.min_score && c.score > 0.0;
     });
+    exact->setLevels({});
   }
   std::vector<Candidate> out;
   for (std::size_t i = 0; i < refined.size(); ++i) {

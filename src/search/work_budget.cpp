@@ -14,11 +14,13 @@
 namespace graspability {
 namespace {
 
-// Memory model of the exact engine (src/exact_engine.cpp, src/evaluator.cpp)
-// per padded cell P and map cell M, bytes. A real-to-complex spectrum holds
-// P/2 complex floats = 4 bytes per padded cell.
+// Memory model of the exact engine (src/search/exact_engine.cpp,
+// src/search/evaluator.cpp) per padded cell P and map cell M, bytes. A
+// real-to-complex spectrum holds P/2 complex floats = 4 bytes per padded cell.
 //  shared, per level of a batch (6 levels, 2 with stop_score): contact and
-//          collision masks 8 + their spectra 8 = 16 / P; the map 4 / M.
+//          collision masks 8 + their spectra 8 = 16 / P; the map 4 / M. The
+//          box-sum engine keeps the masks only, 8 / P, for 12 levels per
+//          batch: the same 96 / P. One batch is held at a time.
 //  worker: 2 template spectra 8 + correlation buffers 8 + FFT scratch 4 = 20 / P,
 //          thread-local T and C maps 8 / M, two templates.
 // Measured (clouds/bin_01.pcd at 0.4 mm: 3.43 M cells, 4.25 M padded cells,

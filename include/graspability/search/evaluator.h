@@ -165,12 +165,15 @@ struct EvaluationStats {
 /// depend on the thread count). Contact bar: T >= contactBarCells(params,
 /// engine.contactArea(state), map resolution). Local maxima over 3×3 (a plateau gives
 /// its first cell in raster order), at cell centres. Levels go through
-/// engine.setLevels() in small batches; with stop_score > 0 the levels after the
-/// first one whose best candidate reaches it are dropped (independent of batching).
+/// engine.setLevels() in batches of engine.levelBatchSize() (2 with
+/// stop_score > 0; the engine holds one batch at a time); with stop_score > 0
+/// the levels after the first one whose best candidate reaches it are dropped
+/// (independent of batching).
 /// An empty map or one without known cells gives no candidates.
 /// States go to the engine in blocks of min(engine.batchSize(), ⌈states/8⌉)
-/// consecutive states (fixed by the state count, so the result does not depend
-/// on the thread count either).
+/// consecutive states, or of one angle's states (in order of angle) for an
+/// engine that groupsStatesByAngle() (fixed by the states, so the result does
+/// not depend on the thread count either).
 /// `progress`, if set, is called with stage "search" and (done, total) in
 /// (state, level) pairs evaluated.
 /// @throws std::invalid_argument for bad parameters (message names the field).

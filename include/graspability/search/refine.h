@@ -72,8 +72,10 @@ struct RefineParams {
 /// can fall back to coarse candidates. The result does not depend on the
 /// thread count.
 ///
-/// The engine's current level batch is replaced (setLevels() is called for the
-/// levels of the refined candidates, one at a time).
+/// The engine's current level batch is replaced: setLevels() is called for the
+/// levels of the refined candidates, in batches of the engine's
+/// levelBatchSize() (the candidates of one batch are refined in parallel), and
+/// the engine holds no levels afterwards.
 /// @throws std::invalid_argument for bad refine parameters (the message names
 ///         the field), bad search parameters, or a map whose resolution does not
 ///         match the engine's.

@@ -29,7 +29,8 @@ class ResponseEngine {
   virtual std::string name() const = 0;
   /// Template radius R in cells; masks must be padded by it.
   virtual int padPx() const = 0;
-  /// Sets the masks of a batch of levels (all of the same size). Not thread-safe.
+  /// Sets the masks of a batch of levels (all of the same size); an empty
+  /// batch releases the last one. Not thread-safe.
   virtual void setLevels(const std::vector<LevelMasks>& levels) = 0;
   /// Calls `sink(level_index_in_batch, T, C)` for every level of the batch,
   /// with T and C of the map's size (rows × cols, CV_32F, in cells of area).
