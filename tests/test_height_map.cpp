@@ -694,6 +694,38 @@ TEST(EstimateSupportApproach, ErrorsAreClear) {
 // A top-down height image has no shadows: a one-cell dropout on a surface
 // takes its highest known neighbour, a wide dropout the lowest known height,
 // and a map with nothing known is an obstacle everywhere.
+// The rays are split over the workers and their maps combined by maximum:
+// the same ceiling for any thread count, bit for bit, and one that bounds
+// some unknown cells (the shadows beside the parts of a bin).
+TEST(ShadowCeiling, SameForEveryThreadCount) {
+  const auto cloud = renderNamed("bin", 3);
+  const gr::HeightMap base = gr::projectHeightMap(*cloud, nullptr, paramsAt(0.002));
+  std::vector<Eigen::Vector3f> points;
+  for (const auto& p : *cloud)
+    if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z)) points.emplace_back(p.x, p.y, p.z);
+  ASSERT_GT(points.size(), 1000u);
+  cv::Mat one;
+  for (int threads : {1, 2, 3, 0}) {
+    gr::HeightMap map = base;
+    gr::computeShadowCeiling(map, points, Eigen::Vector3d::Zero(), 2, threads);
+    ASSERT_EQ(map.unknown_ceiling_m.size(), map.height_m.size());
+    if (threads == 1) {
+      one = map.unknown_ceiling_m.clone();
+      int bounded = 0;
+      for (int r = 0; r < one.rows; ++r)
+        for (int c = 0; c < one.cols; ++c)
+          bounded += !std::isfinite(map.height_m.at<float>(r, c)) && std::isfinite(one.at<float>(r, c));
+      EXPECT_GT(bounded, 0) << "no unknown cell lies under a line of sight";
+      continue;
+    }
+    EXPECT_EQ(std::memcmp(one.data, map.unknown_ceiling_m.data, one.total() * one.elemSize()), 0)
+        << threads << " threads";
+  }
+  gr::HeightMap map = base;
+  EXPECT_THROW(gr::computeShadowCeiling(map, points, Eigen::Vector3d::Zero(), 2, -1),
+               std::invalid_argument);
+}
+
 TEST(OrthographicCeiling, SmallHolesTakeTheirNeighboursLargeOnesTheFloor) {
   gr::HeightMap map;
   map.frame.resolution_m = 0.001;

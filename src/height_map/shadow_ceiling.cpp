@@ -4,6 +4,8 @@
 
 #include <graspability/height_map/height_map.h>
 
+#include "detail/thread_pool.h"
+
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
@@ -11,6 +13,8 @@
 #include <limits>
 #include <sstream>
 #include <stdexcept>
+#include <string>
+#include <vector>
 
 namespace graspability {
 
@@ -47,12 +51,53 @@ void writeUnknownCeiling(HeightMap& map, const cv::Mat& ray_ceiling, int hole_pa
   }
 }
 
+/// Follows the ray from the sensor `o` through the observed point `pf` beyond
+/// it, half a cell per step, down to `stop_height` or off the map, raising
+/// each cell it passes in `ray` to the ray's height there.
+void marchRay(const Eigen::Vector3f& pf, const Eigen::Vector3d& o, const HeightMapFrame& f, double res,
+              int rows, int cols, double stop_height, cv::Mat& ray) {
+  const Eigen::Vector3d p = pf.cast<double>();
+  Eigen::Vector3d r = p - o;
+  const double len = r.norm();
+  if (!(len > 1e-9)) return;
+  r /= len;
+  // Per unit of ray length: cells along u and v, height change (negative: down).
+  const double du = r.dot(f.axis_u) / res, dv = r.dot(f.axis_v) / res;
+  const double dh = -r.dot(f.approach);
+  if (!(dh < 0.0)) return;  // the ray rises away from the sensor: hides nothing below it
+  const double lateral = std::max(std::abs(du), std::abs(dv));
+  if (lateral < 1e-6) return;  // straight down its own cell, which is known
+  const double step = 0.5 / lateral;  // half a cell per step
+  double h = 0;
+  const Eigen::Vector2d start = f.pointToCell(p, &h);
+  double col = start.x(), row = start.y();
+  // At most as many steps as the drop to stop_height or the map diagonal allow.
+  const int max_steps = static_cast<int>(std::min(
+      (h - stop_height) / (-dh * step) + 1.0, 2.0 * (rows + cols) + 2.0));
+  for (int k = 1; k <= max_steps; ++k) {
+    col += du * step;
+    row += dv * step;
+    h += dh * step;
+    if (h < stop_height) break;
+    // Off the map: floor(col) < 0 or >= cols exactly when col < 0 or
+    // >= cols; on it, truncation is floor (and std::floor is a call here).
+    if (!(col >= 0.0 && col < cols && row >= 0.0 && row < rows)) break;
+    const int c = static_cast<int>(col), rr = static_cast<int>(row);
+    float& cell = ray.at<float>(rr, c);
+    cell = std::max(cell, static_cast<float>(h));
+  }
+}
+
 }  // namespace
 
 void computeShadowCeiling(HeightMap& map, const std::vector<Eigen::Vector3f>& points,
-                          const Eigen::Vector3d& sensor_origin_m, int hole_passes) {
+                          const Eigen::Vector3d& sensor_origin_m, int hole_passes, int threads) {
   if (map.empty()) {
     throw std::invalid_argument("graspability::computeShadowCeiling: the height map is empty");
+  }
+  if (threads < 0) {
+    throw std::invalid_argument("graspability::computeShadowCeiling: threads = " +
+                                std::to_string(threads) + " must be >= 0 (0 = all hardware threads)");
   }
   if (!sensor_origin_m.allFinite()) {
     std::ostringstream msg;
@@ -71,40 +116,24 @@ void computeShadowCeiling(HeightMap& map, const std::vector<Eigen::Vector3f>& po
   const HeightMapFrame& f = map.frame;
   const double res = f.resolution_m;
   const double stop_height = lowest - 0.05;  // rays are followed a little below the floor
-  cv::Mat ray(rows, cols, CV_32F, cv::Scalar(neg_inf));
   const Eigen::Vector3d o = sensor_origin_m;
-  for (const Eigen::Vector3f& pf : points) {
-    const Eigen::Vector3d p = pf.cast<double>();
-    Eigen::Vector3d r = p - o;
-    const double len = r.norm();
-    if (!(len > 1e-9)) continue;
-    r /= len;
-    // Per unit of ray length: cells along u and v, height change (negative: down).
-    const double du = r.dot(f.axis_u) / res, dv = r.dot(f.axis_v) / res;
-    const double dh = -r.dot(f.approach);
-    if (!(dh < 0.0)) continue;  // the ray rises away from the sensor: hides nothing below it
-    const double lateral = std::max(std::abs(du), std::abs(dv));
-    if (lateral < 1e-6) continue;  // straight down its own cell, which is known
-    const double step = 0.5 / lateral;  // half a cell per step
-    double h = 0;
-    const Eigen::Vector2d start = f.pointToCell(p, &h);
-    double col = start.x(), row = start.y();
-    // At most as many steps as the drop to stop_height or the map diagonal allow.
-    const int max_steps = static_cast<int>(std::min(
-        (h - stop_height) / (-dh * step) + 1.0, 2.0 * (rows + cols) + 2.0));
-    for (int k = 1; k <= max_steps; ++k) {
-      col += du * step;
-      row += dv * step;
-      h += dh * step;
-      if (h < stop_height) break;
-      // Off the map: floor(col) < 0 or >= cols exactly when col < 0 or
-      // >= cols; on it, truncation is floor (and std::floor is a call here).
-      if (!(col >= 0.0 && col < cols && row >= 0.0 && row < rows)) break;
-      const int c = static_cast<int>(col), rr = static_cast<int>(row);
-      float& cell = ray.at<float>(rr, c);
-      cell = std::max(cell, static_cast<float>(h));
-    }
-  }
+  // Each ray raises the cells it passes to its height there, a maximum: the
+  // rays are split over the workers, each with a map of its own, and the
+  // maps combined by maximum (the same ceiling however they are split).
+  constexpr int kChunks = 16;
+  const int n_points = static_cast<int>(points.size());
+  const int chunks = std::max(1, std::min(kChunks, n_points));
+  std::vector<cv::Mat> rays(static_cast<std::size_t>(detail::workerCount(chunks, threads)));
+  for (cv::Mat& m : rays) m = cv::Mat(rows, cols, CV_32F, cv::Scalar(neg_inf));
+  detail::parallelFor(chunks, threads, [&](int chunk, int worker) {
+    cv::Mat& ray = rays[static_cast<std::size_t>(worker)];
+    const int first = static_cast<int>(static_cast<long long>(n_points) * chunk / chunks);
+    const int last = static_cast<int>(static_cast<long long>(n_points) * (chunk + 1) / chunks);
+    for (int i = first; i < last; ++i)
+      marchRay(points[static_cast<std::size_t>(i)], o, f, res, rows, cols, stop_height, ray);
+  });
+  cv::Mat ray = rays.front();
+  for (std::size_t w = 1; w < rays.size(); ++w) cv::max(ray, rays[w], ray);
   // Neighbouring rays leave gaps between them: take the highest over 3×3.
   cv::Mat ceiling;
   cv::dilate(ray, ceiling, cv::Mat(), cv::Point(-1, -1), 1, cv::BORDER_CONSTANT,

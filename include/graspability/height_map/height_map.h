@@ -100,10 +100,14 @@ inline bool isGraspTarget(unsigned char background_label) {
 /// height. Unknown cells within `hole_passes` cells of known ones (small
 /// dropouts on visible surfaces, where no ray passes above the surface) take
 /// at least the highest known neighbour, as fillSmallHoles() would
-/// (conservative); cells with neither bound get +inf (obstacle).
-/// @throws std::invalid_argument for an empty map or a non-finite origin.
+/// (conservative); cells with neither bound get +inf (obstacle). The rays are
+/// followed on `threads` workers (0 = all hardware threads); the ceiling does
+/// not depend on it.
+/// @throws std::invalid_argument for an empty map, a non-finite origin or
+///         threads < 0.
 void computeShadowCeiling(HeightMap& map, const std::vector<Eigen::Vector3f>& points,
-                          const Eigen::Vector3d& sensor_origin_m, int hole_passes = 2);
+                          const Eigen::Vector3d& sensor_origin_m, int hole_passes = 2,
+                          int threads = 1);
 
 /// The unknown-cell bound of a top-down height image (an orthographic view:
 /// every ray runs straight down the approach axis), filling

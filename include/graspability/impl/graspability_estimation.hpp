@@ -238,7 +238,7 @@ void GraspabilityEstimation<PointT>::project(const pcl::Indices* roi) {
       if (!origin.allFinite()) origin = Eigen::Vector3d::Zero();
     }
     computeShadowCeiling(height_map_, detail::usablePoints(*input_, roi), origin,
-                         std::max(2, map_params.fill_holes_px));
+                         std::max(2, map_params.fill_holes_px), search_params_.threads);
   }
   const auto t2 = Clock::now();
   stage_times_["height_map"] += std::chrono::duration<double>(t2 - t1).count();
