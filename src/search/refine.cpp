@@ -23,6 +23,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <memory>
 #include <sstream>
@@ -73,7 +74,9 @@ class WindowScorer {
  public:
   WindowScorer(const HeightMap& map, const ResponseEngine& engine, const SearchParams& params,
                int level_in_batch, const Gauss& gauss)
-      : map_(map), engine_(engine), params_(params), level_(level_in_batch), gauss_(gauss) {}
+      : map_(map), engine_(engine), params_(params), level_(level_in_batch), gauss_(gauss),
+        table_half_((gauss.half + 2) * static_cast<int>(kTableScale)),
+        table_(static_cast<std::size_t>(2 * table_half_ + 1), std::numeric_limits<double>::quiet_NaN()) {}
 
   /// Best G of `state` over the cell centres within `radius` cells of cell
   /// (cc, rr) and then sub-cell offsets down to `subcell` cells. radius = 0
@@ -153,7 +156,7 @@ class WindowScorer {
                             static_cast<int>(std::floor(row - 0.5 + reach)));
     if (c0 > c1 || r0 > r1) return 0.0;
     wx_.resize(c1 - c0 + 1);
-    for (int i = c0; i <= c1; ++i) wx_[i - c0] = gauss_.weight(i + 0.5 - col);
+    for (int i = c0; i <= c1; ++i) wx_[i - c0] = weight(i + 0.5 - col);
     double sum = 0;
     for (int r = r0; r <= r1; ++r) {
       // Only the row's span of 1s: the 0s outside it add exactly +0.
@@ -164,10 +167,30 @@ class WindowScorer {
       const float* b = b_.ptr<float>(r - window_.y) + (c0 - window_.x);
       double row_sum = 0;
       for (int i = i0; i <= i1; ++i) row_sum += b[i] * wx_[i];
-      if (row_sum != 0.0) sum += row_sum * gauss_.weight(r + 0.5 - row);
+      if (row_sum != 0.0) sum += row_sum * weight(r + 0.5 - row);
     }
     return sum;
   }
+
+  /// g's weight at `offset` (cells). Offsets on the 1/16-cell grid (all of
+  /// them with the default sub-cell steps: the cells' centres and the
+  /// searched centres are multiples of 1/16 there, and so is their
+  /// difference, exactly) are computed once each and then read from a
+  /// table; others directly. The same value either way.
+  double weight(double offset) {
+    const double k = offset * kTableScale;  // exact: a power of two
+    if (std::abs(k) <= table_half_) {
+      const int ki = static_cast<int>(k);
+      if (static_cast<double>(ki) == k) {
+        double& w = table_[static_cast<std::size_t>(ki + table_half_)];
+        if (std::isnan(w)) w = gauss_.weight(offset);
+        return w;
+      }
+    }
+    return gauss_.weight(offset);
+  }
+
+  static constexpr double kTableScale = 16.0;
 
   const HeightMap& map_;
   const ResponseEngine& engine_;
@@ -179,6 +202,8 @@ class WindowScorer {
   std::vector<int> row_lo_, row_hi_;  ///< per window row: the first and last 1 of B (lo > hi: none)
   bool any_ = false;
   std::vector<double> wx_;
+  int table_half_;              ///< the table's offsets: −table_half_ .. table_half_ sixteenths
+  std::vector<double> table_;   ///< weight(k / 16), NaN until computed
 };
 
 /// Refines one candidate, whose level is level `level_in_batch` of the engine's batch.
