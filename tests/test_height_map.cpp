@@ -9,17 +9,22 @@
 #include <graspability/height_map/impl/height_map_projection.hpp>
 #include <graspability/synthetic/synthetic.h>
 
+#include "detail/thread_pool.h"
+
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>
 #include <pcl/point_types.h>
 
 #include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <limits>
 #include <map>
 #include <random>
 #include <string>
+#include <thread>
 
 namespace gr = graspability;
 using Cloud = pcl::PointCloud<pcl::PointXYZ>;
@@ -691,9 +696,6 @@ TEST(EstimateSupportApproach, ErrorsAreClear) {
   EXPECT_THROW(gr::estimateSupportApproach(*cloud, nullptr, std::nan("")), std::invalid_argument);
 }
 
-// A top-down height image has no shadows: a one-cell dropout on a surface
-// takes its highest known neighbour, a wide dropout the lowest known height,
-// and a map with nothing known is an obstacle everywhere.
 // The rays are split over the workers and their maps combined by maximum:
 // the same ceiling for any thread count, bit for bit, and one that bounds
 // some unknown cells (the shadows beside the parts of a bin).
@@ -704,10 +706,27 @@ TEST(ShadowCeiling, SameForEveryThreadCount) {
   for (const auto& p : *cloud)
     if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z)) points.emplace_back(p.x, p.y, p.z);
   ASSERT_GT(points.size(), 1000u);
+  // Workers wait for each other before they take rays, so that with several
+  // threads more than one map is filled and the maps are merged.
+  int expected_workers = 1;
+  std::atomic<int> started{0};
+  gr::detail::ThreadPoolHooks hooks;
+  hooks.on_worker = [&] {
+    ++started;
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+    while (started.load() < expected_workers && std::chrono::steady_clock::now() < until)
+      std::this_thread::yield();
+  };
+  const gr::detail::ThreadPoolHooks previous = gr::detail::setThreadPoolHooks(hooks);
   cv::Mat one;
   for (int threads : {1, 2, 3, 0}) {
     gr::HeightMap map = base;
+    started = 0;
+    expected_workers = threads == 0 ? 1 : threads;
     gr::computeShadowCeiling(map, points, Eigen::Vector3d::Zero(), 2, threads);
+    if (threads > 1) {
+      EXPECT_EQ(started.load(), threads);
+    }
     ASSERT_EQ(map.unknown_ceiling_m.size(), map.height_m.size());
     if (threads == 1) {
       one = map.unknown_ceiling_m.clone();
@@ -721,11 +740,19 @@ TEST(ShadowCeiling, SameForEveryThreadCount) {
     EXPECT_EQ(std::memcmp(one.data, map.unknown_ceiling_m.data, one.total() * one.elemSize()), 0)
         << threads << " threads";
   }
+  gr::detail::setThreadPoolHooks(previous);
   gr::HeightMap map = base;
   EXPECT_THROW(gr::computeShadowCeiling(map, points, Eigen::Vector3d::Zero(), 2, -1),
                std::invalid_argument);
+  // No points: no ray bounds anything (the holes' and the unbounded rule only).
+  gr::HeightMap no_rays = base;
+  gr::computeShadowCeiling(no_rays, {}, Eigen::Vector3d::Zero(), 2, 2);
+  ASSERT_EQ(no_rays.unknown_ceiling_m.size(), base.height_m.size());
 }
 
+// A top-down height image has no shadows: a one-cell dropout on a surface
+// takes its highest known neighbour, a wide dropout the lowest known height,
+// and a map with nothing known is an obstacle everywhere.
 TEST(OrthographicCeiling, SmallHolesTakeTheirNeighboursLargeOnesTheFloor) {
   gr::HeightMap map;
   map.frame.resolution_m = 0.001;

@@ -84,7 +84,7 @@ void marchRay(const Eigen::Vector3f& pf, const Eigen::Vector3d& o, const HeightM
     if (!(col >= 0.0 && col < cols && row >= 0.0 && row < rows)) break;
     const int c = static_cast<int>(col), rr = static_cast<int>(row);
     float& cell = ray.at<float>(rr, c);
-    cell = std::max(cell, static_cast<float>(h));
+    cell = std::max(cell, static_cast<float>(h) + 0.0f);  // + 0: a -0 height is +0, whichever worker
   }
 }
 
@@ -119,18 +119,23 @@ void computeShadowCeiling(HeightMap& map, const std::vector<Eigen::Vector3f>& po
   const Eigen::Vector3d o = sensor_origin_m;
   // Each ray raises the cells it passes to its height there, a maximum: the
   // rays are split over the workers, each with a map of its own, and the
-  // maps combined by maximum (the same ceiling however they are split).
+  // maps combined by maximum (the same ceiling however they are split). The
+  // workers' extra maps take at most kExtraMapBytes.
   constexpr int kChunks = 16;
-  const int n_points = static_cast<int>(points.size());
-  const int chunks = std::max(1, std::min(kChunks, n_points));
-  std::vector<cv::Mat> rays(static_cast<std::size_t>(detail::workerCount(chunks, threads)));
+  constexpr double kExtraMapBytes = 64.0 * 1024 * 1024;
+  const std::size_t n_points = points.size();
+  const int chunks = static_cast<int>(std::max<std::size_t>(1, std::min<std::size_t>(kChunks, n_points)));
+  const double map_bytes = 4.0 * rows * cols;
+  const int by_memory = 1 + static_cast<int>(std::min(1024.0, kExtraMapBytes / map_bytes));
+  const int workers = std::min(detail::workerCount(chunks, threads), by_memory);
+  std::vector<cv::Mat> rays(static_cast<std::size_t>(workers));
   for (cv::Mat& m : rays) m = cv::Mat(rows, cols, CV_32F, cv::Scalar(neg_inf));
-  detail::parallelFor(chunks, threads, [&](int chunk, int worker) {
+  detail::parallelFor(chunks, workers, [&](int chunk, int worker) {
     cv::Mat& ray = rays[static_cast<std::size_t>(worker)];
-    const int first = static_cast<int>(static_cast<long long>(n_points) * chunk / chunks);
-    const int last = static_cast<int>(static_cast<long long>(n_points) * (chunk + 1) / chunks);
-    for (int i = first; i < last; ++i)
-      marchRay(points[static_cast<std::size_t>(i)], o, f, res, rows, cols, stop_height, ray);
+    const std::size_t first = n_points * static_cast<std::size_t>(chunk) / static_cast<std::size_t>(chunks);
+    const std::size_t last = n_points * static_cast<std::size_t>(chunk + 1) / static_cast<std::size_t>(chunks);
+    for (std::size_t i = first; i < last; ++i)
+      marchRay(points[i], o, f, res, rows, cols, stop_height, ray);
   });
   cv::Mat ray = rays.front();
   for (std::size_t w = 1; w < rays.size(); ++w) cv::max(ray, rays[w], ray);

@@ -23,7 +23,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
 #include <map>
 #include <memory>
 #include <sstream>
@@ -76,7 +75,7 @@ class WindowScorer {
                int level_in_batch, const Gauss& gauss)
       : map_(map), engine_(engine), params_(params), level_(level_in_batch), gauss_(gauss),
         table_half_((gauss.half + 2) * static_cast<int>(kTableScale)),
-        table_(static_cast<std::size_t>(2 * table_half_ + 1), std::numeric_limits<double>::quiet_NaN()) {}
+        table_(static_cast<std::size_t>(2 * table_half_ + 1), -1.0) {}
 
   /// Best G of `state` over the cell centres within `radius` cells of cell
   /// (cc, rr) and then sub-cell offsets down to `subcell` cells. radius = 0
@@ -183,7 +182,7 @@ class WindowScorer {
       const int ki = static_cast<int>(k);
       if (static_cast<double>(ki) == k) {
         double& w = table_[static_cast<std::size_t>(ki + table_half_)];
-        if (std::isnan(w)) w = gauss_.weight(offset);
+        if (w < 0.0) w = gauss_.weight(offset);
         return w;
       }
     }
@@ -203,7 +202,7 @@ class WindowScorer {
   bool any_ = false;
   std::vector<double> wx_;
   int table_half_;              ///< the table's offsets: −table_half_ .. table_half_ sixteenths
-  std::vector<double> table_;   ///< weight(k / 16), NaN until computed
+  std::vector<double> table_;   ///< weight(k / 16) (> 0), −1 until computed
 };
 
 /// Refines one candidate, whose level is level `level_in_batch` of the engine's batch.

@@ -101,8 +101,9 @@ inline bool isGraspTarget(unsigned char background_label) {
 /// dropouts on visible surfaces, where no ray passes above the surface) take
 /// at least the highest known neighbour, as fillSmallHoles() would
 /// (conservative); cells with neither bound get +inf (obstacle). The rays are
-/// followed on `threads` workers (0 = all hardware threads); the ceiling does
-/// not depend on it.
+/// followed on up to `threads` workers (0 = all hardware threads; at most 16,
+/// and fewer when their extra ray maps, 4 bytes per cell each, would pass
+/// 64 MiB); the ceiling does not depend on it.
 /// @throws std::invalid_argument for an empty map, a non-finite origin or
 ///         threads < 0.
 void computeShadowCeiling(HeightMap& map, const std::vector<Eigen::Vector3f>& points,
