@@ -497,17 +497,11 @@ std::vector<Candidate> evaluateGraspability(const HeightMap& map, const HandMode
   const int batch_size = params.stop_score > 0.0 ? 2 : std::max(1, engine.levelBatchSize());
   for (std::size_t first = 0; first < levels.size(); first += batch_size) {
     const std::size_t last = std::min(levels.size(), first + batch_size);
-    // The last batch is released first: one batch of masks is held at a time
-    // (the memory estimateSearchWork() models).
-    engine.setLevels({});
-    std::vector<LevelMasks> masks(last - first);
-    detail::parallelFor(static_cast<int>(last - first), params.threads, [&](int k) {
-      masks[static_cast<std::size_t>(k)] =
-          makeLevelMasks(search_map, levels[first + static_cast<std::size_t>(k)], pad, mask_params);
-    });
-    engine.setThreads(params.threads);
-    engine.setLevels(masks);
-    masks.clear();
+    // One batch of masks held at a time (the memory estimateSearchWork() models).
+    detail::setLevelBatch(engine, search_map,
+                          std::vector<double>(levels.begin() + static_cast<std::ptrdiff_t>(first),
+                                              levels.begin() + static_cast<std::ptrdiff_t>(last)),
+                          mask_params, params.threads);
 
     // Candidates per state (all levels of the batch), filled by the workers.
     // Workers take fixed blocks of states: engine.batchSize(), but no more than

@@ -369,16 +369,6 @@ std::vector<Candidate> refineCandidates(const HeightMap& map, const HandModel& h
     batch_levels.back().push_back(selected[level_entry.second.front()].level_m);
     for (std::size_t i : level_entry.second) batch_members.back().push_back({i, level_in_batch});
   }
-  auto setBatch = [&](ResponseEngine& e, const std::vector<double>& heights) {
-    std::vector<LevelMasks> masks(heights.size());
-    detail::parallelFor(static_cast<int>(heights.size()), refine.threads, [&](int k) {
-      masks[static_cast<std::size_t>(k)] = makeLevelMasks(map, heights[static_cast<std::size_t>(k)],
-                                                          e.padPx(), mask_params);
-    });
-    e.setThreads(refine.threads);
-    e.setLevels(masks);
-  };
-
   std::vector<Candidate> refined(selected.size());
   std::vector<char> keep(selected.size(), 1);
   // Exact polish: the same local search at the final steps only, on exact
@@ -390,7 +380,7 @@ std::vector<Candidate> refineCandidates(const HeightMap& map, const HandModel& h
   for (std::size_t b = 0; b < batch_levels.size(); ++b) {
     const std::vector<Member>& members = batch_members[b];
     const int n_members = static_cast<int>(members.size());
-    setBatch(engine, batch_levels[b]);
+    detail::setLevelBatch(engine, map, batch_levels[b], mask_params, refine.threads);
     const ResponseEngine& const_engine = engine;
     detail::parallelFor(n_members, refine.threads, [&](int j) {
       const Member& m = members[static_cast<std::size_t>(j)];
@@ -402,7 +392,7 @@ std::vector<Candidate> refineCandidates(const HeightMap& map, const HandModel& h
 
     // The same levels for the exact engine; each candidate's centre searched
     // again around the refined one, on exact responses of its refined state.
-    setBatch(*exact, batch_levels[b]);
+    detail::setLevelBatch(*exact, map, batch_levels[b], mask_params, refine.threads);
     const ResponseEngine& const_exact = *exact;
     detail::parallelFor(n_members, refine.threads, [&](int j) {
       const Member& m = members[static_cast<std::size_t>(j)];

@@ -2,17 +2,39 @@
 /// @file search/scoring.h
 /// @brief Private: the pieces of G (eq. 3) that the grid search
 ///        (evaluator.cpp) and the refinement (refine.cpp) must compute the
-///        same way: the contact bar, the graspable test B and the truncated
-///        Gaussian g.
+///        same way: the level masks set on the engine, the contact bar, the
+///        graspable test B and the truncated Gaussian g.
 
 #include <graspability/hand/hand_model.h>
 #include <graspability/search/evaluator.h>
+#include <graspability/search/level_masks.h>
 #include <graspability/search/response_engine.h>
+
+#include "detail/thread_pool.h"
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
+#include <vector>
 
 namespace graspability::detail {
+
+/// Sets the masks of `map` at the levels `heights_m` (padded by the engine's
+/// padPx()) on `engine` as one batch, made in parallel on `threads`, with
+/// the engine's thread count set to it. The engine's last batch is released
+/// first, so that one batch is held at a time.
+inline void setLevelBatch(ResponseEngine& engine, const HeightMap& map,
+                          const std::vector<double>& heights_m, const LevelMaskParams& mask_params,
+                          int threads) {
+  engine.setLevels({});
+  std::vector<LevelMasks> masks(heights_m.size());
+  parallelFor(static_cast<int>(heights_m.size()), threads, [&](int k) {
+    const std::size_t i = static_cast<std::size_t>(k);
+    masks[i] = makeLevelMasks(map, heights_m[i], engine.padPx(), mask_params);
+  });
+  engine.setThreads(threads);
+  engine.setLevels(masks);
+}
 
 /// The contact bar of `state` in cells of area (contactBarCells(): the
 /// minimum contact area, and optionally a fraction of the engine's gap area),
