@@ -282,6 +282,12 @@ TEST(ExactEngines, GraspableBatchEqualsTheBinarisedResponses) {
   edge.contact(cv::Rect(edge.contact.cols - 3, pad, 3, 9)).setTo(1.0f);
   edge.contact(cv::Rect(pad + 20, pad + 25, 6, 4)).setTo(1.0f);
   masks.push_back(edge);
+  // And a collision mask that is not 0/1 (the box engine then sums its
+  // collision side on the whole turned grid, not near contact only).
+  g::LevelMasks partial = masks[1];
+  partial.collision(cv::Rect(pad + 10, pad + 12, 9, 7)).setTo(0.375f);
+  partial.collision(cv::Rect(pad + 40, pad + 30, 5, 11)).setTo(0.6f);
+  masks.push_back(partial);
   box->setLevels(masks);
   const std::size_t n_levels = masks.size();
   std::vector<g::HandState> states = g::makeStateGrid(hand, 0.01, 0.35);

@@ -494,6 +494,32 @@ void boxSums(const float* row, const float* prefix, int n_cells, int n_begin, in
   }
 }
 
+/// boxSums() for the collision side, whose rows and prefixes are exact in
+/// double (BoxEngine::collisionAcross()): out[n] = (prefix[n + q_hi] −
+/// prefix[n + q_lo]) + (f_hi · row[n + q_hi] − f_lo · row[n + q_lo]). The
+/// prefix difference is exact, so the sum does not depend on the column the
+/// prefix starts at: a prefix over part of a row gives the full row's sums.
+void boxSumsAnchorFree(const double* row, const double* prefix, int n_cells, int n_begin, int n_end,
+                       double lo, double hi, bool accumulate, float* out) {
+  const int q_lo = static_cast<int>(std::floor(lo + 0.5)), q_hi = static_cast<int>(std::floor(hi + 0.5));
+  const double f_lo = lo + 0.5 - q_lo, f_hi = hi + 0.5 - q_hi;
+  const int n0 = std::max(n_begin, -std::min(q_lo, q_hi));
+  const int n1 = std::min(n_end, n_cells - std::max(q_lo, q_hi));
+  const double* p_hi = prefix + q_hi;
+  const double* r_hi = row + q_hi;
+  const double* p_lo = prefix + q_lo;
+  const double* r_lo = row + q_lo;
+  if (accumulate) {
+    for (int n = n0; n < n1; ++n)
+      out[n] += static_cast<float>((p_hi[n] - p_lo[n]) + (f_hi * r_hi[n] - f_lo * r_lo[n]));
+  } else {
+    for (int n = n_begin; n < std::min(n0, n_end); ++n) out[n] = 0.0f;
+    for (int n = std::max(n1, n_begin); n < n_end; ++n) out[n] = 0.0f;
+    for (int n = n0; n < n1; ++n)
+      out[n] = static_cast<float>((p_hi[n] - p_lo[n]) + (f_hi * r_hi[n] - f_lo * r_lo[n]));
+  }
+}
+
 /// Where each map cell samples the turned grid: the top-left node of its
 /// 2 × 2 bilinear neighbourhood (−1: outside the grid) and the weights; and,
 /// per turned row, the nodes [begin, end) any cell reads.
@@ -652,7 +678,11 @@ class BoxEngine final : public TemplateEngine {
       if (!m.collision.isContinuous()) m.collision = m.collision.clone();
     }
     contact_boxes_.resize(masks_.size());
-    for (std::size_t i = 0; i < masks_.size(); ++i) contact_boxes_[i] = nonzeroBox(masks_[i].contact);
+    binary_collision_.resize(masks_.size());
+    for (std::size_t i = 0; i < masks_.size(); ++i) {
+      contact_boxes_[i] = nonzeroBox(masks_[i].contact);
+      binary_collision_[i] = isBinary(masks_[i].collision);
+    }
   }
 
   void responses(const HandState& state,
@@ -794,11 +824,65 @@ class BoxEngine final : public TemplateEngine {
     }
   }
 
+  /// The collision side's sums across, exact and so the same whichever rows
+  /// and columns they are taken on: out(r, c) (CV_64F) = (P(r + q_hi) −
+  /// P(r + q_lo)) + (f_hi · g(r + q_hi) − f_lo · g(r + q_lo)) for the F rows
+  /// [f0, f1) and the columns [c0, c1), with P the column prefix of the
+  /// turned mask g from the mask row g0 (rows [g0, g1)). For a 0/1 mask P is
+  /// an integer, exact in double, and its differences do not depend on g0;
+  /// the fractions f are snapped to multiples of `unit` (a power of two), so
+  /// every sum is a multiple of `unit` and the prefix along (rowPrefix(), in
+  /// double) is exact too while its magnitude stays below 2^53 · unit
+  /// (collisionUnit()). Rows of [f0, f1) that the mask rows cannot cover are 0.
+  static void collisionAcross(const cv::Mat& turned, int g0, int g1, int f0, int f1, int c0, int c1,
+                              double lo, double hi, double unit, cv::Mat& col_prefix, cv::Mat& out) {
+    const int rows = turned.rows, cols = turned.cols;
+    out.create(rows, cols, CV_64F);
+    col_prefix.create(rows + 1, cols, CV_64F);
+    std::fill(col_prefix.ptr<double>(g0) + c0, col_prefix.ptr<double>(g0) + c1, 0.0);
+    for (int r = g0; r < g1; ++r) {
+      const float* g = turned.ptr<float>(r);
+      const double* p = col_prefix.ptr<double>(r);
+      double* q = col_prefix.ptr<double>(r + 1);
+      for (int c = c0; c < c1; ++c) q[c] = p[c] + static_cast<double>(g[c]);
+    }
+    const int q_lo = static_cast<int>(std::floor(lo + 0.5)), q_hi = static_cast<int>(std::floor(hi + 0.5));
+    const double f_lo = unit * std::round((lo + 0.5 - q_lo) / unit);
+    const double f_hi = unit * std::round((hi + 0.5 - q_hi) / unit);
+    const int r0 = std::max(f0, g0 - std::min(q_lo, q_hi));
+    const int r1 = std::min(f1, g1 - std::max(q_lo, q_hi));
+    for (int r = f0; r < f1; ++r) {
+      if (r < r0 || r >= r1) std::fill(out.ptr<double>(r) + c0, out.ptr<double>(r) + c1, 0.0);
+    }
+    for (int r = r0; r < r1; ++r) {
+      const double* p_hi = col_prefix.ptr<double>(r + q_hi);
+      const float* g_hi = turned.ptr<float>(r + q_hi);
+      const double* p_lo = col_prefix.ptr<double>(r + q_lo);
+      const float* g_lo = turned.ptr<float>(r + q_lo);
+      double* o = out.ptr<double>(r);
+      for (int c = c0; c < c1; ++c)
+        o[c] = (p_hi[c] - p_lo[c]) + (f_hi * static_cast<double>(g_hi[c]) - f_lo * static_cast<double>(g_lo[c]));
+    }
+  }
+
+  /// The unit collisionAcross() snaps to: the finest power of two, at most
+  /// 2^-24 cell, for which a prefix along a row of `n_cols` nodes of sums
+  /// across at most `across_rows` mask rows stays exact in double (below
+  /// 2^52 units). The edges move by at most half of it (2^-25 cell on any
+  /// unit: 2^-25 cell while n_cols · (across_rows + 2) ≤ 2^28, e.g. rows of
+  /// a million nodes and rectangles of 250 cells).
+  static double collisionUnit(int n_cols, int across_rows) {
+    const double bound = static_cast<double>(n_cols + 1) * static_cast<double>(across_rows + 2);
+    const int bits = std::clamp(52 - static_cast<int>(std::ceil(std::log2(bound))), 0, 24);
+    return std::ldexp(1.0, -bits);
+  }
+
   /// Prefix sums along ξ of `in` on each F row's nodes [sum_begin, sum_end):
   /// out(k, l) = Σ_{sum_begin ≤ c < l} in(k, c) for l in [sum_begin, sum_end]
   /// (differences, all the box sums use, are those of the full prefix).
+  template <typename Out = float, typename In = float>
   static void rowPrefix(const cv::Mat& in, const Region& region, cv::Mat& out) {
-    rowPrefix(in, region.f_row0, region.f_row1, region.sum_begin, region.sum_end, out);
+    rowPrefix<Out, In>(in, region.f_row0, region.f_row1, region.sum_begin, region.sum_end, out);
   }
 
   /// The same on the rows [f0, f1), from begin[k] to end[k] on row k.
@@ -808,24 +892,26 @@ class BoxEngine final : public TemplateEngine {
   /// the adder's latency. Four rows are summed side by side on the columns
   /// they share (each row's head and tail alone): the same additions in the
   /// same order per row, so the same prefix bit for bit, at the adder's
-  /// throughput.
+  /// throughput. `In` and `Out`: the element types of `in` and `out` (float,
+  /// or double for the collision side's exact sums, collisionAcross()).
+  template <typename Out = float, typename In = float>
   static void rowPrefix(const cv::Mat& in, int f0, int f1, const std::vector<int>& begin,
                         const std::vector<int>& end, cv::Mat& out) {
-    out.create(in.rows, in.cols + 1, CV_32F);
+    out.create(in.rows, in.cols + 1, cv::DataType<Out>::type);
     constexpr int kLanes = 4;
     int rows[kLanes];
     int n = 0;
     auto flush = [&]() {
-      const float* a[kLanes];
-      float* p[kLanes];
+      const In* a[kLanes];
+      Out* p[kLanes];
       double sum[kLanes];
       int c0[kLanes], c1[kLanes];
       int m0 = std::numeric_limits<int>::min(), m1 = std::numeric_limits<int>::max();
       for (int i = 0; i < n; ++i) {
         c0[i] = begin[static_cast<std::size_t>(rows[i])];
         c1[i] = end[static_cast<std::size_t>(rows[i])];
-        a[i] = in.ptr<float>(rows[i]);
-        p[i] = out.ptr<float>(rows[i]);
+        a[i] = in.ptr<In>(rows[i]);
+        p[i] = out.ptr<Out>(rows[i]);
         p[i][c0[i]] = 0;
         sum[i] = 0;
         m0 = std::max(m0, c0[i]);
@@ -834,21 +920,21 @@ class BoxEngine final : public TemplateEngine {
       if (n < kLanes || m0 >= m1) m0 = m1 = std::numeric_limits<int>::max();  // rows alone
       for (int i = 0; i < n; ++i) {  // heads (whole rows when alone)
         for (int c = c0[i], e = std::min(c1[i], m0); c < e; ++c)
-          p[i][c + 1] = static_cast<float>(sum[i] += a[i][c]);
+          p[i][c + 1] = static_cast<Out>(sum[i] += a[i][c]);
       }
       if (m0 < m1) {
         double s0 = sum[0], s1 = sum[1], s2 = sum[2], s3 = sum[3];
-        const float *a0 = a[0], *a1 = a[1], *a2 = a[2], *a3 = a[3];
-        float *p0 = p[0], *p1 = p[1], *p2 = p[2], *p3 = p[3];
+        const In *a0 = a[0], *a1 = a[1], *a2 = a[2], *a3 = a[3];
+        Out *p0 = p[0], *p1 = p[1], *p2 = p[2], *p3 = p[3];
         for (int c = m0; c < m1; ++c) {
-          p0[c + 1] = static_cast<float>(s0 += a0[c]);
-          p1[c + 1] = static_cast<float>(s1 += a1[c]);
-          p2[c + 1] = static_cast<float>(s2 += a2[c]);
-          p3[c + 1] = static_cast<float>(s3 += a3[c]);
+          p0[c + 1] = static_cast<Out>(s0 += a0[c]);
+          p1[c + 1] = static_cast<Out>(s1 += a1[c]);
+          p2[c + 1] = static_cast<Out>(s2 += a2[c]);
+          p3[c + 1] = static_cast<Out>(s3 += a3[c]);
         }
         sum[0] = s0, sum[1] = s1, sum[2] = s2, sum[3] = s3;
         for (int i = 0; i < n; ++i) {  // tails
-          for (int c = m1; c < c1[i]; ++c) p[i][c + 1] = static_cast<float>(sum[i] += a[i][c]);
+          for (int c = m1; c < c1[i]; ++c) p[i][c + 1] = static_cast<Out>(sum[i] += a[i][c]);
         }
       }
       n = 0;
@@ -864,10 +950,12 @@ class BoxEngine final : public TemplateEngine {
   struct Scratch {
     cv::Mat turned_t, turned_c;        // masks on the turned grid
     cv::Mat across_t;                  // contact: sum over η ∈ [−b/2, b/2], per node
-    std::vector<cv::Mat> across_c;     // per distinct finger η range
+    std::vector<cv::Mat> across_c;     // per distinct finger η range (CV_64F, collisionAcross())
     cv::Mat prefix_t;                  // prefix sums along ξ of across_t (cols + 1)
-    std::vector<cv::Mat> prefix_c;
+    std::vector<cv::Mat> prefix_c;     // of across_c (CV_64F)
     cv::Mat col_prefix;                // prefix sums along η of one column
+    cv::Mat col_prefix_c;              // the same for the collision side (CV_64F)
+    double collision_unit = 0;         // per angle: collisionUnit()
     cv::Mat f_t, f_c, t_map, c_map;    // per state: on the turned grid, then on the map
     TurnedLookup lookup;               // per angle: where the map cells sample the grid
     Region region;                     // per angle: the nodes computed
@@ -889,6 +977,13 @@ class BoxEngine final : public TemplateEngine {
     struct Near {
       int f_row0 = 0, f_row1 = 0, g_row0 = 0, g_row1 = 0, c0 = 0, c1 = 0;
     } near;
+    /// With collisionSpans(): the collision side's prefix along on
+    /// [begin, end) per row, on the F rows and the nodes of `box`, from the
+    /// sums across its mask rows.
+    struct NearCollision {
+      Near box;
+      std::vector<int> begin, end;
+    } near_c;
     std::vector<int> cells;            // graspable map cells (row-major index)
     cv::Mat b;                         // B on its bounding box
     /// Per angle: node (l, k) → map cell (j, i) = R^T·(l − l0, k − k0), R the
@@ -1116,8 +1211,8 @@ class BoxEngine final : public TemplateEngine {
       const BoxHand::FingerBox& fb = box_.fingers[f];
       // Finger at s·(d/2 + [x0, x1]) along ξ.
       const double e0 = fb.sign * (half_d + fb.x0 * inv_res), e1 = fb.sign * (half_d + fb.x1 * inv_res);
-      boxSums(s.across_c[f].ptr<float>(k), s.prefix_c[f].ptr<float>(k), n_cols, l0, l1,
-              std::min(e0, e1), std::max(e0, e1), f > 0, s.f_c.ptr<float>(k));
+      boxSumsAnchorFree(s.across_c[f].ptr<double>(k), s.prefix_c[f].ptr<double>(k), n_cols, l0, l1,
+                        std::min(e0, e1), std::max(e0, e1), f > 0, s.f_c.ptr<float>(k));
     }
   }
 
@@ -1176,6 +1271,18 @@ class BoxEngine final : public TemplateEngine {
       half_d_max = std::max(half_d_max, 0.5 * states[i].opening_width_m * inv_res);
       if (near_contact && !(output.contact_bars[i] - flagSlack() > 0.0f)) near_contact = false;
     }
+    // The collision side's reach from a node: along ξ the fingers' outer
+    // edges, across η their sides (cells, with a node to spare); the rows of
+    // a sum across, for collisionUnit().
+    double finger_l = 0, finger_k = 0, finger_rows = 0;
+    for (const BoxHand::FingerBox& fb : box_.fingers) {
+      finger_l = std::max({finger_l, std::abs(fb.x0) * inv_res, std::abs(fb.x1) * inv_res});
+      finger_k = std::max({finger_k, std::abs(fb.y0) * inv_res, std::abs(fb.y1) * inv_res});
+      finger_rows = std::max(finger_rows, (fb.y1 - fb.y0) * inv_res);
+    }
+    const int collision_reach_l = static_cast<int>(std::ceil(half_d_max + finger_l)) + 2;
+    const int collision_reach_k = static_cast<int>(std::ceil(finger_k)) + 2;
+    s.collision_unit = collisionUnit(n_cols, static_cast<int>(std::ceil(finger_rows)) + 2);
 
     for (std::size_t level = 0; level < masks_.size(); ++level) {
       const LevelMasks& m = masks_[level];
@@ -1200,11 +1307,24 @@ class BoxEngine final : public TemplateEngine {
       s.turned_t.create(n_rows, n_cols, CV_32F);
       s.turned_c.create(n_rows, n_cols, CV_32F);
       const Region& rg = s.region;
+      // The collision side near contact too (collisionSpans()) when its sums
+      // are exact, so that they are the full grid's there.
+      const bool near_collision = near_contact && binary_collision_[level];
+      const Scratch::Near& nc = s.near_c.box;
+      if (near_collision) {
+        collisionSpans(s, collision_reach_l, collision_reach_k);
+        if (nc.f_row0 < nc.f_row1) {
+          gatherNearest(m.collision, s.mask_index, nc.g_row0, nc.g_row1, rg.g_begin, rg.g_end, nc.c0, nc.c1,
+                        s.turned_c);
+        }
+      }
       if (near_contact) {
         // The contact side near the contact cells only (contactSpans()).
         const Scratch::Near& nr = s.near;
-        gatherNearest(m.collision, s.mask_index, rg.g_row0, rg.g_row1, rg.g_begin, rg.g_end, 0, n_cols,
-                      s.turned_c);
+        if (!near_collision) {
+          gatherNearest(m.collision, s.mask_index, rg.g_row0, rg.g_row1, rg.g_begin, rg.g_end, 0, n_cols,
+                        s.turned_c);
+        }
         if (nr.f_row0 < nr.f_row1) {
           gatherNearest(m.contact, s.mask_index, nr.g_row0, nr.g_row1, rg.g_begin, rg.g_end, nr.c0, nr.c1,
                         s.turned_t);
@@ -1231,8 +1351,16 @@ class BoxEngine final : public TemplateEngine {
           s.across_c[f] = cv::Mat();
           s.prefix_c[f] = cv::Mat();
         }
-        acrossSums(s.turned_c, rg, fb.y0 * inv_res, fb.y1 * inv_res, s.col_prefix, s.across_c[f]);
-        rowPrefix(s.across_c[f], rg, s.prefix_c[f]);
+        if (!near_collision) {
+          collisionAcross(s.turned_c, rg.g_row0, rg.g_row1, rg.f_row0, rg.f_row1, 0, n_cols, fb.y0 * inv_res,
+                          fb.y1 * inv_res, s.collision_unit, s.col_prefix_c, s.across_c[f]);
+          rowPrefix<double, double>(s.across_c[f], rg, s.prefix_c[f]);
+        } else if (nc.f_row0 < nc.f_row1) {
+          collisionAcross(s.turned_c, nc.g_row0, nc.g_row1, nc.f_row0, nc.f_row1, nc.c0, nc.c1, fb.y0 * inv_res,
+                          fb.y1 * inv_res, s.collision_unit, s.col_prefix_c, s.across_c[f]);
+          rowPrefix<double, double>(s.across_c[f], nc.f_row0, nc.f_row1, s.near_c.begin, s.near_c.end,
+                                    s.prefix_c[f]);
+        }
       }
       for (int j = 0; j < n_members; ++j) {
         const int i = members[j];
@@ -1258,6 +1386,51 @@ class BoxEngine final : public TemplateEngine {
           (*output.graspable)(i, static_cast<int>(level), gm);
         }
       }
+    }
+  }
+
+  /// Where graspableMap() can take F_c (collisionRow()): within one row and
+  /// one node of the nodes [f_begin, f_end) on which F_t can reach the bar
+  /// (contactSpans()). Per such F row the prefix along on [begin, end): those
+  /// nodes plus the fingers' reach `reach_l` along (within the region's
+  /// sums); the nodes of all of them (box.c0, box.c1); and the mask rows of
+  /// their sums across, `reach_k` beyond the F rows. The sums there are the
+  /// full grid's (collisionAcross(), boxSumsAnchorFree()).
+  void collisionSpans(Scratch& s, int reach_l, int reach_k) const {
+    const Region& rg = s.region;
+    const TurnedLookup& lk = s.lookup;
+    const int n_rows = static_cast<int>(lk.row_begin.size());
+    Scratch::NearCollision& nc = s.near_c;
+    nc.begin.assign(static_cast<std::size_t>(n_rows), 0);
+    nc.end.assign(static_cast<std::size_t>(n_rows), 0);
+    nc.box = Scratch::Near{};
+    nc.box.f_row0 = std::numeric_limits<int>::max();
+    nc.box.c0 = std::numeric_limits<int>::max();
+    for (int k = rg.f_row0; k < rg.f_row1; ++k) {
+      int lo = std::numeric_limits<int>::max(), hi = std::numeric_limits<int>::min();
+      for (int kk = std::max(rg.f_row0, k - 1); kk <= std::min(rg.f_row1 - 1, k + 1); ++kk) {
+        const std::size_t at = static_cast<std::size_t>(kk);
+        if (s.f_begin[at] >= s.f_end[at]) continue;
+        lo = std::min(lo, s.f_begin[at] - 1);
+        hi = std::max(hi, s.f_end[at] + 1);
+      }
+      const std::size_t at = static_cast<std::size_t>(k);
+      lo = std::max(lo, lk.row_begin[at]);
+      hi = std::min(hi, lk.row_end[at]);
+      if (lo >= hi) continue;
+      nc.begin[at] = std::max(rg.sum_begin[at], lo - reach_l);
+      nc.end[at] = std::min(rg.sum_end[at], hi + reach_l);
+      if (nc.begin[at] >= nc.end[at]) continue;
+      nc.box.f_row0 = std::min(nc.box.f_row0, k);
+      nc.box.f_row1 = k + 1;
+      nc.box.c0 = std::min(nc.box.c0, nc.begin[at]);
+      nc.box.c1 = std::max(nc.box.c1, nc.end[at]);
+    }
+    if (nc.box.f_row0 < nc.box.f_row1) {
+      nc.box.g_row0 = std::max(rg.g_row0, nc.box.f_row0 - reach_k);
+      nc.box.g_row1 = std::min(rg.g_row1, nc.box.f_row1 + reach_k);
+    } else {
+      nc.box = Scratch::Near{};
     }
   }
 
@@ -1355,8 +1528,20 @@ class BoxEngine final : public TemplateEngine {
     s.t_cells = j0 <= j1 && i0 <= i1 ? cv::Rect(j0, i0, j1 - j0 + 1, i1 - i0 + 1) : cv::Rect();
   }
 
+  /// Whether every value of `m` (continuous CV_32F) is 0 or 1.
+  static bool isBinary(const cv::Mat& m) {
+    const float* p = m.ptr<float>();
+    const std::size_t n = m.total();
+    bool binary = true;
+    for (std::size_t i = 0; i < n; ++i) binary &= (p[i] == 0.0f) | (p[i] == 1.0f);
+    return binary;
+  }
+
   BoxHand box_;
   std::vector<cv::Rect> contact_boxes_;  ///< per level of the batch: nonzeroBox() of the contact mask
+  /// Per level of the batch: the collision mask is 0/1, so its sums across
+  /// and along are exact (collisionAcross()) and can be taken near contact only.
+  std::vector<bool> binary_collision_;
 };
 
 }  // namespace
