@@ -299,6 +299,17 @@ TEST(EigenEngine, RejectsBadLevels) {
   with_nan[0].collision = good[0].collision.clone();
   with_nan[0].collision.at<float>(3, 4) = std::numeric_limits<float>::quiet_NaN();
   EXPECT_THROW(engine->setLevels(with_nan), std::invalid_argument);
+  // Infinities, in the last cell of a mask that is a view (rows apart).
+  for (float bad : {std::numeric_limits<float>::infinity(), -std::numeric_limits<float>::infinity()}) {
+    auto with_inf = good;
+    cv::Mat wide(good[0].contact.rows, good[0].contact.cols + 3, CV_32F, cv::Scalar(0));
+    good[0].contact.copyTo(wide(cv::Rect(0, 0, good[0].contact.cols, good[0].contact.rows)));
+    with_inf[0].contact = wide(cv::Rect(0, 0, good[0].contact.cols, good[0].contact.rows));
+    ASSERT_FALSE(with_inf[0].contact.isContinuous());
+    engine->setLevels(with_inf);  // finite: taken
+    with_inf[0].contact.at<float>(with_inf[0].contact.rows - 1, with_inf[0].contact.cols - 1) = bad;
+    EXPECT_THROW(engine->setLevels(with_inf), std::invalid_argument) << bad;
+  }
   std::vector<g::LevelMasks> too_small(1);
   too_small[0].contact = cv::Mat(10, 10, CV_32F, cv::Scalar(0));
   too_small[0].collision = too_small[0].contact.clone();

@@ -20,6 +20,10 @@
 
 namespace graspability::detail {
 
+/// Whether every value of `m` (CV_32F, any steps) is finite: cv::checkRange()
+/// without range, in one vectorised pass (response_engine.cpp).
+bool allFinite(const cv::Mat& m);
+
 /// Throws std::invalid_argument naming `where` unless the height map is CV_32F
 /// (or empty), its background empty or CV_8U of its size, and its resolution
 /// finite and > 0.
@@ -64,7 +68,7 @@ inline cv::Size checkLevelBatch(const char* engine, const std::vector<LevelMasks
                                   std::to_string(template_px) + " px); pad them by padPx() = " +
                                   std::to_string(pad_px));
     }
-    if (!cv::checkRange(level.contact) || !cv::checkRange(level.collision))
+    if (!allFinite(level.contact) || !allFinite(level.collision))
       throw std::invalid_argument(where + ": masks hold NaN or infinite values");
   }
   return padded;

@@ -6,6 +6,7 @@
 #include <graspability/search/exact_engine.h>
 #include <graspability/templates/template_bank.h>
 
+#include "detail/simd.h"
 #include "search/engine_checks.h"
 #include "search/fft_correlator.h"
 #include "search/scoring.h"
@@ -135,7 +136,7 @@ class TemplateEngine : public ResponseEngine {
   /// regions' rims) one by one in float. With `spans`, row i of `out` is
   /// computed on the columns [spans[i].first, spans[i].second) only (the rest
   /// is left unset); each cell's sum is the same either way.
-  static void correlateRuns(const cv::Mat& in, const cv::Mat& h, cv::Size size, cv::Mat& out,
+  GRASPABILITY_SIMD_CLONES static void correlateRuns(const cv::Mat& in, const cv::Mat& h, cv::Size size, cv::Mat& out,
                             const std::vector<std::pair<int, int>>* spans) {
     struct Run {
       int u, v0, v1;  // row, columns [v0, v1)
@@ -403,7 +404,7 @@ constexpr int kFloorOffset = 1 << 20;
 /// (c, r) spans [c − ½, c + ½] × [r − ½, r + ½]), −1 outside it, for the rows
 /// k in [k0, k1) and there the nodes [begin[k], end[k]) only. Built once per
 /// angle; every level's masks are then gathered through it (gatherNearest()).
-void nearestIndex(const cv::Matx23d& a, int src_rows, int src_cols, int k0, int k1,
+GRASPABILITY_SIMD_CLONES void nearestIndex(const cv::Matx23d& a, int src_rows, int src_cols, int k0, int k1,
                   const std::vector<int>& begin, const std::vector<int>& end, int n_cols,
                   std::vector<int>& index) {
   index.resize(static_cast<std::size_t>(std::max(k1, 0)) * static_cast<std::size_t>(n_cols));
@@ -424,7 +425,7 @@ void nearestIndex(const cv::Matx23d& a, int src_rows, int src_cols, int k0, int 
 /// dst_t(k, l), dst_c(k, l) = src_t, src_c (continuous, of nearestIndex()'s
 /// size) at the cell index(k, l), 0 outside them, on the rows [k0, k1) and
 /// there the nodes [begin[k], end[k]) (0 elsewhere in the row).
-void gatherNearest(const cv::Mat& src_t, const cv::Mat& src_c, const std::vector<int>& index, int k0,
+GRASPABILITY_SIMD_CLONES void gatherNearest(const cv::Mat& src_t, const cv::Mat& src_c, const std::vector<int>& index, int k0,
                    int k1, const std::vector<int>& begin, const std::vector<int>& end, cv::Mat& dst_t,
                    cv::Mat& dst_c) {
   const float* st = src_t.ptr<float>();
@@ -449,7 +450,7 @@ void gatherNearest(const cv::Mat& src_t, const cv::Mat& src_c, const std::vector
 /// dst(k, l) = src at the cell index(k, l) (0 outside it) on the rows
 /// [k0, k1) and there the nodes [max(begin[k], c0), min(end[k], c1)); 0 on
 /// the rest of [c0, c1).
-void gatherNearest(const cv::Mat& src, const std::vector<int>& index, int k0, int k1,
+GRASPABILITY_SIMD_CLONES void gatherNearest(const cv::Mat& src, const std::vector<int>& index, int k0, int k1,
                    const std::vector<int>& begin, const std::vector<int>& end, int c0, int c1,
                    cv::Mat& dst) {
   const float* sv = src.ptr<float>();
@@ -472,7 +473,7 @@ void gatherNearest(const cv::Mat& src, const std::vector<int>& index, int k0, in
 /// `prefix` its N + 1 sums (prefix[m] = Σ_{k<m} row[k]); out[n] = ∫ (or += ∫
 /// when `accumulate`). Nodes whose bounds leave [0, N] are left alone (the
 /// caller's margins keep them unused).
-void boxSums(const float* row, const float* prefix, int n_cells, int n_begin, int n_end, double lo,
+GRASPABILITY_SIMD_CLONES void boxSums(const float* row, const float* prefix, int n_cells, int n_begin, int n_end, double lo,
              double hi, bool accumulate, float* out) {
   // S(n + o) = prefix[n + q] + f · row[n + q], q = ⌊o + ½⌋, f = o + ½ − q.
   const int q_lo = static_cast<int>(std::floor(lo + 0.5)), q_hi = static_cast<int>(std::floor(hi + 0.5));
@@ -499,7 +500,7 @@ void boxSums(const float* row, const float* prefix, int n_cells, int n_begin, in
 /// prefix[n + q_lo]) + (f_hi · row[n + q_hi] − f_lo · row[n + q_lo]). The
 /// prefix difference is exact, so the sum does not depend on the column the
 /// prefix starts at: a prefix over part of a row gives the full row's sums.
-void boxSumsAnchorFree(const double* row, const double* prefix, int n_cells, int n_begin, int n_end,
+GRASPABILITY_SIMD_CLONES void boxSumsAnchorFree(const double* row, const double* prefix, int n_cells, int n_begin, int n_end,
                        double lo, double hi, bool accumulate, float* out) {
   const int q_lo = static_cast<int>(std::floor(lo + 0.5)), q_hi = static_cast<int>(std::floor(hi + 0.5));
   const double f_lo = lo + 0.5 - q_lo, f_hi = hi + 0.5 - q_hi;
@@ -530,7 +531,7 @@ struct TurnedLookup {
 
   /// For the map cells (i, j) at node coordinates A·(j, i, 1), on an
   /// n_rows × n_cols grid.
-  void build(const cv::Matx23d& a, int rows, int cols, int n_rows, int n_cols) {
+  GRASPABILITY_SIMD_CLONES void build(const cv::Matx23d& a, int rows, int cols, int n_rows, int n_cols) {
     const std::size_t n = static_cast<std::size_t>(rows) * static_cast<std::size_t>(cols);
     node.resize(n);
     wl.resize(n);
@@ -793,7 +794,7 @@ class BoxEngine final : public TemplateEngine {
 
   /// The same from the mask rows [g0, g1) (the prefix starts at g0) for the
   /// F rows [f0, f1) and the columns [c0, c1) only.
-  static void acrossSums(const cv::Mat& turned, int g0, int g1, int f0, int f1, int c0, int c1,
+  GRASPABILITY_SIMD_CLONES static void acrossSums(const cv::Mat& turned, int g0, int g1, int f0, int f1, int c0, int c1,
                          double lo, double hi, cv::Mat& col_prefix, cv::Mat& out) {
     const int rows = turned.rows, cols = turned.cols;
     out.create(rows, cols, CV_32F);
@@ -834,7 +835,7 @@ class BoxEngine final : public TemplateEngine {
   /// every sum is a multiple of `unit` and the prefix along (rowPrefix(), in
   /// double) is exact too while its magnitude stays below 2^53 · unit
   /// (collisionUnit()). Rows of [f0, f1) that the mask rows cannot cover are 0.
-  static void collisionAcross(const cv::Mat& turned, int g0, int g1, int f0, int f1, int c0, int c1,
+  GRASPABILITY_SIMD_CLONES static void collisionAcross(const cv::Mat& turned, int g0, int g1, int f0, int f1, int c0, int c1,
                               double lo, double hi, double unit, cv::Mat& col_prefix, cv::Mat& out) {
     const int rows = turned.rows, cols = turned.cols;
     out.create(rows, cols, CV_64F);
@@ -1029,7 +1030,7 @@ class BoxEngine final : public TemplateEngine {
 
   /// B of one state on one level from its F_t (s.f_begin/f_end) and the
   /// per-finger sums; computes F_c where B needs it (graspableBatch()).
-  void graspableMap(Scratch& s, int rows, int cols, double half_d, float bar, float tol,
+  GRASPABILITY_SIMD_CLONES void graspableMap(Scratch& s, int rows, int cols, double half_d, float bar, float tol,
                     GraspableMap& out) const {
     const double inv_res = 1.0 / bank_.resolution_m();
     const Region& rg = s.region;
@@ -1052,8 +1053,9 @@ class BoxEngine final : public TemplateEngine {
       if (l0 >= l1) continue;  // F_t is 0 on this row, or no map cell reads it
       const float* ft = s.f_t.ptr<float>(k);
       for (int l = l0; l < l1; ++l) fl[l] = ft[l] >= t_flag ? 1 : 0;
-      unsigned char* first = std::find(fl + l0, fl + l1, 1);
-      if (first == fl + l1) continue;
+      const void* found = std::memchr(fl + l0, 1, static_cast<std::size_t>(l1 - l0));
+      if (!found) continue;
+      unsigned char* first = static_cast<unsigned char*>(const_cast<void*>(found));
       unsigned char* last = fl + l1;
       while (*(last - 1) == 0) --last;
       s.t_lo[static_cast<std::size_t>(k)] = static_cast<int>(first - fl);
@@ -1529,12 +1531,12 @@ class BoxEngine final : public TemplateEngine {
   }
 
   /// Whether every value of `m` (continuous CV_32F) is 0 or 1.
-  static bool isBinary(const cv::Mat& m) {
+  GRASPABILITY_SIMD_CLONES static bool isBinary(const cv::Mat& m) {
     const float* p = m.ptr<float>();
     const std::size_t n = m.total();
-    bool binary = true;
-    for (std::size_t i = 0; i < n; ++i) binary &= (p[i] == 0.0f) | (p[i] == 1.0f);
-    return binary;
+    int other = 0;
+    for (std::size_t i = 0; i < n; ++i) other |= static_cast<int>(p[i] != 0.0f && p[i] != 1.0f);
+    return other == 0;
   }
 
   BoxHand box_;

@@ -3,11 +3,15 @@
 
 #include <graspability/search/response_engine.h>
 
+#include "detail/simd.h"
+#include "search/engine_checks.h"
 #include "search/scoring.h"
 
 #include <opencv2/core.hpp>
 
 #include <algorithm>
+#include <cstdint>
+#include <cstring>
 
 #include <stdexcept>
 #include <string>
@@ -84,5 +88,25 @@ void ResponseEngine::windowGraspable(const HandState& state, int level_in_batch,
       br[k] = detail::graspableCell(tr[k], cr[k], contact_bar, collision_tolerance) ? 1.0f : 0.0f;
   }
 }
+
+namespace detail {
+
+GRASPABILITY_SIMD_CLONES bool allFinite(const cv::Mat& m) {
+  // A float is NaN or infinite when its exponent bits are all set.
+  constexpr std::uint32_t kExponent = 0x7f800000u;
+  std::uint32_t bad = 0;
+  for (int r = 0; r < m.rows; ++r) {
+    const float* p = m.ptr<float>(r);
+    for (int c = 0; c < m.cols; ++c) {
+      std::uint32_t bits;
+      std::memcpy(&bits, p + c, sizeof bits);
+      bad |= static_cast<std::uint32_t>((bits & kExponent) == kExponent);
+    }
+    if (bad) return false;
+  }
+  return true;
+}
+
+}  // namespace detail
 
 }  // namespace graspability
