@@ -385,6 +385,53 @@ TEST(ExactEngines, WindowResponsesAreTheDirectSum) {
   }
 }
 
+// The exact engines keep each thread's last rendered templates (the
+// refinement asks for a state's contact area, then its windows): engines of
+// other hands used in turn on the same state, and an engine made where a
+// destroyed one was, each get their own hand's templates.
+TEST(ExactEngines, WindowsAndContactAreasUseTheirOwnEnginesTemplates) {
+  const double res = 0.004;
+  const g::HeightMap map = blocksMap(res, 40, 52, 5);
+  const g::HandModel narrow = parallelHand();
+  const g::HandModel wide = g::HandModel::parallel(0.016, 0.03, 0.02, 0.06, 0.03);
+  const g::HandState st{0.037, 0.3};
+  const cv::Rect win(3, 5, 17, 9);
+  auto check = [&](g::ResponseEngine& engine, const g::HandModel& hand) {
+    const g::LevelMasks level = g::makeLevelMasks(map, 0.03, hand.insertionDepth_m(), engine.padPx(), true);
+    engine.setLevels({level});
+    const g::TemplatePair tmpl = g::TemplateBank(hand, res).render(st);
+    EXPECT_EQ(engine.contactArea(st), cv::sum(tmpl.contact)[0]);
+    cv::Mat t, c;
+    engine.windowResponses(st, 0, win, t, c);
+    double worst = 0;
+    for (int i = 0; i < win.height; ++i) {
+      for (int j = 0; j < win.width; ++j) {
+        worst = std::max(worst, std::abs(t.at<float>(i, j) - bruteSum(level.contact, tmpl.contact, win.y + i, win.x + j)));
+        worst = std::max(worst, std::abs(c.at<float>(i, j) - bruteSum(level.collision, tmpl.collision, win.y + i, win.x + j)));
+      }
+    }
+    EXPECT_LT(worst, 1e-3);
+  };
+  // The two hands' templates differ on this state: a mix-up would show.
+  ASSERT_NE(cv::sum(g::TemplateBank(narrow, res).render(st).contact)[0],
+            cv::sum(g::TemplateBank(wide, res).render(st).contact)[0]);
+  for (bool box : {true, false}) {
+    SCOPED_TRACE(box ? "box" : "fft");
+    auto make = [&](const g::HandModel& h) { return box ? g::makeBoxEngine(h, res) : g::makeExactEngine(h, res); };
+    auto a = make(narrow);
+    auto b = make(wide);
+    for (int round = 0; round < 2; ++round) {
+      check(*a, narrow);
+      check(*b, wide);
+    }
+    for (int round = 0; round < 3; ++round) {  // made and destroyed in turn: addresses reused
+      a.reset();
+      a = make(round % 2 ? narrow : wide);
+      check(*a, round % 2 ? narrow : wide);
+    }
+  }
+}
+
 // windowGraspable() (the refinement's B) computes C only where T reaches the
 // bar; it must be bit for bit the binarised windowResponses(), also where the
 // bar leaves whole rows or the whole window without contact.

@@ -15,6 +15,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -58,7 +59,8 @@ cv::Rect nonzeroBox(const cv::Mat& m) {
 /// refinement's windows are exact whichever exact engine ran the search.
 class TemplateEngine : public ResponseEngine {
  public:
-  TemplateEngine(const HandModel& hand, double resolution_m) : bank_(hand, resolution_m) {}
+  TemplateEngine(const HandModel& hand, double resolution_m)
+      : bank_(hand, resolution_m), id_(next_id_.fetch_add(1, std::memory_order_relaxed)) {}
 
   int padPx() const override { return bank_.radius_px(); }
   double resolution_m() const override { return bank_.resolution_m(); }
@@ -252,8 +254,7 @@ class TemplateEngine : public ResponseEngine {
       const auto it = areas_.find(key);
       if (it != areas_.end()) return it->second;
     }
-    const TemplatePair pair = bank_.render(state);
-    const double area = cv::sum(pair.contact)[0];
+    const double area = cv::sum(templatesOf(state).contact)[0];
     if (cacheable) {
       std::lock_guard<std::mutex> lock(area_mutex_);
       if (areas_.size() >= kMaxCachedAreas) areas_.clear();  // bounded in long-lived engines
@@ -278,18 +279,53 @@ class TemplateEngine : public ResponseEngine {
     const int rows = n_levels > 0 ? masks_.front().contact.rows - size + 1 : 0;
     detail::checkWindowArguments(where, level_in_batch, n_levels, window, cols, rows);
     const LevelMasks& level = masks_[level_in_batch];
-    thread_local cv::Mat contact_tmpl, collision_tmpl;
-    bank_.render(state, contact_tmpl, collision_tmpl);
+    const CachedTemplates& t = templatesOf(state);
     // Map cell p looks at padded cells p .. p + size − 1: the crop covers the
     // window plus the template's extent, and T(p) = Σ_t H(t) O(p + t).
     const cv::Rect crop(window.x, window.y, window.width + size - 1, window.height + size - 1);
-    return {level.contact(crop), level.collision(crop), &contact_tmpl, &collision_tmpl};
+    return {level.contact(crop), level.collision(crop), &t.contact, &t.collision};
+  }
+
+  /// A state's templates as bank_.render() makes them, in the calling
+  /// thread's cache of the last kCachedTemplates states of any engine (keyed
+  /// by the engine's id_, unique per instance, and the state's exact
+  /// doubles, bit for bit): the refinement asks for a state's contact area and then its
+  /// window, and comes back to a state for other levels and candidates. An
+  /// entry stays valid until kCachedTemplates other states are rendered by the
+  /// thread. Non-finite states are not cached (render() refuses them).
+  struct CachedTemplates {
+    std::uint64_t engine = 0;  // 0: empty
+    double width_m = 0, angle_rad = 0;
+    cv::Mat contact, collision;
+  };
+  static constexpr int kCachedTemplates = 8;
+  static bool sameBits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+  const CachedTemplates& templatesOf(const HandState& state) const {
+    struct Cache {
+      CachedTemplates entries[kCachedTemplates];
+      int next = 0;
+    };
+    thread_local Cache cache;
+    for (const CachedTemplates& e : cache.entries) {
+      if (e.engine == id_ && sameBits(e.width_m, state.opening_width_m) && sameBits(e.angle_rad, state.angle_rad))
+        return e;
+    }
+    CachedTemplates& e = cache.entries[cache.next];
+    e.engine = 0;  // empty unless the render succeeds
+    bank_.render(state, e.contact, e.collision);
+    e.engine = id_;
+    e.width_m = state.opening_width_m;
+    e.angle_rad = state.angle_rad;
+    cache.next = (cache.next + 1) % kCachedTemplates;
+    return e;
   }
 
   static constexpr std::size_t kMaxCachedAreas = 1 << 16;
   mutable std::mutex area_mutex_;
   mutable std::map<std::pair<double, double>, double> areas_;
   TemplateBank bank_;
+  static inline std::atomic<std::uint64_t> next_id_{1};
+  const std::uint64_t id_;  ///< this instance's key in templatesOf()'s caches
   std::vector<LevelMasks> masks_;  // the current batch (shallow: cv::Mat shares the data)
 };
 
