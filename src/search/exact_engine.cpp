@@ -830,19 +830,17 @@ class BoxEngine final : public TemplateEngine {
 
   /// The same from the mask rows [g0, g1) (the prefix starts at g0) for the
   /// F rows [f0, f1) and the columns [c0, c1) only.
-  GRASPABILITY_SIMD_CLONES static void acrossSums(const cv::Mat& turned, int g0, int g1, int f0, int f1, int c0, int c1,
-                         double lo, double hi, cv::Mat& col_prefix, cv::Mat& out) {
+  ///
+  /// The column prefix P (P(g0) = 0, P(r + 1) = P(r) + g(r)) is not stored
+  /// for the whole grid: two running rows, `run` (2 × cols), follow P(r +
+  /// q_lo) and P(r + q_hi) down the F rows, each made by the same additions
+  /// in the same order as the full prefix, so the sums are the same bit for
+  /// bit, with a fraction of the memory traffic.
+  GRASPABILITY_SIMD_CLONES static void acrossSums(const cv::Mat& turned, int g0, int g1, int f0, int f1,
+                                                  int c0, int c1, double lo, double hi, cv::Mat& run,
+                                                  cv::Mat& out) {
     const int rows = turned.rows, cols = turned.cols;
     out.create(rows, cols, CV_32F);
-    // Column-wise: prefix over the mask rows, kept row-major (rows + 1) × cols.
-    col_prefix.create(rows + 1, cols, CV_32F);
-    std::fill(col_prefix.ptr<float>(g0) + c0, col_prefix.ptr<float>(g0) + c1, 0.0f);
-    for (int r = g0; r < g1; ++r) {
-      const float* g = turned.ptr<float>(r);
-      const float* p = col_prefix.ptr<float>(r);
-      float* q = col_prefix.ptr<float>(r + 1);
-      for (int c = c0; c < c1; ++c) q[c] = p[c] + g[c];
-    }
     const int q_lo = static_cast<int>(std::floor(lo + 0.5)), q_hi = static_cast<int>(std::floor(hi + 0.5));
     const float f_lo = static_cast<float>(lo + 0.5 - q_lo), f_hi = static_cast<float>(hi + 0.5 - q_hi);
     const int r0 = std::max(f0, g0 - std::min(q_lo, q_hi));
@@ -851,38 +849,47 @@ class BoxEngine final : public TemplateEngine {
     for (int r = f0; r < f1; ++r) {
       if (r < r0 || r >= r1) std::fill(out.ptr<float>(r) + c0, out.ptr<float>(r) + c1, 0.0f);
     }
+    if (r0 >= r1) return;
+    run.create(2, cols, CV_32F);
+    float* p_lo = run.ptr<float>(0);
+    float* p_hi = run.ptr<float>(1);
+    // P(r0 + q) from P(g0) = 0.
+    for (auto [p, q] : {std::pair<float*, int>{p_lo, q_lo}, std::pair<float*, int>{p_hi, q_hi}}) {
+      std::fill(p + c0, p + c1, 0.0f);
+      for (int r = g0; r < r0 + q; ++r) {
+        const float* g = turned.ptr<float>(r);
+        for (int c = c0; c < c1; ++c) p[c] = p[c] + g[c];
+      }
+    }
     for (int r = r0; r < r1; ++r) {
-      const float* p_hi = col_prefix.ptr<float>(r + q_hi);
       const float* g_hi = turned.ptr<float>(r + q_hi);
-      const float* p_lo = col_prefix.ptr<float>(r + q_lo);
       const float* g_lo = turned.ptr<float>(r + q_lo);
       float* o = out.ptr<float>(r);
-      for (int c = c0; c < c1; ++c) o[c] = (p_hi[c] + f_hi * g_hi[c]) - (p_lo[c] + f_lo * g_lo[c]);
+      for (int c = c0; c < c1; ++c) {
+        o[c] = (p_hi[c] + f_hi * g_hi[c]) - (p_lo[c] + f_lo * g_lo[c]);
+        p_hi[c] = p_hi[c] + g_hi[c];
+        p_lo[c] = p_lo[c] + g_lo[c];
+      }
     }
   }
 
   /// The collision side's sums across, exact and so the same whichever rows
-  /// and columns they are taken on: out(r, c) (CV_64F) = (P(r + q_hi) −
-  /// P(r + q_lo)) + (f_hi · g(r + q_hi) − f_lo · g(r + q_lo)) for the F rows
-  /// [f0, f1) and the columns [c0, c1), with P the column prefix of the
-  /// turned mask g from the mask row g0 (rows [g0, g1)). For a 0/1 mask P is
-  /// an integer, exact in double, and its differences do not depend on g0;
-  /// the fractions f are snapped to multiples of `unit` (a power of two), so
-  /// every sum is a multiple of `unit` and the prefix along (rowPrefix(), in
+  /// and columns they are taken on: out(r, c) (CV_64F) = W(r, c) + (f_hi ·
+  /// g(r + q_hi, c) − f_lo · g(r + q_lo, c)) for the F rows [f0, f1) and the
+  /// columns [c0, c1), with W(r) the count of the turned mask g over the rows
+  /// [r + q_lo, r + q_hi) (mask rows [g0, g1)). W is kept as a running sum
+  /// down the rows, one row of `window` (W(r + 1) = W(r) + g(r + q_hi) −
+  /// g(r + q_lo)), not as a column prefix of the whole grid. For a 0/1 mask W
+  /// is an integer, exact in double, so it does not depend on g0; the
+  /// fractions f are snapped to multiples of `unit` (a power of two), so every
+  /// sum is a multiple of `unit` and the prefix along (rowPrefix(), in
   /// double) is exact too while its magnitude stays below 2^53 · unit
   /// (collisionUnit()). Rows of [f0, f1) that the mask rows cannot cover are 0.
-  GRASPABILITY_SIMD_CLONES static void collisionAcross(const cv::Mat& turned, int g0, int g1, int f0, int f1, int c0, int c1,
-                              double lo, double hi, double unit, cv::Mat& col_prefix, cv::Mat& out) {
+  GRASPABILITY_SIMD_CLONES static void collisionAcross(const cv::Mat& turned, int g0, int g1, int f0, int f1,
+                                                       int c0, int c1, double lo, double hi, double unit,
+                                                       cv::Mat& window, cv::Mat& out) {
     const int rows = turned.rows, cols = turned.cols;
     out.create(rows, cols, CV_64F);
-    col_prefix.create(rows + 1, cols, CV_64F);
-    std::fill(col_prefix.ptr<double>(g0) + c0, col_prefix.ptr<double>(g0) + c1, 0.0);
-    for (int r = g0; r < g1; ++r) {
-      const float* g = turned.ptr<float>(r);
-      const double* p = col_prefix.ptr<double>(r);
-      double* q = col_prefix.ptr<double>(r + 1);
-      for (int c = c0; c < c1; ++c) q[c] = p[c] + static_cast<double>(g[c]);
-    }
     const int q_lo = static_cast<int>(std::floor(lo + 0.5)), q_hi = static_cast<int>(std::floor(hi + 0.5));
     const double f_lo = unit * std::round((lo + 0.5 - q_lo) / unit);
     const double f_hi = unit * std::round((hi + 0.5 - q_hi) / unit);
@@ -891,14 +898,23 @@ class BoxEngine final : public TemplateEngine {
     for (int r = f0; r < f1; ++r) {
       if (r < r0 || r >= r1) std::fill(out.ptr<double>(r) + c0, out.ptr<double>(r) + c1, 0.0);
     }
+    if (r0 >= r1) return;
+    window.create(1, cols, CV_64F);
+    double* w = window.ptr<double>();
+    std::fill(w + c0, w + c1, 0.0);
+    for (int r = r0 + q_lo; r < r0 + q_hi; ++r) {  // W(r0)
+      const float* g = turned.ptr<float>(r);
+      for (int c = c0; c < c1; ++c) w[c] += static_cast<double>(g[c]);
+    }
     for (int r = r0; r < r1; ++r) {
-      const double* p_hi = col_prefix.ptr<double>(r + q_hi);
       const float* g_hi = turned.ptr<float>(r + q_hi);
-      const double* p_lo = col_prefix.ptr<double>(r + q_lo);
       const float* g_lo = turned.ptr<float>(r + q_lo);
       double* o = out.ptr<double>(r);
-      for (int c = c0; c < c1; ++c)
-        o[c] = (p_hi[c] - p_lo[c]) + (f_hi * static_cast<double>(g_hi[c]) - f_lo * static_cast<double>(g_lo[c]));
+      for (int c = c0; c < c1; ++c) {
+        const double h = static_cast<double>(g_hi[c]), l = static_cast<double>(g_lo[c]);
+        o[c] = w[c] + (f_hi * h - f_lo * l);
+        w[c] += h - l;
+      }
     }
   }
 
@@ -991,7 +1007,7 @@ class BoxEngine final : public TemplateEngine {
     cv::Mat prefix_t;                  // prefix sums along ξ of across_t (cols + 1)
     std::vector<cv::Mat> prefix_c;     // of across_c (CV_64F)
     cv::Mat col_prefix;                // prefix sums along η of one column
-    cv::Mat col_prefix_c;              // the same for the collision side (CV_64F)
+    cv::Mat collision_window;          // collisionAcross()'s running count, one row (CV_64F)
     double collision_unit = 0;         // per angle: collisionUnit()
     cv::Mat f_t, f_c, t_map, c_map;    // per state: on the turned grid, then on the map
     TurnedLookup lookup;               // per angle: where the map cells sample the grid
@@ -1391,11 +1407,11 @@ class BoxEngine final : public TemplateEngine {
         }
         if (!near_collision) {
           collisionAcross(s.turned_c, rg.g_row0, rg.g_row1, rg.f_row0, rg.f_row1, 0, n_cols, fb.y0 * inv_res,
-                          fb.y1 * inv_res, s.collision_unit, s.col_prefix_c, s.across_c[f]);
+                          fb.y1 * inv_res, s.collision_unit, s.collision_window, s.across_c[f]);
           rowPrefix<double, double>(s.across_c[f], rg, s.prefix_c[f]);
         } else if (nc.f_row0 < nc.f_row1) {
           collisionAcross(s.turned_c, nc.g_row0, nc.g_row1, nc.f_row0, nc.f_row1, nc.c0, nc.c1, fb.y0 * inv_res,
-                          fb.y1 * inv_res, s.collision_unit, s.col_prefix_c, s.across_c[f]);
+                          fb.y1 * inv_res, s.collision_unit, s.collision_window, s.across_c[f]);
           rowPrefix<double, double>(s.across_c[f], nc.f_row0, nc.f_row1, s.near_c.begin, s.near_c.end,
                                     s.prefix_c[f]);
         }
