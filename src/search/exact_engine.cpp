@@ -885,37 +885,52 @@ class BoxEngine final : public TemplateEngine {
   /// sum is a multiple of `unit` and the prefix along (rowPrefix(), in
   /// double) is exact too while its magnitude stays below 2^53 · unit
   /// (collisionUnit()). Rows of [f0, f1) that the mask rows cannot cover are 0.
+  /// Also `prefix` = rowPrefix<double, double>(out, f0, f1, begin, end), each
+  /// group of rows taken as soon as it is summed (while in the cache).
   GRASPABILITY_SIMD_CLONES static void collisionAcross(const cv::Mat& turned, int g0, int g1, int f0, int f1,
                                                        int c0, int c1, double lo, double hi, double unit,
-                                                       cv::Mat& window, cv::Mat& out) {
+                                                       const std::vector<int>& begin, const std::vector<int>& end,
+                                                       cv::Mat& window, cv::Mat& out, cv::Mat& prefix) {
     const int rows = turned.rows, cols = turned.cols;
     out.create(rows, cols, CV_64F);
+    prefix.create(rows, cols + 1, CV_64F);
     const int q_lo = static_cast<int>(std::floor(lo + 0.5)), q_hi = static_cast<int>(std::floor(hi + 0.5));
     const double f_lo = unit * std::round((lo + 0.5 - q_lo) / unit);
     const double f_hi = unit * std::round((hi + 0.5 - q_hi) / unit);
     const int r0 = std::max(f0, g0 - std::min(q_lo, q_hi));
     const int r1 = std::min(f1, g1 - std::max(q_lo, q_hi));
-    for (int r = f0; r < f1; ++r) {
-      if (r < r0 || r >= r1) std::fill(out.ptr<double>(r) + c0, out.ptr<double>(r) + c1, 0.0);
-    }
-    if (r0 >= r1) return;
     window.create(1, cols, CV_64F);
     double* w = window.ptr<double>();
     std::fill(w + c0, w + c1, 0.0);
-    for (int r = r0 + q_lo; r < r0 + q_hi; ++r) {  // W(r0)
+    for (int r = r0 + q_lo; r < r0 + q_hi && r0 < r1; ++r) {  // W(r0)
       const float* g = turned.ptr<float>(r);
       for (int c = c0; c < c1; ++c) w[c] += static_cast<double>(g[c]);
     }
-    for (int r = r0; r < r1; ++r) {
-      const float* g_hi = turned.ptr<float>(r + q_hi);
-      const float* g_lo = turned.ptr<float>(r + q_lo);
+    // Row by row, and the prefix along of every kPrefixLanes rows while
+    // they are in the cache (the same sums as rowPrefix() after).
+    int pending[kPrefixLanes];
+    int n = 0;
+    for (int r = f0; r < f1; ++r) {
       double* o = out.ptr<double>(r);
-      for (int c = c0; c < c1; ++c) {
-        const double h = static_cast<double>(g_hi[c]), l = static_cast<double>(g_lo[c]);
-        o[c] = w[c] + (f_hi * h - f_lo * l);
-        w[c] += h - l;
+      if (r < r0 || r >= r1) {
+        std::fill(o + c0, o + c1, 0.0);  // F rows the bounds cut off are 0, not unset
+      } else {
+        const float* g_hi = turned.ptr<float>(r + q_hi);
+        const float* g_lo = turned.ptr<float>(r + q_lo);
+        for (int c = c0; c < c1; ++c) {
+          const double h = static_cast<double>(g_hi[c]), l = static_cast<double>(g_lo[c]);
+          o[c] = w[c] + (f_hi * h - f_lo * l);
+          w[c] += h - l;
+        }
+      }
+      if (begin[static_cast<std::size_t>(r)] >= end[static_cast<std::size_t>(r)]) continue;
+      pending[n++] = r;
+      if (n == kPrefixLanes) {
+        prefixRows<double, double>(out, pending, n, begin, end, prefix);
+        n = 0;
       }
     }
+    if (n > 0) prefixRows<double, double>(out, pending, n, begin, end, prefix);
   }
 
   /// The unit collisionAcross() snaps to: the finest power of two, at most
@@ -951,53 +966,61 @@ class BoxEngine final : public TemplateEngine {
   static void rowPrefix(const cv::Mat& in, int f0, int f1, const std::vector<int>& begin,
                         const std::vector<int>& end, cv::Mat& out) {
     out.create(in.rows, in.cols + 1, cv::DataType<Out>::type);
-    constexpr int kLanes = 4;
-    int rows[kLanes];
+    int rows[kPrefixLanes];
     int n = 0;
-    auto flush = [&]() {
-      const In* a[kLanes];
-      Out* p[kLanes];
-      double sum[kLanes];
-      int c0[kLanes], c1[kLanes];
-      int m0 = std::numeric_limits<int>::min(), m1 = std::numeric_limits<int>::max();
-      for (int i = 0; i < n; ++i) {
-        c0[i] = begin[static_cast<std::size_t>(rows[i])];
-        c1[i] = end[static_cast<std::size_t>(rows[i])];
-        a[i] = in.ptr<In>(rows[i]);
-        p[i] = out.ptr<Out>(rows[i]);
-        p[i][c0[i]] = 0;
-        sum[i] = 0;
-        m0 = std::max(m0, c0[i]);
-        m1 = std::min(m1, c1[i]);
-      }
-      if (n < kLanes || m0 >= m1) m0 = m1 = std::numeric_limits<int>::max();  // rows alone
-      for (int i = 0; i < n; ++i) {  // heads (whole rows when alone)
-        for (int c = c0[i], e = std::min(c1[i], m0); c < e; ++c)
-          p[i][c + 1] = static_cast<Out>(sum[i] += a[i][c]);
-      }
-      if (m0 < m1) {
-        double s0 = sum[0], s1 = sum[1], s2 = sum[2], s3 = sum[3];
-        const In *a0 = a[0], *a1 = a[1], *a2 = a[2], *a3 = a[3];
-        Out *p0 = p[0], *p1 = p[1], *p2 = p[2], *p3 = p[3];
-        for (int c = m0; c < m1; ++c) {
-          p0[c + 1] = static_cast<Out>(s0 += a0[c]);
-          p1[c + 1] = static_cast<Out>(s1 += a1[c]);
-          p2[c + 1] = static_cast<Out>(s2 += a2[c]);
-          p3[c + 1] = static_cast<Out>(s3 += a3[c]);
-        }
-        sum[0] = s0, sum[1] = s1, sum[2] = s2, sum[3] = s3;
-        for (int i = 0; i < n; ++i) {  // tails
-          for (int c = m1; c < c1[i]; ++c) p[i][c + 1] = static_cast<Out>(sum[i] += a[i][c]);
-        }
-      }
-      n = 0;
-    };
     for (int r = f0; r < f1; ++r) {
       if (begin[static_cast<std::size_t>(r)] >= end[static_cast<std::size_t>(r)]) continue;
       rows[n++] = r;
-      if (n == kLanes) flush();
+      if (n == kPrefixLanes) {
+        prefixRows<Out, In>(in, rows, n, begin, end, out);
+        n = 0;
+      }
     }
-    if (n > 0) flush();
+    if (n > 0) prefixRows<Out, In>(in, rows, n, begin, end, out);
+  }
+
+  /// rowPrefix() of the rows rows[0 .. n) (n <= kPrefixLanes, each with
+  /// begin < end) into `out` (already made): kPrefixLanes rows side by side
+  /// on the columns they share.
+  static constexpr int kPrefixLanes = 4;
+  template <typename Out, typename In>
+  static void prefixRows(const cv::Mat& in, const int* rows, int n, const std::vector<int>& begin,
+                         const std::vector<int>& end, cv::Mat& out) {
+    constexpr int kLanes = kPrefixLanes;
+    const In* a[kLanes];
+    Out* p[kLanes];
+    double sum[kLanes];
+    int c0[kLanes], c1[kLanes];
+    int m0 = std::numeric_limits<int>::min(), m1 = std::numeric_limits<int>::max();
+    for (int i = 0; i < n; ++i) {
+      c0[i] = begin[static_cast<std::size_t>(rows[i])];
+      c1[i] = end[static_cast<std::size_t>(rows[i])];
+      a[i] = in.ptr<In>(rows[i]);
+      p[i] = out.ptr<Out>(rows[i]);
+      p[i][c0[i]] = 0;
+      sum[i] = 0;
+      m0 = std::max(m0, c0[i]);
+      m1 = std::min(m1, c1[i]);
+    }
+    if (n < kLanes || m0 >= m1) m0 = m1 = std::numeric_limits<int>::max();  // rows alone
+    for (int i = 0; i < n; ++i) {  // heads (whole rows when alone)
+      for (int c = c0[i], e = std::min(c1[i], m0); c < e; ++c) p[i][c + 1] = static_cast<Out>(sum[i] += a[i][c]);
+    }
+    if (m0 < m1) {
+      double s0 = sum[0], s1 = sum[1], s2 = sum[2], s3 = sum[3];
+      const In *a0 = a[0], *a1 = a[1], *a2 = a[2], *a3 = a[3];
+      Out *p0 = p[0], *p1 = p[1], *p2 = p[2], *p3 = p[3];
+      for (int c = m0; c < m1; ++c) {
+        p0[c + 1] = static_cast<Out>(s0 += a0[c]);
+        p1[c + 1] = static_cast<Out>(s1 += a1[c]);
+        p2[c + 1] = static_cast<Out>(s2 += a2[c]);
+        p3[c + 1] = static_cast<Out>(s3 += a3[c]);
+      }
+      sum[0] = s0, sum[1] = s1, sum[2] = s2, sum[3] = s3;
+      for (int i = 0; i < n; ++i) {  // tails
+        for (int c = m1; c < c1[i]; ++c) p[i][c + 1] = static_cast<Out>(sum[i] += a[i][c]);
+      }
+    }
   }
 
   struct Scratch {
@@ -1407,13 +1430,12 @@ class BoxEngine final : public TemplateEngine {
         }
         if (!near_collision) {
           collisionAcross(s.turned_c, rg.g_row0, rg.g_row1, rg.f_row0, rg.f_row1, 0, n_cols, fb.y0 * inv_res,
-                          fb.y1 * inv_res, s.collision_unit, s.collision_window, s.across_c[f]);
-          rowPrefix<double, double>(s.across_c[f], rg, s.prefix_c[f]);
+                          fb.y1 * inv_res, s.collision_unit, rg.sum_begin, rg.sum_end, s.collision_window,
+                          s.across_c[f], s.prefix_c[f]);
         } else if (nc.f_row0 < nc.f_row1) {
           collisionAcross(s.turned_c, nc.g_row0, nc.g_row1, nc.f_row0, nc.f_row1, nc.c0, nc.c1, fb.y0 * inv_res,
-                          fb.y1 * inv_res, s.collision_unit, s.collision_window, s.across_c[f]);
-          rowPrefix<double, double>(s.across_c[f], nc.f_row0, nc.f_row1, s.near_c.begin, s.near_c.end,
-                                    s.prefix_c[f]);
+                          fb.y1 * inv_res, s.collision_unit, s.near_c.begin, s.near_c.end, s.collision_window,
+                          s.across_c[f], s.prefix_c[f]);
         }
       }
       for (int j = 0; j < n_members; ++j) {
