@@ -285,6 +285,7 @@ TEST(ExactEngines, GraspableBatchEqualsTheBinarisedResponses) {
   // And a collision mask that is not 0/1 (the box engine then sums its
   // collision side on the whole turned grid, not near contact only).
   g::LevelMasks partial = masks[1];
+  partial.collision = masks[1].collision.clone();  // its own data: masks[1] and `edge` stay 0/1
   partial.collision(cv::Rect(pad + 10, pad + 12, 9, 7)).setTo(0.375f);
   partial.collision(cv::Rect(pad + 40, pad + 30, 5, 11)).setTo(0.6f);
   masks.push_back(partial);

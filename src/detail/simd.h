@@ -5,8 +5,11 @@
 ///        copy being chosen at load time by the CPU (GCC's target_clones).
 ///
 /// AVX2 alone brings no fused multiply-add (that is the separate FMA
-/// extension), so both copies make the same IEEE operations in the same
-/// order and give the same floats bit for bit: only the vector width differs.
+/// extension), and the library is compiled with -ffp-contract=off
+/// (CMakeLists.txt; also what GCC's ISO C++ mode implies), so that no
+/// multiply and add are fused even where a build enables FMA: both copies make
+/// the same IEEE operations in the same order and give the same floats bit
+/// for bit; only the vector width differs.
 /// Other compilers and architectures get the one baseline copy. Define
 /// GRASPABILITY_NO_SIMD_CLONES to turn it off.
 

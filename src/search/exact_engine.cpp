@@ -734,8 +734,10 @@ class BoxEngine final : public TemplateEngine {
   }
 
   /// B without the full T and C maps: per state and level, T on the turned
-  /// grid first; C only on the nodes next to one whose T reaches the contact
-  /// bar; and T and C turned back (by TurnedLookup's bilinear formula, so B is
+  /// grid first (its sums near the level's contact cells, contactSpans());
+  /// C only on the nodes next to one whose T reaches the contact bar (its
+  /// sums, exact for 0/1 collision masks, near those cells too:
+  /// collisionSpans()); and T and C turned back (by TurnedLookup's bilinear formula, so B is
   /// the default's bit for bit) only on the map cells whose four nodes hold
   /// both a node with T at the bar and one with C within the tolerance: the
   /// bilinear sample lies between its nodes' values, so B is 0 on every other cell.
@@ -823,9 +825,9 @@ class BoxEngine final : public TemplateEngine {
   /// Sum over η ∈ [node + lo, node + hi] of `turned` (cells), for the nodes
   /// of the region's F rows (turned is 0 outside its rows' ranges).
   static void acrossSums(const cv::Mat& turned, const Region& region, double lo, double hi,
-                         cv::Mat& col_prefix, cv::Mat& out) {
+                         cv::Mat& run, cv::Mat& out) {
     acrossSums(turned, region.g_row0, region.g_row1, region.f_row0, region.f_row1, 0, turned.cols, lo,
-               hi, col_prefix, out);
+               hi, run, out);
   }
 
   /// The same from the mask rows [g0, g1) (the prefix starts at g0) for the
@@ -895,8 +897,8 @@ class BoxEngine final : public TemplateEngine {
     out.create(rows, cols, CV_64F);
     prefix.create(rows, cols + 1, CV_64F);
     const int q_lo = static_cast<int>(std::floor(lo + 0.5)), q_hi = static_cast<int>(std::floor(hi + 0.5));
-    const double f_lo = unit * std::round((lo + 0.5 - q_lo) / unit);
-    const double f_hi = unit * std::round((hi + 0.5 - q_hi) / unit);
+    const double f_lo = unit > 0 ? unit * std::round((lo + 0.5 - q_lo) / unit) : lo + 0.5 - q_lo;
+    const double f_hi = unit > 0 ? unit * std::round((hi + 0.5 - q_hi) / unit) : hi + 0.5 - q_hi;
     const int r0 = std::max(f0, g0 - std::min(q_lo, q_hi));
     const int r1 = std::min(f1, g1 - std::max(q_lo, q_hi));
     window.create(1, cols, CV_64F);
@@ -936,13 +938,16 @@ class BoxEngine final : public TemplateEngine {
   /// The unit collisionAcross() snaps to: the finest power of two, at most
   /// 2^-24 cell, for which a prefix along a row of `n_cols` nodes of sums
   /// across at most `across_rows` mask rows stays exact in double (below
-  /// 2^52 units). The edges move by at most half of it (2^-25 cell on any
-  /// unit: 2^-25 cell while n_cols · (across_rows + 2) ≤ 2^28, e.g. rows of
-  /// a million nodes and rectangles of 250 cells).
+  /// 2^52 units). The edges move by at most half of it: 2^-25 cell while
+  /// (n_cols + 1) · (across_rows + 2) ≤ 2^28, e.g. rows of a million nodes and
+  /// rectangles of 250 cells. 0 when no unit of at most one cell is exact
+  /// (beyond 2^52 cells of sums: not on any map the limits allow); the sums
+  /// are then not snapped, and graspableBatch() takes them on the whole grid.
   static double collisionUnit(int n_cols, int across_rows) {
     const double bound = static_cast<double>(n_cols + 1) * static_cast<double>(across_rows + 2);
-    const int bits = std::clamp(52 - static_cast<int>(std::ceil(std::log2(bound))), 0, 24);
-    return std::ldexp(1.0, -bits);
+    const int bits = 52 - static_cast<int>(std::ceil(std::log2(bound)));
+    if (bits < 0) return 0.0;
+    return std::ldexp(1.0, -std::min(bits, 24));
   }
 
   /// Prefix sums along ξ of `in` on each F row's nodes [sum_begin, sum_end):
@@ -960,8 +965,8 @@ class BoxEngine final : public TemplateEngine {
   /// the adder's latency. Four rows are summed side by side on the columns
   /// they share (each row's head and tail alone): the same additions in the
   /// same order per row, so the same prefix bit for bit, at the adder's
-  /// throughput. `In` and `Out`: the element types of `in` and `out` (float,
-  /// or double for the collision side's exact sums, collisionAcross()).
+  /// throughput. `In` and `Out`: the element types of `in` and `out`
+  /// (collisionAcross() takes its double rows through prefixRows() itself).
   template <typename Out = float, typename In = float>
   static void rowPrefix(const cv::Mat& in, int f0, int f1, const std::vector<int>& begin,
                         const std::vector<int>& end, cv::Mat& out) {
@@ -1029,7 +1034,7 @@ class BoxEngine final : public TemplateEngine {
     std::vector<cv::Mat> across_c;     // per distinct finger η range (CV_64F, collisionAcross())
     cv::Mat prefix_t;                  // prefix sums along ξ of across_t (cols + 1)
     std::vector<cv::Mat> prefix_c;     // of across_c (CV_64F)
-    cv::Mat col_prefix;                // prefix sums along η of one column
+    cv::Mat across_run;                // acrossSums()' running column prefixes (2 rows)
     cv::Mat collision_window;          // collisionAcross()'s running count, one row (CV_64F)
     double collision_unit = 0;         // per angle: collisionUnit()
     cv::Mat f_t, f_c, t_map, c_map;    // per state: on the turned grid, then on the map
@@ -1386,7 +1391,7 @@ class BoxEngine final : public TemplateEngine {
       const Region& rg = s.region;
       // The collision side near contact too (collisionSpans()) when its sums
       // are exact, so that they are the full grid's there.
-      const bool near_collision = near_contact && binary_collision_[level];
+      const bool near_collision = near_contact && binary_collision_[level] && s.collision_unit > 0;
       const Scratch::Near& nc = s.near_c.box;
       if (near_collision) {
         collisionSpans(s, collision_reach_l, collision_reach_k);
@@ -1406,13 +1411,13 @@ class BoxEngine final : public TemplateEngine {
           gatherNearest(m.contact, s.mask_index, nr.g_row0, nr.g_row1, rg.g_begin, rg.g_end, nr.c0, nr.c1,
                         s.turned_t);
           acrossSums(s.turned_t, nr.g_row0, nr.g_row1, nr.f_row0, nr.f_row1, nr.c0, nr.c1, -half_b, half_b,
-                     s.col_prefix, s.across_t);
+                     s.across_run, s.across_t);
           rowPrefix(s.across_t, nr.f_row0, nr.f_row1, s.p_begin, s.p_end, s.prefix_t);
         }
       } else {
         gatherNearest(m.contact, m.collision, s.mask_index, rg.g_row0, rg.g_row1, rg.g_begin, rg.g_end,
                       s.turned_t, s.turned_c);
-        acrossSums(s.turned_t, rg, -half_b, half_b, s.col_prefix, s.across_t);
+        acrossSums(s.turned_t, rg, -half_b, half_b, s.across_run, s.across_t);
         rowPrefix(s.across_t, rg, s.prefix_t);
       }
       s.across_c.resize(box_.fingers.size());
