@@ -504,6 +504,25 @@ GRASPABILITY_SIMD_CLONES void gatherNearest(const cv::Mat& src, const std::vecto
   }
 }
 
+/// The two edges of a box [n + lo, n + hi] on a grid of cells (cell m spans
+/// [m − ½, m + ½]): edge o lies in cell n + q, q = ⌊o + ½⌋, and the box
+/// covers the part f = o + ½ − q of that cell below the edge, so a sum of
+/// the box is S(n + hi) − S(n + lo) with S(n + o) = prefix[n + q] + f ·
+/// cell[n + q]. The sums along (boxSums()) and across (acrossSums(),
+/// collisionAcross()) all take their edges from here.
+struct BoxEdges {
+  int q_lo, q_hi;
+  double f_lo, f_hi;
+  BoxEdges(double lo, double hi)
+      : q_lo(static_cast<int>(std::floor(lo + 0.5))), q_hi(static_cast<int>(std::floor(hi + 0.5))),
+        f_lo(lo + 0.5 - q_lo), f_hi(hi + 0.5 - q_hi) {}
+  /// The nodes of [begin, end) whose both edge cells n + q lie in the cells
+  /// [first, last): [max(begin, first − min q), min(end, last − max q)).
+  std::pair<int, int> within(int begin, int end, int first, int last) const {
+    return {std::max(begin, first - std::min(q_lo, q_hi)), std::min(end, last - std::max(q_lo, q_hi))};
+  }
+};
+
 /// A sum of a piecewise-constant row over [n + lo, n + hi] for the nodes n in
 /// [n_begin, n_end): `row` has N cells (cell n spans [n − ½, n + ½]);
 /// `prefix` its N + 1 sums (prefix[m] = Σ_{k<m} row[k]); out[n] = ∫ (or += ∫
@@ -511,12 +530,11 @@ GRASPABILITY_SIMD_CLONES void gatherNearest(const cv::Mat& src, const std::vecto
 /// caller's margins keep them unused).
 GRASPABILITY_SIMD_CLONES void boxSums(const float* row, const float* prefix, int n_cells, int n_begin, int n_end, double lo,
              double hi, bool accumulate, float* out) {
-  // S(n + o) = prefix[n + q] + f · row[n + q], q = ⌊o + ½⌋, f = o + ½ − q.
-  const int q_lo = static_cast<int>(std::floor(lo + 0.5)), q_hi = static_cast<int>(std::floor(hi + 0.5));
-  const float f_lo = static_cast<float>(lo + 0.5 - q_lo), f_hi = static_cast<float>(hi + 0.5 - q_hi);
+  const BoxEdges e(lo, hi);
+  const int q_lo = e.q_lo, q_hi = e.q_hi;
+  const float f_lo = static_cast<float>(e.f_lo), f_hi = static_cast<float>(e.f_hi);
   // Both n + q_lo and n + q_hi must index a cell: 0 <= n + q, n + q <= N − 1.
-  const int n0 = std::max(n_begin, -std::min(q_lo, q_hi));
-  const int n1 = std::min(n_end, n_cells - std::max(q_lo, q_hi));
+  const auto [n0, n1] = e.within(n_begin, n_end, 0, n_cells);
   const float* p_hi = prefix + q_hi;
   const float* r_hi = row + q_hi;
   const float* p_lo = prefix + q_lo;
@@ -538,10 +556,10 @@ GRASPABILITY_SIMD_CLONES void boxSums(const float* row, const float* prefix, int
 /// prefix starts at: a prefix over part of a row gives the full row's sums.
 GRASPABILITY_SIMD_CLONES void boxSumsAnchorFree(const double* row, const double* prefix, int n_cells, int n_begin, int n_end,
                        double lo, double hi, bool accumulate, float* out) {
-  const int q_lo = static_cast<int>(std::floor(lo + 0.5)), q_hi = static_cast<int>(std::floor(hi + 0.5));
-  const double f_lo = lo + 0.5 - q_lo, f_hi = hi + 0.5 - q_hi;
-  const int n0 = std::max(n_begin, -std::min(q_lo, q_hi));
-  const int n1 = std::min(n_end, n_cells - std::max(q_lo, q_hi));
+  const BoxEdges e(lo, hi);
+  const int q_lo = e.q_lo, q_hi = e.q_hi;
+  const double f_lo = e.f_lo, f_hi = e.f_hi;
+  const auto [n0, n1] = e.within(n_begin, n_end, 0, n_cells);
   const double* p_hi = prefix + q_hi;
   const double* r_hi = row + q_hi;
   const double* p_lo = prefix + q_lo;
@@ -843,10 +861,10 @@ class BoxEngine final : public TemplateEngine {
                                                   cv::Mat& out) {
     const int rows = turned.rows, cols = turned.cols;
     out.create(rows, cols, CV_32F);
-    const int q_lo = static_cast<int>(std::floor(lo + 0.5)), q_hi = static_cast<int>(std::floor(hi + 0.5));
-    const float f_lo = static_cast<float>(lo + 0.5 - q_lo), f_hi = static_cast<float>(hi + 0.5 - q_hi);
-    const int r0 = std::max(f0, g0 - std::min(q_lo, q_hi));
-    const int r1 = std::min(f1, g1 - std::max(q_lo, q_hi));
+    const BoxEdges e(lo, hi);
+    const int q_lo = e.q_lo, q_hi = e.q_hi;
+    const float f_lo = static_cast<float>(e.f_lo), f_hi = static_cast<float>(e.f_hi);
+    const auto [r0, r1] = e.within(f0, f1, g0, g1);
     // F rows the bounds cut off (none with the grid's margins) are 0, not unset.
     for (int r = f0; r < f1; ++r) {
       if (r < r0 || r >= r1) std::fill(out.ptr<float>(r) + c0, out.ptr<float>(r) + c1, 0.0f);
@@ -896,11 +914,11 @@ class BoxEngine final : public TemplateEngine {
     const int rows = turned.rows, cols = turned.cols;
     out.create(rows, cols, CV_64F);
     prefix.create(rows, cols + 1, CV_64F);
-    const int q_lo = static_cast<int>(std::floor(lo + 0.5)), q_hi = static_cast<int>(std::floor(hi + 0.5));
-    const double f_lo = unit > 0 ? unit * std::round((lo + 0.5 - q_lo) / unit) : lo + 0.5 - q_lo;
-    const double f_hi = unit > 0 ? unit * std::round((hi + 0.5 - q_hi) / unit) : hi + 0.5 - q_hi;
-    const int r0 = std::max(f0, g0 - std::min(q_lo, q_hi));
-    const int r1 = std::min(f1, g1 - std::max(q_lo, q_hi));
+    const BoxEdges e(lo, hi);
+    const int q_lo = e.q_lo, q_hi = e.q_hi;
+    const double f_lo = unit > 0 ? unit * std::round(e.f_lo / unit) : e.f_lo;
+    const double f_hi = unit > 0 ? unit * std::round(e.f_hi / unit) : e.f_hi;
+    const auto [r0, r1] = e.within(f0, f1, g0, g1);
     window.create(1, cols, CV_64F);
     double* w = window.ptr<double>();
     std::fill(w + c0, w + c1, 0.0);
@@ -910,8 +928,7 @@ class BoxEngine final : public TemplateEngine {
     }
     // Row by row, and the prefix along of every kPrefixLanes rows while
     // they are in the cache (the same sums as rowPrefix() after).
-    int pending[kPrefixLanes];
-    int n = 0;
+    PrefixLanes<double, double> lanes{out, begin, end, prefix};
     for (int r = f0; r < f1; ++r) {
       double* o = out.ptr<double>(r);
       if (r < r0 || r >= r1) {
@@ -925,14 +942,9 @@ class BoxEngine final : public TemplateEngine {
           w[c] += h - l;
         }
       }
-      if (begin[static_cast<std::size_t>(r)] >= end[static_cast<std::size_t>(r)]) continue;
-      pending[n++] = r;
-      if (n == kPrefixLanes) {
-        prefixRows<double, double>(out, pending, n, begin, end, prefix);
-        n = 0;
-      }
+      lanes.add(r);
     }
-    if (n > 0) prefixRows<double, double>(out, pending, n, begin, end, prefix);
+    lanes.flush();
   }
 
   /// The unit collisionAcross() snaps to: the finest power of two, at most
@@ -949,6 +961,9 @@ class BoxEngine final : public TemplateEngine {
     if (bits < 0) return 0.0;
     return std::ldexp(1.0, -std::min(bits, 24));
   }
+
+  /// Rows whose prefixes along are summed side by side (rowPrefix()).
+  static constexpr int kPrefixLanes = 4;
 
   /// Prefix sums along ξ of `in` on each F row's nodes [sum_begin, sum_end):
   /// out(k, l) = Σ_{sum_begin ≤ c < l} in(k, c) for l in [sum_begin, sum_end]
@@ -971,23 +986,35 @@ class BoxEngine final : public TemplateEngine {
   static void rowPrefix(const cv::Mat& in, int f0, int f1, const std::vector<int>& begin,
                         const std::vector<int>& end, cv::Mat& out) {
     out.create(in.rows, in.cols + 1, cv::DataType<Out>::type);
-    int rows[kPrefixLanes];
-    int n = 0;
-    for (int r = f0; r < f1; ++r) {
-      if (begin[static_cast<std::size_t>(r)] >= end[static_cast<std::size_t>(r)]) continue;
-      rows[n++] = r;
-      if (n == kPrefixLanes) {
-        prefixRows<Out, In>(in, rows, n, begin, end, out);
-        n = 0;
-      }
-    }
-    if (n > 0) prefixRows<Out, In>(in, rows, n, begin, end, out);
+    PrefixLanes<Out, In> lanes{in, begin, end, out};
+    for (int r = f0; r < f1; ++r) lanes.add(r);
+    lanes.flush();
   }
+
+  /// Rows handed to prefixRows() kPrefixLanes at a time, in the order given;
+  /// rows with begin >= end are skipped. flush() takes the last few.
+  template <typename Out, typename In>
+  struct PrefixLanes {
+    const cv::Mat& in;
+    const std::vector<int>& begin;
+    const std::vector<int>& end;
+    cv::Mat& out;
+    int rows[kPrefixLanes] = {};
+    int n = 0;
+    void add(int r) {
+      if (begin[static_cast<std::size_t>(r)] >= end[static_cast<std::size_t>(r)]) return;
+      rows[n++] = r;
+      if (n == kPrefixLanes) flush();
+    }
+    void flush() {
+      if (n > 0) prefixRows<Out, In>(in, rows, n, begin, end, out);
+      n = 0;
+    }
+  };
 
   /// rowPrefix() of the rows rows[0 .. n) (n <= kPrefixLanes, each with
   /// begin < end) into `out` (already made): kPrefixLanes rows side by side
   /// on the columns they share.
-  static constexpr int kPrefixLanes = 4;
   template <typename Out, typename In>
   static void prefixRows(const cv::Mat& in, const int* rows, int n, const std::vector<int>& begin,
                          const std::vector<int>& end, cv::Mat& out) {
