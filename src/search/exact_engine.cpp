@@ -523,6 +523,31 @@ struct BoxEdges {
   }
 };
 
+/// What boxSums() and boxSumsAnchorFree() share: for the nodes n in
+/// [n_begin, n_end), out[n] = (or += when `accumulate`) sum(p_hi, r_hi, p_lo,
+/// r_lo, n), the four pointers at the edges' cells of `prefix` and `row`;
+/// nodes whose edge cells leave [0, N) are 0 (or left alone when
+/// accumulating). Inlined into each of their SIMD copies.
+template <typename T, typename Sum>
+[[gnu::always_inline]] inline void boxSumsOver(const T* row, const T* prefix, int n_cells, int n_begin,
+                                               int n_end, const BoxEdges& e, bool accumulate, float* out,
+                                               Sum sum) {
+  // Both n + q_lo and n + q_hi must index a cell: 0 <= n + q, n + q <= N − 1.
+  const auto [n0, n1] = e.within(n_begin, n_end, 0, n_cells);
+  const T* p_hi = prefix + e.q_hi;
+  const T* r_hi = row + e.q_hi;
+  const T* p_lo = prefix + e.q_lo;
+  const T* r_lo = row + e.q_lo;
+  if (accumulate) {
+    for (int n = n0; n < n1; ++n) out[n] += sum(p_hi, r_hi, p_lo, r_lo, n);
+  } else {
+    // Nodes of the range the bounds cut off are 0, never left unset.
+    for (int n = n_begin; n < std::min(n0, n_end); ++n) out[n] = 0.0f;
+    for (int n = std::max(n1, n_begin); n < n_end; ++n) out[n] = 0.0f;
+    for (int n = n0; n < n1; ++n) out[n] = sum(p_hi, r_hi, p_lo, r_lo, n);
+  }
+}
+
 /// A sum of a piecewise-constant row over [n + lo, n + hi] for the nodes n in
 /// [n_begin, n_end): `row` has N cells (cell n spans [n − ½, n + ½]);
 /// `prefix` its N + 1 sums (prefix[m] = Σ_{k<m} row[k]); out[n] = ∫ (or += ∫
@@ -531,22 +556,11 @@ struct BoxEdges {
 GRASPABILITY_SIMD_CLONES void boxSums(const float* row, const float* prefix, int n_cells, int n_begin, int n_end, double lo,
              double hi, bool accumulate, float* out) {
   const BoxEdges e(lo, hi);
-  const int q_lo = e.q_lo, q_hi = e.q_hi;
   const float f_lo = static_cast<float>(e.f_lo), f_hi = static_cast<float>(e.f_hi);
-  // Both n + q_lo and n + q_hi must index a cell: 0 <= n + q, n + q <= N − 1.
-  const auto [n0, n1] = e.within(n_begin, n_end, 0, n_cells);
-  const float* p_hi = prefix + q_hi;
-  const float* r_hi = row + q_hi;
-  const float* p_lo = prefix + q_lo;
-  const float* r_lo = row + q_lo;
-  if (accumulate) {
-    for (int n = n0; n < n1; ++n) out[n] += (p_hi[n] + f_hi * r_hi[n]) - (p_lo[n] + f_lo * r_lo[n]);
-  } else {
-    // Nodes of the range the bounds cut off are 0, never left unset.
-    for (int n = n_begin; n < std::min(n0, n_end); ++n) out[n] = 0.0f;
-    for (int n = std::max(n1, n_begin); n < n_end; ++n) out[n] = 0.0f;
-    for (int n = n0; n < n1; ++n) out[n] = (p_hi[n] + f_hi * r_hi[n]) - (p_lo[n] + f_lo * r_lo[n]);
-  }
+  boxSumsOver(row, prefix, n_cells, n_begin, n_end, e, accumulate, out,
+              [=](const float* p_hi, const float* r_hi, const float* p_lo, const float* r_lo, int n) {
+                return (p_hi[n] + f_hi * r_hi[n]) - (p_lo[n] + f_lo * r_lo[n]);
+              });
 }
 
 /// boxSums() for the collision side, whose rows and prefixes are exact in
@@ -557,22 +571,11 @@ GRASPABILITY_SIMD_CLONES void boxSums(const float* row, const float* prefix, int
 GRASPABILITY_SIMD_CLONES void boxSumsAnchorFree(const double* row, const double* prefix, int n_cells, int n_begin, int n_end,
                        double lo, double hi, bool accumulate, float* out) {
   const BoxEdges e(lo, hi);
-  const int q_lo = e.q_lo, q_hi = e.q_hi;
   const double f_lo = e.f_lo, f_hi = e.f_hi;
-  const auto [n0, n1] = e.within(n_begin, n_end, 0, n_cells);
-  const double* p_hi = prefix + q_hi;
-  const double* r_hi = row + q_hi;
-  const double* p_lo = prefix + q_lo;
-  const double* r_lo = row + q_lo;
-  if (accumulate) {
-    for (int n = n0; n < n1; ++n)
-      out[n] += static_cast<float>((p_hi[n] - p_lo[n]) + (f_hi * r_hi[n] - f_lo * r_lo[n]));
-  } else {
-    for (int n = n_begin; n < std::min(n0, n_end); ++n) out[n] = 0.0f;
-    for (int n = std::max(n1, n_begin); n < n_end; ++n) out[n] = 0.0f;
-    for (int n = n0; n < n1; ++n)
-      out[n] = static_cast<float>((p_hi[n] - p_lo[n]) + (f_hi * r_hi[n] - f_lo * r_lo[n]));
-  }
+  boxSumsOver(row, prefix, n_cells, n_begin, n_end, e, accumulate, out,
+              [=](const double* p_hi, const double* r_hi, const double* p_lo, const double* r_lo, int n) {
+                return static_cast<float>((p_hi[n] - p_lo[n]) + (f_hi * r_hi[n] - f_lo * r_lo[n]));
+              });
 }
 
 /// Where each map cell samples the turned grid: the top-left node of its
