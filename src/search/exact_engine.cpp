@@ -1087,6 +1087,20 @@ class BoxEngine final : public TemplateEngine {
     std::vector<int> p_begin, p_end;
     struct Near {
       int f_row0 = 0, f_row1 = 0, g_row0 = 0, g_row1 = 0, c0 = 0, c1 = 0;
+      /// Empty, for add(): the F rows and nodes as minima and maxima.
+      static Near none() {
+        Near n;
+        n.f_row0 = n.c0 = std::numeric_limits<int>::max();
+        return n;
+      }
+      /// Takes in F row k (the rows found in increasing order) and its nodes
+      /// [begin, end).
+      void add(int k, int begin, int end) {
+        f_row0 = std::min(f_row0, k);
+        f_row1 = k + 1;
+        c0 = std::min(c0, begin);
+        c1 = std::max(c1, end);
+      }
     } near;
     /// With collisionSpans(): the collision side's prefix along on
     /// [begin, end) per row, on the F rows and the nodes of `box`, from the
@@ -1514,9 +1528,7 @@ class BoxEngine final : public TemplateEngine {
     Scratch::NearCollision& nc = s.near_c;
     nc.begin.assign(static_cast<std::size_t>(n_rows), 0);
     nc.end.assign(static_cast<std::size_t>(n_rows), 0);
-    nc.box = Scratch::Near{};
-    nc.box.f_row0 = std::numeric_limits<int>::max();
-    nc.box.c0 = std::numeric_limits<int>::max();
+    nc.box = Scratch::Near::none();
     for (int k = rg.f_row0; k < rg.f_row1; ++k) {
       int lo = std::numeric_limits<int>::max(), hi = std::numeric_limits<int>::min();
       for (int kk = std::max(rg.f_row0, k - 1); kk <= std::min(rg.f_row1 - 1, k + 1); ++kk) {
@@ -1531,11 +1543,7 @@ class BoxEngine final : public TemplateEngine {
       if (lo >= hi) continue;
       nc.begin[at] = std::max(rg.sum_begin[at], lo - reach_l);
       nc.end[at] = std::min(rg.sum_end[at], hi + reach_l);
-      if (nc.begin[at] >= nc.end[at]) continue;
-      nc.box.f_row0 = std::min(nc.box.f_row0, k);
-      nc.box.f_row1 = k + 1;
-      nc.box.c0 = std::min(nc.box.c0, nc.begin[at]);
-      nc.box.c1 = std::max(nc.box.c1, nc.end[at]);
+      if (nc.begin[at] < nc.end[at]) nc.box.add(k, nc.begin[at], nc.end[at]);
     }
     if (nc.box.f_row0 < nc.box.f_row1) {
       nc.box.g_row0 = std::max(rg.g_row0, nc.box.f_row0 - reach_k);
@@ -1563,9 +1571,7 @@ class BoxEngine final : public TemplateEngine {
     s.f_end.assign(static_cast<std::size_t>(n_rows), 0);
     s.p_begin.assign(static_cast<std::size_t>(n_rows), 0);
     s.p_end.assign(static_cast<std::size_t>(n_rows), 0);
-    s.near = Scratch::Near{};
-    s.near.f_row0 = std::numeric_limits<int>::max();  // min over the rows found
-    s.near.c0 = std::numeric_limits<int>::max();
+    s.near = Scratch::Near::none();
     const double vx = -uy, vy = ux;
     const double x0 = box.x - 0.5, x1 = box.x + box.width - 0.5;
     const double y0 = box.y - 0.5, y1 = box.y + box.height - 0.5;
@@ -1612,11 +1618,7 @@ class BoxEngine final : public TemplateEngine {
       const int reach = static_cast<int>(std::ceil(dl));
       s.p_begin[at] = std::max(rg.sum_begin[at], std::min(begin - reach, static_cast<int>(std::floor(lo)) - 2));
       s.p_end[at] = std::min(rg.sum_end[at], end + reach);
-      if (s.p_begin[at] >= s.p_end[at]) continue;
-      s.near.f_row0 = std::min(s.near.f_row0, k);
-      s.near.f_row1 = k + 1;
-      s.near.c0 = std::min(s.near.c0, s.p_begin[at]);
-      s.near.c1 = std::max(s.near.c1, s.p_end[at]);
+      if (s.p_begin[at] < s.p_end[at]) s.near.add(k, s.p_begin[at], s.p_end[at]);
     }
     // The mask rows of the sums across: from where the contact mask is
     // still 0 (above Q) to the reach below the last F row.
