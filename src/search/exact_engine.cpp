@@ -1066,7 +1066,6 @@ class BoxEngine final : public TemplateEngine {
     std::vector<cv::Mat> prefix_c;     // of across_c (CV_64F)
     cv::Mat across_run;                // acrossSums()' running column prefixes (2 rows)
     cv::Mat collision_window;          // collisionAcross()'s running count, one row (CV_64F)
-    double collision_unit = 0;         // per angle: collisionUnit()
     cv::Mat f_t, f_c, t_map, c_map;    // per state: on the turned grid, then on the map
     TurnedLookup lookup;               // per angle: where the map cells sample the grid
     Region region;                     // per angle: the nodes computed
@@ -1408,7 +1407,7 @@ class BoxEngine final : public TemplateEngine {
     }
     const int collision_reach_l = static_cast<int>(std::ceil(half_d_max + finger_l)) + 2;
     const int collision_reach_k = static_cast<int>(std::ceil(finger_k)) + 2;
-    s.collision_unit = collisionUnit(n_cols, static_cast<int>(std::ceil(finger_rows)) + 2);
+    const double collision_unit = collisionUnit(n_cols, static_cast<int>(std::ceil(finger_rows)) + 2);
 
     for (std::size_t level = 0; level < masks_.size(); ++level) {
       const LevelMasks& m = masks_[level];
@@ -1435,7 +1434,7 @@ class BoxEngine final : public TemplateEngine {
       const Region& rg = s.region;
       // The collision side near contact too (collisionSpans()) when its sums
       // are exact, so that they are the full grid's there.
-      const bool near_collision = near_contact && binary_collision_[level] && s.collision_unit > 0;
+      const bool near_collision = near_contact && binary_collision_[level] && collision_unit > 0;
       const Scratch::Near& nc = s.near_c.box;
       if (near_collision) {
         collisionSpans(s, collision_reach_l, collision_reach_k);
@@ -1479,11 +1478,11 @@ class BoxEngine final : public TemplateEngine {
         }
         if (!near_collision) {
           collisionAcross(s.turned_c, rg.g_row0, rg.g_row1, rg.f_row0, rg.f_row1, 0, n_cols, fb.y0 * inv_res,
-                          fb.y1 * inv_res, s.collision_unit, rg.sum_begin, rg.sum_end, s.collision_window,
+                          fb.y1 * inv_res, collision_unit, rg.sum_begin, rg.sum_end, s.collision_window,
                           s.across_c[f], s.prefix_c[f]);
         } else if (nc.f_row0 < nc.f_row1) {
           collisionAcross(s.turned_c, nc.g_row0, nc.g_row1, nc.f_row0, nc.f_row1, nc.c0, nc.c1, fb.y0 * inv_res,
-                          fb.y1 * inv_res, s.collision_unit, s.near_c.begin, s.near_c.end, s.collision_window,
+                          fb.y1 * inv_res, collision_unit, s.near_c.begin, s.near_c.end, s.collision_window,
                           s.across_c[f], s.prefix_c[f]);
         }
       }
