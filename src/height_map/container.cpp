@@ -102,11 +102,21 @@ ContainerInfo detectSupportAndContainer(HeightMap& map, const ContainerParams& p
     if (n.z() < 0) n = -n;
     if (n.z() < cos_max_tilt) continue;
     const double d = -n.dot(a);
+    // A plane can score at most on + (cells left) − 10 · under: once that is
+    // no more than the best score it cannot win (a win is strictly greater),
+    // and the rest of its cells are skipped (the same best plane as scoring
+    // every cell, at a fraction of the work: most random planes cut the floor).
     int on = 0, under = 0;
-    for (const auto& p : cells) {
-      const double dist = n.dot(p) + d;  // > 0: above the plane (height grows with z)
-      if (std::abs(dist) <= band) ++on;
-      else if (dist < -params.below_tolerance_m) ++under;
+    const std::size_t n_cells = cells.size();
+    constexpr std::size_t kBlock = 512;
+    for (std::size_t first = 0; first < n_cells; first += kBlock) {
+      const std::size_t last = std::min(n_cells, first + kBlock);
+      for (std::size_t i = first; i < last; ++i) {
+        const double dist = n.dot(cells[i]) + d;  // > 0: above the plane (height grows with z)
+        if (std::abs(dist) <= band) ++on;
+        else if (dist < -params.below_tolerance_m) ++under;
+      }
+      if (static_cast<double>(on) + static_cast<double>(n_cells - last) - 10.0 * under <= best_score) break;
     }
     const double score = on - 10.0 * under;
     if (score > best_score) {

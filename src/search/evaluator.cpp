@@ -404,7 +404,10 @@ std::vector<Candidate> evaluateGraspability(const HeightMap& map, const HandMode
 
   const detail::SmoothingKernel gauss = detail::smoothingKernel(params, hand, res);
   const double sigma_cells = gauss.sigma_cells;
-  const cv::Size kernel(2 * gauss.half + 1, 2 * gauss.half + 1);
+  // cv::GaussianBlur's own 1-D kernel for a CV_32F map, built once: GaussianBlur
+  // rebuilds it per call (getGaussianKernel, in soft-float arithmetic), then
+  // runs this same sepFilter2D; the output is bit-identical.
+  const cv::Mat kernel_1d = cv::getGaussianKernel(2 * gauss.half + 1, sigma_cells, CV_32F);
   const float collision_tol_f = static_cast<float>(params.collision_tolerance_cells);
   const float min_score_f = static_cast<float>(params.min_score);
   const int pad = engine.padPx();
@@ -449,8 +452,8 @@ std::vector<Candidate> evaluateGraspability(const HeightMap& map, const HandMode
     scratch.binary.create(b_box.size(), CV_32FC1);
     scratch.binary.setTo(0);
     gm.b.copyTo(scratch.binary(gm.box - b_box.tl()));
-    cv::GaussianBlur(scratch.binary, scratch.smoothed, kernel, sigma_cells, sigma_cells,
-                     cv::BORDER_CONSTANT | cv::BORDER_ISOLATED);
+    cv::sepFilter2D(scratch.binary, scratch.smoothed, CV_32F, kernel_1d, kernel_1d, cv::Point(-1, -1), 0,
+                    cv::BORDER_CONSTANT | cv::BORDER_ISOLATED);
     // All peaks: those on non-target cells are skipped below before counting.
     findPeaks(scratch.smoothed, min_score_f, has_targets ? -1 : params.max_peaks_per_map,
               scratch.peaks);
