@@ -1,4 +1,4 @@
-// Tests of the 3D finger-volume check (kd-tree over the input points).
+// Tests of the 3D finger-volume check (a grid over the input points' plane coordinates).
 
 #include <graspability/ranking/grasp.h>
 #include <graspability/ranking/grasp_verifier.h>
@@ -136,6 +136,15 @@ TEST(GraspVerifier, MatchesBruteForceOnRandomPoints) {
   const gr::HeightMap other = mapWithApproach(Eigen::Vector3d(0, 0, 1));
   (void)verifier.check(gr::backProject(c, other, kHand));
   EXPECT_EQ(verifier.check(grasp).finger_points, fingers);
+
+  // Far points (sensor garbage within the usable 1e6 m) stretch the point grid
+  // to its cell limit; the counts stay the same.
+  cloud->push_back(pcl::PointXYZ(9e5f, -9e5f, 5e5f));
+  cloud->push_back(pcl::PointXYZ(-9e5f, 9e5f, -5e5f));
+  gr::GraspVerifier stretched(cloud, nullptr, kHand);
+  const gr::GraspCheck far = stretched.check(grasp);
+  EXPECT_EQ(far.finger_points, fingers);
+  EXPECT_EQ(far.gap_points, gap);
 }
 
 TEST(GraspVerifier, EmptyCloudsAndBadInput) {

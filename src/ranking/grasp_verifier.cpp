@@ -1,16 +1,15 @@
 /// @file ranking/grasp_verifier.cpp
-/// @brief 3D check of grasps against the input points: a 2D kd-tree (PCL's
-///        KdTreeFLANN on plane coordinates (u, v, 0)) over the points projected
-///        onto the plane orthogonal to the approach axis, heights kept aside;
-///        each finger volume is an infinite prism above the fingertip.
+/// @brief 3D check of grasps against the input points: the points projected
+///        onto the plane orthogonal to the approach axis, binned in a uniform
+///        grid over that plane (heights kept aside); each finger volume is an
+///        infinite prism above the fingertip, its polygon's bounding box the
+///        grid cells to test.
 
 #include <graspability/ranking/grasp_verifier.h>
 
 #include <graspability/detail/points.h>
 
 #include "ranking/grasp_frame.h"
-
-#include <pcl/kdtree/kdtree_flann.h>
 
 #include <opencv2/imgproc.hpp>
 
@@ -43,28 +42,67 @@ struct GraspVerifier::Impl {
   std::mutex mutex;
   bool projected = false;
   Eigen::Vector3d approach = Eigen::Vector3d::Zero(), axis_u, axis_v;
-  pcl::PointCloud<pcl::PointXYZ>::Ptr plane_cloud;  ///< (u, v, 0) of every point
-  std::vector<double> heights;                      ///< −p·a of every point
-  pcl::KdTreeFLANN<pcl::PointXYZ> tree;
+  std::vector<double> plane_u, plane_v;  ///< plane coordinates of every point
+  std::vector<double> heights;           ///< −p·a of every point
+  // A uniform grid over the plane coordinates: the points of cell (iu, iv)
+  // are order[start[k] .. start[k + 1]) with k = iv · grid_u + iu.
+  double grid_u0 = 0, grid_v0 = 0, cell_m = 1;
+  int grid_u = 0, grid_v = 0;
+  std::vector<int> start, order;
 
   explicit Impl(const HandModel& h) : hand(h) {}
+
+  int cellU(double u) const { return cellIndex((u - grid_u0) / cell_m, grid_u); }
+  int cellV(double v) const { return cellIndex((v - grid_v0) / cell_m, grid_v); }
+  static int cellIndex(double x, int n) {  // clamped before the cast: no overflow
+    return static_cast<int>(std::clamp(std::floor(x), 0.0, static_cast<double>(n - 1)));
+  }
 
   void project(const Eigen::Vector3d& a) {
     approach = a;
     axis_u = a.unitOrthogonal();
     axis_v = a.cross(axis_u);
-    // pcl::make_shared: allocated and freed by the same allocator wherever the
-    // last reference drops (PCL's own code may release it).
-    plane_cloud = pcl::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
-    plane_cloud->reserve(points.size());
-    heights.clear();
-    heights.reserve(points.size());
-    for (const auto& p : points) {
-      plane_cloud->push_back(pcl::PointXYZ(static_cast<float>(p.dot(axis_u)),
-                                           static_cast<float>(p.dot(axis_v)), 0.0f));
-      heights.push_back(-p.dot(a));
+    const std::size_t n = points.size();
+    plane_u.resize(n);
+    plane_v.resize(n);
+    heights.resize(n);
+    double u_lo = 0, u_hi = 0, v_lo = 0, v_hi = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      const Eigen::Vector3d& p = points[i];
+      plane_u[i] = p.dot(axis_u);
+      plane_v[i] = p.dot(axis_v);
+      heights[i] = -p.dot(a);
+      if (i == 0) {
+        u_lo = u_hi = plane_u[i];
+        v_lo = v_hi = plane_v[i];
+      }
+      u_lo = std::min(u_lo, plane_u[i]);
+      u_hi = std::max(u_hi, plane_u[i]);
+      v_lo = std::min(v_lo, plane_v[i]);
+      v_hi = std::max(v_hi, plane_v[i]);
     }
-    if (!plane_cloud->empty()) tree.setInputCloud(plane_cloud);
+    // About kPointsPerCell points per cell on average, at most kMaxCells a side.
+    constexpr double kPointsPerCell = 8.0;
+    constexpr int kMaxCells = 4096;
+    const double du = u_hi - u_lo, dv = v_hi - v_lo;
+    cell_m = std::sqrt(std::max(du * dv, 0.0) * kPointsPerCell / std::max<double>(1.0, n));
+    cell_m = std::max(cell_m, std::max(du, dv) / kMaxCells);
+    if (!(cell_m > 0.0)) cell_m = 1.0;  // all points at one place
+    grid_u0 = u_lo;
+    grid_v0 = v_lo;
+    grid_u = std::min(kMaxCells, static_cast<int>(du / cell_m) + 1);
+    grid_v = std::min(kMaxCells, static_cast<int>(dv / cell_m) + 1);
+    // Counting sort of the points by cell.
+    start.assign(static_cast<std::size_t>(grid_u) * grid_v + 1, 0);
+    std::vector<int> cell_of(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      cell_of[i] = cellV(plane_v[i]) * grid_u + cellU(plane_u[i]);
+      ++start[static_cast<std::size_t>(cell_of[i]) + 1];
+    }
+    for (std::size_t k = 1; k < start.size(); ++k) start[k] += start[k - 1];
+    order.resize(n);
+    std::vector<int> next(start.begin(), start.end() - 1);
+    for (std::size_t i = 0; i < n; ++i) order[static_cast<std::size_t>(next[cell_of[i]]++)] = static_cast<int>(i);
     projected = true;
   }
 
@@ -72,35 +110,40 @@ struct GraspVerifier::Impl {
 
   /// Points inside `polygon` (plane coordinates) shrunk by the margin and
   /// higher than `tip_height + margin`.
-  int countInPrism(const std::vector<Eigen::Vector2d>& polygon, double tip_height) {
-    if (plane_cloud->empty() || polygon.size() < 3) return 0;
-    Eigen::Vector2d centre = Eigen::Vector2d::Zero();
-    for (const auto& v : polygon) centre += v;
-    centre /= static_cast<double>(polygon.size());
-    double radius = 0.0;
-    for (const auto& v : polygon) radius = std::max(radius, (v - centre).norm());
+  int countInPrism(const std::vector<Eigen::Vector2d>& polygon, double tip_height) const {
+    if (order.empty() || polygon.size() < 3) return 0;
+    Eigen::Vector2d lo = polygon.front(), hi = polygon.front();
+    for (const auto& v : polygon) {
+      lo = lo.cwiseMin(v);
+      hi = hi.cwiseMax(v);
+    }
+    // Small slack for the float coordinates of OpenCV's containment test below.
+    const double slack = 1e-6 * (1.0 + std::max(lo.cwiseAbs().maxCoeff(), hi.cwiseAbs().maxCoeff()));
+    lo.array() -= slack;
+    hi.array() += slack;
     std::vector<cv::Point2f> contour;
     for (const auto& v : polygon) contour.emplace_back(static_cast<float>(v.x()), static_cast<float>(v.y()));
-    pcl::Indices found;
-    std::vector<float> sq_dist;
-    const pcl::PointXYZ query(static_cast<float>(centre.x()), static_cast<float>(centre.y()), 0.0f);
-    // Small slack for the float plane coordinates; containment is tested exactly below.
-    tree.radiusSearch(query, radius * (1.0 + 1e-6) + 1e-6, found, sq_dist);
+    const int iu0 = cellU(lo.x()), iu1 = cellU(hi.x()), iv0 = cellV(lo.y()), iv1 = cellV(hi.y());
     int count = 0;
-    for (const auto i : found) {
-      if (!(heights[i] > tip_height + margin_m)) continue;
-      const Eigen::Vector2d p = toPlane(points[i]);
-      // Inside or on the boundary (OpenCV's test; a point on a finger's edge collides).
-      const cv::Point2f q(static_cast<float>(p.x()), static_cast<float>(p.y()));
-      if (cv::pointPolygonTest(contour, q, false) < 0) continue;
-      if (margin_m > 0.0) {
-        bool deep = true;
-        for (std::size_t k = 0, j = polygon.size() - 1; k < polygon.size() && deep; j = k++) {
-          deep = segmentDistance(p, polygon[j], polygon[k]) >= margin_m;
+    for (int iv = iv0; iv <= iv1; ++iv) {
+      const std::size_t row = static_cast<std::size_t>(iv) * grid_u;
+      for (int k = start[row + iu0]; k < start[row + iu1 + 1]; ++k) {
+        const auto i = static_cast<std::size_t>(order[static_cast<std::size_t>(k)]);
+        const Eigen::Vector2d p(plane_u[i], plane_v[i]);
+        if (p.x() < lo.x() || p.x() > hi.x() || p.y() < lo.y() || p.y() > hi.y()) continue;
+        if (!(heights[i] > tip_height + margin_m)) continue;
+        // Inside or on the boundary (OpenCV's test; a point on a finger's edge collides).
+        const cv::Point2f q(static_cast<float>(p.x()), static_cast<float>(p.y()));
+        if (cv::pointPolygonTest(contour, q, false) < 0) continue;
+        if (margin_m > 0.0) {
+          bool deep = true;
+          for (std::size_t a = 0, b = polygon.size() - 1; a < polygon.size() && deep; b = a++) {
+            deep = segmentDistance(p, polygon[b], polygon[a]) >= margin_m;
+          }
+          if (!deep) continue;
         }
-        if (!deep) continue;
+        ++count;
       }
-      ++count;
     }
     return count;
   }
@@ -116,9 +159,8 @@ GraspVerifier::GraspVerifier(pcl::PointCloud<pcl::PointXYZ>::ConstPtr cloud,
   }
   impl_->margin_m = margin_m;
   if (!cloud) return;
-  // Same usable points as the height map: finite and within kMaxCoordinateM.
-  // Beyond it (sensor garbage up to FLT_MAX) the plane coordinates overflow
-  // float and FLANN's kd-tree construction aborts.
+  // Same usable points as the height map: finite and within kMaxCoordinateM
+  // (sensor garbage up to FLT_MAX would stretch the point grid to uselessness).
   auto add = [&](const pcl::PointXYZ& p) {
     if (detail::usablePoint(p)) impl_->points.emplace_back(p.x, p.y, p.z);
   };

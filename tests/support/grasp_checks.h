@@ -1,6 +1,6 @@
 #pragma once
 // Test-only helpers: an independent brute-force check of grasps against the
-// input points (no kd-tree, no height map), used by every scene test.
+// input points (no point grid, no height map), used by every scene test.
 #include <graspability/ranking/grasp.h>
 #include <graspability/hand/hand_model.h>
 

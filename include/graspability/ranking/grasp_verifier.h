@@ -1,8 +1,8 @@
 #pragma once
 /// @file ranking/grasp_verifier.h
-/// @brief Checks grasps against the input points in 3D with PCL's kd-tree
-///        (FLANN): the height map may hide obstacles (overhangs, unknown cells,
-///        the anti-aliasing tolerance), the points do not.
+/// @brief Checks grasps against the input points in 3D: the height map may
+///        hide obstacles (overhangs, unknown cells, the anti-aliasing
+///        tolerance), the points do not.
 
 #include <graspability/ranking/grasp.h>
 #include <graspability/hand/hand_model.h>
@@ -23,7 +23,7 @@ struct GraspCheck {
   bool collisionFree() const { return finger_points == 0; }
 };
 
-/// @brief kd-tree over the input points; checks finger volumes.
+/// @brief The input points binned over the plane of the approach; checks finger volumes.
 ///
 /// A finger volume is the finger polygon at the grasp's state, swept along the
 /// approach axis from the fingertip (h − w) upwards without limit. A point is
@@ -43,15 +43,15 @@ class GraspVerifier {
   GraspVerifier(pcl::PointCloud<pcl::PointXYZ>::ConstPtr cloud, const pcl::Indices* indices,
                 const HandModel& hand, double margin_m = 0.0);
   ~GraspVerifier();
-  /// Not copyable (owns the kd-tree).
+  /// Not copyable (owns the point grid).
   GraspVerifier(const GraspVerifier&) = delete;
-  /// Not copyable (owns the kd-tree).
+  /// Not copyable (owns the point grid).
   GraspVerifier& operator=(const GraspVerifier&) = delete;
 
   /// Counts the points in the finger volumes and the gap of `grasp` (camera
   /// frame, metres, as Grasp). The points
   /// are projected onto the plane orthogonal to the grasp's approach axis (the
-  /// kd-tree is rebuilt when the axis changes). Serialised by an internal mutex.
+  /// grid is rebuilt when the axis changes). Serialised by an internal mutex.
   /// @throws std::invalid_argument for a grasp with non-finite pose or width.
   GraspCheck check(const Grasp& grasp) const;
 
