@@ -483,13 +483,10 @@ GRASPABILITY_SIMD_CLONES void gatherNearest(const cv::Mat& src_t, const cv::Mat&
   }
 }
 
-/// dst(k, l) = src at the cell index(k, l) (0 outside it) on the rows
-/// [k0, k1) and there the nodes [max(begin[k], c0), min(end[k], c1)); 0 on
-/// the rest of [c0, c1).
-GRASPABILITY_SIMD_CLONES void gatherNearest(const cv::Mat& src, const std::vector<int>& index, int k0, int k1,
-                   const std::vector<int>& begin, const std::vector<int>& end, int c0, int c1,
-                   cv::Mat& dst) {
-  const float* sv = src.ptr<float>();
+template <typename Src>
+GRASPABILITY_SIMD_CLONES void gatherNearestFrom(const Src* sv, const std::vector<int>& index, int k0, int k1,
+                                                const std::vector<int>& begin, const std::vector<int>& end,
+                                                int c0, int c1, cv::Mat& dst) {
   const int n_cols = dst.cols;
   for (int k = k0; k < k1; ++k) {
     float* out = dst.ptr<float>(k);
@@ -499,9 +496,38 @@ GRASPABILITY_SIMD_CLONES void gatherNearest(const cv::Mat& src, const std::vecto
     const int l1 = std::min(end[static_cast<std::size_t>(k)], c1);
     for (int l = l0; l < l1; ++l) {
       const int i = in[l];
-      if (i >= 0) out[l] = sv[i];
+      if (i >= 0) out[l] = static_cast<float>(sv[i]);
     }
   }
+}
+
+/// dst(k, l) = src at the cell index(k, l) (0 outside it) on the rows
+/// [k0, k1) and there the nodes [max(begin[k], c0), min(end[k], c1)); 0 on
+/// the rest of [c0, c1). `src` is a mask as CV_32F, or as CV_8U when it is
+/// 0/1 (byteMask(): the same floats out, from a quarter of the memory).
+void gatherNearest(const cv::Mat& src, const std::vector<int>& index, int k0, int k1,
+                   const std::vector<int>& begin, const std::vector<int>& end, int c0, int c1,
+                   cv::Mat& dst) {
+  if (src.type() == CV_8U) {
+    gatherNearestFrom(src.ptr<unsigned char>(), index, k0, k1, begin, end, c0, c1, dst);
+  } else {
+    gatherNearestFrom(src.ptr<float>(), index, k0, k1, begin, end, c0, c1, dst);
+  }
+}
+
+/// `mask` (CV_32F, continuous) as CV_8U when every value is exactly +0 or 1
+/// (bit for bit: a −0 keeps the float mask), else an empty matrix.
+cv::Mat byteMask(const cv::Mat& mask) {
+  const std::size_t n = mask.total();
+  const auto* bits = reinterpret_cast<const std::uint32_t*>(mask.ptr<float>());
+  constexpr std::uint32_t kOne = 0x3f800000u;  // 1.0f
+  cv::Mat out(mask.size(), CV_8U);
+  unsigned char* o = out.ptr<unsigned char>();
+  for (std::size_t i = 0; i < n; ++i) {
+    if (bits[i] != 0u && bits[i] != kOne) return cv::Mat();
+    o[i] = bits[i] == kOne ? 1 : 0;
+  }
+  return out;
 }
 
 /// The two edges of a box [n + lo, n + hi] on a grid of cells (cell m spans
@@ -722,9 +748,10 @@ class BoxEngine final : public TemplateEngine {
 
   std::string name() const override { return "exact-box"; }
   int batchSize() const override { return 64; }
-  /// Per level the masks only (8 bytes per padded cell; the FFT engine keeps
-  /// their spectra too, 16): twice its levels in the same memory, and the
-  /// turned grid of each angle is built once for them all.
+  /// Per level the masks and their 0/1 byte copies only (10 bytes per padded
+  /// cell; the FFT engine keeps their spectra too, 16): twice its levels in
+  /// 5/4 of its memory (work_budget.cpp), and the turned grid of each angle
+  /// is built once for them all.
   int levelBatchSize() const override { return 12; }
   bool groupsStatesByAngle() const override { return true; }
 
@@ -737,9 +764,15 @@ class BoxEngine final : public TemplateEngine {
     }
     contact_boxes_.resize(masks_.size());
     binary_collision_.resize(masks_.size());
+    gather_masks_.resize(masks_.size());
     for (std::size_t i = 0; i < masks_.size(); ++i) {
       contact_boxes_[i] = nonzeroBox(masks_[i].contact);
       binary_collision_[i] = isBinary(masks_[i].collision);
+      for (const bool contact : {true, false}) {
+        const cv::Mat& f = contact ? masks_[i].contact : masks_[i].collision;
+        cv::Mat bytes = byteMask(f);
+        (contact ? gather_masks_[i].contact : gather_masks_[i].collision) = bytes.empty() ? f : bytes;
+      }
     }
   }
 
@@ -1435,11 +1468,12 @@ class BoxEngine final : public TemplateEngine {
       // The collision side near contact too (collisionSpans()) when its sums
       // are exact, so that they are the full grid's there.
       const bool near_collision = near_contact && binary_collision_[level] && collision_unit > 0;
+      const GatherMasks& src = gather_masks_[level];
       const Scratch::Near& nc = s.near_c.box;
       if (near_collision) {
         collisionSpans(s, collision_reach_l, collision_reach_k);
         if (nc.f_row0 < nc.f_row1) {
-          gatherNearest(m.collision, s.mask_index, nc.g_row0, nc.g_row1, rg.g_begin, rg.g_end, nc.c0, nc.c1,
+          gatherNearest(src.collision, s.mask_index, nc.g_row0, nc.g_row1, rg.g_begin, rg.g_end, nc.c0, nc.c1,
                         s.turned_c);
         }
       }
@@ -1447,11 +1481,11 @@ class BoxEngine final : public TemplateEngine {
         // The contact side near the contact cells only (contactSpans()).
         const Scratch::Near& nr = s.near;
         if (!near_collision) {
-          gatherNearest(m.collision, s.mask_index, rg.g_row0, rg.g_row1, rg.g_begin, rg.g_end, 0, n_cols,
+          gatherNearest(src.collision, s.mask_index, rg.g_row0, rg.g_row1, rg.g_begin, rg.g_end, 0, n_cols,
                         s.turned_c);
         }
         if (nr.f_row0 < nr.f_row1) {
-          gatherNearest(m.contact, s.mask_index, nr.g_row0, nr.g_row1, rg.g_begin, rg.g_end, nr.c0, nr.c1,
+          gatherNearest(src.contact, s.mask_index, nr.g_row0, nr.g_row1, rg.g_begin, rg.g_end, nr.c0, nr.c1,
                         s.turned_t);
           acrossSums(s.turned_t, nr.g_row0, nr.g_row1, nr.f_row0, nr.f_row1, nr.c0, nr.c1, -half_b, half_b,
                      s.across_run, s.across_t);
@@ -1651,6 +1685,12 @@ class BoxEngine final : public TemplateEngine {
 
   BoxHand box_;
   std::vector<cv::Rect> contact_boxes_;  ///< per level of the batch: nonzeroBox() of the contact mask
+  /// Per level of the batch: the masks gatherNearest() reads, as bytes where
+  /// they are 0/1 (byteMask()), else the float masks themselves.
+  struct GatherMasks {
+    cv::Mat contact, collision;
+  };
+  std::vector<GatherMasks> gather_masks_;
   /// Per level of the batch: the collision mask is 0/1, so its sums across
   /// and along are exact (collisionAcross()) and can be taken near contact only.
   std::vector<bool> binary_collision_;

@@ -19,14 +19,16 @@ namespace {
 // real-to-complex spectrum holds P/2 complex floats = 4 bytes per padded cell.
 //  shared, per level of a batch (6 levels, 2 with stop_score): contact and
 //          collision masks 8 + their spectra 8 = 16 / P; the map 4 / M. The
-//          box-sum engine keeps the masks only, 8 / P, for 12 levels per
-//          batch: the same 96 / P. One batch is held at a time.
+//          box-sum engine keeps the masks and their 0/1 byte copies, 10 / P,
+//          for 12 levels per batch: 120 / P, against the FFT engine's 96 / P.
+//          One batch is held at a time; the model takes the larger.
 //  worker: 2 template spectra 8 + correlation buffers 8 + FFT scratch 4 = 20 / P,
 //          thread-local T and C maps 8 / M, two templates.
 // Measured (clouds/bin_01.pcd at 0.4 mm: 3.43 M cells, 4.25 M padded cells,
 // 1 level, 54 states): peak RSS 318 / 435 / 656 / 1098 MB with 1 / 2 / 4 / 8
 // threads, i.e. 111 MB per extra thread; the model gives 112 MB.
 constexpr double kLevelBytesPerPaddedCell = 16.0;
+constexpr double kBoxLevelBytesPerPaddedCell = 10.0;
 constexpr double kThreadBytesPerPaddedCell = 20.0;
 constexpr double kThreadBytesPerCell = 8.0;
 // TemplateBank's limit (src/template_bank.cpp, kMaxTemplateSide_px).
@@ -85,8 +87,11 @@ WorkEstimate estimateSearchWork(const HeightMap& map, const HandModel& hand,
   e.states = static_cast<std::size_t>(std::min(widths * angles, 1e15));
   e.levels = makeLevels(map, hand, params).size();
   e.work = static_cast<double>(e.states) * static_cast<double>(e.levels) * padded;
-  const double batch = std::min<double>(static_cast<double>(e.levels), params.stop_score > 0.0 ? 2 : 6);
-  e.shared_bytes = kLevelBytesPerPaddedCell * batch * padded + 4.0 * static_cast<double>(e.cells);
+  const double levels = static_cast<double>(e.levels);
+  const double fft_batch = std::min(levels, params.stop_score > 0.0 ? 2.0 : 6.0);
+  const double box_batch = std::min(levels, params.stop_score > 0.0 ? 2.0 : 12.0);
+  const double level_bytes = std::max(kLevelBytesPerPaddedCell * fft_batch, kBoxLevelBytesPerPaddedCell * box_batch);
+  e.shared_bytes = level_bytes * padded + 4.0 * static_cast<double>(e.cells);
   e.per_thread_bytes = kThreadBytesPerPaddedCell * padded +
                        kThreadBytesPerCell * static_cast<double>(e.cells) +
                        8.0 * (2 * radius + 1) * (2 * radius + 1);
