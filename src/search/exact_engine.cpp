@@ -604,6 +604,38 @@ GRASPABILITY_SIMD_CLONES void boxSumsAnchorFree(const double* row, const double*
               });
 }
 
+/// Keeps a CV_8U matrix 0 outside the spans of its rows written since it
+/// was last cleared, so that clearing it zeroes those spans only, not every
+/// row (graspableMap() writes a few spans of its node flags per state).
+struct ZeroedSpans {
+  std::vector<int> lo, hi;  ///< per row: the span [lo, hi) that may be non-zero
+
+  /// Makes m n_rows × n_cols, CV_8U, all 0 (by the spans when it already is that size).
+  void clear(cv::Mat& m, int n_rows, int n_cols) {
+    const auto n = static_cast<std::size_t>(n_rows);
+    if (m.rows != n_rows || m.cols != n_cols || m.type() != CV_8U || lo.size() != n) {
+      m.create(n_rows, n_cols, CV_8U);
+      m.setTo(0);
+      lo.assign(n, n_cols);
+      hi.assign(n, 0);
+      return;
+    }
+    for (std::size_t k = 0; k < n; ++k) {
+      if (lo[k] >= hi[k]) continue;
+      unsigned char* row = m.ptr<unsigned char>(static_cast<int>(k));
+      std::fill(row + lo[k], row + hi[k], static_cast<unsigned char>(0));
+      lo[k] = n_cols;
+      hi[k] = 0;
+    }
+  }
+  /// Row k may be non-zero on [l0, l1) from now on.
+  void mark(int k, int l0, int l1) {
+    const auto at = static_cast<std::size_t>(k);
+    lo[at] = std::min(lo[at], l0);
+    hi[at] = std::max(hi[at], l1);
+  }
+};
+
 /// Where each map cell samples the turned grid: the top-left node of its
 /// 2 × 2 bilinear neighbourhood (−1: outside the grid) and the weights; and,
 /// per turned row, the nodes [begin, end) any cell reads.
@@ -1106,6 +1138,7 @@ class BoxEngine final : public TemplateEngine {
     // graspableBatch() only:
     cv::Mat flags;                     // per node: bit 0 T >= bar, bit 1 C <= tolerance
     cv::Mat quad;                      // per node: the flags of the 2 × 2 nodes from it, or-ed
+    ZeroedSpans flag_spans, quad_spans;  // flags and quad: 0 outside these spans
     std::vector<int> t_lo, t_hi;       // per row: nodes [t_lo, t_hi) span those with bit 0
     /// Per level: the nodes [f_begin, f_end) of each row on which F_t is
     /// computed: the row's sampled nodes (TurnedLookup), or only those near
@@ -1197,16 +1230,16 @@ class BoxEngine final : public TemplateEngine {
     // sample, and B itself is decided on the samples.
     const float slack = flagSlack();
     const float t_flag = bar - slack, c_flag = tol + slack;
-    s.flags.create(n_rows, n_cols, CV_8U);
+    s.flag_spans.clear(s.flags, n_rows, n_cols);
     s.t_lo.assign(static_cast<std::size_t>(n_rows), 0);
     s.t_hi.assign(static_cast<std::size_t>(n_rows), 0);
     bool any_t = false;
     for (int k = rg.f_row0; k < rg.f_row1; ++k) {
       unsigned char* fl = s.flags.ptr<unsigned char>(k);
-      std::fill(fl, fl + n_cols, static_cast<unsigned char>(0));
       const int l0 = s.f_begin[static_cast<std::size_t>(k)];
       const int l1 = s.f_end[static_cast<std::size_t>(k)];
       if (l0 >= l1) continue;  // F_t is 0 on this row, or no map cell reads it
+      s.flag_spans.mark(k, l0, l1);
       const float* ft = s.f_t.ptr<float>(k);
       for (int l = l0; l < l1; ++l) fl[l] = ft[l] >= t_flag ? 1 : 0;
       const void* found = std::memchr(fl + l0, 1, static_cast<std::size_t>(l1 - l0));
@@ -1242,23 +1275,21 @@ class BoxEngine final : public TemplateEngine {
       collisionRow(s, k, lo, hi, half_d, inv_res);
       const float* fc = s.f_c.ptr<float>(k);
       unsigned char* fl = s.flags.ptr<unsigned char>(k);
+      s.flag_spans.mark(k, lo, hi);
       for (int l = lo; l < hi; ++l) fl[l] |= fc[l] <= c_flag ? 2 : 0;
     }
     // Per cell's top-left node: the flags of its four nodes, or-ed; and the
     // count of those with a T node at the bar.
     // Only quads that can hold bit 0 are formed (the others are 0: without
     // bit 0 a quad is never read further).
-    s.quad.create(n_rows, n_cols, CV_8U);
+    s.quad_spans.clear(s.quad, n_rows, n_cols);
     std::size_t touching = 0;
     for (int k = rg.f_row0; k + 1 < rg.f_row1; ++k) {
       const unsigned char* up = s.flags.ptr<unsigned char>(k);
       const unsigned char* down = s.flags.ptr<unsigned char>(k + 1);
       unsigned char* q = s.quad.ptr<unsigned char>(k);
-      std::fill(q + s.lookup.row_begin[static_cast<std::size_t>(k)],
-                q + std::max(s.lookup.row_begin[static_cast<std::size_t>(k)],
-                             s.lookup.row_end[static_cast<std::size_t>(k)]),
-                static_cast<unsigned char>(0));
       const auto [lo, hi] = quadSpan(s, k);
+      if (lo < hi) s.quad_spans.mark(k, lo, hi);
       int in_row = 0;
       for (int l = lo; l < hi; ++l) {
         q[l] = static_cast<unsigned char>(up[l] | up[l + 1] | down[l] | down[l + 1]);
