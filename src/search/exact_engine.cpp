@@ -1244,11 +1244,12 @@ class BoxEngine final : public TemplateEngine {
       for (int l = l0; l < l1; ++l) fl[l] = ft[l] >= t_flag ? 1 : 0;
       const void* found = std::memchr(fl + l0, 1, static_cast<std::size_t>(l1 - l0));
       if (!found) continue;
-      unsigned char* first = static_cast<unsigned char*>(const_cast<void*>(found));
-      unsigned char* last = fl + l1;
-      while (*(last - 1) == 0) --last;
+      const auto* first = static_cast<const unsigned char*>(found);
+      // The last 1 (glibc's memrchr: there is one, the first).
+      const auto* last = static_cast<const unsigned char*>(
+          memrchr(first, 1, static_cast<std::size_t>(fl + l1 - first)));
       s.t_lo[static_cast<std::size_t>(k)] = static_cast<int>(first - fl);
-      s.t_hi[static_cast<std::size_t>(k)] = static_cast<int>(last - fl);
+      s.t_hi[static_cast<std::size_t>(k)] = static_cast<int>(last + 1 - fl);
       any_t = true;
     }
     out.size = cv::Size(cols, rows);
