@@ -61,27 +61,25 @@ double maxAbsDiff(const cv::Mat& a32, const cv::Mat& b64) {
 
 }  // namespace
 
-TEST(FftFriendlySize, SmallestSmoothNumberNotBelow) {
-  EXPECT_EQ(fftFriendlySize(1), 1);
-  EXPECT_EQ(fftFriendlySize(11), 12);
-  EXPECT_EQ(fftFriendlySize(13), 14);
-  EXPECT_EQ(fftFriendlySize(97), 98);
-  EXPECT_EQ(fftFriendlySize(121), 125);
-  for (int n = 1; n < 400; ++n) {
+TEST(FftFriendlySize, SmallestSmoothMultipleOf16NotBelow) {
+  EXPECT_EQ(fftFriendlySize(1), 16);
+  EXPECT_EQ(fftFriendlySize(17), 32);
+  EXPECT_EQ(fftFriendlySize(340), 384);  // not 343 = 7^3: FFTW is slow on it
+  EXPECT_EQ(fftFriendlySize(353), 384);
+  EXPECT_EQ(fftFriendlySize(369), 384);
+  EXPECT_EQ(fftFriendlySize(476), 480);
+  auto qualifies = [](int m) {
+    if (m % 16 != 0) return false;
+    for (int p : {2, 3, 5}) {
+      while (m % p == 0) m /= p;
+    }
+    return m == 1;
+  };
+  for (int n = 1; n < 2000; ++n) {
     const int m = fftFriendlySize(n);
     ASSERT_GE(m, n);
-    int k = m;
-    for (int p : {2, 3, 5, 7}) {
-      while (k % p == 0) k /= p;
-    }
-    ASSERT_EQ(k, 1) << m;
-    for (int q = n; q < m; ++q) {  // nothing smaller qualifies
-      int x = q;
-      for (int p : {2, 3, 5, 7}) {
-        while (x % p == 0) x /= p;
-      }
-      ASSERT_NE(x, 1) << q;
-    }
+    ASSERT_TRUE(qualifies(m)) << m;
+    for (int q = n; q < m; ++q) ASSERT_FALSE(qualifies(q)) << q;  // nothing smaller qualifies
   }
   EXPECT_THROW(fftFriendlySize(0), std::invalid_argument);
 }

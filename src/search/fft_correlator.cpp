@@ -37,9 +37,9 @@ std::string sizeText(cv::Size s) {
 
 int fftFriendlySize(int n) {
   if (n < 1) throw std::invalid_argument("fftFriendlySize: n must be >= 1, got " + std::to_string(n));
-  for (long long m = n;; ++m) {
+  for (long long m = (n + 15LL) / 16 * 16;; m += 16) {
     long long k = m;
-    for (int p : {2, 3, 5, 7}) {
+    for (int p : {2, 3, 5}) {
       while (k % p == 0) k /= p;
     }
     if (k == 1) return static_cast<int>(m);

@@ -54,7 +54,11 @@ struct FftwAllocator {
   bool operator!=(const FftwAllocator<U>&) const noexcept { return false; }
 };
 
-/// Smallest n' >= n of the form 2^a 3^b 5^c 7^d (FFTW-friendly). n >= 1.
+/// Smallest n' >= n of the form 2^a 3^b 5^c with a >= 4 (a multiple of 16).
+/// n >= 1. FFTW's estimated plans transform such lengths much faster than
+/// odd ones or ones with a factor 7: on the PhoXi captures' padded masks
+/// (about 340 x 353 cells) 384 x 384 instead of 343 x 360 cuts the FFT
+/// engine's search by about 30 % (three-finger hand; README, Latency).
 int fftFriendlySize(int n);
 
 /// @brief Correlates images of one padded size with S×S templates by FFT.
