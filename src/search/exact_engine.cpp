@@ -519,13 +519,13 @@ void gatherNearest(const cv::Mat& src, const std::vector<int>& index, int k0, in
 /// (bit for bit: a −0 keeps the float mask), else an empty matrix.
 cv::Mat byteMask(const cv::Mat& mask) {
   const std::size_t n = mask.total();
-  const auto* bits = reinterpret_cast<const std::uint32_t*>(mask.ptr<float>());
-  constexpr std::uint32_t kOne = 0x3f800000u;  // 1.0f
+  const float* v = mask.ptr<float>();
   cv::Mat out(mask.size(), CV_8U);
   unsigned char* o = out.ptr<unsigned char>();
   for (std::size_t i = 0; i < n; ++i) {
-    if (bits[i] != 0u && bits[i] != kOne) return cv::Mat();
-    o[i] = bits[i] == kOne ? 1 : 0;
+    const bool one = v[i] == 1.0f;
+    if (!one && !(v[i] == 0.0f && !std::signbit(v[i]))) return cv::Mat();
+    o[i] = one ? 1 : 0;
   }
   return out;
 }
