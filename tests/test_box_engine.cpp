@@ -289,12 +289,12 @@ TEST(ExactEngines, GraspableBatchEqualsTheBinarisedResponses) {
   partial.collision(cv::Rect(pad + 10, pad + 12, 9, 7)).setTo(0.375f);
   partial.collision(cv::Rect(pad + 40, pad + 30, 5, 11)).setTo(0.6f);
   masks.push_back(partial);
-  // And a 0/1 contact mask with a −0 in it: the box engine gathers it as
-  // floats, not as the bytes of a 0/1 mask.
-  g::LevelMasks signed_zero = masks[2];
-  signed_zero.contact = masks[2].contact.clone();
-  signed_zero.contact.at<float>(pad + 3, pad + 4) = -0.0f;
-  masks.push_back(signed_zero);
+  // And a contact mask that is not 0/1 (half a cell of contact on a block
+  // edge): the box engine gathers it as floats, not as the bytes of a 0/1 mask.
+  g::LevelMasks half = masks[2];
+  half.contact = masks[2].contact.clone();
+  half.contact(cv::Rect(pad + 20, pad + 25, 3, 2)).setTo(0.5f);
+  masks.push_back(half);
   box->setLevels(masks);
   const std::size_t n_levels = masks.size();
   std::vector<g::HandState> states = g::makeStateGrid(hand, 0.01, 0.35);

@@ -137,14 +137,31 @@ TEST(GraspVerifier, MatchesBruteForceOnRandomPoints) {
   (void)verifier.check(gr::backProject(c, other, kHand));
   EXPECT_EQ(verifier.check(grasp).finger_points, fingers);
 
-  // Far points (sensor garbage within the usable 1e6 m) stretch the point grid
-  // to its cell limit; the counts stay the same.
-  cloud->push_back(pcl::PointXYZ(9e5f, -9e5f, 5e5f));
-  cloud->push_back(pcl::PointXYZ(-9e5f, 9e5f, -5e5f));
-  gr::GraspVerifier stretched(cloud, nullptr, kHand);
-  const gr::GraspCheck far = stretched.check(grasp);
+  // Far points (sensor garbage within the usable 1e6 m) far along both plane
+  // axes of the approach, a few of them: the point grid spans the bulk of the
+  // points and keeps these in its border cells; the counts stay the same, and
+  // a grasp at a far point counts it.
+  const Eigen::Vector3d a = grasp.approach().normalized();
+  const Eigen::Vector3d u = a.unitOrthogonal(), v = a.cross(u);
+  for (const double s : {-8e5, 8e5}) {
+    for (const Eigen::Vector3d& axis : {u, v}) {
+      const Eigen::Vector3d p = s * axis;
+      cloud->push_back(pcl::PointXYZ(static_cast<float>(p.x()), static_cast<float>(p.y()),
+                                     static_cast<float>(p.z())));
+    }
+  }
+  gr::GraspVerifier with_outliers(cloud, nullptr, kHand);
+  const gr::GraspCheck far = with_outliers.check(grasp);
   EXPECT_EQ(far.finger_points, fingers);
   EXPECT_EQ(far.gap_points, gap);
+  // The same grasp moved onto the last far point (beyond the grid's span, in a
+  // border cell), its fingertips 1 cm below it: the point lies in the gap.
+  const pcl::PointXYZ& q = cloud->back();
+  gr::Grasp moved = grasp;
+  moved.position_m = Eigen::Vector3d(q.x, q.y, q.z) + 0.01 * a;
+  const gr::GraspCheck at_far = with_outliers.check(moved);
+  EXPECT_EQ(at_far.gap_points, 1);
+  EXPECT_EQ(at_far.finger_points, 0);
 }
 
 TEST(GraspVerifier, EmptyCloudsAndBadInput) {

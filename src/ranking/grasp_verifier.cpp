@@ -14,6 +14,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <utility>
 #include <cmath>
 #include <mutex>
 #include <sstream>
@@ -45,7 +46,9 @@ struct GraspVerifier::Impl {
   std::vector<double> plane_u, plane_v;  ///< plane coordinates of every point
   std::vector<double> heights;           ///< −p·a of every point
   // A uniform grid over the plane coordinates: the points of cell (iu, iv)
-  // are order[start[k] .. start[k + 1]) with k = iv · grid_u + iu.
+  // are order[start[k] .. start[k + 1]) with k = iv · grid_u + iu. It spans
+  // the bulk of the points (robustExtent()); the points beyond it (sensor
+  // outliers) lie in its border cells, and queries beyond it read those.
   double grid_u0 = 0, grid_v0 = 0, cell_m = 1;
   int grid_u = 0, grid_v = 0;
   std::vector<int> start, order;
@@ -54,8 +57,20 @@ struct GraspVerifier::Impl {
 
   int cellU(double u) const { return cellIndex((u - grid_u0) / cell_m, grid_u); }
   int cellV(double v) const { return cellIndex((v - grid_v0) / cell_m, grid_v); }
-  static int cellIndex(double x, int n) {  // clamped before the cast: no overflow
-    return static_cast<int>(std::clamp(std::floor(x), 0.0, static_cast<double>(n - 1)));
+  /// floor(x) clamped to [0, n − 1] before the cast (no overflow; NaN → 0).
+  static int cellIndex(double x, int n) {
+    if (!(x > 0.0)) return 0;
+    return x < n - 1.0 ? static_cast<int>(x) : n - 1;
+  }
+
+  /// The 0.5 % and 99.5 % quantiles of `values` (a copy is partially sorted).
+  static std::pair<double, double> robustExtent(std::vector<double> values) {
+    const std::size_t n = values.size();
+    const std::size_t lo = n / 200, hi = n - 1 - n / 200;
+    std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(lo), values.end());
+    const double v_lo = values[lo];
+    std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(hi), values.end());
+    return {v_lo, values[hi]};
   }
 
   void project(const Eigen::Vector3d& a) {
@@ -66,28 +81,23 @@ struct GraspVerifier::Impl {
     plane_u.resize(n);
     plane_v.resize(n);
     heights.resize(n);
-    double u_lo = 0, u_hi = 0, v_lo = 0, v_hi = 0;
     for (std::size_t i = 0; i < n; ++i) {
       const Eigen::Vector3d& p = points[i];
       plane_u[i] = p.dot(axis_u);
       plane_v[i] = p.dot(axis_v);
       heights[i] = -p.dot(a);
-      if (i == 0) {
-        u_lo = u_hi = plane_u[i];
-        v_lo = v_hi = plane_v[i];
-      }
-      u_lo = std::min(u_lo, plane_u[i]);
-      u_hi = std::max(u_hi, plane_u[i]);
-      v_lo = std::min(v_lo, plane_v[i]);
-      v_hi = std::max(v_hi, plane_v[i]);
     }
+    projected = true;
+    if (n == 0) return;
     // About kPointsPerCell points per cell on average, at most kMaxCells a side.
     constexpr double kPointsPerCell = 8.0;
     constexpr int kMaxCells = 4096;
+    const auto [u_lo, u_hi] = robustExtent(plane_u);
+    const auto [v_lo, v_hi] = robustExtent(plane_v);
     const double du = u_hi - u_lo, dv = v_hi - v_lo;
-    cell_m = std::sqrt(std::max(du * dv, 0.0) * kPointsPerCell / std::max<double>(1.0, n));
+    cell_m = std::sqrt(du * dv * kPointsPerCell / static_cast<double>(n));
     cell_m = std::max(cell_m, std::max(du, dv) / kMaxCells);
-    if (!(cell_m > 0.0)) cell_m = 1.0;  // all points at one place
+    if (!(cell_m > 0.0)) cell_m = 1.0;  // (nearly) all points at one place
     grid_u0 = u_lo;
     grid_v0 = v_lo;
     grid_u = std::min(kMaxCells, static_cast<int>(du / cell_m) + 1);
@@ -103,7 +113,6 @@ struct GraspVerifier::Impl {
     order.resize(n);
     std::vector<int> next(start.begin(), start.end() - 1);
     for (std::size_t i = 0; i < n; ++i) order[static_cast<std::size_t>(next[cell_of[i]]++)] = static_cast<int>(i);
-    projected = true;
   }
 
   Eigen::Vector2d toPlane(const Eigen::Vector3d& p) const { return {p.dot(axis_u), p.dot(axis_v)}; }
@@ -121,6 +130,11 @@ struct GraspVerifier::Impl {
     const double slack = 1e-6 * (1.0 + std::max(lo.cwiseAbs().maxCoeff(), hi.cwiseAbs().maxCoeff()));
     lo.array() -= slack;
     hi.array() += slack;
+    if (!lo.allFinite() || !hi.allFinite()) {
+      throw std::invalid_argument(
+          "graspability::GraspVerifier::check: the grasp's finger or gap polygon is not finite "
+          "(position or opening width too large)");
+    }
     std::vector<cv::Point2f> contour;
     for (const auto& v : polygon) contour.emplace_back(static_cast<float>(v.x()), static_cast<float>(v.y()));
     const int iu0 = cellU(lo.x()), iu1 = cellU(hi.x()), iv0 = cellV(lo.y()), iv1 = cellV(hi.y());

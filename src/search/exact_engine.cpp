@@ -604,6 +604,18 @@ GRASPABILITY_SIMD_CLONES void boxSumsAnchorFree(const double* row, const double*
               });
 }
 
+/// The last byte 1 in [first, end), which holds one at `first` (glibc's
+/// memrchr where there is one, else a backward loop).
+inline const unsigned char* lastOne(const unsigned char* first, const unsigned char* end) {
+#if defined(__GLIBC__)
+  return static_cast<const unsigned char*>(memrchr(first, 1, static_cast<std::size_t>(end - first)));
+#else
+  const unsigned char* last = end - 1;
+  while (*last != 1) --last;
+  return last;
+#endif
+}
+
 /// Keeps a CV_8U matrix 0 outside the spans of its rows written since it
 /// was last cleared, so that clearing it zeroes those spans only, not every
 /// row (graspableMap() writes a few spans of its node flags per state).
@@ -782,7 +794,7 @@ class BoxEngine final : public TemplateEngine {
   int batchSize() const override { return 64; }
   /// Per level the masks and their 0/1 byte copies only (10 bytes per padded
   /// cell; the FFT engine keeps their spectra too, 16): twice its levels in
-  /// 5/4 of its memory (work_budget.cpp), and the turned grid of each angle
+  /// about 5/4 of its memory (work_budget.cpp), and the turned grid of each angle
   /// is built once for them all.
   int levelBatchSize() const override { return 12; }
   bool groupsStatesByAngle() const override { return true; }
@@ -1245,9 +1257,7 @@ class BoxEngine final : public TemplateEngine {
       const void* found = std::memchr(fl + l0, 1, static_cast<std::size_t>(l1 - l0));
       if (!found) continue;
       const auto* first = static_cast<const unsigned char*>(found);
-      // The last 1 (glibc's memrchr: there is one, the first).
-      const auto* last = static_cast<const unsigned char*>(
-          memrchr(first, 1, static_cast<std::size_t>(fl + l1 - first)));
+      const auto* last = lastOne(first, fl + l1);
       s.t_lo[static_cast<std::size_t>(k)] = static_cast<int>(first - fl);
       s.t_hi[static_cast<std::size_t>(k)] = static_cast<int>(last + 1 - fl);
       any_t = true;

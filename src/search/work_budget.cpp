@@ -3,6 +3,8 @@
 
 #include <graspability/search/work_budget.h>
 
+#include "search/fft_correlator.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -18,18 +20,21 @@ namespace {
 // src/search/evaluator.cpp) per padded cell P and map cell M, bytes. A
 // real-to-complex spectrum holds P/2 complex floats = 4 bytes per padded cell.
 //  shared, per level of a batch (6 levels, 2 with stop_score): contact and
-//          collision masks 8 + their spectra 8 = 16 / P; the map 4 / M. The
+//          collision masks 8 / P + their spectra 8 / F (F: the FFT's cells,
+//          fftFriendlySize() of each padded side); the map 4 / M. The
 //          box-sum engine keeps the masks and their 0/1 byte copies, 10 / P,
-//          for 12 levels per batch: 120 / P, against the FFT engine's 96 / P.
-//          One batch is held at a time; the model takes the larger.
-//  worker: 2 template spectra 8 + correlation buffers 8 + FFT scratch 4 = 20 / P,
+//          for 12 levels per batch. One batch is held at a time; the model
+//          takes the larger of the two engines'.
+//  worker: 2 template spectra 8 + correlation buffers 8 + FFT scratch 4 = 20 / F,
 //          thread-local T and C maps 8 / M, two templates.
 // Measured (clouds/bin_01.pcd at 0.4 mm: 3.43 M cells, 4.25 M padded cells,
 // 1 level, 54 states): peak RSS 318 / 435 / 656 / 1098 MB with 1 / 2 / 4 / 8
-// threads, i.e. 111 MB per extra thread; the model gives 112 MB.
-constexpr double kLevelBytesPerPaddedCell = 16.0;
+// threads, i.e. 111 MB per extra thread; the model gave 112 MB with the FFT
+// sides of that time (2,3,5,7-smooth, about the padded sides).
+constexpr double kMaskBytesPerPaddedCell = 8.0;
+constexpr double kSpectrumBytesPerFftCell = 8.0;
 constexpr double kBoxLevelBytesPerPaddedCell = 10.0;
-constexpr double kThreadBytesPerPaddedCell = 20.0;
+constexpr double kThreadBytesPerFftCell = 20.0;
 constexpr double kThreadBytesPerCell = 8.0;
 // TemplateBank's limit (src/template_bank.cpp, kMaxTemplateSide_px).
 constexpr double kMaxTemplateSideForBudget_px = 4097;
@@ -75,6 +80,12 @@ WorkEstimate estimateSearchWork(const HeightMap& map, const HandModel& hand,
   e.cells = static_cast<std::size_t>(map.rows()) * static_cast<std::size_t>(map.cols());
   const double padded = (map.rows() + 2.0 * radius) * (map.cols() + 2.0 * radius);
   e.padded_cells = static_cast<std::size_t>(std::min(padded, 1e18));
+  // The FFT engine's transforms are fftFriendlySize() a side (larger sides
+  // than FftCorrelator allows are refused before any is made).
+  auto fftSide = [](double side) {
+    return side <= 1e8 ? static_cast<double>(detail::fftFriendlySize(static_cast<int>(side))) : side;
+  };
+  const double fft_cells = fftSide(map.rows() + 2.0 * radius) * fftSide(map.cols() + 2.0 * radius);
   // State count as makeStateGrid() (same tolerances) without building the list.
   const double d_min = hand.openingMin_m(), d_max = hand.openingMax_m();
   const double width_tol = 1e-9 * std::max(params.width_step_m, d_max);
@@ -90,9 +101,11 @@ WorkEstimate estimateSearchWork(const HeightMap& map, const HandModel& hand,
   const double levels = static_cast<double>(e.levels);
   const double fft_batch = std::min(levels, params.stop_score > 0.0 ? 2.0 : 6.0);
   const double box_batch = std::min(levels, params.stop_score > 0.0 ? 2.0 : 12.0);
-  const double level_bytes = std::max(kLevelBytesPerPaddedCell * fft_batch, kBoxLevelBytesPerPaddedCell * box_batch);
-  e.shared_bytes = level_bytes * padded + 4.0 * static_cast<double>(e.cells);
-  e.per_thread_bytes = kThreadBytesPerPaddedCell * padded +
+  const double fft_level_bytes = kMaskBytesPerPaddedCell * padded + kSpectrumBytesPerFftCell * fft_cells;
+  const double level_bytes =
+      std::max(fft_level_bytes * fft_batch, kBoxLevelBytesPerPaddedCell * padded * box_batch);
+  e.shared_bytes = level_bytes + 4.0 * static_cast<double>(e.cells);
+  e.per_thread_bytes = kThreadBytesPerFftCell * fft_cells +
                        kThreadBytesPerCell * static_cast<double>(e.cells) +
                        8.0 * (2 * radius + 1) * (2 * radius + 1);
   const unsigned hw = std::thread::hardware_concurrency();

@@ -52,7 +52,8 @@ class GraspVerifier {
   /// frame, metres, as Grasp). The points
   /// are projected onto the plane orthogonal to the grasp's approach axis (the
   /// grid is rebuilt when the axis changes). Serialised by an internal mutex.
-  /// @throws std::invalid_argument for a grasp with non-finite pose or width.
+  /// @throws std::invalid_argument for a grasp with non-finite pose or width,
+  ///         or one so large that its finger polygons are not finite.
   GraspCheck check(const Grasp& grasp) const;
 
  private:
