@@ -516,16 +516,26 @@ void gatherNearest(const cv::Mat& src, const std::vector<int>& index, int k0, in
 }
 
 /// `mask` (CV_32F, continuous) as CV_8U when every value is exactly +0 or 1
-/// (bit for bit: a −0 keeps the float mask), else an empty matrix.
-cv::Mat byteMask(const cv::Mat& mask) {
+/// (bit for bit: a −0 keeps the float mask), else an empty matrix. Blocks of
+/// values are tested without branches (vectorised), and a mask that is not
+/// 0/1 is given up on at the end of its first block that shows it.
+GRASPABILITY_SIMD_CLONES cv::Mat byteMask(const cv::Mat& mask) {
   const std::size_t n = mask.total();
   const float* v = mask.ptr<float>();
   cv::Mat out(mask.size(), CV_8U);
   unsigned char* o = out.ptr<unsigned char>();
-  for (std::size_t i = 0; i < n; ++i) {
-    const bool one = v[i] == 1.0f;
-    if (!one && !(v[i] == 0.0f && !std::signbit(v[i]))) return cv::Mat();
-    o[i] = one ? 1 : 0;
+  constexpr std::uint32_t kOne = 0x3f800000u;  // the bits of 1.0f
+  constexpr std::size_t kBlock = 4096;
+  for (std::size_t first = 0; first < n; first += kBlock) {
+    const std::size_t last = std::min(n, first + kBlock);
+    unsigned other = 0;
+    for (std::size_t i = first; i < last; ++i) {
+      std::uint32_t bits;
+      std::memcpy(&bits, v + i, sizeof(bits));
+      other |= static_cast<unsigned>(bits != 0u && bits != kOne);
+      o[i] = static_cast<unsigned char>(bits == kOne);
+    }
+    if (other != 0) return cv::Mat();
   }
   return out;
 }
@@ -614,6 +624,24 @@ inline const unsigned char* lastOne(const unsigned char* first, const unsigned c
   while (*last != 1) --last;
   return last;
 #endif
+}
+
+/// nonzeroBox() of a 0/1 byte mask (byteMask() of the float mask): the same
+/// box, each row's first and last 1 found by memchr and lastOne().
+cv::Rect nonzeroBoxOfBytes(const cv::Mat& m) {
+  int r_min = m.rows, r_max = -1, c_min = m.cols, c_max = -1;
+  for (int r = 0; r < m.rows; ++r) {
+    const unsigned char* row = m.ptr<unsigned char>(r);
+    const void* found = std::memchr(row, 1, static_cast<std::size_t>(m.cols));
+    if (!found) continue;
+    const auto* first = static_cast<const unsigned char*>(found);
+    const unsigned char* last = lastOne(first, row + m.cols);
+    r_min = std::min(r_min, r);
+    r_max = r;
+    c_min = std::min(c_min, static_cast<int>(first - row));
+    c_max = std::max(c_max, static_cast<int>(last - row));
+  }
+  return r_max < 0 ? cv::Rect() : cv::Rect(c_min, r_min, c_max - c_min + 1, r_max - r_min + 1);
 }
 
 /// Keeps a CV_8U matrix 0 outside the spans of its rows written since it
@@ -810,13 +838,14 @@ class BoxEngine final : public TemplateEngine {
     binary_collision_.resize(masks_.size());
     gather_masks_.resize(masks_.size());
     for (std::size_t i = 0; i < masks_.size(); ++i) {
-      contact_boxes_[i] = nonzeroBox(masks_[i].contact);
-      binary_collision_[i] = isBinary(masks_[i].collision);
-      for (const bool contact : {true, false}) {
-        const cv::Mat& f = contact ? masks_[i].contact : masks_[i].collision;
-        cv::Mat bytes = byteMask(f);
-        (contact ? gather_masks_[i].contact : gather_masks_[i].collision) = bytes.empty() ? f : bytes;
-      }
+      const cv::Mat contact_bytes = byteMask(masks_[i].contact);
+      contact_boxes_[i] =
+          contact_bytes.empty() ? nonzeroBox(masks_[i].contact) : nonzeroBoxOfBytes(contact_bytes);
+      const cv::Mat collision_bytes = byteMask(masks_[i].collision);
+      gather_masks_[i].contact = contact_bytes.empty() ? masks_[i].contact : contact_bytes;
+      gather_masks_[i].collision = collision_bytes.empty() ? masks_[i].collision : collision_bytes;
+      // 0/1 bytes: a 0/1 mask; else (a −0, or other values) the full test.
+      binary_collision_[i] = !collision_bytes.empty() || isBinary(masks_[i].collision);
     }
   }
 
