@@ -383,7 +383,11 @@ TEST(FgeSearch, UnknownCellsBlockWhenObstacle) {
 
 TEST(FgeSearch, MatchesBruteForcePipelineOnRandomMap) {
   // Independent pipeline from the engine's responses: B over the whole map, a
-  // whole-map Gaussian (constant-0 border), peaks = cells >= their 8 neighbours.
+  // whole-map Gaussian (cv::GaussianBlur in float, constant-0 border), peaks =
+  // cells >= their 8 neighbours. The search sums G over B's 1s in double, so
+  // the two agree up to float rounding, and where G ties exactly (symmetric
+  // patterns of B, often on these blocks) the rounding picks the peak: each
+  // candidate is a peak of this G up to that rounding.
   const auto hand = gr::HandModel::parallel(0.006, 0.01, 0.012, 0.024, 0.012);
   gr::HeightMap map;
   map.frame.resolution_m = 0.002;
@@ -417,8 +421,9 @@ TEST(FgeSearch, MatchesBruteForcePipelineOnRandomMap) {
       const double bar = std::max({0.5, p.min_contact_area_m2 / (0.002 * 0.002),
                                    p.min_contact_ratio * engine->contactArea(states[s])});
       std::vector<std::tuple<double, int, int>> peaks;  // score, row, col
+      cv::Mat g;
       engine->responses(states[s], [&](int, const cv::Mat& t, const cv::Mat& c) {
-        cv::Mat b(t.size(), CV_32F), g;
+        cv::Mat b(t.size(), CV_32F);
         for (int r = 0; r < t.rows; ++r) {
           for (int q = 0; q < t.cols; ++q) {
             b.at<float>(r, q) = (t.at<float>(r, q) >= bar && c.at<float>(r, q) <= 0.5) ? 1.f : 0.f;
@@ -450,12 +455,18 @@ TEST(FgeSearch, MatchesBruteForcePipelineOnRandomMap) {
       EXPECT_LE(mine.size(), 3u);
       std::sort(peaks.rbegin(), peaks.rend());
       EXPECT_NEAR(mine.front().score, std::get<0>(peaks.front()), 1e-5);
-      for (const auto& c : mine) {  // every candidate is a brute-force peak
-        bool found = false;
-        for (const auto& [v, r, q] : peaks) {
-          found = found || (r + 0.5 == c.row && q + 0.5 == c.col && std::abs(v - c.score) < 1e-5);
+      for (const auto& c : mine) {  // every candidate is a brute-force peak, up to rounding
+        const int r = static_cast<int>(c.row), q = static_cast<int>(c.col);
+        ASSERT_EQ(r + 0.5, c.row);
+        ASSERT_EQ(q + 0.5, c.col);
+        EXPECT_NEAR(g.at<float>(r, q), c.score, 1e-6) << c.col << "," << c.row;
+        for (int dr = -1; dr <= 1; ++dr) {
+          for (int dq = -1; dq <= 1; ++dq) {
+            const int rr = r + dr, qq = q + dq;
+            if (rr < 0 || rr >= g.rows || qq < 0 || qq >= g.cols) continue;
+            EXPECT_LE(g.at<float>(rr, qq), c.score + 1e-6) << c.col << "," << c.row << " neighbour " << dq << "," << dr;
+          }
         }
-        EXPECT_TRUE(found) << c.col << "," << c.row;
       }
     }
   }

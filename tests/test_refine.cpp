@@ -436,6 +436,35 @@ class DefaultWindowEngine final : public ResponseEngine {
   ResponseEngine& inner_;
 };
 
+// The grid's G and the refinement's are the same sums: with the same B (an
+// engine whose windows crop its full-map responses, so both see the same T
+// and C), every grid candidate's score is graspabilityAt() at its cell centre
+// rounded to float, bit for bit, on every level and state that has a peak.
+TEST(Refine, GridScoresAreGraspabilityAtTheirCellCentres) {
+  Scene& s = scene();
+  auto exact = makeExactEngine(s.hand, 0.002);
+  DefaultWindowEngine engine(*exact);
+  SearchParams p = s.params;
+  p.max_peaks_per_map = 3;
+  const auto states = makeStateGrid(s.hand, 0.010, 20 * kDeg);
+  const std::vector<Candidate> grid = evaluateGraspability(s.map, s.hand, states, engine, p);
+  ASSERT_GT(grid.size(), 10u);
+  const LevelMaskParams mask_params = levelMaskParams(s.map, s.hand, p);
+  std::size_t checked = 0;
+  std::vector<int> levels_seen;
+  for (const Candidate& c : grid) {
+    engine.setLevels({makeLevelMasks(s.map, c.level_m, engine.padPx(), mask_params)});
+    const double at = graspabilityAt(s.map, s.hand, engine, p, 0, c.state, c.col, c.row);
+    EXPECT_EQ(c.score, static_cast<float>(at))
+        << "state " << c.state_index << " level " << c.level_index << " at " << c.col << ", " << c.row;
+    ++checked;
+    if (std::find(levels_seen.begin(), levels_seen.end(), c.level_index) == levels_seen.end())
+      levels_seen.push_back(c.level_index);
+  }
+  EXPECT_GE(levels_seen.size(), 2u);  // several levels' maps, not one
+  EXPECT_EQ(checked, grid.size());
+}
+
 // The default windowResponses() crops responses(); the exact engine's own
 // (filter2D on the window) agrees with the full-map FFT up to float rounding.
 TEST(Refine, WindowResponsesMatchFullResponses) {

@@ -1,17 +1,19 @@
 /// @file search/evaluator.cpp
 /// @brief Graspability evaluation (FGE, Domae et al. 2014; paper eqs. 1–3):
 ///        level masks, responses from a ResponseEngine, binarisation,
-///        Gaussian smoothing and per-state local maxima, threaded over states.
+///        Gaussian smoothing (over the 1s of B) and per-state local maxima,
+///        threaded over states.
 
 #include <graspability/search/evaluator.h>
 
 #include "detail/format.h"
+#include "detail/simd.h"
 #include "detail/thread_pool.h"
 #include "search/engine_checks.h"
 #include "search/scoring.h"
 
 #include <opencv2/core.hpp>
-#include <opencv2/imgproc.hpp>
+#include <opencv2/imgproc.hpp>  // cv::pointPolygonTest
 
 #include <algorithm>
 #include <cmath>
@@ -88,9 +90,98 @@ void findPeaks(const cv::Mat& g, float min_score, int max_peaks, std::vector<Pea
   }
 }
 
+/// Scratch of smoothBinary().
+struct SmoothScratch {
+  std::vector<int> ones;     ///< B's 1s: columns (map cells), row by row
+  std::vector<int> rows;     ///< rows (map cells) of B with a 1, ascending
+  std::vector<int> row_end;  ///< per entry of `rows`: the end of its 1s in `ones`
+  std::vector<double> h;     ///< per entry of `rows`: its horizontal sums on the output's columns
+  std::vector<double> sum;   ///< one output row
+};
+
+/// h[x] += w[x] for x < n (the additions of one 1 of B, in the order of the
+/// columns of B).
+GRASPABILITY_SIMD_CLONES void addWeights(double* h, const double* w, int n) {
+  for (int x = 0; x < n; ++x) h[x] += w[x];
+}
+
+/// sum[x] += h[x] · w for x < n.
+GRASPABILITY_SIMD_CLONES void addScaled(double* sum, const double* h, double w, int n) {
+  for (int x = 0; x < n; ++x) sum[x] += h[x] * w;
+}
+
+/// G = Σ_{r, c} B(r, c) g(x − c) g(y − r) on the cells of `out_rect` (map
+/// cells; g = `weights`, offsets −half..half, 0 beyond), from the 0/1 map `b`
+/// whose cell (0, 0) is map cell `b_origin` (B is 0 outside it), into `out`
+/// (CV_32F, out_rect's size). B is sparse (a few per cent of its box on the
+/// PhoXi bins), so the sums run over its 1s: each row's horizontal sums on
+/// out's columns (the 1s in ascending columns), then per output cell the rows
+/// with a 1 within reach (ascending), in double, rounded to float at the end.
+/// These are the additions of the refinement's G at a cell centre
+/// (refine.cpp, WindowScorer::gAt(): a row's terms in ascending columns, the
+/// rows' sums times the row weight in ascending rows; the 0s it also adds
+/// change nothing), so a grid peak's score is graspabilityAt() at its cell
+/// centre rounded to float, for the same B. Returns false, leaving `out`
+/// unset, when G < `min_score` on every cell for certain: each term is at
+/// most g(0)², so with n 1s G <= n · g(0)² (with room for the roundings).
+bool smoothBinary(const cv::Mat& b, cv::Point b_origin, const cv::Rect& out_rect,
+                  const std::vector<double>& weights, float min_score, SmoothScratch& s,
+                  cv::Mat& out) {
+  const int half = static_cast<int>(weights.size() / 2);
+  s.ones.clear();
+  s.rows.clear();
+  s.row_end.clear();
+  for (int r = 0; r < b.rows; ++r) {
+    const float* br = b.ptr<float>(r);
+    const std::size_t before = s.ones.size();
+    for (int c = 0; c < b.cols; ++c) {
+      if (br[c] != 0.0f) s.ones.push_back(b_origin.x + c);
+    }
+    if (s.ones.size() == before) continue;
+    s.rows.push_back(b_origin.y + r);
+    s.row_end.push_back(static_cast<int>(s.ones.size()));
+  }
+  const double w0 = weights[static_cast<std::size_t>(half)];
+  if (min_score > 0.0f &&
+      static_cast<double>(s.ones.size()) * w0 * w0 * (1.0 + 1e-6) < static_cast<double>(min_score))
+    return false;
+  const int width = out_rect.width;
+  const std::size_t w_sz = static_cast<std::size_t>(width);
+  s.h.assign(s.rows.size() * w_sz, 0.0);
+  int first = 0;
+  for (std::size_t k = 0; k < s.rows.size(); ++k) {
+    double* h = s.h.data() + k * w_sz;
+    for (int i = first; i < s.row_end[k]; ++i) {
+      // Output column x (map column out_rect.x + x) takes g(out_rect.x + x − c).
+      const int c = s.ones[static_cast<std::size_t>(i)];
+      const int x0 = std::max(0, c - half - out_rect.x);
+      const int x1 = std::min(width - 1, c + half - out_rect.x);
+      if (x0 > x1) continue;
+      addWeights(h + x0, weights.data() + (out_rect.x + x0 - c + half), x1 - x0 + 1);
+    }
+    first = s.row_end[k];
+  }
+  out.create(out_rect.size(), CV_32FC1);
+  s.sum.resize(w_sz);
+  std::size_t k_lo = 0;  // the first row with a 1 within reach of the output row
+  for (int y = 0; y < out_rect.height; ++y) {
+    const int row = out_rect.y + y;
+    while (k_lo < s.rows.size() && s.rows[k_lo] < row - half) ++k_lo;
+    std::fill(s.sum.begin(), s.sum.end(), 0.0);
+    for (std::size_t k = k_lo; k < s.rows.size() && s.rows[k] <= row + half; ++k) {
+      addScaled(s.sum.data(), s.h.data() + k * w_sz,
+                weights[static_cast<std::size_t>(s.rows[k] - row + half)], width);
+    }
+    float* o = out.ptr<float>(y);
+    for (int x = 0; x < width; ++x) o[x] = static_cast<float>(s.sum[static_cast<std::size_t>(x)]);
+  }
+  return true;
+}
+
 /// Per-worker scratch of the (state, level) map processing.
 struct MapScratch {
-  cv::Mat binary, smoothed;
+  SmoothScratch smoothing;
+  cv::Mat smoothed;
   std::vector<Peak> peaks;
   std::vector<float> contact_bars;  ///< of the states of the current block
 };
@@ -403,11 +494,11 @@ std::vector<Candidate> evaluateGraspability(const HeightMap& map, const HandMode
   } stats_out{stats, maps_with_contact, maps_graspable};
 
   const detail::SmoothingKernel gauss = detail::smoothingKernel(params, hand, res);
-  const double sigma_cells = gauss.sigma_cells;
-  // cv::GaussianBlur's own 1-D kernel for a CV_32F map, built once: GaussianBlur
-  // rebuilds it per call (getGaussianKernel, in soft-float arithmetic), then
-  // runs this same sepFilter2D; the output is bit-identical.
-  const cv::Mat kernel_1d = cv::getGaussianKernel(2 * gauss.half + 1, sigma_cells, CV_32F);
+  // g at the integer offsets −half..half, as the refinement's weights (its
+  // SmoothingKernel::weight()): G on the grid is graspabilityAt() at the cell centres.
+  std::vector<double> gauss_weights(static_cast<std::size_t>(2 * gauss.half + 1));
+  for (int k = -gauss.half; k <= gauss.half; ++k)
+    gauss_weights[static_cast<std::size_t>(k + gauss.half)] = gauss.weight(k);
   const float collision_tol_f = static_cast<float>(params.collision_tolerance_cells);
   const float min_score_f = static_cast<float>(params.min_score);
   const int pad = engine.padPx();
@@ -449,11 +540,9 @@ std::vector<Candidate> evaluateGraspability(const HeightMap& map, const HandMode
     // 0 outside the box, so a constant-0 border gives the exact G there.
     const cv::Rect b_box =
         cv::Rect(c_min - 1, r_min - 1, c_max - c_min + 3, r_max - r_min + 3) & map_rect;
-    scratch.binary.create(b_box.size(), CV_32FC1);
-    scratch.binary.setTo(0);
-    gm.b.copyTo(scratch.binary(gm.box - b_box.tl()));
-    cv::sepFilter2D(scratch.binary, scratch.smoothed, CV_32F, kernel_1d, kernel_1d, cv::Point(-1, -1), 0,
-                    cv::BORDER_CONSTANT | cv::BORDER_ISOLATED);
+    if (!smoothBinary(gm.b, gm.box.tl(), b_box, gauss_weights, min_score_f, scratch.smoothing,
+                      scratch.smoothed))
+      return;  // G < min_score everywhere: no peak
     // All peaks: those on non-target cells are skipped below before counting.
     findPeaks(scratch.smoothed, min_score_f, has_targets ? -1 : params.max_peaks_per_map,
               scratch.peaks);
