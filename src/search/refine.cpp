@@ -126,49 +126,76 @@ class WindowScorer {
     const float bar = detail::contactBar(params_, engine_, state, map_.frame.resolution_m);
     const float tol = static_cast<float>(params_.collision_tolerance_cells);
     engine_.windowGraspable(state, level_, window_, bar, tol, b_);
-    any_ = false;
-    row_lo_.assign(static_cast<std::size_t>(window_.height), window_.width);
-    row_hi_.assign(static_cast<std::size_t>(window_.height), -1);
+    // B's nonzero cells row by row (B is sparse: a few per cent of the window).
+    cells_.clear();
+    row_end_.resize(static_cast<std::size_t>(window_.height));
     for (int r = 0; r < window_.height; ++r) {
       const float* b = b_.ptr<float>(r);
-      int lo = 0, hi = window_.width - 1;
-      while (lo <= hi && b[lo] == 0.0f) ++lo;
-      while (hi >= lo && b[hi] == 0.0f) --hi;
-      if (lo > hi) continue;
-      row_lo_[static_cast<std::size_t>(r)] = lo;
-      row_hi_[static_cast<std::size_t>(r)] = hi;
-      any_ = true;
+      for (int k = 0; k < window_.width; ++k) {
+        if (b[k] != 0.0f) cells_.push_back({window_.x + k, b[k]});
+      }
+      row_end_[static_cast<std::size_t>(r)] = static_cast<int>(cells_.size());
     }
+    any_ = !cells_.empty();
+    for (ColumnSums& e : column_sums_) e.valid = false;
     return true;
   }
 
-  /// G at a continuous centre: Σ_cells w(Δcol) w(Δrow) B over |Δ| <= half + 1/2.
+  /// G at a continuous centre: Σ_cells w(Δcol) w(Δrow) B over |Δ| <= half + 1/2,
+  /// as Σ_rows w(Δrow) · (Σ_columns w(Δcol) B) in ascending rows and columns
+  /// (B's 0s left out: they add +0). A row's inner sum depends on `col` only,
+  /// so the sums of all rows are kept for the last few columns: the centres
+  /// of the searches share their columns (5 of 25 on the cell grid, 3 of 8
+  /// per sub-cell move). The evaluator's grid G sums the same way
+  /// (evaluator.cpp, smoothBinary()).
   double gAt(double col, double row) {
     if (!any_) return 0.0;
+    const double reach = gauss_.half + 0.5 + 1e-9;
+    const int r0 = std::max(window_.y, static_cast<int>(std::ceil(row - 0.5 - reach)));
+    const int r1 = std::min(window_.y + window_.height - 1,
+                            static_cast<int>(std::floor(row - 0.5 + reach)));
+    if (r0 > r1) return 0.0;
+    const std::vector<double>* row_sums = columnSums(col);
+    if (!row_sums) return 0.0;
+    double sum = 0;
+    for (int r = r0; r <= r1; ++r) {
+      const double row_sum = (*row_sums)[static_cast<std::size_t>(r - window_.y)];
+      if (row_sum != 0.0) sum += row_sum * weight(r + 0.5 - row);
+    }
+    return sum;
+  }
+
+  /// Σ_columns w(Δcol) B of every window row for centre column `col` (cells
+  /// whose centre lies within reach of it, ascending); nullptr when no cell
+  /// of the window is within reach.
+  const std::vector<double>* columnSums(double col) {
+    for (ColumnSums& e : column_sums_) {
+      if (e.valid && e.col == col) return e.empty ? nullptr : &e.sums;
+    }
+    ColumnSums& e = column_sums_[next_column_];
+    next_column_ = (next_column_ + 1) % kColumnSums;
+    e.valid = true;
+    e.col = col;
     const double reach = gauss_.half + 0.5 + 1e-9;
     // Cells whose centre i + 0.5 lies within reach of col.
     const int c0 = std::max(window_.x, static_cast<int>(std::ceil(col - 0.5 - reach)));
     const int c1 = std::min(window_.x + window_.width - 1,
                             static_cast<int>(std::floor(col - 0.5 + reach)));
-    const int r0 = std::max(window_.y, static_cast<int>(std::ceil(row - 0.5 - reach)));
-    const int r1 = std::min(window_.y + window_.height - 1,
-                            static_cast<int>(std::floor(row - 0.5 + reach)));
-    if (c0 > c1 || r0 > r1) return 0.0;
-    wx_.resize(c1 - c0 + 1);
-    for (int i = c0; i <= c1; ++i) wx_[i - c0] = weight(i + 0.5 - col);
-    double sum = 0;
-    for (int r = r0; r <= r1; ++r) {
-      // Only the row's span of 1s: the 0s outside it add exactly +0.
-      const std::size_t wr = static_cast<std::size_t>(r - window_.y);
-      const int i0 = std::max(0, row_lo_[wr] + window_.x - c0);
-      const int i1 = std::min(c1 - c0, row_hi_[wr] + window_.x - c0);
-      if (i0 > i1) continue;
-      const float* b = b_.ptr<float>(r - window_.y) + (c0 - window_.x);
+    e.empty = c0 > c1;
+    if (e.empty) return nullptr;
+    e.sums.assign(static_cast<std::size_t>(window_.height), 0.0);
+    int first = 0;
+    for (int r = 0; r < window_.height; ++r) {
+      const int end = row_end_[static_cast<std::size_t>(r)];
       double row_sum = 0;
-      for (int i = i0; i <= i1; ++i) row_sum += b[i] * wx_[i];
-      if (row_sum != 0.0) sum += row_sum * weight(r + 0.5 - row);
+      for (int k = first; k < end; ++k) {
+        const Cell& cell = cells_[static_cast<std::size_t>(k)];
+        if (cell.col >= c0 && cell.col <= c1) row_sum += cell.b * weight(cell.col + 0.5 - col);
+      }
+      e.sums[static_cast<std::size_t>(r)] = row_sum;
+      first = end;
     }
-    return sum;
+    return &e.sums;
   }
 
   /// g's weight at `offset` (cells). Offsets on the 1/16-cell grid (all of
@@ -198,9 +225,21 @@ class WindowScorer {
   Gauss gauss_;
   cv::Rect window_;
   cv::Mat b_;
-  std::vector<int> row_lo_, row_hi_;  ///< per window row: the first and last 1 of B (lo > hi: none)
+  struct Cell {
+    int col;  ///< map column
+    float b;  ///< B there (nonzero)
+  };
+  std::vector<Cell> cells_;     ///< B's nonzero cells, row by row, in ascending columns
+  std::vector<int> row_end_;    ///< per window row: the end of its cells in cells_
   bool any_ = false;
-  std::vector<double> wx_;
+  struct ColumnSums {
+    bool valid = false, empty = false;
+    double col = 0;
+    std::vector<double> sums;  ///< per window row
+  };
+  static constexpr int kColumnSums = 6;
+  ColumnSums column_sums_[kColumnSums];
+  int next_column_ = 0;
   int table_half_;              ///< the table's offsets: −table_half_ .. table_half_ sixteenths
   std::vector<double> table_;   ///< weight(k / 16) (> 0), −1 until computed
 };
