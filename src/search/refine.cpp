@@ -123,22 +123,50 @@ class WindowScorer {
     const cv::Rect map_rect(0, 0, map_.cols(), map_.rows());
     window_ = full & map_rect;
     if (window_.empty()) return false;
-    const float bar = detail::contactBar(params_, engine_, state, map_.frame.resolution_m);
-    const float tol = static_cast<float>(params_.collision_tolerance_cells);
-    engine_.windowGraspable(state, level_, window_, bar, tol, b_);
+    const cv::Mat b = graspableWindow(state, map_rect);
     // B's nonzero cells row by row (B is sparse: a few per cent of the window).
     cells_.clear();
     row_end_.resize(static_cast<std::size_t>(window_.height));
     for (int r = 0; r < window_.height; ++r) {
-      const float* b = b_.ptr<float>(r);
+      const float* b_row = b.ptr<float>(r);
       for (int k = 0; k < window_.width; ++k) {
-        if (b[k] != 0.0f) cells_.push_back({window_.x + k, b[k]});
+        if (b_row[k] != 0.0f) cells_.push_back({window_.x + k, b_row[k]});
       }
       row_end_[static_cast<std::size_t>(r)] = static_cast<int>(cells_.size());
     }
     any_ = !cells_.empty();
     for (ColumnSums& e : column_sums_) e.valid = false;
     return true;
+  }
+
+  /// B of `state` on window_ (a view). B of a cell does not depend on the
+  /// window it is computed in (ResponseEngine::windowGraspable() binarises
+  /// responses equal to the full map's), and the climb comes back to a state
+  /// around a centre a cell or two away (each state is searched about twice
+  /// on the PhoXi bins), so B is computed on the window grown by
+  /// kWindowMargin cells and kept for the scorer's last kCachedWindows states:
+  /// a later window inside it is a crop.
+  cv::Mat graspableWindow(const HandState& state, const cv::Rect& map_rect) {
+    for (const CachedWindow& e : windows_) {
+      if (!e.b.empty() && e.state.opening_width_m == state.opening_width_m &&
+          e.state.angle_rad == state.angle_rad && (e.rect & window_) == window_)
+        return e.b(window_ - e.rect.tl());
+    }
+    if (windows_.size() < kCachedWindows) {
+      windows_.emplace_back();
+      next_window_ = windows_.size() - 1;
+    }
+    CachedWindow& e = windows_[next_window_];
+    next_window_ = (next_window_ + 1) % kCachedWindows;  // then the oldest, once full
+    e.state = state;
+    e.rect = cv::Rect(window_.x - kWindowMargin, window_.y - kWindowMargin,
+                      window_.width + 2 * kWindowMargin, window_.height + 2 * kWindowMargin) &
+             map_rect;
+    e.b.release();  // never matched if windowGraspable() throws
+    const float bar = detail::contactBar(params_, engine_, state, map_.frame.resolution_m);
+    const float tol = static_cast<float>(params_.collision_tolerance_cells);
+    engine_.windowGraspable(state, level_, e.rect, bar, tol, e.b);
+    return e.b(window_ - e.rect.tl());
   }
 
   /// G at a continuous centre: Σ_cells w(Δcol) w(Δrow) B over |Δ| <= half + 1/2,
@@ -224,7 +252,15 @@ class WindowScorer {
   int level_;
   Gauss gauss_;
   cv::Rect window_;
-  cv::Mat b_;
+  struct CachedWindow {
+    HandState state;
+    cv::Rect rect;  ///< map cells
+    cv::Mat b;      ///< B on rect
+  };
+  static constexpr std::size_t kCachedWindows = 48;
+  static constexpr int kWindowMargin = 2;
+  std::vector<CachedWindow> windows_;
+  std::size_t next_window_ = 0;  ///< the entry replaced next once windows_ is full
   struct Cell {
     int col;  ///< map column
     float b;  ///< B there (nonzero)
