@@ -15,6 +15,10 @@
 #include <iostream>
 #include <string>
 
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
+
 namespace {
 
 /// Exit code after flushing standard output: `code` if every byte reached it,
@@ -36,6 +40,17 @@ int checkedExit(int code) {
 }  // namespace
 
 int main(int argc, char** argv) {
+#if defined(__GLIBC__)
+  // One detection allocates and frees tens of MB per level batch. glibc's
+  // defaults give blocks of 128 kB and more back to the kernel when they are
+  // freed (mmap / heap trim), so each batch first-touches its memory again:
+  // ~31 000 page faults and 0.14 s of system time for the default on a PhoXi
+  // capture here. Keeping freed memory for reuse (the CLI runs one job and
+  // exits) removes most of them; a long-lived process reaches the same
+  // state after its first compute(), when glibc's dynamic thresholds rise.
+  mallopt(M_MMAP_THRESHOLD, 256 << 20);
+  mallopt(M_TRIM_THRESHOLD, 512 << 20);
+#endif
   // Under `ulimit -f` an oversized write must fail with EFBIG (the output
   // writers then keep the old file and report it) instead of killing the process.
   std::signal(SIGXFSZ, SIG_IGN);

@@ -160,7 +160,10 @@ struct EvaluationStats {
 
 /// Runs FGE on a height map: for each level (top down) and each state, B =
 /// [T >= contact bar] ∧ [C <= collision tolerance], G = B ⊗ g, and the local
-/// maxima of G. Returns all candidates, sorted by score (descending; ties
+/// maxima of G. G is summed over B's 1s in double and rounded to float (a
+/// candidate's score is graspabilityAt() at its cell centre, rounded to
+/// float, for the same B); a map whose 1s cannot reach min_score
+/// (n · g(0)² < min_score) is not smoothed. Returns all candidates, sorted by score (descending; ties
 /// broken by level, row, col, state index so that the result does not
 /// depend on the thread count). Contact bar: T >= contactBarCells(params,
 /// engine.contactArea(state), map resolution). Local maxima over 3×3 (a plateau gives

@@ -86,7 +86,9 @@ std::vector<Candidate> refineCandidates(const HeightMap& map, const HandModel& h
 
 /// G of one state at one centre, on level `level_in_batch` of the engine's
 /// current batch (cell coordinates, cell centre = integer + 0.5). The same
-/// score refineCandidates() maximises. Thread-safe (const engine).
+/// score refineCandidates() maximises, in double; at a cell centre it is the
+/// sum evaluateGraspability() rounds to float for a grid candidate (the same
+/// additions in the same order, for the same B). Thread-safe (const engine).
 /// @throws std::invalid_argument for a non-finite centre or state.
 double graspabilityAt(const HeightMap& map, const HandModel& hand, const ResponseEngine& engine,
                       const SearchParams& params, int level_in_batch, const HandState& state,
