@@ -92,17 +92,18 @@ void findPeaks(const cv::Mat& g, float min_score, int max_peaks, std::vector<Pea
 
 /// Scratch of smoothBinary().
 struct SmoothScratch {
-  std::vector<int> ones;     ///< B's 1s: columns (map cells), row by row
+  std::vector<int> ones;     ///< B's nonzero cells: columns (map cells), row by row
+  std::vector<double> values;  ///< B there (1 from the engines)
   std::vector<int> rows;     ///< rows (map cells) of B with a 1, ascending
   std::vector<int> row_end;  ///< per entry of `rows`: the end of its 1s in `ones`
   std::vector<double> h;     ///< per entry of `rows`: its horizontal sums on the output's columns
   std::vector<double> sum;   ///< one output row
 };
 
-/// h[x] += w[x] for x < n (the additions of one 1 of B, in the order of the
-/// columns of B).
-GRASPABILITY_SIMD_CLONES void addWeights(double* h, const double* w, int n) {
-  for (int x = 0; x < n; ++x) h[x] += w[x];
+/// h[x] += v · w[x] for x < n (the terms of one nonzero cell of B, v, in
+/// the order of the columns of B).
+GRASPABILITY_SIMD_CLONES void addWeights(double* h, double v, const double* w, int n) {
+  for (int x = 0; x < n; ++x) h[x] += v * w[x];
 }
 
 /// sum[x] += h[x] · w for x < n.
@@ -111,7 +112,8 @@ GRASPABILITY_SIMD_CLONES void addScaled(double* sum, const double* h, double w, 
 }
 
 /// G = Σ_{r, c} B(r, c) g(x − c) g(y − r) on the cells of `out_rect` (map
-/// cells; g = `weights`, offsets −half..half, 0 beyond), from the 0/1 map `b`
+/// cells; g = `weights`, offsets −half..half, 0 beyond), from the map `b` (0/1
+/// from the engines; other values are weighted as they are)
 /// whose cell (0, 0) is map cell `b_origin` (B is 0 outside it), into `out`
 /// (CV_32F, out_rect's size). B is sparse (a few per cent of its box on the
 /// PhoXi bins), so the sums run over its 1s: each row's horizontal sums on
@@ -123,19 +125,24 @@ GRASPABILITY_SIMD_CLONES void addScaled(double* sum, const double* h, double w, 
 /// change nothing), so a grid peak's score is graspabilityAt() at its cell
 /// centre rounded to float, for the same B. Returns false, leaving `out`
 /// unset, when G < `min_score` on every cell for certain: each term is at
-/// most g(0)², so with n 1s G <= n · g(0)² (with room for the roundings).
+/// most B · g(0)², so with n 1s G <= n · g(0)² (with room for the roundings).
 bool smoothBinary(const cv::Mat& b, cv::Point b_origin, const cv::Rect& out_rect,
                   const std::vector<double>& weights, float min_score, SmoothScratch& s,
                   cv::Mat& out) {
   const int half = static_cast<int>(weights.size() / 2);
   s.ones.clear();
+  s.values.clear();
   s.rows.clear();
+  double mass = 0;  // Σ max(B, 0): n for n 1s
   s.row_end.clear();
   for (int r = 0; r < b.rows; ++r) {
     const float* br = b.ptr<float>(r);
     const std::size_t before = s.ones.size();
     for (int c = 0; c < b.cols; ++c) {
-      if (br[c] != 0.0f) s.ones.push_back(b_origin.x + c);
+      if (br[c] == 0.0f) continue;
+      s.ones.push_back(b_origin.x + c);
+      s.values.push_back(static_cast<double>(br[c]));
+      mass += std::max(static_cast<double>(br[c]), 0.0);
     }
     if (s.ones.size() == before) continue;
     s.rows.push_back(b_origin.y + r);
@@ -143,7 +150,7 @@ bool smoothBinary(const cv::Mat& b, cv::Point b_origin, const cv::Rect& out_rect
   }
   const double w0 = weights[static_cast<std::size_t>(half)];
   if (min_score > 0.0f &&
-      static_cast<double>(s.ones.size()) * w0 * w0 * (1.0 + 1e-6) < static_cast<double>(min_score))
+      mass * w0 * w0 * (1.0 + 1e-6) < static_cast<double>(min_score))
     return false;
   const int width = out_rect.width;
   const std::size_t w_sz = static_cast<std::size_t>(width);
@@ -157,7 +164,8 @@ bool smoothBinary(const cv::Mat& b, cv::Point b_origin, const cv::Rect& out_rect
       const int x0 = std::max(0, c - half - out_rect.x);
       const int x1 = std::min(width - 1, c + half - out_rect.x);
       if (x0 > x1) continue;
-      addWeights(h + x0, weights.data() + (out_rect.x + x0 - c + half), x1 - x0 + 1);
+      addWeights(h + x0, s.values[static_cast<std::size_t>(i)],
+                 weights.data() + (out_rect.x + x0 - c + half), x1 - x0 + 1);
     }
     first = s.row_end[k];
   }
