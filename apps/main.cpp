@@ -17,6 +17,11 @@
 
 #if defined(__GLIBC__)
 #include <malloc.h>
+#include <sys/mman.h>
+#include <unistd.h>
+
+#include <cstdint>
+#include <cstdlib>
 #endif
 
 namespace {
@@ -44,12 +49,37 @@ int main(int argc, char** argv) {
   // One detection allocates and frees tens of MB per level batch. glibc's
   // defaults give blocks of 128 kB and more back to the kernel when they are
   // freed (mmap / heap trim), so each batch first-touches its memory again:
-  // ~31 000 page faults and 0.14 s of system time for the default on a PhoXi
-  // capture here. Keeping freed memory for reuse (the CLI runs one job and
-  // exits) removes most of them; a long-lived process reaches the same
-  // state after its first compute(), when glibc's dynamic thresholds rise.
+  // ~30 000 page faults and 0.1-0.16 s of system time for the default on a
+  // PhoXi capture here. Freed memory is kept for reuse (the CLI runs one job
+  // and exits; a long-lived process gets there after its first compute(),
+  // when glibc's dynamic thresholds rise).
   mallopt(M_MMAP_THRESHOLD, 256 << 20);
   mallopt(M_TRIM_THRESHOLD, 512 << 20);
+#if defined(MADV_HUGEPAGE)
+  // And the heap is backed by transparent huge pages where the kernel allows
+  // them on request (/sys/kernel/mm/transparent_hugepage/enabled at madvise
+  // or always): one arena for all threads (the search does not allocate in
+  // its loops), grown once by kHeapReserve (address space: untouched pages
+  // take no memory) and marked MADV_HUGEPAGE, as GLIBC_TUNABLES=
+  // glibc.malloc.hugetlb=1 would do for the arenas it covers. 18 000 -> 2 400
+  // page faults, 0.41 -> 0.33 s wall on depth_1 here (README, Latency).
+  // GRASPABILITY_NO_HUGEPAGES=1 turns it off; beyond the reserve the heap
+  // grows in ordinary pages.
+  if (!std::getenv("GRASPABILITY_NO_HUGEPAGES")) {
+    mallopt(M_ARENA_MAX, 1);
+    constexpr std::size_t kHeapReserve = std::size_t{160} << 20;
+    void* block = std::malloc(kHeapReserve);
+    const std::uintptr_t start = reinterpret_cast<std::uintptr_t>(block);
+    std::free(block);
+    const std::uintptr_t huge = std::uintptr_t{2} << 20;
+    const std::uintptr_t top = reinterpret_cast<std::uintptr_t>(sbrk(0));
+    const std::uintptr_t from = (start + huge - 1) & ~(huge - 1);
+    // Only when the block came from the brk heap, just below its top (not
+    // from a separate mapping): then [from, top) is the heap's free top.
+    if (start != 0 && top > from && top - start <= 2 * kHeapReserve)
+      madvise(reinterpret_cast<void*>(from), top - from, MADV_HUGEPAGE);
+  }
+#endif
 #endif
   // Under `ulimit -f` an oversized write must fail with EFBIG (the output
   // writers then keep the old file and report it) instead of killing the process.
