@@ -678,7 +678,9 @@ void addDetectCommand(CLI::App& app, const GlobalOptions& global, DetectTimes* t
   cmd->footer(
       "Exit codes: 0 success (also when no grasp is found: a message on stderr and an empty "
       "\"grasps\" list in the JSON), 1 runtime error (missing or bad file, failed detection), "
-      "2 usage error.");
+      "2 usage error. Environment: GRASPABILITY_CACHE_DIR (the bank cache), "
+      "GRASPABILITY_NO_HUGEPAGES=1 (do not back the heap with transparent huge pages; "
+      "they make a fresh process ~20 % faster where the kernel allows them on request).");
   cmd->callback([o, resolution, depth_scale, container_opt, &global, times]() {
     o->resolution_given = resolution->count() > 0;
     o->depth_scale_given = depth_scale->count() > 0;
