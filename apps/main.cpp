@@ -15,6 +15,18 @@
 #include <iostream>
 #include <string>
 
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define GRASPABILITY_SANITIZED 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer) || \
+    __has_feature(memory_sanitizer)
+#define GRASPABILITY_SANITIZED 1
+#endif
+#endif
+#ifndef GRASPABILITY_SANITIZED
+#define GRASPABILITY_SANITIZED 0
+#endif
+
 #if defined(__GLIBC__)
 #include <malloc.h>
 #include <sys/mman.h>
@@ -53,9 +65,9 @@ int main(int argc, char** argv) {
   // PhoXi capture here. Freed memory is kept for reuse (the CLI runs one job
   // and exits; a long-lived process gets there after its first compute(),
   // when glibc's dynamic thresholds rise).
-  mallopt(M_MMAP_THRESHOLD, 256 << 20);
+  [[maybe_unused]] const bool kept = mallopt(M_MMAP_THRESHOLD, 256 << 20) == 1;  // glibc <= 2.34: <= 32 MiB
   mallopt(M_TRIM_THRESHOLD, 512 << 20);
-#if defined(MADV_HUGEPAGE)
+#if defined(MADV_HUGEPAGE) && !GRASPABILITY_SANITIZED
   // And the heap is backed by transparent huge pages where the kernel allows
   // them on request (/sys/kernel/mm/transparent_hugepage/enabled at madvise
   // or always): one arena for all threads (the search does not allocate in
@@ -63,9 +75,11 @@ int main(int argc, char** argv) {
   // take no memory) and marked MADV_HUGEPAGE, as GLIBC_TUNABLES=
   // glibc.malloc.hugetlb=1 would do for the arenas it covers. 18 000 -> 2 400
   // page faults, 0.41 -> 0.33 s wall on depth_1 here (README, Latency).
-  // GRASPABILITY_NO_HUGEPAGES=1 turns it off; beyond the reserve the heap
-  // grows in ordinary pages.
-  if (!std::getenv("GRASPABILITY_NO_HUGEPAGES")) {
+  // GRASPABILITY_NO_HUGEPAGES (set, not empty nor 0) turns it off; beyond the
+  // reserve the heap grows in ordinary pages. Not under the sanitizers (their
+  // allocators are not glibc's) nor where the thresholds are refused.
+  const char* no_huge = std::getenv("GRASPABILITY_NO_HUGEPAGES");
+  if (kept && !(no_huge && *no_huge && std::strcmp(no_huge, "0") != 0)) {
     mallopt(M_ARENA_MAX, 1);
     constexpr std::size_t kHeapReserve = std::size_t{160} << 20;
     void* block = std::malloc(kHeapReserve);

@@ -1,6 +1,7 @@
 // Tests of the graspability evaluation (state grid, masks, levels, FGE search).
 
 #include <graspability/search/evaluator.h>
+#include <graspability/search/response_engine.h>
 #include <graspability/hand/hand_model.h>
 #include <graspability/height_map/height_map.h>
 
@@ -10,6 +11,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <map>
 #include <random>
@@ -471,6 +473,66 @@ TEST(FgeSearch, MatchesBruteForcePipelineOnRandomMap) {
     }
   }
   EXPECT_GT(checked_maps, 5);
+}
+
+/// T high on one cell of the first level of each batch, 0 elsewhere, C = 0:
+/// B has a single 1 there.
+class OneCellEngine final : public gr::ResponseEngine {
+ public:
+  OneCellEngine(int row, int col) : row_(row), col_(col) {}
+  std::string name() const override { return "one-cell"; }
+  int padPx() const override { return 0; }
+  double resolution_m() const override { return 0.002; }
+  void setLevels(const std::vector<gr::LevelMasks>& levels) override {
+    levels_ = static_cast<int>(levels.size());
+    if (!levels.empty()) size_ = levels.front().contact.size();
+  }
+  void responses(const gr::HandState&,
+                 const std::function<void(int, const cv::Mat&, const cv::Mat&)>& sink) const override {
+    for (int k = 0; k < levels_; ++k) {
+      cv::Mat t = cv::Mat::zeros(size_, CV_32F), c = cv::Mat::zeros(size_, CV_32F);
+      if (k == 0) t.at<float>(row_, col_) = 1e6f;
+      sink(k, t, c);
+    }
+  }
+  double contactArea(const gr::HandState&) const override { return 1.0; }
+
+ private:
+  int row_, col_;
+  int levels_ = 0;
+  cv::Size size_;
+};
+
+// A map whose B has n 1s cannot reach more than n · g(0)², and maps below
+// min_score by that bound are not smoothed: the bound must never drop a peak.
+// A single 1 gives G = g(0)² exactly at its cell: found at min_score = g(0)²
+// (rounded to float), not one float step above it.
+TEST(FgeSearch, SingleCellPeakAtTheMinScoreBound) {
+  const auto hand = gr::HandModel::parallel(0.006, 0.01, 0.012, 0.024, 0.012);
+  gr::HeightMap map;
+  map.frame.resolution_m = 0.002;
+  map.height_m = cv::Mat(40, 44, CV_32F, cv::Scalar(0.02f));
+  OneCellEngine engine(17, 23);
+  gr::SearchParams p;
+  p.threads = 1;
+  p.max_levels = 1;
+  p.smoothing_sigma_m = 0.006;
+  // g(0) as the search's kernel: σ in cells, truncated at ⌈3σ⌉, normalised.
+  const double sigma = gr::smoothingSigma_m(p, hand) / 0.002;
+  const int half = std::max(1, static_cast<int>(std::ceil(3.0 * sigma)));
+  double norm = 0;
+  for (int k = -half; k <= half; ++k) norm += std::exp(-k * k / (2.0 * sigma * sigma));
+  const double w0 = std::exp(-0.0 / (2.0 * sigma * sigma)) / norm;
+  const float peak = static_cast<float>(w0 * w0);
+  const std::vector<gr::HandState> states{{0.02, 0.0}};
+  p.min_score = peak;
+  const auto found = gr::evaluateGraspability(map, hand, states, engine, p);
+  ASSERT_EQ(found.size(), 1u);
+  EXPECT_EQ(found.front().score, peak);
+  EXPECT_EQ(found.front().col, 23.5);
+  EXPECT_EQ(found.front().row, 17.5);
+  p.min_score = std::nextafter(peak, 1.0f);
+  EXPECT_TRUE(gr::evaluateGraspability(map, hand, states, engine, p).empty());
 }
 
 TEST(FgeSearch, EmptyOrUnknownMapGivesNoCandidates) {

@@ -92,12 +92,12 @@ void findPeaks(const cv::Mat& g, float min_score, int max_peaks, std::vector<Pea
 
 /// Scratch of smoothBinary().
 struct SmoothScratch {
-  std::vector<int> ones;     ///< B's nonzero cells: columns (map cells), row by row
-  std::vector<double> values;  ///< B there (1 from the engines)
-  std::vector<int> rows;     ///< rows (map cells) of B with a 1, ascending
-  std::vector<int> row_end;  ///< per entry of `rows`: the end of its 1s in `ones`
-  std::vector<double> h;     ///< per entry of `rows`: its horizontal sums on the output's columns
-  std::vector<double> sum;   ///< one output row
+  std::vector<int> ones;       ///< B's nonzero cells: columns (map cells), row by row
+  std::vector<float> values;   ///< B there (1 from the engines)
+  std::vector<int> rows;       ///< rows (map cells) of B with a nonzero cell, ascending
+  std::vector<int> row_end;    ///< per entry of `rows`: the end of its cells in `ones`
+  std::vector<double> ring;    ///< horizontal sums of the rows within reach (a ring of rows)
+  std::vector<double> sum;     ///< one output row
 };
 
 /// h[x] += v · w[x] for x < n (the terms of one nonzero cell of B, v, in
@@ -116,16 +116,17 @@ GRASPABILITY_SIMD_CLONES void addScaled(double* sum, const double* h, double w, 
 /// from the engines; other values are weighted as they are)
 /// whose cell (0, 0) is map cell `b_origin` (B is 0 outside it), into `out`
 /// (CV_32F, out_rect's size). B is sparse (a few per cent of its box on the
-/// PhoXi bins), so the sums run over its 1s: each row's horizontal sums on
-/// out's columns (the 1s in ascending columns), then per output cell the rows
-/// with a 1 within reach (ascending), in double, rounded to float at the end.
-/// These are the additions of the refinement's G at a cell centre
-/// (refine.cpp, WindowScorer::gAt(): a row's terms in ascending columns, the
-/// rows' sums times the row weight in ascending rows; the 0s it also adds
-/// change nothing), so a grid peak's score is graspabilityAt() at its cell
-/// centre rounded to float, for the same B. Returns false, leaving `out`
-/// unset, when G < `min_score` on every cell for certain: each term is at
-/// most B · g(0)², so with n 1s G <= n · g(0)² (with room for the roundings).
+/// PhoXi bins), so the sums run over its nonzero cells: each row's horizontal
+/// sums on out's columns (its cells in ascending columns; kept for the rows
+/// within reach of the output row only, at most 2 · half + 1), then per
+/// output cell the rows within reach (ascending), in double, rounded to
+/// float at the end. These are the additions of the refinement's G at a cell
+/// centre (refine.cpp, WindowScorer::gAt(): a row's terms in ascending
+/// columns, the rows' sums times the row weight in ascending rows; the 0s it
+/// also adds change nothing), so a grid peak's score is graspabilityAt() at
+/// its cell centre rounded to float, for the same B. Returns false, leaving
+/// `out` unset, when G < `min_score` on every cell for certain: each term is
+/// at most B · g(0)², so with n 1s G <= n · g(0)² (with room for the roundings).
 bool smoothBinary(const cv::Mat& b, cv::Point b_origin, const cv::Rect& out_rect,
                   const std::vector<double>& weights, float min_score, SmoothScratch& s,
                   cv::Mat& out) {
@@ -133,15 +134,15 @@ bool smoothBinary(const cv::Mat& b, cv::Point b_origin, const cv::Rect& out_rect
   s.ones.clear();
   s.values.clear();
   s.rows.clear();
-  double mass = 0;  // Σ max(B, 0): n for n 1s
   s.row_end.clear();
+  double mass = 0;  // Σ max(B, 0): n for n 1s
   for (int r = 0; r < b.rows; ++r) {
     const float* br = b.ptr<float>(r);
     const std::size_t before = s.ones.size();
     for (int c = 0; c < b.cols; ++c) {
       if (br[c] == 0.0f) continue;
       s.ones.push_back(b_origin.x + c);
-      s.values.push_back(static_cast<double>(br[c]));
+      s.values.push_back(br[c]);
       mass += std::max(static_cast<double>(br[c]), 0.0);
     }
     if (s.ones.size() == before) continue;
@@ -149,36 +150,43 @@ bool smoothBinary(const cv::Mat& b, cv::Point b_origin, const cv::Rect& out_rect
     s.row_end.push_back(static_cast<int>(s.ones.size()));
   }
   const double w0 = weights[static_cast<std::size_t>(half)];
-  if (min_score > 0.0f &&
-      mass * w0 * w0 * (1.0 + 1e-6) < static_cast<double>(min_score))
+  if (min_score > 0.0f && mass * w0 * w0 * (1.0 + 1e-6) < static_cast<double>(min_score))
     return false;
   const int width = out_rect.width;
   const std::size_t w_sz = static_cast<std::size_t>(width);
-  s.h.assign(s.rows.size() * w_sz, 0.0);
-  int first = 0;
-  for (std::size_t k = 0; k < s.rows.size(); ++k) {
-    double* h = s.h.data() + k * w_sz;
+  // Row k of `rows` has its sums in slot k % n_slots: the rows within reach
+  // of an output row are consecutive entries, at most 2 · half + 1 of them.
+  const std::size_t n_rows = s.rows.size();
+  const std::size_t n_slots = std::min(n_rows, weights.size());
+  s.ring.resize(n_slots * w_sz);
+  auto slot = [&](std::size_t k) { return s.ring.data() + (k % n_slots) * w_sz; };
+  std::size_t k_done = 0;  // rows [0, k_done) have their sums made
+  auto makeRow = [&](std::size_t k) {
+    double* h = slot(k);
+    std::fill(h, h + w_sz, 0.0);
+    const int first = k == 0 ? 0 : s.row_end[k - 1];
     for (int i = first; i < s.row_end[k]; ++i) {
       // Output column x (map column out_rect.x + x) takes g(out_rect.x + x − c).
       const int c = s.ones[static_cast<std::size_t>(i)];
       const int x0 = std::max(0, c - half - out_rect.x);
       const int x1 = std::min(width - 1, c + half - out_rect.x);
       if (x0 > x1) continue;
-      addWeights(h + x0, s.values[static_cast<std::size_t>(i)],
+      addWeights(h + x0, static_cast<double>(s.values[static_cast<std::size_t>(i)]),
                  weights.data() + (out_rect.x + x0 - c + half), x1 - x0 + 1);
     }
-    first = s.row_end[k];
-  }
+  };
   out.create(out_rect.size(), CV_32FC1);
   s.sum.resize(w_sz);
-  std::size_t k_lo = 0;  // the first row with a 1 within reach of the output row
+  std::size_t k_lo = 0;  // the first row with a cell within reach of the output row
   for (int y = 0; y < out_rect.height; ++y) {
     const int row = out_rect.y + y;
-    while (k_lo < s.rows.size() && s.rows[k_lo] < row - half) ++k_lo;
+    while (k_lo < n_rows && s.rows[k_lo] < row - half) ++k_lo;
+    k_done = std::max(k_done, k_lo);  // rows left behind are never needed again
     std::fill(s.sum.begin(), s.sum.end(), 0.0);
-    for (std::size_t k = k_lo; k < s.rows.size() && s.rows[k] <= row + half; ++k) {
-      addScaled(s.sum.data(), s.h.data() + k * w_sz,
-                weights[static_cast<std::size_t>(s.rows[k] - row + half)], width);
+    for (std::size_t k = k_lo; k < n_rows && s.rows[k] <= row + half; ++k) {
+      for (; k_done <= k; ++k_done) makeRow(k_done);
+      addScaled(s.sum.data(), slot(k), weights[static_cast<std::size_t>(s.rows[k] - row + half)],
+                width);
     }
     float* o = out.ptr<float>(y);
     for (int x = 0; x < width; ++x) o[x] = static_cast<float>(s.sum[static_cast<std::size_t>(x)]);

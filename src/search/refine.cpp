@@ -74,6 +74,7 @@ class WindowScorer {
   WindowScorer(const HeightMap& map, const ResponseEngine& engine, const SearchParams& params,
                int level_in_batch, const Gauss& gauss)
       : map_(map), engine_(engine), params_(params), level_(level_in_batch), gauss_(gauss),
+        cache_windows_(isExactEngine(engine)),
         table_half_((gauss.half + 2) * static_cast<int>(kTableScale)),
         table_(static_cast<std::size_t>(2 * table_half_ + 1), -1.0) {}
 
@@ -139,14 +140,21 @@ class WindowScorer {
     return true;
   }
 
-  /// B of `state` on window_ (a view). B of a cell does not depend on the
-  /// window it is computed in (ResponseEngine::windowGraspable() binarises
-  /// responses equal to the full map's), and the climb comes back to a state
+  /// B of `state` on window_ (a view). For the exact engines B of a cell does
+  /// not depend on the window it is computed in (each cell is the same sum of
+  /// the same runs; the eigen engines' window products are only promised to
+  /// agree with the full map's to rounding, so they are not cached), and the climb comes back to a state
   /// around a centre a cell or two away (each state is searched about twice
   /// on the PhoXi bins), so B is computed on the window grown by
   /// kWindowMargin cells and kept for the scorer's last kCachedWindows states:
   /// a later window inside it is a crop.
   cv::Mat graspableWindow(const HandState& state, const cv::Rect& map_rect) {
+    const float bar = detail::contactBar(params_, engine_, state, map_.frame.resolution_m);
+    const float tol = static_cast<float>(params_.collision_tolerance_cells);
+    if (!cache_windows_) {
+      engine_.windowGraspable(state, level_, window_, bar, tol, scratch_b_);
+      return scratch_b_;
+    }
     for (const CachedWindow& e : windows_) {
       if (!e.b.empty() && e.state.opening_width_m == state.opening_width_m &&
           e.state.angle_rad == state.angle_rad && (e.rect & window_) == window_)
@@ -163,9 +171,9 @@ class WindowScorer {
                       window_.width + 2 * kWindowMargin, window_.height + 2 * kWindowMargin) &
              map_rect;
     e.b.release();  // never matched if windowGraspable() throws
-    const float bar = detail::contactBar(params_, engine_, state, map_.frame.resolution_m);
-    const float tol = static_cast<float>(params_.collision_tolerance_cells);
-    engine_.windowGraspable(state, level_, e.rect, bar, tol, e.b);
+    cv::Mat b;
+    engine_.windowGraspable(state, level_, e.rect, bar, tol, b);
+    e.b = b;
     return e.b(window_ - e.rect.tl());
   }
 
@@ -260,6 +268,8 @@ class WindowScorer {
   static constexpr std::size_t kCachedWindows = 48;
   static constexpr int kWindowMargin = 2;
   std::vector<CachedWindow> windows_;
+  bool cache_windows_;  ///< isExactEngine(engine_)
+  cv::Mat scratch_b_;   ///< B when windows are not cached
   std::size_t next_window_ = 0;  ///< the entry replaced next once windows_ is full
   struct Cell {
     int col;  ///< map column

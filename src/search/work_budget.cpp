@@ -26,7 +26,10 @@ namespace {
 //          for 12 levels per batch. One batch is held at a time; the model
 //          takes the larger of the two engines'.
 //  worker: 2 template spectra 8 + correlation buffers 8 + FFT scratch 4 = 20 / F,
-//          thread-local T and C maps 8 / M, two templates.
+//          thread-local T and C maps 8 / M, two templates; the evaluator's G
+//          4 / M and B's nonzero cells (column and value) up to 8 / M, and the
+//          horizontal sums of the rows within the Gaussian's reach (double,
+//          at most 2 · half + 1 rows of the map's width).
 // Measured (clouds/bin_01.pcd at 0.4 mm: 3.43 M cells, 4.25 M padded cells,
 // 1 level, 54 states): peak RSS 318 / 435 / 656 / 1098 MB with 1 / 2 / 4 / 8
 // threads, i.e. 111 MB per extra thread; the model gave 112 MB with the FFT
@@ -35,7 +38,7 @@ constexpr double kMaskBytesPerPaddedCell = 8.0;
 constexpr double kSpectrumBytesPerFftCell = 8.0;
 constexpr double kBoxLevelBytesPerPaddedCell = 10.0;
 constexpr double kThreadBytesPerFftCell = 20.0;
-constexpr double kThreadBytesPerCell = 8.0;
+constexpr double kThreadBytesPerCell = 20.0;
 // TemplateBank's limit (src/template_bank.cpp, kMaxTemplateSide_px).
 constexpr double kMaxTemplateSideForBudget_px = 4097;
 // Throughput used in the message only: cell-evaluations per core-second of the
@@ -98,6 +101,11 @@ WorkEstimate estimateSearchWork(const HeightMap& map, const HandModel& hand,
   e.states = static_cast<std::size_t>(std::min(widths * angles, 1e15));
   e.levels = makeLevels(map, hand, params).size();
   e.work = static_cast<double>(e.states) * static_cast<double>(e.levels) * padded;
+  // Rows of horizontal sums the evaluator's G keeps (smoothBinary()), in double
+  // (not smoothingKernel(): an absurd σ must not overflow its int).
+  const double gauss_rows = std::min(
+      2.0 * std::max(1.0, std::ceil(3.0 * smoothingSigma_m(params, hand) / res)) + 1.0,
+      static_cast<double>(map.rows()));
   const double levels = static_cast<double>(e.levels);
   const double fft_batch = std::min(levels, params.stop_score > 0.0 ? 2.0 : 6.0);
   const double box_batch = std::min(levels, params.stop_score > 0.0 ? 2.0 : 12.0);
@@ -107,6 +115,7 @@ WorkEstimate estimateSearchWork(const HeightMap& map, const HandModel& hand,
   e.shared_bytes = level_bytes + 4.0 * static_cast<double>(e.cells);
   e.per_thread_bytes = kThreadBytesPerFftCell * fft_cells +
                        kThreadBytesPerCell * static_cast<double>(e.cells) +
+                       8.0 * gauss_rows * static_cast<double>(map.cols()) +
                        8.0 * (2 * radius + 1) * (2 * radius + 1);
   const unsigned hw = std::thread::hardware_concurrency();
   int threads = params.threads > 0 ? params.threads : static_cast<int>(hw > 0 ? hw : 1);
