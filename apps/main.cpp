@@ -65,7 +65,8 @@ int main(int argc, char** argv) {
   // PhoXi capture here. Freed memory is kept for reuse (the CLI runs one job
   // and exits; a long-lived process gets there after its first compute(),
   // when glibc's dynamic thresholds rise).
-  [[maybe_unused]] const bool kept = mallopt(M_MMAP_THRESHOLD, 256 << 20) == 1;  // glibc <= 2.34: <= 32 MiB
+  // Older glibc may refuse thresholds above 32 MiB (2.36 takes it): then no reserve.
+  [[maybe_unused]] const bool kept = mallopt(M_MMAP_THRESHOLD, 256 << 20) == 1;
   mallopt(M_TRIM_THRESHOLD, 512 << 20);
 #if defined(MADV_HUGEPAGE) && !GRASPABILITY_SANITIZED
   // And the heap is backed by transparent huge pages where the kernel allows
