@@ -92,10 +92,8 @@ void findPeaks(const cv::Mat& g, float min_score, int max_peaks, std::vector<Pea
 
 /// Scratch of smoothBinary().
 struct SmoothScratch {
-  std::vector<int> ones;       ///< B's nonzero cells: columns (map cells), row by row
-  std::vector<float> values;   ///< B there (1 from the engines)
-  std::vector<int> rows;       ///< rows (map cells) of B with a nonzero cell, ascending
-  std::vector<int> row_end;    ///< per entry of `rows`: the end of its cells in `ones`
+  detail::NonzeroCells b;      ///< B's nonzero cells
+  std::vector<int> rows;       ///< rows of `b` with a nonzero cell, ascending
   std::vector<double> ring;    ///< horizontal sums of the rows within reach (a ring of rows)
   std::vector<double> sum;     ///< one output row
 };
@@ -131,24 +129,12 @@ bool smoothBinary(const cv::Mat& b, cv::Point b_origin, const cv::Rect& out_rect
                   const std::vector<double>& weights, float min_score, SmoothScratch& s,
                   cv::Mat& out) {
   const int half = static_cast<int>(weights.size() / 2);
-  s.ones.clear();
-  s.values.clear();
+  s.b.build(b, b_origin.x);
   s.rows.clear();
-  s.row_end.clear();
-  double mass = 0;  // Σ max(B, 0): n for n 1s
   for (int r = 0; r < b.rows; ++r) {
-    const float* br = b.ptr<float>(r);
-    const std::size_t before = s.ones.size();
-    for (int c = 0; c < b.cols; ++c) {
-      if (br[c] == 0.0f) continue;
-      s.ones.push_back(b_origin.x + c);
-      s.values.push_back(br[c]);
-      mass += std::max(static_cast<double>(br[c]), 0.0);
-    }
-    if (s.ones.size() == before) continue;
-    s.rows.push_back(b_origin.y + r);
-    s.row_end.push_back(static_cast<int>(s.ones.size()));
+    if (s.b.rowBegin(r) < s.b.row_end[static_cast<std::size_t>(r)]) s.rows.push_back(r);
   }
+  const double mass = s.b.mass;
   const double w0 = weights[static_cast<std::size_t>(half)];
   if (min_score > 0.0f && mass * w0 * w0 * (1.0 + 1e-6) < static_cast<double>(min_score))
     return false;
@@ -164,15 +150,16 @@ bool smoothBinary(const cv::Mat& b, cv::Point b_origin, const cv::Rect& out_rect
   auto makeRow = [&](std::size_t k) {
     double* h = slot(k);
     std::fill(h, h + w_sz, 0.0);
-    const int first = k == 0 ? 0 : s.row_end[k - 1];
-    for (int i = first; i < s.row_end[k]; ++i) {
+    const int r = s.rows[k];
+    for (int i = s.b.rowBegin(r); i < s.b.row_end[static_cast<std::size_t>(r)]; ++i) {
       // Output column x (map column out_rect.x + x) takes g(out_rect.x + x − c).
-      const int c = s.ones[static_cast<std::size_t>(i)];
+      const detail::NonzeroCells::Cell& cell = s.b.cells[static_cast<std::size_t>(i)];
+      const int c = cell.col;
       const int x0 = std::max(0, c - half - out_rect.x);
       const int x1 = std::min(width - 1, c + half - out_rect.x);
       if (x0 > x1) continue;
-      addWeights(h + x0, static_cast<double>(s.values[static_cast<std::size_t>(i)]),
-                 weights.data() + (out_rect.x + x0 - c + half), x1 - x0 + 1);
+      addWeights(h + x0, static_cast<double>(cell.b), weights.data() + (out_rect.x + x0 - c + half),
+                 x1 - x0 + 1);
     }
   };
   out.create(out_rect.size(), CV_32FC1);
@@ -180,13 +167,13 @@ bool smoothBinary(const cv::Mat& b, cv::Point b_origin, const cv::Rect& out_rect
   std::size_t k_lo = 0;  // the first row with a cell within reach of the output row
   for (int y = 0; y < out_rect.height; ++y) {
     const int row = out_rect.y + y;
-    while (k_lo < n_rows && s.rows[k_lo] < row - half) ++k_lo;
+    while (k_lo < n_rows && b_origin.y + s.rows[k_lo] < row - half) ++k_lo;
     k_done = std::max(k_done, k_lo);  // rows left behind are never needed again
     std::fill(s.sum.begin(), s.sum.end(), 0.0);
-    for (std::size_t k = k_lo; k < n_rows && s.rows[k] <= row + half; ++k) {
+    for (std::size_t k = k_lo; k < n_rows && b_origin.y + s.rows[k] <= row + half; ++k) {
       for (; k_done <= k; ++k_done) makeRow(k_done);
-      addScaled(s.sum.data(), slot(k), weights[static_cast<std::size_t>(s.rows[k] - row + half)],
-                width);
+      addScaled(s.sum.data(), slot(k),
+                weights[static_cast<std::size_t>(b_origin.y + s.rows[k] - row + half)], width);
     }
     float* o = out.ptr<float>(y);
     for (int x = 0; x < width; ++x) o[x] = static_cast<float>(s.sum[static_cast<std::size_t>(x)]);

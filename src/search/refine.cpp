@@ -124,18 +124,8 @@ class WindowScorer {
     const cv::Rect map_rect(0, 0, map_.cols(), map_.rows());
     window_ = full & map_rect;
     if (window_.empty()) return false;
-    const cv::Mat b = graspableWindow(state, map_rect);
-    // B's nonzero cells row by row (B is sparse: a few per cent of the window).
-    cells_.clear();
-    row_end_.resize(static_cast<std::size_t>(window_.height));
-    for (int r = 0; r < window_.height; ++r) {
-      const float* b_row = b.ptr<float>(r);
-      for (int k = 0; k < window_.width; ++k) {
-        if (b_row[k] != 0.0f) cells_.push_back({window_.x + k, b_row[k]});
-      }
-      row_end_[static_cast<std::size_t>(r)] = static_cast<int>(cells_.size());
-    }
-    any_ = !cells_.empty();
+    b_.build(graspableWindow(state, map_rect), window_.x);
+    any_ = !b_.cells.empty();
     for (ColumnSums& e : column_sums_) e.valid = false;
     return true;
   }
@@ -149,16 +139,18 @@ class WindowScorer {
   /// kWindowMargin cells and kept for the scorer's last kCachedWindows states:
   /// a later window inside it is a crop.
   cv::Mat graspableWindow(const HandState& state, const cv::Rect& map_rect) {
+    if (cache_windows_) {
+      for (const CachedWindow& e : windows_) {
+        if (!e.b.empty() && e.state.opening_width_m == state.opening_width_m &&
+            e.state.angle_rad == state.angle_rad && (e.rect & window_) == window_)
+          return e.b(window_ - e.rect.tl());
+      }
+    }
     const float bar = detail::contactBar(params_, engine_, state, map_.frame.resolution_m);
     const float tol = static_cast<float>(params_.collision_tolerance_cells);
     if (!cache_windows_) {
       engine_.windowGraspable(state, level_, window_, bar, tol, scratch_b_);
       return scratch_b_;
-    }
-    for (const CachedWindow& e : windows_) {
-      if (!e.b.empty() && e.state.opening_width_m == state.opening_width_m &&
-          e.state.angle_rad == state.angle_rad && (e.rect & window_) == window_)
-        return e.b(window_ - e.rect.tl());
     }
     if (windows_.size() < kCachedWindows) {
       windows_.emplace_back();
@@ -220,16 +212,13 @@ class WindowScorer {
     e.empty = c0 > c1;
     if (e.empty) return nullptr;
     e.sums.assign(static_cast<std::size_t>(window_.height), 0.0);
-    int first = 0;
     for (int r = 0; r < window_.height; ++r) {
-      const int end = row_end_[static_cast<std::size_t>(r)];
       double row_sum = 0;
-      for (int k = first; k < end; ++k) {
-        const Cell& cell = cells_[static_cast<std::size_t>(k)];
+      for (int k = b_.rowBegin(r); k < b_.row_end[static_cast<std::size_t>(r)]; ++k) {
+        const detail::NonzeroCells::Cell& cell = b_.cells[static_cast<std::size_t>(k)];
         if (cell.col >= c0 && cell.col <= c1) row_sum += cell.b * weight(cell.col + 0.5 - col);
       }
       e.sums[static_cast<std::size_t>(r)] = row_sum;
-      first = end;
     }
     return &e.sums;
   }
@@ -271,12 +260,7 @@ class WindowScorer {
   bool cache_windows_;  ///< isExactEngine(engine_)
   cv::Mat scratch_b_;   ///< B when windows are not cached
   std::size_t next_window_ = 0;  ///< the entry replaced next once windows_ is full
-  struct Cell {
-    int col;  ///< map column
-    float b;  ///< B there (nonzero)
-  };
-  std::vector<Cell> cells_;     ///< B's nonzero cells, row by row, in ascending columns
-  std::vector<int> row_end_;    ///< per window row: the end of its cells in cells_
+  detail::NonzeroCells b_;      ///< B's nonzero cells on window_
   bool any_ = false;
   struct ColumnSums {
     bool valid = false, empty = false;

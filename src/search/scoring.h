@@ -12,6 +12,8 @@
 
 #include "detail/thread_pool.h"
 
+#include <opencv2/core.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
@@ -79,6 +81,38 @@ inline void binariseMap(const cv::Mat& t_map, const cv::Mat& c_map, float contac
   map.box = r_max < 0 ? cv::Rect() : cv::Rect(c_min, r_min, c_max - c_min + 1, r_max - r_min + 1);
   map.b = r_max < 0 ? cv::Mat() : binary(map.box);
 }
+
+/// B's nonzero cells row by row, in ascending columns: what G sums over (B is
+/// sparse, a few per cent of its box on the PhoXi bins), the same way in the
+/// grid search (evaluator.cpp, smoothBinary()) and the refinement
+/// (refine.cpp, WindowScorer::gAt()).
+struct NonzeroCells {
+  struct Cell {
+    int col;  ///< map column
+    float b;  ///< B there (1 from the engines)
+  };
+  std::vector<Cell> cells;
+  std::vector<int> row_end;  ///< per row of B: the end of its cells in `cells`
+  double mass = 0;           ///< Σ max(B, 0): n for n 1s
+
+  /// From `b` (CV_32F) whose column 0 is map column `col0`.
+  void build(const cv::Mat& b, int col0) {
+    cells.clear();
+    row_end.resize(static_cast<std::size_t>(b.rows));
+    mass = 0;
+    for (int r = 0; r < b.rows; ++r) {
+      const float* br = b.ptr<float>(r);
+      for (int c = 0; c < b.cols; ++c) {
+        if (br[c] == 0.0f) continue;
+        cells.push_back({col0 + c, br[c]});
+        mass += std::max(static_cast<double>(br[c]), 0.0);
+      }
+      row_end[static_cast<std::size_t>(r)] = static_cast<int>(cells.size());
+    }
+  }
+  /// The first of row r's cells in `cells`.
+  int rowBegin(int r) const { return r == 0 ? 0 : row_end[static_cast<std::size_t>(r) - 1]; }
+};
 
 /// The Gaussian g of eq. 3 on the cell grid: σ in cells, truncated at
 /// `half` = max(1, ⌈3σ⌉) cells, normalised over the integer offsets
