@@ -150,7 +150,8 @@ if(GRASPABILITY_WITH_BLIS)
   target_compile_definitions(graspability PRIVATE GRASPABILITY_HAVE_BLIS=1)
 endif()
 
-# I/O library: PCD and depth images in, JSON and PNG out (pulls pcl_io).
+# I/O library: PCD and depth images in, JSON, PNG, PLY and PCD out (through
+# the two plugins below for pcl_io and imgcodecs).
 set(GRASPABILITY_IO_SOURCES
   src/io/intrinsics.cpp
   src/io/npy.cpp
@@ -163,35 +164,45 @@ set(GRASPABILITY_IO_SOURCES
   src/io/pose.cpp
   src/io/overlay.cpp
   src/io/camera_view.cpp
-  src/io/image_codecs.cpp)
+  src/io/plugin.cpp
+  src/io/image_codecs.cpp
+  src/io/pcl_io_codecs.cpp)
 add_library(graspability_io ${GRASPABILITY_IO_SOURCES})
 add_library(graspability::io ALIAS graspability_io)
 graspability_library_defaults(graspability_io)
 target_link_libraries(graspability_io
-  PUBLIC graspability pcl_io
+  PUBLIC graspability
   PRIVATE nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
 set_target_properties(graspability_io PROPERTIES EXPORT_NAME io)
 # OpenCV's imgcodecs (PNG/TIFF) pulls in ~140 shared libraries (GDAL, GDCM,
-# ...), 75 % of the process start: a shared graspability_io opens it through
-# this plugin on the first image read or written (src/io/image_codecs.h), and
-# the plugin sits next to libgraspability_io in the build and install folders.
-# Its file name carries the version, and it answers with the version and
-# OpenCV's it was built with before it is used. A static graspability_io
-# (BUILD_SHARED_LIBS=OFF) links imgcodecs directly: there is no library folder
-# to find a plugin in.
+# ...), 75 % of the process start, and pcl_io (PCD, PLY) ~60 more (VTK,
+# OpenNI, ...), 35 ms of the 55 ms left: a shared graspability_io opens each
+# through a plugin on its first use (src/io/plugin.h, image_codecs.h,
+# pcl_io_codecs.h), and the plugins sit next to libgraspability_io in the
+# build and install folders. Their file names carry the version, and each
+# answers with graspability's version and OpenCV's or PCL's it was built with
+# before it is used. A static graspability_io (BUILD_SHARED_LIBS=OFF) links
+# imgcodecs and pcl_io directly: there is no library folder to find a plugin in.
 if(BUILD_SHARED_LIBS)
   add_library(graspability_imgcodecs MODULE src/io/imgcodecs_plugin.cpp)
-  target_compile_options(graspability_imgcodecs PRIVATE ${GRASPABILITY_WARNINGS})
-  target_include_directories(graspability_imgcodecs PRIVATE ${PROJECT_BINARY_DIR}/include)
   target_link_libraries(graspability_imgcodecs PRIVATE opencv_core opencv_imgcodecs)
-  set_target_properties(graspability_imgcodecs PROPERTIES CXX_VISIBILITY_PRESET hidden
-    OUTPUT_NAME "graspability_imgcodecs-${PROJECT_VERSION}")
+  add_library(graspability_pcl_io MODULE src/io/pcl_io_plugin.cpp)
+  target_link_libraries(graspability_pcl_io PRIVATE pcl_io)
+  foreach(plugin graspability_imgcodecs graspability_pcl_io)
+    target_compile_options(${plugin} PRIVATE ${GRASPABILITY_WARNINGS})
+    target_include_directories(${plugin} PRIVATE ${PROJECT_BINARY_DIR}/include)
+    set_target_properties(${plugin} PROPERTIES CXX_VISIBILITY_PRESET hidden
+      OUTPUT_NAME "${plugin}-${PROJECT_VERSION}")
+    add_dependencies(graspability_io ${plugin})
+  endforeach()
   target_compile_definitions(graspability_io PRIVATE
-    GRASPABILITY_IMGCODECS_PLUGIN="$<TARGET_FILE_NAME:graspability_imgcodecs>")
-  add_dependencies(graspability_io graspability_imgcodecs)
+    GRASPABILITY_IMGCODECS_PLUGIN="$<TARGET_FILE_NAME:graspability_imgcodecs>"
+    GRASPABILITY_PCL_IO_PLUGIN="$<TARGET_FILE_NAME:graspability_pcl_io>")
 else()
-  target_link_libraries(graspability_io PUBLIC opencv_imgcodecs)
-  target_compile_definitions(graspability_io PRIVATE GRASPABILITY_IMGCODECS_DIRECT=1)
+  target_sources(graspability_io PRIVATE src/io/pcl_io_plugin.cpp)
+  target_link_libraries(graspability_io PUBLIC opencv_imgcodecs pcl_io)
+  target_compile_definitions(graspability_io PRIVATE GRASPABILITY_IMGCODECS_DIRECT=1
+    GRASPABILITY_PCL_IO_DIRECT=1)
 endif()
 
 # Synthetic scenes with known answers (tests, `graspability synth`, examples):
@@ -284,8 +295,9 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/include/graspability/version.h
   DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/graspability)
 install(FILES LICENSE DESTINATION ${CMAKE_INSTALL_DOCDIR})
 # Two export sets: the core (and the synthetic scenes, which need nothing more)
-# and the io component, so that the package config loads pcl_io, VTK and
-# opencv_imgcodecs only for find_package(graspability COMPONENTS io).
+# and the io component, so that the package config looks for the io
+# component's dependencies (of a static build: pcl_io, VTK, opencv_imgcodecs)
+# only for find_package(graspability COMPONENTS io).
 install(TARGETS graspability graspability_synthetic EXPORT graspabilityTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
@@ -296,7 +308,7 @@ install(TARGETS graspability_io EXPORT graspabilityIoTargets
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 # Not exported: opened by libgraspability_io from its own folder.
 if(TARGET graspability_imgcodecs)
-  install(TARGETS graspability_imgcodecs LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+  install(TARGETS graspability_imgcodecs graspability_pcl_io LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 endif()
 if(GRASPABILITY_BUILD_APPS)
   install(TARGETS graspability_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

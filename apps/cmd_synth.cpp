@@ -3,19 +3,13 @@
 
 #include "commands.h"
 
-#include <graspability/io/atomic_file.h>
+#include <graspability/io/io.h>
 #include <graspability/synthetic/synthetic.h>
-
-#include <pcl/conversions.h>
-
-#include <pcl/io/pcd_io.h>
 
 #include <cmath>
 #include <cstdint>
 #include <iostream>
 #include <memory>
-#include <sstream>
-#include <stdexcept>
 #include <string>
 
 namespace graspability::cli {
@@ -34,15 +28,7 @@ void runSynth(const SynthOptions& o, const GlobalOptions& global) {
   scene.camera.noise_sigma_m = o.noise_mm / 1000.0;
   scene.camera.dropout_fraction = o.dropout;
   const pcl::PointCloud<pcl::PointXYZ>::Ptr cloud = renderScene(scene, o.seed);
-  // Encoded in memory, then replaced atomically: a failed write leaves no 0-byte or partial PCD.
-  pcl::PCLPointCloud2 blob;
-  pcl::toPCLPointCloud2(*cloud, blob);
-  std::ostringstream pcd;
-  pcl::PCDWriter writer;
-  if (writer.writeBinaryCompressed(pcd, blob, cloud->sensor_origin_, cloud->sensor_orientation_) != 0) {
-    throw std::runtime_error("cannot encode the PCD file '" + o.out + "'");
-  }
-  writeFileAtomic(o.out, pcd.str(), "PCD file");
+  savePcd(o.out, *cloud);  // atomic: a failed write leaves no 0-byte or partial PCD
   if (!global.quiet) {
     std::size_t finite = 0;
     for (const auto& p : *cloud) {

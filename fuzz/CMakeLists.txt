@@ -36,5 +36,5 @@ foreach(fuzzer ${GRASPABILITY_FUZZERS})
 endforeach()
 
 add_executable(fuzz_make_corpus make_corpus.cpp)
-target_link_libraries(fuzz_make_corpus PRIVATE graspability_io graspability_synthetic opencv_imgcodecs)
+target_link_libraries(fuzz_make_corpus PRIVATE graspability_io graspability_synthetic opencv_imgcodecs pcl_io)
 graspability_add_sanitizer_defaults(fuzz_make_corpus)

@@ -11,9 +11,10 @@ endif()
 # shared helper code (scene checks) linked into each of them.
 file(GLOB GRASPABILITY_TEST_SUPPORT CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp)
 add_library(graspability_test_support STATIC ${GRASPABILITY_TEST_SUPPORT})
-# opencv_imgcodecs: tests write and read their own images (the library opens it lazily).
+# opencv_imgcodecs and pcl_io: tests write and read their own images and PCD
+# files (the library opens both lazily, through its plugins).
 target_link_libraries(graspability_test_support PUBLIC graspability_io graspability_synthetic GTest::gtest
-  opencv_imgcodecs)
+  opencv_imgcodecs pcl_io)
 target_include_directories(graspability_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(graspability_test_support PUBLIC
   GRASPABILITY_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

@@ -123,16 +123,18 @@ TEST_F(Cli, UsageVersionAndHelp) {
   expectUsageError("--quiet --verbose synth --scene box --out " + file("x.pcd"), "--quiet");
 }
 
+/// The CLI run with glibc's loader listing every object it loads
+/// (LD_DEBUG=files; LD_DEBUG_OUTPUT would send its lines to a file instead of stderr).
+Result runListingLoads(const std::string& args) {
+  return run(args, true, "env -u LD_DEBUG_OUTPUT LD_DEBUG=files");
+}
+
 // OpenCV's imgcodecs (and its ~140 libraries) is opened only when an image
-// is read or written (src/io/image_codecs.h): glibc's loader lists every
-// object it loads under LD_DEBUG=files.
+// is read or written (src/io/image_codecs.h).
 TEST_F(Cli, ImageCodecsLoadOnlyForImages) {
   REQUIRE_CLI();
   const std::string scene = boxScene();
-  // LD_DEBUG_OUTPUT would send the loader's lines to a file instead of stderr.
-  auto loaded = [](const std::string& args) {
-    return run(args, true, "env -u LD_DEBUG_OUTPUT LD_DEBUG=files");
-  };
+  auto loaded = runListingLoads;
   const Result plain = loaded("-q detect " + scene + coarse() + " --json " + file("codecs.json"));
   ASSERT_EQ(plain.code, 0) << plain.output;
   ASSERT_NE(plain.output.find("libopencv_core"), std::string::npos)
@@ -149,6 +151,41 @@ TEST_F(Cli, ImageCodecsLoadOnlyForImages) {
   EXPECT_NE(image.output.find("libopencv_imgcodecs"), std::string::npos);
   const cv::Mat decoded = cv::imread(png, cv::IMREAD_COLOR);
   EXPECT_FALSE(decoded.empty()) << png;
+}
+
+// PCL's io (and VTK, OpenNI, ...) is opened only when a PCD file is read or
+// written or a PLY file written (src/io/pcl_io_codecs.h): a depth image in and
+// JSON out never load it.
+TEST_F(Cli, PclIoLoadsOnlyForPcdAndPly) {
+  REQUIRE_CLI();
+  const std::string data = GRASPABILITY_DATA_DIR "/gqcnn/";
+  const std::string npy = data + "examples/clutter/phoxi/dex-net_4.0/depth_0.npy";
+  const std::string depth_args = "-q detect " + npy + " --intrinsics " + data + "calib/phoxi.intr" +
+                                 " --resolution-mm 4 --max-levels 3 --top 1";
+  ASSERT_TRUE(fs::exists(npy)) << npy;
+  const Result plain = runListingLoads(depth_args + " --json " + file("pcl_io.json"));
+  ASSERT_EQ(plain.code, 0) << plain.output.substr(0, 2000);
+  ASSERT_NE(plain.output.find("libopencv_core"), std::string::npos)
+      << "LD_DEBUG=files lists no loaded objects:\n" << plain.output.substr(0, 2000);
+  if (plain.output.find("libgraspability_io") == std::string::npos)
+    GTEST_SKIP() << "a static graspability_io links pcl_io directly (no plugin)";
+  EXPECT_EQ(plain.output.find("libpcl_io"), std::string::npos);
+  EXPECT_EQ(plain.output.find("libvtk"), std::string::npos);
+  EXPECT_EQ(plain.output.find("libgraspability_pcl_io"), std::string::npos);
+
+  const std::string ply = file("pcl_io.ply");
+  const Result with_ply = runListingLoads(depth_args + " --ply " + ply);
+  ASSERT_EQ(with_ply.code, 0) << with_ply.output.substr(0, 2000);
+  EXPECT_NE(with_ply.output.find("libgraspability_pcl_io"), std::string::npos);
+  EXPECT_NE(with_ply.output.find("libpcl_io"), std::string::npos);
+  pcl::PolygonMesh mesh;
+  ASSERT_EQ(pcl::io::loadPLYFile(ply, mesh), 0) << ply;
+  EXPECT_GT(mesh.cloud.width * mesh.cloud.height, 1000u);
+  EXPECT_FALSE(mesh.polygons.empty());
+
+  const Result pcd = runListingLoads("-q detect " + boxScene() + coarse() + " --json " + file("pcl_io_pcd.json"));
+  ASSERT_EQ(pcd.code, 0) << pcd.output.substr(0, 2000);
+  EXPECT_NE(pcd.output.find("libgraspability_pcl_io"), std::string::npos);
 }
 
 // bench reads only what it is given and writes to the current folder by default.

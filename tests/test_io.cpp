@@ -452,6 +452,35 @@ TEST(Pcd, RoundTripAllEncodings) {
   EXPECT_FALSE(graspability::loadPcd(b)->is_dense);
 }
 
+// savePcd(): binary_compressed through PCL's writer, read back point for
+// point with the viewpoint; a write that cannot happen names the file and
+// leaves the target as it was.
+TEST(Pcd, SavePcdRoundTripAndFailure) {
+  TempDir dir;
+  auto cloud = smallCloud(9, 5);
+  cloud.sensor_origin_ = Eigen::Vector4f(0.1f, -0.2f, 0.3f, 0.0f);
+  cloud.sensor_orientation_ = Eigen::Quaternionf(Eigen::AngleAxisf(0.5f, Eigen::Vector3f(0, 0, 1)));
+  const std::string path = dir.file("saved.pcd");
+  graspability::savePcd(path, cloud);
+  const auto back = graspability::loadPcd(path);
+  expectSameCloud(*back, cloud, 0.f);
+  EXPECT_FALSE(back->is_dense);
+  EXPECT_TRUE(back->sensor_origin_.head<3>().isApprox(cloud.sensor_origin_.head<3>(), 1e-6f));
+  EXPECT_TRUE(back->sensor_orientation_.isApprox(cloud.sensor_orientation_, 1e-6f));
+  std::ifstream in(path, std::ios::binary);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("DATA binary_compressed"), std::string::npos);
+
+  const std::string missing_folder = dir.file("no/such/folder/x.pcd");
+  try {
+    graspability::savePcd(missing_folder, cloud);
+    ADD_FAILURE() << "savePcd into a missing folder did not throw";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find(missing_folder), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(fs::exists(missing_folder));
+}
+
 TEST(Pcd, DoubleCoordinatesAndExtraFields) {
   TempDir dir;
   const std::string path = dir.file("double.pcd");

@@ -7,9 +7,10 @@
 #include <graspability/io/atomic_file.h>
 #include <graspability/io/io.h>
 
+#include "io/pcl_io_codecs.h"
+
 #include <pcl/PolygonMesh.h>
 #include <pcl/conversions.h>
-#include <pcl/io/ply_io.h>
 
 #include <opencv2/imgproc.hpp>
 
@@ -276,7 +277,13 @@ void writeGraspPly(const std::string& path, const pcl::PointCloud<pcl::PointXYZ>
   const int fd = mkstemp(tmp);
   if (fd < 0) throw std::runtime_error("cannot write PLY file '" + path + "': no temporary file");
   close(fd);
-  const int rc = pcl::io::savePLYFileBinary(tmp, mesh);
+  int rc = -1;
+  try {
+    rc = io_detail::savePlyBinary(tmp, mesh);
+  } catch (...) {
+    std::remove(tmp);
+    throw;
+  }
   std::ifstream in(tmp, std::ios::binary);
   const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   in.close();

@@ -4,10 +4,13 @@
 
 #include <graspability/io/io.h>
 
+#include <graspability/io/atomic_file.h>
+
 #include "io/io_util.h"
+#include "io/pcl_io_codecs.h"
 
 #include <pcl/PCLPointCloud2.h>
-#include <pcl/io/pcd_io.h>
+#include <pcl/conversions.h>
 
 #include <algorithm>
 #include <cctype>
@@ -503,14 +506,13 @@ pcl::PointCloud<pcl::PointXYZ>::Ptr loadPcd(const std::string& path) {
   // redefine the fields and sizes after our checks: crashes, use after free,
   // terabyte allocations; see fuzz/regressions/fuzz_pcd/).
   pcl::PCLPointCloud2 blob = emptyBlob(header);
-  pcl::PCDReader reader;
   int rc = -1;
   try {
     if (header.data == "ascii") {
       checkAsciiBody(path, header);
       std::ifstream in(path, std::ios::binary);
       in.seekg(static_cast<std::streamoff>(header.data_offset));
-      rc = reader.readBodyASCII(in, blob, pcl::PCDReader::PCD_V7);
+      rc = io_detail::readPcdBodyAscii(in, blob);
     } else {
       const bool compressed = header.data == "binary_compressed";
       // checkBody() bounded both sizes by the file (and the compressed block's
@@ -523,7 +525,7 @@ pcl::PointCloud<pcl::PointXYZ>::Ptr loadPcd(const std::string& path) {
         bytes = 8 + static_cast<std::uint64_t>(compressed_size);
       }
       const std::vector<unsigned char> body = readBytes(path, header.data_offset, bytes);
-      rc = reader.readBodyBinary(body.data(), blob, pcl::PCDReader::PCD_V7, compressed, 0);
+      rc = io_detail::readPcdBodyBinary(body.data(), blob, compressed);
     }
   } catch (const std::runtime_error&) {
     throw;
@@ -558,6 +560,17 @@ pcl::PointCloud<pcl::PointXYZ>::Ptr loadPcd(const std::string& path) {
   cloud->sensor_origin_ = header.origin;
   cloud->sensor_orientation_ = header.orientation;
   return cloud;
+}
+
+void savePcd(const std::string& path, const pcl::PointCloud<pcl::PointXYZ>& cloud) {
+  // Encoded in memory, then replaced atomically: a failed write leaves no 0-byte or partial PCD.
+  pcl::PCLPointCloud2 blob;
+  pcl::toPCLPointCloud2(cloud, blob);
+  std::ostringstream pcd;
+  if (io_detail::writePcdBinaryCompressed(pcd, blob, cloud.sensor_origin_, cloud.sensor_orientation_) != 0) {
+    throw std::runtime_error("cannot encode the PCD file '" + path + "' (PCL's PCD writer failed)");
+  }
+  writeFileAtomic(path, pcd.str(), "PCD file");
 }
 
 }  // namespace graspability

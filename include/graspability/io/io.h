@@ -1,11 +1,13 @@
 #pragma once
 /// @file io/io.h
 /// @brief Inputs (PCD clouds, depth images with intrinsics, bin-picking height
-///        map images) and outputs (JSON, overlay PNG). Lives in
-///        graspability::io (links pcl_io; OpenCV's imgcodecs is opened on the
-///        first image read or written, through the plugin
-///        libgraspability_imgcodecs installed next to libgraspability_io, and a
-///        missing plugin is a std::runtime_error naming it).
+///        map images) and outputs (JSON, overlay PNG, PLY, PCD). Lives in
+///        graspability::io. PCL's io (with VTK) and OpenCV's imgcodecs are
+///        opened on first use, through the plugins libgraspability_pcl_io (the
+///        first PCD read or written, or PLY written) and
+///        libgraspability_imgcodecs (the first image read or written),
+///        installed next to libgraspability_io; a missing plugin is a
+///        std::runtime_error naming it.
 
 #include <graspability/ranking/grasp.h>
 #include <graspability/hand/hand_model.h>
@@ -59,6 +61,13 @@ void checkIntrinsicsSize(const Intrinsics& intrinsics, int cols, int rows,
 ///         empty, truncated or inconsistent file (WIDTH×HEIGHT ≠ POINTS, no
 ///         x/y/z fields, bad VIEWPOINT, corrupted body with the point and line).
 pcl::PointCloud<pcl::PointXYZ>::Ptr loadPcd(const std::string& path);
+
+/// Writes `cloud` as a binary_compressed PCD (x, y, z as float32; its width,
+/// height and VIEWPOINT from sensor_origin_ and sensor_orientation_), encoded
+/// in memory and then written with writeFileAtomic(): a failed write leaves
+/// the target as it was. loadPcd() reads it back point for point.
+/// @throws std::runtime_error naming the file if it cannot be encoded or written.
+void savePcd(const std::string& path, const pcl::PointCloud<pcl::PointXYZ>& cloud);
 
 /// Reads a depth image as CV_32F metres; every pixel without data (0, negative
 /// or non-finite in the file) is NaN in the result. Formats: 16-bit PNG/TIFF
