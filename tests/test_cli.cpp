@@ -3,6 +3,7 @@
 // tests/CMakeLists.txt); the tests skip when it is unset.
 
 #include <graspability/io/io.h>
+#include <graspability/synthetic/synthetic.h>
 #include <graspability/version.h>
 
 #include "support/grasp_checks.h"
@@ -23,6 +24,7 @@
 #include <sys/wait.h>
 
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -158,11 +160,28 @@ TEST_F(Cli, ImageCodecsLoadOnlyForImages) {
 // JSON out never load it.
 TEST_F(Cli, PclIoLoadsOnlyForPcdAndPly) {
   REQUIRE_CLI();
-  const std::string data = GRASPABILITY_DATA_DIR "/gqcnn/";
-  const std::string npy = data + "examples/clutter/phoxi/dex-net_4.0/depth_0.npy";
-  const std::string depth_args = "-q detect " + npy + " --intrinsics " + data + "calib/phoxi.intr" +
-                                 " --resolution-mm 4 --max-levels 3 --top 1";
-  ASSERT_TRUE(fs::exists(npy)) << npy;
+  // The box scene's depth as a float32 .npy (metres, NaN without data), with
+  // the synthetic camera's intrinsics.
+  const auto cloud = gr::loadPcd(boxScene());
+  const std::string npy = file("box_depth.npy");
+  {
+    std::string header = "{'descr': '<f4', 'fortran_order': False, 'shape': (" +
+                         std::to_string(cloud->height) + ", " + std::to_string(cloud->width) + "), }";
+    while ((10 + header.size() + 1) % 64 != 0) header += ' ';
+    header += '\n';
+    std::ofstream out(npy, std::ios::binary);
+    const std::uint16_t header_len = static_cast<std::uint16_t>(header.size());
+    out.write("\x93NUMPY\x01\x00", 8);
+    out.put(static_cast<char>(header_len & 0xff));
+    out.put(static_cast<char>(header_len >> 8));
+    out << header;
+    for (const auto& p : *cloud) out.write(reinterpret_cast<const char*>(&p.z), sizeof(float));
+    ASSERT_TRUE(out.good()) << npy;
+  }
+  const auto camera = gr::makeNamedScene("box", 1).camera;
+  const std::string intrinsics = std::to_string(camera.fx) + "," + std::to_string(camera.fy) + "," +
+                                 std::to_string(camera.cx) + "," + std::to_string(camera.cy);
+  const std::string depth_args = "-q detect " + npy + " --intrinsics " + intrinsics + coarse();
   const Result plain = runListingLoads(depth_args + " --json " + file("pcl_io.json"));
   ASSERT_EQ(plain.code, 0) << plain.output.substr(0, 2000);
   ASSERT_NE(plain.output.find("libopencv_core"), std::string::npos)
