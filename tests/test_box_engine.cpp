@@ -295,8 +295,19 @@ TEST(ExactEngines, GraspableBatchEqualsTheBinarisedResponses) {
   half.contact = masks[2].contact.clone();
   half.contact(cv::Rect(pad + 20, pad + 25, 3, 2)).setTo(0.5f);
   masks.push_back(half);
-  box->setLevels(masks);
-  const std::size_t n_levels = masks.size();
+  int graspable_maps = 0, contact_maps = 0, maps = 0;
+  // Once as they are, and once as a batch of more levels than the box
+  // engine packs into one word per cell (16: it then gathers each level's
+  // masks on their own).
+  for (const int copies : {1, 3}) {
+  SCOPED_TRACE("the levels " + std::to_string(copies) + " times");
+  std::vector<g::LevelMasks> batch;
+  for (int copy = 0; copy < copies; ++copy) batch.insert(batch.end(), masks.begin(), masks.end());
+  if (copies > 1) {
+    ASSERT_GT(batch.size(), 16u);
+  }
+  box->setLevels(batch);
+  const std::size_t n_levels = batch.size();
   std::vector<g::HandState> states = g::makeStateGrid(hand, 0.01, 0.35);
   // Angles a hair off the axes (cos or sin about 1e-12: cells whose node
   // coordinates fall a rounding step below an integer) and openings whose
@@ -311,9 +322,13 @@ TEST(ExactEngines, GraspableBatchEqualsTheBinarisedResponses) {
     bool any_contact = false;
     bool seen = false;
   };
-  int graspable_maps = 0, contact_maps = 0, maps = 0;
-  for (float bar : {0.0f, 0.5f, 4.0f, 30.0f, 1e9f}) {
-    for (float tol : {0.0f, 0.25f, 3.0f}) {
+  // (The large batch at two bars and one tolerance: it tests the gather, not the bars.)
+  const std::vector<float> bar_values =
+      copies == 1 ? std::vector<float>{0.0f, 0.5f, 4.0f, 30.0f, 1e9f} : std::vector<float>{0.5f, 4.0f};
+  const std::vector<float> tol_values =
+      copies == 1 ? std::vector<float>{0.0f, 0.25f, 3.0f} : std::vector<float>{0.25f};
+  for (float bar : bar_values) {
+    for (float tol : tol_values) {
       const std::vector<float> bars(states.size(), bar);
       auto run = [&](bool fast) {
         std::vector<Out> out(n_levels * states.size());
@@ -349,6 +364,7 @@ TEST(ExactEngines, GraspableBatchEqualsTheBinarisedResponses) {
         graspable_maps += !slow[i].box.empty();
       }
     }
+  }
   }
   // The cases are not vacuous: some maps have contact without B, some have B.
   EXPECT_GT(graspable_maps, 0);

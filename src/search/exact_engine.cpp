@@ -515,6 +515,27 @@ void gatherNearest(const cv::Mat& src, const std::vector<int>& index, int k0, in
   }
 }
 
+/// words |= mask << bit over `n` cells: one level's 0/1 byte mask into its
+/// bit of the packed masks (BoxEngine::setLevels()).
+GRASPABILITY_SIMD_CLONES void orBit(const unsigned char* mask, std::size_t n, int bit, std::uint32_t* words) {
+  for (std::size_t i = 0; i < n; ++i) words[i] |= static_cast<std::uint32_t>(mask[i]) << bit;
+}
+
+/// dst(k, l) = words at the cell index(k, l) (0 outside it) on row k's nodes
+/// [l0, l1): the packed masks of every level of the batch in one gather.
+GRASPABILITY_SIMD_CLONES void gatherWords(const std::uint32_t* words, const int* index, int l0, int l1,
+                                          std::uint32_t* dst) {
+  for (int l = l0; l < l1; ++l) {
+    const int i = index[l];
+    dst[l] = i >= 0 ? words[i] : 0u;
+  }
+}
+
+/// out[l] = bit `bit` of words[l] as 0.0f / 1.0f on [l0, l1).
+GRASPABILITY_SIMD_CLONES void extractBit(const std::uint32_t* words, int l0, int l1, int bit, float* out) {
+  for (int l = l0; l < l1; ++l) out[l] = static_cast<float>((words[l] >> bit) & 1u);
+}
+
 /// `mask` (CV_32F, continuous) as CV_8U when every value is exactly +0 or 1
 /// (bit for bit: a −0 keeps the float mask), else an empty matrix. Blocks of
 /// values are tested without branches (vectorised), and a mask that is not
@@ -683,6 +704,7 @@ struct TurnedLookup {
   std::vector<int> node;
   std::vector<float> wl, wk;
   std::vector<int> row_begin, row_end;
+  std::vector<int> row_k;  ///< build()'s scratch: the node row of each cell of one map row
 
   /// For the map cells (i, j) at node coordinates A·(j, i, 1), on an
   /// n_rows × n_cols grid.
@@ -693,24 +715,44 @@ struct TurnedLookup {
     wk.resize(n);
     row_begin.assign(static_cast<std::size_t>(n_rows), n_cols);
     row_end.assign(static_cast<std::size_t>(n_rows), 0);
+    row_k.resize(static_cast<std::size_t>(cols));
     for (int i = 0; i < rows; ++i) {
       const double l0 = a(0, 1) * i + a(0, 2), k0 = a(1, 1) * i + a(1, 2);
+      const std::size_t first = static_cast<std::size_t>(i) * static_cast<std::size_t>(cols);
+      int* nd = node.data() + first;
+      float* ul = wl.data() + first;
+      float* uk = wk.data() + first;
+      int* kr = row_k.data();
+      // Without branches (vectorised): a cell off the grid gets node −1 and
+      // row −1 (its weights are never read).
       for (int j = 0; j < cols; ++j) {
-        const std::size_t at = static_cast<std::size_t>(i) * static_cast<std::size_t>(cols) +
-                               static_cast<std::size_t>(j);
         const double lf = l0 + a(0, 0) * j, kf = k0 + a(1, 0) * j;
         const int l = static_cast<int>(lf + kFloorOffset) - kFloorOffset;
         const int k = static_cast<int>(kf + kFloorOffset) - kFloorOffset;
-        if (l < 0 || k < 0 || l + 1 >= n_cols || k + 1 >= n_rows) {
-          node[at] = -1;
+        const bool on = l >= 0 && k >= 0 && l + 1 < n_cols && k + 1 < n_rows;
+        nd[j] = on ? k * n_cols + l : -1;
+        kr[j] = on ? k : -1;
+        ul[j] = static_cast<float>(lf - l);
+        uk[j] = static_cast<float>(kf - k);
+      }
+      // The node rows' ranges, per run of cells on one node row k (along a
+      // map row k changes only every few cells): the same minima and maxima
+      // as per cell.
+      for (int j = 0; j < cols;) {
+        const int k = kr[j];
+        if (k < 0) {
+          ++j;
           continue;
         }
-        node[at] = k * n_cols + l;
-        wl[at] = static_cast<float>(lf - l);
-        wk[at] = static_cast<float>(kf - k);
+        int lo = nd[j] - k * n_cols, hi = lo;
+        for (++j; j < cols && kr[j] == k; ++j) {
+          const int l = nd[j] - k * n_cols;
+          lo = std::min(lo, l);
+          hi = std::max(hi, l);
+        }
         for (int kk : {k, k + 1}) {
-          row_begin[static_cast<std::size_t>(kk)] = std::min(row_begin[static_cast<std::size_t>(kk)], l);
-          row_end[static_cast<std::size_t>(kk)] = std::max(row_end[static_cast<std::size_t>(kk)], l + 2);
+          row_begin[static_cast<std::size_t>(kk)] = std::min(row_begin[static_cast<std::size_t>(kk)], lo);
+          row_end[static_cast<std::size_t>(kk)] = std::max(row_end[static_cast<std::size_t>(kk)], hi + 2);
         }
       }
     }
@@ -821,10 +863,11 @@ class BoxEngine final : public TemplateEngine {
   std::string name() const override { return "exact-box"; }
   int batchSize() const override { return 64; }
   /// Per level the masks and their 0/1 byte copies only (10 bytes per padded
-  /// cell; the FFT engine keeps their spectra too, 16): twice its levels in
-  /// about 5/4 of its memory (work_budget.cpp), and the turned grid of each angle
-  /// is built once for them all.
-  int levelBatchSize() const override { return 12; }
+  /// cell; the FFT engine keeps their spectra too, 16), and per batch their
+  /// bits (4 bytes per padded cell, packed_): twice its levels in about 5/4
+  /// of its memory (work_budget.cpp), and the turned grid of each angle is
+  /// built, and the packed masks gathered to it, once for them all.
+  int levelBatchSize() const override { return 12; }  // at most kCollisionBit (packed_)
   bool groupsStatesByAngle() const override { return true; }
 
   void setLevels(const std::vector<LevelMasks>& levels) override {
@@ -846,6 +889,24 @@ class BoxEngine final : public TemplateEngine {
       gather_masks_[i].collision = collision_bytes.empty() ? masks_[i].collision : collision_bytes;
       // 0/1 bytes: a 0/1 mask; else (a −0, or other values) the full test.
       binary_collision_[i] = !collision_bytes.empty() || isBinary(masks_[i].collision);
+    }
+    // The byte masks as bits of one word per cell (a batch larger than the
+    // bits allow, or a mask that is not 0/1, is gathered level by level).
+    packed_contact_.assign(masks_.size(), false);
+    packed_collision_.assign(masks_.size(), false);
+    packed_ = cv::Mat();
+    if (masks_.size() > static_cast<std::size_t>(kCollisionBit)) return;
+    for (std::size_t i = 0; i < masks_.size(); ++i) {
+      packed_contact_[i] = gather_masks_[i].contact.type() == CV_8U;
+      packed_collision_[i] = gather_masks_[i].collision.type() == CV_8U;
+      if (!packed_contact_[i] && !packed_collision_[i]) continue;
+      if (packed_.empty()) packed_ = cv::Mat::zeros(masks_.front().contact.size(), CV_32S);
+      auto* words = reinterpret_cast<std::uint32_t*>(packed_.ptr<int>());
+      if (packed_contact_[i])
+        orBit(gather_masks_[i].contact.ptr<unsigned char>(), packed_.total(), static_cast<int>(i), words);
+      if (packed_collision_[i])
+        orBit(gather_masks_[i].collision.ptr<unsigned char>(), packed_.total(),
+              kCollisionBit + static_cast<int>(i), words);
     }
   }
 
@@ -1176,6 +1237,11 @@ class BoxEngine final : public TemplateEngine {
     TurnedLookup lookup;               // per angle: where the map cells sample the grid
     Region region;                     // per angle: the nodes computed
     std::vector<int> mask_index;       // per angle: the mask cell of each node (nearestIndex())
+    /// Per angle: the packed masks (BoxEngine::packed_) gathered to the
+    /// nodes [words_lo, words_hi) of each row, as the levels ask for them
+    /// (gatherLevelMask()); CV_32S holding std::uint32_t.
+    cv::Mat turned_words;
+    std::vector<int> words_lo, words_hi;
     // graspableBatch() only:
     cv::Mat flags;                     // per node: bit 0 T >= bar, bit 1 C <= tolerance
     cv::Mat quad;                      // per node: the flags of the 2 × 2 nodes from it, or-ed
@@ -1453,6 +1519,47 @@ class BoxEngine final : public TemplateEngine {
     return s;
   }
 
+  /// gatherNearest() of one level's contact or collision mask into `dst`
+  /// (rows [k0, k1), there the nodes [max(begin[k], c0), min(end[k], c1)); 0
+  /// on the rest of [c0, c1)): from the packed masks gathered to the turned
+  /// grid (each row's gathered span grown to the nodes asked for) where the
+  /// mask is packed, else from the mask itself.
+  void gatherLevelMask(Scratch& s, std::size_t level, bool collision, int k0, int k1,
+                       const std::vector<int>& begin, const std::vector<int>& end, int c0, int c1,
+                       cv::Mat& dst) const {
+    const bool packed = collision ? packed_collision_[level] : packed_contact_[level];
+    if (!packed) {
+      const GatherMasks& src = gather_masks_[level];
+      gatherNearest(collision ? src.collision : src.contact, s.mask_index, k0, k1, begin, end, c0, c1, dst);
+      return;
+    }
+    const int bit = static_cast<int>(level) + (collision ? kCollisionBit : 0);
+    const auto* words = reinterpret_cast<const std::uint32_t*>(packed_.ptr<int>());
+    const int n_cols = dst.cols;
+    for (int k = k0; k < k1; ++k) {
+      const std::size_t at = static_cast<std::size_t>(k);
+      float* out = dst.ptr<float>(k);
+      std::fill(out + c0, out + c1, 0.0f);
+      const int l0 = std::max(begin[at], c0), l1 = std::min(end[at], c1);
+      if (l0 >= l1) continue;
+      auto* row = reinterpret_cast<std::uint32_t*>(s.turned_words.ptr<int>(k));
+      const int* index = s.mask_index.data() + at * static_cast<std::size_t>(n_cols);
+      int& lo = s.words_lo[at];
+      int& hi = s.words_hi[at];
+      if (lo >= hi) {
+        gatherWords(words, index, l0, l1, row);
+        lo = l0;
+        hi = l1;
+      } else {
+        if (l0 < lo) gatherWords(words, index, l0, lo, row);
+        if (l1 > hi) gatherWords(words, index, hi, l1, row);
+        lo = std::min(lo, l0);
+        hi = std::max(hi, l1);
+      }
+      extractBit(row, l0, l1, bit, out);
+    }
+  }
+
   void angleGroup(const HandState* states, const int* members, int n_members, const Output& output) const {
     Scratch& s = threadScratch();
     const double inv_res = 1.0 / bank_.resolution_m();
@@ -1490,6 +1597,11 @@ class BoxEngine final : public TemplateEngine {
     s.region.build(s.lookup, n_rows, n_cols, pad);
     nearestIndex(to_masks, padded.height, padded.width, s.region.g_row0, s.region.g_row1,
                  s.region.g_begin, s.region.g_end, n_cols, s.mask_index);
+    if (!packed_.empty()) {
+      s.turned_words.create(n_rows, n_cols, CV_32S);
+      s.words_lo.assign(static_cast<std::size_t>(n_rows), 0);
+      s.words_hi.assign(static_cast<std::size_t>(n_rows), 0);
+    }
     // With every contact bar above the flags' slack, only the nodes near a
     // level's contact cells can be flagged (contactSpans()); elsewhere F_t is
     // exactly 0 and B is 0.
@@ -1539,25 +1651,21 @@ class BoxEngine final : public TemplateEngine {
       // The collision side near contact too (collisionSpans()) when its sums
       // are exact, so that they are the full grid's there.
       const bool near_collision = near_contact && binary_collision_[level] && collision_unit > 0;
-      const GatherMasks& src = gather_masks_[level];
       const Scratch::Near& nc = s.near_c.box;
       if (near_collision) {
         collisionSpans(s, collision_reach_l, collision_reach_k);
         if (nc.f_row0 < nc.f_row1) {
-          gatherNearest(src.collision, s.mask_index, nc.g_row0, nc.g_row1, rg.g_begin, rg.g_end, nc.c0, nc.c1,
-                        s.turned_c);
+          gatherLevelMask(s, level, true, nc.g_row0, nc.g_row1, rg.g_begin, rg.g_end, nc.c0, nc.c1, s.turned_c);
         }
       }
       if (near_contact) {
         // The contact side near the contact cells only (contactSpans()).
         const Scratch::Near& nr = s.near;
         if (!near_collision) {
-          gatherNearest(src.collision, s.mask_index, rg.g_row0, rg.g_row1, rg.g_begin, rg.g_end, 0, n_cols,
-                        s.turned_c);
+          gatherLevelMask(s, level, true, rg.g_row0, rg.g_row1, rg.g_begin, rg.g_end, 0, n_cols, s.turned_c);
         }
         if (nr.f_row0 < nr.f_row1) {
-          gatherNearest(src.contact, s.mask_index, nr.g_row0, nr.g_row1, rg.g_begin, rg.g_end, nr.c0, nr.c1,
-                        s.turned_t);
+          gatherLevelMask(s, level, false, nr.g_row0, nr.g_row1, rg.g_begin, rg.g_end, nr.c0, nr.c1, s.turned_t);
           acrossSums(s.turned_t, nr.g_row0, nr.g_row1, nr.f_row0, nr.f_row1, nr.c0, nr.c1, -half_b, half_b,
                      s.across_run, s.across_t);
           rowPrefix(s.across_t, nr.f_row0, nr.f_row1, s.p_begin, s.p_end, s.prefix_t);
@@ -1762,6 +1870,15 @@ class BoxEngine final : public TemplateEngine {
     cv::Mat contact, collision;
   };
   std::vector<GatherMasks> gather_masks_;
+  /// Per padded cell, the 0/1 masks of the batch's levels as bits: bit
+  /// `level` the contact mask, bit kCollisionBit + `level` the collision
+  /// mask, where that mask is 0/1 (packed_contact_, packed_collision_); CV_32S
+  /// holding std::uint32_t. Each angle gathers it once (gatherWords()) instead of
+  /// every level's masks one by one: the same 0/1 values, one random read per
+  /// node instead of one per level and mask.
+  cv::Mat packed_;
+  std::vector<bool> packed_contact_, packed_collision_;
+  static constexpr int kCollisionBit = 16;
   /// Per level of the batch: the collision mask is 0/1, so its sums across
   /// and along are exact (collisionAcross()) and can be taken near contact only.
   std::vector<bool> binary_collision_;

@@ -23,8 +23,9 @@ namespace {
 //          collision masks 8 / P + their spectra 8 / F (F: the FFT's cells,
 //          fftFriendlySize() of each padded side); the map 4 / M. The
 //          box-sum engine keeps the masks and their 0/1 byte copies, 10 / P,
-//          for 12 levels per batch. One batch is held at a time; the model
-//          takes the larger of the two engines'.
+//          for 12 levels per batch, and the batch's 0/1 masks packed as bits,
+//          4 / P. One batch is held at a time; the model takes the larger of
+//          the two engines'.
 //  worker: 2 template spectra 8 + correlation buffers 8 + FFT scratch 4 = 20 / F,
 //          thread-local T and C maps 8 / M, two templates; the evaluator's G
 //          4 / M and B's nonzero cells (column and value) up to 8 / M, and the
@@ -37,6 +38,7 @@ namespace {
 constexpr double kMaskBytesPerPaddedCell = 8.0;
 constexpr double kSpectrumBytesPerFftCell = 8.0;
 constexpr double kBoxLevelBytesPerPaddedCell = 10.0;
+constexpr double kBoxPackedBytesPerPaddedCell = 4.0;
 constexpr double kThreadBytesPerFftCell = 20.0;
 constexpr double kThreadBytesPerCell = 20.0;
 // TemplateBank's limit (src/template_bank.cpp, kMaxTemplateSide_px).
@@ -111,7 +113,8 @@ WorkEstimate estimateSearchWork(const HeightMap& map, const HandModel& hand,
   const double box_batch = std::min(levels, params.stop_score > 0.0 ? 2.0 : 12.0);
   const double fft_level_bytes = kMaskBytesPerPaddedCell * padded + kSpectrumBytesPerFftCell * fft_cells;
   const double level_bytes =
-      std::max(fft_level_bytes * fft_batch, kBoxLevelBytesPerPaddedCell * padded * box_batch);
+      std::max(fft_level_bytes * fft_batch,
+               kBoxLevelBytesPerPaddedCell * padded * box_batch + kBoxPackedBytesPerPaddedCell * padded);
   e.shared_bytes = level_bytes + 4.0 * static_cast<double>(e.cells);
   e.per_thread_bytes = kThreadBytesPerFftCell * fft_cells +
                        kThreadBytesPerCell * static_cast<double>(e.cells) +
