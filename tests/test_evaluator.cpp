@@ -149,6 +149,89 @@ TEST(LevelMasks, UnknownBackgroundAndPadding) {
   EXPECT_THROW(gr::makeLevelMasks(bad, h, w, 1, true), std::invalid_argument);
 }
 
+// The variable-insertion masks (support, clearance, minimum grip, shadow
+// ceiling, background) on every cell of a random map with unknown and
+// infinite heights and heights on the rule's bounds, against the rule of
+// level_masks.h written out per cell in the map's float precision.
+TEST(LevelMasks, VariableInsertionFollowsTheRuleOnEveryCell) {
+  std::mt19937 rng(7);
+  const int rows = 23, cols = 37, pad = 3;
+  const float level = 0.04f;
+  std::vector<float> special{kNaN, std::numeric_limits<float>::infinity(),
+                             -std::numeric_limits<float>::infinity(), level, level - 0.015f,
+                             0.0f, -0.0f};
+  std::uniform_real_distribution<float> height(-0.01f, 0.08f);
+  gr::HeightMap map;
+  map.height_m.create(rows, cols, CV_32F);
+  map.background = cv::Mat::zeros(rows, cols, CV_8U);
+  map.support_m.create(rows, cols, CV_32F);
+  map.unknown_ceiling_m.create(rows, cols, CV_32F);
+  for (int r = 0; r < rows; ++r) {
+    for (int c = 0; c < cols; ++c) {
+      const int pick = static_cast<int>(rng() % 12);
+      map.height_m.at<float>(r, c) =
+          pick < static_cast<int>(special.size()) ? special[static_cast<std::size_t>(pick)] : height(rng);
+      map.background.at<unsigned char>(r, c) = rng() % 5 == 0 ? 1 : 0;
+      map.support_m.at<float>(r, c) = height(rng) * 0.5f;
+      map.unknown_ceiling_m.at<float>(r, c) = height(rng);
+    }
+  }
+  gr::LevelMaskParams p;
+  p.insertion_depth_m = 0.015;
+  p.min_grip_depth_m = 0.006;
+  p.floor_clearance_m = 0.002;
+  p.constant_support_m = 0.01;
+  int contact = 0, collision = 0, cells = 0;
+  for (const bool use_support : {true, false}) {
+    for (const bool use_ceiling : {true, false}) {
+      for (const bool use_background : {true, false}) {
+        for (const bool unknown_is_obstacle : {true, false}) {
+          gr::HeightMap m = map;
+          if (!use_support) m.support_m = cv::Mat();
+          if (!use_ceiling) m.unknown_ceiling_m = cv::Mat();
+          if (!use_background) m.background = cv::Mat();
+          p.unknown_is_obstacle = unknown_is_obstacle;
+          const gr::LevelMasks masks = gr::makeLevelMasks(m, level, pad, p);
+          const float deepest = static_cast<float>(level - p.insertion_depth_m);
+          const float grip = static_cast<float>(p.min_grip_depth_m);
+          const float clearance = static_cast<float>(p.floor_clearance_m);
+          for (int r = 0; r < rows; ++r) {
+            for (int c = 0; c < cols; ++c) {
+              const float support =
+                  use_support ? m.support_m.at<float>(r, c) : static_cast<float>(p.constant_support_m);
+              const float stop = std::max(deepest, support + clearance);
+              const bool grips = level - stop >= grip - 1e-6f;
+              const float h = m.height_m.at<float>(r, c);
+              float want_t = 0.0f, want_c = 0.0f;
+              if (!std::isfinite(h)) {
+                if (use_ceiling) {
+                  const float unknown_stop = std::max(stop, m.unknown_ceiling_m.at<float>(r, c) + clearance);
+                  want_c = level - unknown_stop >= grip - 1e-6f ? 0.0f : 1.0f;
+                } else {
+                  want_c = unknown_is_obstacle ? 1.0f : 0.0f;
+                }
+              } else {
+                const bool background = use_background && m.background.at<unsigned char>(r, c) != 0;
+                want_t = !background && grips && h >= level ? 1.0f : 0.0f;
+                want_c = h >= stop ? 1.0f : 0.0f;
+              }
+              ASSERT_EQ(masks.contact.at<float>(r + pad, c + pad), want_t) << r << " " << c << " h " << h;
+              ASSERT_EQ(masks.collision.at<float>(r + pad, c + pad), want_c) << r << " " << c << " h " << h;
+              contact += want_t > 0;
+              collision += want_c > 0;
+              ++cells;
+            }
+          }
+        }
+      }
+    }
+  }
+  // Not vacuous: both masks take both values.
+  EXPECT_GT(contact, 0);
+  EXPECT_LT(collision, cells);
+  EXPECT_GT(collision, contact);
+}
+
 // ---------------------------------------------------------------- levels, sigma
 
 TEST(Levels, FromTopDownWhileFingertipsStayAboveTheFloor) {

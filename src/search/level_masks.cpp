@@ -4,6 +4,7 @@
 #include <graspability/search/level_masks.h>
 
 #include "detail/format.h"
+#include "detail/simd.h"
 #include "search/engine_checks.h"
 
 #include <algorithm>
@@ -13,6 +14,7 @@
 
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace graspability {
 
@@ -58,6 +60,38 @@ void checkMaskArgs(const HeightMap& map, double level_m, int pad_px, const Level
   }
 }
 
+/// One row of makeLevelMasks() (eq. 1 with the support, the insertion depth
+/// and the shadow ceiling), without branches so that it is vectorised:
+/// every cell's contact and collision values are computed both ways and the
+/// known or unknown one selected, the same floats as the per-cell branches.
+/// `ceil_row` null: unknown cells are `unknown_collision`.
+GRASPABILITY_SIMD_CLONES void levelMaskRow(const float* o, const unsigned char* bg, const float* sup,
+                                           const float* ceil_row, int cols, float contact_level,
+                                           float deepest, float grip_bar, float clearance,
+                                           float unknown_collision, float* t, float* c) {
+  for (int k = 0; k < cols; ++k) {
+    // The fingertips stop at the deeper of h − w and just above the support.
+    const float stop = std::max(deepest, sup[k] + clearance);
+    const bool grips = contact_level - stop >= grip_bar;
+    const float h = o[k];
+    const bool known = std::abs(h) <= std::numeric_limits<float>::max();  // finite
+    const bool touches = (bg[k] == 0) & grips & (h >= contact_level);  // & not &&: no branch
+    t[k] = known & touches ? 1.0f : 0.0f;
+    const float known_c = h >= stop ? 1.0f : 0.0f;
+    c[k] = known ? known_c : unknown_collision;
+  }
+  if (!ceil_row) return;
+  for (int k = 0; k < cols; ++k) {
+    // Nothing hidden here rises above the ceiling: a finger may stop just
+    // above it (as above the support) if it still grips deep enough.
+    const float stop = std::max(deepest, sup[k] + clearance);
+    const float unknown_stop = std::max(stop, ceil_row[k] + clearance);
+    const float unknown_c = contact_level - unknown_stop >= grip_bar ? 0.0f : 1.0f;
+    const bool known = std::abs(o[k]) <= std::numeric_limits<float>::max();
+    c[k] = known ? c[k] : unknown_c;
+  }
+}
+
 }  // namespace
 
 
@@ -79,35 +113,19 @@ LevelMasks makeLevelMasks(const HeightMap& map, double level_m, int pad_px,
   const bool has_background = !map.background.empty();
   const bool has_support = !map.support_m.empty();
   const bool has_ceiling = !map.unknown_ceiling_m.empty();
+  const float grip_bar = grip - 1e-6f;
+  const float unknown_collision = unknown_value;
+  std::vector<float> support_row(has_support ? 0 : static_cast<std::size_t>(cols), constant_support);
+  std::vector<unsigned char> no_background(has_background ? 0 : static_cast<std::size_t>(cols), 0);
   for (int r = 0; r < rows; ++r) {
     const float* o = map.height_m.ptr<float>(r);
-    const unsigned char* bg = has_background ? map.background.ptr<unsigned char>(r) : nullptr;
-    const float* sup = has_support ? map.support_m.ptr<float>(r) : nullptr;
+    const unsigned char* bg = has_background ? map.background.ptr<unsigned char>(r) : no_background.data();
+    const float* sup = has_support ? map.support_m.ptr<float>(r) : support_row.data();
     const float* ceil_row = has_ceiling ? map.unknown_ceiling_m.ptr<float>(r) : nullptr;
     float* t = masks.contact.ptr<float>(r + pad_px) + pad_px;
     float* c = masks.collision.ptr<float>(r + pad_px) + pad_px;
-    for (int k = 0; k < cols; ++k) {
-      // The fingertips stop at the deeper of h − w and just above the support.
-      const float support = sup ? sup[k] : constant_support;
-      const float stop = std::max(deepest, support + clearance);
-      const bool grips = contact_level - stop >= grip - 1e-6f;
-      const float h = o[k];
-      if (!std::isfinite(h)) {
-        t[k] = 0.0f;
-        if (ceil_row) {
-          // Nothing hidden here rises above the ceiling: a finger may stop just
-          // above it (as above the support) if it still grips deep enough.
-          const float unknown_stop = std::max(stop, ceil_row[k] + clearance);
-          c[k] = contact_level - unknown_stop >= grip - 1e-6f ? 0.0f : 1.0f;
-        } else {
-          c[k] = unknown_value;
-        }
-        continue;
-      }
-      const bool background = bg && bg[k] != 0;
-      t[k] = (!background && grips && h >= contact_level) ? 1.0f : 0.0f;
-      c[k] = h >= stop ? 1.0f : 0.0f;
-    }
+    levelMaskRow(o, bg, sup, ceil_row, cols, contact_level, deepest, grip_bar, clearance,
+                 unknown_collision, t, c);
   }
   return masks;
 }
