@@ -190,7 +190,7 @@ if(BUILD_SHARED_LIBS)
   target_link_libraries(graspability_pcl_io PRIVATE pcl_io)
   foreach(plugin graspability_imgcodecs graspability_pcl_io)
     target_compile_options(${plugin} PRIVATE ${GRASPABILITY_WARNINGS})
-    target_include_directories(${plugin} PRIVATE ${PROJECT_BINARY_DIR}/include)
+    target_include_directories(${plugin} PRIVATE ${PROJECT_BINARY_DIR}/include ${PROJECT_SOURCE_DIR}/src)
     set_target_properties(${plugin} PROPERTIES CXX_VISIBILITY_PRESET hidden
       OUTPUT_NAME "${plugin}-${PROJECT_VERSION}")
     add_dependencies(graspability_io ${plugin})

@@ -219,12 +219,13 @@ CLI::Range flagRange(const ValueRange& range, double scale = 1.0) {
   return CLI::Range(range.min * scale, range.max * scale);
 }
 
-/// Fails before any loading or search if --json or --image cannot be written.
+/// Fails before any loading or search if --json, --image, --camera-image or
+/// --ply cannot be written (the image and PLY writers' plugins loaded).
 void checkOutputPaths(const DetectOptions& o) {
   if (!o.json_path.empty() && o.json_path != "-") checkOutputPath(o.json_path, "JSON file");
   if (!o.image_path.empty()) checkImageOutputPath(o.image_path);
   if (!o.camera_image_path.empty()) checkImageOutputPath(o.camera_image_path);
-  if (!o.ply_path.empty()) checkOutputPath(o.ply_path, "PLY file");
+  if (!o.ply_path.empty()) checkPlyOutputPath(o.ply_path);
 }
 
 /// The eigen options the flags give; usage errors for flags of another method.

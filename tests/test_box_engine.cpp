@@ -296,14 +296,18 @@ TEST(ExactEngines, GraspableBatchEqualsTheBinarisedResponses) {
   half.contact(cv::Rect(pad + 20, pad + 25, 3, 2)).setTo(0.5f);
   masks.push_back(half);
   int graspable_maps = 0, contact_maps = 0, maps = 0;
-  // Once as they are, and once as a batch of more levels than the box
-  // engine packs into one word per cell (16: it then gathers each level's
-  // masks on their own).
-  for (const int copies : {1, 3}) {
+  // Once as they are; twice (16 levels: the box engine's one word per cell
+  // holds them all, the last collision mask in its top bit); and three times,
+  // more levels than the word holds (it then gathers each level's masks on
+  // their own).
+  for (const int copies : {1, 2, 3}) {
   SCOPED_TRACE("the levels " + std::to_string(copies) + " times");
   std::vector<g::LevelMasks> batch;
   for (int copy = 0; copy < copies; ++copy) batch.insert(batch.end(), masks.begin(), masks.end());
-  if (copies > 1) {
+  if (copies == 2) {
+    ASSERT_EQ(batch.size(), 16u);
+  }
+  if (copies == 3) {
     ASSERT_GT(batch.size(), 16u);
   }
   box->setLevels(batch);

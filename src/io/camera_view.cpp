@@ -294,4 +294,9 @@ void writeGraspPly(const std::string& path, const pcl::PointCloud<pcl::PointXYZ>
   writeFileAtomic(path, bytes, "PLY file");
 }
 
+void checkPlyOutputPath(const std::string& path) {
+  checkOutputPath(path, "PLY file");
+  io_detail::requirePclIo();
+}
+
 }  // namespace graspability

@@ -13,14 +13,7 @@
 #if defined(GRASPABILITY_PCL_IO_DIRECT)
 // A static graspability_io links pcl_io and pcl_io_plugin.cpp itself (there
 // is no library folder to find a plugin in): the same entry points, called directly.
-extern "C" {
-int graspability_pcl_io_read_ascii(std::istream& in, pcl::PCLPointCloud2& blob);
-int graspability_pcl_io_read_binary(const unsigned char* data, pcl::PCLPointCloud2& blob, bool compressed);
-int graspability_pcl_io_write_pcd_compressed(std::ostream& out, const pcl::PCLPointCloud2& blob,
-                                             const Eigen::Vector4f& origin,
-                                             const Eigen::Quaternionf& orientation);
-int graspability_pcl_io_save_ply(const std::string& path, const pcl::PolygonMesh& mesh);
-}
+#include "io/pcl_io_entry.h"
 #elif !defined(GRASPABILITY_PCL_IO_PLUGIN)
 #error "GRASPABILITY_PCL_IO_PLUGIN (the plugin's file name) must be defined by the build"
 #endif
@@ -81,5 +74,7 @@ int writePcdBinaryCompressed(std::ostream& out, const pcl::PCLPointCloud2& blob,
 int savePlyBinary(const std::string& path, const pcl::PolygonMesh& mesh) {
   return codecs().save_ply(path, mesh);
 }
+
+void requirePclIo() { codecs(); }
 
 }  // namespace graspability::io_detail

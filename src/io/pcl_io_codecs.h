@@ -41,4 +41,9 @@ int writePcdBinaryCompressed(std::ostream& out, const pcl::PCLPointCloud2& blob,
 /// pcl::io::savePLYFileBinary(path, mesh).
 int savePlyBinary(const std::string& path, const pcl::PolygonMesh& mesh);
 
+/// Loads the plugin now (a no-op once loaded), so that a missing one is
+/// reported before a long computation rather than at its end.
+/// @throws std::runtime_error naming the plugin and every path tried.
+void requirePclIo();
+
 }  // namespace graspability::io_detail

@@ -262,6 +262,12 @@ void writeGraspPly(const std::string& path, const pcl::PointCloud<pcl::PointXYZ>
                    const std::vector<Grasp>& grasps, const HandModel& hand,
                    double finger_height_m = 0.04);
 
+/// Checks before a long computation that writeGraspPly() can write `path`:
+/// checkOutputPath(), and PCL's PLY writer (the plugin libgraspability_pcl_io)
+/// loaded.
+/// @throws std::runtime_error naming the file, or the plugin and every path tried.
+void checkPlyOutputPath(const std::string& path);
+
 /// Overlay: the height map in grey (higher = brighter, unknown black,
 /// background tinted blue) with each grasp's fingers (filled and outlined), a
 /// line between its fingertips and its rank and score drawn; rank 1 in green, the others
