@@ -17,7 +17,8 @@
 #include <string>
 
 #if defined(GRASPABILITY_PCL_IO_DIRECT)
-// Compiled into the static library: nothing to export.
+// Compiled into the static library: no export attribute (the symbols follow
+// the visibility of whatever links the archive).
 #define GRASPABILITY_PCL_IO_ENTRY extern "C"
 #else
 #define GRASPABILITY_PCL_IO_ENTRY extern "C" __attribute__((visibility("default")))
