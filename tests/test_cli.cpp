@@ -131,23 +131,32 @@ Result runListingLoads(const std::string& args) {
   return run(args, true, "env -u LD_DEBUG_OUTPUT LD_DEBUG=files");
 }
 
+/// Whether a runListingLoads() result lists the loaded objects (it always
+/// loads libopencv_core).
+::testing::AssertionResult listsLoads(const Result& r) {
+  if (r.output.find("libopencv_core") != std::string::npos) return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure() << "LD_DEBUG=files lists no loaded objects:\n"
+                                       << r.output.substr(0, 2000);
+}
+
+/// Whether the CLI of that run links a shared libgraspability_io, which opens
+/// its plugins on first use (a static one links imgcodecs and pcl_io directly).
+bool sharedIo(const Result& r) { return r.output.find("libgraspability_io") != std::string::npos; }
+
 // OpenCV's imgcodecs (and its ~140 libraries) is opened only when an image
 // is read or written (src/io/image_codecs.h).
 TEST_F(Cli, ImageCodecsLoadOnlyForImages) {
   REQUIRE_CLI();
   const std::string scene = boxScene();
-  auto loaded = runListingLoads;
-  const Result plain = loaded("-q detect " + scene + coarse() + " --json " + file("codecs.json"));
+  const Result plain = runListingLoads("-q detect " + scene + coarse() + " --json " + file("codecs.json"));
   ASSERT_EQ(plain.code, 0) << plain.output;
-  ASSERT_NE(plain.output.find("libopencv_core"), std::string::npos)
-      << "LD_DEBUG=files lists no loaded objects:\n" << plain.output.substr(0, 2000);
-  if (plain.output.find("libgraspability_io") == std::string::npos)
-    GTEST_SKIP() << "a static graspability_io links imgcodecs directly (no plugin)";
+  ASSERT_TRUE(listsLoads(plain));
+  if (!sharedIo(plain)) GTEST_SKIP() << "a static graspability_io links imgcodecs directly (no plugin)";
   EXPECT_EQ(plain.output.find("libopencv_imgcodecs"), std::string::npos);
   EXPECT_EQ(plain.output.find("libgraspability_imgcodecs"), std::string::npos);
 
   const std::string png = file("codecs.png");
-  const Result image = loaded("-q detect " + scene + coarse() + " --image " + png);
+  const Result image = runListingLoads("-q detect " + scene + coarse() + " --image " + png);
   ASSERT_EQ(image.code, 0) << image.output.substr(0, 2000);
   EXPECT_NE(image.output.find("libgraspability_imgcodecs"), std::string::npos);
   EXPECT_NE(image.output.find("libopencv_imgcodecs"), std::string::npos);
@@ -184,10 +193,8 @@ TEST_F(Cli, PclIoLoadsOnlyForPcdAndPly) {
   const std::string depth_args = "-q detect " + npy + " --intrinsics " + intrinsics + coarse();
   const Result plain = runListingLoads(depth_args + " --json " + file("pcl_io.json"));
   ASSERT_EQ(plain.code, 0) << plain.output.substr(0, 2000);
-  ASSERT_NE(plain.output.find("libopencv_core"), std::string::npos)
-      << "LD_DEBUG=files lists no loaded objects:\n" << plain.output.substr(0, 2000);
-  if (plain.output.find("libgraspability_io") == std::string::npos)
-    GTEST_SKIP() << "a static graspability_io links pcl_io directly (no plugin)";
+  ASSERT_TRUE(listsLoads(plain));
+  if (!sharedIo(plain)) GTEST_SKIP() << "a static graspability_io links pcl_io directly (no plugin)";
   EXPECT_EQ(plain.output.find("libpcl_io"), std::string::npos);
   EXPECT_EQ(plain.output.find("libvtk"), std::string::npos);
   EXPECT_EQ(plain.output.find("libgraspability_pcl_io"), std::string::npos);

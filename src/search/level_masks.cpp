@@ -80,6 +80,8 @@ GRASPABILITY_SIMD_CLONES void levelMaskRow(const float* o, const unsigned char* 
     const float known_c = h >= stop ? 1.0f : 0.0f;
     c[k] = known ? known_c : unknown_collision;
   }
+  // The ceiling in a second pass: in one loop with a flag for it, GCC did not
+  // vectorise the AVX2 clone (137 M instructions against 42 M on depth_1).
   if (!ceil_row) return;
   for (int k = 0; k < cols; ++k) {
     // Nothing hidden here rises above the ceiling: a finger may stop just
