@@ -4,6 +4,8 @@
 
 #include <graspability/height_map/container.h>
 
+#include "detail/simd.h"
+
 #include <Eigen/Dense>
 
 #include <opencv2/imgproc.hpp>
@@ -25,6 +27,25 @@ void requirePositive(const char* field, double value) {
         << " is invalid: must be finite and > 0";
     throw std::invalid_argument(msg.str());
   }
+}
+
+/// The cells i in [first, last) of (x, y, z) on the plane n·p + d = 0 (|dist|
+/// <= band) and, of the rest, those more than `below` under it, added to `on`
+/// and `under`: dist as (n_x·x + n_y·y) + n_z·z + d, Eigen's order for
+/// n.dot(p) + d, without branches (vectorised).
+GRASPABILITY_SIMD_CLONES void countPlaneCells(const double* x, const double* y, const double* z,
+                                              std::size_t first, std::size_t last, double nx, double ny,
+                                              double nz, double d, double band, double below, int& on,
+                                              int& under) {
+  std::int64_t o = 0, u = 0;  // 64-bit, as the double lanes' compare masks
+  for (std::size_t i = first; i < last; ++i) {
+    const double dist = ((nx * x[i] + ny * y[i]) + nz * z[i]) + d;  // > 0: above the plane
+    const double a = std::abs(dist);
+    o += a <= band;
+    u += static_cast<std::int64_t>(!(a <= band)) & static_cast<std::int64_t>(dist < -below);
+  }
+  on += static_cast<int>(o);
+  under += static_cast<int>(u);
 }
 
 
@@ -91,6 +112,13 @@ ContainerInfo detectSupportAndContainer(HeightMap& map, const ContainerParams& p
   Eigen::Vector3d best_n(0, 0, 1);
   double best_d = 0;
   const double cos_max_tilt = std::cos(params.max_tilt_rad);
+  // The cells' coordinates as three arrays, for countPlaneCells().
+  std::vector<double> cx(cells.size()), cy(cells.size()), cz(cells.size());
+  for (std::size_t i = 0; i < cells.size(); ++i) {
+    cx[i] = cells[i].x();
+    cy[i] = cells[i].y();
+    cz[i] = cells[i].z();
+  }
   for (int it = 0; it < 400; ++it) {
     const Eigen::Vector3d& a = cells[pick(rng)];
     const Eigen::Vector3d& b = cells[pick(rng)];
@@ -111,11 +139,8 @@ ContainerInfo detectSupportAndContainer(HeightMap& map, const ContainerParams& p
     constexpr std::size_t kBlock = 512;
     for (std::size_t first = 0; first < n_cells; first += kBlock) {
       const std::size_t last = std::min(n_cells, first + kBlock);
-      for (std::size_t i = first; i < last; ++i) {
-        const double dist = n.dot(cells[i]) + d;  // > 0: above the plane (height grows with z)
-        if (std::abs(dist) <= band) ++on;
-        else if (dist < -params.below_tolerance_m) ++under;
-      }
+      countPlaneCells(cx.data(), cy.data(), cz.data(), first, last, n.x(), n.y(), n.z(), d, band,
+                      params.below_tolerance_m, on, under);
       if (static_cast<double>(on) + static_cast<double>(n_cells - last) - 10.0 * under <= best_score) break;
     }
     const double score = on - 10.0 * under;
