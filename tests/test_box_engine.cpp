@@ -9,6 +9,8 @@
 #include <graspability/hand/hand_model.h>
 #include <graspability/templates/template_bank.h>
 
+#include "search/scoring.h"
+
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>
 
@@ -259,6 +261,31 @@ TEST(BoxEngine, SearchFindsTheFftEnginesGraspOnABox) {
 // Both exact engines override graspableBatch() (the box engine works near
 // contact only; the FFT engine skips C where no T reaches the bar and T on
 // levels without contact): B must be the default's, the binarised responses.
+// The box engine's level batches: up to 32 levels while their masks take
+// 64 MB (10 bytes per level and padded cell), never fewer than 12, and the
+// levels split into batches as equal as their count allows.
+TEST(LevelBatches, BoxBatchesFollowTheMemoryAndAreEven) {
+  namespace d = g::detail;
+  EXPECT_EQ(d::boxLevelBatch(0.15e6), 32);  // a PhoXi bin at 2 mm
+  EXPECT_EQ(d::boxLevelBatch(0.25e6), 26);  // 64 MiB / 2.5 MB
+  EXPECT_EQ(d::boxLevelBatch(1e6), 12);
+  EXPECT_EQ(d::boxLevelBatch(1e12), 12);
+  EXPECT_EQ(d::boxLevelBatch(0.0), 32);
+  EXPECT_EQ(d::levelsPerBatch(41, 32), 21);  // 21 + 20, not 32 + 9
+  EXPECT_EQ(d::levelsPerBatch(32, 32), 32);
+  EXPECT_EQ(d::levelsPerBatch(33, 32), 17);
+  EXPECT_EQ(d::levelsPerBatch(65, 32), 22);
+  EXPECT_EQ(d::levelsPerBatch(5, 32), 5);
+  EXPECT_EQ(d::levelsPerBatch(0, 32), 1);
+  EXPECT_EQ(d::levelsPerBatch(7, 0), 1);
+  const g::HandModel hand = g::defaultParallelHand();
+  const auto box = g::makeBoxEngine(hand, 0.002);
+  EXPECT_EQ(box->levelBatchSizeFor(0.15e6), 32);
+  EXPECT_EQ(box->levelBatchSizeFor(1e6), 12);
+  const auto fft = g::makeExactEngine(hand, 0.002);
+  EXPECT_EQ(fft->levelBatchSizeFor(0.15e6), fft->levelBatchSize());
+}
+
 TEST(ExactEngines, GraspableBatchEqualsTheBinarisedResponses) {
   const double res = 0.004;
   const g::HeightMap map = blocksMap(res, 60, 80, 7);
@@ -296,19 +323,20 @@ TEST(ExactEngines, GraspableBatchEqualsTheBinarisedResponses) {
   half.contact(cv::Rect(pad + 20, pad + 25, 3, 2)).setTo(0.5f);
   masks.push_back(half);
   int graspable_maps = 0, contact_maps = 0, maps = 0;
-  // Once as they are; twice (16 levels: the box engine's one word per cell
-  // holds them all, the last collision mask in its top bit); and three times,
-  // more levels than the word holds (it then gathers each level's masks on
-  // their own).
-  for (const int copies : {1, 2, 3}) {
+  // Once as they are; four times (32 levels: the box engine's one 64-bit
+  // word per cell holds them all, the last collision mask in its top bit;
+  // the last contact mask is not 0/1, so it is gathered as floats); and five
+  // times, more levels than the word holds (it then gathers each level's
+  // masks on their own).
+  for (const int copies : {1, 4, 5}) {
   SCOPED_TRACE("the levels " + std::to_string(copies) + " times");
   std::vector<g::LevelMasks> batch;
   for (int copy = 0; copy < copies; ++copy) batch.insert(batch.end(), masks.begin(), masks.end());
-  if (copies == 2) {
-    ASSERT_EQ(batch.size(), 16u);
+  if (copies == 4) {
+    ASSERT_EQ(batch.size(), 32u);
   }
-  if (copies == 3) {
-    ASSERT_GT(batch.size(), 16u);
+  if (copies == 5) {
+    ASSERT_GT(batch.size(), 32u);
   }
   box->setLevels(batch);
   const std::size_t n_levels = batch.size();

@@ -517,17 +517,21 @@ void gatherNearest(const cv::Mat& src, const std::vector<int>& index, int k0, in
 
 /// words |= mask << bit over `n` cells: one level's 0/1 byte mask into its
 /// bit of the packed masks (BoxEngine::setLevels()).
-GRASPABILITY_SIMD_CLONES void orBit(const unsigned char* mask, std::size_t n, int bit, std::uint32_t* words) {
-  for (std::size_t i = 0; i < n; ++i) words[i] |= static_cast<std::uint32_t>(mask[i]) << bit;
+GRASPABILITY_SIMD_CLONES void orBit(const unsigned char* mask, std::size_t n, int bit, std::uint64_t* words) {
+  for (std::size_t i = 0; i < n; ++i) words[i] |= static_cast<std::uint64_t>(mask[i]) << bit;
 }
 
-/// dst(k, l) = words at the cell index(k, l) (0 outside it) on row k's nodes
-/// [l0, l1): the packed masks of every level of the batch in one gather.
-GRASPABILITY_SIMD_CLONES void gatherWords(const std::uint32_t* words, const int* index, int l0, int l1,
-                                          std::uint32_t* dst) {
+/// The words at the cells index(k, l) (0 outside it) on row k's nodes
+/// [l0, l1), their low halves to lo and their high halves to hi: the packed
+/// masks of every level of the batch in one gather (a 32-bit half per side,
+/// so that extractBit() reads contiguous 32-bit words).
+GRASPABILITY_SIMD_CLONES void gatherWords(const std::uint64_t* words, const int* index, int l0, int l1,
+                                          std::uint32_t* lo, std::uint32_t* hi) {
   for (int l = l0; l < l1; ++l) {
     const int i = index[l];
-    dst[l] = i >= 0 ? words[i] : 0u;
+    const std::uint64_t w = i >= 0 ? words[i] : 0u;
+    lo[l] = static_cast<std::uint32_t>(w);
+    hi[l] = static_cast<std::uint32_t>(w >> 32);
   }
 }
 
@@ -864,10 +868,12 @@ class BoxEngine final : public TemplateEngine {
   int batchSize() const override { return 64; }
   /// Per level the masks and their 0/1 byte copies only (10 bytes per padded
   /// cell; the FFT engine keeps their spectra too, 16), and per batch their
-  /// bits (4 bytes per padded cell, packed_): twice its levels in about 5/4
-  /// of its memory (work_budget.cpp), and the turned grid of each angle is
-  /// built, and the packed masks gathered to it, once for them all.
-  int levelBatchSize() const override { return 12; }  // at most kCollisionBit (packed_)
+  /// bits (8 bytes per padded cell, packed_; work_budget.cpp). The turned
+  /// grid of each angle is built, and the packed masks gathered to it, once
+  /// per batch: up to 32 levels, while their masks take at most 64 MB
+  /// (detail::boxLevelBatch()).
+  int levelBatchSize() const override { return 32; }  // at most kCollisionBit (packed_)
+  int levelBatchSizeFor(double padded_cells) const override { return detail::boxLevelBatch(padded_cells); }
   bool groupsStatesByAngle() const override { return true; }
 
   void setLevels(const std::vector<LevelMasks>& levels) override {
@@ -878,9 +884,11 @@ class BoxEngine final : public TemplateEngine {
       if (!m.collision.isContinuous()) m.collision = m.collision.clone();
     }
     contact_boxes_.resize(masks_.size());
-    binary_collision_.resize(masks_.size());
+    binary_collision_.assign(masks_.size(), 0);
     gather_masks_.resize(masks_.size());
-    for (std::size_t i = 0; i < masks_.size(); ++i) {
+    // Each level on its own (in parallel), then the packed bits by blocks of cells.
+    detail::parallelFor(static_cast<int>(masks_.size()), threads(), [&](int level) {
+      const std::size_t i = static_cast<std::size_t>(level);
       const cv::Mat contact_bytes = byteMask(masks_[i].contact);
       contact_boxes_[i] =
           contact_bytes.empty() ? nonzeroBox(masks_[i].contact) : nonzeroBoxOfBytes(contact_bytes);
@@ -889,25 +897,36 @@ class BoxEngine final : public TemplateEngine {
       gather_masks_[i].collision = collision_bytes.empty() ? masks_[i].collision : collision_bytes;
       // 0/1 bytes: a 0/1 mask; else (a −0, or other values) the full test.
       binary_collision_[i] = !collision_bytes.empty() || isBinary(masks_[i].collision);
-    }
+    });
     // The byte masks as bits of one word per cell (a batch larger than the
     // bits allow, or a mask that is not 0/1, is gathered level by level).
     packed_contact_.assign(masks_.size(), false);
     packed_collision_.assign(masks_.size(), false);
     packed_ = cv::Mat();
     if (masks_.size() > static_cast<std::size_t>(kCollisionBit)) return;
+    bool any_packed = false;
     for (std::size_t i = 0; i < masks_.size(); ++i) {
       packed_contact_[i] = gather_masks_[i].contact.type() == CV_8U;
       packed_collision_[i] = gather_masks_[i].collision.type() == CV_8U;
-      if (!packed_contact_[i] && !packed_collision_[i]) continue;
-      if (packed_.empty()) packed_ = cv::Mat::zeros(masks_.front().contact.size(), CV_32S);
-      auto* words = reinterpret_cast<std::uint32_t*>(packed_.ptr<int>());
-      if (packed_contact_[i])
-        orBit(gather_masks_[i].contact.ptr<unsigned char>(), packed_.total(), static_cast<int>(i), words);
-      if (packed_collision_[i])
-        orBit(gather_masks_[i].collision.ptr<unsigned char>(), packed_.total(),
-              kCollisionBit + static_cast<int>(i), words);
+      any_packed = any_packed || packed_contact_[i] || packed_collision_[i];
     }
+    if (!any_packed) return;
+    packed_ = cv::Mat::zeros(masks_.front().contact.size(), CV_64F);
+    auto* words = reinterpret_cast<std::uint64_t*>(packed_.ptr<double>());
+    constexpr std::size_t kBlockCells = 1 << 14;
+    const std::size_t n_cells = packed_.total();
+    const int n_blocks = static_cast<int>((n_cells + kBlockCells - 1) / kBlockCells);
+    detail::parallelFor(n_blocks, threads(), [&](int block) {
+      const std::size_t first = static_cast<std::size_t>(block) * kBlockCells;
+      const std::size_t n = std::min(kBlockCells, n_cells - first);
+      for (std::size_t i = 0; i < masks_.size(); ++i) {
+        if (packed_contact_[i])
+          orBit(gather_masks_[i].contact.ptr<unsigned char>() + first, n, static_cast<int>(i), words + first);
+        if (packed_collision_[i])
+          orBit(gather_masks_[i].collision.ptr<unsigned char>() + first, n, kCollisionBit + static_cast<int>(i),
+                words + first);
+      }
+    });
   }
 
   void responses(const HandState& state,
@@ -1239,8 +1258,9 @@ class BoxEngine final : public TemplateEngine {
     std::vector<int> mask_index;       // per angle: the mask cell of each node (nearestIndex())
     /// Per angle: the packed masks (BoxEngine::packed_) gathered to the
     /// nodes [words_lo, words_hi) of each row, as the levels ask for them
-    /// (gatherLevelMask()); CV_32S holding std::uint32_t.
-    cv::Mat turned_words;
+    /// (gatherLevelMask()): their low halves (the contact bits) and high
+    /// halves (the collision bits), CV_32S holding std::uint32_t.
+    cv::Mat turned_lo, turned_hi;
     std::vector<int> words_lo, words_hi;
     // graspableBatch() only:
     cv::Mat flags;                     // per node: bit 0 T >= bar, bit 1 C <= tolerance
@@ -1533,8 +1553,8 @@ class BoxEngine final : public TemplateEngine {
       gatherNearest(collision ? src.collision : src.contact, s.mask_index, k0, k1, begin, end, c0, c1, dst);
       return;
     }
-    const int bit = static_cast<int>(level) + (collision ? kCollisionBit : 0);
-    const auto* words = reinterpret_cast<const std::uint32_t*>(packed_.ptr<int>());
+    const int bit = static_cast<int>(level);  // of the half that holds this side's bits
+    const auto* words = reinterpret_cast<const std::uint64_t*>(packed_.ptr<double>());
     const int n_cols = dst.cols;
     for (int k = k0; k < k1; ++k) {
       const std::size_t at = static_cast<std::size_t>(k);
@@ -1542,21 +1562,22 @@ class BoxEngine final : public TemplateEngine {
       std::fill(out + c0, out + c1, 0.0f);
       const int l0 = std::max(begin[at], c0), l1 = std::min(end[at], c1);
       if (l0 >= l1) continue;
-      auto* row = reinterpret_cast<std::uint32_t*>(s.turned_words.ptr<int>(k));
+      auto* row_lo = reinterpret_cast<std::uint32_t*>(s.turned_lo.ptr<int>(k));
+      auto* row_hi = reinterpret_cast<std::uint32_t*>(s.turned_hi.ptr<int>(k));
       const int* index = s.mask_index.data() + at * static_cast<std::size_t>(n_cols);
       int& lo = s.words_lo[at];
       int& hi = s.words_hi[at];
       if (lo >= hi) {
-        gatherWords(words, index, l0, l1, row);
+        gatherWords(words, index, l0, l1, row_lo, row_hi);
         lo = l0;
         hi = l1;
       } else {
-        if (l0 < lo) gatherWords(words, index, l0, lo, row);
-        if (l1 > hi) gatherWords(words, index, hi, l1, row);
+        if (l0 < lo) gatherWords(words, index, l0, lo, row_lo, row_hi);
+        if (l1 > hi) gatherWords(words, index, hi, l1, row_lo, row_hi);
         lo = std::min(lo, l0);
         hi = std::max(hi, l1);
       }
-      extractBit(row, l0, l1, bit, out);
+      extractBit(collision ? row_hi : row_lo, l0, l1, bit, out);
     }
   }
 
@@ -1598,7 +1619,8 @@ class BoxEngine final : public TemplateEngine {
     nearestIndex(to_masks, padded.height, padded.width, s.region.g_row0, s.region.g_row1,
                  s.region.g_begin, s.region.g_end, n_cols, s.mask_index);
     if (!packed_.empty()) {
-      s.turned_words.create(n_rows, n_cols, CV_32S);
+      s.turned_lo.create(n_rows, n_cols, CV_32S);
+      s.turned_hi.create(n_rows, n_cols, CV_32S);
       s.words_lo.assign(static_cast<std::size_t>(n_rows), 0);
       s.words_hi.assign(static_cast<std::size_t>(n_rows), 0);
     }
@@ -1872,16 +1894,17 @@ class BoxEngine final : public TemplateEngine {
   std::vector<GatherMasks> gather_masks_;
   /// Per padded cell, the 0/1 masks of the batch's levels as bits: bit
   /// `level` the contact mask, bit kCollisionBit + `level` the collision
-  /// mask, where that mask is 0/1 (packed_contact_, packed_collision_); CV_32S
-  /// holding std::uint32_t. Each angle gathers it once (gatherWords()) instead of
+  /// mask, where that mask is 0/1 (packed_contact_, packed_collision_); CV_64F
+  /// holding std::uint64_t. Each angle gathers it once (gatherWords()) instead of
   /// every level's masks one by one: the same 0/1 values, one random read per
   /// node instead of one per level and mask.
   cv::Mat packed_;
   std::vector<bool> packed_contact_, packed_collision_;
-  static constexpr int kCollisionBit = 16;
+  static constexpr int kCollisionBit = 32;
+
   /// Per level of the batch: the collision mask is 0/1, so its sums across
   /// and along are exact (collisionAcross()) and can be taken near contact only.
-  std::vector<bool> binary_collision_;
+  std::vector<char> binary_collision_;  // char, not bool: written by parallel workers
 };
 
 }  // namespace

@@ -413,7 +413,7 @@ std::vector<Candidate> refineCandidates(const HeightMap& map, const HandModel& h
     exact = makeExactEngine(hand, map.frame.resolution_m);
   }
 
-  // The candidates' levels, in batches of levelBatchSize() (as the grid
+  // The candidates' levels, in batches of levelBatchSizeFor() (as the grid
   // search sets them): all candidates of a batch are refined in parallel,
   // whatever their level. Each candidate's result depends on its own level's
   // masks only, so neither the batches nor the thread count change it.
@@ -425,9 +425,12 @@ std::vector<Candidate> refineCandidates(const HeightMap& map, const HandModel& h
   };
   std::vector<std::vector<double>> batch_levels;  // level heights per batch
   std::vector<std::vector<Member>> batch_members;
-  // Batches that both engines take.
-  const int batch_levels_max =
-      exact ? std::min(engine.levelBatchSize(), exact->levelBatchSize()) : engine.levelBatchSize();
+  // Batches that both engines take, for masks of the whole map.
+  auto batchFor = [&](const ResponseEngine& e) {
+    return e.levelBatchSizeFor(static_cast<double>(map.cols() + 2 * e.padPx()) *
+                               (map.rows() + 2 * e.padPx()));
+  };
+  const int batch_levels_max = exact ? std::min(batchFor(engine), batchFor(*exact)) : batchFor(engine);
   const std::size_t per_batch = static_cast<std::size_t>(std::max(1, batch_levels_max));
   for (const auto& level_entry : by_level) {
     if (batch_levels.empty() || batch_levels.back().size() == per_batch) {

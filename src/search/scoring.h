@@ -21,6 +21,37 @@
 
 namespace graspability::detail {
 
+/// The box-sum engine's memory per level and padded mask cell: the masks
+/// (float) and their 0/1 bytes, 2 · (4 + 1) bytes; per batch it keeps their
+/// bits too, 8 bytes per padded cell (exact_engine.cpp, BoxEngine::packed_).
+constexpr double kBoxBytesPerLevelCell = 10.0;
+constexpr double kBoxPackedBytesPerCell = 8.0;
+
+/// Levels the box-sum engine takes in one batch for masks of `padded_cells`
+/// cells: as many as the 32 bits of a side of its packed masks hold while the
+/// batch's masks take at most 64 MB, and never fewer than 12 (the batch it
+/// took before, whatever the memory). On the PhoXi bins at 2 mm (about 0.15 M
+/// padded cells) 32; at 1 mm and finer, 12. The memory model
+/// (work_budget.cpp) counts the same.
+inline int boxLevelBatch(double padded_cells) {
+  constexpr int kMost = 32, kLeast = 12;
+  constexpr double kBatchBytes = 64.0 * 1024 * 1024;
+  const double fit = kBatchBytes / (kBoxBytesPerLevelCell * std::max(1.0, padded_cells));
+  return fit >= kMost ? kMost : std::max(kLeast, static_cast<int>(fit));
+}
+
+/// The levels of each batch when `levels` are set in batches of at most
+/// `max_batch`: as many batches as that takes, of sizes as equal as can be
+/// (41 levels by at most 32: 21 and 20, not 32 and 9), so that the batch held
+/// is no larger than it needs to be. The evaluator's batches are this size
+/// (the last one the rest).
+inline int levelsPerBatch(int levels, int max_batch) {
+  const int batch = std::max(1, max_batch);
+  if (levels <= batch) return std::max(1, levels);
+  const int batches = (levels + batch - 1) / batch;
+  return (levels + batches - 1) / batches;
+}
+
 /// Sets the masks of `map` at the levels `heights_m` (padded by the engine's
 /// padPx()) on `engine` as one batch, made in parallel on `threads`, with
 /// the engine's thread count set to it. The engine's last batch is released

@@ -4,6 +4,7 @@
 #include <graspability/search/work_budget.h>
 
 #include "search/fft_correlator.h"
+#include "search/scoring.h"
 
 #include <algorithm>
 #include <cmath>
@@ -23,9 +24,11 @@ namespace {
 //          collision masks 8 / P + their spectra 8 / F (F: the FFT's cells,
 //          fftFriendlySize() of each padded side); the map 4 / M. The
 //          box-sum engine keeps the masks and their 0/1 byte copies, 10 / P,
-//          for 12 levels per batch, and the batch's 0/1 masks packed as bits,
-//          4 / P. One batch is held at a time; the model takes the larger of
-//          the two engines'.
+//          for detail::boxLevelBatch() levels per batch (up to 32 while they
+//          take at most 64 MB, at least 12; in batches as equal as their
+//          count allows, detail::levelsPerBatch()), and the batch's 0/1 masks
+//          packed as bits, 8 / P. One batch is held at a time; the model
+//          takes the larger of the two engines'.
 //  worker: 2 template spectra 8 + correlation buffers 8 + FFT scratch 4 = 20 / F,
 //          thread-local T and C maps 8 / M, two templates; the evaluator's G
 //          4 / M and B's nonzero cells (column and value) up to 8 / M, and the
@@ -37,8 +40,8 @@ namespace {
 // sides of that time (2,3,5,7-smooth, about the padded sides).
 constexpr double kMaskBytesPerPaddedCell = 8.0;
 constexpr double kSpectrumBytesPerFftCell = 8.0;
-constexpr double kBoxLevelBytesPerPaddedCell = 10.0;
-constexpr double kBoxPackedBytesPerPaddedCell = 4.0;
+constexpr double kBoxLevelBytesPerPaddedCell = detail::kBoxBytesPerLevelCell;
+constexpr double kBoxPackedBytesPerPaddedCell = detail::kBoxPackedBytesPerCell;
 constexpr double kThreadBytesPerFftCell = 20.0;
 constexpr double kThreadBytesPerCell = 20.0;
 // TemplateBank's limit (src/template_bank.cpp, kMaxTemplateSide_px).
@@ -110,7 +113,10 @@ WorkEstimate estimateSearchWork(const HeightMap& map, const HandModel& hand,
       static_cast<double>(map.rows()));
   const double levels = static_cast<double>(e.levels);
   const double fft_batch = std::min(levels, params.stop_score > 0.0 ? 2.0 : 6.0);
-  const double box_batch = std::min(levels, params.stop_score > 0.0 ? 2.0 : 12.0);
+  const double box_batch =
+      params.stop_score > 0.0
+          ? std::min(levels, 2.0)
+          : detail::levelsPerBatch(static_cast<int>(std::min(levels, 1e9)), detail::boxLevelBatch(padded));
   const double fft_level_bytes = kMaskBytesPerPaddedCell * padded + kSpectrumBytesPerFftCell * fft_cells;
   const double level_bytes =
       std::max(fft_level_bytes * fft_batch,

@@ -45,8 +45,16 @@ class ResponseEngine {
   /// transform, the box-sum engine's turned grid per angle) is done once per
   /// batch, and the engine's memory grows with it: 6 by default (masks and
   /// their spectra, or the eigen engines' maps, per level); the box-sum
-  /// engine keeps the masks only and takes 12 in the same memory.
+  /// engine keeps the masks only and takes up to 32 (see levelBatchSizeFor()).
   virtual int levelBatchSize() const { return 6; }
+  /// The levels evaluateGraspability() and refineCandidates() set at once
+  /// when each level's masks have `padded_cells` cells (the map's window
+  /// plus padPx() on every side): levelBatchSize() by default. The box-sum
+  /// engine takes 32 while their masks fit in 64 MB, and no fewer than 12.
+  virtual int levelBatchSizeFor(double padded_cells) const {
+    (void)padded_cells;
+    return levelBatchSize();
+  }
   /// responses() for `count` states at once: calls `sink(state_in_batch,
   /// level_in_batch, T, C)` for every state and level, in any order. Engines
   /// whose responses are a matrix product (eigen templates, T' = Q·δ) evaluate
