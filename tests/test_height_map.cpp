@@ -696,6 +696,70 @@ TEST(EstimateSupportApproach, ErrorsAreClear) {
   EXPECT_THROW(gr::estimateSupportApproach(*cloud, nullptr, std::nan("")), std::invalid_argument);
 }
 
+// Known geometry: one point P 5 cm above a floor, at the near edge of a hole
+// in it (no points: unknown cells), seen from the origin 0.5 m to its side (a
+// line of sight that falls 3.8 mm per 2 mm cell). It continues over the hole
+// down to 5 cm below the floor. Each unknown
+// cell it passes must get a ceiling at least the ray's highest height over
+// the cell, and (3 x 3 dilation, away from the small-hole bound near known
+// cells) no more than the highest over the cell's neighbours: taken from a
+// fine sampling of the ray here, independent of the ray march.
+TEST(ShadowCeiling, BoundsTheCellsUnderALineOfSight) {
+  const double res = 0.002;
+  Cloud cloud;
+  for (int i = 400; i <= 650; ++i) {
+    for (int j = -50; j <= 50; ++j) {
+      const double x = 0.001 * i, y = 0.001 * j;
+      if (x > 0.5005 && x < 0.6 && std::abs(y) < 0.02) continue;  // the hole
+      cloud.push_back({static_cast<float>(x), static_cast<float>(y), 1.0f});
+    }
+  }
+  const Eigen::Vector3d p(0.5, 0.0, 0.95);
+  cloud.push_back({static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z())});
+  gr::HeightMap map = gr::projectHeightMap(cloud, nullptr, paramsAt(res));
+  std::vector<Eigen::Vector3f> points;
+  for (const auto& q : cloud) points.emplace_back(q.x, q.y, q.z);
+  const int hole_passes = 2;
+  gr::computeShadowCeiling(map, points, Eigen::Vector3d::Zero(), hole_passes, 2);
+  ASSERT_EQ(map.unknown_ceiling_m.size(), map.height_m.size());
+  // The ray's highest height over each cell it passes, from P to 5 cm below the floor.
+  const float neg_inf = -std::numeric_limits<float>::infinity();
+  cv::Mat highest(map.height_m.size(), CV_32F, cv::Scalar(neg_inf));
+  const Eigen::Vector3d dir = p.normalized();
+  double floor_h = 0;
+  map.frame.pointToCell(Eigen::Vector3d(0.0, 0.0, 1.0), &floor_h);
+  for (double t = p.norm(); ; t += 1e-5) {
+    double h = 0;
+    const Eigen::Vector2d cell = map.frame.pointToCell(t * dir, &h);
+    if (h < floor_h - 0.05 + 1e-4) break;
+    const int c = static_cast<int>(std::floor(cell.x())), r = static_cast<int>(std::floor(cell.y()));
+    ASSERT_TRUE(c >= 0 && c < map.cols() && r >= 0 && r < map.rows());
+    float& v = highest.at<float>(r, c);
+    v = std::max(v, static_cast<float>(h));
+  }
+  const Eigen::Vector2d p_cell = map.frame.pointToCell(p);
+  const int p_col = static_cast<int>(std::floor(p_cell.x()));
+  int checked_low = 0, checked_high = 0;
+  for (int r = 0; r < map.rows(); ++r) {
+    for (int c = 0; c < map.cols(); ++c) {
+      const float top = highest.at<float>(r, c);
+      if (top == neg_inf || std::isfinite(map.height_m.at<float>(r, c))) continue;
+      const float ceiling = map.unknown_ceiling_m.at<float>(r, c);
+      EXPECT_GE(ceiling, top - 1e-5f) << "cell (" << c << ", " << r << ")";
+      ++checked_low;
+      if (std::abs(c - p_col) <= hole_passes + 1) continue;  // the small-hole bound: P's own height
+      float reach = neg_inf;
+      for (int dr = -1; dr <= 1; ++dr)
+        for (int dc = -1; dc <= 1; ++dc) reach = std::max(reach, highest.at<float>(r + dr, c + dc));
+      EXPECT_LE(ceiling, reach + 1e-5f) << "cell (" << c << ", " << r << ")";
+      EXPECT_LT(ceiling, static_cast<float>(-p.dot(map.frame.approach) - map.frame.height_offset_m));
+      ++checked_high;
+    }
+  }
+  EXPECT_GE(checked_low, 20);  // the shadow is about 53 mm long: 26 cells
+  EXPECT_GE(checked_high, 15);
+}
+
 // The rays are split over the workers and their maps combined by maximum:
 // the same ceiling for any thread count, bit for bit, and one that bounds
 // some unknown cells (the shadows beside the parts of a bin).

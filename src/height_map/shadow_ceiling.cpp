@@ -74,10 +74,29 @@ void marchRay(const Eigen::Vector3f& pf, const Eigen::Vector3d& o, const HeightM
   // At most as many steps as the drop to stop_height or the map diagonal allow.
   const int max_steps = static_cast<int>(std::min(
       (h - stop_height) / (-dh * step) + 1.0, 2.0 * (rows + cols) + 2.0));
-  for (int k = 1; k <= max_steps; ++k) {
-    col += du * step;
-    row += dv * step;
-    h += dh * step;
+  const double step_col = du * step, step_row = dv * step, step_h = dh * step;  // as each step adds them
+  // The steps that stay a cell inside the map and a step above stop_height
+  // (margins far beyond the rounding of the sums) need neither test: they
+  // are taken without them, the same additions in the same order.
+  auto inside = [](double x, double dx, int n) {  // steps until x leaves [1, n − 1]
+    if (dx > 0.0) return (n - 1.0 - x) / dx;
+    if (dx < 0.0) return (x - 1.0) / -dx;
+    return 1e18;
+  };
+  const double unchecked = std::min({inside(col, step_col, cols), inside(row, step_row, rows),
+                                     (h - stop_height) / -step_h - 1.0, static_cast<double>(max_steps)});
+  int k = 1;
+  for (const int k_end = unchecked >= 2.0 ? static_cast<int>(unchecked) - 1 : 0; k <= k_end; ++k) {
+    col += step_col;
+    row += step_row;
+    h += step_h;
+    float& cell = ray.at<float>(static_cast<int>(row), static_cast<int>(col));
+    cell = std::max(cell, static_cast<float>(h) + 0.0f);
+  }
+  for (; k <= max_steps; ++k) {
+    col += step_col;
+    row += step_row;
+    h += step_h;
     if (h < stop_height) break;
     // Off the map: floor(col) < 0 or >= cols exactly when col < 0 or
     // >= cols; on it, truncation is floor (and std::floor is a call here).
