@@ -212,11 +212,15 @@ class WindowScorer {
     e.empty = c0 > c1;
     if (e.empty) return nullptr;
     e.sums.assign(static_cast<std::size_t>(window_.height), 0.0);
+    // The weights of the columns within reach, once each (the same values).
+    column_weights_.resize(static_cast<std::size_t>(c1 - c0 + 1));
+    for (int c = c0; c <= c1; ++c) column_weights_[static_cast<std::size_t>(c - c0)] = weight(c + 0.5 - col);
     for (int r = 0; r < window_.height; ++r) {
       double row_sum = 0;
       for (int k = b_.rowBegin(r); k < b_.row_end[static_cast<std::size_t>(r)]; ++k) {
         const detail::NonzeroCells::Cell& cell = b_.cells[static_cast<std::size_t>(k)];
-        if (cell.col >= c0 && cell.col <= c1) row_sum += cell.b * weight(cell.col + 0.5 - col);
+        if (cell.col >= c0 && cell.col <= c1)
+          row_sum += cell.b * column_weights_[static_cast<std::size_t>(cell.col - c0)];
       }
       e.sums[static_cast<std::size_t>(r)] = row_sum;
     }
@@ -268,6 +272,7 @@ class WindowScorer {
     std::vector<double> sums;  ///< per window row
   };
   static constexpr int kColumnSums = 6;
+  std::vector<double> column_weights_;  ///< columnSums()' weight per column within reach
   ColumnSums column_sums_[kColumnSums];
   int next_column_ = 0;
   int table_half_;              ///< the table's offsets: −table_half_ .. table_half_ sixteenths
