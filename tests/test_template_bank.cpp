@@ -99,6 +99,38 @@ TEST(RasterizePolygon, NonConvexPolygonMatchesSupersampling) {
   }
 }
 
+// Rotated rectangles (convex: the cells inside both of a row's edge
+// crossings are set to 1 without clipping) at many angles: the sum is the
+// area, every cell agrees with supersampling, and a cell whose corners all
+// lie inside is exactly 1, one whose corners all lie outside (and that no
+// edge crosses) exactly 0.
+TEST(RasterizePolygon, RotatedRectanglesMatchSupersampling) {
+  const int n = 24;  // samples per pixel side
+  for (int deg = 0; deg < 180; deg += 13) {
+    SCOPED_TRACE("angle " + std::to_string(deg) + " deg");
+    const double a = deg * kPi / 180.0, ca = std::cos(a), sa = std::sin(a);
+    Polygon2d rect;
+    for (const auto& [u, v] : {std::pair{-7.3, -3.1}, {7.3, -3.1}, {7.3, 3.1}, {-7.3, 3.1}})
+      rect.emplace_back(12.2 + ca * u - sa * v, 11.9 + sa * u + ca * v);
+    cv::Mat img = cv::Mat::zeros(24, 25, CV_32F);
+    graspability::rasterizePolygon(rect, img);
+    EXPECT_NEAR(sum(img), std::abs(graspability::polygonArea(rect)), 1e-4);
+    for (int r = 0; r < img.rows; ++r) {
+      for (int c = 0; c < img.cols; ++c) {
+        int hits = 0, corners = 0;
+        for (int i = 0; i < n; ++i) {
+          for (int j = 0; j < n; ++j) hits += inside(rect, c - 0.5 + (j + 0.5) / n, r - 0.5 + (i + 0.5) / n);
+        }
+        for (int k = 0; k < 4; ++k) corners += inside(rect, c - 0.5 + (k & 1), r - 0.5 + (k >> 1));
+        const float v = img.at<float>(r, c);
+        EXPECT_NEAR(v, static_cast<double>(hits) / (n * n), 0.05) << r << "," << c;
+        if (corners == 4) EXPECT_EQ(v, 1.0f) << r << "," << c;
+        if (corners == 0 && hits == 0) EXPECT_EQ(v, 0.0f) << r << "," << c;
+      }
+    }
+  }
+}
+
 TEST(RasterizePolygon, AddsAndClampsToOne) {
   cv::Mat img = cv::Mat::zeros(10, 10, CV_32F);
   const Polygon2d a = {{1.5, 1.5}, {6.5, 1.5}, {6.5, 6.5}, {1.5, 6.5}};  // pixels 2..6

@@ -87,6 +87,22 @@ void rasterizePolygon(const Polygon2d& polygon_px, cv::Mat& image) {
   }
   const int r0 = static_cast<int>(r0d), r1 = static_cast<int>(r1d);
 
+  // A convex polygon covers the cells of a row whose square lies between
+  // both of the row's edges' crossings whole: area 1, without clipping.
+  bool convex = true;
+  {
+    int sign = 0;
+    const std::size_t n = poly.size();
+    for (std::size_t i = 0; i < n && convex; ++i) {
+      const Pt& a = poly[i];
+      const Pt& b = poly[(i + 1) % n];
+      const Pt& c = poly[(i + 2) % n];
+      const double cross = (b.x - a.x) * (c.y - b.y) - (b.y - a.y) * (c.x - b.x);
+      const int s = cross > 0 ? 1 : cross < 0 ? -1 : 0;
+      if (s != 0 && sign != 0 && s != sign) convex = false;
+      if (s != 0) sign = s;
+    }
+  }
   std::vector<Pt> tmp, strip, cell_tmp, cell;
   tmp.reserve(poly.size() + 4);
   strip.reserve(poly.size() + 4);
@@ -104,8 +120,29 @@ void rasterizePolygon(const Polygon2d& polygon_px, cv::Mat& image) {
     const double c0d = std::max(0.0, std::floor(sx0 + 0.5));
     const double c1d = std::min(cols - 1, std::ceil(sx1 - 0.5));
     if (c0d > c1d) continue;
+    // With a convex polygon, the strip's vertices on the row's lower and upper
+    // edges (the crossings are put exactly on them) span where it covers the
+    // whole height of the row; a cell a hair inside that is covered whole.
+    double full_lo = 1.0, full_hi = 0.0;  // empty
+    if (convex) {
+      double lo[2] = {1e300, 1e300}, hi[2] = {-1e300, -1e300};
+      for (const auto& p : strip) {
+        for (int e = 0; e < 2; ++e) {
+          if (p.y == r - 0.5 + e) {
+            lo[e] = std::min(lo[e], p.x);
+            hi[e] = std::max(hi[e], p.x);
+          }
+        }
+      }
+      full_lo = std::max(lo[0], lo[1]) + 1e-9;
+      full_hi = std::min(hi[0], hi[1]) - 1e-9;
+    }
     float* row = image.ptr<float>(r);
     for (int c = static_cast<int>(c0d); c <= static_cast<int>(c1d); ++c) {
+      if (c - 0.5 >= full_lo && c + 0.5 <= full_hi) {
+        row[c] = std::min(1.0f, row[c] + 1.0f);
+        continue;
+      }
       clipHalfPlane(strip, cell_tmp, true, c - 0.5, true);
       clipHalfPlane(cell_tmp, cell, true, c + 0.5, false);
       const double a = std::abs(signedArea(cell));
