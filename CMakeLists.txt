@@ -88,8 +88,8 @@ endfunction()
 
 # ---------------------------------------------------------------------------
 # Core library: everything from the hand model to ranked 3D grasps.
-# It links PCL's common/kdtree/search/sample_consensus
-# but not pcl_io: no VTK in its users' builds.
+# It links PCL's common/kdtree/search (and compiles sample_consensus's RANSAC
+# from its headers) but not pcl_io: no VTK in its users' builds.
 set(GRASPABILITY_CORE_SOURCES
   src/graspability_estimation.cpp
   src/method.cpp
@@ -139,10 +139,11 @@ target_include_directories(graspability PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/include>)
 # No pcl_segmentation (it pulls pcl_features, pcl_2d and VTK, and its
 # relocations alone cost about 0.15 s at every process start): the 3D check's
-# polygon test is OpenCV's. The headers use pcl_sample_consensus's RANSAC directly.
+# polygon test is OpenCV's. The headers compile pcl_sample_consensus's RANSAC
+# and plane model from PCL's impl/ headers: no libpcl_sample_consensus either.
 target_link_libraries(graspability
   PUBLIC Eigen3::Eigen opencv_core opencv_imgproc
-         pcl_common pcl_kdtree pcl_search pcl_sample_consensus
+         pcl_common pcl_kdtree pcl_search
   PRIVATE yaml-cpp PkgConfig::FFTW3F Threads::Threads)
 if(GRASPABILITY_WITH_BLIS)
   target_include_directories(graspability SYSTEM PRIVATE ${GRASPABILITY_BLIS_INCLUDE_DIR})

@@ -3,6 +3,8 @@
 
 #include <graspability/height_map/height_map.h>
 
+#include <Eigen/Geometry>  // cross()
+
 #include <opencv2/imgproc.hpp>
 
 #include <cmath>

@@ -7,11 +7,15 @@
 #include <graspability/detail/points.h>
 #include <graspability/height_map/height_map_projection.h>
 
-// RANSAC from pcl_sample_consensus directly, not through pcl::SACSegmentation:
-// pcl_segmentation links pcl_features and so VTK (and VTK's MPI, which needs
-// the C language) into every user of the core.
-#include <pcl/sample_consensus/ransac.h>
-#include <pcl/sample_consensus/sac_model_plane.h>
+// PCL's RANSAC and plane model, not through pcl::SACSegmentation
+// (pcl_segmentation links pcl_features and so VTK, and VTK's MPI, which needs
+// the C language, into every user of the core), and from their template
+// definitions (impl/, the way PCL_NO_PRECOMPILE builds them): the library
+// instantiates them for its point types, and needs no symbol of
+// libpcl_sample_consensus, whose loading and relocations took about 7 ms of
+// every process start.
+#include <pcl/sample_consensus/impl/ransac.hpp>
+#include <pcl/sample_consensus/impl/sac_model_plane.hpp>
 
 #include <opencv2/core.hpp>
 
