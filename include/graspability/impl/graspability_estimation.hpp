@@ -20,6 +20,7 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 
 namespace graspability {
 
@@ -280,9 +281,13 @@ bool GraspabilityEstimation<PointT>::compute(std::vector<Grasp>& grasps) {
     // Every input point is an obstacle for the 3D check, also outside the region of interest.
     std::unique_ptr<GraspVerifier> verifier;
     if (verify_collisions_) {
-      auto xyz = pcl::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
-      pcl::copyPointCloud(*input_, *xyz);
-      verifier = std::make_unique<GraspVerifier>(xyz, nullptr, hand_);
+      if constexpr (std::is_same_v<PointT, pcl::PointXYZ>) {
+        verifier = std::make_unique<GraspVerifier>(input_, nullptr, hand_);  // no copy needed
+      } else {
+        auto xyz = pcl::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
+        pcl::copyPointCloud(*input_, *xyz);
+        verifier = std::make_unique<GraspVerifier>(xyz, nullptr, hand_);
+      }
     }
     PipelineParams params;
     params.search = search;
