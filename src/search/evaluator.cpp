@@ -96,6 +96,7 @@ struct SmoothScratch {
   std::vector<int> rows;       ///< rows of `b` with a nonzero cell, ascending
   std::vector<double> ring;    ///< horizontal sums of the rows within reach (a ring of rows)
   std::vector<double> sum;     ///< one output row
+  std::vector<double> mass;    ///< per entry of `rows`: the sum of B on that row
 };
 
 /// h[x] += v · w[x] for x < n (the terms of one nonzero cell of B, v, in
@@ -125,14 +126,24 @@ GRASPABILITY_SIMD_CLONES void addScaled(double* sum, const double* h, double w, 
 /// its cell centre rounded to float, for the same B. Returns false, leaving
 /// `out` unset, when G < `min_score` on every cell for certain: each term is
 /// at most B · g(0)², so with n 1s G <= n · g(0)² (with room for the roundings).
+/// Likewise an output row whose G is below `min_score` for certain (at most
+/// g(0) · Σ_rows g(Δrow) · the row's B mass) is written as 0s, not summed:
+/// for findPeaks() (min_score > 0) such a cell is no peak either way, and a
+/// peak beside it is above both values. On the PhoXi bins 72 % of the rows.
 bool smoothBinary(const cv::Mat& b, cv::Point b_origin, const cv::Rect& out_rect,
                   const std::vector<double>& weights, float min_score, SmoothScratch& s,
                   cv::Mat& out) {
   const int half = static_cast<int>(weights.size() / 2);
   s.b.build(b, b_origin.x);
   s.rows.clear();
+  s.mass.clear();
   for (int r = 0; r < b.rows; ++r) {
-    if (s.b.rowBegin(r) < s.b.row_end[static_cast<std::size_t>(r)]) s.rows.push_back(r);
+    const int i0 = s.b.rowBegin(r), i1 = s.b.row_end[static_cast<std::size_t>(r)];
+    if (i0 >= i1) continue;
+    double m = 0;
+    for (int i = i0; i < i1; ++i) m += static_cast<double>(s.b.cells[static_cast<std::size_t>(i)].b);
+    s.rows.push_back(r);
+    s.mass.push_back(m);
   }
   const double mass = s.b.mass;
   const double w0 = weights[static_cast<std::size_t>(half)];
@@ -169,13 +180,22 @@ bool smoothBinary(const cv::Mat& b, cv::Point b_origin, const cv::Rect& out_rect
     const int row = out_rect.y + y;
     while (k_lo < n_rows && b_origin.y + s.rows[k_lo] < row - half) ++k_lo;
     k_done = std::max(k_done, k_lo);  // rows left behind are never needed again
+    float* o = out.ptr<float>(y);
+    if (min_score > 0.0f) {
+      double bound = 0;
+      for (std::size_t k = k_lo; k < n_rows && b_origin.y + s.rows[k] <= row + half; ++k)
+        bound += weights[static_cast<std::size_t>(b_origin.y + s.rows[k] - row + half)] * s.mass[k];
+      if (bound * w0 * (1.0 + 1e-6) < static_cast<double>(min_score)) {
+        std::fill(o, o + width, 0.0f);
+        continue;
+      }
+    }
     std::fill(s.sum.begin(), s.sum.end(), 0.0);
     for (std::size_t k = k_lo; k < n_rows && b_origin.y + s.rows[k] <= row + half; ++k) {
       for (; k_done <= k; ++k_done) makeRow(k_done);
       addScaled(s.sum.data(), slot(k),
                 weights[static_cast<std::size_t>(b_origin.y + s.rows[k] - row + half)], width);
     }
-    float* o = out.ptr<float>(y);
     for (int x = 0; x < width; ++x) o[x] = static_cast<float>(s.sum[static_cast<std::size_t>(x)]);
   }
   return true;
