@@ -282,11 +282,20 @@ ContainerInfo detectSupportAndContainer(HeightMap& map, const ContainerParams& p
   const int best = 0, best_area = enclosed_area;  // for the debug output
   (void)best;
   (void)best_area;
+  // The hull of the floor cells is the hull of each row's first and last one
+  // (the cells between them lie on the segment joining them).
   std::vector<cv::Point> floor_points;
   for (int r = 0; r < rows; ++r) {
     const int* lr = labels.ptr<int>(r);
-    for (int c = 0; c < cols; ++c)
-      if (is_floor[lr[c]]) floor_points.emplace_back(c, r);
+    int first = -1, last = -1;
+    for (int c = 0; c < cols; ++c) {
+      if (!is_floor[lr[c]]) continue;
+      if (first < 0) first = c;
+      last = c;
+    }
+    if (first < 0) continue;
+    floor_points.emplace_back(first, r);
+    if (last != first) floor_points.emplace_back(last, r);
   }
   std::vector<cv::Point> hull;
   cv::convexHull(floor_points, hull, /*clockwise=*/false);
