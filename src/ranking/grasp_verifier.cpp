@@ -63,8 +63,15 @@ struct GraspVerifier::Impl {
     return x < n - 1.0 ? static_cast<int>(x) : n - 1;
   }
 
-  /// The 0.5 % and 99.5 % quantiles of `values` (a copy is partially sorted).
-  static std::pair<double, double> robustExtent(std::vector<double> values) {
+  /// The 0.5 % and 99.5 % quantiles of `values`, from a regular subsample of
+  /// at most about 16 k of them (a copy, partially sorted). They size the point
+  /// grid only: points beyond them go to its edge cells, and every count is
+  /// of the points themselves, so the grid's extent changes no result.
+  static std::pair<double, double> robustExtent(const std::vector<double>& all) {
+    const std::size_t stride = std::max<std::size_t>(1, all.size() / 16384);
+    std::vector<double> values;
+    values.reserve(all.size() / stride + 1);
+    for (std::size_t i = 0; i < all.size(); i += stride) values.push_back(all[i]);
     const std::size_t n = values.size();
     const std::size_t lo = n / 200, hi = n - 1 - n / 200;
     std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(lo), values.end());
