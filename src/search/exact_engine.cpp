@@ -182,9 +182,26 @@ class TemplateEngine : public ResponseEngine {
     prefix.resize(static_cast<std::size_t>(in.rows) * static_cast<std::size_t>(stride));
     const int r_begin = u_max >= 0 ? i_first + u_min : 0;
     const int r_end = u_max >= 0 ? std::min(in.rows, i_last + u_max + 1) : 0;
-    for (int r = r_begin; r < r_end; ++r) {
+    // Four rows at a time: four independent chains of additions instead of
+    // one (each row's sums are the same, in the same order).
+    auto rowOf = [&](int r) { return prefix.data() + static_cast<std::size_t>(r) * static_cast<std::size_t>(stride); };
+    int r = r_begin;
+    for (; r + 4 <= r_end; r += 4) {
+      const float *a0 = in.ptr<float>(r), *a1 = in.ptr<float>(r + 1), *a2 = in.ptr<float>(r + 2),
+                  *a3 = in.ptr<float>(r + 3);
+      double *p0 = rowOf(r), *p1 = rowOf(r + 1), *p2 = rowOf(r + 2), *p3 = rowOf(r + 3);
+      double s0 = 0, s1 = 0, s2 = 0, s3 = 0;
+      p0[0] = p1[0] = p2[0] = p3[0] = 0;
+      for (int k = 0; k < in.cols; ++k) {
+        p0[k + 1] = s0 += a0[k];
+        p1[k + 1] = s1 += a1[k];
+        p2[k + 1] = s2 += a2[k];
+        p3[k + 1] = s3 += a3[k];
+      }
+    }
+    for (; r < r_end; ++r) {
       const float* a = in.ptr<float>(r);
-      double* p = prefix.data() + static_cast<std::size_t>(r) * static_cast<std::size_t>(stride);
+      double* p = rowOf(r);
       double sum = 0;
       p[0] = 0;
       for (int k = 0; k < in.cols; ++k) p[k + 1] = sum += a[k];
