@@ -656,7 +656,7 @@ void addDetectCommand(CLI::App& app, const GlobalOptions& global, DetectTimes* t
                "10 mm/10 deg) finds the peaks, then the best 2 x --top are refined in (x, y, "
                "width, angle) down to --refine-width-mm/--refine-angle-deg on exact responses. "
                "--no-refine returns the grid's own peaks (the paper's search; use 5 mm/5 deg "
-               "steps for its precision, at 1.0-1.8x the time on the bundled and PhoXi bins: bench --latency)");
+               "steps for its precision, at 1.1-2.0x the time on the bundled and PhoXi bins: bench --latency)");
   cmd->add_option("--refine-width-mm", o->refine_width_mm, "Final width step of --refine, mm")
       ->check(CLI::Range(0.01, 100.0))
       ->capture_default_str();
