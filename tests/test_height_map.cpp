@@ -760,6 +760,67 @@ TEST(ShadowCeiling, BoundsTheCellsUnderALineOfSight) {
   EXPECT_GE(checked_high, 15);
 }
 
+// Points beyond the map (computeShadowCeiling() takes any points): a ray
+// that starts off the map stops there, so they change nothing, beyond any
+// side, and also when the line of sight runs into the map over unknown cells
+// (the untested steps of the ray march must not start off the map).
+TEST(ShadowCeiling, PointsOffTheMapChangeNothing) {
+  const auto cloud = renderNamed("bin", 3);
+  const gr::HeightMap base = gr::projectHeightMap(*cloud, nullptr, paramsAt(0.002));
+  std::vector<Eigen::Vector3f> points;
+  for (const auto& p : *cloud)
+    if (finitePoint(p)) points.emplace_back(p.x, p.y, p.z);
+  gr::HeightMap plain = base;
+  gr::computeShadowCeiling(plain, points, Eigen::Vector3d::Zero(), 2, 2);
+  // Camera-frame points 5 to 20 cells beyond each side of the map, at the
+  // map's middle and off its corners, some straight along a map axis.
+  const gr::HeightMapFrame& f = base.frame;
+  const double res = f.resolution_m, h_mid = 0.05;
+  auto cameraPoint = [&](double col, double row) {
+    const Eigen::Vector3d p = f.axis_u * (f.u_min_m + col * res) + f.axis_v * (f.v_min_m + row * res) -
+                              f.approach * (h_mid + f.height_offset_m);
+    return Eigen::Vector3f(p.cast<float>());
+  };
+  std::vector<Eigen::Vector3f> with_off = points;
+  const double cols = base.cols(), rows = base.rows();
+  for (double d : {5.0, 20.0}) {
+    with_off.push_back(cameraPoint(-d, rows / 2));
+    with_off.push_back(cameraPoint(cols + d, rows / 2));
+    with_off.push_back(cameraPoint(cols / 2, -d));
+    with_off.push_back(cameraPoint(cols / 2, rows + d));
+    with_off.push_back(cameraPoint(-d, -d));
+    with_off.push_back(cameraPoint(cols + d, rows + d));
+  }
+  gr::HeightMap off = base;
+  gr::computeShadowCeiling(off, with_off, Eigen::Vector3d::Zero(), 2, 2);
+  ASSERT_EQ(off.unknown_ceiling_m.size(), plain.unknown_ceiling_m.size());
+  EXPECT_EQ(std::memcmp(off.unknown_ceiling_m.data, plain.unknown_ceiling_m.data,
+                        plain.unknown_ceiling_m.total() * plain.unknown_ceiling_m.elemSize()),
+            0);
+  // A point beyond the left edge whose line of sight runs into the map, over
+  // a hole (unknown cells) at that edge, 11 cm above the floor there: it
+  // starts off the map, so it bounds nothing.
+  Cloud floor;
+  for (int i = 400; i <= 650; ++i) {
+    for (int j = -50; j <= 50; ++j) {
+      const double x = 0.001 * i, y = 0.001 * j;
+      if (x > 0.4005 && x < 0.45 && std::abs(y) < 0.02) continue;  // the hole
+      floor.push_back({static_cast<float>(x), static_cast<float>(y), 1.0f});
+    }
+  }
+  const gr::HeightMap floor_map = gr::projectHeightMap(floor, nullptr, paramsAt(0.002));
+  std::vector<Eigen::Vector3f> floor_points;
+  for (const auto& q : floor) floor_points.emplace_back(q.x, q.y, q.z);
+  gr::HeightMap without = floor_map, with = floor_map;
+  gr::computeShadowCeiling(without, floor_points, Eigen::Vector3d::Zero(), 2, 1);
+  floor_points.emplace_back(0.36f, 0.0f, 0.80f);
+  ASSERT_LT(floor_map.frame.pointToCell(Eigen::Vector3d(0.36, 0.0, 0.80)).x(), -10.0);
+  gr::computeShadowCeiling(with, floor_points, Eigen::Vector3d::Zero(), 2, 1);
+  EXPECT_EQ(std::memcmp(with.unknown_ceiling_m.data, without.unknown_ceiling_m.data,
+                        without.unknown_ceiling_m.total() * without.unknown_ceiling_m.elemSize()),
+            0);
+}
+
 // The rays are split over the workers and their maps combined by maximum:
 // the same ceiling for any thread count, bit for bit, and one that bounds
 // some unknown cells (the shadows beside the parts of a bin).

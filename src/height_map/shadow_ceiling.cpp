@@ -78,7 +78,10 @@ void marchRay(const Eigen::Vector3f& pf, const Eigen::Vector3d& o, const HeightM
   // The steps that stay a cell inside the map and a step above stop_height
   // (margins far beyond the rounding of the sums) need neither test: they
   // are taken without them, the same additions in the same order.
-  auto inside = [](double x, double dx, int n) {  // steps until x leaves [1, n − 1]
+  // A ray that starts off the map (a point beyond it: computeShadowCeiling()
+  // takes any points) takes none of them: the tested loop stops it at once.
+  auto inside = [](double x, double dx, int n) {  // steps while x stays in [0, n) and short of 1, n − 1
+    if (!(x >= 0.0 && x < n)) return -1.0;
     if (dx > 0.0) return (n - 1.0 - x) / dx;
     if (dx < 0.0) return (x - 1.0) / -dx;
     return 1e18;
