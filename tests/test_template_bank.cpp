@@ -124,10 +124,85 @@ TEST(RasterizePolygon, RotatedRectanglesMatchSupersampling) {
         for (int k = 0; k < 4; ++k) corners += inside(rect, c - 0.5 + (k & 1), r - 0.5 + (k >> 1));
         const float v = img.at<float>(r, c);
         EXPECT_NEAR(v, static_cast<double>(hits) / (n * n), 0.05) << r << "," << c;
-        if (corners == 4) EXPECT_EQ(v, 1.0f) << r << "," << c;
-        if (corners == 0 && hits == 0) EXPECT_EQ(v, 0.0f) << r << "," << c;
+        if (corners == 4) {
+          EXPECT_EQ(v, 1.0f) << r << "," << c;
+        }
+        if (corners == 0 && hits == 0) {
+          EXPECT_EQ(v, 0.0f) << r << "," << c;
+        }
       }
     }
+  }
+}
+
+// Polygons that turn one way at every vertex yet are not convex must not
+// take the convex whole-cell shortcut: a notched square whose reflex vertex
+// is given twice (both turns there are 0) or that repeats its first vertex
+// at the end, and a pentagram (it turns the same way at each tip, twice
+// around). Both orientations. Against supersampling (the notched square is
+// simple); for the pentagram, the cells no sample of which the star covers
+// must stay (about) 0 and those it covers at every sample (about) 1.
+TEST(RasterizePolygon, RepeatedVerticesAndStarsAreNotTakenForConvex) {
+  const int n = 24;
+  const Polygon2d notched = {{2.2, 2.3}, {16.7, 2.3}, {16.7, 16.4}, {9.4, 9.1}, {9.4, 9.1}, {2.2, 16.4}};
+  Polygon2d closed = {{2.2, 2.3}, {16.7, 2.3}, {16.7, 16.4}, {9.4, 9.1}, {2.2, 16.4}};
+  closed.push_back(closed.front());
+  for (const Polygon2d& base : {notched, closed}) {
+    for (int flip = 0; flip < 2; ++flip) {
+      const Polygon2d poly = flip ? Polygon2d(base.rbegin(), base.rend()) : base;
+      cv::Mat img = cv::Mat::zeros(20, 20, CV_32F);
+      graspability::rasterizePolygon(poly, img);
+      EXPECT_NEAR(sum(img), std::abs(graspability::polygonArea(poly)), 1e-4);
+      for (int r = 0; r < img.rows; ++r) {
+        for (int c = 0; c < img.cols; ++c) {
+          int hits = 0;
+          for (int i = 0; i < n; ++i)
+            for (int j = 0; j < n; ++j) hits += inside(poly, c - 0.5 + (j + 0.5) / n, r - 0.5 + (i + 0.5) / n);
+          EXPECT_NEAR(img.at<float>(r, c), static_cast<double>(hits) / (n * n), 0.05) << r << "," << c;
+        }
+      }
+    }
+  }
+  // Nonzero winding of the star at (x, y).
+  auto winding = [](const Polygon2d& p, double x, double y) {
+    int w = 0;
+    for (std::size_t i = 0, j = p.size() - 1; i < p.size(); j = i++) {
+      const auto& a = p[j];
+      const auto& b = p[i];
+      const double side = (b.x() - a.x()) * (y - a.y()) - (x - a.x()) * (b.y() - a.y());
+      if (a.y() <= y && b.y() > y && side > 0) ++w;
+      if (b.y() <= y && a.y() > y && side < 0) --w;
+    }
+    return w;
+  };
+  Polygon2d star;
+  for (int k = 0; k < 5; ++k) {
+    const double a = (2 * k) * 2 * kPi / 5 + 0.3;  // every second point of a pentagon
+    star.emplace_back(12.1 + 10.0 * std::cos(a), 11.8 + 10.0 * std::sin(a));
+  }
+  for (int flip = 0; flip < 2; ++flip) {
+    const Polygon2d poly = flip ? Polygon2d(star.rbegin(), star.rend()) : star;
+    cv::Mat img = cv::Mat::zeros(24, 25, CV_32F);
+    graspability::rasterizePolygon(poly, img);
+    int empty = 0, full = 0;
+    for (int r = 0; r < img.rows; ++r) {
+      for (int c = 0; c < img.cols; ++c) {
+        int covered = 0;
+        for (int i = 0; i < n; ++i)
+          for (int j = 0; j < n; ++j) covered += winding(poly, c - 0.5 + (j + 0.5) / n, r - 0.5 + (i + 0.5) / n) != 0;
+        // (up to the slivers the samples miss)
+        if (covered == 0) {
+          ++empty;
+          EXPECT_NEAR(img.at<float>(r, c), 0.0f, 0.01) << r << "," << c;
+        }
+        if (covered == n * n) {
+          ++full;
+          EXPECT_NEAR(img.at<float>(r, c), 1.0f, 0.01) << r << "," << c;
+        }
+      }
+    }
+    EXPECT_GT(empty, 100);
+    EXPECT_GT(full, 20);
   }
 }
 

@@ -53,6 +53,37 @@ void clipHalfPlane(const std::vector<Pt>& in, std::vector<Pt>& out, bool along_x
   }
 }
 
+/// Whether `poly` is convex: its vertices, without repeats (consecutive, or
+/// the last equal to the first), turn one way only (collinear ones allowed,
+/// a reversal along one line not) and once around in all (a star polygon
+/// turns the same way at each vertex but twice or more around).
+bool isConvex(const std::vector<Pt>& poly) {
+  std::vector<Pt> v;
+  v.reserve(poly.size());
+  for (const Pt& p : poly) {
+    if (v.empty() || p.x != v.back().x || p.y != v.back().y) v.push_back(p);
+  }
+  while (v.size() > 1 && v.front().x == v.back().x && v.front().y == v.back().y) v.pop_back();
+  const std::size_t n = v.size();
+  if (n < 3) return false;
+  int sign = 0;
+  double turned = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const Pt& a = v[i];
+    const Pt& b = v[(i + 1) % n];
+    const Pt& c = v[(i + 2) % n];
+    const double ux = b.x - a.x, uy = b.y - a.y, wx = c.x - b.x, wy = c.y - b.y;
+    const double cross = ux * wy - uy * wx, dot = ux * wx + uy * wy;
+    if (cross == 0.0 && dot < 0.0) return false;  // back along the same line
+    const int s = cross > 0 ? 1 : cross < 0 ? -1 : 0;
+    if (s != 0 && sign != 0 && s != sign) return false;
+    if (s != 0) sign = s;
+    turned += std::atan2(cross, dot);
+  }
+  constexpr double kTwoPi = 6.283185307179586;
+  return sign != 0 && std::abs(std::abs(turned) - kTwoPi) < 1e-6;
+}
+
 double signedArea(const std::vector<Pt>& p) {
   return detail::shoelaceArea(p, [](const Pt& v) { return v.x; }, [](const Pt& v) { return v.y; });
 }
@@ -89,20 +120,7 @@ void rasterizePolygon(const Polygon2d& polygon_px, cv::Mat& image) {
 
   // A convex polygon covers the cells of a row whose square lies between
   // both of the row's edges' crossings whole: area 1, without clipping.
-  bool convex = true;
-  {
-    int sign = 0;
-    const std::size_t n = poly.size();
-    for (std::size_t i = 0; i < n && convex; ++i) {
-      const Pt& a = poly[i];
-      const Pt& b = poly[(i + 1) % n];
-      const Pt& c = poly[(i + 2) % n];
-      const double cross = (b.x - a.x) * (c.y - b.y) - (b.y - a.y) * (c.x - b.x);
-      const int s = cross > 0 ? 1 : cross < 0 ? -1 : 0;
-      if (s != 0 && sign != 0 && s != sign) convex = false;
-      if (s != 0) sign = s;
-    }
-  }
+  const bool convex = isConvex(poly);
   std::vector<Pt> tmp, strip, cell_tmp, cell;
   tmp.reserve(poly.size() + 4);
   strip.reserve(poly.size() + 4);
