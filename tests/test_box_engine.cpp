@@ -9,6 +9,7 @@
 #include <graspability/hand/hand_model.h>
 #include <graspability/templates/template_bank.h>
 
+#include "detail/thread_pool.h"
 #include "search/scoring.h"
 
 #include <gtest/gtest.h>
@@ -20,6 +21,7 @@
 #include <limits>
 #include <memory>
 #include <random>
+#include <system_error>
 #include <thread>
 #include <vector>
 
@@ -253,14 +255,6 @@ TEST(BoxEngine, SearchFindsTheFftEnginesGraspOnABox) {
   }
 }
 
-// graspableBatch() skips T and C where B cannot be 1; it must give the B (and
-// the any-contact flag) of the default, which binarises responsesBatch()'s
-// full maps, bit for bit: for contact bars from none (0, where even the cells
-// off the turned grid pass) to unreachable, with and without a collision
-// tolerance, at angles on and off the axes.
-// Both exact engines override graspableBatch() (the box engine works near
-// contact only; the FFT engine skips C where no T reaches the bar and T on
-// levels without contact): B must be the default's, the binarised responses.
 // The box engine's level batches: up to 32 levels while their masks take
 // 64 MB (10 bytes per level and padded cell), never fewer than 12, and the
 // levels split into batches as equal as their count allows.
@@ -286,6 +280,44 @@ TEST(LevelBatches, BoxBatchesFollowTheMemoryAndAreEven) {
   EXPECT_EQ(fft->levelBatchSizeFor(0.15e6), fft->levelBatchSize());
 }
 
+// A setLevels() that fails part way (here: its worker thread cannot start)
+// leaves the engine holding no batch, not half of one; the same call then
+// succeeds.
+TEST(ExactEngines, BoxSetLevelsThatFailsHoldsNoBatch) {
+  const double res = 0.004;
+  const g::HeightMap map = blocksMap(res, 60, 80, 7);
+  const g::HandModel hand = g::defaultParallelHand();
+  const auto box = g::makeBoxEngine(hand, res);
+  std::vector<g::LevelMasks> masks;
+  for (double level : {0.02, 0.045, 0.066})
+    masks.push_back(g::makeLevelMasks(map, level, hand.insertionDepth_m(), box->padPx(), true));
+  box->setThreads(2);
+  const g::HandState state{0.04, 0.3};
+  const cv::Rect window(10, 10, 5, 5);
+  cv::Mat t, c;
+  {
+    g::detail::ThreadPoolHooks hooks;
+    hooks.before_start = [](int) {
+      throw std::system_error(std::make_error_code(std::errc::resource_unavailable_try_again), "simulated");
+    };
+    const g::detail::ThreadPoolHooks previous = g::detail::setThreadPoolHooks(hooks);
+    EXPECT_THROW(box->setLevels(masks), std::runtime_error);
+    g::detail::setThreadPoolHooks(previous);
+  }
+  EXPECT_THROW(box->windowResponses(state, 0, window, t, c), std::invalid_argument);
+  box->setLevels(masks);
+  EXPECT_NO_THROW(box->windowResponses(state, 0, window, t, c));
+  EXPECT_EQ(t.size(), window.size());
+}
+
+// graspableBatch() skips T and C where B cannot be 1; it must give the B (and
+// the any-contact flag) of the default, which binarises responsesBatch()'s
+// full maps, bit for bit: for contact bars from none (0, where even the cells
+// off the turned grid pass) to unreachable, with and without a collision
+// tolerance, at angles on and off the axes.
+// Both exact engines override graspableBatch() (the box engine works near
+// contact only; the FFT engine skips C where no T reaches the bar and T on
+// levels without contact): B must be the default's, the binarised responses.
 TEST(ExactEngines, GraspableBatchEqualsTheBinarisedResponses) {
   const double res = 0.004;
   const g::HeightMap map = blocksMap(res, 60, 80, 7);
@@ -324,14 +356,19 @@ TEST(ExactEngines, GraspableBatchEqualsTheBinarisedResponses) {
   masks.push_back(half);
   int graspable_maps = 0, contact_maps = 0, maps = 0;
   // Once as they are; four times (32 levels: the box engine's one 64-bit
-  // word per cell holds them all, the last collision mask in its top bit;
-  // the last contact mask is not 0/1, so it is gathered as floats); and five
+  // word per cell holds them all, the last contact and collision masks in
+  // the top bits of its halves); and five
   // times, more levels than the word holds (it then gathers each level's
   // masks on their own).
   for (const int copies : {1, 4, 5}) {
   SCOPED_TRACE("the levels " + std::to_string(copies) + " times");
   std::vector<g::LevelMasks> batch;
-  for (int copy = 0; copy < copies; ++copy) batch.insert(batch.end(), masks.begin(), masks.end());
+  // Each copy rotated by its number, so that a level's bit is not its index
+  // modulo the 8 masks, and the low half's top bit (level 31) holds a 0/1
+  // contact mask.
+  for (int copy = 0; copy < copies; ++copy) {
+    for (std::size_t m = 0; m < masks.size(); ++m) batch.push_back(masks[(m + static_cast<std::size_t>(copy)) % masks.size()]);
+  }
   if (copies == 4) {
     ASSERT_EQ(batch.size(), 32u);
   }

@@ -609,13 +609,15 @@ std::vector<Candidate> evaluateGraspability(const HeightMap& map, const HandMode
   for (std::size_t i = 0; i < order.size(); ++i) ordered[i] = states[order[i]];
 
   // Several levels share one template transform; early stopping wants few per
-  // batch. The batches are as equal as their count allows (levelsPerBatch()).
+  // batch. The batches are as equal as their count allows (levelsPerBatch()),
+  // and their size is taken for the whole map's masks, as the memory model
+  // (estimateSearchWork()) takes it, though the search window may be smaller.
   const int batch_size =
       params.stop_score > 0.0
           ? 2
           : detail::levelsPerBatch(static_cast<int>(levels.size()),
-                                   engine.levelBatchSizeFor(static_cast<double>(map_size.width + 2 * pad) *
-                                                            (map_size.height + 2 * pad)));
+                                   engine.levelBatchSizeFor(static_cast<double>(map.cols() + 2 * pad) *
+                                                            (map.rows() + 2 * pad)));
   for (std::size_t first = 0; first < levels.size(); first += batch_size) {
     const std::size_t last = std::min(levels.size(), first + batch_size);
     // One batch of masks held at a time (the memory estimateSearchWork() models).

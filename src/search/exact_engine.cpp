@@ -895,6 +895,22 @@ class BoxEngine final : public TemplateEngine {
 
   void setLevels(const std::vector<LevelMasks>& levels) override {
     detail::checkLevelBatch("BoxEngine", levels, bank_.size_px(), padPx());
+    try {
+      takeLevels(levels);
+    } catch (...) {  // e.g. a worker thread that cannot start: no batch held, none half made
+      masks_.clear();
+      contact_boxes_.clear();
+      binary_collision_.clear();
+      gather_masks_.clear();
+      packed_contact_.clear();
+      packed_collision_.clear();
+      packed_.clear();
+      throw;
+    }
+  }
+
+  /// setLevels() once its levels are checked.
+  void takeLevels(const std::vector<LevelMasks>& levels) {
     masks_.assign(levels.begin(), levels.end());
     for (LevelMasks& m : masks_) {  // gatherNearest() indexes them as one block
       if (!m.contact.isContinuous()) m.contact = m.contact.clone();
@@ -919,7 +935,7 @@ class BoxEngine final : public TemplateEngine {
     // bits allow, or a mask that is not 0/1, is gathered level by level).
     packed_contact_.assign(masks_.size(), false);
     packed_collision_.assign(masks_.size(), false);
-    packed_ = cv::Mat();
+    packed_.clear();
     if (masks_.size() > static_cast<std::size_t>(kCollisionBit)) return;
     bool any_packed = false;
     for (std::size_t i = 0; i < masks_.size(); ++i) {
@@ -928,10 +944,10 @@ class BoxEngine final : public TemplateEngine {
       any_packed = any_packed || packed_contact_[i] || packed_collision_[i];
     }
     if (!any_packed) return;
-    packed_ = cv::Mat::zeros(masks_.front().contact.size(), CV_64F);
-    auto* words = reinterpret_cast<std::uint64_t*>(packed_.ptr<double>());
+    packed_.assign(masks_.front().contact.total(), 0u);
+    std::uint64_t* words = packed_.data();
     constexpr std::size_t kBlockCells = 1 << 14;
-    const std::size_t n_cells = packed_.total();
+    const std::size_t n_cells = packed_.size();
     const int n_blocks = static_cast<int>((n_cells + kBlockCells - 1) / kBlockCells);
     detail::parallelFor(n_blocks, threads(), [&](int block) {
       const std::size_t first = static_cast<std::size_t>(block) * kBlockCells;
@@ -1571,7 +1587,7 @@ class BoxEngine final : public TemplateEngine {
       return;
     }
     const int bit = static_cast<int>(level);  // of the half that holds this side's bits
-    const auto* words = reinterpret_cast<const std::uint64_t*>(packed_.ptr<double>());
+    const std::uint64_t* words = packed_.data();
     const int n_cols = dst.cols;
     for (int k = k0; k < k1; ++k) {
       const std::size_t at = static_cast<std::size_t>(k);
@@ -1911,11 +1927,11 @@ class BoxEngine final : public TemplateEngine {
   std::vector<GatherMasks> gather_masks_;
   /// Per padded cell, the 0/1 masks of the batch's levels as bits: bit
   /// `level` the contact mask, bit kCollisionBit + `level` the collision
-  /// mask, where that mask is 0/1 (packed_contact_, packed_collision_); CV_64F
-  /// holding std::uint64_t. Each angle gathers it once (gatherWords()) instead of
+  /// mask, where that mask is 0/1 (packed_contact_, packed_collision_), the
+  /// cells in the masks' row-major order. Each angle gathers it once (gatherWords()) instead of
   /// every level's masks one by one: the same 0/1 values, one random read per
   /// node instead of one per level and mask.
-  cv::Mat packed_;
+  std::vector<std::uint64_t> packed_;
   std::vector<bool> packed_contact_, packed_collision_;
   static constexpr int kCollisionBit = 32;
 

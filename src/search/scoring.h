@@ -46,10 +46,10 @@ inline int boxLevelBatch(double padded_cells) {
 /// is no larger than it needs to be. The evaluator's batches are this size
 /// (the last one the rest).
 inline int levelsPerBatch(int levels, int max_batch) {
-  const int batch = std::max(1, max_batch);
+  const long long batch = std::max(1, max_batch);
   if (levels <= batch) return std::max(1, levels);
-  const int batches = (levels + batch - 1) / batch;
-  return (levels + batches - 1) / batches;
+  const long long batches = (levels + batch - 1) / batch;  // in 64 bits: no overflow near INT_MAX
+  return static_cast<int>((levels + batches - 1) / batches);
 }
 
 /// Sets the masks of `map` at the levels `heights_m` (padded by the engine's

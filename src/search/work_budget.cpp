@@ -114,7 +114,7 @@ WorkEstimate estimateSearchWork(const HeightMap& map, const HandModel& hand,
   const double levels = static_cast<double>(e.levels);
   const double fft_batch = std::min(levels, params.stop_score > 0.0 ? 2.0 : 6.0);
   const double box_batch =
-      params.stop_score > 0.0
+      params.stop_score > 0.0 || levels == 0.0
           ? std::min(levels, 2.0)
           : detail::levelsPerBatch(static_cast<int>(std::min(levels, 1e9)), detail::boxLevelBatch(padded));
   const double fft_level_bytes = kMaskBytesPerPaddedCell * padded + kSpectrumBytesPerFftCell * fft_cells;

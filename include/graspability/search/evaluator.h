@@ -168,7 +168,8 @@ struct EvaluationStats {
 /// depend on the thread count). Contact bar: T >= contactBarCells(params,
 /// engine.contactArea(state), map resolution). Local maxima over 3×3 (a plateau gives
 /// its first cell in raster order), at cell centres. Levels go through
-/// engine.setLevels() in batches of engine.levelBatchSize() (2 with
+/// engine.setLevels() in batches of at most engine.levelBatchSizeFor() the
+/// whole map's padded cells, as equal as their count allows (2 with
 /// stop_score > 0; the engine holds one batch at a time); with stop_score > 0
 /// the levels after the first one whose best candidate reaches it are dropped
 /// (independent of batching).

@@ -74,7 +74,8 @@ struct RefineParams {
 ///
 /// The engine's current level batch is replaced: setLevels() is called for the
 /// levels of the refined candidates, in batches of the engine's
-/// levelBatchSize() (the candidates of one batch are refined in parallel), and
+/// levelBatchSizeFor() the map's padded cells (the candidates of one batch
+/// are refined in parallel), and
 /// the engine holds no levels afterwards.
 /// @throws std::invalid_argument for bad refine parameters (the message names
 ///         the field), bad search parameters, or a map whose resolution does not

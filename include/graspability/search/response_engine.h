@@ -40,17 +40,21 @@ class ResponseEngine {
   /// Number of states responsesBatch() is fastest with for the current level
   /// batch (1: no gain from batching).
   virtual int batchSize() const { return 1; }
-  /// Number of levels evaluateGraspability() and refineCandidates() set at
-  /// once (setLevels()). Work that a batch's levels share (a template's
-  /// transform, the box-sum engine's turned grid per angle) is done once per
-  /// batch, and the engine's memory grows with it: 6 by default (masks and
-  /// their spectra, or the eigen engines' maps, per level); the box-sum
-  /// engine keeps the masks only and takes up to 32 (see levelBatchSizeFor()).
+  /// The most levels the engine takes in one setLevels(). Work that a
+  /// batch's levels share (a template's transform, the box-sum engine's
+  /// turned grid per angle) is done once per batch, and the engine's memory
+  /// grows with it: 6 by default (masks and their spectra, or the eigen
+  /// engines' maps, per level); the box-sum engine keeps the masks only and
+  /// takes up to 32. evaluateGraspability() and refineCandidates() ask
+  /// levelBatchSizeFor() instead.
   virtual int levelBatchSize() const { return 6; }
   /// The levels evaluateGraspability() and refineCandidates() set at once
-  /// when each level's masks have `padded_cells` cells (the map's window
-  /// plus padPx() on every side): levelBatchSize() by default. The box-sum
-  /// engine takes 32 while their masks fit in 64 MB, and no fewer than 12.
+  /// when each level's masks have `padded_cells` cells (the whole map plus
+  /// padPx() on every side): levelBatchSize() by default. The box-sum engine
+  /// takes 32 while those masks (10 bytes per level and cell; its packed
+  /// bits, 8 bytes per cell, come on top) fit in 64 MB, and no fewer than 12.
+  /// (A virtual added in 0.1's development: this 0.x library promises no ABI
+  /// between versions.)
   virtual int levelBatchSizeFor(double padded_cells) const {
     (void)padded_cells;
     return levelBatchSize();
