@@ -145,6 +145,14 @@ target_link_libraries(graspability
   PUBLIC Eigen3::Eigen opencv_core opencv_imgproc
          pcl_common pcl_kdtree pcl_search
   PRIVATE yaml-cpp PkgConfig::FFTW3F Threads::Threads)
+# PCL's RANSAC, compiled into the core from its headers, stays local to it
+# (cmake/graspability_core.map).
+if(BUILD_SHARED_LIBS)
+  target_link_options(graspability PRIVATE
+    "LINKER:--version-script=${CMAKE_CURRENT_SOURCE_DIR}/cmake/graspability_core.map")
+  set_property(TARGET graspability APPEND PROPERTY LINK_DEPENDS
+    "${CMAKE_CURRENT_SOURCE_DIR}/cmake/graspability_core.map")
+endif()
 if(GRASPABILITY_WITH_BLIS)
   target_include_directories(graspability SYSTEM PRIVATE ${GRASPABILITY_BLIS_INCLUDE_DIR})
   target_link_libraries(graspability PRIVATE ${GRASPABILITY_BLIS_LIBRARY})
