@@ -53,6 +53,95 @@ cv::Rect nonzeroBox(const cv::Mat& m) {
   return r_max < 0 ? cv::Rect() : cv::Rect(c_min, r_min, c_max - c_min + 1, r_max - r_min + 1);
 }
 
+/// Rows whose prefixes along are summed side by side (rowPrefixSums()).
+constexpr int kPrefixLanes = 4;
+
+/// rowPrefixSums() of the rows rows[0 .. n) (n <= kPrefixLanes, each with
+/// begin < end) into `out` (already made): kPrefixLanes rows side by side
+/// on the columns they share.
+template <typename Out, typename In>
+void prefixRows(const cv::Mat& in, const int* rows, int n, const std::vector<int>& begin,
+                const std::vector<int>& end, cv::Mat& out) {
+  constexpr int kLanes = kPrefixLanes;
+  const In* a[kLanes];
+  Out* p[kLanes];
+  double sum[kLanes];
+  int c0[kLanes], c1[kLanes];
+  int m0 = std::numeric_limits<int>::min(), m1 = std::numeric_limits<int>::max();
+  for (int i = 0; i < n; ++i) {
+    c0[i] = begin[static_cast<std::size_t>(rows[i])];
+    c1[i] = end[static_cast<std::size_t>(rows[i])];
+    a[i] = in.ptr<In>(rows[i]);
+    p[i] = out.ptr<Out>(rows[i]);
+    p[i][c0[i]] = 0;
+    sum[i] = 0;
+    m0 = std::max(m0, c0[i]);
+    m1 = std::min(m1, c1[i]);
+  }
+  if (n < kLanes || m0 >= m1) m0 = m1 = std::numeric_limits<int>::max();  // rows alone
+  for (int i = 0; i < n; ++i) {  // heads (whole rows when alone)
+    for (int c = c0[i], e = std::min(c1[i], m0); c < e; ++c) p[i][c + 1] = static_cast<Out>(sum[i] += a[i][c]);
+  }
+  if (m0 < m1) {
+    double s0 = sum[0], s1 = sum[1], s2 = sum[2], s3 = sum[3];
+    const In *a0 = a[0], *a1 = a[1], *a2 = a[2], *a3 = a[3];
+    Out *p0 = p[0], *p1 = p[1], *p2 = p[2], *p3 = p[3];
+    for (int c = m0; c < m1; ++c) {
+      p0[c + 1] = static_cast<Out>(s0 += a0[c]);
+      p1[c + 1] = static_cast<Out>(s1 += a1[c]);
+      p2[c + 1] = static_cast<Out>(s2 += a2[c]);
+      p3[c + 1] = static_cast<Out>(s3 += a3[c]);
+    }
+    sum[0] = s0, sum[1] = s1, sum[2] = s2, sum[3] = s3;
+    for (int i = 0; i < n; ++i) {  // tails
+      for (int c = m1; c < c1[i]; ++c) p[i][c + 1] = static_cast<Out>(sum[i] += a[i][c]);
+    }
+  }
+}
+
+/// Rows handed to prefixRows() kPrefixLanes at a time, in the order given;
+/// rows with begin >= end are skipped. flush() takes the last few.
+template <typename Out, typename In>
+struct PrefixLanes {
+  const cv::Mat& in;
+  const std::vector<int>& begin;
+  const std::vector<int>& end;
+  cv::Mat& out;
+  int rows[kPrefixLanes] = {};
+  int n = 0;
+  void add(int r) {
+    if (begin[static_cast<std::size_t>(r)] >= end[static_cast<std::size_t>(r)]) return;
+    rows[n++] = r;
+    if (n == kPrefixLanes) flush();
+  }
+  void flush() {
+    if (n > 0) prefixRows<Out, In>(in, rows, n, begin, end, out);
+    n = 0;
+  }
+};
+
+/// Row prefix sums of `in` on the rows [f0, f1), from begin[k] to end[k] on
+/// row k: out(k, l) = Σ_{begin[k] ≤ c < l} in(k, c) for l in [begin[k],
+/// end[k]] (`out` made in.rows × (in.cols + 1)). The box engine's sums along
+/// ξ (BoxEngine::rowPrefix()) and the exact windows' run sums
+/// (TemplateEngine::correlateRuns()) take theirs here.
+///
+/// Each row's sum is one chain of dependent additions (in double: one row
+/// of the turned grid can hold ~10^5 cells of area), so a row alone runs at
+/// the adder's latency. Four rows are summed side by side on the columns
+/// they share (each row's head and tail alone): the same additions in the
+/// same order per row, so the same prefix bit for bit, at the adder's
+/// throughput. `In` and `Out`: the element types of `in` and `out`
+/// (collisionAcross() takes its double rows through PrefixLanes itself).
+template <typename Out = float, typename In = float>
+void rowPrefixSums(const cv::Mat& in, int f0, int f1, const std::vector<int>& begin,
+                   const std::vector<int>& end, cv::Mat& out) {
+  out.create(in.rows, in.cols + 1, cv::DataType<Out>::type);
+  PrefixLanes<Out, In> lanes{in, begin, end, out};
+  for (int r = f0; r < f1; ++r) lanes.add(r);
+  lanes.flush();
+}
+
 /// What the exact engines share: the templates rendered with exact area
 /// coverage (TemplateBank), the current batch of masks, and windows
 /// correlated directly with the rendered templates (windowResponses()), so the
@@ -146,6 +235,7 @@ class TemplateEngine : public ResponseEngine {
     };
     thread_local std::vector<Run> runs, singles, longer;
     thread_local std::vector<double> prefix, acc;
+    thread_local std::vector<int> row_begin, row_end;
     thread_local std::vector<float> rim;
     runs.clear();
     int u_min = h.rows, u_max = -1;
@@ -177,35 +267,16 @@ class TemplateEngine : public ResponseEngine {
     out.create(size, CV_32F);
     if (i_first > i_last) return;
     // Row prefix sums of `in`: prefix[r · stride + k] = Σ_{j < k} in(r, j),
-    // on the rows the runs read (each row's sums are its own).
+    // on the rows the runs read (each row's sums are its own), four rows side
+    // by side (rowPrefixSums()), into `prefix` (kept from call to call).
     const int stride = in.cols + 1;
     prefix.resize(static_cast<std::size_t>(in.rows) * static_cast<std::size_t>(stride));
     const int r_begin = u_max >= 0 ? i_first + u_min : 0;
     const int r_end = u_max >= 0 ? std::min(in.rows, i_last + u_max + 1) : 0;
-    // Four rows at a time: four independent chains of additions instead of
-    // one (each row's sums are the same, in the same order).
-    auto rowOf = [&](int r) { return prefix.data() + static_cast<std::size_t>(r) * static_cast<std::size_t>(stride); };
-    int r = r_begin;
-    for (; r + 4 <= r_end; r += 4) {
-      const float *a0 = in.ptr<float>(r), *a1 = in.ptr<float>(r + 1), *a2 = in.ptr<float>(r + 2),
-                  *a3 = in.ptr<float>(r + 3);
-      double *p0 = rowOf(r), *p1 = rowOf(r + 1), *p2 = rowOf(r + 2), *p3 = rowOf(r + 3);
-      double s0 = 0, s1 = 0, s2 = 0, s3 = 0;
-      p0[0] = p1[0] = p2[0] = p3[0] = 0;
-      for (int k = 0; k < in.cols; ++k) {
-        p0[k + 1] = s0 += a0[k];
-        p1[k + 1] = s1 += a1[k];
-        p2[k + 1] = s2 += a2[k];
-        p3[k + 1] = s3 += a3[k];
-      }
-    }
-    for (; r < r_end; ++r) {
-      const float* a = in.ptr<float>(r);
-      double* p = rowOf(r);
-      double sum = 0;
-      p[0] = 0;
-      for (int k = 0; k < in.cols; ++k) p[k + 1] = sum += a[k];
-    }
+    row_begin.assign(static_cast<std::size_t>(in.rows), 0);
+    row_end.assign(static_cast<std::size_t>(in.rows), in.cols);
+    cv::Mat prefix_rows(in.rows, stride, CV_64F, prefix.data());
+    rowPrefixSums<double, float>(in, r_begin, r_end, row_begin, row_end, prefix_rows);  // over prefix's storage
     acc.resize(static_cast<std::size_t>(size.width));
     rim.resize(static_cast<std::size_t>(size.width));
     // The single cells add to `rim` and the longer runs to `acc`, each in the
@@ -1184,97 +1255,12 @@ class BoxEngine final : public TemplateEngine {
     return std::ldexp(1.0, -std::min(bits, 24));
   }
 
-  /// Rows whose prefixes along are summed side by side (rowPrefix()).
-  static constexpr int kPrefixLanes = 4;
-
   /// Prefix sums along ξ of `in` on each F row's nodes [sum_begin, sum_end):
   /// out(k, l) = Σ_{sum_begin ≤ c < l} in(k, c) for l in [sum_begin, sum_end]
   /// (differences, all the box sums use, are those of the full prefix).
   template <typename Out = float, typename In = float>
   static void rowPrefix(const cv::Mat& in, const Region& region, cv::Mat& out) {
-    rowPrefix<Out, In>(in, region.f_row0, region.f_row1, region.sum_begin, region.sum_end, out);
-  }
-
-  /// The same on the rows [f0, f1), from begin[k] to end[k] on row k.
-  ///
-  /// Each row's sum is one chain of dependent additions (in double: one row
-  /// of the turned grid can hold ~10^5 cells of area), so a row alone runs at
-  /// the adder's latency. Four rows are summed side by side on the columns
-  /// they share (each row's head and tail alone): the same additions in the
-  /// same order per row, so the same prefix bit for bit, at the adder's
-  /// throughput. `In` and `Out`: the element types of `in` and `out`
-  /// (collisionAcross() takes its double rows through prefixRows() itself).
-  template <typename Out = float, typename In = float>
-  static void rowPrefix(const cv::Mat& in, int f0, int f1, const std::vector<int>& begin,
-                        const std::vector<int>& end, cv::Mat& out) {
-    out.create(in.rows, in.cols + 1, cv::DataType<Out>::type);
-    PrefixLanes<Out, In> lanes{in, begin, end, out};
-    for (int r = f0; r < f1; ++r) lanes.add(r);
-    lanes.flush();
-  }
-
-  /// Rows handed to prefixRows() kPrefixLanes at a time, in the order given;
-  /// rows with begin >= end are skipped. flush() takes the last few.
-  template <typename Out, typename In>
-  struct PrefixLanes {
-    const cv::Mat& in;
-    const std::vector<int>& begin;
-    const std::vector<int>& end;
-    cv::Mat& out;
-    int rows[kPrefixLanes] = {};
-    int n = 0;
-    void add(int r) {
-      if (begin[static_cast<std::size_t>(r)] >= end[static_cast<std::size_t>(r)]) return;
-      rows[n++] = r;
-      if (n == kPrefixLanes) flush();
-    }
-    void flush() {
-      if (n > 0) prefixRows<Out, In>(in, rows, n, begin, end, out);
-      n = 0;
-    }
-  };
-
-  /// rowPrefix() of the rows rows[0 .. n) (n <= kPrefixLanes, each with
-  /// begin < end) into `out` (already made): kPrefixLanes rows side by side
-  /// on the columns they share.
-  template <typename Out, typename In>
-  static void prefixRows(const cv::Mat& in, const int* rows, int n, const std::vector<int>& begin,
-                         const std::vector<int>& end, cv::Mat& out) {
-    constexpr int kLanes = kPrefixLanes;
-    const In* a[kLanes];
-    Out* p[kLanes];
-    double sum[kLanes];
-    int c0[kLanes], c1[kLanes];
-    int m0 = std::numeric_limits<int>::min(), m1 = std::numeric_limits<int>::max();
-    for (int i = 0; i < n; ++i) {
-      c0[i] = begin[static_cast<std::size_t>(rows[i])];
-      c1[i] = end[static_cast<std::size_t>(rows[i])];
-      a[i] = in.ptr<In>(rows[i]);
-      p[i] = out.ptr<Out>(rows[i]);
-      p[i][c0[i]] = 0;
-      sum[i] = 0;
-      m0 = std::max(m0, c0[i]);
-      m1 = std::min(m1, c1[i]);
-    }
-    if (n < kLanes || m0 >= m1) m0 = m1 = std::numeric_limits<int>::max();  // rows alone
-    for (int i = 0; i < n; ++i) {  // heads (whole rows when alone)
-      for (int c = c0[i], e = std::min(c1[i], m0); c < e; ++c) p[i][c + 1] = static_cast<Out>(sum[i] += a[i][c]);
-    }
-    if (m0 < m1) {
-      double s0 = sum[0], s1 = sum[1], s2 = sum[2], s3 = sum[3];
-      const In *a0 = a[0], *a1 = a[1], *a2 = a[2], *a3 = a[3];
-      Out *p0 = p[0], *p1 = p[1], *p2 = p[2], *p3 = p[3];
-      for (int c = m0; c < m1; ++c) {
-        p0[c + 1] = static_cast<Out>(s0 += a0[c]);
-        p1[c + 1] = static_cast<Out>(s1 += a1[c]);
-        p2[c + 1] = static_cast<Out>(s2 += a2[c]);
-        p3[c + 1] = static_cast<Out>(s3 += a3[c]);
-      }
-      sum[0] = s0, sum[1] = s1, sum[2] = s2, sum[3] = s3;
-      for (int i = 0; i < n; ++i) {  // tails
-        for (int c = m1; c < c1[i]; ++c) p[i][c + 1] = static_cast<Out>(sum[i] += a[i][c]);
-      }
-    }
+    rowPrefixSums<Out, In>(in, region.f_row0, region.f_row1, region.sum_begin, region.sum_end, out);
   }
 
   struct Scratch {
@@ -1723,7 +1709,7 @@ class BoxEngine final : public TemplateEngine {
           gatherLevelMask(s, level, false, nr.g_row0, nr.g_row1, rg.g_begin, rg.g_end, nr.c0, nr.c1, s.turned_t);
           acrossSums(s.turned_t, nr.g_row0, nr.g_row1, nr.f_row0, nr.f_row1, nr.c0, nr.c1, -half_b, half_b,
                      s.across_run, s.across_t);
-          rowPrefix(s.across_t, nr.f_row0, nr.f_row1, s.p_begin, s.p_end, s.prefix_t);
+          rowPrefixSums(s.across_t, nr.f_row0, nr.f_row1, s.p_begin, s.p_end, s.prefix_t);
         }
       } else {
         gatherNearest(m.contact, m.collision, s.mask_index, rg.g_row0, rg.g_row1, rg.g_begin, rg.g_end,
