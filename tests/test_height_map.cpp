@@ -44,6 +44,28 @@ gr::HeightMapParams paramsAt(double resolution_m) {
   return p;
 }
 
+// A floor at z = 1 m (camera frame) sampled every millimetre on x in
+// [x0, x0 + 0.25] m, |y| <= 0.05 m, with no points (unknown cells) where
+// hole_x0 < x < hole_x1 and |y| < 0.02 m.
+Cloud floorWithHole(double x0, double hole_x0, double hole_x1) {
+  Cloud cloud;
+  const int i0 = static_cast<int>(std::lround(x0 * 1000.0));
+  for (int i = i0; i <= i0 + 250; ++i) {
+    for (int j = -50; j <= 50; ++j) {
+      const double x = 0.001 * i, y = 0.001 * j;
+      if (x > hole_x0 && x < hole_x1 && std::abs(y) < 0.02) continue;  // the hole
+      cloud.push_back({static_cast<float>(x), static_cast<float>(y), 1.0f});
+    }
+  }
+  return cloud;
+}
+
+// Whether two matrices hold the same bits (sizes and types included).
+bool sameBits(const cv::Mat& a, const cv::Mat& b) {
+  return a.size() == b.size() && a.type() == b.type() &&
+         std::memcmp(a.data, b.data, a.total() * a.elemSize()) == 0;
+}
+
 bool finitePoint(const pcl::PointXYZ& p) {
   return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z);
 }
@@ -706,14 +728,7 @@ TEST(EstimateSupportApproach, ErrorsAreClear) {
 // fine sampling of the ray here, independent of the ray march.
 TEST(ShadowCeiling, BoundsTheCellsUnderALineOfSight) {
   const double res = 0.002;
-  Cloud cloud;
-  for (int i = 400; i <= 650; ++i) {
-    for (int j = -50; j <= 50; ++j) {
-      const double x = 0.001 * i, y = 0.001 * j;
-      if (x > 0.5005 && x < 0.6 && std::abs(y) < 0.02) continue;  // the hole
-      cloud.push_back({static_cast<float>(x), static_cast<float>(y), 1.0f});
-    }
-  }
+  Cloud cloud = floorWithHole(0.40, 0.5005, 0.6);
   const Eigen::Vector3d p(0.5, 0.0, 0.95);
   cloud.push_back({static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z())});
   gr::HeightMap map = gr::projectHeightMap(cloud, nullptr, paramsAt(res));
@@ -793,21 +808,11 @@ TEST(ShadowCeiling, PointsOffTheMapChangeNothing) {
   }
   gr::HeightMap off = base;
   gr::computeShadowCeiling(off, with_off, Eigen::Vector3d::Zero(), 2, 2);
-  ASSERT_EQ(off.unknown_ceiling_m.size(), plain.unknown_ceiling_m.size());
-  EXPECT_EQ(std::memcmp(off.unknown_ceiling_m.data, plain.unknown_ceiling_m.data,
-                        plain.unknown_ceiling_m.total() * plain.unknown_ceiling_m.elemSize()),
-            0);
+  EXPECT_TRUE(sameBits(off.unknown_ceiling_m, plain.unknown_ceiling_m));
   // A point beyond the left edge whose line of sight runs into the map, over
   // a hole (unknown cells) at that edge, 11 cm above the floor there: it
   // starts off the map, so it bounds nothing.
-  Cloud floor;
-  for (int i = 400; i <= 650; ++i) {
-    for (int j = -50; j <= 50; ++j) {
-      const double x = 0.001 * i, y = 0.001 * j;
-      if (x > 0.4005 && x < 0.45 && std::abs(y) < 0.02) continue;  // the hole
-      floor.push_back({static_cast<float>(x), static_cast<float>(y), 1.0f});
-    }
-  }
+  const Cloud floor = floorWithHole(0.40, 0.4005, 0.45);
   const gr::HeightMap floor_map = gr::projectHeightMap(floor, nullptr, paramsAt(0.002));
   std::vector<Eigen::Vector3f> floor_points;
   for (const auto& q : floor) floor_points.emplace_back(q.x, q.y, q.z);
@@ -816,9 +821,7 @@ TEST(ShadowCeiling, PointsOffTheMapChangeNothing) {
   floor_points.emplace_back(0.36f, 0.0f, 0.80f);
   ASSERT_LT(floor_map.frame.pointToCell(Eigen::Vector3d(0.36, 0.0, 0.80)).x(), -10.0);
   gr::computeShadowCeiling(with, floor_points, Eigen::Vector3d::Zero(), 2, 1);
-  EXPECT_EQ(std::memcmp(with.unknown_ceiling_m.data, without.unknown_ceiling_m.data,
-                        without.unknown_ceiling_m.total() * without.unknown_ceiling_m.elemSize()),
-            0);
+  EXPECT_TRUE(sameBits(with.unknown_ceiling_m, without.unknown_ceiling_m));
 }
 
 // The rays are split over the workers and their maps combined by maximum:
@@ -862,7 +865,7 @@ TEST(ShadowCeiling, SameForEveryThreadCount) {
       EXPECT_GT(bounded, 0) << "no unknown cell lies under a line of sight";
       continue;
     }
-    EXPECT_EQ(std::memcmp(one.data, map.unknown_ceiling_m.data, one.total() * one.elemSize()), 0)
+    EXPECT_TRUE(sameBits(one, map.unknown_ceiling_m))
         << threads << " threads";
   }
   gr::detail::setThreadPoolHooks(previous);
