@@ -96,7 +96,6 @@ struct SmoothScratch {
   std::vector<int> rows;       ///< rows of `b` with a nonzero cell, ascending
   std::vector<double> ring;    ///< horizontal sums of the rows within reach (a ring of rows)
   std::vector<double> sum;     ///< one output row
-  std::vector<double> mass;    ///< per entry of `rows`: the sum of B on that row
 };
 
 /// h[x] += v · w[x] for x < n (the terms of one nonzero cell of B, v, in
@@ -127,7 +126,7 @@ GRASPABILITY_SIMD_CLONES void addScaled(double* sum, const double* h, double w, 
 /// `out` unset, when G < `min_score` on every cell for certain: each term is
 /// at most B · g(0)², so with n 1s G <= n · g(0)² (with room for the roundings).
 /// Likewise an output row whose G is below `min_score` for certain (at most
-/// g(0) · Σ_rows g(Δrow) · the row's B mass) is written as 0s, not summed:
+/// g(0) · Σ_rows g(Δrow) · the row's Σ max(B, 0)) is written as 0s, not summed:
 /// for findPeaks() (min_score > 0) such a cell is no peak either way, and a
 /// peak beside it is above both values. On the PhoXi bins 72 % of the rows.
 bool smoothBinary(const cv::Mat& b, cv::Point b_origin, const cv::Rect& out_rect,
@@ -136,14 +135,8 @@ bool smoothBinary(const cv::Mat& b, cv::Point b_origin, const cv::Rect& out_rect
   const int half = static_cast<int>(weights.size() / 2);
   s.b.build(b, b_origin.x);
   s.rows.clear();
-  s.mass.clear();
   for (int r = 0; r < b.rows; ++r) {
-    const int i0 = s.b.rowBegin(r), i1 = s.b.row_end[static_cast<std::size_t>(r)];
-    if (i0 >= i1) continue;
-    double m = 0;
-    for (int i = i0; i < i1; ++i) m += static_cast<double>(s.b.cells[static_cast<std::size_t>(i)].b);
-    s.rows.push_back(r);
-    s.mass.push_back(m);
+    if (s.b.rowBegin(r) < s.b.row_end[static_cast<std::size_t>(r)]) s.rows.push_back(r);
   }
   const double mass = s.b.mass;
   const double w0 = weights[static_cast<std::size_t>(half)];
@@ -184,7 +177,8 @@ bool smoothBinary(const cv::Mat& b, cv::Point b_origin, const cv::Rect& out_rect
     if (min_score > 0.0f) {
       double bound = 0;
       for (std::size_t k = k_lo; k < n_rows && b_origin.y + s.rows[k] <= row + half; ++k)
-        bound += weights[static_cast<std::size_t>(b_origin.y + s.rows[k] - row + half)] * s.mass[k];
+        bound += weights[static_cast<std::size_t>(b_origin.y + s.rows[k] - row + half)] *
+                 s.b.row_mass[static_cast<std::size_t>(s.rows[k])];
       if (bound * w0 * (1.0 + 1e-6) < static_cast<double>(min_score)) {
         std::fill(o, o + width, 0.0f);
         continue;

@@ -123,22 +123,28 @@ struct NonzeroCells {
     float b;  ///< B there (1 from the engines)
   };
   std::vector<Cell> cells;
-  std::vector<int> row_end;  ///< per row of B: the end of its cells in `cells`
-  double mass = 0;           ///< Σ max(B, 0): n for n 1s
+  std::vector<int> row_end;      ///< per row of B: the end of its cells in `cells`
+  std::vector<double> row_mass;  ///< per row of B: Σ max(B, 0) on it
+  double mass = 0;               ///< Σ max(B, 0): n for n 1s
 
   /// From `b` (CV_32F) whose column 0 is map column `col0`.
   void build(const cv::Mat& b, int col0) {
     cells.clear();
     row_end.resize(static_cast<std::size_t>(b.rows));
+    row_mass.resize(static_cast<std::size_t>(b.rows));
     mass = 0;
     for (int r = 0; r < b.rows; ++r) {
       const float* br = b.ptr<float>(r);
+      double row = 0;
       for (int c = 0; c < b.cols; ++c) {
         if (br[c] == 0.0f) continue;
         cells.push_back({col0 + c, br[c]});
-        mass += std::max(static_cast<double>(br[c]), 0.0);
+        const double m = std::max(static_cast<double>(br[c]), 0.0);
+        mass += m;
+        row += m;
       }
       row_end[static_cast<std::size_t>(r)] = static_cast<int>(cells.size());
+      row_mass[static_cast<std::size_t>(r)] = row;
     }
   }
   /// The first of row r's cells in `cells`.
