@@ -91,38 +91,37 @@ ContainerInfo detectSupportAndContainer(HeightMap& map, const ContainerParams& p
   const int known = map.knownCells();
   if (known < 100) return info;
   const int stride = std::max(1, known / 20000);
-  std::vector<Eigen::Vector3d> cells;
-  cells.reserve(static_cast<std::size_t>(known / stride + 1));
+  // As three coordinate arrays (countPlaneCells() reads them vectorised).
+  std::vector<double> cx, cy, cz;
+  const std::size_t expected = static_cast<std::size_t>(known / stride + 1);
+  for (std::vector<double>* v : {&cx, &cy, &cz}) v->reserve(expected);
   int seen = 0;
   for (int r = 0; r < rows; ++r) {
     const float* h = map.height_m.ptr<float>(r);
     for (int c = 0; c < cols; ++c) {
       if (!std::isfinite(h[c])) continue;
       if (seen++ % stride != 0) continue;
-      cells.emplace_back((c + 0.5) * res, (r + 0.5) * res, h[c]);
+      cx.push_back((c + 0.5) * res);
+      cy.push_back((r + 0.5) * res);
+      cz.push_back(h[c]);
     }
   }
   // RANSAC for the support: a plane with many cells on it and few below it
   // (the floor is the bottom of the scene; a box top or a tilted pile is not).
   // Fixed seed: deterministic.
   std::mt19937 rng(12345);
-  std::uniform_int_distribution<std::size_t> pick(0, cells.size() - 1);
+  const std::size_t n_cells = cx.size();
+  auto cell = [&](std::size_t i) { return Eigen::Vector3d(cx[i], cy[i], cz[i]); };
+  std::uniform_int_distribution<std::size_t> pick(0, n_cells - 1);
   const double band = params.plane_distance_m;
   double best_score = 0;
   Eigen::Vector3d best_n(0, 0, 1);
   double best_d = 0;
   const double cos_max_tilt = std::cos(params.max_tilt_rad);
-  // The cells' coordinates as three arrays, for countPlaneCells().
-  std::vector<double> cx(cells.size()), cy(cells.size()), cz(cells.size());
-  for (std::size_t i = 0; i < cells.size(); ++i) {
-    cx[i] = cells[i].x();
-    cy[i] = cells[i].y();
-    cz[i] = cells[i].z();
-  }
   for (int it = 0; it < 400; ++it) {
-    const Eigen::Vector3d& a = cells[pick(rng)];
-    const Eigen::Vector3d& b = cells[pick(rng)];
-    const Eigen::Vector3d& c = cells[pick(rng)];
+    const Eigen::Vector3d a = cell(pick(rng));
+    const Eigen::Vector3d b = cell(pick(rng));
+    const Eigen::Vector3d c = cell(pick(rng));
     Eigen::Vector3d n = (b - a).cross(c - a);
     const double len = n.norm();
     if (!(len > 1e-12)) continue;
@@ -135,7 +134,6 @@ ContainerInfo detectSupportAndContainer(HeightMap& map, const ContainerParams& p
     // and the rest of its cells are skipped (the same best plane as scoring
     // every cell, at a fraction of the work: most random planes cut the floor).
     int on = 0, under = 0;
-    const std::size_t n_cells = cells.size();
     constexpr std::size_t kBlock = 512;
     for (std::size_t first = 0; first < n_cells; first += kBlock) {
       const std::size_t last = std::min(n_cells, first + kBlock);
@@ -166,7 +164,8 @@ ContainerInfo detectSupportAndContainer(HeightMap& map, const ContainerParams& p
     Eigen::Matrix<double, 6, 6> ata = Eigen::Matrix<double, 6, 6>::Zero();
     Eigen::Matrix<double, 6, 1> atb = Eigen::Matrix<double, 6, 1>::Zero();
     int used = 0;
-    for (const auto& p : cells) {
+    for (std::size_t i = 0; i < n_cells; ++i) {
+      const Eigen::Vector3d p = cell(i);
       if (std::abs(p.z() - surface(p.x(), p.y())) > band) continue;
       Eigen::Matrix<double, 6, 1> v = basis(p.x() / x_scale, p.y() / y_scale);
       ata += v * v.transpose();
