@@ -51,6 +51,7 @@ struct BenchCliOptions {
   double stop_score = 0.0;
   double contribution_ratio = 0.0, coarse_contribution_ratio = 0.0;
   double tie_ratio = 0.05;
+  std::string reference_method = "exact";
   bool quick = false;
   bool latency = false;
   std::vector<std::string> configs;  ///< --latency: configuration names (default: all)
@@ -294,14 +295,14 @@ void runBenchCommand(const BenchCliOptions& cli, const GlobalOptions& global,
   o.contribution_ratio = cli.contribution_ratio;
   o.coarse_contribution_ratio = cli.coarse_contribution_ratio;
   o.tie_ratio = cli.tie_ratio;
+  o.reference_method = cli.reference_method;
   o.cache_dir = cli.cache_dir;
   if (!global.quiet) o.log = [](const std::string& s) { std::cerr << "bench: " << s << "\n"; };
 
   std::vector<BenchCapture> captures;
   for (const auto& s : cli.captures) captures.push_back(loadCapture(s, cli));
 
-  const BenchReport probe{cpuModel(), 0, 0, 0, "", {}};
-  std::cout << "CPU: " << probe.cpu << "\nthreads: "
+  std::cout << "CPU: " << cpuModel() << "\nthreads: "
             << (o.threads > 0 ? o.threads : static_cast<int>(std::thread::hardware_concurrency()))
             << " (hardware " << std::thread::hardware_concurrency() << ")\n";
   const auto t0 = std::chrono::steady_clock::now();
@@ -327,7 +328,7 @@ void addBenchCommand(CLI::App& app, const GlobalOptions& global) {
   auto o = std::make_shared<BenchCliOptions>();
   CLI::App* cmd = app.add_subcommand(
       "bench", "Time every engine and the coarse-to-fine search side by side, with the detection "
-               "error (eq. 13, and tie-aware) against the exact engine at 1 mm/1 deg; Markdown "
+               "error (eq. 13, and tie-aware) against an exact engine at 1 mm/1 deg; Markdown "
                "and CSV out; or (--latency) time `detect` end to end");
   cmd->add_option("--captures", o->captures,
                   "Captures, required: .pcd files, depth images (.npy/.png/.tif with --intrinsics; "
@@ -353,6 +354,11 @@ void addBenchCommand(CLI::App& app, const GlobalOptions& global) {
                   "Tie-aware error: the reference's grasps scoring within this fraction of its "
                   "best count as equally right")
       ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  cmd->add_option("--reference", o->reference_method,
+                  "The error's reference, searched exhaustively at 1 mm/1 deg: exact (the FFT "
+                  "engine, the paper's) or exact-box (detect's exact engine)")
+      ->check(CLI::IsMember({"exact", "exact-box"}))
       ->capture_default_str();
   cmd->add_option("--repeats", o->repeats, "Timed runs per configuration (median)")
       ->check(CLI::Range(1, 1000));
@@ -388,7 +394,7 @@ void addBenchCommand(CLI::App& app, const GlobalOptions& global) {
     if (run.latency) {
       // The latency runs are `detect` with its own defaults: the experiment's options do not apply.
       for (const char* name : {"--quick", "--hands", "--resolutions", "--methods", "--cell-mm",
-                               "--max-levels", "--stop-score", "--tie-ratio", "--cache-dir",
+                               "--max-levels", "--stop-score", "--tie-ratio", "--cache-dir", "--reference",
                                "--contribution-ratio", "--coarse-contribution-ratio"}) {
         if (cmd->count(name) > 0)
           throw CLI::ValidationError(name, "does not apply to --latency (it times `detect` with "

@@ -100,6 +100,9 @@ TEST(Bench, HandsAndOptionErrors) {
   o = BenchOptions{};
   o.hands = {"nope"};
   EXPECT_THROW(runBench({c}, o), std::invalid_argument);
+  o = BenchOptions{};
+  o.reference_method = "eigen-fit";  // not an exhaustive exact search
+  EXPECT_THROW(runBench({c}, o), std::invalid_argument);
 }
 
 TEST(Bench, TinyRunIsConsistent) {
@@ -128,6 +131,7 @@ TEST(Bench, TinyRunIsConsistent) {
     EXPECT_EQ(row.capture, "box");
     EXPECT_GT(row.map_cols, 0);
     EXPECT_GE(row.total_ms, row.search_ms);
+    EXPECT_EQ(std::isfinite(row.score_vs_reference_pct), row.found);
     if (row.found) {
       EXPECT_GE(row.error_mm, 0.0);
       // The reference's best is one of its near-ties: never above eq. 13.
@@ -146,6 +150,43 @@ TEST(Bench, TinyRunIsConsistent) {
   EXPECT_NE(md.find("coarse-to-fine"), std::string::npos);
   EXPECT_NE(md.find("coarse-to-fine-exact"), std::string::npos);
   EXPECT_NE(md.find("tie-aware"), std::string::npos);
+}
+
+// With the box engine as the reference, its own 1 mm/1° row is the reference
+// (error 0), the FFT engine's row is measured against it, and the table names it.
+TEST(Bench, BoxEngineReference) {
+  BenchCapture c;
+  c.name = "box";
+  c.cloud = renderScene(makeNamedScene("box", 1), 1);
+  pcl::Indices roi;
+  for (std::size_t i = 0; i < c.cloud->size(); ++i) {
+    const auto& p = (*c.cloud)[i];
+    if (std::isfinite(p.x) && std::abs(p.x) < 0.09 && std::abs(p.y) < 0.05)
+      roi.push_back(static_cast<pcl::index_t>(i));
+  }
+  c.roi = roi;
+  BenchOptions o;
+  o.hands = {"parallel"};
+  o.resolutions = {1};
+  o.methods = {"exact-box", "coarse-to-fine-exact"};
+  o.reference_method = "exact-box";
+  o.repeats = 1;
+  o.cell_m = 0.004;
+  o.max_levels = 1;
+  const BenchReport r = runBench({c}, o);
+  ASSERT_EQ(r.rows.size(), 2u);
+  EXPECT_EQ(r.reference_method, "exact-box");
+  ASSERT_TRUE(r.rows[0].found);  // the box on the floor has a grasp
+  EXPECT_EQ(r.rows[0].error_mm, 0.0);
+  EXPECT_EQ(r.rows[0].tie_error_mm, 0.0);
+  EXPECT_EQ(r.rows[0].score_vs_reference_pct, 0.0);  // its own G
+  ASSERT_TRUE(r.rows[1].found);
+  EXPECT_GE(r.rows[1].error_mm, 0.0);
+  // G vs the reference is the ratio of the two detections' scores.
+  EXPECT_NEAR(r.rows[1].score_vs_reference_pct, 100.0 * (r.rows[1].score / r.rows[0].score - 1.0),
+              1e-9);
+  const std::string md = benchMarkdown(r);
+  EXPECT_NE(md.find("against the reference, exact-box at 1 mm"), std::string::npos);
 }
 
 }  // namespace

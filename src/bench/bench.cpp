@@ -82,7 +82,7 @@ SearchParams searchParams(const BenchOptions& o, const BenchCapture& c, double s
 std::pair<double, double> runOnce(const BenchCapture& capture, const HandModel& hand,
                                   const std::string& method, int resolution,
                                   ResponseEngine& engine, const BenchOptions& o,
-                                  Detection& detection) {
+                                  Detection& detection, bool as_reference = false) {
   const auto t0 = Clock::now();
   HeightMapParams map_params;
   map_params.resolution_m = o.cell_m;
@@ -92,6 +92,12 @@ std::pair<double, double> runOnce(const BenchCapture& capture, const HandModel& 
   const GraspVerifier verifier(capture.cloud, nullptr, hand);
   PipelineParams params;
   params.ranking.top_k = o.ranked_grasps;
+  if (as_reference) {
+    // The reference keeps its near-ties at distinct cells (suppression at half
+    // a cell, not half the smallest opening), for the tie-aware error.
+    params.ranking.top_k = o.reference_grasps;
+    params.ranking.nms_distance_m = 0.5 * o.cell_m;
+  }
   params.verifier = &verifier;
   if (isCoarseToFine(method)) {
     // The coarse grid, refined down to `resolution` (capped at half the coarse steps).
@@ -139,7 +145,9 @@ std::string cacheKey(const BenchCapture& c, const std::string& hand, const Bench
     if (!std::isalnum(static_cast<unsigned char>(ch)) && ch != '.' && ch != '_' && ch != '-')
       ch = '_';
   }
-  return key + "_top" + std::to_string(o.ranked_grasps) + ".ref";
+  // The FFT reference keeps the key it always had; another reference gets its own.
+  const std::string ref = o.reference_method == "exact" ? "" : "_" + o.reference_method;
+  return key + "_ties" + std::to_string(o.reference_grasps) + ref + ".ref";
 }
 
 /// Cached reference: "grasps N", then per ranked grasp its pose, opening,
@@ -244,6 +252,8 @@ BenchReport runBench(const std::vector<BenchCapture>& captures, const BenchOptio
     throw std::invalid_argument("graspability::runBench: tie_ratio must be in [0, 1]");
   if (o.ranked_grasps < 1)
     throw std::invalid_argument("graspability::runBench: ranked_grasps must be >= 1");
+  if (o.reference_grasps < 1)
+    throw std::invalid_argument("graspability::runBench: reference_grasps must be >= 1");
   if (o.repeats < 1)
     throw std::invalid_argument("graspability::runBench: repeats = " + std::to_string(o.repeats) +
                                 " must be >= 1");
@@ -265,6 +275,9 @@ BenchReport runBench(const std::vector<BenchCapture>& captures, const BenchOptio
     if (!c.cloud || c.cloud->empty())
       throw std::invalid_argument("graspability::runBench: capture '" + c.name + "' has no points");
   }
+  if (o.reference_method != "exact" && o.reference_method != "exact-box")
+    throw std::invalid_argument("graspability::runBench: reference method '" + o.reference_method +
+                                "' must be exact or exact-box (an exhaustive exact search)");
   for (const auto& m : o.methods) {
     const auto names = benchMethodNames();
     if (std::find(names.begin(), names.end(), m) == names.end())
@@ -279,6 +292,8 @@ BenchReport runBench(const std::vector<BenchCapture>& captures, const BenchOptio
   report.hardware_threads = static_cast<int>(std::thread::hardware_concurrency());
   report.threads = o.threads > 0 ? o.threads : std::max(1, report.hardware_threads);
   report.cell_m = o.cell_m;
+  report.reference_method = o.reference_method;
+  report.reference_grasps = o.reference_grasps;
 
   for (const std::string& hand_name : o.hands) {
     const HandModel hand = benchHand(hand_name);
@@ -308,8 +323,10 @@ BenchReport runBench(const std::vector<BenchCapture>& captures, const BenchOptio
           row.states = static_cast<int>(makeStateGrid(hand, grid_step * 1e-3, grid_step * kDeg).size());
           std::vector<double> totals, searches;
           Detection det;
+          const bool is_reference = m == o.reference_method && res == 1;
           for (int k = 0; k < o.repeats; ++k) {
-            const auto [total, search] = runOnce(capture, hand, m, res, *engines[m], o, det);
+            const auto [total, search] =
+                runOnce(capture, hand, m, res, *engines[m], o, det, is_reference);
             totals.push_back(total);
             searches.push_back(search);
           }
@@ -319,7 +336,7 @@ BenchReport runBench(const std::vector<BenchCapture>& captures, const BenchOptio
           row.score = det.found ? det.grasp.score : 0.0;
           log(capture.name + " " + hand_name + " " + std::to_string(res) + " " + m + ": " +
               fmt(row.total_ms, 1) + " ms, score " + fmt(row.score, 3));
-          if (m == "exact" && res == 1) {
+          if (is_reference) {
             reference = det;
             have_reference = true;
           }
@@ -343,9 +360,10 @@ BenchReport runBench(const std::vector<BenchCapture>& captures, const BenchOptio
         log(capture.name + " " + hand_name + ": reference from " + cache_path);
       }
       if (!have_reference) {
-        log(capture.name + " " + hand_name + ": computing the reference (exact, 1 mm / 1 deg)");
-        if (!reference_engine) reference_engine = makeExactEngine(hand, o.cell_m);
-        runOnce(capture, hand, "exact", 1, *reference_engine, o, reference);
+        log(capture.name + " " + hand_name + ": computing the reference (" + o.reference_method +
+            ", 1 mm / 1 deg)");
+        if (!reference_engine) reference_engine = engineFor(o.reference_method, hand, o);
+        runOnce(capture, hand, o.reference_method, 1, *reference_engine, o, reference, true);
         have_reference = true;
       }
       if (!cache_path.empty()) {
@@ -356,6 +374,8 @@ BenchReport runBench(const std::vector<BenchCapture>& captures, const BenchOptio
         if (reference.found && det.found) {
           row.error_mm = 1e3 * detectionError_m(reference.grasp, det.grasp, hand);
           row.tie_error_mm = 1e3 * tieAwareError_m(reference.ranked, det.grasp, hand, o.tie_ratio);
+          if (reference.grasp.score > 0.0)
+            row.score_vs_reference_pct = 100.0 * (det.grasp.score / reference.grasp.score - 1.0);
         }
         report.rows.push_back(row);
       }
@@ -369,7 +389,9 @@ namespace {
 /// Summary rows: per (hand, resolution, method), medians over captures.
 struct Summary {
   double total_ms = 0, search_ms = 0, error_mm = -1, tie_error_mm = -1;
+  double score_vs_reference_pct = std::numeric_limits<double>::quiet_NaN();  ///< median
   int captures = 0, found = 0;
+  int compared = 0, at_least_reference = 0;  ///< rows with a G to compare; those with G >= the reference's
 };
 
 std::map<std::tuple<std::string, int, std::string>, Summary> summarise(const BenchReport& r) {
@@ -378,8 +400,12 @@ std::map<std::tuple<std::string, int, std::string>, Summary> summarise(const Ben
   std::map<std::tuple<std::string, int, std::string>, Summary> out;
   for (const auto& [key, rows] : groups) {
     Summary s;
-    std::vector<double> t, se, e, te;
+    std::vector<double> t, se, e, te, g;
     for (const BenchRow* row : rows) {
+      if (std::isfinite(row->score_vs_reference_pct)) {
+        g.push_back(row->score_vs_reference_pct);
+        s.at_least_reference += row->score_vs_reference_pct >= 0.0 ? 1 : 0;
+      }
       t.push_back(row->total_ms);
       se.push_back(row->search_ms);
       if (row->error_mm >= 0) e.push_back(row->error_mm);
@@ -391,6 +417,8 @@ std::map<std::tuple<std::string, int, std::string>, Summary> summarise(const Ben
     s.search_ms = median(se);
     s.error_mm = e.empty() ? -1 : median(e);
     s.tie_error_mm = te.empty() ? -1 : median(te);
+    s.compared = static_cast<int>(g.size());
+    if (!g.empty()) s.score_vs_reference_pct = median(g);
     out[key] = s;
   }
   return out;
@@ -409,20 +437,24 @@ std::string benchMarkdown(const BenchReport& r) {
        "engine (box sums for rectangle hands, else FFT); coarse-to-fine = eigen-fit 10 mm/10° "
        "grid refined on the eigen model then polished exactly, coarse-to-fine-exact = detect's "
        "default grid and engine (exact-box grid refined on exact responses; both coarse-to-fine "
-       "methods refine the same number of candidates). Error = eq. 13 against the exact engine at 1 mm / 1°, mm; tie-aware "
-       "error = eq. 13 to the nearest of its ranked grasps scoring within the tie ratio of its "
-       "best. "
+       "methods refine the same number of candidates). Error = eq. 13 against the reference, "
+    << r.reference_method << " at 1 mm / 1°, mm; tie-aware "
+       "error = eq. 13 to the nearest of its grasps (up to "
+    << r.reference_grasps << " at distinct cells; that row's total includes ranking them) scoring within the tie ratio of its best. G vs reference = the detected grasp's G over the reference's best G, −1, in per cent (> 0: a higher G than the reference's grid reaches, e.g. at the sub-cell centres and off-grid angles of the refinement). "
        "Resolution k = widths by k mm and angles by k° (coarse-to-fine: coarse grid refined to "
        "k mm / k°). Captures marked * treat unknown cells as free.\n\n";
   const auto sum = summarise(r);
   s << "| hand | res | method | captures | found | median total ms | median search ms | "
-       "median error mm | median tie-aware error mm |\n|---|---|---|---|---|---|---|---|---|\n";
+       "median error mm | median tie-aware error mm | median G vs reference % | G >= reference |\n"
+       "|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& [key, v] : sum) {
     const auto& [hand, res, method] = key;
     s << "| " << hand << " | " << res << " | " << method << " | " << v.captures << " | "
       << v.found << " | " << fmt(v.total_ms, 1) << " | " << fmt(v.search_ms, 1) << " | "
       << (v.error_mm >= 0 ? fmt(v.error_mm, 2) : std::string("–")) << " | "
-      << (v.tie_error_mm >= 0 ? fmt(v.tie_error_mm, 2) : std::string("–")) << " |\n";
+      << (v.tie_error_mm >= 0 ? fmt(v.tie_error_mm, 2) : std::string("–")) << " | "
+      << (std::isfinite(v.score_vs_reference_pct) ? fmt(v.score_vs_reference_pct, 2) : std::string("–"))
+      << " | " << v.at_least_reference << " of " << v.compared << " |\n";
   }
   // Key ratios per hand (search times, medians over captures).
   s << "\nKey ratios (median search time, same run):\n\n";
@@ -436,8 +468,9 @@ std::string benchMarkdown(const BenchReport& r) {
       return it == sum.end() ? nullptr : &it->second;
     };
     const Summary* ex1 = get(1, "exact");
-    const Summary* ex2 = get(2, "exact");
     const Summary* ex5 = get(5, "exact");
+    const std::string& ref = r.reference_method;
+    const Summary* ref2 = get(2, ref);  // the error target: coarse-to-fine 1/1 vs the reference at 2/2
     const Summary* fit1 = get(1, "eigen-fit");
     const Summary* box5 = get(5, "exact-box");
     if (ex1 && fit1 && fit1->search_ms > 0)
@@ -454,24 +487,30 @@ std::string benchMarkdown(const BenchReport& r) {
       if (ex5 && c2f1 && c2f1->search_ms > 0)
         s << "- " << hand << ": exact 5 mm/5° / " << c2f << " 1 mm/1°: "
           << fmt(ex5->search_ms / c2f1->search_ms, 2) << "×\n";
-      if (ex2 && c2f1)
+      if (ref2 && c2f1)
         s << "- " << hand << ": median error " << c2f << " 1 mm/1° = "
-          << (c2f1->error_mm >= 0 ? fmt(c2f1->error_mm, 2) : std::string("–"))
-          << " mm vs exact 2 mm/2° = " << (ex2->error_mm >= 0 ? fmt(ex2->error_mm, 2) : std::string("–"))
+          << (c2f1->error_mm >= 0 ? fmt(c2f1->error_mm, 2) : std::string("–")) << " mm vs " << ref
+          << " 2 mm/2° = " << (ref2->error_mm >= 0 ? fmt(ref2->error_mm, 2) : std::string("–"))
           << " mm (tie-aware: "
           << (c2f1->tie_error_mm >= 0 ? fmt(c2f1->tie_error_mm, 2) : std::string("–")) << " vs "
-          << (ex2->tie_error_mm >= 0 ? fmt(ex2->tie_error_mm, 2) : std::string("–")) << " mm)\n";
+          << (ref2->tie_error_mm >= 0 ? fmt(ref2->tie_error_mm, 2) : std::string("–")) << " mm); "
+          << "its G >= the reference's best on " << c2f1->at_least_reference << " of "
+          << c2f1->compared << " captures\n";
     }
   }
   s << "\nPer capture:\n\n| capture | map | hand | res | method | states | total ms | search ms | "
-       "setup ms | score | error mm | tie-aware error mm |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+       "setup ms | score | error mm | tie-aware error mm | G vs reference % |\n"
+       "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& row : r.rows) {
     s << "| " << row.capture << (row.unknown_is_free ? "*" : "") << " | " << row.map_cols << "×"
       << row.map_rows << " | " << row.hand << " | " << row.resolution << " | " << row.method
       << " | " << row.states << " | " << fmt(row.total_ms, 1) << " | " << fmt(row.search_ms, 1)
       << " | " << fmt(row.setup_ms, 0) << " | " << (row.found ? fmt(row.score, 3) : "–") << " | "
       << (row.error_mm >= 0 ? fmt(row.error_mm, 2) : std::string("–")) << " | "
-      << (row.tie_error_mm >= 0 ? fmt(row.tie_error_mm, 2) : std::string("–")) << " |\n";
+      << (row.tie_error_mm >= 0 ? fmt(row.tie_error_mm, 2) : std::string("–")) << " | "
+      << (std::isfinite(row.score_vs_reference_pct) ? fmt(row.score_vs_reference_pct, 2)
+                                                      : std::string("–"))
+      << " |\n";
   }
   return s.str();
 }
@@ -479,7 +518,7 @@ std::string benchMarkdown(const BenchReport& r) {
 std::string benchCsv(const BenchReport& r) {
   std::ostringstream s;
   s << "cpu,threads,cell_mm,capture,unknown_is_free,map_cols,map_rows,hand,resolution,method,"
-       "states,total_ms,search_ms,setup_ms,found,score,error_mm,tie_error_mm\n";
+       "states,total_ms,search_ms,setup_ms,found,score,error_mm,tie_error_mm,score_vs_reference_pct\n";
   std::string cpu = r.cpu;
   std::replace(cpu.begin(), cpu.end(), ',', ' ');
   for (const auto& row : r.rows) {
@@ -489,7 +528,10 @@ std::string benchCsv(const BenchReport& r) {
       << fmt(row.total_ms, 3) << "," << fmt(row.search_ms, 3) << "," << fmt(row.setup_ms, 1)
       << "," << (row.found ? 1 : 0) << "," << fmt(row.score, 6) << ","
       << (row.error_mm >= 0 ? fmt(row.error_mm, 4) : std::string("")) << ","
-      << (row.tie_error_mm >= 0 ? fmt(row.tie_error_mm, 4) : std::string("")) << "\n";
+      << (row.tie_error_mm >= 0 ? fmt(row.tie_error_mm, 4) : std::string("")) << ","
+      << (std::isfinite(row.score_vs_reference_pct) ? fmt(row.score_vs_reference_pct, 4)
+                                                      : std::string(""))
+      << "\n";
   }
   return s.str();
 }

@@ -16,6 +16,7 @@
 
 #include <functional>
 #include <optional>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -59,11 +60,18 @@ struct BenchOptions {
   /// The same for the coarse-to-fine search's bank (its final candidates are
   /// polished on exact responses, so a lower rank may do); 0 = the default.
   double coarse_contribution_ratio = 0.0;
+  /// The reference of the detection error: this method's exhaustive search at
+  /// 1 mm / 1°. "exact" (the FFT engine, the paper's) or "exact-box" (detect's
+  /// exact engine: box sums for rectangle hands, else the FFT engine).
+  std::string reference_method = "exact";
   std::string cache_dir;            ///< reference grasps are cached here ("" = no cache)
   /// The tie-aware error: the reference's grasps within this fraction of its
   /// best score count as equally right (tieAwareError_m()).
   double tie_ratio = 0.05;
-  int ranked_grasps = 10;           ///< grasps each run ranks (top-K), the reference's ties among them
+  int ranked_grasps = 10;           ///< grasps each run ranks (top-K)
+  /// Grasps the reference ranks, suppressed at half a cell (so one per cell):
+  /// its near-ties for the tie-aware error are among them.
+  int reference_grasps = 1000;
   std::function<void(const std::string&)> log;  ///< progress lines (may be empty)
 };
 
@@ -82,6 +90,9 @@ struct BenchRow {
   double error_mm = -1;      ///< eq. 13 against the reference, mm (−1: no grasp or no reference)
   /// eq. 13 against the nearest of the reference's near-ties (tieAwareError_m()), mm (−1: none).
   double tie_error_mm = -1;
+  /// 100 × (score / the reference's best score − 1): > 0 when this run's grasp
+  /// has a higher G than the reference's grid reaches (NaN: no grasp or no reference).
+  double score_vs_reference_pct = std::numeric_limits<double>::quiet_NaN();
 };
 
 /// The tie-aware detection error: eq. 13 (detectionError_m()) from `detected`
@@ -99,6 +110,8 @@ struct BenchReport {
   int hardware_threads = 0;  ///< std::thread::hardware_concurrency()
   int threads = 0;           ///< threads used
   double cell_m = 0;
+  std::string reference_method = "exact";  ///< BenchOptions::reference_method of the run
+  int reference_grasps = 0;                ///< BenchOptions::reference_grasps of the run
   std::string command;       ///< command line (set by the caller)
   std::vector<BenchRow> rows;
 };
