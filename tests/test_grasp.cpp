@@ -156,6 +156,11 @@ TEST(SuppressNonMaxima, GreedyOnCentreDistance) {
   EXPECT_DOUBLE_EQ(kept[2].score, 0.5);
   p.nms_distance_m = 1.0;
   EXPECT_EQ(gr::suppressNonMaxima(sorted, hand, p, -1).size(), 1u);
+  p.suppress = false;  // every candidate, in order, D on A's cell too
+  kept = gr::suppressNonMaxima(sorted, hand, p, -1);
+  ASSERT_EQ(kept.size(), sorted.size());
+  for (std::size_t i = 0; i < kept.size(); ++i) EXPECT_DOUBLE_EQ(kept[i].score, sorted[i].score);
+  EXPECT_EQ(gr::suppressNonMaxima(sorted, hand, p, 4).size(), 4u);
   EXPECT_TRUE(gr::suppressNonMaxima({}, hand, p, 5).empty());
 }
 

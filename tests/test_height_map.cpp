@@ -824,6 +824,53 @@ TEST(ShadowCeiling, PointsOffTheMapChangeNothing) {
   EXPECT_TRUE(sameBits(with.unknown_ceiling_m, without.unknown_ceiling_m));
 }
 
+// A line of sight that passes one row beside an unknown cell, never over it,
+// still bounds it (the 3×3 maximum of the rays closes the gaps between them).
+TEST(ShadowCeiling, ARayBesideAnUnknownCellBoundsIt) {
+  const double res = 0.002;
+  const Cloud full = floorWithHole(0.40, 1.0, 1.0);  // no hole yet
+  const gr::HeightMapFrame f = gr::projectHeightMap(full, nullptr, paramsAt(res)).frame;
+  // The unknown cell: the floor's points in one cell near the map's middle
+  // are left out (so the frame stays the same).
+  const Eigen::Vector2d mid = f.pointToCell(Eigen::Vector3d(0.52, 0.0, 1.0));
+  const int hole_col = static_cast<int>(std::floor(mid.x())), hole_row = static_cast<int>(std::floor(mid.y()));
+  Cloud cloud;
+  for (const auto& q : full) {
+    const Eigen::Vector2d cell = f.pointToCell(Eigen::Vector3d(q.x, q.y, q.z));
+    if (static_cast<int>(std::floor(cell.x())) == hole_col && static_cast<int>(std::floor(cell.y())) == hole_row)
+      continue;
+    cloud.push_back(q);
+  }
+  const gr::HeightMap base = gr::projectHeightMap(cloud, nullptr, paramsAt(res));
+  ASSERT_EQ(base.frame.u_min_m, f.u_min_m);
+  ASSERT_EQ(base.frame.v_min_m, f.v_min_m);
+  ASSERT_FALSE(std::isfinite(base.height_m.at<float>(hole_row, hole_col)));
+  // Q: 2 cm above the floor over the centre of the cell one row beside the
+  // hole; P: on the line of sight through Q, 10 cm above the floor. The ray
+  // beyond P stays in that row (it drifts by < 0.3 mm across it).
+  double floor_h = 0, q_h = 0;
+  f.pointToCell(Eigen::Vector3d(0.52, 0.0, 1.0), &floor_h);
+  const Eigen::Vector3d q_point = f.cellToPoint(hole_col + 0.5, hole_row + 1.5, floor_h + 0.02);
+  f.pointToCell(q_point, &q_h);
+  ASSERT_NEAR(q_h, floor_h + 0.02, 1e-12);
+  const Eigen::Vector3d p = q_point * (0.90 / q_point.z());
+  std::vector<Eigen::Vector3f> points;
+  for (const auto& c : cloud) points.emplace_back(c.x, c.y, c.z);
+  gr::HeightMap without = base;
+  gr::computeShadowCeiling(without, points, Eigen::Vector3d::Zero(), 0, 2);
+  const float floor_only = without.unknown_ceiling_m.at<float>(hole_row, hole_col);
+  ASSERT_LT(floor_only, q_h - 0.01);  // the floor's own rays stay below the floor
+  points.push_back(p.cast<float>());
+  gr::HeightMap with = base;
+  gr::computeShadowCeiling(with, points, Eigen::Vector3d::Zero(), 0, 2);
+  const float ceiling = with.unknown_ceiling_m.at<float>(hole_row, hole_col);
+  // The ray's height over the neighbour cell is within a half-cell step of Q's.
+  EXPECT_GE(ceiling, q_h - 0.005);
+  double p_h = 0;
+  f.pointToCell(p, &p_h);
+  EXPECT_LE(ceiling, p_h);
+}
+
 // The rays are split over the workers and their maps combined by maximum:
 // the same ceiling for any thread count, bit for bit, and one that bounds
 // some unknown cells (the shadows beside the parts of a bin).

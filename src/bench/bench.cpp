@@ -93,10 +93,10 @@ std::pair<double, double> runOnce(const BenchCapture& capture, const HandModel& 
   PipelineParams params;
   params.ranking.top_k = o.ranked_grasps;
   if (as_reference) {
-    // The reference keeps its near-ties at distinct cells (suppression at half
-    // a cell, not half the smallest opening), for the tie-aware error.
+    // The reference keeps its near-ties, unsuppressed: every (state, level,
+    // cell) among its best reference_grasps, for the tie-aware error.
     params.ranking.top_k = o.reference_grasps;
-    params.ranking.nms_distance_m = 0.5 * o.cell_m;
+    params.ranking.suppress = false;
   }
   params.verifier = &verifier;
   if (isCoarseToFine(method)) {
@@ -370,6 +370,15 @@ BenchReport runBench(const std::vector<BenchCapture>& captures, const BenchOptio
         std::filesystem::create_directories(o.cache_dir);
         saveReference(cache_path, reference);
       }
+      if (reference.found) {
+        const double bar = (1.0 - o.tie_ratio) * reference.grasp.score;
+        const auto ties = std::count_if(reference.ranked.begin(), reference.ranked.end(),
+                                        [&](const Grasp& g) { return g.score >= bar; });
+        const bool full = static_cast<int>(reference.ranked.size()) >= o.reference_grasps;
+        log(capture.name + " " + hand_name + ": the reference's near-ties: " + std::to_string(ties) +
+            " of its " + std::to_string(reference.ranked.size()) + " grasps" +
+            (full && reference.ranked.back().score >= bar ? " (all of them: more may be cut off)" : ""));
+      }
       for (auto& [row, det] : rows) {
         if (reference.found && det.found) {
           row.error_mm = 1e3 * detectionError_m(reference.grasp, det.grasp, hand);
@@ -439,8 +448,8 @@ std::string benchMarkdown(const BenchReport& r) {
        "default grid and engine (exact-box grid refined on exact responses; both coarse-to-fine "
        "methods refine the same number of candidates). Error = eq. 13 against the reference, "
     << r.reference_method << " at 1 mm / 1°, mm; tie-aware "
-       "error = eq. 13 to the nearest of its grasps (up to "
-    << r.reference_grasps << " at distinct cells; that row's total includes ranking them) scoring within the tie ratio of its best. G vs reference = the detected grasp's G over the reference's best G, −1, in per cent (> 0: a higher G than the reference's grid reaches, e.g. at the sub-cell centres and off-grid angles of the refinement). "
+       "error = eq. 13 to the nearest of its grasps (its best "
+    << r.reference_grasps << " states and cells, without suppression; that row's total includes ranking them) scoring within the tie ratio of its best. G vs reference = the detected grasp's G over the reference's best G, −1, in per cent (> 0: a higher G than the reference's grid reaches, e.g. at the sub-cell centres and off-grid angles of the refinement). "
        "Resolution k = widths by k mm and angles by k° (coarse-to-fine: coarse grid refined to "
        "k mm / k°). Captures marked * treat unknown cells as free.\n\n";
   const auto sum = summarise(r);

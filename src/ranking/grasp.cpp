@@ -132,6 +132,7 @@ std::vector<Candidate> suppressNonMaxima(const std::vector<Candidate>& sorted_ca
     }
     bool suppressed = false;
     for (const Candidate& k : kept) {
+      if (!params.suppress) break;
       const double du = c.col * c.resolution_m - k.col * k.resolution_m;
       const double dv = c.row * c.resolution_m - k.row * k.resolution_m;
       if (du * du + dv * dv < distance_m * distance_m) {

@@ -69,9 +69,9 @@ struct BenchOptions {
   /// best score count as equally right (tieAwareError_m()).
   double tie_ratio = 0.05;
   int ranked_grasps = 10;           ///< grasps each run ranks (top-K)
-  /// Grasps the reference ranks, suppressed at half a cell (so one per cell):
+  /// Grasps the reference ranks without suppression (every state and cell):
   /// its near-ties for the tie-aware error are among them.
-  int reference_grasps = 1000;
+  int reference_grasps = 20000;
   std::function<void(const std::string&)> log;  ///< progress lines (may be empty)
 };
 

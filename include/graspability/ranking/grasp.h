@@ -85,6 +85,10 @@ struct RankingParams {
   /// Two candidates closer than this (centre distance, metres) are the same
   /// grasp; the weaker is suppressed. <= 0: automatic = half the smallest opening.
   double nms_distance_m = 0.0;
+  /// false: no suppression at all, every candidate (state, level, cell) is a
+  /// grasp of its own, nms_distance_m unused (the bench's reference keeps all
+  /// its near-ties this way). `detect` and the PCL class always suppress.
+  bool suppress = true;
 };
 
 /// Non-maximum suppression over all states and levels on candidates sorted by
