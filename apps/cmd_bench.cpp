@@ -52,6 +52,7 @@ struct BenchCliOptions {
   double contribution_ratio = 0.0, coarse_contribution_ratio = 0.0;
   double tie_ratio = 0.05;
   std::string reference_method = "exact";
+  int reference_grasps = 20000;
   bool quick = false;
   bool latency = false;
   std::vector<std::string> configs;  ///< --latency: configuration names (default: all)
@@ -296,6 +297,7 @@ void runBenchCommand(const BenchCliOptions& cli, const GlobalOptions& global,
   o.coarse_contribution_ratio = cli.coarse_contribution_ratio;
   o.tie_ratio = cli.tie_ratio;
   o.reference_method = cli.reference_method;
+  o.reference_grasps = cli.reference_grasps;
   o.cache_dir = cli.cache_dir;
   if (!global.quiet) o.log = [](const std::string& s) { std::cerr << "bench: " << s << "\n"; };
 
@@ -360,12 +362,18 @@ void addBenchCommand(CLI::App& app, const GlobalOptions& global) {
                   "engine, the paper's) or exact-box (detect's exact engine)")
       ->check(CLI::IsMember({"exact", "exact-box"}))
       ->capture_default_str();
+  cmd->add_option("--reference-grasps", o->reference_grasps,
+                  "Grasps the reference ranks without suppression (its near-ties for the "
+                  "tie-aware error are among them)")
+      ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
   cmd->add_option("--repeats", o->repeats, "Timed runs per configuration (median)")
       ->check(CLI::Range(1, 1000));
   cmd->add_option("--out-md", o->out_md, "Markdown table file ('' = none)")->capture_default_str();
   cmd->add_option("--out-csv", o->out_csv, "CSV file ('' = none)")->capture_default_str();
   cmd->add_option("--cache-dir", o->cache_dir,
-                  "Cache of the 1 mm/1 deg exact reference grasps ('' = none)")->capture_default_str();
+                  "Cache of the 1 mm/1 deg reference grasps, one file per capture, hand, "
+                  "--reference and --reference-grasps ('' = none)")->capture_default_str();
   cmd->add_option("--intrinsics", o->intrinsics,
                   "Intrinsics file of the depth-image captures (required with any)");
   cmd->add_option("--cell-mm", o->cell_mm, "Height-map cell size, mm")->check(CLI::Range(0.2, 50.0));
@@ -394,7 +402,7 @@ void addBenchCommand(CLI::App& app, const GlobalOptions& global) {
     if (run.latency) {
       // The latency runs are `detect` with its own defaults: the experiment's options do not apply.
       for (const char* name : {"--quick", "--hands", "--resolutions", "--methods", "--cell-mm",
-                               "--max-levels", "--stop-score", "--tie-ratio", "--cache-dir", "--reference",
+                               "--max-levels", "--stop-score", "--tie-ratio", "--cache-dir", "--reference", "--reference-grasps",
                                "--contribution-ratio", "--coarse-contribution-ratio"}) {
         if (cmd->count(name) > 0)
           throw CLI::ValidationError(name, "does not apply to --latency (it times `detect` with "

@@ -145,7 +145,35 @@ TEST(Bench, TinyRunIsConsistent) {
   EXPECT_LT(r.rows[3].states, r.rows[2].states);
   const std::string csv = benchCsv(r);
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 5);
+  {
+    // Every CSV row has the header's fields.
+    std::istringstream in(csv);
+    std::string header, line;
+    std::getline(in, header);
+    const auto fields = std::count(header.begin(), header.end(), ',');
+    while (std::getline(in, line)) EXPECT_EQ(std::count(line.begin(), line.end(), ','), fields) << line;
+  }
   const std::string md = benchMarkdown(r);
+  {
+    // Every Markdown table row has its header's columns.
+    std::istringstream in(md);
+    std::string line;
+    long columns = -1;
+    int tables = 0;
+    while (std::getline(in, line)) {
+      if (line.rfind("|", 0) != 0) {
+        columns = -1;
+        continue;
+      }
+      const long bars = std::count(line.begin(), line.end(), '|');
+      if (columns < 0) {
+        columns = bars;
+        ++tables;
+      }
+      EXPECT_EQ(bars, columns) << line;
+    }
+    EXPECT_EQ(tables, 2);
+  }
   EXPECT_NE(md.find(r.cpu), std::string::npos);
   EXPECT_NE(md.find("coarse-to-fine"), std::string::npos);
   EXPECT_NE(md.find("coarse-to-fine-exact"), std::string::npos);
@@ -185,8 +213,22 @@ TEST(Bench, BoxEngineReference) {
   // G vs the reference is the ratio of the two detections' scores.
   EXPECT_NEAR(r.rows[1].score_vs_reference_pct, 100.0 * (r.rows[1].score / r.rows[0].score - 1.0),
               1e-9);
+  // The reference ranks its grasps without suppression: more than a run's top-K.
+  EXPECT_GT(r.rows[0].reference_ranked, o.ranked_grasps);
+  EXPECT_GE(r.rows[0].reference_near_ties, 1);
+  EXPECT_LE(r.rows[0].reference_near_ties, r.rows[0].reference_ranked);
   const std::string md = benchMarkdown(r);
   EXPECT_NE(md.find("against the reference, exact-box at 1 mm"), std::string::npos);
+  // Without the reference's own row, the reference is computed apart, with
+  // the same engine: the same errors and G ratio.
+  BenchOptions apart = o;
+  apart.methods = {"coarse-to-fine-exact"};
+  const BenchReport r2 = runBench({c}, apart);
+  ASSERT_EQ(r2.rows.size(), 1u);
+  EXPECT_EQ(r2.rows[0].error_mm, r.rows[1].error_mm);
+  EXPECT_EQ(r2.rows[0].tie_error_mm, r.rows[1].tie_error_mm);
+  EXPECT_EQ(r2.rows[0].score_vs_reference_pct, r.rows[1].score_vs_reference_pct);
+  EXPECT_EQ(r2.rows[0].reference_ranked, r.rows[0].reference_ranked);
 }
 
 }  // namespace

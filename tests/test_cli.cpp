@@ -267,6 +267,9 @@ TEST_F(Cli, BenchLatencyTimesTheDetectCommand) {
   expectUsageError("bench --latency --captures " + box + " --configs fastest", "default, default-fft");
   expectUsageError("bench --captures " + box + " --configs grid", "needs --latency");
   expectUsageError("bench --latency --captures " + box + " --hands parallel", "does not apply to --latency");
+  expectUsageError("bench --latency --captures " + box + " --reference exact-box", "does not apply to --latency");
+  expectUsageError("bench --captures " + box + " --reference eigen-fit", "exact,exact-box");
+  expectUsageError("bench --captures " + box + " --reference-grasps 0", "--reference-grasps");
   expectUsageError("bench --latency --captures synthetic:bin:1", "synthetic scene");
   expectUsageError("bench --latency --captures " + file("depth_0.npy"), "--intrinsics");
 }

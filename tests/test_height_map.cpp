@@ -864,11 +864,11 @@ TEST(ShadowCeiling, ARayBesideAnUnknownCellBoundsIt) {
   gr::HeightMap with = base;
   gr::computeShadowCeiling(with, points, Eigen::Vector3d::Zero(), 0, 2);
   const float ceiling = with.unknown_ceiling_m.at<float>(hole_row, hole_col);
-  // The ray's height over the neighbour cell is within a half-cell step of Q's.
+  // The ray's height over the neighbour cell is within a half-cell step of
+  // Q's; over the hole's 3×3 it is highest entering column hole_col − 1,
+  // 1.5 cells (3 mm) before Q, where it is 3 mm × dz/dx (< 1.9) above Q.
   EXPECT_GE(ceiling, q_h - 0.005);
-  double p_h = 0;
-  f.pointToCell(p, &p_h);
-  EXPECT_LE(ceiling, p_h);
+  EXPECT_LE(ceiling, q_h + 0.007);
 }
 
 // The rays are split over the workers and their maps combined by maximum:

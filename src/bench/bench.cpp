@@ -145,9 +145,8 @@ std::string cacheKey(const BenchCapture& c, const std::string& hand, const Bench
     if (!std::isalnum(static_cast<unsigned char>(ch)) && ch != '.' && ch != '_' && ch != '-')
       ch = '_';
   }
-  // The FFT reference keeps the key it always had; another reference gets its own.
-  const std::string ref = o.reference_method == "exact" ? "" : "_" + o.reference_method;
-  return key + "_ties" + std::to_string(o.reference_grasps) + ref + ".ref";
+  // One file per reference method and count of unsuppressed grasps ("all").
+  return key + "_" + o.reference_method + "_all" + std::to_string(o.reference_grasps) + ".ref";
 }
 
 /// Cached reference: "grasps N", then per ranked grasp its pose, opening,
@@ -249,11 +248,14 @@ double tieAwareError_m(const std::vector<Grasp>& reference_ranked, const Grasp& 
 
 BenchReport runBench(const std::vector<BenchCapture>& captures, const BenchOptions& o) {
   if (!(o.tie_ratio >= 0.0 && o.tie_ratio <= 1.0))
-    throw std::invalid_argument("graspability::runBench: tie_ratio must be in [0, 1]");
+    throw std::invalid_argument("graspability::runBench: tie_ratio = " + std::to_string(o.tie_ratio) +
+                                " must be in [0, 1]");
   if (o.ranked_grasps < 1)
-    throw std::invalid_argument("graspability::runBench: ranked_grasps must be >= 1");
-  if (o.reference_grasps < 1)
-    throw std::invalid_argument("graspability::runBench: reference_grasps must be >= 1");
+    throw std::invalid_argument("graspability::runBench: ranked_grasps = " +
+                                std::to_string(o.ranked_grasps) + " must be >= 1");
+  if (o.reference_grasps < 1 || o.reference_grasps > 100000)  // loadReference() reads at most 100000
+    throw std::invalid_argument("graspability::runBench: reference_grasps = " +
+                                std::to_string(o.reference_grasps) + " must be in [1, 100000]");
   if (o.repeats < 1)
     throw std::invalid_argument("graspability::runBench: repeats = " + std::to_string(o.repeats) +
                                 " must be >= 1");
@@ -377,7 +379,13 @@ BenchReport runBench(const std::vector<BenchCapture>& captures, const BenchOptio
         const bool full = static_cast<int>(reference.ranked.size()) >= o.reference_grasps;
         log(capture.name + " " + hand_name + ": the reference's near-ties: " + std::to_string(ties) +
             " of its " + std::to_string(reference.ranked.size()) + " grasps" +
-            (full && reference.ranked.back().score >= bar ? " (all of them: more may be cut off)" : ""));
+            (full && reference.ranked.back().score >= bar
+                 ? " (all of them: more may be cut off; raise --reference-grasps)"
+                 : ""));
+        for (auto& r : rows) {
+          r.first.reference_ranked = static_cast<int>(reference.ranked.size());
+          r.first.reference_near_ties = static_cast<int>(ties);
+        }
       }
       for (auto& [row, det] : rows) {
         if (reference.found && det.found) {
@@ -449,7 +457,9 @@ std::string benchMarkdown(const BenchReport& r) {
        "methods refine the same number of candidates). Error = eq. 13 against the reference, "
     << r.reference_method << " at 1 mm / 1°, mm; tie-aware "
        "error = eq. 13 to the nearest of its grasps (its best "
-    << r.reference_grasps << " states and cells, without suppression; that row's total includes ranking them) scoring within the tie ratio of its best. G vs reference = the detected grasp's G over the reference's best G, −1, in per cent (> 0: a higher G than the reference's grid reaches, e.g. at the sub-cell centres and off-grid angles of the refinement). "
+    << r.reference_grasps << " candidates, up to "
+    << SearchParams().max_peaks_per_map << " peaks of G per state and level, without suppression; "
+       "when the reference's own row is in the table, its total includes ranking them) scoring within the tie ratio of its best. G vs reference = the detected grasp's G over the reference's best G, −1, in per cent (> 0: a higher G than the reference's grid reaches, e.g. at the sub-cell centres and off-grid angles of the refinement). "
        "Resolution k = widths by k mm and angles by k° (coarse-to-fine: coarse grid refined to "
        "k mm / k°). Captures marked * treat unknown cells as free.\n\n";
   const auto sum = summarise(r);
@@ -462,7 +472,7 @@ std::string benchMarkdown(const BenchReport& r) {
       << v.found << " | " << fmt(v.total_ms, 1) << " | " << fmt(v.search_ms, 1) << " | "
       << (v.error_mm >= 0 ? fmt(v.error_mm, 2) : std::string("–")) << " | "
       << (v.tie_error_mm >= 0 ? fmt(v.tie_error_mm, 2) : std::string("–")) << " | "
-      << (std::isfinite(v.score_vs_reference_pct) ? fmt(v.score_vs_reference_pct, 2) : std::string("–"))
+      << (std::isfinite(v.score_vs_reference_pct) ? fmt(v.score_vs_reference_pct, 3) : std::string("–"))
       << " | " << v.at_least_reference << " of " << v.compared << " |\n";
   }
   // Key ratios per hand (search times, medians over captures).
@@ -517,7 +527,7 @@ std::string benchMarkdown(const BenchReport& r) {
       << " | " << fmt(row.setup_ms, 0) << " | " << (row.found ? fmt(row.score, 3) : "–") << " | "
       << (row.error_mm >= 0 ? fmt(row.error_mm, 2) : std::string("–")) << " | "
       << (row.tie_error_mm >= 0 ? fmt(row.tie_error_mm, 2) : std::string("–")) << " | "
-      << (std::isfinite(row.score_vs_reference_pct) ? fmt(row.score_vs_reference_pct, 2)
+      << (std::isfinite(row.score_vs_reference_pct) ? fmt(row.score_vs_reference_pct, 3)
                                                       : std::string("–"))
       << " |\n";
   }

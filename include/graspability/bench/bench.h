@@ -3,8 +3,9 @@
 /// @brief The experiment harness of `graspability bench` (issue 4): every
 ///        engine (exact, eigen-linear, eigen-fit) and the coarse-to-fine search
 ///        on a set of captures, hands and state-grid resolutions, timed side by
-///        side in one run, with the detection error of eq. 13 against the exact
-///        engine at 1 mm / 1° (cached per capture).
+///        side in one run, with the detection error of eq. 13 against an
+///        exhaustive exact search at 1 mm / 1° (BenchOptions::reference_method,
+///        cached per capture, hand and reference).
 
 #include <graspability/ranking/grasp.h>
 #include <graspability/ranking/metrics.h>
@@ -69,8 +70,9 @@ struct BenchOptions {
   /// best score count as equally right (tieAwareError_m()).
   double tie_ratio = 0.05;
   int ranked_grasps = 10;           ///< grasps each run ranks (top-K)
-  /// Grasps the reference ranks without suppression (every state and cell):
-  /// its near-ties for the tie-aware error are among them.
+  /// Grasps the reference ranks without suppression (its best candidates, up
+  /// to SearchParams::max_peaks_per_map peaks of G per state and level), in
+  /// [1, 100000]: its near-ties for the tie-aware error are among them.
   int reference_grasps = 20000;
   std::function<void(const std::string&)> log;  ///< progress lines (may be empty)
 };
@@ -90,6 +92,8 @@ struct BenchRow {
   double error_mm = -1;      ///< eq. 13 against the reference, mm (−1: no grasp or no reference)
   /// eq. 13 against the nearest of the reference's near-ties (tieAwareError_m()), mm (−1: none).
   double tie_error_mm = -1;
+  int reference_ranked = 0;    ///< grasps the reference ranked (0: no reference grasp)
+  int reference_near_ties = 0; ///< of those, the ones within the tie ratio of its best
   /// 100 × (score / the reference's best score − 1): > 0 when this run's grasp
   /// has a higher G than the reference's grid reaches (NaN: no grasp or no reference).
   double score_vs_reference_pct = std::numeric_limits<double>::quiet_NaN();
@@ -126,8 +130,11 @@ std::string cpuModel();
 
 /// Runs the bench. Engines are built once per (hand, method); each
 /// configuration runs `repeats` times and its median is reported.
-/// @throws std::invalid_argument for bad options (unknown hand or method,
-///         non-positive resolution, repeats < 1) or a capture without a cloud.
+/// @throws std::invalid_argument for bad options (unknown hand or method, a
+///         reference method other than exact or exact-box, a resolution outside
+///         [1, 90], repeats, ranked_grasps or coarse_step < 1, reference_grasps
+///         outside [1, 100000], tie_ratio outside [0, 1], a contribution ratio
+///         outside [0, 1], cell_m not finite and > 0) or a capture without a cloud.
 BenchReport runBench(const std::vector<BenchCapture>& captures, const BenchOptions& options);
 
 /// Per-capture rows, then a summary over captures (median time, median error,

@@ -85,9 +85,11 @@ struct RankingParams {
   /// Two candidates closer than this (centre distance, metres) are the same
   /// grasp; the weaker is suppressed. <= 0: automatic = half the smallest opening.
   double nms_distance_m = 0.0;
-  /// false: no suppression at all, every candidate (state, level, cell) is a
-  /// grasp of its own, nms_distance_m unused (the bench's reference keeps all
-  /// its near-ties this way). `detect` and the PCL class always suppress.
+  /// false: the ranking suppresses nothing, every candidate (state, level,
+  /// cell) is a grasp of its own and nms_distance_m is unused (the bench's
+  /// reference keeps its near-ties this way). `detect` always suppresses; the
+  /// PCL class follows setRankingParams(); the refinement's choice of the
+  /// candidates it refines always suppresses.
   bool suppress = true;
 };
 
