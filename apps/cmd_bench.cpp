@@ -365,7 +365,7 @@ void addBenchCommand(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--reference-grasps", o->reference_grasps,
                   "Grasps the reference ranks without suppression (its near-ties for the "
                   "tie-aware error are among them)")
-      ->check(CLI::Range(1, 100000))
+      ->check(CLI::Range(1, BenchOptions::kMaxReferenceGrasps))
       ->capture_default_str();
   cmd->add_option("--repeats", o->repeats, "Timed runs per configuration (median)")
       ->check(CLI::Range(1, 1000));

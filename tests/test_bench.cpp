@@ -30,6 +30,22 @@ Grasp someGrasp(double angle_rad) {
   return g;
 }
 
+// The synthetic box scene, with a small region of interest around the box
+// that keeps a 1 mm/1° reference cheap.
+BenchCapture boxCapture() {
+  BenchCapture c;
+  c.name = "box";
+  c.cloud = renderScene(makeNamedScene("box", 1), 1);
+  pcl::Indices roi;
+  for (std::size_t i = 0; i < c.cloud->size(); ++i) {
+    const auto& p = (*c.cloud)[i];
+    if (std::isfinite(p.x) && std::abs(p.x) < 0.09 && std::abs(p.y) < 0.05)
+      roi.push_back(static_cast<pcl::index_t>(i));
+  }
+  c.roi = roi;
+  return c;
+}
+
 TEST(Bench, DetectionErrorOfEq13) {
   const HandModel hand = benchHand("parallel");
   const Grasp a = someGrasp(0.3);
@@ -106,16 +122,7 @@ TEST(Bench, HandsAndOptionErrors) {
 }
 
 TEST(Bench, TinyRunIsConsistent) {
-  BenchCapture c;
-  c.name = "box";
-  c.cloud = renderScene(makeNamedScene("box", 1), 1);
-  pcl::Indices roi;  // a small region around the box keeps the 1 mm/1° reference cheap
-  for (std::size_t i = 0; i < c.cloud->size(); ++i) {
-    const auto& p = (*c.cloud)[i];
-    if (std::isfinite(p.x) && std::abs(p.x) < 0.09 && std::abs(p.y) < 0.05)
-      roi.push_back(static_cast<pcl::index_t>(i));
-  }
-  c.roi = roi;
+  const BenchCapture c = boxCapture();
   BenchOptions o;
   o.hands = {"parallel"};
   o.resolutions = {10};
@@ -181,18 +188,9 @@ TEST(Bench, TinyRunIsConsistent) {
 }
 
 // With the box engine as the reference, its own 1 mm/1° row is the reference
-// (error 0), the FFT engine's row is measured against it, and the table names it.
+// (error 0), the default's row is measured against it, and the table names it.
 TEST(Bench, BoxEngineReference) {
-  BenchCapture c;
-  c.name = "box";
-  c.cloud = renderScene(makeNamedScene("box", 1), 1);
-  pcl::Indices roi;
-  for (std::size_t i = 0; i < c.cloud->size(); ++i) {
-    const auto& p = (*c.cloud)[i];
-    if (std::isfinite(p.x) && std::abs(p.x) < 0.09 && std::abs(p.y) < 0.05)
-      roi.push_back(static_cast<pcl::index_t>(i));
-  }
-  c.roi = roi;
+  const BenchCapture c = boxCapture();
   BenchOptions o;
   o.hands = {"parallel"};
   o.resolutions = {1};

@@ -157,7 +157,7 @@ bool loadReference(const std::string& path, Detection& ref, const HandModel& han
   std::string tag;
   int n = -1;
   in >> tag >> n;
-  if (tag != "grasps" || !in || n < 0 || n > 100000) return false;
+  if (tag != "grasps" || !in || n < 0 || n > BenchOptions::kMaxReferenceGrasps) return false;
   std::vector<Grasp> ranked;
   for (int k = 0; k < n; ++k) {
     Grasp g;
@@ -253,9 +253,10 @@ BenchReport runBench(const std::vector<BenchCapture>& captures, const BenchOptio
   if (o.ranked_grasps < 1)
     throw std::invalid_argument("graspability::runBench: ranked_grasps = " +
                                 std::to_string(o.ranked_grasps) + " must be >= 1");
-  if (o.reference_grasps < 1 || o.reference_grasps > 100000)  // loadReference() reads at most 100000
+  if (o.reference_grasps < 1 || o.reference_grasps > BenchOptions::kMaxReferenceGrasps)
     throw std::invalid_argument("graspability::runBench: reference_grasps = " +
-                                std::to_string(o.reference_grasps) + " must be in [1, 100000]");
+                                std::to_string(o.reference_grasps) + " must be in [1, " +
+                                std::to_string(BenchOptions::kMaxReferenceGrasps) + "]");
   if (o.repeats < 1)
     throw std::invalid_argument("graspability::runBench: repeats = " + std::to_string(o.repeats) +
                                 " must be >= 1");

@@ -70,9 +70,11 @@ struct BenchOptions {
   /// best score count as equally right (tieAwareError_m()).
   double tie_ratio = 0.05;
   int ranked_grasps = 10;           ///< grasps each run ranks (top-K)
+  /// The most reference grasps a run ranks and its cache holds.
+  static constexpr int kMaxReferenceGrasps = 100000;
   /// Grasps the reference ranks without suppression (its best candidates, up
   /// to SearchParams::max_peaks_per_map peaks of G per state and level), in
-  /// [1, 100000]: its near-ties for the tie-aware error are among them.
+  /// [1, kMaxReferenceGrasps]: its near-ties for the tie-aware error are among them.
   int reference_grasps = 20000;
   std::function<void(const std::string&)> log;  ///< progress lines (may be empty)
 };
