@@ -69,11 +69,14 @@ const std::vector<LatencyConfig>& latencyConfigs() {
       {"default", "default: 10 mm/10 deg grid, refined to 1 mm/1 deg (box-sum engine)", {}},
       {"default-fft", "the default with the FFT engine", {"--method", "exact-fft"}},
       {"grid", "10 mm/10 deg grid, no refinement", {"--no-refine"}},
-      {"exhaustive-5", "exhaustive 5 mm/5 deg, no refinement (the paper's grid)",
+      {"exhaustive-5",
+       "exhaustive 5 mm/5 deg, no refinement (the paper's grid)",
        {"--no-refine", "--width-step-mm", "5", "--angle-step-deg", "5"}},
-      {"exhaustive-5-fft", "exhaustive 5 mm/5 deg, no refinement, FFT engine",
+      {"exhaustive-5-fft",
+       "exhaustive 5 mm/5 deg, no refinement, FFT engine",
        {"--method", "exact-fft", "--no-refine", "--width-step-mm", "5", "--angle-step-deg", "5"}},
-      {"eigen-fit", "the earlier coarse-to-fine: eigen-fit 10 mm/10 deg grid, refined",
+      {"eigen-fit",
+       "the earlier coarse-to-fine: eigen-fit 10 mm/10 deg grid, refined",
        {"--method", "eigen-fit"}},
   };
   return configs;
@@ -112,24 +115,27 @@ void runLatencyBench(const BenchCliOptions& cli, const std::string& command_line
   } else {
     for (const std::string& name : cli.configs) {
       const auto& all = latencyConfigs();
-      auto it = std::find_if(all.begin(), all.end(), [&](const LatencyConfig& c) { return c.name == name; });
+      auto it = std::find_if(all.begin(), all.end(),
+                             [&](const LatencyConfig& c) { return c.name == name; });
       if (it == all.end()) {
-        throw CLI::ValidationError("--configs", "'" + name + "' is not a configuration; known: " +
-                                                    latencyConfigNames());
+        throw CLI::ValidationError(
+            "--configs", "'" + name + "' is not a configuration; known: " + latencyConfigNames());
       }
       configs.push_back(&*it);
     }
   }
   for (const std::string& spec : cli.captures) {
     if (spec.rfind("synthetic:", 0) == 0) {
-      throw CLI::ValidationError("--captures", "bench --latency times `detect` on files; '" + spec +
-                                                   "' is a synthetic scene (give .pcd or depth images)");
+      throw CLI::ValidationError("--captures",
+                                 "bench --latency times `detect` on files; '" + spec +
+                                     "' is a synthetic scene (give .pcd or depth images)");
     }
     const std::string ext = std::filesystem::path(spec).extension().string();
     const bool depth = ext == ".npy" || ext == ".png" || ext == ".tif" || ext == ".tiff";
     if (depth && cli.intrinsics.empty()) {
-      throw CLI::ValidationError("--intrinsics", "the depth image " + spec +
-                                                     " needs the camera intrinsics: add --intrinsics FILE");
+      throw CLI::ValidationError(
+          "--intrinsics",
+          "the depth image " + spec + " needs the camera intrinsics: add --intrinsics FILE");
     }
   }
   for (const std::string& path : {cli.out_md, cli.out_csv}) {  // fail before the runs, not after
@@ -142,7 +148,8 @@ void runLatencyBench(const BenchCliOptions& cli, const std::string& command_line
       (std::filesystem::temp_directory_path() / "graspability-latency-XXXXXX").string();
   if (::mkdtemp(tmp_template.data()) == nullptr) {
     throw std::runtime_error("bench --latency: cannot create a temporary folder like '" +
-                             tmp_template + "' for the JSON files (set TMPDIR to a writable folder)");
+                             tmp_template +
+                             "' for the JSON files (set TMPDIR to a writable folder)");
   }
   const std::filesystem::path tmp = tmp_template;
   struct RemoveTmp {
@@ -159,7 +166,8 @@ void runLatencyBench(const BenchCliOptions& cli, const std::string& command_line
     std::map<std::string, std::vector<double>> stages;
     std::size_t grasps = 0;
   };
-  const int threads = cli.threads > 0 ? cli.threads : static_cast<int>(std::thread::hardware_concurrency());
+  const int threads =
+      cli.threads > 0 ? cli.threads : static_cast<int>(std::thread::hardware_concurrency());
   std::ostringstream md, csv;
   md << "CPU: " << cpuModel() << "; " << threads << " threads (hardware "
      << std::thread::hardware_concurrency() << "); " << cli.repeats
@@ -199,7 +207,8 @@ void runLatencyBench(const BenchCliOptions& cli, const std::string& command_line
         std::reverse(args.begin(), args.end());  // CLI11 takes the arguments reversed
         const auto t0 = std::chrono::steady_clock::now();
         app.parse(args);
-        const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        const double total =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         if (r == 0) continue;
         Runs& out = runs[c];
         out.total.push_back(total);
@@ -219,9 +228,10 @@ void runLatencyBench(const BenchCliOptions& cli, const std::string& command_line
         auto it = out.stages.find(name);
         return it == out.stages.end() ? std::string("-") : ms(medianOf(it->second));
       };
-      md << "| " << spec << " | " << configs[c]->description << " | " << ms(medianOf(out.total)) << " | "
-         << ms(medianOf(out.load)) << " | " << ms(medianOf(out.compute)) << " | " << stage("evaluate")
-         << " | " << stage("refine") << " | " << ms(medianOf(out.output)) << " | " << out.grasps << " |\n";
+      md << "| " << spec << " | " << configs[c]->description << " | " << ms(medianOf(out.total))
+         << " | " << ms(medianOf(out.load)) << " | " << ms(medianOf(out.compute)) << " | "
+         << stage("evaluate") << " | " << stage("refine") << " | " << ms(medianOf(out.output))
+         << " | " << out.grasps << " |\n";
     }
   }
   csv << "capture,configuration,run,total_ms,load_ms,compute_ms,output_ms";
@@ -247,8 +257,9 @@ BenchCapture loadCapture(const std::string& spec, const BenchCliOptions& o) {
     const std::string rest = spec.substr(10);
     const auto colon = rest.find(':');
     const std::string name = rest.substr(0, colon);
-    const std::uint32_t seed =
-        colon == std::string::npos ? 1u : static_cast<std::uint32_t>(std::stoul(rest.substr(colon + 1)));
+    const std::uint32_t seed = colon == std::string::npos
+                                   ? 1u
+                                   : static_cast<std::uint32_t>(std::stoul(rest.substr(colon + 1)));
     c.name = "synthetic-" + name + "-" + std::to_string(seed);
     c.cloud = renderScene(makeNamedScene(name, seed), seed);
     return c;
@@ -329,9 +340,10 @@ void runBenchCommand(const BenchCliOptions& cli, const GlobalOptions& global,
 void addBenchCommand(CLI::App& app, const GlobalOptions& global) {
   auto o = std::make_shared<BenchCliOptions>();
   CLI::App* cmd = app.add_subcommand(
-      "bench", "Time every engine and the coarse-to-fine search side by side, with the detection "
-               "error (eq. 13, and tie-aware) against an exact engine at 1 mm/1 deg; Markdown "
-               "and CSV out; or (--latency) time `detect` end to end");
+      "bench",
+      "Time every engine and the coarse-to-fine search side by side, with the detection "
+      "error (eq. 13, and tie-aware) against an exact engine at 1 mm/1 deg; Markdown "
+      "and CSV out; or (--latency) time `detect` end to end");
   cmd->add_option("--captures", o->captures,
                   "Captures, required: .pcd files, depth images (.npy/.png/.tif with --intrinsics; "
                   "real: unknown = free) or synthetic:NAME:SEED, e.g. --captures "
@@ -341,13 +353,15 @@ void addBenchCommand(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--hands", o->hands, "parallel and/or three-finger")->delimiter(',');
   cmd->add_option("--resolutions", o->resolutions, "State-grid steps k (k mm and k deg)")
       ->delimiter(',');
-  cmd->add_option("--methods", o->methods,
-                  "exact (FFT), exact-box (detect's engine), eigen-linear, eigen-fit, "
-                  "coarse-to-fine (eigen-fit grid, refined), coarse-to-fine-exact (detect's grid and "
-                  "engine, refined)")
+  cmd->add_option(
+         "--methods", o->methods,
+         "exact (FFT), exact-box (detect's engine), eigen-linear, eigen-fit, "
+         "coarse-to-fine (eigen-fit grid, refined), coarse-to-fine-exact (detect's grid and "
+         "engine, refined)")
       ->delimiter(',');
-  cmd->add_option("--contribution-ratio", o->contribution_ratio,
-                  "Eigen-template contribution ratio of eigen-linear/eigen-fit (default: the bank's)")
+  cmd->add_option(
+         "--contribution-ratio", o->contribution_ratio,
+         "Eigen-template contribution ratio of eigen-linear/eigen-fit (default: the bank's)")
       ->check(CLI::Range(1e-6, 1.0));
   cmd->add_option("--coarse-contribution-ratio", o->coarse_contribution_ratio,
                   "Contribution ratio of the coarse-to-fine search's bank (default: the bank's)")
@@ -373,12 +387,15 @@ void addBenchCommand(CLI::App& app, const GlobalOptions& global) {
   cmd->add_option("--out-csv", o->out_csv, "CSV file ('' = none)")->capture_default_str();
   cmd->add_option("--cache-dir", o->cache_dir,
                   "Cache of the 1 mm/1 deg reference grasps, one file per capture, hand, "
-                  "--reference and --reference-grasps ('' = none)")->capture_default_str();
+                  "--reference and --reference-grasps ('' = none)")
+      ->capture_default_str();
   cmd->add_option("--intrinsics", o->intrinsics,
                   "Intrinsics file of the depth-image captures (required with any)");
-  cmd->add_option("--cell-mm", o->cell_mm, "Height-map cell size, mm")->check(CLI::Range(0.2, 50.0));
+  cmd->add_option("--cell-mm", o->cell_mm, "Height-map cell size, mm")
+      ->check(CLI::Range(0.2, 50.0));
   cmd->add_option("--threads", o->threads, "Worker threads (0 = all)")->check(CLI::Range(0, 1024));
-  cmd->add_option("--max-levels", o->max_levels, "Levels searched at most")->check(CLI::Range(1, 1000));
+  cmd->add_option("--max-levels", o->max_levels, "Levels searched at most")
+      ->check(CLI::Range(1, 1000));
   cmd->add_option("--stop-score", o->stop_score,
                   "Stop at the first level with a grasp scoring at least this (0 = off)")
       ->check(CLI::Range(0.0, 1.0));
@@ -397,16 +414,19 @@ void addBenchCommand(CLI::App& app, const GlobalOptions& global) {
     BenchCliOptions run = *o;
     if (run.latency && cmd->count("--repeats") == 0) run.repeats = 5;
     if (!run.latency && !run.configs.empty()) {
-      throw CLI::ValidationError("--configs", "needs --latency (the configurations of `detect` it times)");
+      throw CLI::ValidationError("--configs",
+                                 "needs --latency (the configurations of `detect` it times)");
     }
     if (run.latency) {
       // The latency runs are `detect` with its own defaults: the experiment's options do not apply.
-      for (const char* name : {"--quick", "--hands", "--resolutions", "--methods", "--cell-mm",
-                               "--max-levels", "--stop-score", "--tie-ratio", "--cache-dir", "--reference", "--reference-grasps",
-                               "--contribution-ratio", "--coarse-contribution-ratio"}) {
+      for (const char* name :
+           {"--quick", "--hands", "--resolutions", "--methods", "--cell-mm", "--max-levels",
+            "--stop-score", "--tie-ratio", "--cache-dir", "--reference", "--reference-grasps",
+            "--contribution-ratio", "--coarse-contribution-ratio"}) {
         if (cmd->count(name) > 0)
-          throw CLI::ValidationError(name, "does not apply to --latency (it times `detect` with "
-                                           "its defaults; see --configs)");
+          throw CLI::ValidationError(name,
+                                     "does not apply to --latency (it times `detect` with "
+                                     "its defaults; see --configs)");
       }
     }
     if (run.quick) {
@@ -420,7 +440,8 @@ void addBenchCommand(CLI::App& app, const GlobalOptions& global) {
     line << "graspability bench";
     if (run.quick) line << " --quick";
     for (const auto* opt : cmd->get_options()) {
-      if (opt->count() == 0 || opt->get_name() == "--quick" || opt->get_name() == "--help") continue;
+      if (opt->count() == 0 || opt->get_name() == "--quick" || opt->get_name() == "--help")
+        continue;
       line << " " << opt->get_name();
       if (opt->get_expected_max() == 0) continue;  // a flag: its name says it
       for (const auto& r : opt->results()) line << " " << r;

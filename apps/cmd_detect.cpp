@@ -108,8 +108,8 @@ std::vector<double> parseNumbers(const std::string& flag, const std::string& tex
     double v = 0;
     t >> v;
     if (t.fail() || !(t >> std::ws).eof() || !std::isfinite(v)) {
-      throw CLI::ValidationError(flag, "'" + text + "' is not " + form + " (bad number '" + tok +
-                                           "')");
+      throw CLI::ValidationError(flag,
+                                 "'" + text + "' is not " + form + " (bad number '" + tok + "')");
     }
     out.push_back(v);
   }
@@ -177,12 +177,11 @@ void printTable(std::ostream& out, const std::vector<Grasp>& grasps) {
                 "y_mm", "z_mm", "width_mm", "angle_deg", "level_mm");
   out << line;
   for (const Grasp& g : grasps) {
-    std::snprintf(line, sizeof(line), "%4d %7s %9s %9s %9s %9s %9s %9s\n", g.rank,
-                  fixed(g.score, 3).c_str(), fixed(g.position_m.x() * 1000, 1).c_str(),
-                  fixed(g.position_m.y() * 1000, 1).c_str(),
-                  fixed(g.position_m.z() * 1000, 1).c_str(),
-                  fixed(g.opening_width_m * 1000, 1).c_str(),
-                  fixed(g.angle_rad * 180 / kPi, 1).c_str(), fixed(g.level_m * 1000, 1).c_str());
+    std::snprintf(
+        line, sizeof(line), "%4d %7s %9s %9s %9s %9s %9s %9s\n", g.rank, fixed(g.score, 3).c_str(),
+        fixed(g.position_m.x() * 1000, 1).c_str(), fixed(g.position_m.y() * 1000, 1).c_str(),
+        fixed(g.position_m.z() * 1000, 1).c_str(), fixed(g.opening_width_m * 1000, 1).c_str(),
+        fixed(g.angle_rad * 180 / kPi, 1).c_str(), fixed(g.level_m * 1000, 1).c_str());
     out << line;
   }
 }
@@ -209,8 +208,8 @@ void warnIneffectiveFlags(const DetectOptions& o, const GlobalOptions& global) {
               << "' (a .pcd holds metres; it scales depth images)\n";
   }
   if (!o.sensor_origin.empty() && o.unknown != "ceiling") {
-    std::cerr << "graspability: warning: --sensor-origin has no effect with --unknown "
-              << o.unknown << " (it bounds the shadows of --unknown ceiling)\n";
+    std::cerr << "graspability: warning: --sensor-origin has no effect with --unknown " << o.unknown
+              << " (it bounds the shadows of --unknown ceiling)\n";
   }
 }
 
@@ -232,11 +231,10 @@ void checkOutputPaths(const DetectOptions& o) {
 EigenEngineOptions eigenOptions(const DetectOptions& o, Method method) {
   const bool eigen = isEigenMethod(method);
   if (!eigen) {
-    for (const auto& [given, flag] :
-         {std::pair{!o.bank.empty(), "--bank"},
-          std::pair{o.contribution_ratio > 0, "--contribution-ratio"},
-          std::pair{o.eigen_count > 0, "--eigen-count"},
-          std::pair{!o.fit_order.empty(), "--fit-order"}}) {
+    for (const auto& [given, flag] : {std::pair{!o.bank.empty(), "--bank"},
+                                      std::pair{o.contribution_ratio > 0, "--contribution-ratio"},
+                                      std::pair{o.eigen_count > 0, "--eigen-count"},
+                                      std::pair{!o.fit_order.empty(), "--fit-order"}}) {
       if (given) {
         throw CLI::ValidationError(flag, std::string("applies to the eigen methods only "
                                                      "(add --method eigen-grid, eigen-linear or "
@@ -311,7 +309,8 @@ void writeOutputs(const DetectOptions& o, const std::vector<Grasp>& grasps, cons
   frame.tcp_offset_m = o.tcp_offset_mm / 1000.0;
   frame.pregrasp_distance_m = o.pregrasp_mm / 1000.0;
   const DetectionRecord record = describeDetection(est, GRASPABILITY_VERSION);
-  const std::string json = graspsToJson(grasps, hand, o.input, &est.getContainer(), &frame, &record);
+  const std::string json =
+      graspsToJson(grasps, hand, o.input, &est.getContainer(), &frame, &record);
   cv::Mat overlay;
   if (!o.image_path.empty()) {
     if (map.empty()) {
@@ -375,11 +374,11 @@ void runDetect(const DetectOptions& o, const GlobalOptions& global, DetectTimes*
   // from the organized cloud itself.
   const ImageProjection projection = fitImageProjection(*cloud);
   if (!o.camera_image_path.empty() && !projection.valid()) {
-    throw std::runtime_error(
-        "'" + o.input + "' has no image to draw on (" +
-        (cloud->height <= 1 ? std::string("an unorganized cloud")
-                            : "its pixels follow neither a pinhole camera nor a top view") +
-        "); drop --camera-image, or use --image for the height-map view");
+    throw std::runtime_error("'" + o.input + "' has no image to draw on (" +
+                             (cloud->height <= 1
+                                  ? std::string("an unorganized cloud")
+                                  : "its pixels follow neither a pinhole camera nor a top view") +
+                             "); drop --camera-image, or use --image for the height-map view");
   }
   if (!global.quiet) {
     std::cerr << "graspability: loaded '" << o.input << "': " << cloud->width << " x "
@@ -390,8 +389,8 @@ void runDetect(const DetectOptions& o, const GlobalOptions& global, DetectTimes*
   if (!o.background.empty()) {
     background = loadCloud(o.background, in_opts);
     if (!global.quiet) {
-      std::cerr << "graspability: loaded background '" << o.background << "': "
-                << background->width << " x " << background->height << " points\n";
+      std::cerr << "graspability: loaded background '" << o.background << "': " << background->width
+                << " x " << background->height << " points\n";
     }
   }
 
@@ -420,8 +419,8 @@ void runDetect(const DetectOptions& o, const GlobalOptions& global, DetectTimes*
     settings.container = o.container == "auto" && !(o.heightmap && !o.container_given);
     // A height-map image is seen straight down everywhere (no shadows), unless
     // --sensor-origin places a camera.
-    settings.sensor_view = o.heightmap && o.sensor_origin.empty() ? SensorView::Orthographic
-                                                                  : SensorView::Perspective;
+    settings.sensor_view =
+        o.heightmap && o.sensor_origin.empty() ? SensorView::Orthographic : SensorView::Perspective;
     if (!o.sensor_origin.empty()) {
       const std::vector<double> v =
           parseNumbers("--sensor-origin", o.sensor_origin, 3, "X,Y,Z in metres");
@@ -500,8 +499,9 @@ void runDetect(const DetectOptions& o, const GlobalOptions& global, DetectTimes*
 void addDetectCommand(CLI::App& app, const GlobalOptions& global, DetectTimes* times) {
   auto o = std::make_shared<DetectOptions>();
   CLI::App* cmd = app.add_subcommand(
-      "detect", "Find grasps on a point cloud (.pcd), a depth image (.png/.tif/.tiff/.npy with "
-                "--intrinsics) or a bin height-map image (--heightmap)");
+      "detect",
+      "Find grasps on a point cloud (.pcd), a depth image (.png/.tif/.tiff/.npy with "
+      "--intrinsics) or a bin height-map image (--heightmap)");
   cmd->add_option("input", o->input, "Input file")->required()->type_name("FILE");
   cmd->add_option("--hand", o->hand_path,
                   "Hand file (YAML) or a shipped hand's name (parallel, parallel_wide, "
@@ -550,10 +550,10 @@ void addDetectCommand(CLI::App& app, const GlobalOptions& global, DetectTimes* t
       ->type_name("FILE.ply");
   cmd->add_option("--image", o->image_path, "Write an overlay of the grasps on the height map")
       ->type_name("FILE.png");
-  CLI::Option* intrinsics = cmd->add_option(
-      "--intrinsics", o->intrinsics,
-      "Depth-image intrinsics: fx,fy,cx,cy (pixels) or a file (gqcnn .intr JSON, 3x3 matrix)")
-      ->type_name("K|FILE");
+  CLI::Option* intrinsics = cmd->add_option("--intrinsics", o->intrinsics,
+                                            "Depth-image intrinsics: fx,fy,cx,cy (pixels) or a "
+                                            "file (gqcnn .intr JSON, 3x3 matrix)")
+                                ->type_name("K|FILE");
   CLI::Option* depth_scale =
       cmd->add_option("--depth-scale", o->depth_scale,
                       "Metres per unit of integer depth images (default 0.001 = mm)")
@@ -563,10 +563,9 @@ void addDetectCommand(CLI::App& app, const GlobalOptions& global, DetectTimes* t
                     "Input is a bin height-map image (brighter = higher), seen from above");
   CLI::Option* pixel = cmd->add_option("--pixel-mm", o->pixel_mm, "Height-map image pixel size, mm")
                            ->check(CLI::Range(0.001, 1000.0));
-  CLI::Option* height_step =
-      cmd->add_option("--height-step-mm", o->height_step_mm,
-                      "Height of one grey level of the height-map image, mm")
-          ->check(CLI::Range(0.0001, 1000.0));
+  CLI::Option* height_step = cmd->add_option("--height-step-mm", o->height_step_mm,
+                                             "Height of one grey level of the height-map image, mm")
+                                 ->check(CLI::Range(0.0001, 1000.0));
   CLI::Option* zero_unknown = cmd->add_flag("--zero-is-unknown", o->zero_is_unknown,
                                             "Height-map value 0 means no data (dropout)");
   heightmap->needs(pixel)->needs(height_step)->excludes(intrinsics)->excludes(depth_scale);
@@ -576,8 +575,7 @@ void addDetectCommand(CLI::App& app, const GlobalOptions& global, DetectTimes* t
   cmd->add_option("--approach", o->approach,
                   "Approach axis: camera (+z), auto (normal of the dominant plane) or X,Y,Z")
       ->capture_default_str();
-  cmd->add_option("--roi", o->roi,
-                  "Region of interest X0,Y0,Z0,X1,Y1,Z1: camera-frame box, metres")
+  cmd->add_option("--roi", o->roi, "Region of interest X0,Y0,Z0,X1,Y1,Z1: camera-frame box, metres")
       ->type_name("BOX");
   cmd->add_option("--background", o->background,
                   "Empty-bin capture of the same kind as the input (same camera)")
@@ -606,13 +604,15 @@ void addDetectCommand(CLI::App& app, const GlobalOptions& global, DetectTimes* t
                   "(default: the PCD's VIEWPOINT, else 0,0,0: a cloud in its camera frame; "
                   "with --heightmap it replaces the straight-down view)")
       ->type_name("X,Y,Z");
-  CLI::Option* container_opt = cmd->add_option("--container", o->container,
-                  "Bins: 'auto' finds the support plane and, when walls rise around it, never "
-                  "grasps walls or rim (they stay obstacles); 'none' turns it off. --background "
-                  "and --mask take precedence. Default auto, none for --heightmap images (crops "
-                  "of a bin's inside)")
-      ->check(CLI::IsMember({"auto", "none"}))
-      ->capture_default_str();
+  CLI::Option* container_opt =
+      cmd->add_option(
+             "--container", o->container,
+             "Bins: 'auto' finds the support plane and, when walls rise around it, never "
+             "grasps walls or rim (they stay obstacles); 'none' turns it off. --background "
+             "and --mask take precedence. Default auto, none for --heightmap images (crops "
+             "of a bin's inside)")
+          ->check(CLI::IsMember({"auto", "none"}))
+          ->capture_default_str();
   cmd->add_option("--camera-pose", o->camera_pose,
                   "Camera-to-robot-base pose (4x4 or 3x4 text matrix, metres, e.g. a capture "
                   "set's camera-N.pose.txt): grasps are reported in the base frame")
@@ -646,21 +646,24 @@ void addDetectCommand(CLI::App& app, const GlobalOptions& global, DetectTimes* t
   cmd->add_option("--contribution-ratio", o->contribution_ratio,
                   "Eigen templates kept by cumulative contribution ratio (0, 1]")
       ->check(CLI::Range(1e-6, 1.0));
-  cmd->add_option("--eigen-count", o->eigen_count, "Eigen templates kept (instead of --contribution-ratio)")
+  cmd->add_option("--eigen-count", o->eigen_count,
+                  "Eigen templates kept (instead of --contribution-ratio)")
       ->check(CLI::Range(1, 10000));
   cmd->add_option("--fit-order", o->fit_order,
                   "Orders J,K of the continuous eigenfunction fit (eigen-fit)")
       ->type_name("J,K");
   cmd->add_flag("--refine,!--no-refine", o->refine,
-               "Coarse-to-fine (default on): the grid (--width-step-mm/--angle-step-deg, "
-               "10 mm/10 deg) finds the peaks, then the best 2 x --top are refined in (x, y, "
-               "width, angle) down to --refine-width-mm/--refine-angle-deg on exact responses. "
-               "--no-refine returns the grid's own peaks (the paper's search; use 5 mm/5 deg "
-               "steps for its precision, at 1.1-2.0x the time on the bundled and PhoXi bins: bench --latency)");
+                "Coarse-to-fine (default on): the grid (--width-step-mm/--angle-step-deg, "
+                "10 mm/10 deg) finds the peaks, then the best 2 x --top are refined in (x, y, "
+                "width, angle) down to --refine-width-mm/--refine-angle-deg on exact responses. "
+                "--no-refine returns the grid's own peaks (the paper's search; use 5 mm/5 deg "
+                "steps for its precision, at 1.1-2.0x the time on the bundled and PhoXi bins: "
+                "bench --latency)");
   cmd->add_option("--refine-width-mm", o->refine_width_mm, "Final width step of --refine, mm")
       ->check(CLI::Range(0.01, 100.0))
       ->capture_default_str();
-  cmd->add_option("--refine-angle-deg", o->refine_angle_deg, "Final angle step of --refine, degrees")
+  cmd->add_option("--refine-angle-deg", o->refine_angle_deg,
+                  "Final angle step of --refine, degrees")
       ->check(CLI::Range(0.01, 90.0))
       ->capture_default_str();
   cmd->add_option("--max-work", o->max_work,

@@ -35,9 +35,8 @@ HandModel loadHandArgument(const std::string& arg) {
   std::error_code ec;
   const bool name_only = arg.find('/') == std::string::npos && !arg.empty();
   if (!name_only || fs::exists(arg, ec)) return HandModel::fromFile(arg);
-  const std::string file = arg.size() > 5 && arg.compare(arg.size() - 5, 5, ".yaml") == 0
-                               ? arg
-                               : arg + ".yaml";
+  const std::string file =
+      arg.size() > 5 && arg.compare(arg.size() - 5, 5, ".yaml") == 0 ? arg : arg + ".yaml";
   std::vector<std::string> names;
   std::string searched;
   for (const fs::path& dir : handFolders()) {

@@ -99,9 +99,10 @@ int main(int argc, char** argv) {
   // Under `ulimit -f` an oversized write must fail with EFBIG (the output
   // writers then keep the old file and report it) instead of killing the process.
   std::signal(SIGXFSZ, SIG_IGN);
-  CLI::App app{"Robot grasp detection on organized point clouds, depth images and bin height "
-               "maps (Fast Graspability Evaluation with eigen templates)",
-               "graspability"};
+  CLI::App app{
+      "Robot grasp detection on organized point clouds, depth images and bin height "
+      "maps (Fast Graspability Evaluation with eigen templates)",
+      "graspability"};
   app.set_version_flag("--version", std::string("graspability ") + GRASPABILITY_VERSION);
   graspability::cli::GlobalOptions global;
   CLI::Option* quiet = app.add_flag("-q,--quiet", global.quiet, "No progress messages on stderr");

@@ -39,7 +39,9 @@ class ProgressLine {
   /// empty (no reporting at all) when the line is disabled.
   ProgressCallback callback() {
     if (!enabled_) return {};
-    return [this](const char* stage, std::size_t done, std::size_t total) { update(stage, done, total); };
+    return [this](const char* stage, std::size_t done, std::size_t total) {
+      update(stage, done, total);
+    };
   }
 
   /// Redraws the line if the stage changed or at least 100 ms passed since

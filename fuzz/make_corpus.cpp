@@ -87,8 +87,8 @@ int main(int argc, char** argv) {
   }
   try {
     const fs::path src = argv[1], out = argv[2];
-    for (const char* t : {"fuzz_hand_yaml", "fuzz_bank_load", "fuzz_pcd", "fuzz_depth_npy",
-                          "fuzz_depth_png"})
+    for (const char* t :
+         {"fuzz_hand_yaml", "fuzz_bank_load", "fuzz_pcd", "fuzz_depth_npy", "fuzz_depth_png"})
       fs::create_directories(out / t);
 
     // Hand files: the shipped ones, as they are.
@@ -135,15 +135,18 @@ int main(int argc, char** argv) {
 
     // .npy: every dtype, both byte orders, header versions 1 and 2, (H, W, 1).
     const fs::path n = out / "fuzz_depth_npy";
-    writeAll(n / "f4_2x3.npy", npy(1, "<f4", 2, 3, bytesOf<float>({0.8f, 0.81f, 0.f, 0.79f, -1.f, 0.8f})));
+    writeAll(n / "f4_2x3.npy",
+             npy(1, "<f4", 2, 3, bytesOf<float>({0.8f, 0.81f, 0.f, 0.79f, -1.f, 0.8f})));
     writeAll(n / "f8_be_2x2.npy", npy(1, ">f8", 2, 2, bytesOf<double>({0.5, 0.6, 0.7, 0.0}, true)));
-    writeAll(n / "u2_3x2_v2.npy", npy(2, "<u2", 3, 2, bytesOf<std::uint16_t>({800, 0, 801, 802, 65535, 1})));
+    writeAll(n / "u2_3x2_v2.npy",
+             npy(2, "<u2", 3, 2, bytesOf<std::uint16_t>({800, 0, 801, 802, 65535, 1})));
     writeAll(n / "f4_2x2x1.npy", npy(1, "<f4", 2, 2, bytesOf<float>({1.f, 2.f, 3.f, 4.f}), true));
 
     // PNG: 16-bit depth in millimetres with a hole.
     cv::Mat png(3, 4, CV_16UC1);
     for (int r = 0; r < png.rows; ++r)
-      for (int c = 0; c < png.cols; ++c) png.at<std::uint16_t>(r, c) = static_cast<std::uint16_t>(800 + 7 * r + c);
+      for (int c = 0; c < png.cols; ++c)
+        png.at<std::uint16_t>(r, c) = static_cast<std::uint16_t>(800 + 7 * r + c);
     png.at<std::uint16_t>(1, 2) = 0;
     if (!cv::imwrite((out / "fuzz_depth_png" / "depth_mm_4x3.png").string(), png))
       throw std::runtime_error("cannot write the PNG seed");

@@ -88,8 +88,7 @@ auto loadingFile(const std::string& path, Fn&& load) -> decltype(load()) {
   } catch (const std::runtime_error& e) {
     std::error_code ec;
     if (!std::filesystem::exists(path, ec)) {
-      PyErr_SetObject(PyExc_FileNotFoundError,
-                      py::make_tuple(ENOENT, e.what(), path).ptr());
+      PyErr_SetObject(PyExc_FileNotFoundError, py::make_tuple(ENOENT, e.what(), path).ptr());
       throw py::error_already_set();
     }
     throw;
@@ -111,8 +110,10 @@ py::array asArray(const py::handle& value, const std::string& name) {
 Cloud::Ptr cloudFromArray(const py::array& points, const std::string& name) {
   if (!(points.ndim() == 2 && points.shape(1) == 3) &&
       !(points.ndim() == 3 && points.shape(2) == 3)) {
-    throw py::value_error(name + " must be an (N, 3) or an organized (H, W, 3) array of x, y, z "
-                          "in metres; got shape " + shapeText(points));
+    throw py::value_error(name +
+                          " must be an (N, 3) or an organized (H, W, 3) array of x, y, z "
+                          "in metres; got shape " +
+                          shapeText(points));
   }
   const char kind = points.dtype().kind();
   if (kind != 'f' && kind != 'i' && kind != 'u') {
@@ -154,12 +155,14 @@ cv::Mat depthFromArray(const py::array& depth, std::optional<double> depth_scale
                           shapeText(depth));
   }
   const char kind = depth.dtype().kind();
-  if ((kind != 'f' && kind != 'u' && kind != 'i') || ((kind == 'u' || kind == 'i') && depth.itemsize() == 1)) {
+  if ((kind != 'f' && kind != 'u' && kind != 'i') ||
+      ((kind == 'u' || kind == 'i') && depth.itemsize() == 1)) {
     throw py::type_error(name + " has dtype " + dtypeText(depth) +
                          ": a depth image holds float metres or integer units of depth_scale "
                          "(e.g. uint16 millimetres); 8-bit images are not depth images");
   }
-  if (depth_scale && !(std::isfinite(*depth_scale) && *depth_scale >= 1e-9 && *depth_scale <= 1.0)) {
+  if (depth_scale &&
+      !(std::isfinite(*depth_scale) && *depth_scale >= 1e-9 && *depth_scale <= 1.0)) {
     throw py::value_error("depth_scale=" + shortNumber(*depth_scale) +
                           " is outside [1e-09, 1] metres per unit (0.001: millimetres)");
   }
@@ -167,7 +170,8 @@ cv::Mat depthFromArray(const py::array& depth, std::optional<double> depth_scale
   const auto raw = py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(depth);
   const int rows = static_cast<int>(depth.shape(0));
   const int cols = static_cast<int>(depth.shape(1));
-  if (rows == 0 || cols == 0) throw py::value_error(name + " is empty (shape " + shapeText(depth) + ")");
+  if (rows == 0 || cols == 0)
+    throw py::value_error(name + " is empty (shape " + shapeText(depth) + ")");
   cv::Mat out(rows, cols, CV_32F);
   const float* src = raw.data();
   bool any = false;
@@ -190,10 +194,9 @@ Intrinsics intrinsicsFrom(const py::handle& k) {
   if (py::isinstance<py::str>(k)) {
     const std::string text = k.cast<std::string>();
     std::error_code ec;
-    const bool inline_values =
-        !std::filesystem::exists(text, ec) &&
-        (text.find(',') != std::string::npos ||
-         text.find_first_not_of("0123456789.+-eE \t") == std::string::npos);
+    const bool inline_values = !std::filesystem::exists(text, ec) &&
+                               (text.find(',') != std::string::npos ||
+                                text.find_first_not_of("0123456789.+-eE \t") == std::string::npos);
     if (inline_values) {  // "fx,fy,cx,cy": bad numbers are a bad value, not a missing file
       try {
         return parseIntrinsics(text);
@@ -205,8 +208,9 @@ Intrinsics intrinsicsFrom(const py::handle& k) {
   }
   const py::array a = py::array::ensure(k);
   if (!a || (a.dtype().kind() != 'f' && a.dtype().kind() != 'i' && a.dtype().kind() != 'u')) {
-    throw py::type_error("K must be a 3x3 matrix, a sequence fx, fy, cx, cy (pixels) or an "
-                         "intrinsics file name");
+    throw py::type_error(
+        "K must be a 3x3 matrix, a sequence fx, fy, cx, cy (pixels) or an "
+        "intrinsics file name");
   }
   const auto m = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(a);
   Intrinsics in;
@@ -225,8 +229,8 @@ Intrinsics intrinsicsFrom(const py::handle& k) {
     in.cx = v[2];
     in.cy = v[3];
   } else {
-    throw py::value_error("K must be a 3x3 matrix or 4 numbers fx, fy, cx, cy (pixels); got shape " +
-                          shapeText(m));
+    throw py::value_error(
+        "K must be a 3x3 matrix or 4 numbers fx, fy, cx, cy (pixels); got shape " + shapeText(m));
   }
   if (!(std::isfinite(in.fx) && in.fx > 0 && std::isfinite(in.fy) && in.fy > 0 &&
         std::isfinite(in.cx) && std::isfinite(in.cy))) {
@@ -265,8 +269,9 @@ struct Request {
 };
 
 double toNumber(const std::string& key, const py::handle& v) {
-  if (py::isinstance<py::bool_>(v) || !(py::isinstance<py::int_>(v) || py::isinstance<py::float_>(v) ||
-                                        py::hasattr(v, "__float__"))) {
+  if (py::isinstance<py::bool_>(v) ||
+      !(py::isinstance<py::int_>(v) || py::isinstance<py::float_>(v) ||
+        py::hasattr(v, "__float__"))) {
     throw py::type_error(key + "= must be a number; got " +
                          py::str(py::type::of(v).attr("__name__")).cast<std::string>());
   }
@@ -300,7 +305,8 @@ bool boolean(const std::string& key, const py::handle& v) {
   return v.cast<bool>();
 }
 
-std::string choice(const std::string& key, const py::handle& v, const std::vector<std::string>& names) {
+std::string choice(const std::string& key, const py::handle& v,
+                   const std::vector<std::string>& names) {
   std::string list;
   for (const std::string& n : names) list += (list.empty() ? "'" : ", '") + n + "'";
   if (!py::isinstance<py::str>(v)) throw py::type_error(key + "= must be one of " + list);
@@ -314,8 +320,8 @@ std::string choice(const std::string& key, const py::handle& v, const std::vecto
 std::vector<double> numbers(const std::string& key, const py::handle& v, std::size_t count,
                             const std::string& form) {
   const py::array a = py::array::ensure(v);
-  if (py::isinstance<py::str>(v) || !a || (a.dtype().kind() != 'f' && a.dtype().kind() != 'i' &&
-                                           a.dtype().kind() != 'u')) {
+  if (py::isinstance<py::str>(v) || !a ||
+      (a.dtype().kind() != 'f' && a.dtype().kind() != 'i' && a.dtype().kind() != 'u')) {
     throw py::type_error(key + "= must be " + form);
   }
   const auto d = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(a);
@@ -349,47 +355,58 @@ const std::vector<Option>& options() {
          [](const py::handle& v, Request& r) {
            r.settings.top = integer("top", v, limits::kTopK.min, limits::kTopK.max);
          }},
-        {"method", "'exact'", "'exact', 'exact-fft', 'eigen-grid', 'eigen-linear' or 'eigen-fit' (--method)",
+        {"method", "'exact'",
+         "'exact', 'exact-fft', 'eigen-grid', 'eigen-linear' or 'eigen-fit' (--method)",
          [](const py::handle& v, Request& r) {
            r.settings.method = methodFromString(choice("method", v, methodNames()));
          }},
-        {"resolution_mm", shortNumber(d.resolution_mm), "height-map cell size, mm (--resolution-mm)",
+        {"resolution_mm", shortNumber(d.resolution_mm),
+         "height-map cell size, mm (--resolution-mm)",
          [](const py::handle& v, Request& r) {
            r.settings.resolution_mm = number("resolution_mm", v, limits::kResolution_m.min * 1000,
                                              limits::kResolution_m.max * 1000, "mm");
          }},
-        {"width_step_mm", shortNumber(d.width_step_mm), "opening-width step of the grid, mm (--width-step-mm)",
+        {"width_step_mm", shortNumber(d.width_step_mm),
+         "opening-width step of the grid, mm (--width-step-mm)",
          [](const py::handle& v, Request& r) {
            r.settings.width_step_mm = number("width_step_mm", v, limits::kWidthStep_m.min * 1000,
                                              limits::kWidthStep_m.max * 1000, "mm");
          }},
-        {"angle_step_deg", shortNumber(d.angle_step_deg), "angle step of the grid, degrees (--angle-step-deg)",
+        {"angle_step_deg", shortNumber(d.angle_step_deg),
+         "angle step of the grid, degrees (--angle-step-deg)",
          [](const py::handle& v, Request& r) {
            r.settings.angle_step_deg = number("angle_step_deg", v, kAngleStep_rad.min * 180 / kPi,
                                               kAngleStep_rad.max * 180 / kPi, "degrees");
          }},
-        {"level_step_mm", shortNumber(d.level_step_mm), "step between grasp levels, mm (--level-step-mm)",
+        {"level_step_mm", shortNumber(d.level_step_mm),
+         "step between grasp levels, mm (--level-step-mm)",
          [](const py::handle& v, Request& r) {
            r.settings.level_step_mm = number("level_step_mm", v, limits::kLevelStep_m.min * 1000,
                                              limits::kLevelStep_m.max * 1000, "mm");
          }},
         {"max_levels", std::to_string(d.max_levels), "levels searched at most (--max-levels)",
          [](const py::handle& v, Request& r) {
-           r.settings.max_levels = integer("max_levels", v, limits::kMaxLevels.min, limits::kMaxLevels.max);
+           r.settings.max_levels =
+               integer("max_levels", v, limits::kMaxLevels.min, limits::kMaxLevels.max);
          }},
-        {"nms_distance_mm", "0", "grasps closer than this are one grasp; 0 = half the smallest opening (--nms-distance-mm)",
+        {"nms_distance_mm", "0",
+         "grasps closer than this are one grasp; 0 = half the smallest opening (--nms-distance-mm)",
          [](const py::handle& v, Request& r) {
-           r.settings.nms_distance_mm = number("nms_distance_mm", v, 0.0, limits::kNmsDistance_m.max * 1000, "mm");
+           r.settings.nms_distance_mm =
+               number("nms_distance_mm", v, 0.0, limits::kNmsDistance_m.max * 1000, "mm");
          }},
-        {"approach", "'camera'", "'camera' (+z), 'auto' (normal of the dominant plane) or an (x, y, z) axis (--approach)",
+        {"approach", "'camera'",
+         "'camera' (+z), 'auto' (normal of the dominant plane) or an (x, y, z) axis (--approach)",
          [](const py::handle& v, Request& r) {
            if (py::isinstance<py::str>(v)) {
              const std::string s = choice("approach", v, {"camera", "auto"});
-             r.settings.approach_mode = s == "auto" ? ApproachMode::SupportPlane : ApproachMode::Fixed;
+             r.settings.approach_mode =
+                 s == "auto" ? ApproachMode::SupportPlane : ApproachMode::Fixed;
              r.settings.approach = Eigen::Vector3d(0, 0, 1);
              return;
            }
-           const std::vector<double> a = numbers("approach", v, 3, "'camera', 'auto' or an (x, y, z) axis");
+           const std::vector<double> a =
+               numbers("approach", v, 3, "'camera', 'auto' or an (x, y, z) axis");
            const Eigen::Vector3d axis(a[0], a[1], a[2]);
            if (!(axis.norm() > 1e-9)) throw py::value_error("approach= is the zero vector");
            r.settings.approach_mode = ApproachMode::Fixed;
@@ -402,38 +419,49 @@ const std::vector<Option>& options() {
                                 : s == "obstacle" ? UnknownCells::Obstacle
                                                   : UnknownCells::Free;
          }},
-        {"container", "'auto'", "'auto' (find the bin, never grasp its walls) or 'none' (--container)",
+        {"container", "'auto'",
+         "'auto' (find the bin, never grasp its walls) or 'none' (--container)",
          [](const py::handle& v, Request& r) {
            r.settings.container = choice("container", v, {"auto", "none"}) == "auto";
          }},
-        {"sensor_origin", "None", "sensor position (x, y, z) in the cloud's frame, metres, for the shadow ceiling (--sensor-origin)",
+        {"sensor_origin", "None",
+         "sensor position (x, y, z) in the cloud's frame, metres, for the shadow ceiling "
+         "(--sensor-origin)",
          [](const py::handle& v, Request& r) {
            if (v.is_none()) {
              r.settings.sensor_origin_m.reset();
              return;
            }
-           const std::vector<double> o = numbers("sensor_origin", v, 3, "an (x, y, z) position in metres");
+           const std::vector<double> o =
+               numbers("sensor_origin", v, 3, "an (x, y, z) position in metres");
            r.settings.sensor_origin_m = Eigen::Vector3d(o[0], o[1], o[2]);
          }},
-        {"min_contact_mm2", shortNumber(d.min_contact_mm2), "contact test: material between the fingers, mm^2 (--min-contact-mm2)",
+        {"min_contact_mm2", shortNumber(d.min_contact_mm2),
+         "contact test: material between the fingers, mm^2 (--min-contact-mm2)",
          [](const py::handle& v, Request& r) {
            r.settings.min_contact_mm2 = number("min_contact_mm2", v, 0.0, 1e4, "mm^2");
          }},
-        {"min_contact_ratio", shortNumber(d.min_contact_ratio), "contact test: fraction of the gap filled, 0 = off (--min-contact-ratio)",
+        {"min_contact_ratio", shortNumber(d.min_contact_ratio),
+         "contact test: fraction of the gap filled, 0 = off (--min-contact-ratio)",
          [](const py::handle& v, Request& r) {
            r.settings.min_contact_ratio = number("min_contact_ratio", v, 0.0, 1.0, "");
          }},
-        {"fill_holes", std::to_string(d.fill_holes), "fill unknown holes up to ~2*N cells wide (--fill-holes)",
+        {"fill_holes", std::to_string(d.fill_holes),
+         "fill unknown holes up to ~2*N cells wide (--fill-holes)",
          [](const py::handle& v, Request& r) {
-           r.settings.fill_holes = integer("fill_holes", v, limits::kFillHoles_px.min, limits::kFillHoles_px.max);
+           r.settings.fill_holes =
+               integer("fill_holes", v, limits::kFillHoles_px.min, limits::kFillHoles_px.max);
          }},
-        {"refine", d.refine ? "True" : "False", "coarse-to-fine refinement of the best 2 x top grasps (--refine / --no-refine)",
+        {"refine", d.refine ? "True" : "False",
+         "coarse-to-fine refinement of the best 2 x top grasps (--refine / --no-refine)",
          [](const py::handle& v, Request& r) { r.settings.refine = boolean("refine", v); }},
-        {"refine_width_mm", shortNumber(d.refine_width_mm), "final width step of refine, mm (--refine-width-mm)",
+        {"refine_width_mm", shortNumber(d.refine_width_mm),
+         "final width step of refine, mm (--refine-width-mm)",
          [](const py::handle& v, Request& r) {
            r.settings.refine_width_mm = number("refine_width_mm", v, 0.01, 100.0, "mm");
          }},
-        {"refine_angle_deg", shortNumber(d.refine_angle_deg), "final angle step of refine, degrees (--refine-angle-deg)",
+        {"refine_angle_deg", shortNumber(d.refine_angle_deg),
+         "final angle step of refine, degrees (--refine-angle-deg)",
          [](const py::handle& v, Request& r) {
            r.settings.refine_angle_deg = number("refine_angle_deg", v, 0.01, 90.0, "degrees");
          }},
@@ -443,12 +471,15 @@ const std::vector<Option>& options() {
          }},
         {"max_work", shortNumber(d.max_work), "work budget, cell-evaluations (--max-work)",
          [](const py::handle& v, Request& r) {
-           r.settings.max_work = number("max_work", v, limits::kMaxWork.min, limits::kMaxWork.max, "");
+           r.settings.max_work =
+               number("max_work", v, limits::kMaxWork.min, limits::kMaxWork.max, "");
          }},
-        {"max_memory_mb", shortNumber(d.max_memory_mb), "memory budget of the search, MiB (--max-memory-mb)",
+        {"max_memory_mb", shortNumber(d.max_memory_mb),
+         "memory budget of the search, MiB (--max-memory-mb)",
          [](const py::handle& v, Request& r) {
-           r.settings.max_memory_mb = number("max_memory_mb", v, limits::kMaxMemory_bytes.min / 1048576.0,
-                                             limits::kMaxMemory_bytes.max, "MiB");
+           r.settings.max_memory_mb =
+               number("max_memory_mb", v, limits::kMaxMemory_bytes.min / 1048576.0,
+                      limits::kMaxMemory_bytes.max, "MiB");
          }},
         {"bank", "None", "eigen bank file for the eigen methods (--bank)",
          [](const py::handle& v, Request& r) {
@@ -459,11 +490,14 @@ const std::vector<Option>& options() {
            if (!py::isinstance<py::str>(v)) throw py::type_error("bank= must be a file name");
            r.settings.bank = v.cast<std::string>();
          }},
-        {"contribution_ratio", "None", "eigen templates kept by cumulative contribution ratio (0, 1] (--contribution-ratio)",
+        {"contribution_ratio", "None",
+         "eigen templates kept by cumulative contribution ratio (0, 1] (--contribution-ratio)",
          [](const py::handle& v, Request& r) {
-           r.settings.contribution_ratio = v.is_none() ? 0.0 : number("contribution_ratio", v, 1e-6, 1.0, "");
+           r.settings.contribution_ratio =
+               v.is_none() ? 0.0 : number("contribution_ratio", v, 1e-6, 1.0, "");
          }},
-        {"eigen_count", "None", "eigen templates kept, instead of contribution_ratio (--eigen-count)",
+        {"eigen_count", "None",
+         "eigen templates kept, instead of contribution_ratio (--eigen-count)",
          [](const py::handle& v, Request& r) {
            r.settings.eigen_count = v.is_none() ? 0 : integer("eigen_count", v, 1, 10000);
          }},
@@ -475,14 +509,16 @@ const std::vector<Option>& options() {
              return;
            }
            const std::vector<double> jk = numbers("fit_order", v, 2, "(J, K)");
-           if (jk[0] != std::floor(jk[0]) || jk[1] != std::floor(jk[1]) || jk[0] < 0 || jk[0] > 20 ||
-               jk[1] < 0 || jk[1] > 60) {
-             throw py::value_error("fit_order=: J must be an integer in [0, 20] and K an integer in [0, 60]");
+           if (jk[0] != std::floor(jk[0]) || jk[1] != std::floor(jk[1]) || jk[0] < 0 ||
+               jk[0] > 20 || jk[1] < 0 || jk[1] > 60) {
+             throw py::value_error(
+                 "fit_order=: J must be an integer in [0, 20] and K an integer in [0, 60]");
            }
            r.fit_order_j = static_cast<int>(jk[0]);
            r.fit_order_k = static_cast<int>(jk[1]);
          }},
-        {"roi", "None", "region of interest (x0, y0, z0, x1, y1, z1): camera-frame box, metres (--roi)",
+        {"roi", "None",
+         "region of interest (x0, y0, z0, x1, y1, z1): camera-frame box, metres (--roi)",
          [](const py::handle& v, Request& r) {
            if (v.is_none()) {
              r.roi.reset();
@@ -493,21 +529,36 @@ const std::vector<Option>& options() {
              if (!(b[i] < b[i + 3])) {
                const char axis = static_cast<char>('x' + i);
                throw py::value_error(std::string("roi=: ") + axis + "0 = " + shortNumber(b[i]) +
-                                     " must be smaller than " + axis + "1 = " + shortNumber(b[i + 3]));
+                                     " must be smaller than " + axis +
+                                     "1 = " + shortNumber(b[i + 3]));
              }
            }
            r.roi = std::array<double, 6>{b[0], b[1], b[2], b[3], b[4], b[5]};
          }},
-        {"mask", "None", "object mask (H, W) aligned with the organized input (non-zero = object) or a PNG file (--mask)",
+        {"mask", "None",
+         "object mask (H, W) aligned with the organized input (non-zero = object) or a PNG file "
+         "(--mask)",
          [](const py::handle& v, Request& r) { r.mask = py::reinterpret_borrow<py::object>(v); }},
         {"background", "None", "empty-bin capture of the same kind as the input (--background)",
-         [](const py::handle& v, Request& r) { r.background = py::reinterpret_borrow<py::object>(v); }},
-        {"camera_pose", "None", "camera-to-robot-base pose: 4x4 (or 3x4) array or text file, metres; grasps are then in the base frame (--camera-pose)",
-         [](const py::handle& v, Request& r) { r.camera_pose = py::reinterpret_borrow<py::object>(v); }},
-        {"tcp_offset_mm", "0", "tool-centre point this far back from the fingertip midpoint, mm (--tcp-offset-mm)",
-         [](const py::handle& v, Request& r) { r.tcp_offset_mm = number("tcp_offset_mm", v, 0.0, 2000.0, "mm"); }},
-        {"pregrasp_mm", mm(JsonFrame{}.pregrasp_distance_m), "pre-grasp point this far back from the TCP, mm (--pregrasp-mm)",
-         [](const py::handle& v, Request& r) { r.pregrasp_mm = number("pregrasp_mm", v, 0.0, 2000.0, "mm"); }},
+         [](const py::handle& v, Request& r) {
+           r.background = py::reinterpret_borrow<py::object>(v);
+         }},
+        {"camera_pose", "None",
+         "camera-to-robot-base pose: 4x4 (or 3x4) array or text file, metres; grasps are then in "
+         "the base frame (--camera-pose)",
+         [](const py::handle& v, Request& r) {
+           r.camera_pose = py::reinterpret_borrow<py::object>(v);
+         }},
+        {"tcp_offset_mm", "0",
+         "tool-centre point this far back from the fingertip midpoint, mm (--tcp-offset-mm)",
+         [](const py::handle& v, Request& r) {
+           r.tcp_offset_mm = number("tcp_offset_mm", v, 0.0, 2000.0, "mm");
+         }},
+        {"pregrasp_mm", mm(JsonFrame{}.pregrasp_distance_m),
+         "pre-grasp point this far back from the TCP, mm (--pregrasp-mm)",
+         [](const py::handle& v, Request& r) {
+           r.pregrasp_mm = number("pregrasp_mm", v, 0.0, 2000.0, "mm");
+         }},
     };
     return t;
   }();
@@ -539,11 +590,13 @@ Request readOptions(const py::kwargs& kwargs) {
   }
   const DetectSettings& s = r.settings;
   if (!isEigenMethod(s.method)) {
-    for (const auto& [given, key] :
-         {std::pair{!s.bank.empty(), "bank"}, std::pair{s.contribution_ratio > 0, "contribution_ratio"},
-          std::pair{s.eigen_count > 0, "eigen_count"}, std::pair{r.fit_order_j.has_value(), "fit_order"}}) {
+    for (const auto& [given, key] : {std::pair{!s.bank.empty(), "bank"},
+                                     std::pair{s.contribution_ratio > 0, "contribution_ratio"},
+                                     std::pair{s.eigen_count > 0, "eigen_count"},
+                                     std::pair{r.fit_order_j.has_value(), "fit_order"}}) {
       if (given) {
-        throw py::value_error(std::string(key) + "= applies to the eigen methods only (add "
+        throw py::value_error(std::string(key) +
+                              "= applies to the eigen methods only (add "
                               "method='eigen-grid', 'eigen-linear' or 'eigen-fit')");
       }
     }
@@ -622,7 +675,8 @@ struct PyGrasp {
 
 Eigen::MatrixX3d rowsOf(const std::vector<Eigen::Vector3d>& points) {
   Eigen::MatrixX3d m(static_cast<Eigen::Index>(points.size()), 3);
-  for (std::size_t i = 0; i < points.size(); ++i) m.row(static_cast<Eigen::Index>(i)) = points[i].transpose();
+  for (std::size_t i = 0; i < points.size(); ++i)
+    m.row(static_cast<Eigen::Index>(i)) = points[i].transpose();
   return m;
 }
 
@@ -655,7 +709,8 @@ struct Detection {
   }
   /// (K, ...) array of one value per grasp.
   template <int N>
-  py::array_t<double> stack(const std::function<Eigen::Matrix<double, N, 1>(const PyGrasp&)>& f) const {
+  py::array_t<double> stack(
+      const std::function<Eigen::Matrix<double, N, 1>(const PyGrasp&)>& f) const {
     py::array_t<double> a({static_cast<py::ssize_t>(grasps.size()), static_cast<py::ssize_t>(N)});
     auto m = a.mutable_unchecked<2>();
     for (std::size_t i = 0; i < grasps.size(); ++i) {
@@ -722,8 +777,9 @@ Eigen::Isometry3d poseFrom(const py::handle& pose) {
   }
   const py::array a = py::array::ensure(pose);
   if (!a || a.ndim() != 2 || !(a.shape(0) == 4 || a.shape(0) == 3) || a.shape(1) != 4) {
-    throw py::value_error("camera_pose= must be a 4x4 (or 3x4) camera-to-base matrix in metres or "
-                          "a text file with one");
+    throw py::value_error(
+        "camera_pose= must be a 4x4 (or 3x4) camera-to-base matrix in metres or "
+        "a text file with one");
   }
   const auto m = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(a);
   Eigen::Matrix4d t = Eigen::Matrix4d::Identity();
@@ -779,10 +835,12 @@ Detection run(const Cloud::Ptr& cloud, const HandModel& hand, const Request& r,
     est.setSensorPose(pose);
     out.frame.to_cloud = pose.inverse();  // image_pixel: back to the cloud's frame first
     // As the CLI's JSON: the pose file's name, when the pose came from one.
-    const std::string source = py::isinstance<py::str>(r.camera_pose)
-                                   ? "the camera pose of '" + r.camera_pose.cast<std::string>() + "'"
-                                   : std::string("camera_pose");
-    out.frame.description = "robot base (" + source + ", camera to base, applied); lengths in metres";
+    const std::string source =
+        py::isinstance<py::str>(r.camera_pose)
+            ? "the camera pose of '" + r.camera_pose.cast<std::string>() + "'"
+            : std::string("camera_pose");
+    out.frame.description =
+        "robot base (" + source + ", camera to base, applied); lengths in metres";
   }
   if (!r.mask.is_none()) est.setGraspMask(maskIndices(r.mask, *cloud));
   if (r.roi) est.setIndices(roiIndices(*cloud, *r.roi));
@@ -794,15 +852,17 @@ Detection run(const Cloud::Ptr& cloud, const HandModel& hand, const Request& r,
   const bool ok = computeInterruptibly(est, grasps);
   if (!ok) {
     // The library's message names its parameters; their keyword arguments:
-    throw std::runtime_error("detection failed: " + est.getError() +
-                             " (resolution_m is resolution_mm=, SearchParams::threads is threads=)");
+    throw std::runtime_error(
+        "detection failed: " + est.getError() +
+        " (resolution_m is resolution_mm=, SearchParams::threads is threads=)");
   }
   for (const Grasp& g : grasps) {
     PyGrasp p;
     p.grasp = g;
     p.fingertips_m = g.fingertips(hand);
     p.tcp_position_m = g.tcpPosition_m(out.frame.tcp_offset_m);
-    p.pregrasp_position_m = g.pregraspPosition_m(out.frame.tcp_offset_m, out.frame.pregrasp_distance_m);
+    p.pregrasp_position_m =
+        g.pregraspPosition_m(out.frame.tcp_offset_m, out.frame.pregrasp_distance_m);
     out.grasps.push_back(std::move(p));
   }
   out.record = describeDetection(est, GRASPABILITY_VERSION);
@@ -889,7 +949,8 @@ PYBIND11_MODULE(graspability, m) {
           "Three fingers 120 degrees apart; the keys and units (mm) of a `type: three_finger` "
           "hand file.")
       .def("to_yaml", &HandModel::toYamlString, "Hand-file YAML text (mm, degrees) of this hand.")
-      .def_property_readonly("type", &HandModel::typeName, "'parallel', 'three_finger' or 'polygon'")
+      .def_property_readonly("type", &HandModel::typeName,
+                             "'parallel', 'three_finger' or 'polygon'")
       .def_property_readonly("finger_count", [](const HandModel& h) { return h.fingers().size(); })
       .def_property_readonly("finger_width_m", &HandModel::fingerWidth_m, "metres")
       .def_property_readonly("finger_breadth_m", &HandModel::fingerBreadth_m, "metres")
@@ -903,81 +964,139 @@ PYBIND11_MODULE(graspability, m) {
 
   py::class_<PyGrasp>(m, "Grasp",
                       "One grasp: metres and radians, camera frame (robot base with camera_pose=).")
-      .def_property_readonly("rank", [](const PyGrasp& g) { return g.grasp.rank; }, "1 = best")
-      .def_property_readonly("score", [](const PyGrasp& g) { return g.grasp.score; }, "G in [0, 1]")
-      .def_property_readonly("position_m", [](const PyGrasp& g) { return g.grasp.position_m; },
-                             "(3,) midway between the fingertips at their deepest point")
-      .def_property_readonly("rotation", [](const PyGrasp& g) { return g.grasp.rotation; },
-                             "(3, 3) columns: closing, breadth, approach axes")
-      .def_property_readonly("closing", [](const PyGrasp& g) { return Eigen::Vector3d(g.grasp.closing()); })
-      .def_property_readonly("breadth", [](const PyGrasp& g) { return Eigen::Vector3d(g.grasp.breadth()); })
-      .def_property_readonly("approach", [](const PyGrasp& g) { return Eigen::Vector3d(g.grasp.approach()); },
-                             "(3,) unit axis the gripper moves along")
+      .def_property_readonly(
+          "rank", [](const PyGrasp& g) { return g.grasp.rank; }, "1 = best")
+      .def_property_readonly(
+          "score", [](const PyGrasp& g) { return g.grasp.score; }, "G in [0, 1]")
+      .def_property_readonly(
+          "position_m", [](const PyGrasp& g) { return g.grasp.position_m; },
+          "(3,) midway between the fingertips at their deepest point")
+      .def_property_readonly(
+          "rotation", [](const PyGrasp& g) { return g.grasp.rotation; },
+          "(3, 3) columns: closing, breadth, approach axes")
+      .def_property_readonly("closing",
+                             [](const PyGrasp& g) { return Eigen::Vector3d(g.grasp.closing()); })
+      .def_property_readonly("breadth",
+                             [](const PyGrasp& g) { return Eigen::Vector3d(g.grasp.breadth()); })
+      .def_property_readonly(
+          "approach", [](const PyGrasp& g) { return Eigen::Vector3d(g.grasp.approach()); },
+          "(3,) unit axis the gripper moves along")
       .def_property_readonly("quaternion_xyzw",
                              [](const PyGrasp& g) {
                                const Eigen::Quaterniond q = g.grasp.quaternion();
                                return Eigen::Vector4d(q.x(), q.y(), q.z(), q.w());
                              })
-      .def_property_readonly("pose", [](const PyGrasp& g) { return Eigen::Matrix4d(g.grasp.pose().matrix()); },
-                             "(4, 4) rigid transform: rotation and position_m")
-      .def_property_readonly("opening_width_m", [](const PyGrasp& g) { return g.grasp.opening_width_m; })
-      .def_property_readonly("insertion_depth_m", [](const PyGrasp& g) { return g.grasp.insertion_depth_m; })
-      .def_property_readonly("level_m", [](const PyGrasp& g) { return g.grasp.level_m; },
-                             "grasp level h, height-map heights")
+      .def_property_readonly(
+          "pose", [](const PyGrasp& g) { return Eigen::Matrix4d(g.grasp.pose().matrix()); },
+          "(4, 4) rigid transform: rotation and position_m")
+      .def_property_readonly("opening_width_m",
+                             [](const PyGrasp& g) { return g.grasp.opening_width_m; })
+      .def_property_readonly("insertion_depth_m",
+                             [](const PyGrasp& g) { return g.grasp.insertion_depth_m; })
+      .def_property_readonly(
+          "level_m", [](const PyGrasp& g) { return g.grasp.level_m; },
+          "grasp level h, height-map heights")
       .def_property_readonly("angle_rad", [](const PyGrasp& g) { return g.grasp.angle_rad; })
-      .def_property_readonly("angle_deg", [](const PyGrasp& g) { return g.grasp.angle_rad * 180 / kPi; })
-      .def_property_readonly("pixel", [](const PyGrasp& g) { return Eigen::Vector2d(g.grasp.pixel); },
-                             "(col, row) height-map cell of the centre")
-      .def_property_readonly("fingertips_m", [](const PyGrasp& g) { return Eigen::MatrixX3d(rowsOf(g.fingertips_m)); },
-                             "(F, 3) fingertip centres")
-      .def_property_readonly("tcp_position_m", [](const PyGrasp& g) { return g.tcp_position_m; },
-                             "(3,) tool-centre point (tcp_offset_mm= back along the approach)")
-      .def_property_readonly("pregrasp_position_m", [](const PyGrasp& g) { return g.pregrasp_position_m; },
-                             "(3,) pre-grasp point (pregrasp_mm= behind the TCP)")
+      .def_property_readonly("angle_deg",
+                             [](const PyGrasp& g) { return g.grasp.angle_rad * 180 / kPi; })
+      .def_property_readonly(
+          "pixel", [](const PyGrasp& g) { return Eigen::Vector2d(g.grasp.pixel); },
+          "(col, row) height-map cell of the centre")
+      .def_property_readonly(
+          "fingertips_m", [](const PyGrasp& g) { return Eigen::MatrixX3d(rowsOf(g.fingertips_m)); },
+          "(F, 3) fingertip centres")
+      .def_property_readonly(
+          "tcp_position_m", [](const PyGrasp& g) { return g.tcp_position_m; },
+          "(3,) tool-centre point (tcp_offset_mm= back along the approach)")
+      .def_property_readonly(
+          "pregrasp_position_m", [](const PyGrasp& g) { return g.pregrasp_position_m; },
+          "(3,) pre-grasp point (pregrasp_mm= behind the TCP)")
       .def("__repr__", &graspRepr);
 
   py::class_<Detection>(m, "Detection",
                         "Result of detect(): grasps best first, as arrays (one row per grasp) "
                         "and as Grasp objects (iterate, index, len()).")
-      .def_property_readonly("grasps", [](const Detection& d) { return d.grasps; }, "list of Grasp")
-      .def_property_readonly("positions", [](const Detection& d) {
-        return d.stack<3>([](const PyGrasp& g) { return g.grasp.position_m; }); }, "(K, 3) metres")
-      .def_property_readonly("rotations", [](const Detection& d) {
-        py::array_t<double> a({static_cast<py::ssize_t>(d.grasps.size()), py::ssize_t{3}, py::ssize_t{3}});
-        auto m3 = a.mutable_unchecked<3>();
-        for (std::size_t i = 0; i < d.grasps.size(); ++i)
-          for (int r = 0; r < 3; ++r)
-            for (int c = 0; c < 3; ++c) m3(static_cast<py::ssize_t>(i), r, c) = d.grasps[i].grasp.rotation(r, c);
-        return a; }, "(K, 3, 3) columns: closing, breadth, approach")
-      .def_property_readonly("widths", [](const Detection& d) {
-        return d.scalars([](const PyGrasp& g) { return g.grasp.opening_width_m; }); }, "(K,) opening widths, metres")
-      .def_property_readonly("scores", [](const Detection& d) {
-        return d.scalars([](const PyGrasp& g) { return g.grasp.score; }); }, "(K,) in [0, 1]")
-      .def_property_readonly("angles", [](const Detection& d) {
-        return d.scalars([](const PyGrasp& g) { return g.grasp.angle_rad; }); }, "(K,) radians")
-      .def_property_readonly("approaches", [](const Detection& d) {
-        return d.stack<3>([](const PyGrasp& g) { return Eigen::Vector3d(g.grasp.approach()); }); }, "(K, 3)")
-      .def_property_readonly("tcp_positions", [](const Detection& d) {
-        return d.stack<3>([](const PyGrasp& g) { return g.tcp_position_m; }); }, "(K, 3) metres")
-      .def_property_readonly("pregrasp_positions", [](const Detection& d) {
-        return d.stack<3>([](const PyGrasp& g) { return g.pregrasp_position_m; }); }, "(K, 3) metres")
-      .def_property_readonly("fingertips", [](const Detection& d) {
-        const py::ssize_t f = static_cast<py::ssize_t>(d.hand.fingers().size());
-        py::array_t<double> a({static_cast<py::ssize_t>(d.grasps.size()), f, py::ssize_t{3}});
-        auto m3 = a.mutable_unchecked<3>();
-        for (std::size_t i = 0; i < d.grasps.size(); ++i)
-          for (py::ssize_t j = 0; j < f; ++j)
-            for (int c = 0; c < 3; ++c)
-              m3(static_cast<py::ssize_t>(i), j, c) = d.grasps[i].fingertips_m[static_cast<std::size_t>(j)][c];
-        return a; }, "(K, F, 3) fingertip centres, metres (F = 2 for a parallel hand)")
+      .def_property_readonly(
+          "grasps", [](const Detection& d) { return d.grasps; }, "list of Grasp")
+      .def_property_readonly(
+          "positions",
+          [](const Detection& d) {
+            return d.stack<3>([](const PyGrasp& g) { return g.grasp.position_m; });
+          },
+          "(K, 3) metres")
+      .def_property_readonly(
+          "rotations",
+          [](const Detection& d) {
+            py::array_t<double> a(
+                {static_cast<py::ssize_t>(d.grasps.size()), py::ssize_t{3}, py::ssize_t{3}});
+            auto m3 = a.mutable_unchecked<3>();
+            for (std::size_t i = 0; i < d.grasps.size(); ++i)
+              for (int r = 0; r < 3; ++r)
+                for (int c = 0; c < 3; ++c)
+                  m3(static_cast<py::ssize_t>(i), r, c) = d.grasps[i].grasp.rotation(r, c);
+            return a;
+          },
+          "(K, 3, 3) columns: closing, breadth, approach")
+      .def_property_readonly(
+          "widths",
+          [](const Detection& d) {
+            return d.scalars([](const PyGrasp& g) { return g.grasp.opening_width_m; });
+          },
+          "(K,) opening widths, metres")
+      .def_property_readonly(
+          "scores",
+          [](const Detection& d) {
+            return d.scalars([](const PyGrasp& g) { return g.grasp.score; });
+          },
+          "(K,) in [0, 1]")
+      .def_property_readonly(
+          "angles",
+          [](const Detection& d) {
+            return d.scalars([](const PyGrasp& g) { return g.grasp.angle_rad; });
+          },
+          "(K,) radians")
+      .def_property_readonly(
+          "approaches",
+          [](const Detection& d) {
+            return d.stack<3>([](const PyGrasp& g) { return Eigen::Vector3d(g.grasp.approach()); });
+          },
+          "(K, 3)")
+      .def_property_readonly(
+          "tcp_positions",
+          [](const Detection& d) {
+            return d.stack<3>([](const PyGrasp& g) { return g.tcp_position_m; });
+          },
+          "(K, 3) metres")
+      .def_property_readonly(
+          "pregrasp_positions",
+          [](const Detection& d) {
+            return d.stack<3>([](const PyGrasp& g) { return g.pregrasp_position_m; });
+          },
+          "(K, 3) metres")
+      .def_property_readonly(
+          "fingertips",
+          [](const Detection& d) {
+            const py::ssize_t f = static_cast<py::ssize_t>(d.hand.fingers().size());
+            py::array_t<double> a({static_cast<py::ssize_t>(d.grasps.size()), f, py::ssize_t{3}});
+            auto m3 = a.mutable_unchecked<3>();
+            for (std::size_t i = 0; i < d.grasps.size(); ++i)
+              for (py::ssize_t j = 0; j < f; ++j)
+                for (int c = 0; c < 3; ++c)
+                  m3(static_cast<py::ssize_t>(i), j, c) =
+                      d.grasps[i].fingertips_m[static_cast<std::size_t>(j)][c];
+            return a;
+          },
+          "(K, F, 3) fingertip centres, metres (F = 2 for a parallel hand)")
       .def_property_readonly("hand", [](const Detection& d) { return d.hand; })
       .def_property_readonly("frame", [](const Detection& d) { return d.frame.description; })
-      .def_property_readonly("diagnosis", [](const Detection& d) { return d.diagnosis; },
-                             "why no grasp was found (empty when grasps were found)")
-      .def_property_readonly("stage_times", [](const Detection& d) { return d.stage_times; },
-                             "seconds per stage")
-      .def_property_readonly("rejected", [](const Detection& d) { return d.rejected; },
-                             "grasps removed by the final 3D collision check")
+      .def_property_readonly(
+          "diagnosis", [](const Detection& d) { return d.diagnosis; },
+          "why no grasp was found (empty when grasps were found)")
+      .def_property_readonly(
+          "stage_times", [](const Detection& d) { return d.stage_times; }, "seconds per stage")
+      .def_property_readonly(
+          "rejected", [](const Detection& d) { return d.rejected; },
+          "grasps removed by the final 3D collision check")
       .def(
           "to_json",
           [](const Detection& d, const std::string& input_name) {
@@ -987,17 +1106,20 @@ PYBIND11_MODULE(graspability, m) {
           py::arg("input_name") = "<array>",
           "The JSON document `graspability detect --json` writes for this detection.")
       .def("__len__", [](const Detection& d) { return d.grasps.size(); })
-      .def("__getitem__", [](const Detection& d, py::ssize_t i) {
-        const py::ssize_t n = static_cast<py::ssize_t>(d.grasps.size());
-        if (i < 0) i += n;
-        if (i < 0 || i >= n) throw py::index_error("grasp index out of range");
-        return d.grasps[static_cast<std::size_t>(i)]; })
+      .def("__getitem__",
+           [](const Detection& d, py::ssize_t i) {
+             const py::ssize_t n = static_cast<py::ssize_t>(d.grasps.size());
+             if (i < 0) i += n;
+             if (i < 0 || i >= n) throw py::index_error("grasp index out of range");
+             return d.grasps[static_cast<std::size_t>(i)];
+           })
       .def("__iter__", [](const Detection& d) { return py::iter(py::cast(d.grasps)); })
       .def("__repr__", [](const Detection& d) {
         std::string s = "Detection(" + std::to_string(d.grasps.size()) + " grasp" +
                         (d.grasps.size() == 1 ? "" : "s");
         if (!d.grasps.empty()) s += ", best score " + shortNumber(d.grasps.front().grasp.score);
-        return s + ")"; });
+        return s + ")";
+      });
 
   const std::string opts = optionsDoc();
   m.def(
@@ -1017,7 +1139,8 @@ PYBIND11_MODULE(graspability, m) {
        "library's message) when the detection fails. The GIL is released during the search;\n"
        "Ctrl-C (KeyboardInterrupt) abandons it.\n\n"
        "Options (keyword only; the CLI flag in brackets, same units and defaults):\n" +
-       opts).c_str());
+       opts)
+          .c_str());
   m.def(
       "detect_depth",
       [](const py::array& depth, const py::object& k, const py::object& hand,
@@ -1029,7 +1152,8 @@ PYBIND11_MODULE(graspability, m) {
           return cloudFromDepth(asArray(bg, "background"), intrinsics, depth_scale, "background");
         });
       },
-      py::arg("depth"), py::arg("K"), py::arg("hand") = py::none(), py::arg("depth_scale") = py::none(),
+      py::arg("depth"), py::arg("K"), py::arg("hand") = py::none(),
+      py::arg("depth_scale") = py::none(),
       ("Finds grasps on a depth image: depth is (H, W) or (H, W, 1), float metres or integer\n"
        "units of depth_scale (metres per unit, default 0.001 = mm; like --depth-scale it\n"
        "applies to float images only when given); 0, negative and non-finite = no data.\n"
@@ -1037,7 +1161,8 @@ PYBIND11_MODULE(graspability, m) {
        "--intrinsics takes (gqcnn .intr JSON, 3x3 text matrix, \"fx,fy,cx,cy\"). The image is\n"
        "back-projected as the CLI does for a depth file, then searched as detect() does.\n\n"
        "Options (keyword only; the CLI flag in brackets, same units and defaults):\n" +
-       opts).c_str());
+       opts)
+          .c_str());
   m.def(
       "load_pcd",
       [](const std::string& path) {
@@ -1053,7 +1178,8 @@ PYBIND11_MODULE(graspability, m) {
       [](const std::string& path, double depth_scale) {
         return loadingFile(path, [&] {
           const cv::Mat d = loadDepthImage(path, depth_scale);
-          py::array_t<float> a({static_cast<py::ssize_t>(d.rows), static_cast<py::ssize_t>(d.cols)});
+          py::array_t<float> a(
+              {static_cast<py::ssize_t>(d.rows), static_cast<py::ssize_t>(d.cols)});
           for (int r = 0; r < d.rows; ++r) {
             std::copy(d.ptr<float>(r), d.ptr<float>(r) + d.cols, a.mutable_data(r, 0));
           }

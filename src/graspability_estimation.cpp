@@ -7,7 +7,6 @@
 #include <graspability/detail/points.h>
 #include <graspability/limits.h>
 
-
 #include <graspability/detail/point_types.h>
 
 #include <algorithm>
@@ -84,9 +83,10 @@ std::string diagnoseNoGrasp(const NoGraspReport& r, const HeightMap& map,
       << "too small or too low for this hand (gap " << hand.openingMin_m() * 1000 << "-"
       << hand.openingMax_m() * 1000 << " mm, contact bar " << params.min_contact_area_m2 * 1e6
       << " mm²";
-    if (params.min_contact_ratio > 0) s << " and " << params.min_contact_ratio * 100 << " % of the gap";
-    s << ", fingers gripping at least " << hand.minGripDepth_m() * 1000 << " mm above the support + "
-      << params.floor_clearance_m * 1000
+    if (params.min_contact_ratio > 0)
+      s << " and " << params.min_contact_ratio * 100 << " % of the gap";
+    s << ", fingers gripping at least " << hand.minGripDepth_m() * 1000
+      << " mm above the support + " << params.floor_clearance_m * 1000
       << " mm clearance); try a smaller hand, a lower min_grip_depth_mm or contact bar "
          "(min_contact_area_m2), or a finer resolution";
   } else if (r.search.maps_graspable == 0) {
@@ -119,7 +119,6 @@ std::string diagnoseNoGrasp(const NoGraspReport& r, const HeightMap& map,
   if (known > 0 && known < 100) s << "; only " << known << " cells hold data";
   return s.str();
 }
-
 
 bool SceneBounds::add(double x, double y, double z) {
   if (!usableXYZ(x, y, z)) return false;
@@ -167,8 +166,8 @@ std::string checkSceneScale(const SceneBounds& b, const HandModel& hand,
   if (extent > 1000.0 * hand_radius && cells > static_cast<double>(params.max_cells)) {
     describe();
     os << ", more than 1000 times the hand's radius of " << hand_radius * 1000.0
-       << " mm, and the height map would need about " << cells << " cells at "
-       << res * 1000.0 << " mm per cell (limit " << params.max_cells
+       << " mm, and the height map would need about " << cells << " cells at " << res * 1000.0
+       << " mm per cell (limit " << params.max_cells
        << "): this looks like millimetres; scale by 0.001 (graspability works in metres)";
     return os.str();
   }

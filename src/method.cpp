@@ -43,9 +43,10 @@ std::string bankKey(const HandModel& hand, double resolution_m, const EigenBankO
   std::ostringstream s;
   s.precision(17);
   // The library version too: a newer build may build banks differently.
-  s << "graspability-bank-v1 " << GRASPABILITY_VERSION << "\n" << hand.toYamlString() << "\nresolution_m " << resolution_m
-    << "\nwidth_step_m " << o.width_step_m << "\nangle_step_rad " << o.angle_step_rad
-    << "\ncontribution_ratio " << o.contribution_ratio << "\neigen_count " << o.eigen_count;
+  s << "graspability-bank-v1 " << GRASPABILITY_VERSION << "\n"
+    << hand.toYamlString() << "\nresolution_m " << resolution_m << "\nwidth_step_m "
+    << o.width_step_m << "\nangle_step_rad " << o.angle_step_rad << "\ncontribution_ratio "
+    << o.contribution_ratio << "\neigen_count " << o.eigen_count;
   return s.str();
 }
 
@@ -119,7 +120,10 @@ std::shared_ptr<const EigenBank> cachedBank(const HandModel& hand, double resolu
     }
   }
   std::lock_guard<std::mutex> lock(cache.mutex);
-  if (built) ++cache.stats.builds; else ++cache.stats.disk_hits;
+  if (built)
+    ++cache.stats.builds;
+  else
+    ++cache.stats.disk_hits;
   if (rejected) ++cache.stats.rejected_files;
   cache.banks.emplace_back(key_text, bank);
   if (cache.banks.size() > kBanksInMemory) cache.banks.erase(cache.banks.begin());
@@ -130,8 +134,10 @@ std::shared_ptr<const EigenBank> cachedBank(const HandModel& hand, double resolu
 
 std::string bankCacheFolder() {
   if (const char* d = std::getenv("GRASPABILITY_CACHE_DIR"); d && *d) return d;
-  if (const char* x = std::getenv("XDG_CACHE_HOME"); x && *x) return std::string(x) + "/graspability/banks";
-  if (const char* h = std::getenv("HOME"); h && *h) return std::string(h) + "/.cache/graspability/banks";
+  if (const char* x = std::getenv("XDG_CACHE_HOME"); x && *x)
+    return std::string(x) + "/graspability/banks";
+  if (const char* h = std::getenv("HOME"); h && *h)
+    return std::string(h) + "/.cache/graspability/banks";
   return "";
 }
 
@@ -148,11 +154,16 @@ void clearBankCache() {
 
 std::string toString(Method method) {
   switch (method) {
-    case Method::Exact: return "exact";
-    case Method::ExactFft: return "exact-fft";
-    case Method::EigenGrid: return "eigen-grid";
-    case Method::EigenLinear: return "eigen-linear";
-    case Method::EigenFit: return "eigen-fit";
+    case Method::Exact:
+      return "exact";
+    case Method::ExactFft:
+      return "exact-fft";
+    case Method::EigenGrid:
+      return "eigen-grid";
+    case Method::EigenLinear:
+      return "eigen-linear";
+    case Method::EigenFit:
+      return "eigen-fit";
   }
   return "unknown";
 }
@@ -175,21 +186,29 @@ Method methodFromString(const std::string& name) {
   }
   std::string choices;
   for (const std::string& n : methodNames()) choices += (choices.empty() ? "" : ", ") + n;
-  throw std::invalid_argument("graspability: unknown method '" + name + "' (choices: " + choices + ")");
+  throw std::invalid_argument("graspability: unknown method '" + name + "' (choices: " + choices +
+                              ")");
 }
 
-std::unique_ptr<ResponseEngine> makeEngine(Method method, const HandModel& hand, double resolution_m,
-                                           const EigenEngineOptions& eigen,
+std::unique_ptr<ResponseEngine> makeEngine(Method method, const HandModel& hand,
+                                           double resolution_m, const EigenEngineOptions& eigen,
                                            const ProgressCallback& progress) {
   EigenfunctionKind kind = EigenfunctionKind::Continuous;
   switch (method) {
     case Method::Exact:
       return supportsBoxEngine(hand) ? makeBoxEngine(hand, resolution_m)
                                      : makeExactEngine(hand, resolution_m);
-    case Method::ExactFft: return makeExactEngine(hand, resolution_m);
-    case Method::EigenGrid: kind = EigenfunctionKind::Grid; break;
-    case Method::EigenLinear: kind = EigenfunctionKind::Bilinear; break;
-    case Method::EigenFit: kind = EigenfunctionKind::Continuous; break;
+    case Method::ExactFft:
+      return makeExactEngine(hand, resolution_m);
+    case Method::EigenGrid:
+      kind = EigenfunctionKind::Grid;
+      break;
+    case Method::EigenLinear:
+      kind = EigenfunctionKind::Bilinear;
+      break;
+    case Method::EigenFit:
+      kind = EigenfunctionKind::Continuous;
+      break;
   }
   std::shared_ptr<const EigenBank> bank;
   if (eigen.bank_path.empty() && eigen.use_cache) {
@@ -201,9 +220,9 @@ std::unique_ptr<ResponseEngine> makeEngine(Method method, const HandModel& hand,
   } else {
     auto loaded = std::make_shared<const EigenBank>(EigenBank::load(eigen.bank_path));
     if (loaded->hand() != hand) {
-      throw std::runtime_error("graspability: bank file '" + eigen.bank_path + "' was built for a " +
-                               detail::describeHand(loaded->hand()) + ", but the requested hand is a " +
-                               detail::describeHand(hand));
+      throw std::runtime_error("graspability: bank file '" + eigen.bank_path +
+                               "' was built for a " + detail::describeHand(loaded->hand()) +
+                               ", but the requested hand is a " + detail::describeHand(hand));
     }
     if (!sameResolution(loaded->resolution_m(), resolution_m)) {
       std::ostringstream s;

@@ -96,16 +96,17 @@ PipelineResult runPipeline(const HeightMap& map, const HandModel& hand,
   const std::vector<HandState> states =
       makeStateGrid(hand, params.search.width_step_m, params.search.angle_step_rad);
   EvaluationStats stats;
-  std::vector<Candidate> candidates = evaluateGraspability(map, hand, states, engine, params.search,
-                                                           params.progress, &stats);
+  std::vector<Candidate> candidates =
+      evaluateGraspability(map, hand, states, engine, params.search, params.progress, &stats);
   result.levels_searched = stats.levels_searched;
   result.stats = stats;
   result.times.evaluate_s = secondsSince(t0);
 
   // Coarse-to-fine.
   if (params.refine && !candidates.empty()) {
-    candidates = refineCandidates(map, hand, candidates, engine, params.search,
-                                  refineParamsFor(params.search, params.refine_params, params.ranking));
+    candidates =
+        refineCandidates(map, hand, candidates, engine, params.search,
+                         refineParamsFor(params.search, params.refine_params, params.ranking));
     result.refined = true;
     result.times.refine_s = secondsSince(t0);
   }
@@ -113,8 +114,8 @@ PipelineResult runPipeline(const HeightMap& map, const HandModel& hand,
   // Fingertips: how deep each grasp goes (they stop above the support and
   // shadow ceilings); centres must lie on a target.
   result.candidates = candidates.size();
-  result.dropped_grip = assignFingertipInsertion(candidates, map, hand,
-                                                 levelMaskParams(map, hand, params.search));
+  result.dropped_grip =
+      assignFingertipInsertion(candidates, map, hand, levelMaskParams(map, hand, params.search));
   result.dropped_centre = dropCentresOffTargets(candidates, map);
 
   // Ranking with the 3D check.

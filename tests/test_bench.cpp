@@ -79,7 +79,7 @@ TEST(Bench, TieAwareErrorTakesTheNearestNearTie) {
   best.score = 0.50;
   tie.score = 0.48;  // within 5 % of the best
   weak.score = 0.30;
-  tie.position_m += Eigen::Vector3d(0.10, 0.0, 0.0);   // another part, 100 mm away
+  tie.position_m += Eigen::Vector3d(0.10, 0.0, 0.0);  // another part, 100 mm away
   weak.position_m += Eigen::Vector3d(0.0, 0.10, 0.0);
   const std::vector<Grasp> ranked{best, tie, weak};
   Grasp near_tie = tie;
@@ -87,10 +87,12 @@ TEST(Bench, TieAwareErrorTakesTheNearestNearTie) {
   EXPECT_NEAR(tieAwareError_m(ranked, near_tie, hand, 0.05), 0.005 * std::sqrt(2.0), 1e-9);
   EXPECT_GT(detectionError_m(best, near_tie, hand), 0.09);  // eq. 13 alone: a part's spacing
   // Ratio 0: only the best counts, as in eq. 13.
-  EXPECT_NEAR(tieAwareError_m(ranked, near_tie, hand, 0.0), detectionError_m(best, near_tie, hand), 1e-12);
+  EXPECT_NEAR(tieAwareError_m(ranked, near_tie, hand, 0.0), detectionError_m(best, near_tie, hand),
+              1e-12);
   // A grasp on the weak part is far from every near-tie.
   EXPECT_NEAR(tieAwareError_m(ranked, weak, hand, 0.05),
-              std::min(detectionError_m(best, weak, hand), detectionError_m(tie, weak, hand)), 1e-12);
+              std::min(detectionError_m(best, weak, hand), detectionError_m(tie, weak, hand)),
+              1e-12);
   EXPECT_THROW(tieAwareError_m({}, best, hand, 0.05), std::invalid_argument);
   EXPECT_THROW(tieAwareError_m(ranked, best, hand, 1.5), std::invalid_argument);
 }
@@ -158,7 +160,8 @@ TEST(Bench, TinyRunIsConsistent) {
     std::string header, line;
     std::getline(in, header);
     const auto fields = std::count(header.begin(), header.end(), ',');
-    while (std::getline(in, line)) EXPECT_EQ(std::count(line.begin(), line.end(), ','), fields) << line;
+    while (std::getline(in, line))
+      EXPECT_EQ(std::count(line.begin(), line.end(), ','), fields) << line;
   }
   const std::string md = benchMarkdown(r);
   {

@@ -70,7 +70,8 @@ struct Maps {
 Maps responsesOf(g::ResponseEngine& engine, const g::HeightMap& map, double level_m,
                  const g::HandState& state) {
   const g::HandModel hand = parallelHand();
-  engine.setLevels({g::makeLevelMasks(map, level_m, hand.insertionDepth_m(), engine.padPx(), true)});
+  engine.setLevels(
+      {g::makeLevelMasks(map, level_m, hand.insertionDepth_m(), engine.padPx(), true)});
   Maps out;
   engine.responses(state, [&](int, const cv::Mat& t, const cv::Mat& c) {
     out.t = t.clone();
@@ -174,9 +175,10 @@ TEST(BoxEngine, AgreesWithABruteForceIntegralWithinTheRasterisationDifference) {
       }
     }
   }
-  std::printf("[ report ] |FFT - brute| max %.4f cells; |box - brute| max %.3f (T), %.3f (C) "
-              "of the perimeter, mean %.3f cells (T)\n",
-              worst_fft, worst_box_t, worst_box_c, sum_box / n);
+  std::printf(
+      "[ report ] |FFT - brute| max %.4f cells; |box - brute| max %.3f (T), %.3f (C) "
+      "of the perimeter, mean %.3f cells (T)\n",
+      worst_fft, worst_box_t, worst_box_c, sum_box / n);
   EXPECT_LT(worst_fft, 2e-3);  // float FFT rounding
   EXPECT_LT(worst_box_t, 0.15);
   EXPECT_LT(worst_box_c, 0.15);
@@ -246,7 +248,8 @@ TEST(BoxEngine, SearchFindsTheFftEnginesGraspOnABox) {
   EXPECT_NEAR(a.front().score, b.front().score, 0.05);
   EXPECT_LE(std::hypot(a.front().col - b.front().col, a.front().row - b.front().row), 1.5);
   EXPECT_NEAR(a.front().state.opening_width_m, b.front().state.opening_width_m, 0.0051);
-  EXPECT_NEAR(std::remainder(a.front().state.angle_rad - b.front().state.angle_rad, M_PI), 0.0, 0.18);
+  EXPECT_NEAR(std::remainder(a.front().state.angle_rad - b.front().state.angle_rad, M_PI), 0.0,
+              0.18);
   ASSERT_EQ(a.size(), a2.size());
   for (std::size_t i = 0; i < a.size(); ++i) {
     EXPECT_EQ(a[i].score, a2[i].score);
@@ -298,7 +301,8 @@ TEST(ExactEngines, BoxSetLevelsThatFailsHoldsNoBatch) {
   {
     g::detail::ThreadPoolHooks hooks;
     hooks.before_start = [](int) {
-      throw std::system_error(std::make_error_code(std::errc::resource_unavailable_try_again), "simulated");
+      throw std::system_error(std::make_error_code(std::errc::resource_unavailable_try_again),
+                              "simulated");
     };
     const g::detail::ThreadPoolHooks previous = g::detail::setThreadPoolHooks(hooks);
     EXPECT_THROW(box->setLevels(masks), std::runtime_error);
@@ -323,122 +327,125 @@ TEST(ExactEngines, GraspableBatchEqualsTheBinarisedResponses) {
   const g::HeightMap map = blocksMap(res, 60, 80, 7);
   std::vector<EngineCase> cases = exactEngineCases(res);
   for (EngineCase& k : cases) {
-  SCOPED_TRACE(k.engine->name() + " " + k.hand.typeName());
-  const g::HandModel& hand = k.hand;
-  g::ResponseEngine* box = k.engine.get();
-  // Levels with contact on much of the map, on a few blocks, on the highest
-  // block's top only, and on none (the blocks are lower than 7 cm).
-  const std::vector<double> levels{0.02, 0.045, 0.066, 0.0695, 0.08};
-  std::vector<g::LevelMasks> masks;
-  for (double level : levels)
-    masks.push_back(g::makeLevelMasks(map, level, hand.insertionDepth_m(), box->padPx(), true));
-  // And masks no level gives: contact on the padding's corner and edge only
-  // (beyond the cells the map samples) plus one block inside.
-  g::LevelMasks edge = masks[1];
-  edge.contact = cv::Mat::zeros(edge.contact.size(), CV_32F);
-  const int pad = box->padPx();
-  edge.contact(cv::Rect(0, 0, pad, pad / 2)).setTo(1.0f);
-  edge.contact(cv::Rect(edge.contact.cols - 3, pad, 3, 9)).setTo(1.0f);
-  edge.contact(cv::Rect(pad + 20, pad + 25, 6, 4)).setTo(1.0f);
-  masks.push_back(edge);
-  // And a collision mask that is not 0/1 (the box engine then sums its
-  // collision side on the whole turned grid, not near contact only).
-  g::LevelMasks partial = masks[1];
-  partial.collision = masks[1].collision.clone();  // its own data: masks[1] and `edge` stay 0/1
-  partial.collision(cv::Rect(pad + 10, pad + 12, 9, 7)).setTo(0.375f);
-  partial.collision(cv::Rect(pad + 40, pad + 30, 5, 11)).setTo(0.6f);
-  masks.push_back(partial);
-  // And a contact mask that is not 0/1 (half a cell of contact on a block
-  // edge): the box engine gathers it as floats, not as the bytes of a 0/1 mask.
-  g::LevelMasks half = masks[2];
-  half.contact = masks[2].contact.clone();
-  half.contact(cv::Rect(pad + 20, pad + 25, 3, 2)).setTo(0.5f);
-  masks.push_back(half);
-  int graspable_maps = 0, contact_maps = 0, maps = 0;
-  // Once as they are; four times (32 levels: the box engine's one 64-bit
-  // word per cell holds them all, the last contact and collision masks in
-  // the top bits of its halves); and five
-  // times, more levels than the word holds (it then gathers each level's
-  // masks on their own).
-  for (const int copies : {1, 4, 5}) {
-  SCOPED_TRACE("the levels " + std::to_string(copies) + " times");
-  std::vector<g::LevelMasks> batch;
-  // Each copy rotated by its number, so that a level's bit is not its index
-  // modulo the 8 masks, and the low half's top bit (level 31) holds a 0/1
-  // contact mask.
-  for (int copy = 0; copy < copies; ++copy) {
-    for (std::size_t m = 0; m < masks.size(); ++m) batch.push_back(masks[(m + static_cast<std::size_t>(copy)) % masks.size()]);
-  }
-  if (copies == 4) {
-    ASSERT_EQ(batch.size(), 32u);
-  }
-  if (copies == 5) {
-    ASSERT_GT(batch.size(), 32u);
-  }
-  box->setLevels(batch);
-  const std::size_t n_levels = batch.size();
-  std::vector<g::HandState> states = g::makeStateGrid(hand, 0.01, 0.35);
-  // Angles a hair off the axes (cos or sin about 1e-12: cells whose node
-  // coordinates fall a rounding step below an integer) and openings whose
-  // half is no whole number of cells (fractional rectangle edges).
-  for (double angle : {1e-12, M_PI / 2 - 1e-12, M_PI / 4}) {
-    for (double width : {0.0213, 0.0351, 0.0599}) states.push_back({width, angle});
-  }
-  struct Out {
-    cv::Mat b;
-    cv::Rect box;
-    cv::Size size;
-    bool any_contact = false;
-    bool seen = false;
-  };
-  // (The large batch at two bars and one tolerance: it tests the gather, not the bars.)
-  const std::vector<float> bar_values =
-      copies == 1 ? std::vector<float>{0.0f, 0.5f, 4.0f, 30.0f, 1e9f} : std::vector<float>{0.5f, 4.0f};
-  const std::vector<float> tol_values =
-      copies == 1 ? std::vector<float>{0.0f, 0.25f, 3.0f} : std::vector<float>{0.25f};
-  for (float bar : bar_values) {
-    for (float tol : tol_values) {
-      const std::vector<float> bars(states.size(), bar);
-      auto run = [&](bool fast) {
-        std::vector<Out> out(n_levels * states.size());
-        auto sink = [&](int s, int level, const g::ResponseEngine::GraspableMap& m) {
-          Out& o = out[n_levels * static_cast<std::size_t>(s) + static_cast<std::size_t>(level)];
-          o.b = m.b.clone();
-          o.box = m.box;
-          o.size = m.size;
-          o.any_contact = m.any_contact;
-          o.seen = true;
-        };
-        const int n = static_cast<int>(states.size());
-        if (fast) {
-          box->graspableBatch(states.data(), n, bars.data(), tol, sink);
-        } else {
-          box->ResponseEngine::graspableBatch(states.data(), n, bars.data(), tol, sink);
-        }
-        return out;
+    SCOPED_TRACE(k.engine->name() + " " + k.hand.typeName());
+    const g::HandModel& hand = k.hand;
+    g::ResponseEngine* box = k.engine.get();
+    // Levels with contact on much of the map, on a few blocks, on the highest
+    // block's top only, and on none (the blocks are lower than 7 cm).
+    const std::vector<double> levels{0.02, 0.045, 0.066, 0.0695, 0.08};
+    std::vector<g::LevelMasks> masks;
+    for (double level : levels)
+      masks.push_back(g::makeLevelMasks(map, level, hand.insertionDepth_m(), box->padPx(), true));
+    // And masks no level gives: contact on the padding's corner and edge only
+    // (beyond the cells the map samples) plus one block inside.
+    g::LevelMasks edge = masks[1];
+    edge.contact = cv::Mat::zeros(edge.contact.size(), CV_32F);
+    const int pad = box->padPx();
+    edge.contact(cv::Rect(0, 0, pad, pad / 2)).setTo(1.0f);
+    edge.contact(cv::Rect(edge.contact.cols - 3, pad, 3, 9)).setTo(1.0f);
+    edge.contact(cv::Rect(pad + 20, pad + 25, 6, 4)).setTo(1.0f);
+    masks.push_back(edge);
+    // And a collision mask that is not 0/1 (the box engine then sums its
+    // collision side on the whole turned grid, not near contact only).
+    g::LevelMasks partial = masks[1];
+    partial.collision = masks[1].collision.clone();  // its own data: masks[1] and `edge` stay 0/1
+    partial.collision(cv::Rect(pad + 10, pad + 12, 9, 7)).setTo(0.375f);
+    partial.collision(cv::Rect(pad + 40, pad + 30, 5, 11)).setTo(0.6f);
+    masks.push_back(partial);
+    // And a contact mask that is not 0/1 (half a cell of contact on a block
+    // edge): the box engine gathers it as floats, not as the bytes of a 0/1 mask.
+    g::LevelMasks half = masks[2];
+    half.contact = masks[2].contact.clone();
+    half.contact(cv::Rect(pad + 20, pad + 25, 3, 2)).setTo(0.5f);
+    masks.push_back(half);
+    int graspable_maps = 0, contact_maps = 0, maps = 0;
+    // Once as they are; four times (32 levels: the box engine's one 64-bit
+    // word per cell holds them all, the last contact and collision masks in
+    // the top bits of its halves); and five
+    // times, more levels than the word holds (it then gathers each level's
+    // masks on their own).
+    for (const int copies : {1, 4, 5}) {
+      SCOPED_TRACE("the levels " + std::to_string(copies) + " times");
+      std::vector<g::LevelMasks> batch;
+      // Each copy rotated by its number, so that a level's bit is not its index
+      // modulo the 8 masks, and the low half's top bit (level 31) holds a 0/1
+      // contact mask.
+      for (int copy = 0; copy < copies; ++copy) {
+        for (std::size_t m = 0; m < masks.size(); ++m)
+          batch.push_back(masks[(m + static_cast<std::size_t>(copy)) % masks.size()]);
+      }
+      if (copies == 4) {
+        ASSERT_EQ(batch.size(), 32u);
+      }
+      if (copies == 5) {
+        ASSERT_GT(batch.size(), 32u);
+      }
+      box->setLevels(batch);
+      const std::size_t n_levels = batch.size();
+      std::vector<g::HandState> states = g::makeStateGrid(hand, 0.01, 0.35);
+      // Angles a hair off the axes (cos or sin about 1e-12: cells whose node
+      // coordinates fall a rounding step below an integer) and openings whose
+      // half is no whole number of cells (fractional rectangle edges).
+      for (double angle : {1e-12, M_PI / 2 - 1e-12, M_PI / 4}) {
+        for (double width : {0.0213, 0.0351, 0.0599}) states.push_back({width, angle});
+      }
+      struct Out {
+        cv::Mat b;
+        cv::Rect box;
+        cv::Size size;
+        bool any_contact = false;
+        bool seen = false;
       };
-      const std::vector<Out> fast = run(true), slow = run(false);
-      for (std::size_t i = 0; i < fast.size(); ++i) {
-        SCOPED_TRACE("bar " + std::to_string(bar) + ", tolerance " + std::to_string(tol) +
-                     ", map " + std::to_string(i));
-        ASSERT_TRUE(fast[i].seen && slow[i].seen);
-        EXPECT_EQ(fast[i].size, slow[i].size);
-        EXPECT_EQ(fast[i].any_contact, slow[i].any_contact);
-        ASSERT_EQ(fast[i].box, slow[i].box);
-        if (!slow[i].box.empty()) {
-          EXPECT_EQ(cv::norm(fast[i].b, slow[i].b, cv::NORM_INF), 0.0);
+      // (The large batch at two bars and one tolerance: it tests the gather, not the bars.)
+      const std::vector<float> bar_values = copies == 1
+                                                ? std::vector<float>{0.0f, 0.5f, 4.0f, 30.0f, 1e9f}
+                                                : std::vector<float>{0.5f, 4.0f};
+      const std::vector<float> tol_values =
+          copies == 1 ? std::vector<float>{0.0f, 0.25f, 3.0f} : std::vector<float>{0.25f};
+      for (float bar : bar_values) {
+        for (float tol : tol_values) {
+          const std::vector<float> bars(states.size(), bar);
+          auto run = [&](bool fast) {
+            std::vector<Out> out(n_levels * states.size());
+            auto sink = [&](int s, int level, const g::ResponseEngine::GraspableMap& m) {
+              Out& o =
+                  out[n_levels * static_cast<std::size_t>(s) + static_cast<std::size_t>(level)];
+              o.b = m.b.clone();
+              o.box = m.box;
+              o.size = m.size;
+              o.any_contact = m.any_contact;
+              o.seen = true;
+            };
+            const int n = static_cast<int>(states.size());
+            if (fast) {
+              box->graspableBatch(states.data(), n, bars.data(), tol, sink);
+            } else {
+              box->ResponseEngine::graspableBatch(states.data(), n, bars.data(), tol, sink);
+            }
+            return out;
+          };
+          const std::vector<Out> fast = run(true), slow = run(false);
+          for (std::size_t i = 0; i < fast.size(); ++i) {
+            SCOPED_TRACE("bar " + std::to_string(bar) + ", tolerance " + std::to_string(tol) +
+                         ", map " + std::to_string(i));
+            ASSERT_TRUE(fast[i].seen && slow[i].seen);
+            EXPECT_EQ(fast[i].size, slow[i].size);
+            EXPECT_EQ(fast[i].any_contact, slow[i].any_contact);
+            ASSERT_EQ(fast[i].box, slow[i].box);
+            if (!slow[i].box.empty()) {
+              EXPECT_EQ(cv::norm(fast[i].b, slow[i].b, cv::NORM_INF), 0.0);
+            }
+            ++maps;
+            contact_maps += slow[i].any_contact;
+            graspable_maps += !slow[i].box.empty();
+          }
         }
-        ++maps;
-        contact_maps += slow[i].any_contact;
-        graspable_maps += !slow[i].box.empty();
       }
     }
-  }
-  }
-  // The cases are not vacuous: some maps have contact without B, some have B.
-  EXPECT_GT(graspable_maps, 0);
-  EXPECT_GT(contact_maps, graspable_maps);
-  EXPECT_LT(graspable_maps, maps);
+    // The cases are not vacuous: some maps have contact without B, some have B.
+    EXPECT_GT(graspable_maps, 0);
+    EXPECT_GT(contact_maps, graspable_maps);
+    EXPECT_LT(graspable_maps, maps);
   }
 }
 
@@ -452,10 +459,12 @@ TEST(ExactEngines, WindowResponsesAreTheDirectSum) {
   std::vector<EngineCase> cases = exactEngineCases(res);
   for (EngineCase& k : cases) {
     SCOPED_TRACE(k.engine->name() + " " + k.hand.typeName());
-    const g::LevelMasks level = g::makeLevelMasks(map, 0.03, k.hand.insertionDepth_m(), k.engine->padPx(), true);
+    const g::LevelMasks level =
+        g::makeLevelMasks(map, 0.03, k.hand.insertionDepth_m(), k.engine->padPx(), true);
     k.engine->setLevels({level});
     const g::TemplateBank bank(k.hand, res);
-    for (const g::HandState st : {g::HandState{0.037, 0.3}, g::HandState{0.06, 2.0}, g::HandState{0.02, 0.0}}) {
+    for (const g::HandState st :
+         {g::HandState{0.037, 0.3}, g::HandState{0.06, 2.0}, g::HandState{0.02, 0.0}}) {
       const g::TemplatePair tmpl = bank.render(st);
       const cv::Rect win(3, 5, 17, 9);
       cv::Mat t, c;
@@ -489,7 +498,8 @@ TEST(ExactEngines, WindowsAndContactAreasUseTheirOwnEnginesTemplates) {
   const g::HandState st{0.037, 0.3};
   const cv::Rect win(3, 5, 17, 9);
   auto check = [&](g::ResponseEngine& engine, const g::HandModel& hand) {
-    const g::LevelMasks level = g::makeLevelMasks(map, 0.03, hand.insertionDepth_m(), engine.padPx(), true);
+    const g::LevelMasks level =
+        g::makeLevelMasks(map, 0.03, hand.insertionDepth_m(), engine.padPx(), true);
     engine.setLevels({level});
     const g::TemplatePair tmpl = g::TemplateBank(hand, res).render(st);
     EXPECT_EQ(engine.contactArea(st), cv::sum(tmpl.contact)[0]);
@@ -498,8 +508,11 @@ TEST(ExactEngines, WindowsAndContactAreasUseTheirOwnEnginesTemplates) {
     double worst = 0;
     for (int i = 0; i < win.height; ++i) {
       for (int j = 0; j < win.width; ++j) {
-        worst = std::max(worst, std::abs(t.at<float>(i, j) - bruteSum(level.contact, tmpl.contact, win.y + i, win.x + j)));
-        worst = std::max(worst, std::abs(c.at<float>(i, j) - bruteSum(level.collision, tmpl.collision, win.y + i, win.x + j)));
+        worst = std::max(worst, std::abs(t.at<float>(i, j) - bruteSum(level.contact, tmpl.contact,
+                                                                      win.y + i, win.x + j)));
+        worst =
+            std::max(worst, std::abs(c.at<float>(i, j) - bruteSum(level.collision, tmpl.collision,
+                                                                  win.y + i, win.x + j)));
       }
     }
     EXPECT_LT(worst, 1e-3);
@@ -509,7 +522,9 @@ TEST(ExactEngines, WindowsAndContactAreasUseTheirOwnEnginesTemplates) {
             cv::sum(g::TemplateBank(wide, res).render(st).contact)[0]);
   for (bool box : {true, false}) {
     SCOPED_TRACE(box ? "box" : "fft");
-    auto make = [&](const g::HandModel& h) { return box ? g::makeBoxEngine(h, res) : g::makeExactEngine(h, res); };
+    auto make = [&](const g::HandModel& h) {
+      return box ? g::makeBoxEngine(h, res) : g::makeExactEngine(h, res);
+    };
     auto a = make(narrow);
     auto b = make(wide);
     for (int round = 0; round < 2; ++round) {
@@ -536,45 +551,50 @@ TEST(ExactEngines, WindowGraspableIsTheBinarisedWindow) {
     SCOPED_TRACE(k.engine->name() + " " + k.hand.typeName());
     std::vector<g::LevelMasks> levels;
     for (const double level_m : {0.03, 0.05, 0.065})
-      levels.push_back(g::makeLevelMasks(map, level_m, k.hand.insertionDepth_m(), k.engine->padPx(), true));
+      levels.push_back(
+          g::makeLevelMasks(map, level_m, k.hand.insertionDepth_m(), k.engine->padPx(), true));
     k.engine->setLevels(levels);
     for (int li = 0; li < 3; ++li) {
-    for (const g::HandState st : {g::HandState{0.037, 0.3}, g::HandState{0.06, 2.0}, g::HandState{0.02, 0.0}}) {
-      for (const cv::Rect win : {cv::Rect(3, 5, 17, 9), cv::Rect(0, 0, 52, 40), cv::Rect(30, 20, 1, 20)}) {
-        cv::Mat t, c;
-        k.engine->windowResponses(st, li, win, t, c);
-        double t_max = 0;
-        cv::minMaxLoc(t, nullptr, &t_max);
-        // A tiny bar and a huge tolerance make B = [T > 0]: every cell the
-        // template reaches counts, also at the edge of the contact's reach.
-        // And bars of 0 (every cell reaches it: T on the whole window) and NaN (none).
-        for (const float bar : {1e-3f, 0.5f, 12.0f, static_cast<float>(0.7 * t_max),
-                                static_cast<float>(t_max + 1), 0.0f,
-                                std::numeric_limits<float>::quiet_NaN()}) {
-          for (const float tol : {0.0f, 1.5f, 1e9f}) {
-            cv::Mat b;
-            k.engine->windowGraspable(st, li, win, bar, tol, b);
-            ASSERT_EQ(b.size(), win.size());
-            ASSERT_EQ(b.type(), CV_32FC1);
-            for (int i = 0; i < win.height; ++i) {
-              for (int j = 0; j < win.width; ++j) {
-                const bool want = t.at<float>(i, j) >= bar && c.at<float>(i, j) <= tol;
-                ASSERT_EQ(b.at<float>(i, j), want ? 1.0f : 0.0f)
-                    << "cell " << i << " " << j << " bar " << bar << " tol " << tol;
-                graspable_cells += want;
-                contact_cut_cells += t.at<float>(i, j) >= bar && !want;
+      for (const g::HandState st :
+           {g::HandState{0.037, 0.3}, g::HandState{0.06, 2.0}, g::HandState{0.02, 0.0}}) {
+        for (const cv::Rect win :
+             {cv::Rect(3, 5, 17, 9), cv::Rect(0, 0, 52, 40), cv::Rect(30, 20, 1, 20)}) {
+          cv::Mat t, c;
+          k.engine->windowResponses(st, li, win, t, c);
+          double t_max = 0;
+          cv::minMaxLoc(t, nullptr, &t_max);
+          // A tiny bar and a huge tolerance make B = [T > 0]: every cell the
+          // template reaches counts, also at the edge of the contact's reach.
+          // And bars of 0 (every cell reaches it: T on the whole window) and NaN (none).
+          for (const float bar :
+               {1e-3f, 0.5f, 12.0f, static_cast<float>(0.7 * t_max), static_cast<float>(t_max + 1),
+                0.0f, std::numeric_limits<float>::quiet_NaN()}) {
+            for (const float tol : {0.0f, 1.5f, 1e9f}) {
+              cv::Mat b;
+              k.engine->windowGraspable(st, li, win, bar, tol, b);
+              ASSERT_EQ(b.size(), win.size());
+              ASSERT_EQ(b.type(), CV_32FC1);
+              for (int i = 0; i < win.height; ++i) {
+                for (int j = 0; j < win.width; ++j) {
+                  const bool want = t.at<float>(i, j) >= bar && c.at<float>(i, j) <= tol;
+                  ASSERT_EQ(b.at<float>(i, j), want ? 1.0f : 0.0f)
+                      << "cell " << i << " " << j << " bar " << bar << " tol " << tol;
+                  graspable_cells += want;
+                  contact_cut_cells += t.at<float>(i, j) >= bar && !want;
+                }
               }
             }
           }
         }
       }
     }
-    }
     cv::Mat b;
-    EXPECT_THROW(k.engine->windowGraspable(g::HandState{0.04, 0.0}, 3, cv::Rect(0, 0, 4, 4), 0.5f, 0.0f, b),
-                 std::invalid_argument);
-    EXPECT_THROW(k.engine->windowGraspable(g::HandState{0.04, 0.0}, 0, cv::Rect(50, 0, 4, 4), 0.5f, 0.0f, b),
-                 std::invalid_argument);
+    EXPECT_THROW(
+        k.engine->windowGraspable(g::HandState{0.04, 0.0}, 3, cv::Rect(0, 0, 4, 4), 0.5f, 0.0f, b),
+        std::invalid_argument);
+    EXPECT_THROW(
+        k.engine->windowGraspable(g::HandState{0.04, 0.0}, 0, cv::Rect(50, 0, 4, 4), 0.5f, 0.0f, b),
+        std::invalid_argument);
   }
   // Both outcomes occur where T reaches the bar, so a C summed wrongly shows.
   EXPECT_GT(graspable_cells, 100);
@@ -588,9 +608,11 @@ TEST(ExactEngines, WindowGraspableIsTheBinarisedWindow) {
   block.height_m(cv::Rect(22, 17, 6, 4)).setTo(0.05f);
   for (EngineCase& k : cases) {
     SCOPED_TRACE(k.engine->name() + " " + k.hand.typeName() + " one block");
-    k.engine->setLevels({g::makeLevelMasks(block, 0.04, k.hand.insertionDepth_m(), k.engine->padPx(), true)});
+    k.engine->setLevels(
+        {g::makeLevelMasks(block, 0.04, k.hand.insertionDepth_m(), k.engine->padPx(), true)});
     const cv::Rect win(0, 0, 52, 40);
-    for (const g::HandState st : {g::HandState{0.037, 0.3}, g::HandState{0.06, 2.0}, g::HandState{0.02, 0.0}}) {
+    for (const g::HandState st :
+         {g::HandState{0.037, 0.3}, g::HandState{0.06, 2.0}, g::HandState{0.02, 0.0}}) {
       cv::Mat t, c, b;
       k.engine->windowResponses(st, 0, win, t, c);
       k.engine->windowGraspable(st, 0, win, 1e-3f, 1e9f, b);

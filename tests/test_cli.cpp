@@ -48,9 +48,9 @@ std::string cliPath() {
   return p ? std::string(p) : std::string();
 }
 
-#define REQUIRE_CLI()                                                             \
-  do {                                                                            \
-    if (cliPath().empty() || !fs::exists(cliPath()))                              \
+#define REQUIRE_CLI()                                                           \
+  do {                                                                          \
+    if (cliPath().empty() || !fs::exists(cliPath()))                            \
       GTEST_SKIP() << "GRASPABILITY_CLI is not set to the graspability binary"; \
   } while (0)
 
@@ -106,7 +106,8 @@ void expectUsageError(const std::string& args, const std::string& needle) {
   const Result r = run(args);
   EXPECT_EQ(r.code, 2) << args << "\n" << r.output;
   EXPECT_NE(r.output.find(needle), std::string::npos)
-      << args << ": output lacks '" << needle << "':\n" << r.output;
+      << args << ": output lacks '" << needle << "':\n"
+      << r.output;
 }
 
 }  // namespace
@@ -117,7 +118,8 @@ TEST_F(Cli, UsageVersionAndHelp) {
   expectUsageError("frobnicate", "subcommand");
   const Result version = run("--version");
   EXPECT_EQ(version.code, 0);
-  EXPECT_NE(version.output.find(std::string("graspability ") + GRASPABILITY_VERSION), std::string::npos)
+  EXPECT_NE(version.output.find(std::string("graspability ") + GRASPABILITY_VERSION),
+            std::string::npos)
       << version.output;
   const Result help = run("detect --help");
   EXPECT_EQ(help.code, 0);
@@ -148,10 +150,12 @@ bool sharedIo(const Result& r) { return r.output.find("libgraspability_io") != s
 TEST_F(Cli, ImageCodecsLoadOnlyForImages) {
   REQUIRE_CLI();
   const std::string scene = boxScene();
-  const Result plain = runListingLoads("-q detect " + scene + coarse() + " --json " + file("codecs.json"));
+  const Result plain =
+      runListingLoads("-q detect " + scene + coarse() + " --json " + file("codecs.json"));
   ASSERT_EQ(plain.code, 0) << plain.output;
   ASSERT_TRUE(listsLoads(plain));
-  if (!sharedIo(plain)) GTEST_SKIP() << "a static graspability_io links imgcodecs directly (no plugin)";
+  if (!sharedIo(plain))
+    GTEST_SKIP() << "a static graspability_io links imgcodecs directly (no plugin)";
   EXPECT_EQ(plain.output.find("libopencv_imgcodecs"), std::string::npos);
   EXPECT_EQ(plain.output.find("libgraspability_imgcodecs"), std::string::npos);
 
@@ -175,7 +179,8 @@ TEST_F(Cli, PclIoLoadsOnlyForPcdAndPly) {
   const std::string npy = file("box_depth.npy");
   {
     std::string header = "{'descr': '<f4', 'fortran_order': False, 'shape': (" +
-                         std::to_string(cloud->height) + ", " + std::to_string(cloud->width) + "), }";
+                         std::to_string(cloud->height) + ", " + std::to_string(cloud->width) +
+                         "), }";
     while ((10 + header.size() + 1) % 64 != 0) header += ' ';
     header += '\n';
     std::ofstream out(npy, std::ios::binary);
@@ -194,7 +199,8 @@ TEST_F(Cli, PclIoLoadsOnlyForPcdAndPly) {
   const Result plain = runListingLoads(depth_args + " --json " + file("pcl_io.json"));
   ASSERT_EQ(plain.code, 0) << plain.output.substr(0, 2000);
   ASSERT_TRUE(listsLoads(plain));
-  if (!sharedIo(plain)) GTEST_SKIP() << "a static graspability_io links pcl_io directly (no plugin)";
+  if (!sharedIo(plain))
+    GTEST_SKIP() << "a static graspability_io links pcl_io directly (no plugin)";
   EXPECT_EQ(plain.output.find("libpcl_io"), std::string::npos);
   EXPECT_EQ(plain.output.find("libvtk"), std::string::npos);
   EXPECT_EQ(plain.output.find("libgraspability_pcl_io"), std::string::npos);
@@ -209,7 +215,8 @@ TEST_F(Cli, PclIoLoadsOnlyForPcdAndPly) {
   EXPECT_GT(mesh.cloud.width * mesh.cloud.height, 1000u);
   EXPECT_FALSE(mesh.polygons.empty());
 
-  const Result pcd = runListingLoads("-q detect " + boxScene() + coarse() + " --json " + file("pcl_io_pcd.json"));
+  const Result pcd =
+      runListingLoads("-q detect " + boxScene() + coarse() + " --json " + file("pcl_io_pcd.json"));
   ASSERT_EQ(pcd.code, 0) << pcd.output.substr(0, 2000);
   EXPECT_NE(pcd.output.find("libgraspability_pcl_io"), std::string::npos);
 }
@@ -224,7 +231,8 @@ TEST_F(Cli, BenchNamesItsCapturesAndOutputs) {
   const Result help = run("bench --help");
   EXPECT_EQ(help.code, 0);
   for (const char* default_output : {"bench.md", "bench.csv", "bench-cache"})
-    EXPECT_NE(help.output.find(default_output), std::string::npos) << default_output << "\n" << help.output;
+    EXPECT_NE(help.output.find(default_output), std::string::npos) << default_output << "\n"
+                                                                   << help.output;
   EXPECT_EQ(help.output.find("docs/"), std::string::npos) << help.output;
   EXPECT_EQ(help.output.find("shared/data"), std::string::npos) << help.output;
 }
@@ -235,8 +243,10 @@ TEST_F(Cli, BenchLatencyTimesTheDetectCommand) {
   REQUIRE_CLI();
   const std::string box = boxScene();
   const std::string md = file("latency.md"), csv = file("latency.csv");
-  const Result r = run("bench --latency --captures " + box + " --configs grid --repeats 2 --threads 1 "
-                       "--out-md " + md + " --out-csv " + csv);
+  const Result r = run("bench --latency --captures " + box +
+                       " --configs grid --repeats 2 --threads 1 "
+                       "--out-md " +
+                       md + " --out-csv " + csv);
   ASSERT_EQ(r.code, 0) << r.output;
   const Result detect = run("detect " + box + " --no-refine --threads 1 --json -", false);
   ASSERT_EQ(detect.code, 0);
@@ -264,10 +274,13 @@ TEST_F(Cli, BenchLatencyTimesTheDetectCommand) {
     ++timed;
   }
   EXPECT_EQ(timed, 2);
-  expectUsageError("bench --latency --captures " + box + " --configs fastest", "default, default-fft");
+  expectUsageError("bench --latency --captures " + box + " --configs fastest",
+                   "default, default-fft");
   expectUsageError("bench --captures " + box + " --configs grid", "needs --latency");
-  expectUsageError("bench --latency --captures " + box + " --hands parallel", "does not apply to --latency");
-  expectUsageError("bench --latency --captures " + box + " --reference exact-box", "does not apply to --latency");
+  expectUsageError("bench --latency --captures " + box + " --hands parallel",
+                   "does not apply to --latency");
+  expectUsageError("bench --latency --captures " + box + " --reference exact-box",
+                   "does not apply to --latency");
   expectUsageError("bench --captures " + box + " --reference eigen-fit", "exact,exact-box");
   expectUsageError("bench --captures " + box + " --reference-grasps 0", "--reference-grasps");
   expectUsageError("bench --latency --captures synthetic:bin:1", "synthetic scene");
@@ -435,10 +448,12 @@ TEST_F(Cli, CameraPosePutsTheGraspsInTheBaseFrame) {
   std::ofstream(pose) << "1 0 0 0.5\n0 -1 0 0.25\n0 0 -1 1.0\n0 0 0 1\n";
   const std::string args = "detect " + boxScene() + coarse() + " --json -";
   const Result cam = run(args, false);
-  const Result base = run(args + " --camera-pose " + pose + " --tcp-offset-mm 20 --pregrasp-mm 80", false);
+  const Result base =
+      run(args + " --camera-pose " + pose + " --tcp-offset-mm 20 --pregrasp-mm 80", false);
   ASSERT_EQ(cam.code, 0) << cam.output;
   ASSERT_EQ(base.code, 0) << base.output;
-  const nlohmann::json c = nlohmann::json::parse(cam.output), b = nlohmann::json::parse(base.output);
+  const nlohmann::json c = nlohmann::json::parse(cam.output),
+                       b = nlohmann::json::parse(base.output);
   EXPECT_NE(b["frame"].get<std::string>().find("robot base"), std::string::npos) << b["frame"];
   ASSERT_EQ(b["grasps"].size(), c["grasps"].size());
   ASSERT_GE(b["grasps"].size(), 1u);
@@ -470,7 +485,8 @@ TEST_F(Cli, HandByNameAndNmsDistance) {
   REQUIRE_CLI();
   const std::string args = "detect " + boxScene() + coarse() + " --json -";
   const Result by_name = run(args + " --hand parallel_wide", false);
-  const Result by_file = run(args + " --hand " + gr::test::sourcePath("hands/parallel_wide.yaml"), false);
+  const Result by_file =
+      run(args + " --hand " + gr::test::sourcePath("hands/parallel_wide.yaml"), false);
   ASSERT_EQ(by_name.code, 0) << by_name.output;
   ASSERT_EQ(by_file.code, 0) << by_file.output;
   EXPECT_EQ(nlohmann::json::parse(by_name.output)["grasps"],
@@ -498,7 +514,8 @@ TEST_F(Cli, NoGraspIsNotAnError) {
   // A flat height map: nothing stands out, so nothing can be grasped.
   const std::string flat = file("flat.png"), json = file("flat.json");
   ASSERT_TRUE(cv::imwrite(flat, cv::Mat(60, 60, CV_8UC1, cv::Scalar(100))));
-  const Result r = run("detect " + flat + " --heightmap --pixel-mm 2 --height-step-mm 0.5 --json " + json);
+  const Result r =
+      run("detect " + flat + " --heightmap --pixel-mm 2 --height-step-mm 0.5 --json " + json);
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("no grasp found"), std::string::npos) << r.output;
   std::ifstream in(json);
@@ -605,7 +622,8 @@ TEST_F(Cli, JsonValidatesAgainstTheSchemaAndRecordsItsParameters) {
   pcl::PolygonMesh mesh;
   ASSERT_EQ(pcl::io::loadPLYFile(ply, mesh), 0);
   std::size_t finite = 0;
-  for (const auto& pt : *cloud) finite += std::isfinite(pt.x) && std::isfinite(pt.y) && std::isfinite(pt.z);
+  for (const auto& pt : *cloud)
+    finite += std::isfinite(pt.x) && std::isfinite(pt.y) && std::isfinite(pt.z);
   const std::size_t grasps = doc["grasps"].size();
   EXPECT_EQ(mesh.cloud.width * mesh.cloud.height, finite + grasps * 2 * 8);
   EXPECT_EQ(mesh.polygons.size(), grasps * 2 * 12);

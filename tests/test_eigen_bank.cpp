@@ -110,7 +110,8 @@ TEST(RankForContributionRatio, RejectsBadInput) {
   EXPECT_THROW(g::rankForContributionRatio(Eigen::VectorXf(), 0.5), std::invalid_argument);
   EXPECT_THROW(g::rankForContributionRatio(spectrum({1, -1}), 0.5), std::invalid_argument);
   EXPECT_THROW(g::rankForContributionRatio(spectrum({0, 0}), 0.5), std::invalid_argument);
-  EXPECT_THROW(g::rankForContributionRatio(spectrum({1, std::nanf("")}), 0.5), std::invalid_argument);
+  EXPECT_THROW(g::rankForContributionRatio(spectrum({1, std::nanf("")}), 0.5),
+               std::invalid_argument);
   EXPECT_THROW(g::contributionRatioOf(s, 5), std::invalid_argument);
   EXPECT_THROW(g::contributionRatioOf(s, -1), std::invalid_argument);
   try {
@@ -133,8 +134,8 @@ TEST(RmsApproximationErrorCurve, TailOfTheSpectrum) {
 TEST(EigenBank, TrainingGridCoversTheHandRange) {
   const g::EigenBank bank = coarseBank();
   const g::TrainingGrid& grid = bank.grid();
-  EXPECT_EQ(grid.n_widths, 9);  // 20..60 mm by 5 mm
-  EXPECT_EQ(grid.n_angles, 36); // 0..175° by 5°
+  EXPECT_EQ(grid.n_widths, 9);   // 20..60 mm by 5 mm
+  EXPECT_EQ(grid.n_angles, 36);  // 0..175° by 5°
   EXPECT_EQ(grid.states(), 324);
   EXPECT_NEAR(grid.width_min_m, 0.02, 1e-12);
   EXPECT_NEAR(grid.widthMax_m(), 0.06, 1e-12);
@@ -171,14 +172,16 @@ TEST(EigenBank, DecompositionIsOrthonormalAndProjectsTheTemplates) {
   EXPECT_LT((gram - Eigen::MatrixXf::Identity(n, n)).cwiseAbs().maxCoeff(), 1e-4f);
   // Deterministic signs: every eigen template sums to >= 0 up to rounding.
   for (int i = 0; i < n; ++i)
-    EXPECT_GE(s.templates.col(i).sum(), -1e-3f * s.templates.col(i).lpNorm<1>()) << "component " << i;
+    EXPECT_GE(s.templates.col(i).sum(), -1e-3f * s.templates.col(i).lpNorm<1>())
+        << "component " << i;
 
   // δ(state) = Uᵀ H(state) for templates rendered directly.
   const g::TemplateBank templates(bank.hand(), bank.resolution_m());
   for (int state : {0, 37, 200, 323}) {
     const int a = state / bank.grid().n_angles, b = state % bank.grid().n_angles;
     const g::TemplatePair p = templates.render({bank.grid().width_m(a), bank.grid().angle_rad(b)});
-    const Eigen::Map<const Eigen::VectorXf> h(p.contact.ptr<float>(), p.contact.rows * p.contact.cols);
+    const Eigen::Map<const Eigen::VectorXf> h(p.contact.ptr<float>(),
+                                              p.contact.rows * p.contact.cols);
     const Eigen::VectorXf expected = s.templates.transpose() * h;
     EXPECT_LT((expected - s.delta.col(state)).cwiseAbs().maxCoeff(), 1e-3f) << "state " << state;
   }
@@ -212,7 +215,8 @@ TEST(EigenBank, ExplicitCountOverridesTheRatio) {
   EXPECT_EQ(bank.requestedEigenCount(), 7);
   EXPECT_EQ(bank.contributionRatio(), 0.0);
   const g::EigenBank by_ratio = coarseBank(0, 0.8);
-  EXPECT_EQ(by_ratio.contact().count(), g::rankForContributionRatio(by_ratio.contact().singular_values, 0.8));
+  EXPECT_EQ(by_ratio.contact().count(),
+            g::rankForContributionRatio(by_ratio.contact().singular_values, 0.8));
   EXPECT_EQ(by_ratio.collision().count(),
             g::rankForContributionRatio(by_ratio.collision().singular_values, 0.8));
   EXPECT_GT(by_ratio.contact().count(), coarseBank(0, 0.5).contact().count());
@@ -224,18 +228,20 @@ TEST(EigenBank, DefaultHandsAtTwoMillimetres) {
     g::EigenBankOptions o;
     const g::EigenBank bank = g::EigenBank::build(hand, o);
     const double ratio = g::defaultContributionRatio(hand.type());
-    EXPECT_EQ(bank.contact().count(), g::rankForContributionRatio(bank.contact().singular_values, ratio));
+    EXPECT_EQ(bank.contact().count(),
+              g::rankForContributionRatio(bank.contact().singular_values, ratio));
     EXPECT_EQ(bank.collision().count(),
               g::rankForContributionRatio(bank.collision().singular_values, ratio));
     EXPECT_EQ(bank.grid().states(), hand.type() == g::HandType::Parallel ? 324 : 216);
     const Eigen::VectorXd et = bank.approximationErrors(g::TemplateMatrix::Contact);
     const Eigen::VectorXd ec = bank.approximationErrors(g::TemplateMatrix::Collision);
-    std::printf("[ report ] %s hand, 2 mm cells, %d px templates, %d states, ratio %.2f: "
-                "%d contact / %d collision components; eq. 12 error mean/max contact %.2f/%.2f, "
-                "collision %.2f/%.2f cells\n",
-                hand.typeName().c_str(), bank.size_px(), bank.grid().states(), ratio,
-                bank.contact().count(), bank.collision().count(), et.mean(), et.maxCoeff(), ec.mean(),
-                ec.maxCoeff());
+    std::printf(
+        "[ report ] %s hand, 2 mm cells, %d px templates, %d states, ratio %.2f: "
+        "%d contact / %d collision components; eq. 12 error mean/max contact %.2f/%.2f, "
+        "collision %.2f/%.2f cells\n",
+        hand.typeName().c_str(), bank.size_px(), bank.grid().states(), ratio,
+        bank.contact().count(), bank.collision().count(), et.mean(), et.maxCoeff(), ec.mean(),
+        ec.maxCoeff());
     EXPECT_LT(et.mean(), bank.approximationErrors(g::TemplateMatrix::Contact, 0).mean());
     EXPECT_LT(ec.mean(), bank.approximationErrors(g::TemplateMatrix::Collision, 0).mean());
   }
@@ -422,7 +428,8 @@ TEST(BankCommand, BuildInfoPlotAndErrors) {
     const int status = std::system(command.c_str());
     return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   };
-  ASSERT_EQ(run("bank build --hand " + hand + " --resolution-mm 4 --eigen-count 9 --out " + bank), 0)
+  ASSERT_EQ(run("bank build --hand " + hand + " --resolution-mm 4 --eigen-count 9 --out " + bank),
+            0)
       << readBytes(err);
   const g::EigenBank loaded = g::EigenBank::load(bank);
   EXPECT_EQ(loaded.hand(), g::HandModel::fromFile(hand));
@@ -448,7 +455,9 @@ TEST(BankCommand, BuildInfoPlotAndErrors) {
   writeBytes(bank, readBytes(bank).substr(0, 100));
   EXPECT_EQ(run("bank info " + bank), 1);
   EXPECT_NE(readBytes(err).find("truncated"), std::string::npos) << readBytes(err);
-  EXPECT_EQ(run("bank build --hand " + hand + " --contribution-ratio 0.5 --eigen-count 3 --out " + bank), 2);
+  EXPECT_EQ(
+      run("bank build --hand " + hand + " --contribution-ratio 0.5 --eigen-count 3 --out " + bank),
+      2);
   EXPECT_EQ(run("bank build --hand " + hand + ".missing --out " + bank), 1);
   EXPECT_EQ(run("bank build --hand " + hand), 2);  // --out is required
   fs::remove(bank);
@@ -462,7 +471,8 @@ TEST(BankCommand, BuildInfoPlotAndErrors) {
 // with the same matrices; a corrupted file is rebuilt and replaced, and
 // use_cache = false always builds.
 TEST(BankCache, BuiltOnceThenMemoryThenDiskAndACorruptFileIsRebuilt) {
-  const fs::path dir = fs::temp_directory_path() / ("graspability_bank_cache_" + std::to_string(::getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("graspability_bank_cache_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   const g::HandModel hand = g::HandModel::parallel(0.010, 0.020, 0.020, 0.060, 0.030);
   g::EigenEngineOptions options;

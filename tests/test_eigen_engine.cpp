@@ -42,13 +42,14 @@ g::HeightMap blocksMap(double res, int rows, int cols, unsigned seed) {
     const cv::Rect r(uc(rng), ur(rng), us(rng), us(rng));
     map.height_m(r & cv::Rect(0, 0, cols, rows)).setTo(uh(rng));
   }
-  for (int k = 0; k < 10; ++k) map.height_m.at<float>(ur(rng), uc(rng)) = std::numeric_limits<float>::quiet_NaN();
+  for (int k = 0; k < 10; ++k)
+    map.height_m.at<float>(ur(rng), uc(rng)) = std::numeric_limits<float>::quiet_NaN();
   return map;
 }
 
 /// A box of lx × ly × hz metres rotated by angle_deg about its centre (cx, cy), on a floor at 0.
-g::HeightMap boxMap(double res, double width_m, double height_m, double angle_deg, double cx, double cy,
-                    double lx, double ly, double hz) {
+g::HeightMap boxMap(double res, double width_m, double height_m, double angle_deg, double cx,
+                    double cy, double lx, double ly, double hz) {
   g::HeightMap map;
   map.frame.resolution_m = res;
   const int cols = static_cast<int>(std::lround(width_m / res));
@@ -59,7 +60,8 @@ g::HeightMap boxMap(double res, double width_m, double height_m, double angle_de
     for (int c = 0; c < cols; ++c) {
       const double x = (c + 0.5) * res - cx, y = (r + 0.5) * res - cy;
       const double u = ca * x + sa * y, v = -sa * x + ca * y;
-      if (std::abs(u) <= lx / 2 && std::abs(v) <= ly / 2) map.height_m.at<float>(r, c) = static_cast<float>(hz);
+      if (std::abs(u) <= lx / 2 && std::abs(v) <= ly / 2)
+        map.height_m.at<float>(r, c) = static_cast<float>(hz);
     }
   }
   return map;
@@ -68,7 +70,8 @@ g::HeightMap boxMap(double res, double width_m, double height_m, double angle_de
 std::vector<g::LevelMasks> masksFor(const g::HeightMap& map, const g::HandModel& hand, int pad,
                                     std::initializer_list<double> levels) {
   std::vector<g::LevelMasks> out;
-  for (double h : levels) out.push_back(g::makeLevelMasks(map, h, hand.insertionDepth_m(), pad, true));
+  for (double h : levels)
+    out.push_back(g::makeLevelMasks(map, h, hand.insertionDepth_m(), pad, true));
   return out;
 }
 
@@ -91,13 +94,15 @@ double rmsDiff(const cv::Mat& a, const cv::Mat& b) {
   return cv::norm(a, b, cv::NORM_L2) / std::sqrt(static_cast<double>(a.total()));
 }
 
-std::vector<Eigen::Vector2d> fingertips(const g::HandModel& hand, const g::Candidate& c, double res) {
+std::vector<Eigen::Vector2d> fingertips(const g::HandModel& hand, const g::Candidate& c,
+                                        double res) {
   std::vector<Eigen::Vector2d> tips = hand.fingertipPositions(c.state);
   for (auto& p : tips) p += Eigen::Vector2d(c.col * res, c.row * res);
   return tips;
 }
 
-std::shared_ptr<const g::EigenBank> bankOf(const g::HandModel& hand, double res, int count, double ratio = 0) {
+std::shared_ptr<const g::EigenBank> bankOf(const g::HandModel& hand, double res, int count,
+                                           double ratio = 0) {
   g::EigenBankOptions o;
   o.resolution_m = res;
   o.eigen_count = count;
@@ -108,7 +113,8 @@ std::shared_ptr<const g::EigenBank> bankOf(const g::HandModel& hand, double res,
 }  // namespace
 
 TEST(Method, NamesRoundTrip) {
-  for (auto m : {g::Method::Exact, g::Method::EigenGrid, g::Method::EigenLinear, g::Method::EigenFit})
+  for (auto m :
+       {g::Method::Exact, g::Method::EigenGrid, g::Method::EigenLinear, g::Method::EigenFit})
     EXPECT_EQ(g::methodFromString(g::toString(m)), m);
   EXPECT_EQ(g::toString(g::Method::EigenFit), "eigen-fit");
   try {
@@ -145,8 +151,8 @@ TEST(EigenEngine, FullRankMatchesTheExactEngine) {
       }
       EXPECT_NEAR(engine->contactArea(state), exact->contactArea(state), 1e-3);
     }
-    std::printf("[ report ] full rank (%s): max |T' - T|, |C' - C| = %.2e cells\n", engine->name().c_str(),
-                worst);
+    std::printf("[ report ] full rank (%s): max |T' - T|, |C' - C| = %.2e cells\n",
+                engine->name().c_str(), worst);
     EXPECT_LT(worst, 2e-3);
   }
 }
@@ -194,16 +200,21 @@ TEST(EigenEngine, WindowResponsesAreCropsOfTheFullMaps) {
   const g::HandState state{0.0333, 0.4};
   const Maps full = collect(*engine, state);
   cv::Mat t, c;
-  for (const cv::Rect& w : {cv::Rect(0, 0, 40, 30), cv::Rect(5, 7, 11, 9), cv::Rect(39, 29, 1, 1)}) {
+  for (const cv::Rect& w :
+       {cv::Rect(0, 0, 40, 30), cv::Rect(5, 7, 11, 9), cv::Rect(39, 29, 1, 1)}) {
     engine->windowResponses(state, 1, w, t, c);
     ASSERT_EQ(t.size(), w.size());
     EXPECT_LT(maxAbsDiff(t, full.t[1](w)), 1e-4);
     EXPECT_LT(maxAbsDiff(c, full.c[1](w)), 1e-4);
   }
-  EXPECT_THROW(engine->windowResponses(state, 2, cv::Rect(0, 0, 2, 2), t, c), std::invalid_argument);
-  EXPECT_THROW(engine->windowResponses(state, -1, cv::Rect(0, 0, 2, 2), t, c), std::invalid_argument);
-  EXPECT_THROW(engine->windowResponses(state, 0, cv::Rect(35, 0, 6, 2), t, c), std::invalid_argument);
-  EXPECT_THROW(engine->windowResponses(state, 0, cv::Rect(0, 0, 0, 2), t, c), std::invalid_argument);
+  EXPECT_THROW(engine->windowResponses(state, 2, cv::Rect(0, 0, 2, 2), t, c),
+               std::invalid_argument);
+  EXPECT_THROW(engine->windowResponses(state, -1, cv::Rect(0, 0, 2, 2), t, c),
+               std::invalid_argument);
+  EXPECT_THROW(engine->windowResponses(state, 0, cv::Rect(35, 0, 6, 2), t, c),
+               std::invalid_argument);
+  EXPECT_THROW(engine->windowResponses(state, 0, cv::Rect(0, 0, 0, 2), t, c),
+               std::invalid_argument);
 }
 
 TEST(EigenEngine, ConcurrentResponsesEqualSequentialOnes) {
@@ -286,7 +297,8 @@ TEST(EigenEngine, RejectsBadLevels) {
   auto good = masksFor(map, hand, engine->padPx(), {0.05, 0.04});
 
   auto wrong_size = good;
-  wrong_size[1].contact = cv::Mat(good[1].contact.rows + 1, good[1].contact.cols, CV_32F, cv::Scalar(0));
+  wrong_size[1].contact =
+      cv::Mat(good[1].contact.rows + 1, good[1].contact.cols, CV_32F, cv::Scalar(0));
   wrong_size[1].collision = wrong_size[1].contact.clone();
   EXPECT_THROW(engine->setLevels(wrong_size), std::invalid_argument);
   auto mismatched = good;
@@ -300,7 +312,8 @@ TEST(EigenEngine, RejectsBadLevels) {
   with_nan[0].collision.at<float>(3, 4) = std::numeric_limits<float>::quiet_NaN();
   EXPECT_THROW(engine->setLevels(with_nan), std::invalid_argument);
   // Infinities, in the last cell of a mask that is a view (rows apart).
-  for (float bad : {std::numeric_limits<float>::infinity(), -std::numeric_limits<float>::infinity()}) {
+  for (float bad :
+       {std::numeric_limits<float>::infinity(), -std::numeric_limits<float>::infinity()}) {
     auto with_inf = good;
     cv::Mat wide(good[0].contact.rows, good[0].contact.cols + 3, CV_32F, cv::Scalar(0));
     good[0].contact.copyTo(wide(cv::Rect(0, 0, good[0].contact.cols, good[0].contact.rows)));
@@ -337,15 +350,18 @@ TEST(MakeEngine, BuildsOrLoadsAndChecksTheBank) {
     EXPECT_EQ(e->resolution_m(), res);
   }
 
-  const std::string path = (fs::temp_directory_path() / ("graspability_test_eigen_engine_" +
-                                std::to_string(static_cast<long>(::getpid())) + ".bank"))
+  const std::string path =
+      (fs::temp_directory_path() / ("graspability_test_eigen_engine_" +
+                                    std::to_string(static_cast<long>(::getpid())) + ".bank"))
           .string();
-  g::EigenBank::build(hand, [] {
-    g::EigenBankOptions o;
-    o.resolution_m = 0.004;
-    o.eigen_count = 12;
-    return o;
-  }()).save(path);
+  g::EigenBank::build(hand,
+                      [] {
+                        g::EigenBankOptions o;
+                        o.resolution_m = 0.004;
+                        o.eigen_count = 12;
+                        return o;
+                      }())
+      .save(path);
   g::EigenEngineOptions options;
   options.bank_path = path;
   const auto loaded = g::makeEngine(g::Method::EigenFit, hand, res, options);
@@ -359,7 +375,8 @@ TEST(MakeEngine, BuildsOrLoadsAndChecksTheBank) {
   const auto levels = masksFor(map, hand, loaded->padPx(), {0.05});
   loaded->setLevels(levels);
   rebuilt->setLevels(levels);
-  EXPECT_EQ(maxAbsDiff(collect(*loaded, {0.031, 0.2}).t[0], collect(*rebuilt, {0.031, 0.2}).t[0]), 0.0);
+  EXPECT_EQ(maxAbsDiff(collect(*loaded, {0.031, 0.2}).t[0], collect(*rebuilt, {0.031, 0.2}).t[0]),
+            0.0);
 
   try {
     g::makeEngine(g::Method::EigenFit, threeFingerHand(), res, options);
@@ -422,18 +439,21 @@ TEST(EigenEngine, BestGraspOnABoxAgreesWithTheExactEngine) {
     double error = std::numeric_limits<double>::infinity();
     for (const auto& r : reference) {
       if (r.score < 0.999 * reference[0].score) break;
-      error = std::min(error, g::detectionError(fingertips(c.hand, r, res), fingertips(c.hand, detected[0], res)));
+      error = std::min(error, g::detectionError(fingertips(c.hand, r, res),
+                                                fingertips(c.hand, detected[0], res)));
     }
-    std::printf("[ report ] %s hand: exact best d %.0f mm θ %.0f° G %.3f; eigen-fit best d %.0f mm θ %.0f° "
-                "G %.3f; detection error %.2f mm\n",
-                c.hand.typeName().c_str(), reference[0].state.opening_width_m * 1e3,
-                reference[0].state.angle_rad * 180 / M_PI, reference[0].score,
-                detected[0].state.opening_width_m * 1e3, detected[0].state.angle_rad * 180 / M_PI,
-                detected[0].score, error * 1e3);
+    std::printf(
+        "[ report ] %s hand: exact best d %.0f mm θ %.0f° G %.3f; eigen-fit best d %.0f mm θ %.0f° "
+        "G %.3f; detection error %.2f mm\n",
+        c.hand.typeName().c_str(), reference[0].state.opening_width_m * 1e3,
+        reference[0].state.angle_rad * 180 / M_PI, reference[0].score,
+        detected[0].state.opening_width_m * 1e3, detected[0].state.angle_rad * 180 / M_PI,
+        detected[0].score, error * 1e3);
     g::HandState turned = reference[0].state;
     turned.angle_rad += params.angle_step_rad;
     const double bound = g::detectionError(c.hand.fingertipPositions(reference[0].state),
-                                           c.hand.fingertipPositions(turned)) + 1e-4;
+                                           c.hand.fingertipPositions(turned)) +
+                         1e-4;
     EXPECT_LE(error, bound) << "bound " << bound * 1e3 << " mm";
   }
 }

@@ -39,7 +39,8 @@ Eigen::MatrixXf sample(const g::TrainingGrid& grid, int rows, const Fn& f) {
   for (int i = 0; i < rows; ++i)
     for (int a = 0; a < grid.n_widths; ++a)
       for (int b = 0; b < grid.n_angles; ++b)
-        delta(i, a * grid.n_angles + b) = static_cast<float>(f(i, grid.width_m(a), grid.angle_rad(b)));
+        delta(i, a * grid.n_angles + b) =
+            static_cast<float>(f(i, grid.width_m(a), grid.angle_rad(b)));
   return delta;
 }
 
@@ -80,7 +81,8 @@ TEST(GridModel, NearestTrainingStateWithPeriodicAngles) {
       model->evaluate(grid.width_m(a), grid.angle_rad(b), out);
       EXPECT_EQ(out, delta.col(s));
       // Within half a step it snaps to the same state; one period later as well.
-      model->evaluate(grid.width_m(a) + 0.4 * grid.width_step_m, grid.angle_rad(b) - 0.4 * step, out);
+      model->evaluate(grid.width_m(a) + 0.4 * grid.width_step_m, grid.angle_rad(b) - 0.4 * step,
+                      out);
       EXPECT_EQ(out, delta.col(s));
       model->evaluate(grid.width_m(a), grid.angle_rad(b) + 3 * M_PI, out);
       EXPECT_EQ(out, delta.col(s));
@@ -98,7 +100,9 @@ TEST(GridModel, NearestTrainingStateWithPeriodicAngles) {
 TEST(BilinearModel, InterpolatesLinearlyAndPeriodically) {
   const g::TrainingGrid grid = makeGrid(5, 12);
   // Values that are linear in d for fixed θ; in θ, any values (periodic).
-  const Fn f = [](int i, double d, double t) { return (i + 1) * (3.0 + 50.0 * d) * std::cos(2 * t + i); };
+  const Fn f = [](int i, double d, double t) {
+    return (i + 1) * (3.0 + 50.0 * d) * std::cos(2 * t + i);
+  };
   const Eigen::MatrixXf delta = sample(grid, 2, f);
   const auto model = g::makeEigenfunctionModel(g::EigenfunctionKind::Bilinear, delta, grid);
   Eigen::VectorXf out;
@@ -137,7 +141,8 @@ TEST(ContinuousModel, ReproducesFunctionsInItsBasis) {
   };
   const Eigen::MatrixXf delta = sample(grid, 3, f);
   double rms = -1;
-  const auto model = g::makeEigenfunctionModel(g::EigenfunctionKind::Continuous, delta, grid, 4, 12, &rms);
+  const auto model =
+      g::makeEigenfunctionModel(g::EigenfunctionKind::Continuous, delta, grid, 4, 12, &rms);
   EXPECT_EQ(model->kind(), g::EigenfunctionKind::Continuous);
   EXPECT_EQ(model->count(), 3);
   EXPECT_LT(rms, 1e-5);
@@ -150,7 +155,9 @@ TEST(ContinuousModel, ReproducesFunctionsInItsBasis) {
     for (int i = 0; i < 3; ++i) EXPECT_NEAR(out[i], f(i, d, t), 1e-4) << "d " << d << " θ " << t;
   }
   // A function outside the basis leaves a residual.
-  const Fn rough = [](int, double d, double t) { return std::abs(std::sin(9 * t)) + (d > 0.041 ? 1 : 0); };
+  const Fn rough = [](int, double d, double t) {
+    return std::abs(std::sin(9 * t)) + (d > 0.041 ? 1 : 0);
+  };
   double rough_rms = 0;
   g::makeEigenfunctionModel(g::EigenfunctionKind::Continuous, sample(grid, 1, rough), grid, 4, 12,
                             &rough_rms);
@@ -161,7 +168,9 @@ TEST(ContinuousModel, PeriodIsTheHandSymmetry) {
   // 120° period (three-finger hand): a function of period 120° is fitted exactly
   // and the model repeats every 120°.
   const g::TrainingGrid grid = makeGrid(5, 24, 2 * M_PI / 3);
-  const Fn f = [](int, double d, double t) { return d * 10 + std::sin(3 * t) + 0.5 * std::cos(6 * t); };
+  const Fn f = [](int, double d, double t) {
+    return d * 10 + std::sin(3 * t) + 0.5 * std::cos(6 * t);
+  };
   const auto model =
       g::makeEigenfunctionModel(g::EigenfunctionKind::Continuous, sample(grid, 1, f), grid, 2, 4);
   Eigen::VectorXf a, b;
@@ -213,8 +222,9 @@ TEST(ContinuousModel, UnderdeterminedFitsAreRejected) {
   // Bad orders.
   EXPECT_THROW(g::makeEigenfunctionModel(g::EigenfunctionKind::Continuous, delta9x24, grid, -2, 3),
                std::invalid_argument);
-  EXPECT_THROW(g::makeEigenfunctionModel(g::EigenfunctionKind::Continuous, delta9x24, grid, 2, 1000),
-               std::invalid_argument);
+  EXPECT_THROW(
+      g::makeEigenfunctionModel(g::EigenfunctionKind::Continuous, delta9x24, grid, 2, 1000),
+      std::invalid_argument);
 }
 
 TEST(EigenfunctionModel, RejectsBadInput) {
@@ -235,7 +245,8 @@ TEST(EigenfunctionModel, RejectsBadInput) {
     EXPECT_THROW(g::makeEigenfunctionModel(kind, delta, no_step, 1, 1), std::invalid_argument);
     const auto model = g::makeEigenfunctionModel(kind, delta, grid, 1, 1);
     Eigen::VectorXf out;
-    EXPECT_THROW(model->evaluate(std::numeric_limits<double>::quiet_NaN(), 0, out), std::invalid_argument);
+    EXPECT_THROW(model->evaluate(std::numeric_limits<double>::quiet_NaN(), 0, out),
+                 std::invalid_argument);
     EXPECT_THROW(model->evaluate(0.03, std::numeric_limits<double>::infinity(), out),
                  std::invalid_argument);
   }
@@ -264,18 +275,22 @@ OffGridErrors offGridErrors(const g::HandModel& hand, double ratio, g::TemplateM
   const g::EigenBank bank = g::EigenBank::build(hand, options);
   const g::TemplateBank templates(hand, options.resolution_m);
   const double period = hand.symmetryPeriod_rad();
-  std::vector<g::HandState> states = {{0.0225, 2.5 * M_PI / 180}, {0.0325, 12.5 * M_PI / 180},
-                                      {0.0475, 47.5 * M_PI / 180}, {0.0575, 101.0 * M_PI / 180}};
+  std::vector<g::HandState> states = {{0.0225, 2.5 * M_PI / 180},
+                                      {0.0325, 12.5 * M_PI / 180},
+                                      {0.0475, 47.5 * M_PI / 180},
+                                      {0.0575, 101.0 * M_PI / 180}};
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> ud(0.02, 0.06), ut(0, period);
   for (int k = 0; k < 16; ++k) states.push_back({ud(rng), ut(rng)});
 
   const g::EigenSet& set = bank.set(which);
-  const auto bilinear = g::makeEigenfunctionModel(g::EigenfunctionKind::Bilinear, set.delta, bank.grid());
+  const auto bilinear =
+      g::makeEigenfunctionModel(g::EigenfunctionKind::Bilinear, set.delta, bank.grid());
   OffGridErrors e;
   e.count = set.count();
-  const auto fit = g::makeEigenfunctionModel(g::EigenfunctionKind::Continuous, set.delta, bank.grid(),
-                                             g::kAutoFitOrder, g::kAutoFitOrder, &e.fit_rms);
+  const auto fit =
+      g::makeEigenfunctionModel(g::EigenfunctionKind::Continuous, set.delta, bank.grid(),
+                                g::kAutoFitOrder, g::kAutoFitOrder, &e.fit_rms);
   Eigen::VectorXf db, df;
   for (const g::HandState& s : states) {
     const g::TemplatePair p = templates.render(s);
@@ -291,14 +306,16 @@ OffGridErrors offGridErrors(const g::HandModel& hand, double ratio, g::TemplateM
     e.truncation += (hv - set.templates * projection).squaredNorm();
   }
   const double n = static_cast<double>(states.size());
-  for (double* v : {&e.model_bilinear, &e.model_fit, &e.total_bilinear, &e.total_fit, &e.truncation})
+  for (double* v :
+       {&e.model_bilinear, &e.model_fit, &e.total_bilinear, &e.total_fit, &e.truncation})
     *v = std::sqrt(*v / n);
-  std::printf("[ report ] %s %s, ratio %.2f, N = %d, %zu off-grid states: RMS eq. 12 error bilinear %.3f, "
-              "continuous %.3f (truncation alone %.3f); eigenfunction error bilinear %.3f, continuous "
-              "%.3f cells; fit RMS residual on the grid %.4f\n",
-              hand.typeName().c_str(), which == g::TemplateMatrix::Contact ? "contact" : "collision", ratio,
-              e.count, states.size(), e.total_bilinear, e.total_fit, e.truncation, e.model_bilinear,
-              e.model_fit, e.fit_rms);
+  std::printf(
+      "[ report ] %s %s, ratio %.2f, N = %d, %zu off-grid states: RMS eq. 12 error bilinear %.3f, "
+      "continuous %.3f (truncation alone %.3f); eigenfunction error bilinear %.3f, continuous "
+      "%.3f cells; fit RMS residual on the grid %.4f\n",
+      hand.typeName().c_str(), which == g::TemplateMatrix::Contact ? "contact" : "collision", ratio,
+      e.count, states.size(), e.total_bilinear, e.total_fit, e.truncation, e.model_bilinear,
+      e.model_fit, e.fit_rms);
   return e;
 }
 
@@ -327,7 +344,8 @@ TEST(EigenfunctionModelsOffGrid, BothModelsStayCloseToTheSpanAtTheDefaultRatio) 
   for (const g::HandModel& hand : {g::HandModel::parallel(0.01, 0.02, 0.02, 0.06, 0.03),
                                    g::HandModel::threeFinger(0.01, 0.015, 0.02, 0.06, 0.03)}) {
     for (g::TemplateMatrix which : {g::TemplateMatrix::Contact, g::TemplateMatrix::Collision}) {
-      const OffGridErrors e = offGridErrors(hand, g::defaultContributionRatio(hand.type()), which, 13);
+      const OffGridErrors e =
+          offGridErrors(hand, g::defaultContributionRatio(hand.type()), which, 13);
       EXPECT_LT(e.total_fit, 1.25 * e.truncation);
       EXPECT_LT(e.total_bilinear, 1.25 * e.truncation);
       EXPECT_LT(e.fit_rms, 0.5 * e.model_fit + 1e-3);  // the fit is not merely interpolating

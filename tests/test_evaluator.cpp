@@ -131,12 +131,18 @@ TEST(LevelMasks, UnknownBackgroundAndPadding) {
     }
     auto t = [&](int r, int c) { return m.contact.at<float>(r + pad, c + pad); };
     auto col = [&](int r, int c) { return m.collision.at<float>(r + pad, c + pad); };
-    EXPECT_EQ(t(0, 0), 1.0f);  EXPECT_EQ(col(0, 0), 1.0f);   // 0.05: above h
-    EXPECT_EQ(t(0, 1), 0.0f);  EXPECT_EQ(col(0, 1), 1.0f);   // 0.02: between h − w and h
-    EXPECT_EQ(t(0, 2), 0.0f);  EXPECT_EQ(col(0, 2), unk);    // unknown
-    EXPECT_EQ(t(1, 0), 0.0f);  EXPECT_EQ(col(1, 0), 0.0f);   // floor
-    EXPECT_EQ(t(1, 1), 0.0f);  EXPECT_EQ(col(1, 1), 1.0f);   // background: never contact
-    EXPECT_EQ(t(1, 2), 1.0f);  EXPECT_EQ(col(1, 2), 1.0f);   // exactly... >= h
+    EXPECT_EQ(t(0, 0), 1.0f);
+    EXPECT_EQ(col(0, 0), 1.0f);  // 0.05: above h
+    EXPECT_EQ(t(0, 1), 0.0f);
+    EXPECT_EQ(col(0, 1), 1.0f);  // 0.02: between h − w and h
+    EXPECT_EQ(t(0, 2), 0.0f);
+    EXPECT_EQ(col(0, 2), unk);  // unknown
+    EXPECT_EQ(t(1, 0), 0.0f);
+    EXPECT_EQ(col(1, 0), 0.0f);  // floor
+    EXPECT_EQ(t(1, 1), 0.0f);
+    EXPECT_EQ(col(1, 1), 1.0f);  // background: never contact
+    EXPECT_EQ(t(1, 2), 1.0f);
+    EXPECT_EQ(col(1, 2), 1.0f);  // exactly... >= h
   }
   EXPECT_THROW(gr::makeLevelMasks(map, h, w, -1, true), std::invalid_argument);
   EXPECT_THROW(gr::makeLevelMasks(map, std::nan(""), w, 1, true), std::invalid_argument);
@@ -157,9 +163,13 @@ TEST(LevelMasks, VariableInsertionFollowsTheRuleOnEveryCell) {
   std::mt19937 rng(7);
   const int rows = 23, cols = 37, pad = 3;
   const float level = 0.04f;
-  std::vector<float> special{kNaN, std::numeric_limits<float>::infinity(),
-                             -std::numeric_limits<float>::infinity(), level, level - 0.015f,
-                             0.0f, -0.0f};
+  std::vector<float> special{kNaN,
+                             std::numeric_limits<float>::infinity(),
+                             -std::numeric_limits<float>::infinity(),
+                             level,
+                             level - 0.015f,
+                             0.0f,
+                             -0.0f};
   std::uniform_real_distribution<float> height(-0.01f, 0.08f);
   gr::HeightMap map;
   map.height_m.create(rows, cols, CV_32F);
@@ -169,8 +179,9 @@ TEST(LevelMasks, VariableInsertionFollowsTheRuleOnEveryCell) {
   for (int r = 0; r < rows; ++r) {
     for (int c = 0; c < cols; ++c) {
       const int pick = static_cast<int>(rng() % 12);
-      map.height_m.at<float>(r, c) =
-          pick < static_cast<int>(special.size()) ? special[static_cast<std::size_t>(pick)] : height(rng);
+      map.height_m.at<float>(r, c) = pick < static_cast<int>(special.size())
+                                         ? special[static_cast<std::size_t>(pick)]
+                                         : height(rng);
       map.background.at<unsigned char>(r, c) = rng() % 5 == 0 ? 1 : 0;
       map.support_m.at<float>(r, c) = height(rng) * 0.5f;
       map.unknown_ceiling_m.at<float>(r, c) = height(rng);
@@ -197,15 +208,16 @@ TEST(LevelMasks, VariableInsertionFollowsTheRuleOnEveryCell) {
           const float clearance = static_cast<float>(p.floor_clearance_m);
           for (int r = 0; r < rows; ++r) {
             for (int c = 0; c < cols; ++c) {
-              const float support =
-                  use_support ? m.support_m.at<float>(r, c) : static_cast<float>(p.constant_support_m);
+              const float support = use_support ? m.support_m.at<float>(r, c)
+                                                : static_cast<float>(p.constant_support_m);
               const float stop = std::max(deepest, support + clearance);
               const bool grips = level - stop >= grip - 1e-6f;
               const float h = m.height_m.at<float>(r, c);
               float want_t = 0.0f, want_c = 0.0f;
               if (!std::isfinite(h)) {
                 if (use_ceiling) {
-                  const float unknown_stop = std::max(stop, m.unknown_ceiling_m.at<float>(r, c) + clearance);
+                  const float unknown_stop =
+                      std::max(stop, m.unknown_ceiling_m.at<float>(r, c) + clearance);
                   want_c = level - unknown_stop >= grip - 1e-6f ? 0.0f : 1.0f;
                 } else {
                   want_c = unknown_is_obstacle ? 1.0f : 0.0f;
@@ -215,8 +227,10 @@ TEST(LevelMasks, VariableInsertionFollowsTheRuleOnEveryCell) {
                 want_t = !background && grips && h >= level ? 1.0f : 0.0f;
                 want_c = h >= stop ? 1.0f : 0.0f;
               }
-              ASSERT_EQ(masks.contact.at<float>(r + pad, c + pad), want_t) << r << " " << c << " h " << h;
-              ASSERT_EQ(masks.collision.at<float>(r + pad, c + pad), want_c) << r << " " << c << " h " << h;
+              ASSERT_EQ(masks.contact.at<float>(r + pad, c + pad), want_t)
+                  << r << " " << c << " h " << h;
+              ASSERT_EQ(masks.collision.at<float>(r + pad, c + pad), want_c)
+                  << r << " " << c << " h " << h;
               contact += want_t > 0;
               collision += want_c > 0;
               ++cells;
@@ -236,7 +250,7 @@ TEST(LevelMasks, VariableInsertionFollowsTheRuleOnEveryCell) {
 
 TEST(Levels, FromTopDownWhileFingertipsStayAboveTheFloor) {
   const auto hand = paperHand();  // w = 30 mm
-  gr::SearchParams p;              // Δh = 5 mm
+  gr::SearchParams p;             // Δh = 5 mm
   const auto map = boxMap(40, 40, 10, 10, 0.05);
   const auto levels = gr::makeLevels(map, hand, p);
   // 50, 45, 40, 35 mm; at 30 mm the fingertips would reach the floor.
@@ -412,7 +426,8 @@ TEST(FgeSearch, LabelledBorderIsNotSearchedAndDoesNotChangeTheGrasps) {
   // the map's edge (outside the map is an obstacle).
   const gr::HeightMap plain = boxMap(120, 110, 20, 30, 0.05);
   gr::HeightMap bordered = boxMap(120 + 120, 110 + 120, 20, 30, 0.05);
-  bordered.background = cv::Mat(bordered.height_m.size(), CV_8UC1, cv::Scalar(gr::kBackgroundContainer));
+  bordered.background =
+      cv::Mat(bordered.height_m.size(), CV_8UC1, cv::Scalar(gr::kBackgroundContainer));
   bordered.background(cv::Rect(60, 60, 110, 120)).setTo(0);
   auto engine = gr::makeExactEngine(hand, 0.002);
   const auto states = gr::makeStateGrid(hand, 0.010, 15 * kDeg);
@@ -514,7 +529,8 @@ TEST(FgeSearch, MatchesBruteForcePipelineOnRandomMap) {
             b.at<float>(r, q) = (t.at<float>(r, q) >= bar && c.at<float>(r, q) <= 0.5) ? 1.f : 0.f;
           }
         }
-        cv::GaussianBlur(b, g, cv::Size(2 * half + 1, 2 * half + 1), sigma, sigma, cv::BORDER_CONSTANT);
+        cv::GaussianBlur(b, g, cv::Size(2 * half + 1, 2 * half + 1), sigma, sigma,
+                         cv::BORDER_CONSTANT);
         for (int r = 0; r < g.rows; ++r) {
           for (int q = 0; q < g.cols; ++q) {
             const float v = g.at<float>(r, q);
@@ -523,7 +539,8 @@ TEST(FgeSearch, MatchesBruteForcePipelineOnRandomMap) {
             for (int dr = -1; dr <= 1; ++dr) {
               for (int dq = -1; dq <= 1; ++dq) {
                 const int rr = r + dr, qq = q + dq;
-                if (rr >= 0 && rr < g.rows && qq >= 0 && qq < g.cols && g.at<float>(rr, qq) > v) max = false;
+                if (rr >= 0 && rr < g.rows && qq >= 0 && qq < g.cols && g.at<float>(rr, qq) > v)
+                  max = false;
               }
             }
             if (max) peaks.emplace_back(v, r, q);
@@ -532,7 +549,8 @@ TEST(FgeSearch, MatchesBruteForcePipelineOnRandomMap) {
       });
       std::vector<gr::Candidate> mine;
       for (const auto& c : cands) {
-        if (c.level_index == static_cast<int>(k) && c.state_index == static_cast<int>(s)) mine.push_back(c);
+        if (c.level_index == static_cast<int>(k) && c.state_index == static_cast<int>(s))
+          mine.push_back(c);
       }
       ASSERT_EQ(mine.empty(), peaks.empty()) << "level " << k << " state " << s;
       if (peaks.empty()) continue;
@@ -549,7 +567,8 @@ TEST(FgeSearch, MatchesBruteForcePipelineOnRandomMap) {
           for (int dq = -1; dq <= 1; ++dq) {
             const int rr = r + dr, qq = q + dq;
             if (rr < 0 || rr >= g.rows || qq < 0 || qq >= g.cols) continue;
-            EXPECT_LE(g.at<float>(rr, qq), c.score + 1e-6) << c.col << "," << c.row << " neighbour " << dq << "," << dr;
+            EXPECT_LE(g.at<float>(rr, qq), c.score + 1e-6)
+                << c.col << "," << c.row << " neighbour " << dq << "," << dr;
           }
         }
       }
@@ -570,8 +589,9 @@ class OneCellEngine final : public gr::ResponseEngine {
     levels_ = static_cast<int>(levels.size());
     if (!levels.empty()) size_ = levels.front().contact.size();
   }
-  void responses(const gr::HandState&,
-                 const std::function<void(int, const cv::Mat&, const cv::Mat&)>& sink) const override {
+  void responses(
+      const gr::HandState&,
+      const std::function<void(int, const cv::Mat&, const cv::Mat&)>& sink) const override {
     for (int k = 0; k < levels_; ++k) {
       cv::Mat t = cv::Mat::zeros(size_, CV_32F), c = cv::Mat::zeros(size_, CV_32F);
       if (k == 0) t.at<float>(row_, col_) = 1e6f;
@@ -665,7 +685,9 @@ TEST(FgeSearch, BadParametersThrowNamingTheField) {
   EXPECT_NO_THROW(gr::validateSearchParams(ok));
   expectThrowsNaming([&]() { gr::evaluateGraspability(map, hand, {}, *engine, ok); }, "state");
   expectThrowsNaming(
-      [&]() { gr::evaluateGraspability(map, hand, {gr::HandState{-0.01, 0}}, *engine, ok); },
+      [&]() {
+        gr::evaluateGraspability(map, hand, {gr::HandState{-0.01, 0}}, *engine, ok);
+      },
       "state 0");
   gr::HeightMap other_res = map;
   other_res.frame.resolution_m = 0.001;
@@ -678,7 +700,7 @@ TEST(FgeSearch, BadParametersThrowNamingTheField) {
 // part is grasped across its short side; without a support (the paper's fixed
 // insertion) the fingertips would reach into the floor and nothing is found.
 TEST(FgeSearch, ShallowPartIsGraspedWhenTheFingersStopAboveTheSupport) {
-  const auto hand = paperHand();  // w = 30 mm, min grip 10 mm
+  const auto hand = paperHand();              // w = 30 mm, min grip 10 mm
   auto map = boxMap(100, 100, 15, 50, 0.02);  // 30 × 100 mm, 20 mm tall
   auto engine = gr::makeExactEngine(hand, 0.002);
   gr::SearchParams p;

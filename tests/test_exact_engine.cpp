@@ -87,8 +87,8 @@ TEST(FftFriendlySize, SmallestSmoothMultipleOf16NotBelow) {
 TEST(FftCorrelator, MatchesBruteForceOnRandomImages) {
   std::mt19937 rng(12345);
   // (rows, cols, S): odd and even sizes, primes, template = whole image, S = 1.
-  const std::vector<std::tuple<int, int, int>> cases = {
-      {17, 23, 5}, {40, 31, 11}, {9, 9, 9}, {13, 50, 1}, {61, 47, 21}, {32, 33, 7}};
+  const std::vector<std::tuple<int, int, int>> cases = {{17, 23, 5}, {40, 31, 11}, {9, 9, 9},
+                                                        {13, 50, 1}, {61, 47, 21}, {32, 33, 7}};
   for (const auto& [rows, cols, s] : cases) {
     const cv::Mat img = randomImage(rows, cols, rng);
     const cv::Mat tmpl = randomImage(s, s, rng);
@@ -106,8 +106,7 @@ TEST(FftCorrelator, MatchesBruteForceOnRandomImages) {
     ASSERT_EQ(out.size(), corr.validSize());
     const cv::Mat ref = bruteCorrelate(img, tmpl);
     // Values are up to S² ≈ 441 · 0.25; float FFT error is far below 1e-3 relative.
-    EXPECT_LT(maxAbsDiff(out, ref), 2e-3 * (1 + s * s * 0.25))
-        << rows << "x" << cols << " S=" << s;
+    EXPECT_LT(maxAbsDiff(out, ref), 2e-3 * (1 + s * s * 0.25)) << rows << "x" << cols << " S=" << s;
   }
 }
 
@@ -191,15 +190,15 @@ gr::HeightMap randomHeightMap(int rows, int cols, double res, std::mt19937& rng)
       for (int c = c0; c < std::min(cols, c0 + w); ++c) map.height_m.at<float>(r, c) = z;
     }
   }
-  for (int k = 0; k < 15; ++k) map.height_m.at<float>(rr(rng), cc(rng)) = std::numeric_limits<float>::quiet_NaN();
+  for (int k = 0; k < 15; ++k)
+    map.height_m.at<float>(rr(rng), cc(rng)) = std::numeric_limits<float>::quiet_NaN();
   return map;
 }
 
 /// Direct FGE responses from the map (no padding tricks): template pixel (i, j)
 /// lies on map cell (r + i − R, c + j − R); outside the map contact 0, collision `outside`.
-void directResponses(const gr::HeightMap& map, const gr::TemplatePair& tp, int radius,
-                     double level, double w, bool unknown_is_obstacle, cv::Mat& t_out,
-                     cv::Mat& c_out) {
+void directResponses(const gr::HeightMap& map, const gr::TemplatePair& tp, int radius, double level,
+                     double w, bool unknown_is_obstacle, cv::Mat& t_out, cv::Mat& c_out) {
   t_out.create(map.rows(), map.cols(), CV_64F);
   c_out.create(map.rows(), map.cols(), CV_64F);
   const int s = 2 * radius + 1;
@@ -244,10 +243,11 @@ TEST(ExactEngine, MatchesDirectCorrelationOfRenderedTemplates) {
   const std::vector<double> levels = {0.03, 0.012};
   for (bool unknown_is_obstacle : {true, false}) {
     std::vector<gr::LevelMasks> masks;
-    for (double h : levels) masks.push_back(gr::makeLevelMasks(map, h, w, radius, unknown_is_obstacle));
+    for (double h : levels)
+      masks.push_back(gr::makeLevelMasks(map, h, w, radius, unknown_is_obstacle));
     engine->setLevels(masks);
-    for (const gr::HandState state : {gr::HandState{0.008, 0.0}, gr::HandState{0.013, 0.7},
-                                      gr::HandState{0.016, 2.9}}) {
+    for (const gr::HandState state :
+         {gr::HandState{0.008, 0.0}, gr::HandState{0.013, 0.7}, gr::HandState{0.016, 2.9}}) {
       const gr::TemplatePair tp = bank.render(state);
       EXPECT_NEAR(engine->contactArea(state), cv::sum(tp.contact)[0], 1e-9);
       int calls = 0;
@@ -314,11 +314,16 @@ TEST(ExactEngine, SetLevelsRejectsBadMasks) {
   const auto hand = gr::HandModel::parallel(0.004, 0.006, 0.008, 0.016, 0.01);
   auto engine = gr::makeExactEngine(hand, res);
   const int s = 2 * engine->padPx() + 1;
-  gr::LevelMasks good{0.0, cv::Mat::zeros(s + 3, s + 4, CV_32F), cv::Mat::zeros(s + 3, s + 4, CV_32F)};
-  gr::LevelMasks other_size{0.0, cv::Mat::zeros(s + 4, s + 4, CV_32F), cv::Mat::zeros(s + 4, s + 4, CV_32F)};
-  gr::LevelMasks mismatched{0.0, cv::Mat::zeros(s + 3, s + 4, CV_32F), cv::Mat::zeros(s + 4, s + 4, CV_32F)};
-  gr::LevelMasks wrong_type{0.0, cv::Mat::zeros(s + 3, s + 4, CV_8U), cv::Mat::zeros(s + 3, s + 4, CV_8U)};
-  gr::LevelMasks too_small{0.0, cv::Mat::zeros(s - 1, s + 4, CV_32F), cv::Mat::zeros(s - 1, s + 4, CV_32F)};
+  gr::LevelMasks good{0.0, cv::Mat::zeros(s + 3, s + 4, CV_32F),
+                      cv::Mat::zeros(s + 3, s + 4, CV_32F)};
+  gr::LevelMasks other_size{0.0, cv::Mat::zeros(s + 4, s + 4, CV_32F),
+                            cv::Mat::zeros(s + 4, s + 4, CV_32F)};
+  gr::LevelMasks mismatched{0.0, cv::Mat::zeros(s + 3, s + 4, CV_32F),
+                            cv::Mat::zeros(s + 4, s + 4, CV_32F)};
+  gr::LevelMasks wrong_type{0.0, cv::Mat::zeros(s + 3, s + 4, CV_8U),
+                            cv::Mat::zeros(s + 3, s + 4, CV_8U)};
+  gr::LevelMasks too_small{0.0, cv::Mat::zeros(s - 1, s + 4, CV_32F),
+                           cv::Mat::zeros(s - 1, s + 4, CV_32F)};
   EXPECT_THROW(engine->setLevels({good, other_size}), std::invalid_argument);
   EXPECT_THROW(engine->setLevels({mismatched}), std::invalid_argument);
   EXPECT_THROW(engine->setLevels({wrong_type}), std::invalid_argument);

@@ -120,8 +120,8 @@ TEST(BackProject, FingertipsOfThreeFingerAndRotatedPolygonHands) {
   }
   // A user hand whose finger 0 moves along 0.3 rad: the closing axis follows finger 0.
   const gr::Polygon2d rect = {{0, -0.01}, {0.01, -0.01}, {0.01, 0.01}, {0, 0.01}};
-  const auto poly = gr::HandModel::polygon({gr::Finger{0.3, rect, 0.02}, gr::Finger{0.3 + kPi, rect, 0.02}},
-                                           0.02, 0.06, 0.03, kPi);
+  const auto poly = gr::HandModel::polygon(
+      {gr::Finger{0.3, rect, 0.02}, gr::Finger{0.3 + kPi, rect, 0.02}}, 0.02, 0.06, 0.03, kPi);
   const gr::Candidate cp = candidateAt(22.5, 17.5, 0.04, 0.5, 0.05);
   const gr::Grasp gp = gr::backProject(cp, map, poly);
   EXPECT_TRUE(gp.closing().isApprox(map.frame.planeDirection(0.8), 1e-12));

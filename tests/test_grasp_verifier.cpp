@@ -43,7 +43,8 @@ pcl::PointXYZ handPoint(const gr::HeightMap& map, const gr::Candidate& c, double
   const double yr = std::sin(c.state.angle_rad) * x + std::cos(c.state.angle_rad) * y;
   const Eigen::Vector3d p = map.frame.cellToPoint(c.col + xr / res, c.row + yr / res,
                                                   c.level_m - kHand.insertionDepth_m() + above_m);
-  return pcl::PointXYZ(static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z()));
+  return pcl::PointXYZ(static_cast<float>(p.x()), static_cast<float>(p.y()),
+                       static_cast<float>(p.z()));
 }
 
 gr::Candidate candidate() {
@@ -67,17 +68,19 @@ TEST_P(GraspVerifierTest, FingerAndGapPoints) {
   const gr::Grasp grasp = gr::backProject(c, map, kHand);
   const double d2 = kWidth / 2, fw = 0.01, fb2 = 0.01;
   auto cloud = std::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
-  cloud->push_back(handPoint(map, c, d2 + fw / 2, 0.0, 0.010));        // 0: in finger 0
-  cloud->push_back(handPoint(map, c, -d2 - fw / 2, fb2 / 2, 0.050));   // 1: in finger 1
-  cloud->push_back(handPoint(map, c, d2 + fw + 0.0005, 0.0, 0.010));   // 2: just outside (x)
+  cloud->push_back(handPoint(map, c, d2 + fw / 2, 0.0, 0.010));           // 0: in finger 0
+  cloud->push_back(handPoint(map, c, -d2 - fw / 2, fb2 / 2, 0.050));      // 1: in finger 1
+  cloud->push_back(handPoint(map, c, d2 + fw + 0.0005, 0.0, 0.010));      // 2: just outside (x)
   cloud->push_back(handPoint(map, c, d2 + fw / 2, fb2 + 0.0005, 0.010));  // 3: just outside (y)
-  cloud->push_back(handPoint(map, c, d2 + fw / 2, 0.0, -0.001));       // 4: below the fingertip
-  cloud->push_back(handPoint(map, c, 0.0, 0.0, 0.005));                // 5: gap
-  cloud->push_back(handPoint(map, c, 0.005, -0.005, -0.002));          // 6: gap, below
-  cloud->push_back(pcl::PointXYZ(std::nanf(""), 0.0f, 0.0f));          // 7: not finite
-  cloud->push_back(handPoint(map, c, d2 + 0.001, 0.0, 0.010));         // 8: in finger 0, 1 mm from its contact face
-  cloud->push_back(handPoint(map, c, -d2 - fw / 2, 0.0, 0.001));       // 9: in finger 1, 1 mm above the tip
-  cloud->push_back(handPoint(map, c, 0.0, fb2 + 0.003, 0.02));         // 10: beside the gap
+  cloud->push_back(handPoint(map, c, d2 + fw / 2, 0.0, -0.001));          // 4: below the fingertip
+  cloud->push_back(handPoint(map, c, 0.0, 0.0, 0.005));                   // 5: gap
+  cloud->push_back(handPoint(map, c, 0.005, -0.005, -0.002));             // 6: gap, below
+  cloud->push_back(pcl::PointXYZ(std::nanf(""), 0.0f, 0.0f));             // 7: not finite
+  cloud->push_back(
+      handPoint(map, c, d2 + 0.001, 0.0, 0.010));  // 8: in finger 0, 1 mm from its contact face
+  cloud->push_back(
+      handPoint(map, c, -d2 - fw / 2, 0.0, 0.001));  // 9: in finger 1, 1 mm above the tip
+  cloud->push_back(handPoint(map, c, 0.0, fb2 + 0.003, 0.02));  // 10: beside the gap
 
   gr::GraspVerifier verifier(cloud, nullptr, kHand);
   const gr::GraspCheck check = verifier.check(grasp);
@@ -101,7 +104,8 @@ TEST_P(GraspVerifierTest, FingerAndGapPoints) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Approaches, GraspVerifierTest,
-                         ::testing::Values(Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(0.3, -0.2, 1.0),
+                         ::testing::Values(Eigen::Vector3d(0, 0, 1),
+                                           Eigen::Vector3d(0.3, -0.2, 1.0),
                                            Eigen::Vector3d(1.0, 0.1, 0.2)));
 
 TEST(GraspVerifier, MatchesBruteForceOnRandomPoints) {

@@ -80,7 +80,9 @@ Eigen::Vector2d boxOffset(const gr::Grasp& g, const gr::SceneBox& box) {
           std::abs(in_plane.dot(box.pose.linear().col(1)))};
 }
 
-gr::HandModel threeFinger() { return gr::HandModel::threeFinger(0.010, 0.015, 0.040, 0.100, 0.030); }
+gr::HandModel threeFinger() {
+  return gr::HandModel::threeFinger(0.010, 0.015, 0.040, 0.100, 0.030);
+}
 
 }  // namespace
 
@@ -114,8 +116,8 @@ TEST(GraspabilityEstimation, BoxOnFloorThreeFingerHand) {
   // The bulky-part bar (the box fills half the hexagonal gap): with the default
   // area bar any 50 mm² of contact passes and the three-finger hand's best
   // grasp may turn by up to ~20° on the box (measured; see README, Contact).
-  const auto grasps = detect(cloud, hand, gr::Method::Exact, nullptr, gr::ApproachMode::Fixed, 5,
-                             0.5);
+  const auto grasps =
+      detect(cloud, hand, gr::Method::Exact, nullptr, gr::ApproachMode::Fixed, 5, 0.5);
   ASSERT_FALSE(grasps.empty());
   const gr::Grasp& best = grasps.front();
   const gr::SceneBox& box = scene.boxes.at(0);

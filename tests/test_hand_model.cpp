@@ -40,14 +40,16 @@ void expectYamlError(const std::string& yaml, const std::vector<std::string>& fr
   EXPECT_THROW(HandModel::fromYamlString(yaml, "hands/x.yaml"), std::runtime_error) << yaml;
   const std::string msg = errorOf(yaml);
   EXPECT_EQ(msg.rfind("hands/x.yaml: ", 0), 0u) << msg;
-  for (const auto& f : fragments) EXPECT_NE(msg.find(f), std::string::npos) << "'" << f << "' not in: " << msg;
+  for (const auto& f : fragments)
+    EXPECT_NE(msg.find(f), std::string::npos) << "'" << f << "' not in: " << msg;
 }
 
 const std::string kParallelYaml =
     "type: parallel\nfinger_width_mm: 10\nfinger_breadth_mm: 20\nopening_min_mm: 20\n"
     "opening_max_mm: 60\ninsertion_depth_mm: 30\n";
 
-std::string replaceLine(const std::string& yaml, const std::string& key, const std::string& new_line) {
+std::string replaceLine(const std::string& yaml, const std::string& key,
+                        const std::string& new_line) {
   std::string out;
   std::size_t pos = 0;
   while (pos < yaml.size()) {
@@ -72,11 +74,14 @@ const std::string kPolygonYaml =
     "    polygon_mm: [[0, -8], [6, -12], [14, -12], [14, 12], [6, 12], [0, 8]]\n";
 
 std::string polygonHandWithFinger(const std::string& finger_text) {
-  return "type: polygon\nopening_min_mm: 20\nopening_max_mm: 60\ninsertion_depth_mm: 30\nfingers:\n" +
+  return "type: polygon\nopening_min_mm: 20\nopening_max_mm: 60\ninsertion_depth_mm: "
+         "30\nfingers:\n" +
          finger_text;
 }
 
-Polygon2d rectangle(double w, double b) { return {{0, -b / 2}, {w, -b / 2}, {w, b / 2}, {0, b / 2}}; }
+Polygon2d rectangle(double w, double b) {
+  return {{0, -b / 2}, {w, -b / 2}, {w, b / 2}, {0, b / 2}};
+}
 
 // ---------------------------------------------------------------------------
 // Factories
@@ -139,10 +144,14 @@ TEST(HandModel, FactoriesRejectBadValuesNamingTheParameter) {
   const double nan = std::nan("");
   const double inf = std::numeric_limits<double>::infinity();
   const std::vector<Case> cases = {
-      {-0.01, 0.02, 0.02, 0.06, 0.03, "finger_width_m"},  {0, 0.02, 0.02, 0.06, 0.03, "finger_width_m"},
-      {nan, 0.02, 0.02, 0.06, 0.03, "finger_width_m"},    {0.01, 0, 0.02, 0.06, 0.03, "finger_breadth_m"},
-      {0.01, inf, 0.02, 0.06, 0.03, "finger_breadth_m"},  {0.01, 0.02, -1, 0.06, 0.03, "opening_min_m"},
-      {0.01, 0.02, 0.02, nan, 0.03, "opening_max_m"},     {0.01, 0.02, 0.02, 0.06, 0, "insertion_depth_m"},
+      {-0.01, 0.02, 0.02, 0.06, 0.03, "finger_width_m"},
+      {0, 0.02, 0.02, 0.06, 0.03, "finger_width_m"},
+      {nan, 0.02, 0.02, 0.06, 0.03, "finger_width_m"},
+      {0.01, 0, 0.02, 0.06, 0.03, "finger_breadth_m"},
+      {0.01, inf, 0.02, 0.06, 0.03, "finger_breadth_m"},
+      {0.01, 0.02, -1, 0.06, 0.03, "opening_min_m"},
+      {0.01, 0.02, 0.02, nan, 0.03, "opening_max_m"},
+      {0.01, 0.02, 0.02, 0.06, 0, "insertion_depth_m"},
       {0.01, 0.02, 0.07, 0.06, 0.03, "opening_min_m (0.07) must not exceed opening_max_m"},
       // Finite but absurd sizes: a 200 m finger, and one whose radius overflows.
       {200, 0.02, 0.02, 0.06, 0.03, "at most 100 m is supported"},
@@ -180,9 +189,11 @@ TEST(HandModel, PolygonFactoryRejectsBadFingers) {
   expectError({}, 2 * kPi, "finger list is empty");
   expectError({Finger{0, {{0, 0}, {0.01, 0}}, 0.01}}, 2 * kPi, "at least 3 vertices");
   expectError({Finger{0, {{0, 0}, {0.01, 0}, {0.02, 0}}, 0.01}}, 2 * kPi, "zero area");
-  expectError({Finger{0, {{0, 0}, {0.01, std::nan("")}, {0.0, 0.01}}, 0.01}}, 2 * kPi, "not finite");
+  expectError({Finger{0, {{0, 0}, {0.01, std::nan("")}, {0.0, 0.01}}, 0.01}}, 2 * kPi,
+              "not finite");
   expectError({Finger{0, {{-0.001, -0.01}, {0.01, -0.01}, {0.01, 0.01}}, 0.01}}, 2 * kPi, "x >= 0");
-  expectError({Finger{0, {{0, 0}, {0.01, 0.01}, {0.01, 0}, {0, 0.01}}, 0.01}}, 2 * kPi, "not simple");
+  expectError({Finger{0, {{0, 0}, {0.01, 0.01}, {0.01, 0}, {0, 0.01}}, 0.01}}, 2 * kPi,
+              "not simple");
   expectError({Finger{0, good, 0}}, 2 * kPi, "contact_breadth_m");
   expectError({Finger{std::nan(""), good, 0.01}}, 2 * kPi, "direction_rad");
   expectError({Finger{0, good, 0.01}}, 0, "symmetry_period_rad");
@@ -191,10 +202,12 @@ TEST(HandModel, PolygonFactoryRejectsBadFingers) {
   // Claimed 180° symmetry, but the fingers are 90° apart.
   expectError({Finger{0, good, 0.02}, Finger{kPi / 2, good, 0.02}}, kPi, "not symmetric");
   // Claimed 180° symmetry, fingers opposite but of different shapes.
-  expectError({Finger{0, good, 0.02}, Finger{kPi, rectangle(0.012, 0.02), 0.02}}, kPi, "not symmetric");
+  expectError({Finger{0, good, 0.02}, Finger{kPi, rectangle(0.012, 0.02), 0.02}}, kPi,
+              "not symmetric");
   // A reversed vertex order of the same shape is the same finger.
   Polygon2d reversed(good.rbegin(), good.rend());
-  EXPECT_NO_THROW(HandModel::polygon({Finger{0, good, 0.02}, Finger{kPi, reversed, 0.02}}, 0.02, 0.06, 0.03, kPi));
+  EXPECT_NO_THROW(HandModel::polygon({Finger{0, good, 0.02}, Finger{kPi, reversed, 0.02}}, 0.02,
+                                     0.06, 0.03, kPi));
 }
 
 // ---------------------------------------------------------------------------
@@ -231,7 +244,8 @@ TEST(HandYaml, RoundTripPolygonHand) {
   std::mt19937 rng(11);
   std::uniform_real_distribution<double> u(0.0, 0.02);
   for (int trial = 0; trial < 20; ++trial) {
-    const Polygon2d tri = {{0, -u(rng) - 0.001}, {u(rng) + 0.003, 0.0001 * trial}, {0, u(rng) + 0.001}};
+    const Polygon2d tri = {
+        {0, -u(rng) - 0.001}, {u(rng) + 0.003, 0.0001 * trial}, {0, u(rng) + 0.001}};
     const double breadth = u(rng) + 0.001, dir0 = u(rng) * 100;
     std::vector<Finger> fingers;
     for (int k = 0; k < 3; ++k) fingers.push_back(Finger{dir0 + k * 2 * kPi / 3, tri, breadth});
@@ -308,7 +322,9 @@ TEST(HandYaml, TextThatYamlCppCannotEndIsAnErrorNotAHang) {
   }
 }
 
-TEST(HandYaml, UnparsableYaml) { expectYamlError("type: [parallel\nfinger_width_mm: 3\n", {"not valid YAML"}); }
+TEST(HandYaml, UnparsableYaml) {
+  expectYamlError("type: [parallel\nfinger_width_mm: 3\n", {"not valid YAML"});
+}
 
 TEST(HandYaml, NotAMap) {
   expectYamlError("- 1\n- 2\n", {"must be a YAML map", "a sequence"});
@@ -319,25 +335,33 @@ TEST(HandYaml, NotAMap) {
 TEST(HandYaml, TypeErrors) {
   expectYamlError(replaceLine(kParallelYaml, "type", "type: gripper"),
                   {"key 'type'", "parallel, three_finger, polygon", "'gripper'"});
-  expectYamlError(replaceLine(kParallelYaml, "type", ""), {"missing key 'type'", "parallel, three_finger, polygon"});
-  expectYamlError(replaceLine(kParallelYaml, "type", "type: [parallel]"), {"key 'type'", "a sequence"});
+  expectYamlError(replaceLine(kParallelYaml, "type", ""),
+                  {"missing key 'type'", "parallel, three_finger, polygon"});
+  expectYamlError(replaceLine(kParallelYaml, "type", "type: [parallel]"),
+                  {"key 'type'", "a sequence"});
 }
 
 TEST(HandYaml, BuiltInKeyErrors) {
   for (const std::string type : {"parallel", "three_finger"}) {
     const std::string base = replaceLine(kParallelYaml, "type", "type: " + type);
     EXPECT_NO_THROW(HandModel::fromYamlString(base));
-    for (const std::string key :
-         {"finger_width_mm", "finger_breadth_mm", "opening_min_mm", "opening_max_mm", "insertion_depth_mm"}) {
+    for (const std::string key : {"finger_width_mm", "finger_breadth_mm", "opening_min_mm",
+                                  "opening_max_mm", "insertion_depth_mm"}) {
       SCOPED_TRACE(type + " " + key);
-      expectYamlError(replaceLine(base, key, ""), {"missing key '" + key + "'", "positive number of millimetres"});
+      expectYamlError(replaceLine(base, key, ""),
+                      {"missing key '" + key + "'", "positive number of millimetres"});
       expectYamlError(replaceLine(base, key, key + ": abc"), {"key '" + key + "'", "got 'abc'"});
-      expectYamlError(replaceLine(base, key, key + ": [1, 2]"), {"key '" + key + "'", "a sequence"});
+      expectYamlError(replaceLine(base, key, key + ": [1, 2]"),
+                      {"key '" + key + "'", "a sequence"});
       expectYamlError(replaceLine(base, key, key + ":"), {"key '" + key + "'", "null"});
-      expectYamlError(replaceLine(base, key, key + ": .nan"), {"key '" + key + "'", "finite", ".nan"});
-      expectYamlError(replaceLine(base, key, key + ": .inf"), {"key '" + key + "'", "finite", ".inf"});
-      expectYamlError(replaceLine(base, key, key + ": -3"), {"key '" + key + "'", "positive", "got '-3'"});
-      expectYamlError(replaceLine(base, key, key + ": 0"), {"key '" + key + "'", "positive", "got '0'"});
+      expectYamlError(replaceLine(base, key, key + ": .nan"),
+                      {"key '" + key + "'", "finite", ".nan"});
+      expectYamlError(replaceLine(base, key, key + ": .inf"),
+                      {"key '" + key + "'", "finite", ".inf"});
+      expectYamlError(replaceLine(base, key, key + ": -3"),
+                      {"key '" + key + "'", "positive", "got '-3'"});
+      expectYamlError(replaceLine(base, key, key + ": 0"),
+                      {"key '" + key + "'", "positive", "got '0'"});
     }
     // A size in metres where millimetres are expected is caught (fuzz
     // regression huge-finger-width-overflows-radius.yaml: 3.3e233 mm).
@@ -347,8 +371,8 @@ TEST(HandYaml, BuiltInKeyErrors) {
                     {"at most 100 m is supported"});
     expectYamlError(replaceLine(base, "opening_min_mm", "opening_min_mm: 61"),
                     {"'opening_min_mm' (61) must not exceed 'opening_max_mm' (60)"});
-    expectYamlError(base + "finger_widht_mm: 10\n",
-                    {"unknown key 'finger_widht_mm'", "valid keys", "finger_width_mm", "insertion_depth_mm"});
+    expectYamlError(base + "finger_widht_mm: 10\n", {"unknown key 'finger_widht_mm'", "valid keys",
+                                                     "finger_width_mm", "insertion_depth_mm"});
     // Polygon-only keys are unknown for built-in hands.
     expectYamlError(base + "symmetry_deg: 180\n", {"unknown key 'symmetry_deg'"});
   }
@@ -356,15 +380,21 @@ TEST(HandYaml, BuiltInKeyErrors) {
 
 TEST(HandYaml, PolygonKeyErrors) {
   EXPECT_NO_THROW(HandModel::fromYamlString(kPolygonYaml));
-  expectYamlError(replaceLine(kPolygonYaml, "symmetry_deg", "symmetry_deg: 0"), {"key 'symmetry_deg'", "positive"});
+  expectYamlError(replaceLine(kPolygonYaml, "symmetry_deg", "symmetry_deg: 0"),
+                  {"key 'symmetry_deg'", "positive"});
   expectYamlError(replaceLine(kPolygonYaml, "symmetry_deg", "symmetry_deg: 400"),
                   {"key 'symmetry_deg'", "(0, 360]", "400"});
-  expectYamlError(replaceLine(kPolygonYaml, "symmetry_deg", "symmetry_deg: 100"), {"must divide 2π"});
+  expectYamlError(replaceLine(kPolygonYaml, "symmetry_deg", "symmetry_deg: 100"),
+                  {"must divide 2π"});
   expectYamlError(replaceLine(kPolygonYaml, "symmetry_deg", "symmetry_deg: 90"), {"not symmetric"});
-  expectYamlError(replaceLine(kPolygonYaml, "symmetry_deg", "symmetry_deg: x"), {"key 'symmetry_deg'", "degrees"});
-  expectYamlError(replaceLine(kPolygonYaml, "opening_max_mm", ""), {"missing key 'opening_max_mm'"});
-  expectYamlError(kPolygonYaml + "finger_width_mm: 3\n", {"unknown key 'finger_width_mm'", "fingers"});
-  const std::string head = "type: polygon\nopening_min_mm: 20\nopening_max_mm: 60\ninsertion_depth_mm: 30\n";
+  expectYamlError(replaceLine(kPolygonYaml, "symmetry_deg", "symmetry_deg: x"),
+                  {"key 'symmetry_deg'", "degrees"});
+  expectYamlError(replaceLine(kPolygonYaml, "opening_max_mm", ""),
+                  {"missing key 'opening_max_mm'"});
+  expectYamlError(kPolygonYaml + "finger_width_mm: 3\n",
+                  {"unknown key 'finger_width_mm'", "fingers"});
+  const std::string head =
+      "type: polygon\nopening_min_mm: 20\nopening_max_mm: 60\ninsertion_depth_mm: 30\n";
   expectYamlError(head, {"missing key 'fingers'"});
   expectYamlError(head + "fingers: []\n", {"key 'fingers'", "an empty list"});
   expectYamlError(head + "fingers: 3\n", {"key 'fingers'", "'3'"});
@@ -385,11 +415,15 @@ TEST(HandYaml, PolygonFingerErrors) {
                     poly = "polygon_mm: [[0, -5], [10, -5], [10, 5], [0, 5]]";
   EXPECT_NO_THROW(HandModel::fromYamlString(finger(dir, br, poly)));
   expectYamlError(finger("", br, poly), {"missing key 'fingers[0].direction_deg'", "degrees"});
-  expectYamlError(finger("direction_deg: left", br, poly), {"key 'fingers[0].direction_deg'", "'left'"});
-  expectYamlError(finger("direction_deg: .inf", br, poly), {"key 'fingers[0].direction_deg'", "finite"});
+  expectYamlError(finger("direction_deg: left", br, poly),
+                  {"key 'fingers[0].direction_deg'", "'left'"});
+  expectYamlError(finger("direction_deg: .inf", br, poly),
+                  {"key 'fingers[0].direction_deg'", "finite"});
   expectYamlError(finger(dir, "", poly), {"missing key 'fingers[0].contact_breadth_mm'"});
-  expectYamlError(finger(dir, "contact_breadth_mm: 0", poly), {"key 'fingers[0].contact_breadth_mm'", "positive"});
-  expectYamlError(finger(dir, "contact_breadth_mm: -1", poly), {"key 'fingers[0].contact_breadth_mm'", "'-1'"});
+  expectYamlError(finger(dir, "contact_breadth_mm: 0", poly),
+                  {"key 'fingers[0].contact_breadth_mm'", "positive"});
+  expectYamlError(finger(dir, "contact_breadth_mm: -1", poly),
+                  {"key 'fingers[0].contact_breadth_mm'", "'-1'"});
   expectYamlError(finger(dir, br, ""), {"missing key 'fingers[0].polygon_mm'"});
   expectYamlError(finger(dir, br, "polygon_mm: [[0, -5], [10, 5]]"),
                   {"key 'fingers[0].polygon_mm'", "at least 3", "2 vertices"});
@@ -402,10 +436,13 @@ TEST(HandYaml, PolygonFingerErrors) {
                   {"key 'fingers[0].polygon_mm[1][1]'", "finite"});
   expectYamlError(finger(dir, br, "polygon_mm: [[-1, -5], [10, 0], [0, 5]]"),
                   {"key 'fingers[0].polygon_mm[0]'", "x >= 0", "outside the gap"});
-  expectYamlError(finger(dir, br, "polygon_mm: [[0, 0], [5, 0], [10, 0]]"), {"finger 0", "zero area"});
-  expectYamlError(finger(dir, br, "polygon_mm: [[0, 0], [10, 10], [10, 0], [0, 10]]"), {"finger 0", "not simple"});
-  expectYamlError(finger(dir, br, poly) + "    grip_mm: 3\n",
-                  {"unknown key 'fingers[0].grip_mm'", "direction_deg, contact_breadth_mm, polygon_mm"});
+  expectYamlError(finger(dir, br, "polygon_mm: [[0, 0], [5, 0], [10, 0]]"),
+                  {"finger 0", "zero area"});
+  expectYamlError(finger(dir, br, "polygon_mm: [[0, 0], [10, 10], [10, 0], [0, 10]]"),
+                  {"finger 0", "not simple"});
+  expectYamlError(
+      finger(dir, br, poly) + "    grip_mm: 3\n",
+      {"unknown key 'fingers[0].grip_mm'", "direction_deg, contact_breadth_mm, polygon_mm"});
   expectYamlError(polygonHandWithFinger("  - 3\n"), {"'fingers[0]' must be a map"});
 }
 
@@ -439,7 +476,8 @@ TEST(HandGeometry, ThreeFingerContactHexagon) {
       // (area 3√3 r²); the hull cuts its three corners, each a 60° triangle
       // whose two sides are (half side − b/2) = √3 r − b/2 long.
       const double corner = std::sqrt(3.0) * r - b / 2;
-      const double expected = 3 * std::sqrt(3.0) * r * r - 3 * (std::sqrt(3.0) / 4) * corner * corner;
+      const double expected =
+          3 * std::sqrt(3.0) * r * r - 3 * (std::sqrt(3.0) / 4) * corner * corner;
       for (double theta : {0.0, 0.4, 2.0}) {
         const Polygon2d c = h.contactPolygon({d, theta});
         EXPECT_EQ(c.size(), 6u);
@@ -483,7 +521,8 @@ TEST(HandGeometry, FingertipsAreContactEdgeCentres) {
         ASSERT_EQ(tips.size(), h->fingers().size());
         for (std::size_t i = 0; i < tips.size(); ++i) {
           const double a = h->fingers()[i].direction_rad + theta;
-          EXPECT_NEAR((tips[i] - d / 2 * Eigen::Vector2d(std::cos(a), std::sin(a))).norm(), 0, 1e-15);
+          EXPECT_NEAR((tips[i] - d / 2 * Eigen::Vector2d(std::cos(a), std::sin(a))).norm(), 0,
+                      1e-15);
           EXPECT_NEAR(tips[i].norm(), d / 2, 1e-15);
         }
         if (h != &g) {
@@ -504,7 +543,8 @@ TEST(HandGeometry, PolygonAreaSignAndValue) {
   EXPECT_DOUBLE_EQ(graspability::polygonArea(cw), -2.0);
   EXPECT_DOUBLE_EQ(graspability::polygonArea({{0, 0}, {1, 1}}), 0.0);
   // L-shape (non-convex): 2×2 square minus a 1×1 corner.
-  EXPECT_DOUBLE_EQ(graspability::polygonArea({{0, 0}, {2, 0}, {2, 1}, {1, 1}, {1, 2}, {0, 2}}), 3.0);
+  EXPECT_DOUBLE_EQ(graspability::polygonArea({{0, 0}, {2, 0}, {2, 1}, {1, 1}, {1, 2}, {0, 2}}),
+                   3.0);
 }
 
 // ---------------------------------------------------------------------------
@@ -526,7 +566,8 @@ TEST(DetectionError, MatchesEquation13) {
   EXPECT_NEAR(graspability::detectionError(r, a), std::sqrt(0.005 * 0.005 + 0.002 * 0.002), 1e-15);
   // Swapped detection: the better correspondence is used.
   const std::vector<Eigen::Vector2d> swapped = {a[1], a[0]};
-  EXPECT_NEAR(graspability::detectionError(r, swapped), std::sqrt(0.005 * 0.005 + 0.002 * 0.002), 1e-15);
+  EXPECT_NEAR(graspability::detectionError(r, swapped), std::sqrt(0.005 * 0.005 + 0.002 * 0.002),
+              1e-15);
 }
 
 TEST(DetectionError, ThreeFingerCyclicShiftsOnly) {
@@ -553,7 +594,8 @@ TEST(DetectionError, RejectsMismatchedSizes) {
   try {
     graspability::detectionError(two, three);
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("2 reference and 3 detected"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("2 reference and 3 detected"), std::string::npos)
+        << e.what();
   }
 }
 

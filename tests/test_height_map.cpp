@@ -355,8 +355,8 @@ TEST(ProjectHeightMap, IndicesRestrictThePoints) {
 TEST(ProjectHeightMap, OutOfRangeIndicesThrow) {
   const auto cloud = renderNamed("box");
   const auto params = paramsAt(0.002);
-  for (const pcl::index_t bad : {static_cast<pcl::index_t>(-1),
-                                 static_cast<pcl::index_t>(cloud->size())}) {
+  for (const pcl::index_t bad :
+       {static_cast<pcl::index_t>(-1), static_cast<pcl::index_t>(cloud->size())}) {
     pcl::Indices indices{0, 1, bad};
     try {
       gr::projectHeightMap(*cloud, &indices, params);
@@ -402,8 +402,8 @@ TEST(ProjectHeightMap, NonFiniteAndHugePointsAreIgnored) {
   const auto cloud = renderNamed("box");
   Cloud dirty = *cloud;  // organized, same size: replace some points
   const float inf = std::numeric_limits<float>::infinity();
-  const pcl::PointXYZ bad[] = {{kNaN, 0.f, 0.8f}, {0.f, kNaN, 0.8f}, {0.f, 0.f, kNaN},
-                               {inf, 0.f, 0.8f},  {0.f, -inf, 0.8f}, {0.f, 0.f, inf},
+  const pcl::PointXYZ bad[] = {{kNaN, 0.f, 0.8f}, {0.f, kNaN, 0.8f},  {0.f, 0.f, kNaN},
+                               {inf, 0.f, 0.8f},  {0.f, -inf, 0.8f},  {0.f, 0.f, inf},
                                {2e6f, 0.f, 0.8f}, {0.f, -3e7f, 0.8f}, {0.f, 0.f, 1e9f}};
   Cloud reference = *cloud;
   for (std::size_t k = 0; k < std::size(bad); ++k) {
@@ -510,8 +510,7 @@ TEST(FillSmallHoles, MatchesTheRuleOnRandomMaps) {
     gr::HeightMap map;
     map.height_m = cv::Mat(37, 41, CV_32F);
     for (int r = 0; r < 37; ++r)
-      for (int c = 0; c < 41; ++c)
-        map.height_m.at<float>(r, c) = uni(rng) < 0.6f ? kNaN : uni(rng);
+      for (int c = 0; c < 41; ++c) map.height_m.at<float>(r, c) = uni(rng) < 0.6f ? kNaN : uni(rng);
     cv::Mat expected = map.height_m.clone();
     const int passes = 1 + trial % 3;
     for (int k = 0; k < passes; ++k) expected = bruteFillPass(expected);
@@ -570,7 +569,8 @@ bool nearAnyPart(const gr::SyntheticScene& scene, const Eigen::Vector3d& p, doub
   }
   for (const auto& c : scene.cylinders) {
     const Eigen::Vector3d q = c.pose.inverse() * p;
-    if (std::hypot(q.x(), q.y()) < c.radius_m + margin && std::abs(q.z()) < 0.5 * c.length_m + margin)
+    if (std::hypot(q.x(), q.y()) < c.radius_m + margin &&
+        std::abs(q.z()) < 0.5 * c.length_m + margin)
       return true;
   }
   return false;
@@ -695,7 +695,8 @@ TEST(EstimateSupportApproach, TopDownFloorAndDeterminism) {
   // Indices restrict the points: only the left third of the floor (x < −0.25 m).
   pcl::Indices left;
   for (std::size_t i = 0; i < cloud->size(); ++i)
-    if (finitePoint((*cloud)[i]) && (*cloud)[i].x < -0.25f) left.push_back(static_cast<pcl::index_t>(i));
+    if (finitePoint((*cloud)[i]) && (*cloud)[i].x < -0.25f)
+      left.push_back(static_cast<pcl::index_t>(i));
   double f3 = 0.0;
   const Eigen::Vector3d a3 = gr::estimateSupportApproach(*cloud, &left, 0.005, &f3);
   EXPECT_LT(std::acos(std::min(1.0, a3.z())) * 180.0 / kPi, 1.0);
@@ -730,7 +731,8 @@ TEST(ShadowCeiling, BoundsTheCellsUnderALineOfSight) {
   const double res = 0.002;
   Cloud cloud = floorWithHole(0.40, 0.5005, 0.6);
   const Eigen::Vector3d p(0.5, 0.0, 0.95);
-  cloud.push_back({static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z())});
+  cloud.push_back(
+      {static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z())});
   gr::HeightMap map = gr::projectHeightMap(cloud, nullptr, paramsAt(res));
   std::vector<Eigen::Vector3f> points;
   for (const auto& q : cloud) points.emplace_back(q.x, q.y, q.z);
@@ -743,11 +745,12 @@ TEST(ShadowCeiling, BoundsTheCellsUnderALineOfSight) {
   const Eigen::Vector3d dir = p.normalized();
   double floor_h = 0;
   map.frame.pointToCell(Eigen::Vector3d(0.0, 0.0, 1.0), &floor_h);
-  for (double t = p.norm(); ; t += 1e-5) {
+  for (double t = p.norm();; t += 1e-5) {
     double h = 0;
     const Eigen::Vector2d cell = map.frame.pointToCell(t * dir, &h);
     if (h < floor_h - 0.05 + 1e-4) break;
-    const int c = static_cast<int>(std::floor(cell.x())), r = static_cast<int>(std::floor(cell.y()));
+    const int c = static_cast<int>(std::floor(cell.x())),
+              r = static_cast<int>(std::floor(cell.y()));
     ASSERT_TRUE(c >= 0 && c < map.cols() && r >= 0 && r < map.rows());
     float& v = highest.at<float>(r, c);
     v = std::max(v, static_cast<float>(h));
@@ -767,7 +770,8 @@ TEST(ShadowCeiling, BoundsTheCellsUnderALineOfSight) {
       for (int dr = -1; dr <= 1; ++dr)
         for (int dc = -1; dc <= 1; ++dc) reach = std::max(reach, highest.at<float>(r + dr, c + dc));
       EXPECT_LE(ceiling, reach + 1e-5f) << "cell (" << c << ", " << r << ")";
-      EXPECT_LT(ceiling, static_cast<float>(-p.dot(map.frame.approach) - map.frame.height_offset_m));
+      EXPECT_LT(ceiling,
+                static_cast<float>(-p.dot(map.frame.approach) - map.frame.height_offset_m));
       ++checked_high;
     }
   }
@@ -792,7 +796,8 @@ TEST(ShadowCeiling, PointsOffTheMapChangeNothing) {
   const gr::HeightMapFrame& f = base.frame;
   const double res = f.resolution_m, h_mid = 0.05;
   auto cameraPoint = [&](double col, double row) {
-    const Eigen::Vector3d p = f.axis_u * (f.u_min_m + col * res) + f.axis_v * (f.v_min_m + row * res) -
+    const Eigen::Vector3d p = f.axis_u * (f.u_min_m + col * res) +
+                              f.axis_v * (f.v_min_m + row * res) -
                               f.approach * (h_mid + f.height_offset_m);
     return Eigen::Vector3f(p.cast<float>());
   };
@@ -833,11 +838,13 @@ TEST(ShadowCeiling, ARayBesideAnUnknownCellBoundsIt) {
   // The unknown cell: the floor's points in one cell near the map's middle
   // are left out (so the frame stays the same).
   const Eigen::Vector2d mid = f.pointToCell(Eigen::Vector3d(0.52, 0.0, 1.0));
-  const int hole_col = static_cast<int>(std::floor(mid.x())), hole_row = static_cast<int>(std::floor(mid.y()));
+  const int hole_col = static_cast<int>(std::floor(mid.x())),
+            hole_row = static_cast<int>(std::floor(mid.y()));
   Cloud cloud;
   for (const auto& q : full) {
     const Eigen::Vector2d cell = f.pointToCell(Eigen::Vector3d(q.x, q.y, q.z));
-    if (static_cast<int>(std::floor(cell.x())) == hole_col && static_cast<int>(std::floor(cell.y())) == hole_row)
+    if (static_cast<int>(std::floor(cell.x())) == hole_col &&
+        static_cast<int>(std::floor(cell.y())) == hole_row)
       continue;
     cloud.push_back(q);
   }
@@ -879,7 +886,8 @@ TEST(ShadowCeiling, SameForEveryThreadCount) {
   const gr::HeightMap base = gr::projectHeightMap(*cloud, nullptr, paramsAt(0.002));
   std::vector<Eigen::Vector3f> points;
   for (const auto& p : *cloud)
-    if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z)) points.emplace_back(p.x, p.y, p.z);
+    if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z))
+      points.emplace_back(p.x, p.y, p.z);
   ASSERT_GT(points.size(), 1000u);
   // Workers wait for each other before they take rays, so that with several
   // threads more than one map is filled and the maps are merged.
@@ -908,12 +916,12 @@ TEST(ShadowCeiling, SameForEveryThreadCount) {
       int bounded = 0;
       for (int r = 0; r < one.rows; ++r)
         for (int c = 0; c < one.cols; ++c)
-          bounded += !std::isfinite(map.height_m.at<float>(r, c)) && std::isfinite(one.at<float>(r, c));
+          bounded +=
+              !std::isfinite(map.height_m.at<float>(r, c)) && std::isfinite(one.at<float>(r, c));
       EXPECT_GT(bounded, 0) << "no unknown cell lies under a line of sight";
       continue;
     }
-    EXPECT_TRUE(sameBits(one, map.unknown_ceiling_m))
-        << threads << " threads";
+    EXPECT_TRUE(sameBits(one, map.unknown_ceiling_m)) << threads << " threads";
   }
   gr::detail::setThreadPoolHooks(previous);
   gr::HeightMap map = base;
@@ -933,9 +941,9 @@ TEST(OrthographicCeiling, SmallHolesTakeTheirNeighboursLargeOnesTheFloor) {
   map.frame.resolution_m = 0.001;
   map.height_m = cv::Mat(40, 40, CV_32F, cv::Scalar(0.010f));  // floor at 10 mm
   map.height_m(cv::Rect(5, 5, 6, 6)).setTo(0.050f);            // a 50 mm block
-  map.height_m.at<float>(7, 7) = kNaN;                          // a dropout on the block
-  map.height_m(cv::Rect(20, 20, 15, 15)).setTo(kNaN);           // a wide dropout
-  map.height_m.at<float>(3, 30) = 0.004f;                       // the lowest known cell
+  map.height_m.at<float>(7, 7) = kNaN;                         // a dropout on the block
+  map.height_m(cv::Rect(20, 20, 15, 15)).setTo(kNaN);          // a wide dropout
+  map.height_m.at<float>(3, 30) = 0.004f;                      // the lowest known cell
   gr::computeOrthographicCeiling(map, 2);
   ASSERT_EQ(map.unknown_ceiling_m.size(), map.height_m.size());
   EXPECT_FLOAT_EQ(map.unknown_ceiling_m.at<float>(7, 7), 0.050f);

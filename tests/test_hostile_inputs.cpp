@@ -79,18 +79,21 @@ std::string messageOf(Fn&& fn) {
   return "";
 }
 
-#define EXPECT_CONTAINS(text, fragment) \
-  EXPECT_NE(std::string(text).find(fragment), std::string::npos) << "'" << (fragment) << "' not in: " << (text)
-#define EXPECT_NOT_CONTAINS(text, fragment) \
-  EXPECT_EQ(std::string(text).find(fragment), std::string::npos) << "'" << (fragment) << "' in: " << (text)
+#define EXPECT_CONTAINS(text, fragment)                          \
+  EXPECT_NE(std::string(text).find(fragment), std::string::npos) \
+      << "'" << (fragment) << "' not in: " << (text)
+#define EXPECT_NOT_CONTAINS(text, fragment)                      \
+  EXPECT_EQ(std::string(text).find(fragment), std::string::npos) \
+      << "'" << (fragment) << "' in: " << (text)
 
 // ---------------------------------------------------------------------------
 // PCD files.
 
-std::string pcdHeader(const std::string& width, const std::string& height, const std::string& points,
-                      const std::string& data) {
-  return "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH " + width +
-         "\nHEIGHT " + height + "\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS " + points + "\nDATA " + data + "\n";
+std::string pcdHeader(const std::string& width, const std::string& height,
+                      const std::string& points, const std::string& data) {
+  return "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH " +
+         width + "\nHEIGHT " + height + "\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS " + points + "\nDATA " +
+         data + "\n";
 }
 
 std::string binaryPoints(int n) {
@@ -119,27 +122,32 @@ std::string pcdError(const std::string& name, const std::string& bytes) {
 }
 
 TEST(HostilePcd, WidthTimesHeightDiffersFromPoints) {
-  const std::string msg = pcdError("wh.pcd", pcdHeader("4", "3", "10", "binary") + binaryPoints(12));
+  const std::string msg =
+      pcdError("wh.pcd", pcdHeader("4", "3", "10", "binary") + binaryPoints(12));
   EXPECT_CONTAINS(msg, "WIDTH × HEIGHT = 4 × 3 = 12 differs from POINTS 10");
 }
 
 TEST(HostilePcd, PointsLargerThanTheBinaryBody) {
-  const std::string msg = pcdError("points.pcd", pcdHeader("1000", "1", "1000", "binary") + binaryPoints(10));
+  const std::string msg =
+      pcdError("points.pcd", pcdHeader("1000", "1", "1000", "binary") + binaryPoints(10));
   EXPECT_CONTAINS(msg, "truncated");
   EXPECT_CONTAINS(msg, "1000 points × 12 bytes");
 }
 
 TEST(HostilePcd, ForgedPointCountNeverAllocates) {
   // 2^32 − 1 points × 12 bytes = 48 GiB declared in a 200-byte file.
-  const std::string msg = pcdError("forged.pcd", pcdHeader("4294967295", "1", "4294967295", "binary") + binaryPoints(4));
+  const std::string msg = pcdError(
+      "forged.pcd", pcdHeader("4294967295", "1", "4294967295", "binary") + binaryPoints(4));
   EXPECT_CONTAINS(msg, "truncated");
-  const std::string ascii = pcdError("forged_ascii.pcd", pcdHeader("4294967295", "1", "4294967295", "ascii") + asciiPoints(4));
+  const std::string ascii = pcdError(
+      "forged_ascii.pcd", pcdHeader("4294967295", "1", "4294967295", "ascii") + asciiPoints(4));
   EXPECT_CONTAINS(ascii, "truncated");
 }
 
 TEST(HostilePcd, HeaderOnly) {
   for (const char* data : {"binary", "ascii", "binary_compressed"}) {
-    const std::string msg = pcdError(std::string("header_") + data + ".pcd", pcdHeader("4", "3", "12", data));
+    const std::string msg =
+        pcdError(std::string("header_") + data + ".pcd", pcdHeader("4", "3", "12", data));
     EXPECT_CONTAINS(msg, "truncated");
   }
 }
@@ -151,7 +159,8 @@ TEST(HostilePcd, HeaderCutBeforeData) {
 }
 
 TEST(HostilePcd, HalfTheBinaryData) {
-  const std::string msg = pcdError("half.pcd", pcdHeader("4", "3", "12", "binary") + binaryPoints(6));
+  const std::string msg =
+      pcdError("half.pcd", pcdHeader("4", "3", "12", "binary") + binaryPoints(6));
   EXPECT_CONTAINS(msg, "truncated");
   EXPECT_CONTAINS(msg, "only 72 follow the header");
 }
@@ -159,7 +168,8 @@ TEST(HostilePcd, HalfTheBinaryData) {
 TEST(HostilePcd, HalfTheAsciiData) {
   // 6 of 12 lines: enough bytes to pass the size pre-check, so PCL's reader
   // is the one that finds the missing points.
-  const std::string msg = pcdError("half_ascii.pcd", pcdHeader("4", "3", "12", "ascii") + asciiPoints(6));
+  const std::string msg =
+      pcdError("half_ascii.pcd", pcdHeader("4", "3", "12", "ascii") + asciiPoints(6));
   EXPECT_CONTAINS(msg, "could not read the point data (corrupted ascii body");
 }
 
@@ -168,18 +178,21 @@ TEST(HostilePcd, CorruptedCompressedSizes) {
   const std::uint32_t sizes[2] = {4, 12 * 12};  // 4 compressed bytes cannot hold 144
   std::memcpy(body.data(), sizes, 8);
   body += "abcd";
-  const std::string msg = pcdError("lzf.pcd", pcdHeader("4", "3", "12", "binary_compressed") + body);
+  const std::string msg =
+      pcdError("lzf.pcd", pcdHeader("4", "3", "12", "binary_compressed") + body);
   EXPECT_CONTAINS(msg, "could not read the point data (corrupted binary_compressed body");
   const std::uint32_t lying[2] = {1000000, 144};  // compressed size beyond the file
   std::memcpy(body.data(), lying, 8);
-  EXPECT_CONTAINS(pcdError("lzf2.pcd", pcdHeader("4", "3", "12", "binary_compressed") + body), "truncated");
+  EXPECT_CONTAINS(pcdError("lzf2.pcd", pcdHeader("4", "3", "12", "binary_compressed") + body),
+                  "truncated");
 }
 
 TEST(HostilePcd, EmptyMissingDirectoryAndGarbage) {
   EXPECT_CONTAINS(pcdError("empty.pcd", ""), "empty (0 bytes)");
   const std::string missing = (scratch() / "missing.pcd").string();
   EXPECT_CONTAINS(messageOf<std::runtime_error>([&] { gr::loadPcd(missing); }), "does not exist");
-  EXPECT_CONTAINS(messageOf<std::runtime_error>([&] { gr::loadPcd(scratch().string()); }), "is a directory");
+  EXPECT_CONTAINS(messageOf<std::runtime_error>([&] { gr::loadPcd(scratch().string()); }),
+                  "is a directory");
   std::mt19937 rng(7);
   std::string garbage(4096, '\0');
   for (char& c : garbage) c = static_cast<char>(rng() & 0xff);
@@ -257,9 +270,9 @@ TEST(HostileCloud, InfAndHugeCoordinatesAreIgnored) {
   // and for a tilted approach axis.
   const Cloud::Ptr clean = boxScene();
   Cloud::Ptr hostile(new Cloud(*clean)), reference(new Cloud(*clean));
-  const float garbage[][3] = {{kInf, 0.1f, 0.8f},  {-kInf, -kInf, -kInf}, {0.f, kNaN, 0.8f},
-                              {1e30f, 1e30f, 1e30f}, {0.f, 0.f, -3.4e38f},  {3.4e38f, 3.4e38f, 3.4e38f},
-                              {1e7f, 0.f, 0.8f}};
+  const float garbage[][3] = {
+      {kInf, 0.1f, 0.8f},   {-kInf, -kInf, -kInf},       {0.f, kNaN, 0.8f}, {1e30f, 1e30f, 1e30f},
+      {0.f, 0.f, -3.4e38f}, {3.4e38f, 3.4e38f, 3.4e38f}, {1e7f, 0.f, 0.8f}};
   int k = 0;
   for (std::size_t i = 0; i < clean->size(); i += 101, ++k) {
     const float* g = garbage[k % 7];
@@ -269,7 +282,8 @@ TEST(HostileCloud, InfAndHugeCoordinatesAreIgnored) {
   hostile->is_dense = true;  // lying flag
   reference->is_dense = false;
   const gr::HandModel hand = gr::defaultParallelHand();
-  for (const Eigen::Vector3d& approach : {Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(0.05, -0.04, 1.0)}) {
+  for (const Eigen::Vector3d& approach :
+       {Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(0.05, -0.04, 1.0)}) {
     const Outcome got = detect(hostile, hand, 0.002, coarseSearch(), approach);
     const Outcome want = detect(reference, hand, 0.002, coarseSearch(), approach);
     ASSERT_TRUE(got.ok) << got.log;
@@ -450,18 +464,20 @@ std::string handError(const std::string& yaml) {
 TEST(HostileHandFile, EveryBuiltInKeyMissingOrBad) {
   for (const std::string type : {"parallel", "three_finger"}) {
     const std::string base = withLine(kParallel, "type", "type: " + type);
-    for (const std::string key :
-         {"finger_width_mm", "finger_breadth_mm", "opening_min_mm", "opening_max_mm", "insertion_depth_mm"}) {
+    for (const std::string key : {"finger_width_mm", "finger_breadth_mm", "opening_min_mm",
+                                  "opening_max_mm", "insertion_depth_mm"}) {
       SCOPED_TRACE(type + " " + key);
       EXPECT_CONTAINS(handError(withLine(base, key, "")), "missing key '" + key + "'");
       const std::string positive = "key '" + key + "' must be a positive number of millimetres";
       const struct {
         const char* value;
         const char* shown;
-      } bad[] = {{"-5", "got '-5'"},       {"0", "got '0'"},         {"abc", "got 'abc'"},
-                 {"10mm", "got '10mm'"},   {"[1, 2]", "got a sequence"}, {"{a: 1}", "got a map"},
-                 {"", "got nothing (null)"}, {".nan", "(finite)"},   {".inf", "(finite)"},
-                 {"1e400", "got '1e400'"}, {"-.inf", "(finite)"}};
+      } bad[] = {{"-5", "got '-5'"},           {"0", "got '0'"},
+                 {"abc", "got 'abc'"},         {"10mm", "got '10mm'"},
+                 {"[1, 2]", "got a sequence"}, {"{a: 1}", "got a map"},
+                 {"", "got nothing (null)"},   {".nan", "(finite)"},
+                 {".inf", "(finite)"},         {"1e400", "got '1e400'"},
+                 {"-.inf", "(finite)"}};
       for (const auto& b : bad) {
         const std::string msg = handError(withLine(base, key, key + ": " + b.value));
         EXPECT_CONTAINS(msg, positive);
@@ -474,7 +490,8 @@ TEST(HostileHandFile, EveryBuiltInKeyMissingOrBad) {
 TEST(HostileHandFile, SwappedOpenings) {
   const std::string yaml = withLine(withLine(kParallel, "opening_min_mm", "opening_min_mm: 60"),
                                     "opening_max_mm", "opening_max_mm: 20");
-  EXPECT_CONTAINS(handError(yaml), "key 'opening_min_mm' (60) must not exceed 'opening_max_mm' (20)");
+  EXPECT_CONTAINS(handError(yaml),
+                  "key 'opening_min_mm' (60) must not exceed 'opening_max_mm' (20)");
 }
 
 TEST(HostileHandFile, TypeAndStructure) {
@@ -485,7 +502,8 @@ TEST(HostileHandFile, TypeAndStructure) {
   EXPECT_CONTAINS(handError(""), "must be a YAML map");
   EXPECT_CONTAINS(handError("- 1\n- 2\n"), "must be a YAML map");
   EXPECT_CONTAINS(handError("type: [parallel\n"), "not valid YAML");
-  EXPECT_CONTAINS(handError(kParallel + "finger_width_mm: 12\n"), "duplicate key 'finger_width_mm'");
+  EXPECT_CONTAINS(handError(kParallel + "finger_width_mm: 12\n"),
+                  "duplicate key 'finger_width_mm'");
 }
 
 TEST(HostileHandFile, BinaryGarbageAndDeepNesting) {
@@ -503,21 +521,28 @@ TEST(HostileHandFile, BinaryGarbageAndDeepNesting) {
 }
 
 TEST(HostileHandFile, FromFileNamesTheFile) {
-  const std::string path = writeFile("bad_hand.yaml", withLine(kParallel, "finger_width_mm", "finger_width_mm: -1"));
+  const std::string path =
+      writeFile("bad_hand.yaml", withLine(kParallel, "finger_width_mm", "finger_width_mm: -1"));
   const std::string msg = messageOf<std::runtime_error>([&] { gr::HandModel::fromFile(path); });
   EXPECT_EQ(msg.rfind(path + ": ", 0), 0u) << msg;
   EXPECT_CONTAINS(msg, "finger_width_mm");
   const std::string empty = writeFile("empty_hand.yaml", "");
-  EXPECT_EQ(messageOf<std::runtime_error>([&] { gr::HandModel::fromFile(empty); }).rfind(empty + ": ", 0), 0u);
+  EXPECT_EQ(
+      messageOf<std::runtime_error>([&] { gr::HandModel::fromFile(empty); }).rfind(empty + ": ", 0),
+      0u);
   const std::string missing = (scratch() / "no_hand.yaml").string();
-  EXPECT_CONTAINS(messageOf<std::runtime_error>([&] { gr::HandModel::fromFile(missing); }), missing);
-  EXPECT_CONTAINS(messageOf<std::runtime_error>([&] { gr::HandModel::fromFile(scratch().string()); }),
-                  "is a directory");
+  EXPECT_CONTAINS(messageOf<std::runtime_error>([&] { gr::HandModel::fromFile(missing); }),
+                  missing);
+  EXPECT_CONTAINS(
+      messageOf<std::runtime_error>([&] { gr::HandModel::fromFile(scratch().string()); }),
+      "is a directory");
 }
 
-const std::string kFinger = "    contact_breadth_mm: 16\n    polygon_mm: [[0, -8], [14, -8], [14, 8], [0, 8]]\n";
+const std::string kFinger =
+    "    contact_breadth_mm: 16\n    polygon_mm: [[0, -8], [14, -8], [14, 8], [0, 8]]\n";
 
-std::string polygonHand(const std::string& fingers, const std::string& extra = "symmetry_deg: 180\n") {
+std::string polygonHand(const std::string& fingers,
+                        const std::string& extra = "symmetry_deg: 180\n") {
   return "type: polygon\nopening_min_mm: 20\nopening_max_mm: 60\ninsertion_depth_mm: 30\n" + extra +
          "fingers:\n" + fingers;
 }
@@ -528,25 +553,29 @@ std::string twoFingers() {
 
 TEST(HostileHandFile, PolygonHandFields) {
   ASSERT_NO_THROW(gr::HandModel::fromYamlString(polygonHand(twoFingers())));
-  EXPECT_CONTAINS(handError(polygonHand("")), "key 'fingers' must be a list of at least one finger");
+  EXPECT_CONTAINS(handError(polygonHand("")),
+                  "key 'fingers' must be a list of at least one finger");
   EXPECT_CONTAINS(handError(polygonHand("[]\n")), "an empty list");
-  EXPECT_CONTAINS(handError("type: polygon\nopening_min_mm: 20\nopening_max_mm: 60\ninsertion_depth_mm: 30\n"),
-                  "missing key 'fingers'");
+  EXPECT_CONTAINS(
+      handError("type: polygon\nopening_min_mm: 20\nopening_max_mm: 60\ninsertion_depth_mm: 30\n"),
+      "missing key 'fingers'");
   EXPECT_CONTAINS(handError(polygonHand("  - 3\n")), "'fingers[0]' must be a map");
-  EXPECT_CONTAINS(handError(polygonHand("  - contact_breadth_mm: 16\n    polygon_mm: [[0, 0], [1, 0], [1, 1]]\n",
-                                        "")),
-                  "missing key 'fingers[0].direction_deg'");
+  EXPECT_CONTAINS(
+      handError(polygonHand(
+          "  - contact_breadth_mm: 16\n    polygon_mm: [[0, 0], [1, 0], [1, 1]]\n", "")),
+      "missing key 'fingers[0].direction_deg'");
   EXPECT_CONTAINS(handError(polygonHand("  - direction_deg: north\n" + kFinger, "")),
                   "key 'fingers[0].direction_deg' must be a number of degrees, got 'north'");
   for (const char* breadth : {"0", "-16", "x"}) {
-    EXPECT_CONTAINS(handError(polygonHand("  - direction_deg: 0\n    contact_breadth_mm: " + std::string(breadth) +
-                                              "\n    polygon_mm: [[0, -8], [14, -8], [14, 8]]\n",
-                                          "")),
+    EXPECT_CONTAINS(handError(polygonHand(
+                        "  - direction_deg: 0\n    contact_breadth_mm: " + std::string(breadth) +
+                            "\n    polygon_mm: [[0, -8], [14, -8], [14, 8]]\n",
+                        "")),
                     "key 'fingers[0].contact_breadth_mm' must be a positive number of millimetres");
   }
   const auto polygonError = [&](const std::string& polygon) {
-    return handError(polygonHand("  - direction_deg: 0\n    contact_breadth_mm: 16\n    polygon_mm: " + polygon + "\n",
-                                 ""));
+    return handError(polygonHand(
+        "  - direction_deg: 0\n    contact_breadth_mm: 16\n    polygon_mm: " + polygon + "\n", ""));
   };
   EXPECT_CONTAINS(polygonError("[[0, 0], [1, 1]]"), "got 2 vertices");
   EXPECT_CONTAINS(polygonError("3"), "must be a list of at least 3 [x, y] vertices");
@@ -556,12 +585,15 @@ TEST(HostileHandFile, PolygonHandFields) {
   EXPECT_CONTAINS(polygonError("[[0, 0], [2, 2], [2, 0], [0, 2]]"), "not simple");  // bow tie
   EXPECT_CONTAINS(polygonError("[[0, 0], [1, 1], [2, 2]]"), "zero area");
   EXPECT_CONTAINS(polygonError("[[0, 0], [1, 0], [1, .nan]]"), "(finite)");
-  EXPECT_CONTAINS(polygonError("[[0, 0], [1, 0], [1, 1e400]]"), "polygon_mm[2][1]' must be a number");
+  EXPECT_CONTAINS(polygonError("[[0, 0], [1, 0], [1, 1e400]]"),
+                  "polygon_mm[2][1]' must be a number");
   for (const char* symmetry : {"0", "-90", "x"}) {
-    EXPECT_CONTAINS(handError(polygonHand(twoFingers(), "symmetry_deg: " + std::string(symmetry) + "\n")),
-                    "key 'symmetry_deg' must be a positive number of degrees");
+    EXPECT_CONTAINS(
+        handError(polygonHand(twoFingers(), "symmetry_deg: " + std::string(symmetry) + "\n")),
+        "key 'symmetry_deg' must be a positive number of degrees");
   }
-  EXPECT_CONTAINS(handError(polygonHand(twoFingers(), "symmetry_deg: 400\n")), "must be in (0, 360] degrees");
+  EXPECT_CONTAINS(handError(polygonHand(twoFingers(), "symmetry_deg: 400\n")),
+                  "must be in (0, 360] degrees");
   EXPECT_CONTAINS(handError(polygonHand(twoFingers(), "symmetry_deg: 70\n")), "must divide 2π");
   EXPECT_CONTAINS(handError(polygonHand(twoFingers(), "symmetry_deg: 120\n")), "not symmetric");
 }
@@ -573,7 +605,8 @@ TEST(HostileHandFile, OversizedPolygonsAreRefused) {
   const int n = 20000;
   for (int i = 0; i < n; ++i) {
     const double t = M_PI * i / (n - 1) - M_PI / 2;
-    polygon += ", [" + std::to_string(10 * std::cos(t)) + ", " + std::to_string(10 * std::sin(t)) + "]";
+    polygon +=
+        ", [" + std::to_string(10 * std::cos(t)) + ", " + std::to_string(10 * std::sin(t)) + "]";
   }
   polygon += "]";
   const std::string msg = handError(polygonHand(
@@ -604,14 +637,24 @@ TEST(HostileDepth, ForgedAndCutOffNpy) {
     EXPECT_CONTAINS(msg, path);
     return msg;
   };
-  EXPECT_CONTAINS(depthError("huge.npy", npy("{'descr': '<f4', 'fortran_order': False, 'shape': (65536, 65536), }", floats)),
-                  "truncated");
-  EXPECT_CONTAINS(depthError("cut.npy", npy("{'descr': '<f4', 'fortran_order': False, 'shape': (2, 3), }", floats).substr(0, 70)),
-                  "truncated");
-  EXPECT_CONTAINS(depthError("dtype.npy", npy("{'descr': '<i8', 'fortran_order': False, 'shape': (2, 3), }", floats)),
-                  "not a depth type");
-  EXPECT_CONTAINS(depthError("shape.npy", npy("{'descr': '<f4', 'fortran_order': False, 'shape': (2, 3, 4), }", floats)),
-                  "is not an image");
+  EXPECT_CONTAINS(
+      depthError(
+          "huge.npy",
+          npy("{'descr': '<f4', 'fortran_order': False, 'shape': (65536, 65536), }", floats)),
+      "truncated");
+  EXPECT_CONTAINS(
+      depthError(
+          "cut.npy",
+          npy("{'descr': '<f4', 'fortran_order': False, 'shape': (2, 3), }", floats).substr(0, 70)),
+      "truncated");
+  EXPECT_CONTAINS(
+      depthError("dtype.npy",
+                 npy("{'descr': '<i8', 'fortran_order': False, 'shape': (2, 3), }", floats)),
+      "not a depth type");
+  EXPECT_CONTAINS(
+      depthError("shape.npy",
+                 npy("{'descr': '<f4', 'fortran_order': False, 'shape': (2, 3, 4), }", floats)),
+      "is not an image");
   EXPECT_CONTAINS(depthError("not.npy", "P5\n2 3\n255\n"), "no \\x93NUMPY magic");
   EXPECT_CONTAINS(depthError("cut.png", "\x89PNG\r\n\x1a\n\0\0\0\rIHDR"), "cannot decode");
 }
@@ -623,7 +666,8 @@ TEST(HostileBank, CutOffForeignAndCorruptedBankFiles) {
   options.angle_step_rad = 30 * kDeg;
   options.eigen_count = 2;
   const std::string good = (scratch() / "tiny.bank").string();
-  gr::EigenBank::build(gr::HandModel::parallel(0.004, 0.006, 0.004, 0.012, 0.01), options).save(good);
+  gr::EigenBank::build(gr::HandModel::parallel(0.004, 0.006, 0.004, 0.012, 0.01), options)
+      .save(good);
   const std::string bytes = readFile(good);
   ASSERT_GT(bytes.size(), 64u);
   ASSERT_NO_THROW(gr::EigenBank::load(good));
@@ -635,14 +679,16 @@ TEST(HostileBank, CutOffForeignAndCorruptedBankFiles) {
   };
   EXPECT_CONTAINS(bankError("cut.bank", bytes.substr(0, bytes.size() - 1)), "truncated");
   EXPECT_CONTAINS(bankError("header.bank", bytes.substr(0, 12)), "truncated header");
-  EXPECT_CONTAINS(bankError("foreign.bank", pcdHeader("1", "1", "1", "ascii") + "0 0 0\n"), "bad magic");
+  EXPECT_CONTAINS(bankError("foreign.bank", pcdHeader("1", "1", "1", "ascii") + "0 0 0\n"),
+                  "bad magic");
   std::string flipped = bytes;
   flipped[bytes.size() / 2] = static_cast<char>(flipped[bytes.size() / 2] ^ 0x40);
   EXPECT_CONTAINS(bankError("flipped.bank", flipped), "checksum mismatch");
   EXPECT_CONTAINS(bankError("trailing.bank", bytes + "x"), "unexpected trailing bytes");
   EXPECT_CONTAINS(bankError("empty.bank", ""), "truncated header (0 bytes");
   const std::string missing = (scratch() / "missing.bank").string();
-  EXPECT_CONTAINS(messageOf<std::runtime_error>([&] { gr::EigenBank::load(missing); }), "does not exist");
+  EXPECT_CONTAINS(messageOf<std::runtime_error>([&] { gr::EigenBank::load(missing); }),
+                  "does not exist");
 }
 
 // ---------------------------------------------------------------------------
@@ -657,7 +703,8 @@ TEST(HostileParams, SetSearchParamsRefusesWhatTheEvaluatorRefuses) {
       {"min_contact_ratio", [](gr::SearchParams& p) { p.min_contact_ratio = -0.5; }},
       {"min_contact_ratio", [](gr::SearchParams& p) { p.min_contact_ratio = 1.5; }},
       {"min_contact_area_m2", [](gr::SearchParams& p) { p.min_contact_area_m2 = -1e-6; }},
-      {"min_contact_area_m2", [](gr::SearchParams& p) { p.min_contact_area_m2 = 25.0; }},  // mm² as m²: a cap of the class
+      {"min_contact_area_m2",
+       [](gr::SearchParams& p) { p.min_contact_area_m2 = 25.0; }},  // mm² as m²: a cap of the class
       {"collision_tolerance_cells", [](gr::SearchParams& p) { p.collision_tolerance_cells = -1; }},
       {"stop_score", [](gr::SearchParams& p) { p.stop_score = std::nan(""); }},
       {"threads", [](gr::SearchParams& p) { p.threads = -1; }},
@@ -714,9 +761,9 @@ void expectCloudIs(const Cloud& cloud, const std::vector<float>& xyz) {
 TEST(FuzzRegressionPcd, HeaderKeywordsInABinaryBodyAreData) {
   // PCL's own header parser read these bodies as more header (a 100 TB
   // allocation, a 3.7 GB one, a segfault); the body is plain point data.
-  for (const char* name : {"crash-pcl-rereads-header-after-data-100tb-alloc.pcd",
-                           "oom-pcl-rereads-header-after-data.pcd",
-                           "crash-segv-pcl-fields-after-data.pcd"}) {
+  for (const char* name :
+       {"crash-pcl-rereads-header-after-data-100tb-alloc.pcd",
+        "oom-pcl-rereads-header-after-data.pcd", "crash-segv-pcl-fields-after-data.pcd"}) {
     SCOPED_TRACE(name);
     const std::string path = regression("fuzz_pcd", name);
     ASSERT_TRUE(fs::exists(path)) << path;
@@ -731,12 +778,14 @@ TEST(FuzzRegressionPcd, SecondDataLineInAnAsciiBody) {
   const std::string path = regression("fuzz_pcd", "crash-null-deref-pcl-second-data-line.pcd");
   const std::string msg = messageOf<std::runtime_error>([&] { gr::loadPcd(path); });
   EXPECT_CONTAINS(msg, "PCD file '" + path + "'");
-  EXPECT_CONTAINS(msg, "corrupted ascii body: ascii point 2 (line 2 after DATA, '-0.25 -') has 2 "
-                       "values, the header declares 3 per point");
+  EXPECT_CONTAINS(msg,
+                  "corrupted ascii body: ascii point 2 (line 2 after DATA, '-0.25 -') has 2 "
+                  "values, the header declares 3 per point");
 }
 
 TEST(FuzzRegressionPcd, ColumnsAfterDataWithABadViewpoint) {
-  const std::string path = regression("fuzz_pcd", "crash-use-after-free-pcl-columns-after-data.pcd");
+  const std::string path =
+      regression("fuzz_pcd", "crash-use-after-free-pcl-columns-after-data.pcd");
   const std::string msg = messageOf<std::runtime_error>([&] { gr::loadPcd(path); });
   EXPECT_CONTAINS(msg, "PCD file '" + path + "'");
   EXPECT_CONTAINS(msg, "header VIEWPOINT value '=0' is not a finite number");
@@ -753,14 +802,15 @@ TEST(HostilePcd, HeaderKeywordsInAnAsciiBodyAreRefusedByLine) {
   // A blank-looking line is not an empty one: PCL would count it as a point.
   EXPECT_CONTAINS(pcdError("blank.pcd", pcdHeader("2", "1", "2", "ascii") + "0 0 0\n \t\n1 1 1\n"),
                   "ascii point 2 (line 2 after DATA, ' ?') has 0 values");
-  EXPECT_CONTAINS(pcdError("short.pcd", pcdHeader("3", "1", "3", "ascii") + "0 0 0\n\n\n\n\n\n1 1 1\n"),
-                  "it holds 2 of the 3 points the header declares");
+  EXPECT_CONTAINS(
+      pcdError("short.pcd", pcdHeader("3", "1", "3", "ascii") + "0 0 0\n\n\n\n\n\n1 1 1\n"),
+      "it holds 2 of the 3 points the header declares");
 }
 
 TEST(HostilePcd, AsciiBodyWithEmptyLinesAndSpellingsOfNumbers) {
-  const std::string path = writeFile(
-      "spellings.pcd", pcdHeader("4", "1", "4", "ascii") +
-                           "\n0.5 -0.25 +1e-1\r\n\nnan NaN inf\n1e400 -0 7\n\t3\t4 5 \n");
+  const std::string path =
+      writeFile("spellings.pcd", pcdHeader("4", "1", "4", "ascii") +
+                                     "\n0.5 -0.25 +1e-1\r\n\nnan NaN inf\n1e400 -0 7\n\t3\t4 5 \n");
   const Cloud::Ptr cloud = gr::loadPcd(path);
   ASSERT_EQ(cloud->size(), 4u);
   EXPECT_FLOAT_EQ((*cloud)[0].x, 0.5f);
@@ -808,13 +858,15 @@ TEST(HostilePcd, ViewpointIsReadFromOurHeader) {
 TEST(HostilePcd, MoreThanFourGibibytesOfPointDataIsRefused) {
   // 357913942 points × 12 bytes = 2^32 + 8 bytes, all in the (sparse) file:
   // PCL's readers index the data with 32-bit offsets.
-  const std::string path = writeFile("4gib.pcd", pcdHeader("357913942", "1", "357913942", "binary"));
+  const std::string path =
+      writeFile("4gib.pcd", pcdHeader("357913942", "1", "357913942", "binary"));
   fs::resize_file(path, fs::file_size(path) + 4294967304ull);
   const std::string msg = messageOf<std::runtime_error>([&] { gr::loadPcd(path); });
   fs::remove(path);
   EXPECT_CONTAINS(msg, "PCD file '" + path + "'");
-  EXPECT_CONTAINS(msg, "357913942 points × 12 bytes = 4294967304 bytes of point data, more than "
-                       "PCL's reader supports (4 GiB)");
+  EXPECT_CONTAINS(msg,
+                  "357913942 points × 12 bytes = 4294967304 bytes of point data, more than "
+                  "PCL's reader supports (4 GiB)");
 }
 
 std::uint32_t crc32(const std::string& bytes) {
@@ -887,9 +939,10 @@ TEST(FuzzRegressionDepthPng, SixtyNineBytesDeclaring32768Squared) {
   ASSERT_EQ(fs::file_size(path), 69u);
   const std::string msg = messageOf<std::runtime_error>([&] { gr::loadDepthImage(path); });
   EXPECT_CONTAINS(msg, "depth image '" + path + "'");
-  EXPECT_CONTAINS(msg, "its PNG header declares 32768 × 32768 pixels (16-bit grey) = 2147483648 "
-                       "bytes of samples, but a 69-byte file holds at most 71208 (deflate expands "
-                       "at most 1032:1)");
+  EXPECT_CONTAINS(msg,
+                  "its PNG header declares 32768 × 32768 pixels (16-bit grey) = 2147483648 "
+                  "bytes of samples, but a 69-byte file holds at most 71208 (deflate expands "
+                  "at most 1032:1)");
   // The height-map loader reads images through the same check.
   EXPECT_CONTAINS(messageOf<std::runtime_error>([&] { gr::loadHeightMapImage(path, 1, 1); }),
                   "height-map image '" + path + "': its PNG header declares 32768 × 32768");
@@ -905,9 +958,10 @@ TEST(HostileDepth, PngHeadersAreCheckedBeforeDecoding) {
   // An 8-bit RGBA image of 2000 × 1000 needs 8 MB of samples: 7751 bytes can't.
   std::string rgba = pngIhdr(2000, 1000, 8, 6);
   rgba.resize(7751, '\0');
-  EXPECT_CONTAINS(depthError("rgba.png", rgba),
-                  "2000 × 1000 pixels (8-bit RGBA) = 8000000 bytes of samples, but a 7751-byte file "
-                  "holds at most 7999032");
+  EXPECT_CONTAINS(
+      depthError("rgba.png", rgba),
+      "2000 × 1000 pixels (8-bit RGBA) = 8000000 bytes of samples, but a 7751-byte file "
+      "holds at most 7999032");
   EXPECT_CONTAINS(depthError("palette16.png", pngIhdr(4, 4, 16, 3)),
                   "bit depth 16 with colour type 3, a combination PNG does not have");
   EXPECT_CONTAINS(depthError("zero.png", pngIhdr(0, 4, 16, 0)), "declares 0 × 4 pixels");
@@ -921,24 +975,29 @@ TEST(HostileDepth, PngHeadersAreCheckedBeforeDecoding) {
 TEST(HostileDepth, TiffHeadersAreCheckedBeforeDecoding) {
   using E = std::array<std::uint32_t, 3>;
   const auto image = [](std::uint32_t w, std::uint32_t h, std::uint32_t bits, std::uint32_t samples,
-                        std::uint32_t compression, std::uint32_t data_offset, std::uint32_t data_bytes) {
-    return std::vector<E>{{256, 4, w},           {257, 4, h},   {258, 3, bits}, {259, 3, compression},
-                          {262, 3, 1},           {273, 4, data_offset}, {277, 3, samples},
-                          {278, 4, h},           {279, 4, data_bytes}};
+                        std::uint32_t compression, std::uint32_t data_offset,
+                        std::uint32_t data_bytes) {
+    return std::vector<E>{{256, 4, w},           {257, 4, h}, {258, 3, bits},
+                          {259, 3, compression}, {262, 3, 1}, {273, 4, data_offset},
+                          {277, 3, samples},     {278, 4, h}, {279, 4, data_bytes}};
   };
   // 9 entries × 12 + 2 + 4 + 8 = 122 bytes of header before the data.
-  EXPECT_CONTAINS(depthError("huge.tiff", tiff(true, false, image(32768, 32768, 16, 1, 1, 122, 1u << 31))),
-                  "its TIFF header declares 32768 × 32768 pixels (16-bit, 1 sample) = 2147483648 bytes "
-                  "of samples, but a 122-byte file holds at most 122 (it is uncompressed)");
-  EXPECT_CONTAINS(depthError("huge_be.tiff", tiff(false, false, image(40000, 20, 16, 1, 8, 122, 10))),
-                  "40000 × 20 pixels (16-bit, 1 sample) = 1600000 bytes of samples, but a 122-byte "
-                  "file holds at most 125904 (deflate expands at most 1032:1)");
+  EXPECT_CONTAINS(
+      depthError("huge.tiff", tiff(true, false, image(32768, 32768, 16, 1, 1, 122, 1u << 31))),
+      "its TIFF header declares 32768 × 32768 pixels (16-bit, 1 sample) = 2147483648 bytes "
+      "of samples, but a 122-byte file holds at most 122 (it is uncompressed)");
+  EXPECT_CONTAINS(
+      depthError("huge_be.tiff", tiff(false, false, image(40000, 20, 16, 1, 8, 122, 10))),
+      "40000 × 20 pixels (16-bit, 1 sample) = 1600000 bytes of samples, but a 122-byte "
+      "file holds at most 125904 (deflate expands at most 1032:1)");
   // ZSTD (50000) has no expansion bound here: only the limits apply.
-  EXPECT_CONTAINS(depthError("zstd.tiff", tiff(true, false, image(8192, 8192, 64, 2, 50000, 122, 10))),
-                  "8192 × 8192 pixels (64-bit, 2 samples), which decode to 1073741824 bytes, more than "
-                  "the limit of 536870912 bytes");
-  EXPECT_CONTAINS(depthError("zstd2.tiff", tiff(true, false, image(10000, 10000, 16, 1, 50000, 122, 10))),
-                  "= 100000000 pixels, more than the limit of 67108864 pixels");
+  EXPECT_CONTAINS(
+      depthError("zstd.tiff", tiff(true, false, image(8192, 8192, 64, 2, 50000, 122, 10))),
+      "8192 × 8192 pixels (64-bit, 2 samples), which decode to 1073741824 bytes, more than "
+      "the limit of 536870912 bytes");
+  EXPECT_CONTAINS(
+      depthError("zstd2.tiff", tiff(true, false, image(10000, 10000, 16, 1, 50000, 122, 10))),
+      "= 100000000 pixels, more than the limit of 67108864 pixels");
   std::vector<E> tiled = image(8, 8, 16, 1, 1, 146, 128);
   tiled.push_back({322, 4, 65536});
   tiled.push_back({323, 4, 65536});
@@ -950,7 +1009,8 @@ TEST(HostileDepth, TiffHeadersAreCheckedBeforeDecoding) {
   std::string counts = tiff(true, false, image(8, 8, 16, 1, 1, 122, 128), std::string(128, '\0'));
   counts[8 + 2 + 5 * 12 + 4] = '\xff';  // StripOffsets count 255 (LONG): 1020 bytes > file
   counts[8 + 2 + 5 * 12 + 5] = '\xff';
-  EXPECT_CONTAINS(depthError("counts.tiff", counts), "directory entry 6 (tag 273) declares 65535 values");
+  EXPECT_CONTAINS(depthError("counts.tiff", counts),
+                  "directory entry 6 (tag 273) declares 65535 values");
 }
 
 TEST(HostileDepth, HandMadeTiffsOfEveryHeaderKindStillLoad) {
@@ -968,13 +1028,16 @@ TEST(HostileDepth, HandMadeTiffsOfEveryHeaderKindStillLoad) {
     for (const bool big : {false, true}) {
       SCOPED_TRACE(std::string(little ? "II" : "MM") + (big ? " BigTIFF" : " TIFF"));
       const std::uint32_t header = big ? 16 + 8 + 9 * 20 + 8 : 8 + 2 + 9 * 12 + 4;
-      const std::vector<E> entries = {{256, 3, 3}, {257, 3, 2}, {258, 3, 16}, {259, 3, 1}, {262, 3, 1},
-                                      {273, 4, header}, {277, 3, 1}, {278, 3, 2}, {279, 4, 12}};
-      const std::string path = writeFile("hand.tiff", tiff(little, big, entries, little ? le_data : be_data));
+      const std::vector<E> entries = {{256, 3, 3}, {257, 3, 2}, {258, 3, 16},
+                                      {259, 3, 1}, {262, 3, 1}, {273, 4, header},
+                                      {277, 3, 1}, {278, 3, 2}, {279, 4, 12}};
+      const std::string path =
+          writeFile("hand.tiff", tiff(little, big, entries, little ? le_data : be_data));
       const cv::Mat depth = gr::loadDepthImage(path);
       ASSERT_EQ(depth.cols, 3);
       ASSERT_EQ(depth.rows, 2);
-      for (int i = 0; i < 6; ++i) EXPECT_FLOAT_EQ(depth.at<float>(i / 3, i % 3), 0.1f * (i + 1)) << i;
+      for (int i = 0; i < 6; ++i)
+        EXPECT_FLOAT_EQ(depth.at<float>(i / 3, i % 3), 0.1f * (i + 1)) << i;
     }
   }
 }

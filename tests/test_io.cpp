@@ -34,8 +34,8 @@ std::string dataFile(const std::string& relative) {
   return std::string(GRASPABILITY_DATA_DIR) + "/" + relative;
 }
 
-#define REQUIRE_DATA(path)                                                  \
-  do {                                                                      \
+#define REQUIRE_DATA(path)                                                 \
+  do {                                                                     \
     if (!fs::exists(path)) GTEST_SKIP() << "data file absent: " << (path); \
   } while (0)
 
@@ -107,7 +107,8 @@ void expectRuntimeError(const std::function<void()>& fn, const std::string& path
     const std::string what = e.what();
     EXPECT_NE(what.find(path), std::string::npos) << "message does not name the file: " << what;
     if (!needle.empty()) {
-      EXPECT_NE(what.find(needle), std::string::npos) << "message lacks '" << needle << "': " << what;
+      EXPECT_NE(what.find(needle), std::string::npos)
+          << "message lacks '" << needle << "': " << what;
     }
   } catch (const std::exception& e) {
     ADD_FAILURE() << "wrong exception type for " << path << ": " << e.what();
@@ -132,8 +133,8 @@ pcl::PointCloud<pcl::PointXYZ> smallCloud(int w, int h) {
   return c;
 }
 
-void expectSameCloud(const pcl::PointCloud<pcl::PointXYZ>& a, const pcl::PointCloud<pcl::PointXYZ>& b,
-                     float tol) {
+void expectSameCloud(const pcl::PointCloud<pcl::PointXYZ>& a,
+                     const pcl::PointCloud<pcl::PointXYZ>& b, float tol) {
   ASSERT_EQ(a.width, b.width);
   ASSERT_EQ(a.height, b.height);
   for (std::size_t i = 0; i < a.size(); ++i) {
@@ -207,9 +208,9 @@ TEST(RealData, StereoAndLabelledPcds) {
     const char* file;
     double finite;
   };
-  for (const Case& c : {Case{"pcl/table_scene_mug_stereo_textured.pcd", 0.681},
-                        Case{"pcl-data-mosd/learn20.pcd", 0.632},
-                        Case{"pcl-data-mosd/test57.pcd", 0.558}}) {
+  for (const Case& c :
+       {Case{"pcl/table_scene_mug_stereo_textured.pcd", 0.681},
+        Case{"pcl-data-mosd/learn20.pcd", 0.632}, Case{"pcl-data-mosd/test57.pcd", 0.558}}) {
     const std::string path = dataFile(c.file);
     REQUIRE_DATA(path);
     const auto cloud = graspability::loadPcd(path);
@@ -246,7 +247,8 @@ TEST(RealData, TiffDepthEqualsPcdZAndBackProjects) {
   EXPECT_EQ(mismatched_validity, 0);  // README: the TIFF is 0 where the PCD has NaN
 
   // Back-projection with the exact intrinsics reproduces the PCD's x and y.
-  const auto back = graspability::depthToCloud(depth, graspability::parseIntrinsics("525,525,320,240"));
+  const auto back =
+      graspability::depthToCloud(depth, graspability::parseIntrinsics("525,525,320,240"));
   double max_xy = 0;
   for (std::size_t i = 0; i < cloud->size(); ++i) {
     if (!finite((*cloud)[i]) || !finite((*back)[i])) continue;
@@ -546,7 +548,8 @@ TEST(Pcd, InconsistentHeaders) {
     std::string name, content, needle;
   };
   const std::vector<Case> cases = {
-      {"points_mismatch.pcd", pcdHeader(kXyzFields, 3, 2, 5, "binary") + body, "differs from POINTS"},
+      {"points_mismatch.pcd", pcdHeader(kXyzFields, 3, 2, 5, "binary") + body,
+       "differs from POINTS"},
       {"no_z.pcd",
        pcdHeader("FIELDS x y\nSIZE 4 4\nTYPE F F\nCOUNT 1 1\n", 3, 2, 6, "binary") + body,
        "no 'z' field"},
@@ -614,7 +617,8 @@ TEST(Pcd, CorruptedCompressedSizes) {
   expectRuntimeError([&] { graspability::loadPcd(b); }, b, "truncated");
   // Garbage in the compressed stream itself: PCL's LZF decoder refuses it.
   std::string noise = bytes;
-  for (std::size_t i = body + 8; i < noise.size(); ++i) noise[i] = static_cast<char>(0xE0 | (i & 7));
+  for (std::size_t i = body + 8; i < noise.size(); ++i)
+    noise[i] = static_cast<char>(0xE0 | (i & 7));
   const std::string c = dir.file("noise.pcd");
   writeBytes(c, noise);
   expectRuntimeError([&] { graspability::loadPcd(c); }, c);
@@ -680,7 +684,8 @@ TEST(Npy, ReadsFloatDoubleAndUint16) {
   TempDir dir;
   const std::vector<float> f = {1.0f, 0.0f, 2.5f, -1.0f, std::nanf(""), 0.75f};
   const std::string pf = dir.file("f.npy");
-  writeBytes(pf, npyBytes("{'descr': '<f4', 'fortran_order': False, 'shape': (2, 3), }", rawBytes(f)));
+  writeBytes(pf,
+             npyBytes("{'descr': '<f4', 'fortran_order': False, 'shape': (2, 3), }", rawBytes(f)));
   const cv::Mat mf = graspability::loadDepthImage(pf);
   ASSERT_EQ(mf.rows, 2);
   ASSERT_EQ(mf.cols, 3);
@@ -715,7 +720,8 @@ TEST(Npy, ReadsFloatDoubleAndUint16) {
   // Big-endian data is byte-swapped.
   std::vector<float> be = {2.0f, 4.0f};
   std::string raw = rawBytes(be);
-  for (std::size_t i = 0; i < raw.size(); i += 4) std::reverse(raw.begin() + i, raw.begin() + i + 4);
+  for (std::size_t i = 0; i < raw.size(); i += 4)
+    std::reverse(raw.begin() + i, raw.begin() + i + 4);
   const std::string pb = dir.file("be.npy");
   writeBytes(pb, npyBytes("{'descr': '>f4', 'fortran_order': False, 'shape': (1, 2), }", raw));
   EXPECT_FLOAT_EQ(graspability::loadDepthImage(pb).at<float>(0, 1), 4.0f);
@@ -727,32 +733,63 @@ TEST(Npy, HostileFiles) {
   struct Case {
     std::string name, bytes, needle;
   };
-  std::string huge_len = npyBytes("{'descr': '<f4', 'fortran_order': False, 'shape': (2, 3), }", data6);
+  std::string huge_len =
+      npyBytes("{'descr': '<f4', 'fortran_order': False, 'shape': (2, 3), }", data6);
   huge_len[8] = '\xff';
   huge_len[9] = '\xff';  // 65535-byte header in a small file
-  std::string v2_huge = npyBytes("{'descr': '<f4', 'fortran_order': False, 'shape': (2, 3), }", data6, 2);
+  std::string v2_huge =
+      npyBytes("{'descr': '<f4', 'fortran_order': False, 'shape': (2, 3), }", data6, 2);
   v2_huge[11] = '\x7f';  // header length ~2 GB
   const std::vector<Case> cases = {
       {"magic.npy", "NOTNUMPY" + data6, "magic"},
-      {"version.npy", [&] { auto s = npyBytes("{'descr': '<f4', 'fortran_order': False, 'shape': (2, 3), }", data6); s[6] = 9; return s; }(), "version 9"},
+      {"version.npy",
+       [&] {
+         auto s = npyBytes("{'descr': '<f4', 'fortran_order': False, 'shape': (2, 3), }", data6);
+         s[6] = 9;
+         return s;
+       }(),
+       "version 9"},
       {"header_len.npy", huge_len, "truncated"},
       {"v2_header_len.npy", v2_huge, "header length"},
-      {"huge_shape.npy", npyBytes("{'descr': '<f4', 'fortran_order': False, 'shape': (100000, 100000), }", data6), "65536"},
-      {"big_shape.npy", npyBytes("{'descr': '<f4', 'fortran_order': False, 'shape': (60000, 60000), }", data6), "truncated"},
-      {"overflow_shape.npy", npyBytes("{'descr': '<f4', 'fortran_order': False, 'shape': (99999999999999999999999, 1), }", data6), "large"},
-      {"bad_descr.npy", npyBytes("{'descr': '<i8', 'fortran_order': False, 'shape': (2, 3), }", data6), "dtype '<i8'"},
-      {"struct_descr.npy", npyBytes("{'descr': [('a', '<f4')], 'fortran_order': False, 'shape': (2, 3), }", data6), "structured"},
-      {"fortran.npy", npyBytes("{'descr': '<f4', 'fortran_order': True, 'shape': (2, 3), }", data6), "Fortran"},
-      {"shape3.npy", npyBytes("{'descr': '<f4', 'fortran_order': False, 'shape': (1, 2, 3), }", data6), "(1, 2, 3)"},
-      {"shape1.npy", npyBytes("{'descr': '<f4', 'fortran_order': False, 'shape': (6,), }", data6), "(6)"},
-      {"truncated.npy", npyBytes("{'descr': '<f4', 'fortran_order': False, 'shape': (2, 3), }", data6.substr(0, 10)), "truncated"},
-      {"extra.npy", npyBytes("{'descr': '<f4', 'fortran_order': False, 'shape': (2, 3), }", data6 + "xx"), "after the array"},
+      {"huge_shape.npy",
+       npyBytes("{'descr': '<f4', 'fortran_order': False, 'shape': (100000, 100000), }", data6),
+       "65536"},
+      {"big_shape.npy",
+       npyBytes("{'descr': '<f4', 'fortran_order': False, 'shape': (60000, 60000), }", data6),
+       "truncated"},
+      {"overflow_shape.npy",
+       npyBytes("{'descr': '<f4', 'fortran_order': False, 'shape': (99999999999999999999999, 1), }",
+                data6),
+       "large"},
+      {"bad_descr.npy",
+       npyBytes("{'descr': '<i8', 'fortran_order': False, 'shape': (2, 3), }", data6),
+       "dtype '<i8'"},
+      {"struct_descr.npy",
+       npyBytes("{'descr': [('a', '<f4')], 'fortran_order': False, 'shape': (2, 3), }", data6),
+       "structured"},
+      {"fortran.npy", npyBytes("{'descr': '<f4', 'fortran_order': True, 'shape': (2, 3), }", data6),
+       "Fortran"},
+      {"shape3.npy",
+       npyBytes("{'descr': '<f4', 'fortran_order': False, 'shape': (1, 2, 3), }", data6),
+       "(1, 2, 3)"},
+      {"shape1.npy", npyBytes("{'descr': '<f4', 'fortran_order': False, 'shape': (6,), }", data6),
+       "(6)"},
+      {"truncated.npy",
+       npyBytes("{'descr': '<f4', 'fortran_order': False, 'shape': (2, 3), }", data6.substr(0, 10)),
+       "truncated"},
+      {"extra.npy",
+       npyBytes("{'descr': '<f4', 'fortran_order': False, 'shape': (2, 3), }", data6 + "xx"),
+       "after the array"},
       {"no_shape.npy", npyBytes("{'descr': '<f4', 'fortran_order': False, }", data6), "lacks"},
-      {"unknown_key.npy", npyBytes("{'descr': '<f4', 'fortran_order': False, 'shape': (2, 3), 'x': 1}", data6), "unknown header key"},
+      {"unknown_key.npy",
+       npyBytes("{'descr': '<f4', 'fortran_order': False, 'shape': (2, 3), 'x': 1}", data6),
+       "unknown header key"},
       {"not_dict.npy", npyBytes("['descr', '<f4']", data6), "expected '{'"},
-      {"unterminated.npy", npyBytes("{'descr: <f4, fortran_order: False, shape: (2, 3)}", data6), "unterminated"},
+      {"unterminated.npy", npyBytes("{'descr: <f4, fortran_order: False, shape: (2, 3)}", data6),
+       "unterminated"},
       {"short.npy", std::string("\x93NUMPY\x01", 7), "magic"},
-      {"zero_dim.npy", npyBytes("{'descr': '<f4', 'fortran_order': False, 'shape': (0, 3), }", ""), "outside"},
+      {"zero_dim.npy", npyBytes("{'descr': '<f4', 'fortran_order': False, 'shape': (0, 3), }", ""),
+       "outside"},
   };
   for (const Case& c : cases) {
     const std::string path = dir.file(c.name);
@@ -772,7 +809,8 @@ TEST(Npy, HostileFiles) {
 TEST(DepthImage, SixteenBitPngFloatTiffAndHostileImages) {
   TempDir dir;
   cv::Mat u16(3, 4, CV_16UC1);
-  for (int i = 0; i < 12; ++i) u16.at<std::uint16_t>(i / 4, i % 4) = static_cast<std::uint16_t>(i * 100);
+  for (int i = 0; i < 12; ++i)
+    u16.at<std::uint16_t>(i / 4, i % 4) = static_cast<std::uint16_t>(i * 100);
   const std::string png = dir.file("d16.png");
   ASSERT_TRUE(cv::imwrite(png, u16));
   const cv::Mat d = graspability::loadDepthImage(png);
@@ -820,7 +858,8 @@ TEST(HeightMapImage, SixteenBitFormulaAndErrors) {
   TempDir dir;
   cv::Mat img(3, 5, CV_16UC1);
   for (int r = 0; r < 3; ++r) {
-    for (int c = 0; c < 5; ++c) img.at<std::uint16_t>(r, c) = static_cast<std::uint16_t>(r * 1000 + c * 7);
+    for (int c = 0; c < 5; ++c)
+      img.at<std::uint16_t>(r, c) = static_cast<std::uint16_t>(r * 1000 + c * 7);
   }
   const std::string path = dir.file("h16.png");
   ASSERT_TRUE(cv::imwrite(path, img));
@@ -856,7 +895,8 @@ TEST(HeightMapImage, SixteenBitFormulaAndErrors) {
   expectRuntimeError([&] { graspability::loadHeightMapImage(fpath, 1, 1); }, fpath, "--intrinsics");
   const std::string black = dir.file("black.png");
   ASSERT_TRUE(cv::imwrite(black, cv::Mat(3, 3, CV_8UC1, cv::Scalar(0))));
-  expectRuntimeError([&] { graspability::loadHeightMapImage(black, 1, 1, true); }, black, "no known");
+  expectRuntimeError([&] { graspability::loadHeightMapImage(black, 1, 1, true); }, black,
+                     "no known");
   const std::string missing = dir.file("nope.png");
   expectRuntimeError([&] { graspability::loadHeightMapImage(missing, 1, 1); }, missing);
 }
@@ -871,8 +911,8 @@ TEST(Intrinsics, StringsAndFiles) {
   EXPECT_DOUBLE_EQ(k.cx, 159.5);
   EXPECT_DOUBLE_EQ(k.cy, 119.5);
   EXPECT_EQ(k.width, 0);
-  for (const std::string bad : {"1,2,3", "0,1,2,3", "-5,5,1,1", "a,b,c,d", "1,2,3,4,5", "", "nan,1,1,1",
-                                "525,525,320,240x"}) {
+  for (const std::string bad : {"1,2,3", "0,1,2,3", "-5,5,1,1", "a,b,c,d", "1,2,3,4,5", "",
+                                "nan,1,1,1", "525,525,320,240x"}) {
     EXPECT_THROW(graspability::parseIntrinsics(bad), std::runtime_error) << bad;
   }
   expectRuntimeError([] { graspability::parseIntrinsics("/no/such/camera.intr"); },
@@ -880,7 +920,9 @@ TEST(Intrinsics, StringsAndFiles) {
 
   TempDir dir;
   const std::string json = dir.file("cam.intr");
-  writeBytes(json, R"({"_fx": 500, "_fy": 510, "_cx": 100.5, "_cy": 80.5, "_width": 200, "_height": 160})");
+  writeBytes(
+      json,
+      R"({"_fx": 500, "_fy": 510, "_cx": 100.5, "_cy": 80.5, "_width": 200, "_height": 160})");
   const Intrinsics j = graspability::parseIntrinsics(json);
   EXPECT_DOUBLE_EQ(j.fy, 510);
   EXPECT_EQ(j.width, 200);
@@ -896,14 +938,16 @@ TEST(Intrinsics, StringsAndFiles) {
   struct Case {
     std::string name, content, needle;
   };
-  for (const Case& c : {Case{"no_fx.intr", R"({"_fy": 1, "_cx": 1, "_cy": 1})", "_fx"},
-                        Case{"bad_json.intr", "{\"_fx\": ", "JSON"},
-                        Case{"skew.intr", R"({"_fx": 1, "_fy": 1, "_cx": 1, "_cy": 1, "_skew": 0.5})", "skew"},
-                        Case{"bad_size.intr", R"({"_fx": 1, "_fy": 1, "_cx": 1, "_cy": 1, "_width": -4})", "_width"},
-                        Case{"transposed.txt", "500 0 0\n0 510 0\n100 80 1\n", "camera matrix"},
-                        Case{"eight.txt", "1 2 3 4 5 6 7 8\n", "8 numbers"},
-                        Case{"words.txt", "fx = 500\n", "not a number"},
-                        Case{"zero_fx.txt", "0 0 100\n0 510 80\n0 0 1\n", "fx"}}) {
+  for (const Case& c :
+       {Case{"no_fx.intr", R"({"_fy": 1, "_cx": 1, "_cy": 1})", "_fx"},
+        Case{"bad_json.intr", "{\"_fx\": ", "JSON"},
+        Case{"skew.intr", R"({"_fx": 1, "_fy": 1, "_cx": 1, "_cy": 1, "_skew": 0.5})", "skew"},
+        Case{"bad_size.intr", R"({"_fx": 1, "_fy": 1, "_cx": 1, "_cy": 1, "_width": -4})",
+             "_width"},
+        Case{"transposed.txt", "500 0 0\n0 510 0\n100 80 1\n", "camera matrix"},
+        Case{"eight.txt", "1 2 3 4 5 6 7 8\n", "8 numbers"},
+        Case{"words.txt", "fx = 500\n", "not a number"},
+        Case{"zero_fx.txt", "0 0 100\n0 510 80\n0 0 1\n", "fx"}}) {
     const std::string path = dir.file(c.name);
     writeBytes(path, c.content);
     expectRuntimeError([&] { graspability::parseIntrinsics(path); }, path, c.needle);
@@ -1144,7 +1188,8 @@ TEST(Overlay, SizeColoursAndFingerPlacement) {
   EXPECT_FALSE(greenish(finger));
   EXPECT_GT(finger[2], finger[0] + 20);  // orange: red above blue
 
-  EXPECT_THROW(graspability::renderOverlay(graspability::HeightMap{}, {}, hand), std::invalid_argument);
+  EXPECT_THROW(graspability::renderOverlay(graspability::HeightMap{}, {}, hand),
+               std::invalid_argument);
   EXPECT_THROW(graspability::renderOverlay(map, {}, hand, 0), std::invalid_argument);
 }
 
@@ -1157,7 +1202,8 @@ TEST(WriteImage, WritesAndReportsErrors) {
   EXPECT_EQ(back.cols, 9);
   EXPECT_EQ(back.rows, 7);
   const std::string no_folder = dir.file("no/such/folder/x.png");
-  expectRuntimeError([&] { graspability::writeImage(no_folder, image); }, no_folder, "does not exist");
+  expectRuntimeError([&] { graspability::writeImage(no_folder, image); }, no_folder,
+                     "does not exist");
   const std::string no_ext = dir.file("x.unknown_extension");
   expectRuntimeError([&] { graspability::writeImage(no_ext, image); }, no_ext);
   expectRuntimeError([&] { graspability::writeImage(ok, cv::Mat()); }, ok, "empty");

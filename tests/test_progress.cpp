@@ -73,8 +73,9 @@ gr::HandModel tinyHand() { return gr::HandModel::parallel(0.004, 0.006, 0.004, 0
 TEST(BankProgress, OneUnitPerStateThenTwoSvds) {
   std::vector<Call> calls;
   const gr::EigenBank bank = gr::EigenBank::build(
-      tinyHand(), tinyBankOptions(),
-      [&](const char* stage, std::size_t done, std::size_t total) { calls.push_back({stage, done, total}); });
+      tinyHand(), tinyBankOptions(), [&](const char* stage, std::size_t done, std::size_t total) {
+        calls.push_back({stage, done, total});
+      });
   expectWellFormed(calls, "bank");
   const std::size_t f = static_cast<std::size_t>(bank.grid().states());
   ASSERT_GT(f, 1u);
@@ -253,7 +254,8 @@ TEST(ProgressLineTest, ThrottledToTenHertzPaddedAndCleared) {
     out.str("");
   }
   // The destructor erases the line that is still shown.
-  EXPECT_EQ(out.str(), "\r" + std::string(std::string("graspability: search 25% (1/4)").size(), ' ') + "\r");
+  EXPECT_EQ(out.str(),
+            "\r" + std::string(std::string("graspability: search 25% (1/4)").size(), ' ') + "\r");
 }
 
 TEST(ProgressLineTest, StderrOnlyWhenATerminalAndNotQuiet) {
@@ -324,8 +326,8 @@ TEST(ProgressLineTest, DetectDrawsAndClearsTheLineOnATerminalOnly) {
   if (std::getenv("GRASPABILITY_CLI") == nullptr) GTEST_SKIP() << "GRASPABILITY_CLI not set";
   if (!havePty()) GTEST_SKIP() << "no pseudo-terminal on this machine";
   const std::string cloud = std::string(GRASPABILITY_SOURCE_DIR) + "/clouds/box.pcd";
-  const std::vector<std::string> args = {"detect", cloud, "--width-step-mm", "10", "--angle-step-deg",
-                                         "30", "--max-levels", "4"};
+  const std::vector<std::string> args = {"detect",           cloud, "--width-step-mm", "10",
+                                         "--angle-step-deg", "30",  "--max-levels",    "4"};
   int status = -1;
   const std::string on_tty = runCli(args, true, status);
   ASSERT_TRUE(WIFEXITED(status)) << on_tty;

@@ -52,13 +52,12 @@ struct PhoxiCapture {
 TEST(RealBins, PhoxiTopGraspsLieOnParts) {
   const std::string intr = gr::test::dataPath("gqcnn/calib/phoxi.intr");
   if (intr.empty()) GTEST_SKIP() << "../shared/data is absent";
-  const PhoxiCapture captures[] = {
-      {"gqcnn/examples/clutter/phoxi/dex-net_4.0/depth_0.npy",
-       "gqcnn/examples/clutter/phoxi/dex-net_4.0/segmask_0.png"},
-      {"gqcnn/examples/clutter/phoxi/dex-net_4.0/depth_1.npy",
-       "gqcnn/examples/clutter/phoxi/dex-net_4.0/segmask_1.png"},
-      {"gqcnn/examples/clutter/phoxi/fcgqcnn/depth_0.npy",
-       "gqcnn/examples/clutter/phoxi/fcgqcnn/segmask_0.png"}};
+  const PhoxiCapture captures[] = {{"gqcnn/examples/clutter/phoxi/dex-net_4.0/depth_0.npy",
+                                    "gqcnn/examples/clutter/phoxi/dex-net_4.0/segmask_0.png"},
+                                   {"gqcnn/examples/clutter/phoxi/dex-net_4.0/depth_1.npy",
+                                    "gqcnn/examples/clutter/phoxi/dex-net_4.0/segmask_1.png"},
+                                   {"gqcnn/examples/clutter/phoxi/fcgqcnn/depth_0.npy",
+                                    "gqcnn/examples/clutter/phoxi/fcgqcnn/segmask_0.png"}};
   gr::InputOptions in;
   in.intrinsics = gr::parseIntrinsics(intr);
   const gr::Intrinsics& k = *in.intrinsics;
@@ -88,10 +87,13 @@ TEST(RealBins, PhoxiTopGraspsLieOnParts) {
       // Not on the rim or walls: the centre cell is inside the floor outline.
       const auto& outline = est.getContainer().floor_outline_cells;
       std::vector<cv::Point2f> poly;
-      for (const auto& p : outline) poly.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()));
-      EXPECT_GE(cv::pointPolygonTest(poly, cv::Point2f(static_cast<float>(g.pixel.x()),
-                                                       static_cast<float>(g.pixel.y())), false),
-                0.0)
+      for (const auto& p : outline)
+        poly.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()));
+      EXPECT_GE(
+          cv::pointPolygonTest(
+              poly, cv::Point2f(static_cast<float>(g.pixel.x()), static_cast<float>(g.pixel.y())),
+              false),
+          0.0)
           << depth << " rank " << g.rank << " lies outside the bin floor";
       const auto check = gr::test::bruteForceCheck(*cloud, g, hand);
       EXPECT_EQ(check.finger_points, 0) << depth << " rank " << g.rank;
@@ -172,8 +174,8 @@ TEST(SyntheticBins, TallWallsPartsNearWallsWithAndWithoutBackground) {
       const int part = partUnder(g, scene);
       EXPECT_GE(part, 0) << "background " << use_background << " rank " << g.rank
                          << " is not centred on a part: at " << g.position_m.transpose()
-                         << " width " << g.opening_width_m << " angle " << g.angle_rad
-                         << " score " << g.score;
+                         << " width " << g.opening_width_m << " angle " << g.angle_rad << " score "
+                         << g.score;
       if (part >= 0) ++per_part[part];
       const auto check = gr::test::bruteForceCheck(*cloud, g, est.getHand());
       EXPECT_EQ(check.finger_points, 0) << "rank " << g.rank;
@@ -225,7 +227,8 @@ TEST(SyntheticBins, NoFingerEntersAPartHiddenInAShadow) {
                                         static_cast<float>(p.z())));
         }
   }
-  for (const gr::UnknownCells mode : {gr::UnknownCells::ShadowCeiling, gr::UnknownCells::Obstacle}) {
+  for (const gr::UnknownCells mode :
+       {gr::UnknownCells::ShadowCeiling, gr::UnknownCells::Obstacle}) {
     gr::GraspabilityEstimation<pcl::PointXYZ> est;
     gr::SearchParams p = est.getSearchParams();
     p.width_step_m = 0.01;

@@ -81,13 +81,14 @@ RefineParams refineParams(int threads, bool rescore_exact = false) {
 cv::Mat bruteForceG(const Scene& s, const HandState& state, double level_m,
                     ResponseEngine* engine = nullptr) {
   ResponseEngine& e = engine ? *engine : *s.engine;
-  std::vector<LevelMasks> masks{makeLevelMasks(s.map, level_m, s.hand.insertionDepth_m(),
-                                               e.padPx(), s.params.unknown_is_obstacle)};
+  std::vector<LevelMasks> masks{makeLevelMasks(s.map, level_m, s.hand.insertionDepth_m(), e.padPx(),
+                                               s.params.unknown_is_obstacle)};
   e.setLevels(masks);
   // The contact bar of SearchParams, written out (half a cell, the area bar, the gap fraction).
   const double res = s.map.frame.resolution_m;
-  const float bar = static_cast<float>(std::max({0.5, s.params.min_contact_area_m2 / (res * res),
-                                                 s.params.min_contact_ratio * e.contactArea(state)}));
+  const float bar =
+      static_cast<float>(std::max({0.5, s.params.min_contact_area_m2 / (res * res),
+                                   s.params.min_contact_ratio * e.contactArea(state)}));
   cv::Mat b;
   e.responses(state, [&](int, const cv::Mat& t, const cv::Mat& c) {
     b = (t >= bar) & (c <= static_cast<float>(s.params.collision_tolerance_cells));
@@ -125,7 +126,8 @@ TEST(Refine, RefinedAreAtLeastAsGoodAsTheirStartAndLocallyOptimal) {
     // The strongest coarse candidate of that level near it was its start (or weaker).
     double best_coarse = 0;
     for (const Candidate& c : s.coarse) {
-      if (c.level_index == r.level_index && std::hypot(c.col - r.col, c.row - r.row) < 0.5 * nms_cells)
+      if (c.level_index == r.level_index &&
+          std::hypot(c.col - r.col, c.row - r.row) < 0.5 * nms_cells)
         best_coarse = std::max(best_coarse, c.score);
     }
     EXPECT_GE(r.score, best_coarse - 1e-5);
@@ -137,13 +139,14 @@ TEST(Refine, RefinedAreAtLeastAsGoodAsTheirStartAndLocallyOptimal) {
                                s.hand.openingMax_m()),
                     std::fmod(r.state.angle_rad + da * kDeg + period, period)};
         const cv::Mat g = bruteForceG(s, n, r.level_m);
-        const int cc = static_cast<int>(std::floor(r.col)), rr = static_cast<int>(std::floor(r.row));
+        const int cc = static_cast<int>(std::floor(r.col)),
+                  rr = static_cast<int>(std::floor(r.row));
         for (int y = rr - 1; y <= rr + 1; ++y) {
           for (int x = cc - 1; x <= cc + 1; ++x) {
             if (x < 0 || y < 0 || x >= g.cols || y >= g.rows) continue;
             EXPECT_LE(g.at<float>(y, x), r.score + 1e-4)
-                << "state (" << n.opening_width_m << ", " << n.angle_rad << ") at cell " << x
-                << "," << y;
+                << "state (" << n.opening_width_m << ", " << n.angle_rad << ") at cell " << x << ","
+                << y;
           }
         }
       }
@@ -205,11 +208,13 @@ class SmallBatchEngine final : public ResponseEngine {
   int padPx() const override { return inner_.padPx(); }
   int levelBatchSize() const override { return levels_; }
   void setLevels(const std::vector<LevelMasks>& levels) override {
-    if (static_cast<int>(levels.size()) > levels_) throw std::logic_error("batch larger than asked for");
+    if (static_cast<int>(levels.size()) > levels_)
+      throw std::logic_error("batch larger than asked for");
     inner_.setLevels(levels);
   }
-  void responses(const HandState& state,
-                 const std::function<void(int, const cv::Mat&, const cv::Mat&)>& sink) const override {
+  void responses(
+      const HandState& state,
+      const std::function<void(int, const cv::Mat&, const cv::Mat&)>& sink) const override {
     inner_.responses(state, sink);
   }
   void windowGraspable(const HandState& state, int level_in_batch, const cv::Rect& window,
@@ -226,7 +231,8 @@ class SmallBatchEngine final : public ResponseEngine {
 
 bool sameCandidate(const Candidate& a, const Candidate& b) {
   return a.level_index == b.level_index && a.col == b.col && a.row == b.row && a.score == b.score &&
-         a.state.opening_width_m == b.state.opening_width_m && a.state.angle_rad == b.state.angle_rad;
+         a.state.opening_width_m == b.state.opening_width_m &&
+         a.state.angle_rad == b.state.angle_rad;
 }
 
 // The refinement sets its candidates' levels in batches (levelBatchSize()) and
@@ -240,8 +246,8 @@ TEST(Refine, CandidatesOfSeveralLevelsRefineAsEachAlone) {
   // from those picked before (20 mm: suppressNonMaxima() keeps them all).
   SearchParams deep = s.params;
   deep.max_levels = 12;
-  const auto coarse = evaluateGraspability(s.map, s.hand, makeStateGrid(s.hand, 0.010, 10 * kDeg),
-                                           *s.engine, deep);
+  const auto coarse =
+      evaluateGraspability(s.map, s.hand, makeStateGrid(s.hand, 0.010, 10 * kDeg), *s.engine, deep);
   std::vector<Candidate> picked;
   for (const Candidate& c : coarse) {
     if (std::none_of(picked.begin(), picked.end(), [&](const Candidate& p) {
@@ -254,9 +260,9 @@ TEST(Refine, CandidatesOfSeveralLevelsRefineAsEachAlone) {
   auto box = makeEngine(Method::Exact, s.hand, 0.002);
   ASSERT_EQ(box->name(), "exact-box");
   SmallBatchEngine eigen_by_2(*s.engine, 2), box_by_2(*box, 2);
-  for (ResponseEngine* engine : {static_cast<ResponseEngine*>(s.engine.get()), box.get(),
-                                 static_cast<ResponseEngine*>(&eigen_by_2),
-                                 static_cast<ResponseEngine*>(&box_by_2)}) {
+  for (ResponseEngine* engine :
+       {static_cast<ResponseEngine*>(s.engine.get()), box.get(),
+        static_cast<ResponseEngine*>(&eigen_by_2), static_cast<ResponseEngine*>(&box_by_2)}) {
     RefineParams rp = refineParams(2, true);
     rp.max_candidates = static_cast<int>(picked.size());
     const auto together = refinedOnly(refineCandidates(s.map, s.hand, picked, *engine, deep, rp));
@@ -264,7 +270,8 @@ TEST(Refine, CandidatesOfSeveralLevelsRefineAsEachAlone) {
     const auto one_thread = refinedOnly(refineCandidates(s.map, s.hand, picked, *engine, deep, rp));
     std::vector<Candidate> alone;
     for (const Candidate& c : picked) {
-      for (const Candidate& r : refinedOnly(refineCandidates(s.map, s.hand, {c}, *engine, deep, rp)))
+      for (const Candidate& r :
+           refinedOnly(refineCandidates(s.map, s.hand, {c}, *engine, deep, rp)))
         alone.push_back(r);
     }
     ASSERT_EQ(together.size(), alone.size()) << engine->name();
@@ -273,8 +280,8 @@ TEST(Refine, CandidatesOfSeveralLevelsRefineAsEachAlone) {
     std::vector<char> matched(alone.size(), 0);
     for (std::size_t i = 0; i < together.size(); ++i) {
       const Candidate& r = together[i];
-      EXPECT_TRUE(sameCandidate(r, one_thread[i])) << engine->name() << ": candidate " << i
-                                                   << " differs between 2 threads and 1";
+      EXPECT_TRUE(sameCandidate(r, one_thread[i]))
+          << engine->name() << ": candidate " << i << " differs between 2 threads and 1";
       if (std::find(levels.begin(), levels.end(), r.level_index) == levels.end())
         levels.push_back(r.level_index);
       bool found = false;
@@ -347,8 +354,8 @@ TEST(Refine, ExactRescoringGivesTheExactEnginesG) {
           for (int x = cc - 1; x <= cc + 1; ++x) {
             if (x < 0 || y < 0 || x >= g.cols || y >= g.rows) continue;
             EXPECT_LE(g.at<float>(y, x), r.score + 1e-5)
-                << "state (" << n.opening_width_m << ", " << n.angle_rad << ") at cell " << x
-                << "," << y;
+                << "state (" << n.opening_width_m << ", " << n.angle_rad << ") at cell " << x << ","
+                << y;
           }
         }
       }
@@ -425,8 +432,9 @@ class DefaultWindowEngine final : public ResponseEngine {
   std::string name() const override { return "default-window(" + inner_.name() + ")"; }
   int padPx() const override { return inner_.padPx(); }
   void setLevels(const std::vector<LevelMasks>& levels) override { inner_.setLevels(levels); }
-  void responses(const HandState& state,
-                 const std::function<void(int, const cv::Mat&, const cv::Mat&)>& sink) const override {
+  void responses(
+      const HandState& state,
+      const std::function<void(int, const cv::Mat&, const cv::Mat&)>& sink) const override {
     inner_.responses(state, sink);
   }
   double contactArea(const HandState& state) const override { return inner_.contactArea(state); }
@@ -455,8 +463,8 @@ TEST(Refine, GridScoresAreGraspabilityAtTheirCellCentres) {
   for (const Candidate& c : grid) {
     engine.setLevels({makeLevelMasks(s.map, c.level_m, engine.padPx(), mask_params)});
     const double at = graspabilityAt(s.map, s.hand, engine, p, 0, c.state, c.col, c.row);
-    EXPECT_EQ(c.score, static_cast<float>(at))
-        << "state " << c.state_index << " level " << c.level_index << " at " << c.col << ", " << c.row;
+    EXPECT_EQ(c.score, static_cast<float>(at)) << "state " << c.state_index << " level "
+                                               << c.level_index << " at " << c.col << ", " << c.row;
     ++checked;
     if (std::find(levels_seen.begin(), levels_seen.end(), c.level_index) == levels_seen.end())
       levels_seen.push_back(c.level_index);
@@ -505,7 +513,6 @@ TEST(Refine, WindowResponsesMatchFullResponses) {
         << e->name();
   }
 }
-
 
 }  // namespace
 }  // namespace graspability

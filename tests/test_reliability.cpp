@@ -47,15 +47,16 @@ std::string cliPath() {
   return p ? std::string(p) : std::string();
 }
 
-#define REQUIRE_CLI()                                                             \
-  do {                                                                            \
-    if (cliPath().empty() || !fs::exists(cliPath()))                              \
+#define REQUIRE_CLI()                                                           \
+  do {                                                                          \
+    if (cliPath().empty() || !fs::exists(cliPath()))                            \
       GTEST_SKIP() << "GRASPABILITY_CLI is not set to the graspability binary"; \
   } while (0)
 
 /// Runs `bash -c '<prefix> exec CLI <args> <redirect>'`; output = stdout + stderr
 /// unless `redirect` sends stdout elsewhere.
-Result runBash(const std::string& prefix, const std::string& args, const std::string& redirect = "") {
+Result runBash(const std::string& prefix, const std::string& args,
+               const std::string& redirect = "") {
   const std::string inner = prefix + " exec '" + cliPath() + "' " + args + " " + redirect;
   std::string quoted;
   for (char ch : inner) quoted += ch == '"' ? std::string("\\\"") : std::string(1, ch);
@@ -211,9 +212,11 @@ TEST_F(Reliability, BankAndPcdUnderFileSizeLimit) {
   const std::string bank = file("old.bank");
   std::ofstream(bank) << "previous bank";
   const std::string hand = std::string(GRASPABILITY_SOURCE_DIR) + "/hands/parallel.yaml";
-  Result r = runBash("ulimit -f 4;", "bank build --hand " + hand +
-                                         " --resolution-mm 4 --width-step-mm 10 --angle-step-deg 30 "
-                                         "-q --out " + bank);
+  Result r =
+      runBash("ulimit -f 4;", "bank build --hand " + hand +
+                                  " --resolution-mm 4 --width-step-mm 10 --angle-step-deg 30 "
+                                  "-q --out " +
+                                  bank);
   EXPECT_EQ(r.code, 1) << r.output;
   EXPECT_CONTAINS(r.output, bank);
   EXPECT_EQ(slurp(bank), "previous bank");
@@ -242,9 +245,10 @@ TEST_F(Reliability, FullStandardOutputExitsOne) {
   EXPECT_EQ(r.code, 1) << r.output;
   EXPECT_CONTAINS(r.output, "/dev/full");
   // Bench tables: a file on a full device, and the table on a full stdout.
-  const std::string bench = "bench --captures synthetic:box:1 --hands parallel --resolutions 10 "
-                            "--methods exact --repeats 1 --cell-mm 8 --max-levels 1 -q --cache-dir " +
-                            file("bench_cache");
+  const std::string bench =
+      "bench --captures synthetic:box:1 --hands parallel --resolutions 10 "
+      "--methods exact --repeats 1 --cell-mm 8 --max-levels 1 -q --cache-dir " +
+      file("bench_cache");
   r = runBash("", bench + " --out-csv /dev/full", "> /dev/null");
   EXPECT_EQ(r.code, 1) << r.output;
   EXPECT_CONTAINS(r.output, "/dev/full");
@@ -328,7 +332,8 @@ TEST_F(Reliability, IntrinsicsValueErrorsAreUsageErrors) {
 
 TEST_F(Reliability, DirectoryAsBankOrHandSaysSo) {
   REQUIRE_CLI();
-  Result r = run("detect " + boxScene() + coarse() + " --method eigen-grid --bank " + dir_.string());
+  Result r =
+      run("detect " + boxScene() + coarse() + " --method eigen-grid --bank " + dir_.string());
   EXPECT_EQ(r.code, 1) << r.output;
   EXPECT_CONTAINS(r.output, "is a directory");
   EXPECT_LACKS(r.output, "read error");
@@ -466,7 +471,8 @@ TEST_F(Reliability, WorkEstimateMatchesTheSearch) {
   }
   // The memory budget lowers the thread count, or refuses when one thread does not fit.
   const double one = e.shared_bytes + e.per_thread_bytes;
-  EXPECT_EQ(gr::checkWorkBudget(map, hand, p, e.work, one + 0.5 * e.per_thread_bytes, "x").threads, 1);
+  EXPECT_EQ(gr::checkWorkBudget(map, hand, p, e.work, one + 0.5 * e.per_thread_bytes, "x").threads,
+            1);
   EXPECT_EQ(gr::checkWorkBudget(map, hand, p, e.work, one + e.per_thread_bytes, "x").threads, 2);
   EXPECT_THROW(gr::checkWorkBudget(map, hand, p, e.work, one * 0.9, "x"), std::runtime_error);
   // A tiny step grid multiplies the states; the estimate follows without building them.
@@ -510,9 +516,9 @@ TEST_F(Reliability, CliRefusesRunawaySearchesWithTheEstimate) {
   REQUIRE_CLI();
   const std::string bin = std::string(GRASPABILITY_SOURCE_DIR) + "/clouds/bin_01.pcd";
   // The cases of the issue: 0.2 mm cells; 0.1 mm / 0.1 deg steps; a 49 M-cell map.
-  for (const std::string& flags :
-       {std::string(" --resolution-mm 0.2"), std::string(" --width-step-mm 0.1 --angle-step-deg 0.1"),
-        std::string(" --resolution-mm 0.2 --threads 32")}) {
+  for (const std::string& flags : {std::string(" --resolution-mm 0.2"),
+                                   std::string(" --width-step-mm 0.1 --angle-step-deg 0.1"),
+                                   std::string(" --resolution-mm 0.2 --threads 32")}) {
     const Result r = run("detect " + bin + flags);
     EXPECT_EQ(r.code, 1) << flags << "\n" << r.output;
     EXPECT_CONTAINS(r.output, "cell-evaluations");
@@ -552,9 +558,9 @@ pcl::PointCloud<pcl::PointXYZ> lattice(int n, int m, double step, double angle, 
   for (int r = 0; r < m; ++r) {
     for (int c = 0; c < n; ++c) {
       const double x = c * step, y = r * step;
-      cloud.push_back(pcl::PointXYZ(static_cast<float>(x0 + std::cos(angle) * x - std::sin(angle) * y),
-                                    static_cast<float>(y0 + std::sin(angle) * x + std::cos(angle) * y),
-                                    0.5f));
+      cloud.push_back(
+          pcl::PointXYZ(static_cast<float>(x0 + std::cos(angle) * x - std::sin(angle) * y),
+                        static_cast<float>(y0 + std::sin(angle) * x + std::cos(angle) * y), 0.5f));
     }
   }
   return cloud;
@@ -568,7 +574,8 @@ TEST(ProjectionCells, LatticeOnCellBordersGivesOnePointPerCell) {
     for (double x0 : {0.0, 0.123, -0.5}) {
       gr::HeightMapParams params;
       params.resolution_m = res;
-      const gr::HeightMap map = gr::projectHeightMap(lattice(173, 91, res, 0.0, x0, x0), nullptr, params);
+      const gr::HeightMap map =
+          gr::projectHeightMap(lattice(173, 91, res, 0.0, x0, x0), nullptr, params);
       EXPECT_EQ(map.cols(), 173) << res;
       EXPECT_EQ(map.rows(), 91) << res;
       EXPECT_EQ(cv::countNonZero(map.height_m == map.height_m), 173 * 91)
@@ -607,7 +614,8 @@ TEST_F(Reliability, HeightMapBoxGetsItsGraspAtTheDefaultResolution) {
   const std::string png = file("box_heightmap.png");
   ASSERT_TRUE(cv::imwrite(png, image));
   const std::string json = file("box_heightmap.json");
-  const Result r = run("detect " + png + " --heightmap --pixel-mm 1 --height-step-mm 1 --json " + json);
+  const Result r =
+      run("detect " + png + " --heightmap --pixel-mm 1 --height-step-mm 1 --json " + json);
   ASSERT_EQ(r.code, 0) << r.output;
   const nlohmann::json doc = nlohmann::json::parse(slurp(json));
   ASSERT_GT(doc["grasp_count"].get<int>(), 0) << r.output;
@@ -621,7 +629,8 @@ TEST_F(Reliability, HeightMapBoxGetsItsGraspAtTheDefaultResolution) {
 TEST_F(Reliability, SparseCloudWarnsAndCounts) {
   REQUIRE_CLI();
   const std::string box = std::string(GRASPABILITY_SOURCE_DIR) + "/clouds/box.pcd";
-  const Result r = run("detect " + box + " --resolution-mm 1 --width-step-mm 10 --angle-step-deg 30 "
+  const Result r = run("detect " + box +
+                       " --resolution-mm 1 --width-step-mm 10 --angle-step-deg 30 "
                        "--max-levels 2");
   EXPECT_CONTAINS(r.output, "empty between known neighbours");
   const auto cloud = gr::loadPcd(box);

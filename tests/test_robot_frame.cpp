@@ -26,8 +26,8 @@ const char* const kArc = "arc-robot-vision/parallel-jaw-grasping/convnet/demo/";
 
 /// A file in a per-process temporary folder.
 std::string tempFile(const std::string& name, const std::string& text) {
-  const fs::path dir = fs::temp_directory_path() /
-                       ("graspability_test_robot_frame_" + std::to_string(::getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("graspability_test_robot_frame_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   const std::string path = (dir / name).string();
   std::ofstream(path) << text;
@@ -123,10 +123,12 @@ TEST(RobotFrame, ArcToteGraspsComeOutInTheBaseFrameInsideTheTote) {
   const std::string depth = gr::test::dataPath(std::string(kArc) + "input-0.depth.png");
   if (depth.empty()) GTEST_SKIP() << "../shared/data is absent";
   gr::InputOptions in;
-  in.intrinsics = gr::parseIntrinsics(gr::test::dataPath(std::string(kArc) + "camera-0.intrinsics.txt"));
+  in.intrinsics =
+      gr::parseIntrinsics(gr::test::dataPath(std::string(kArc) + "camera-0.intrinsics.txt"));
   in.depth_scale_m_per_unit = 1e-4;
   const auto cloud = gr::loadCloud(depth, in);
-  const Eigen::Isometry3d pose = gr::loadPose(gr::test::dataPath(std::string(kArc) + "camera-0.pose.txt"));
+  const Eigen::Isometry3d pose =
+      gr::loadPose(gr::test::dataPath(std::string(kArc) + "camera-0.pose.txt"));
 
   gr::GraspabilityEstimation<pcl::PointXYZ> est;
   est.setInputCloud(cloud);

@@ -320,7 +320,8 @@ TEST(NamedScenes, BinCameraGivesAboutOneToTwoMillimetresPerPixel) {
 }
 
 // Corners of a part's bounding box (a cylinder's in its own frame).
-std::vector<Eigen::Vector3d> partCorners(const Eigen::Isometry3d& pose, const Eigen::Vector3d& size) {
+std::vector<Eigen::Vector3d> partCorners(const Eigen::Isometry3d& pose,
+                                         const Eigen::Vector3d& size) {
   std::vector<Eigen::Vector3d> out;
   for (int corner = 0; corner < 8; ++corner)
     out.push_back(pose * Eigen::Vector3d(((corner & 1) ? 0.5 : -0.5) * size.x(),
@@ -351,8 +352,10 @@ TEST(NamedScenes, BinPartsStayInsideRestOnSomethingAndNeverIntersect) {
       double bottom = -1e9, top = 1e9;  // z of the lowest / highest corner
       for (const auto& p : partCorners(part.pose, part.size)) {
         // ≥ 2 cm from the inner wall faces, below the floor never.
-        EXPECT_LE(std::abs(p.x() - scene.bin_centre_m.x()), 0.5 * scene.bin_size_m.x() - 0.02 + 1e-9);
-        EXPECT_LE(std::abs(p.y() - scene.bin_centre_m.y()), 0.5 * scene.bin_size_m.y() - 0.02 + 1e-9);
+        EXPECT_LE(std::abs(p.x() - scene.bin_centre_m.x()),
+                  0.5 * scene.bin_size_m.x() - 0.02 + 1e-9);
+        EXPECT_LE(std::abs(p.y() - scene.bin_centre_m.y()),
+                  0.5 * scene.bin_size_m.y() - 0.02 + 1e-9);
         EXPECT_LE(p.z(), floor_z + 1e-9);
         bottom = std::max(bottom, p.z());
         top = std::min(top, p.z());
@@ -373,7 +376,8 @@ TEST(NamedScenes, BinPartsStayInsideRestOnSomethingAndNeverIntersect) {
     // No interpenetration: sample each part's interior and test against all others.
     for (std::size_t i = 0; i < parts.size(); ++i) {
       for (int s = 0; s < 7 * 7 * 7; ++s) {
-        const Eigen::Vector3d f((s % 7) / 6.0 - 0.5, ((s / 7) % 7) / 6.0 - 0.5, (s / 49) / 6.0 - 0.5);
+        const Eigen::Vector3d f((s % 7) / 6.0 - 0.5, ((s / 7) % 7) / 6.0 - 0.5,
+                                (s / 49) / 6.0 - 0.5);
         Eigen::Vector3d local = f.cwiseProduct(parts[i].size) * 0.98;
         if (!parts[i].box && std::hypot(local.x(), local.y()) > 0.49 * parts[i].size.x()) continue;
         const Eigen::Vector3d p = parts[i].pose * local;
@@ -421,7 +425,8 @@ TEST(NamedScenes, BinPointsAreOnASurfaceAndNeverInsideASolid) {
 TEST(NamedScenes, ObliqueBoxIsInViewOnATiltedFloor) {
   const auto scene = gr::makeNamedScene("oblique-box", 0);
   const Eigen::Vector3d n = scene.floor_normal.normalized();
-  EXPECT_NEAR(std::acos(-n.z()) * 180.0 / kPi, 30.0, 1e-9);  // floor normal 30° off the optical axis
+  EXPECT_NEAR(std::acos(-n.z()) * 180.0 / kPi, 30.0,
+              1e-9);  // floor normal 30° off the optical axis
   ASSERT_EQ(scene.boxes.size(), 1u);
   const auto& box = scene.boxes[0];
   // Standing on the floor: its bottom face is on the plane, its z axis along the normal.

@@ -27,7 +27,8 @@ constexpr double kPi = 3.14159265358979323846;
 const std::string kHandsDir = std::string(GRASPABILITY_SOURCE_DIR) + "/hands/";
 
 std::vector<HandModel> allHands() {
-  return {HandModel::parallel(0.01, 0.02, 0.02, 0.06, 0.03), HandModel::threeFinger(0.01, 0.015, 0.02, 0.06, 0.03),
+  return {HandModel::parallel(0.01, 0.02, 0.02, 0.06, 0.03),
+          HandModel::threeFinger(0.01, 0.015, 0.02, 0.06, 0.03),
           HandModel::fromFile(kHandsDir + "polygon_example.yaml")};
 }
 
@@ -46,7 +47,8 @@ bool inside(const Polygon2d& poly, double x, double y) {
   for (std::size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++) {
     const auto& a = poly[i];
     const auto& b = poly[j];
-    if ((a.y() > y) != (b.y() > y) && x < (b.x() - a.x()) * (y - a.y()) / (b.y() - a.y()) + a.x()) in = !in;
+    if ((a.y() > y) != (b.y() > y) && x < (b.x() - a.x()) * (y - a.y()) / (b.y() - a.y()) + a.x())
+      in = !in;
   }
   return in;
 }
@@ -65,7 +67,8 @@ TEST(RasterizePolygon, AxisAlignedRectangleIsExact) {
     graspability::rasterizePolygon({{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}}, img);
     for (int r = 0; r < img.rows; ++r) {
       for (int c = 0; c < img.cols; ++c) {
-        EXPECT_NEAR(img.at<float>(r, c), overlap1d(x0, x1, c) * overlap1d(y0, y1, r), 1e-6) << r << "," << c;
+        EXPECT_NEAR(img.at<float>(r, c), overlap1d(x0, x1, c) * overlap1d(y0, y1, r), 1e-6)
+            << r << "," << c;
       }
     }
   }
@@ -90,7 +93,8 @@ TEST(RasterizePolygon, NonConvexPolygonMatchesSupersampling) {
     for (int c = 0; c < img.cols; ++c) {
       int hits = 0;
       for (int i = 0; i < n; ++i) {
-        for (int j = 0; j < n; ++j) hits += inside(star, c - 0.5 + (j + 0.5) / n, r - 0.5 + (i + 0.5) / n);
+        for (int j = 0; j < n; ++j)
+          hits += inside(star, c - 0.5 + (j + 0.5) / n, r - 0.5 + (i + 0.5) / n);
       }
       EXPECT_NEAR(img.at<float>(r, c), static_cast<double>(hits) / (n * n), 0.03) << r << "," << c;
       EXPECT_GE(img.at<float>(r, c), 0.0f);
@@ -119,7 +123,8 @@ TEST(RasterizePolygon, RotatedRectanglesMatchSupersampling) {
       for (int c = 0; c < img.cols; ++c) {
         int hits = 0, corners = 0;
         for (int i = 0; i < n; ++i) {
-          for (int j = 0; j < n; ++j) hits += inside(rect, c - 0.5 + (j + 0.5) / n, r - 0.5 + (i + 0.5) / n);
+          for (int j = 0; j < n; ++j)
+            hits += inside(rect, c - 0.5 + (j + 0.5) / n, r - 0.5 + (i + 0.5) / n);
         }
         for (int k = 0; k < 4; ++k) corners += inside(rect, c - 0.5 + (k & 1), r - 0.5 + (k >> 1));
         const float v = img.at<float>(r, c);
@@ -144,7 +149,8 @@ TEST(RasterizePolygon, RotatedRectanglesMatchSupersampling) {
 // must stay (about) 0 and those it covers at every sample (about) 1.
 TEST(RasterizePolygon, RepeatedVerticesAndStarsAreNotTakenForConvex) {
   const int n = 24;
-  const Polygon2d notched = {{2.2, 2.3}, {16.7, 2.3}, {16.7, 16.4}, {9.4, 9.1}, {9.4, 9.1}, {2.2, 16.4}};
+  const Polygon2d notched = {{2.2, 2.3}, {16.7, 2.3}, {16.7, 16.4},
+                             {9.4, 9.1}, {9.4, 9.1},  {2.2, 16.4}};
   Polygon2d closed = {{2.2, 2.3}, {16.7, 2.3}, {16.7, 16.4}, {9.4, 9.1}, {2.2, 16.4}};
   closed.push_back(closed.front());
   for (const Polygon2d& base : {notched, closed}) {
@@ -157,8 +163,10 @@ TEST(RasterizePolygon, RepeatedVerticesAndStarsAreNotTakenForConvex) {
         for (int c = 0; c < img.cols; ++c) {
           int hits = 0;
           for (int i = 0; i < n; ++i)
-            for (int j = 0; j < n; ++j) hits += inside(poly, c - 0.5 + (j + 0.5) / n, r - 0.5 + (i + 0.5) / n);
-          EXPECT_NEAR(img.at<float>(r, c), static_cast<double>(hits) / (n * n), 0.05) << r << "," << c;
+            for (int j = 0; j < n; ++j)
+              hits += inside(poly, c - 0.5 + (j + 0.5) / n, r - 0.5 + (i + 0.5) / n);
+          EXPECT_NEAR(img.at<float>(r, c), static_cast<double>(hits) / (n * n), 0.05)
+              << r << "," << c;
         }
       }
     }
@@ -189,7 +197,8 @@ TEST(RasterizePolygon, RepeatedVerticesAndStarsAreNotTakenForConvex) {
       for (int c = 0; c < img.cols; ++c) {
         int covered = 0;
         for (int i = 0; i < n; ++i)
-          for (int j = 0; j < n; ++j) covered += winding(poly, c - 0.5 + (j + 0.5) / n, r - 0.5 + (i + 0.5) / n) != 0;
+          for (int j = 0; j < n; ++j)
+            covered += winding(poly, c - 0.5 + (j + 0.5) / n, r - 0.5 + (i + 0.5) / n) != 0;
         // (up to the slivers the samples miss)
         if (covered == 0) {
           ++empty;
@@ -246,10 +255,13 @@ TEST(RasterizePolygon, DegenerateInputAddsNothing) {
 
 TEST(RasterizePolygon, RejectsBadInput) {
   cv::Mat wrong = cv::Mat::zeros(5, 5, CV_64F);
-  EXPECT_THROW(graspability::rasterizePolygon({{1, 1}, {3, 1}, {3, 3}}, wrong), std::invalid_argument);
+  EXPECT_THROW(graspability::rasterizePolygon({{1, 1}, {3, 1}, {3, 3}}, wrong),
+               std::invalid_argument);
   cv::Mat img = cv::Mat::zeros(5, 5, CV_32F);
-  EXPECT_THROW(graspability::rasterizePolygon({{1, 1}, {std::nan(""), 1}, {3, 3}}, img), std::invalid_argument);
-  EXPECT_THROW(graspability::rasterizePolygon({{1, 1}, {INFINITY, 1}, {3, 3}}, img), std::invalid_argument);
+  EXPECT_THROW(graspability::rasterizePolygon({{1, 1}, {std::nan(""), 1}, {3, 3}}, img),
+               std::invalid_argument);
+  EXPECT_THROW(graspability::rasterizePolygon({{1, 1}, {INFINITY, 1}, {3, 3}}, img),
+               std::invalid_argument);
   EXPECT_EQ(cv::countNonZero(img), 0);
 }
 
@@ -314,7 +326,8 @@ TEST(TemplateBank, RejectsNonFiniteState) {
 TEST(TemplateBank, CoverageEqualsPolygonArea) {
   std::mt19937 rng(5);
   for (const auto& hand : allHands()) {
-    std::uniform_real_distribution<double> ud(hand.openingMin_m(), hand.openingMax_m()), ut(-kPi, kPi);
+    std::uniform_real_distribution<double> ud(hand.openingMin_m(), hand.openingMax_m()),
+        ut(-kPi, kPi);
     for (double res : {0.001, 0.0013}) {
       const TemplateBank bank(hand, res);
       for (int trial = 0; trial < 15; ++trial) {
@@ -323,7 +336,8 @@ TEST(TemplateBank, CoverageEqualsPolygonArea) {
         const double contact_area = graspability::polygonArea(hand.contactPolygon(s)) / (res * res);
         EXPECT_NEAR(sum(t.contact), contact_area, 1e-4 * contact_area) << hand.typeName();
         double fingers_area = 0;  // fingers do not overlap at openings > 0
-        for (const auto& p : hand.fingerPolygons(s)) fingers_area += std::abs(graspability::polygonArea(p));
+        for (const auto& p : hand.fingerPolygons(s))
+          fingers_area += std::abs(graspability::polygonArea(p));
         fingers_area /= res * res;
         EXPECT_NEAR(sum(t.collision), fingers_area, 1e-4 * fingers_area) << hand.typeName();
         double lo, hi;
@@ -395,9 +409,11 @@ TEST(TemplateBank, CentreAndAxes) {
     EXPECT_NEAR(t.contact.at<float>(R + 20, R), 0.5f, 1e-6);
     EXPECT_NEAR(t.contact.at<float>(R, R + 10), 0.5f, 1e-6);
   }
-  {  // Finger 0 alone (one-finger polygon hand): at θ = 90° it lies at +y, i.e. below (larger rows).
-    const HandModel one = HandModel::polygon({graspability::Finger{0.0, {{0, -0.005}, {0.01, -0.005}, {0.01, 0.005}, {0, 0.005}}, 0.01}},
-                                             0.02, 0.06, 0.03, 2 * kPi);
+  {  // Finger 0 alone (one-finger polygon hand): at θ = 90° it lies at +y, i.e. below (larger
+     // rows).
+    const HandModel one = HandModel::polygon(
+        {graspability::Finger{0.0, {{0, -0.005}, {0.01, -0.005}, {0.01, 0.005}, {0, 0.005}}, 0.01}},
+        0.02, 0.06, 0.03, 2 * kPi);
     const TemplateBank b1(one, res);
     const TemplatePair t = b1.render({d, kPi / 2});
     const int R1 = b1.radius_px(), last1 = b1.size_px() - 1;
@@ -411,7 +427,8 @@ TEST(TemplateBank, SymmetricStatesGiveTheSameTemplates) {
   for (const auto& hand : allHands()) {
     const TemplateBank bank(hand, 0.001);
     const double P = hand.symmetryPeriod_rad();
-    std::uniform_real_distribution<double> ud(hand.openingMin_m(), hand.openingMax_m()), ut(0, 2 * kPi);
+    std::uniform_real_distribution<double> ud(hand.openingMin_m(), hand.openingMax_m()),
+        ut(0, 2 * kPi);
     for (int trial = 0; trial < 5; ++trial) {
       const HandState s{ud(rng), ut(rng)};
       const TemplatePair a = bank.render(s), b = bank.render({s.opening_width_m, s.angle_rad + P}),
@@ -435,8 +452,10 @@ TEST(TemplateBank, ContinuousInOpeningWidth) {
     for (double delta : {1e-4, 1e-5, 1e-6}) {
       const TemplatePair a = bank.render({0.0333, theta}), b = bank.render({0.0333 + delta, theta});
       // The gap grows monotonically: the L1 change is exactly the added area δ·b.
-      EXPECT_NEAR(l1(a.contact, b.contact), delta * 0.02 / (res * res), 2e-3 * delta * 0.02 / (res * res) + 1e-4);
-      EXPECT_NEAR(sum(b.contact) - sum(a.contact), delta * 0.02 / (res * res), 2e-3 * delta * 0.02 / (res * res) + 1e-4);
+      EXPECT_NEAR(l1(a.contact, b.contact), delta * 0.02 / (res * res),
+                  2e-3 * delta * 0.02 / (res * res) + 1e-4);
+      EXPECT_NEAR(sum(b.contact) - sum(a.contact), delta * 0.02 / (res * res),
+                  2e-3 * delta * 0.02 / (res * res) + 1e-4);
       // Each finger moves by δ/2: at most 2 fingers × 2 sides × b·δ/2 of area changes hands.
       const double bound = 2 * 2 * 0.02 * (delta / 2) / (res * res);
       EXPECT_LE(l1(a.collision, b.collision), bound * 1.001 + 1e-4);
@@ -458,7 +477,8 @@ TEST(TemplateBank, ContinuousInAngle) {
       // Rotating by ε sweeps at most ε·r_max per unit of boundary length.
       double perimeter = 0;
       for (const auto& p : hand.fingerPolygons(s)) {
-        for (std::size_t i = 0; i < p.size(); ++i) perimeter += (p[i] - p[(i + 1) % p.size()]).norm();
+        for (std::size_t i = 0; i < p.size(); ++i)
+          perimeter += (p[i] - p[(i + 1) % p.size()]).norm();
       }
       const auto c = hand.contactPolygon(s);
       for (std::size_t i = 0; i < c.size(); ++i) perimeter += (c[i] - c[(i + 1) % c.size()]).norm();
@@ -501,7 +521,8 @@ TEST(TemplateBank, ManyRendersAreConsistent) {
     for (int a = 0; a < 180; a += 3) {
       const HandState s{0.02 + di * 0.001, a * kPi / 180};
       bank.render(s, contact, collision);
-      worst = std::max(worst, std::abs(sum(contact) - s.opening_width_m * 0.02 * 1e6) / (s.opening_width_m * 0.02 * 1e6));
+      worst = std::max(worst, std::abs(sum(contact) - s.opening_width_m * 0.02 * 1e6) /
+                                  (s.opening_width_m * 0.02 * 1e6));
       worst = std::max(worst, std::abs(sum(collision) - 400.0) / 400.0);
     }
   }

@@ -32,9 +32,9 @@ namespace {
 
 constexpr double kDeg = M_PI / 180.0;
 
-#define REQUIRE_DATA(path)                                                  \
-  do {                                                                      \
-    if ((path).empty()) GTEST_SKIP() << "../shared/data is absent";         \
+#define REQUIRE_DATA(path)                                          \
+  do {                                                              \
+    if ((path).empty()) GTEST_SKIP() << "../shared/data is absent"; \
   } while (0)
 
 /// The upstream FGE's hand of its wire-bin demo, in millimetres.
@@ -67,7 +67,7 @@ std::vector<gr::Grasp> detectWires(const Cloud::ConstPtr& cloud, const gr::HandM
                                    int top_k) {
   gr::GraspabilityEstimation<pcl::PointXYZ> est;
   est.setInputCloud(cloud);
-  est.setContainerMode(gr::ContainerMode::None);  // a height image, as the CLI's --heightmap
+  est.setContainerMode(gr::ContainerMode::None);    // a height image, as the CLI's --heightmap
   est.setSensorView(gr::SensorView::Orthographic);  // seen straight down, as --heightmap
   est.setHand(hand);
   est.setResolution(0.001);
@@ -87,7 +87,8 @@ std::vector<gr::Grasp> detectWires(const Cloud::ConstPtr& cloud, const gr::HandM
 
 /// Number of grasps that pass the brute-force check (no point in a finger
 /// volume, part material at the grasp level between the fingers).
-int validGrasps(const Cloud& cloud, const std::vector<gr::Grasp>& grasps, const gr::HandModel& hand) {
+int validGrasps(const Cloud& cloud, const std::vector<gr::Grasp>& grasps,
+                const gr::HandModel& hand) {
   int valid = 0;
   for (const auto& g : grasps) {
     const auto check = gr::test::bruteForceCheck(cloud, g, hand);
@@ -114,8 +115,8 @@ TEST_P(WireBins, ValidGraspsOnThePeersOwnScenes) {
   const auto cloud = gr::loadHeightMapImage(path, 1.0, 0.3, true);
   const gr::HandModel hand = c.upstream_hand ? upstreamHand() : defaultHand();
   const auto grasps = detectWires(cloud, hand, 10);
-  std::printf("[ report ] %s, %s hand: %zu grasps\n", c.file, c.upstream_hand ? "upstream" : "default",
-              grasps.size());
+  std::printf("[ report ] %s, %s hand: %zu grasps\n", c.file,
+              c.upstream_hand ? "upstream" : "default", grasps.size());
   EXPECT_GE(validGrasps(*cloud, grasps, hand), c.min_grasps);
 }
 
@@ -314,8 +315,8 @@ TEST(ThinParts, EveryEngineAndTheRefinementGraspARing) {
     const auto exact = gr::makeEngine(gr::Method::Exact, hand, res);
     EXPECT_TRUE(gr::evaluateGraspability(map, hand, states, *exact, half).empty());
   }
-  for (gr::Method m : {gr::Method::Exact, gr::Method::EigenGrid, gr::Method::EigenLinear,
-                       gr::Method::EigenFit}) {
+  for (gr::Method m :
+       {gr::Method::Exact, gr::Method::EigenGrid, gr::Method::EigenLinear, gr::Method::EigenFit}) {
     SCOPED_TRACE(gr::toString(m));
     const auto engine = gr::makeEngine(m, hand, res);
     const auto cands = gr::evaluateGraspability(map, hand, states, *engine, p);
@@ -335,7 +336,8 @@ TEST(ThinParts, EveryEngineAndTheRefinementGraspARing) {
       const gr::Candidate& best = refined.front();
       EXPECT_EQ(best.state_index, -1) << "the best is a refined candidate";
       EXPECT_GE(best.score, cands.front().score - 1e-6);
-      EXPECT_TRUE(holdsTheWall(map, hand, best, p.floor_clearance_m)) << "refined best at " << best.col << "," << best.row;
+      EXPECT_TRUE(holdsTheWall(map, hand, best, p.floor_clearance_m))
+          << "refined best at " << best.col << "," << best.row;
     }
   }
 }

@@ -163,7 +163,8 @@ TEST(ThreadPool, OneThreadKeepsEveryEngineOnTheCallingThread) {
     PipelineParams params = coarseParams(1);
     params.method = method;
     EngineCache engines;
-    engines.get(method, scene().hand, scene().map.frame.resolution_m, params.eigen);  // bank outside
+    engines.get(method, scene().hand, scene().map.frame.resolution_m,
+                params.eigen);  // bank outside
     PipelineResult one;
     std::set<std::thread::id> ids;
     {

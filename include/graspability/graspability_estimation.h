@@ -80,8 +80,9 @@ template <typename PointT>
 class GraspabilityEstimation : public pcl::PCLBase<PointT> {
 #if !GRASPABILITY_DETAIL_HEADER_ONLY
   static_assert(detail::kPrecompiledPoint<PointT>,
-                "graspability::GraspabilityEstimation<PointT>: the library is precompiled for "
-                GRASPABILITY_PRECOMPILED_POINT_TYPE_NAMES " only. For another point type, define "
+                "graspability::GraspabilityEstimation<PointT>: the library is precompiled "
+                "for " GRASPABILITY_PRECOMPILED_POINT_TYPE_NAMES
+                " only. For another point type, define "
                 "PCL_NO_PRECOMPILE or GRASPABILITY_NO_PRECOMPILE before including graspability "
                 "headers (CMake: target_compile_definitions(<target> PRIVATE PCL_NO_PRECOMPILE)); "
                 "the templates are then compiled in your code.");
@@ -102,14 +103,18 @@ class GraspabilityEstimation : public pcl::PCLBase<PointT> {
   ~GraspabilityEstimation() override;
 
   /// The hand to search grasps for (metres; see HandModel). Drops a cached engine.
-  void setHand(const HandModel& hand) { hand_ = hand; engines_.clear(); }
+  void setHand(const HandModel& hand) {
+    hand_ = hand;
+    engines_.clear();
+  }
   /// The hand set by setHand().
   const HandModel& getHand() const { return hand_; }
 
   /// Height-map cell size, metres (0.0002–0.05). @throws std::invalid_argument.
   void setResolution(double resolution_m);
   double getResolution() const { return map_params_.resolution_m; }  ///< metres per cell
-  /// Fixed approach axis in the camera frame (normalised). @throws std::invalid_argument if zero/non-finite.
+  /// Fixed approach axis in the camera frame (normalised). @throws std::invalid_argument if
+  /// zero/non-finite.
   void setApproachAxis(const Eigen::Vector3d& approach);
   Eigen::Vector3d getApproachAxis() const { return map_params_.approach; }  ///< unit, camera frame
   /// Fixed axis (setApproachAxis()) or the support plane's normal found per compute().
@@ -127,7 +132,9 @@ class GraspabilityEstimation : public pcl::PCLBase<PointT> {
   /// max_peaks_per_map <= 100000, stop_score in [-1, 1], threads <= 1024.
   /// @throws std::invalid_argument naming the bad field, its value and the range.
   void setSearchParams(const SearchParams& params);
-  const SearchParams& getSearchParams() const { return search_params_; }  ///< see SearchParams (metres, radians)
+  const SearchParams& getSearchParams() const {
+    return search_params_;
+  }  ///< see SearchParams (metres, radians)
   /// Ranking parameters (top-K, NMS). @throws std::invalid_argument.
   void setRankingParams(const RankingParams& params);
   const RankingParams& getRankingParams() const { return ranking_params_; }  ///< see RankingParams
@@ -189,7 +196,9 @@ class GraspabilityEstimation : public pcl::PCLBase<PointT> {
   /// (e.g. the non-zero pixels of a segmentation mask of an organized cloud).
   /// Grasp centres must lie on it; every other point is still an obstacle.
   /// nullptr clears it.
-  void setGraspMask(pcl::IndicesConstPtr object_indices) { grasp_mask_ = std::move(object_indices); }
+  void setGraspMask(pcl::IndicesConstPtr object_indices) {
+    grasp_mask_ = std::move(object_indices);
+  }
 
   /// Drop grasps whose finger volumes hold input points (default on).
   void setVerifyCollisions(bool verify) { verify_collisions_ = verify; }
@@ -300,7 +309,8 @@ class GraspabilityEstimation : public pcl::PCLBase<PointT> {
 // Precompiled in the library (src/graspability_estimation.cpp) for the point
 // types of detail/point_types.h; the static_assert above names the fix for others.
 namespace graspability {
-#define GRASPABILITY_DECLARE_GraspabilityEstimation(T) extern template class GraspabilityEstimation<T>;
+#define GRASPABILITY_DECLARE_GraspabilityEstimation(T) \
+  extern template class GraspabilityEstimation<T>;
 GRASPABILITY_PRECOMPILED_POINT_TYPES(GRASPABILITY_DECLARE_GraspabilityEstimation)
 #undef GRASPABILITY_DECLARE_GraspabilityEstimation
 }  // namespace graspability

@@ -18,23 +18,25 @@ struct ValueRange {
 
 /// Ranges of the PCL-facing class (field names and units as in the structs).
 namespace limits {
-constexpr ValueRange kResolution_m{0.0002, 0.05};         ///< setResolution(), metres per cell
-constexpr ValueRange kFillHoles_px{0, 50};                ///< setFillHoles(), passes
-constexpr ValueRange kBackgroundTolerance_m{0.0, 0.1};    ///< setBackgroundCloud(), metres
-constexpr ValueRange kWidthStep_m{1e-5, 1.0};             ///< SearchParams::width_step_m
-constexpr ValueRange kAngleStep_rad{1e-4, 2 * 3.14159265358979323846};  ///< SearchParams::angle_step_rad
-constexpr ValueRange kLevelStep_m{1e-5, 1.0};             ///< SearchParams::level_step_m
-constexpr ValueRange kMaxLevels{1, 1000};                 ///< SearchParams::max_levels
-constexpr ValueRange kMinContactArea_m2{0.0, 0.01};       ///< SearchParams::min_contact_area_m2, m²
-constexpr ValueRange kMinContactRatio{0.0, 1.0};          ///< SearchParams::min_contact_ratio
-constexpr ValueRange kCollisionTolerance_cells{0.0, 1e6}; ///< SearchParams::collision_tolerance_cells
-constexpr ValueRange kSmoothingSigma_m{-1.0, 1.0};        ///< SearchParams::smoothing_sigma_m
-constexpr ValueRange kMinScore{0.0, 1.0};                 ///< SearchParams::min_score
-constexpr ValueRange kMaxPeaksPerMap{1, 100000};          ///< SearchParams::max_peaks_per_map
-constexpr ValueRange kStopScore{-1.0, 1.0};               ///< SearchParams::stop_score
-constexpr ValueRange kThreads{0, 1024};                   ///< SearchParams::threads (0 = all)
-constexpr ValueRange kTopK{1, 100000};                    ///< RankingParams::top_k
-constexpr ValueRange kNmsDistance_m{-1.0, 10.0};          ///< RankingParams::nms_distance_m
+constexpr ValueRange kResolution_m{0.0002, 0.05};       ///< setResolution(), metres per cell
+constexpr ValueRange kFillHoles_px{0, 50};              ///< setFillHoles(), passes
+constexpr ValueRange kBackgroundTolerance_m{0.0, 0.1};  ///< setBackgroundCloud(), metres
+constexpr ValueRange kWidthStep_m{1e-5, 1.0};           ///< SearchParams::width_step_m
+constexpr ValueRange kAngleStep_rad{1e-4,
+                                    2 * 3.14159265358979323846};  ///< SearchParams::angle_step_rad
+constexpr ValueRange kLevelStep_m{1e-5, 1.0};                     ///< SearchParams::level_step_m
+constexpr ValueRange kMaxLevels{1, 1000};                         ///< SearchParams::max_levels
+constexpr ValueRange kMinContactArea_m2{0.0, 0.01};  ///< SearchParams::min_contact_area_m2, m²
+constexpr ValueRange kMinContactRatio{0.0, 1.0};     ///< SearchParams::min_contact_ratio
+constexpr ValueRange kCollisionTolerance_cells{0.0,
+                                               1e6};  ///< SearchParams::collision_tolerance_cells
+constexpr ValueRange kSmoothingSigma_m{-1.0, 1.0};    ///< SearchParams::smoothing_sigma_m
+constexpr ValueRange kMinScore{0.0, 1.0};             ///< SearchParams::min_score
+constexpr ValueRange kMaxPeaksPerMap{1, 100000};      ///< SearchParams::max_peaks_per_map
+constexpr ValueRange kStopScore{-1.0, 1.0};           ///< SearchParams::stop_score
+constexpr ValueRange kThreads{0, 1024};               ///< SearchParams::threads (0 = all)
+constexpr ValueRange kTopK{1, 100000};                ///< RankingParams::top_k
+constexpr ValueRange kNmsDistance_m{-1.0, 10.0};      ///< RankingParams::nms_distance_m
 /// setMaxWork(), cell-evaluations (infinity: no limit; default kDefaultMaxWork in work_budget.h)
 constexpr ValueRange kMaxWork{1.0, std::numeric_limits<double>::infinity()};
 /// setMaxMemory(), bytes (infinity: no limit; default kDefaultMaxMemory_bytes in work_budget.h)

@@ -37,9 +37,9 @@ std::string bankCacheFolder();
 
 /// What the bank cache did since the process started (or clearBankCache()).
 struct BankCacheStats {
-  int memory_hits = 0;  ///< banks reused from memory
-  int disk_hits = 0;    ///< banks loaded from the cache folder (checksum verified)
-  int builds = 0;       ///< banks built (a miss, or a cache file that failed to load)
+  int memory_hits = 0;     ///< banks reused from memory
+  int disk_hits = 0;       ///< banks loaded from the cache folder (checksum verified)
+  int builds = 0;          ///< banks built (a miss, or a cache file that failed to load)
   int rejected_files = 0;  ///< cache files that failed to load or did not match, rebuilt
 };
 BankCacheStats bankCacheStats();

@@ -51,7 +51,8 @@ struct PipelineTimes {
 
 /// What one run found. New diagnostics go here as fields with defaults.
 struct PipelineResult {
-  std::vector<Grasp> grasps;   ///< ranked best first (rank 1, 2, ...), 3D-checked if a verifier was given
+  std::vector<Grasp>
+      grasps;  ///< ranked best first (rank 1, 2, ...), 3D-checked if a verifier was given
   std::size_t candidates = 0;  ///< candidates handed to the ranking (after refinement)
   int rejected = 0;            ///< candidates the 3D check removed
   int levels_searched = 0;     ///< levels evaluated (EvaluationStats::levels_searched)
@@ -61,8 +62,8 @@ struct PipelineResult {
   std::size_t dropped_grip = 0;
   /// ... and centres off the object mask or on a container's walls.
   std::size_t dropped_centre = 0;
-  bool refined = false;        ///< the refinement ran (refine was set and there were candidates)
-  PipelineTimes times;         ///< per-stage seconds
+  bool refined = false;  ///< the refinement ran (refine was set and there were candidates)
+  PipelineTimes times;   ///< per-stage seconds
 };
 
 /// The refinement parameters a run uses: `refine` with its first steps half

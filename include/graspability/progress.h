@@ -14,6 +14,7 @@ namespace graspability {
 /// `done` never decreases within a stage, and the last call of a stage has
 /// done == total. An exception thrown by the callback abandons the work and
 /// propagates to the caller of the long function.
-using ProgressCallback = std::function<void(const char* stage, std::size_t done, std::size_t total)>;
+using ProgressCallback =
+    std::function<void(const char* stage, std::size_t done, std::size_t total)>;
 
 }  // namespace graspability

@@ -35,8 +35,9 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 constexpr double kDeg = detail::kPi / 180.0;
-const char* kCoarseToFine = "coarse-to-fine";              // eigen-fit grid, refined
-const char* kCoarseToFineExact = "coarse-to-fine-exact";   // the default engine's grid, refined exactly
+const char* kCoarseToFine = "coarse-to-fine";  // eigen-fit grid, refined
+const char* kCoarseToFineExact =
+    "coarse-to-fine-exact";  // the default engine's grid, refined exactly
 
 bool isCoarseToFine(const std::string& method) {
   return method == kCoarseToFine || method == kCoarseToFineExact;
@@ -80,9 +81,9 @@ SearchParams searchParams(const BenchOptions& o, const BenchCapture& c, double s
 /// One end-to-end run (projection + runPipeline(), the code path of
 /// GraspabilityEstimation::compute()); returns (total ms, search ms).
 std::pair<double, double> runOnce(const BenchCapture& capture, const HandModel& hand,
-                                  const std::string& method, int resolution,
-                                  ResponseEngine& engine, const BenchOptions& o,
-                                  Detection& detection, bool as_reference = false) {
+                                  const std::string& method, int resolution, ResponseEngine& engine,
+                                  const BenchOptions& o, Detection& detection,
+                                  bool as_reference = false) {
   const auto t0 = Clock::now();
   HeightMapParams map_params;
   map_params.resolution_m = o.cell_m;
@@ -123,11 +124,12 @@ std::unique_ptr<ResponseEngine> engineFor(const std::string& method, const HandM
   const double cell_m = o.cell_m;
   EigenEngineOptions eigen;
   eigen.use_cache = false;  // the bank build is the setup the bench reports
-  eigen.bank.contribution_ratio = method == kCoarseToFine ? o.coarse_contribution_ratio
-                                                          : o.contribution_ratio;
+  eigen.bank.contribution_ratio =
+      method == kCoarseToFine ? o.coarse_contribution_ratio : o.contribution_ratio;
   if (method == "exact") return makeEngine(Method::ExactFft, hand, cell_m);  // the paper's baseline
   // detect's default engine: box sums for rectangle hands, else the FFT engine.
-  if (method == "exact-box" || method == kCoarseToFineExact) return makeEngine(Method::Exact, hand, cell_m);
+  if (method == "exact-box" || method == kCoarseToFineExact)
+    return makeEngine(Method::Exact, hand, cell_m);
   if (method == "eigen-linear") return makeEngine(Method::EigenLinear, hand, cell_m, eigen);
   if (method == "eigen-fit" || method == kCoarseToFine)
     return makeEngine(Method::EigenFit, hand, cell_m, eigen);
@@ -138,8 +140,8 @@ std::unique_ptr<ResponseEngine> engineFor(const std::string& method, const HandM
 std::string cacheKey(const BenchCapture& c, const std::string& hand, const BenchOptions& o) {
   std::ostringstream s;
   s << c.name << "_" << hand << "_cell" << o.cell_m * 1e3 << "mm_L" << o.max_levels << "_stop"
-    << o.stop_score << (c.unknown_is_free ? "_ufree" : "_uobst") << (c.roi ? "_roi" : "")
-    << "_n" << c.cloud->size();
+    << o.stop_score << (c.unknown_is_free ? "_ufree" : "_uobst") << (c.roi ? "_roi" : "") << "_n"
+    << c.cloud->size();
   std::string key = s.str();
   for (char& ch : key) {
     if (!std::isalnum(static_cast<unsigned char>(ch)) && ch != '.' && ch != '_' && ch != '-')
@@ -234,8 +236,8 @@ double tieAwareError_m(const std::vector<Grasp>& reference_ranked, const Grasp& 
   if (reference_ranked.empty())
     throw std::invalid_argument("graspability::tieAwareError_m: the reference has no grasp");
   if (!(tie_ratio >= 0.0 && tie_ratio <= 1.0))
-    throw std::invalid_argument("graspability::tieAwareError_m: tie_ratio = " + std::to_string(tie_ratio) +
-                                " must be in [0, 1]");
+    throw std::invalid_argument("graspability::tieAwareError_m: tie_ratio = " +
+                                std::to_string(tie_ratio) + " must be in [0, 1]");
   double best = reference_ranked.front().score;
   for (const Grasp& g : reference_ranked) best = std::max(best, g.score);
   const double bar = (1.0 - tie_ratio) * best;
@@ -248,15 +250,15 @@ double tieAwareError_m(const std::vector<Grasp>& reference_ranked, const Grasp& 
 
 BenchReport runBench(const std::vector<BenchCapture>& captures, const BenchOptions& o) {
   if (!(o.tie_ratio >= 0.0 && o.tie_ratio <= 1.0))
-    throw std::invalid_argument("graspability::runBench: tie_ratio = " + std::to_string(o.tie_ratio) +
-                                " must be in [0, 1]");
+    throw std::invalid_argument("graspability::runBench: tie_ratio = " +
+                                std::to_string(o.tie_ratio) + " must be in [0, 1]");
   if (o.ranked_grasps < 1)
     throw std::invalid_argument("graspability::runBench: ranked_grasps = " +
                                 std::to_string(o.ranked_grasps) + " must be >= 1");
   if (o.reference_grasps < 1 || o.reference_grasps > BenchOptions::kMaxReferenceGrasps)
-    throw std::invalid_argument("graspability::runBench: reference_grasps = " +
-                                std::to_string(o.reference_grasps) + " must be in [1, " +
-                                std::to_string(BenchOptions::kMaxReferenceGrasps) + "]");
+    throw std::invalid_argument(
+        "graspability::runBench: reference_grasps = " + std::to_string(o.reference_grasps) +
+        " must be in [1, " + std::to_string(BenchOptions::kMaxReferenceGrasps) + "]");
   if (o.repeats < 1)
     throw std::invalid_argument("graspability::runBench: repeats = " + std::to_string(o.repeats) +
                                 " must be >= 1");
@@ -266,8 +268,8 @@ BenchReport runBench(const std::vector<BenchCapture>& captures, const BenchOptio
     throw std::invalid_argument("graspability::runBench: coarse_step must be >= 1");
   for (const double r : {o.contribution_ratio, o.coarse_contribution_ratio}) {
     if (!std::isfinite(r) || r < 0.0 || r > 1.0)
-      throw std::invalid_argument("graspability::runBench: contribution ratio " + std::to_string(r) +
-                                  " must be in (0, 1], or 0 for the default");
+      throw std::invalid_argument("graspability::runBench: contribution ratio " +
+                                  std::to_string(r) + " must be in (0, 1], or 0 for the default");
   }
   for (int r : o.resolutions) {
     if (r < 1 || r > 90)
@@ -323,7 +325,8 @@ BenchReport runBench(const std::vector<BenchCapture>& captures, const BenchOptio
           row.unknown_is_free = capture.unknown_is_free;
           row.setup_ms = setup_ms[m];
           const int grid_step = isCoarseToFine(m) ? o.coarse_step : res;
-          row.states = static_cast<int>(makeStateGrid(hand, grid_step * 1e-3, grid_step * kDeg).size());
+          row.states =
+              static_cast<int>(makeStateGrid(hand, grid_step * 1e-3, grid_step * kDeg).size());
           std::vector<double> totals, searches;
           Detection det;
           const bool is_reference = m == o.reference_method && res == 1;
@@ -357,7 +360,9 @@ BenchReport runBench(const std::vector<BenchCapture>& captures, const BenchOptio
         }
       }
       const std::string cache_path =
-          o.cache_dir.empty() ? "" : (std::filesystem::path(o.cache_dir) / cacheKey(capture, hand_name, o)).string();
+          o.cache_dir.empty()
+              ? ""
+              : (std::filesystem::path(o.cache_dir) / cacheKey(capture, hand_name, o)).string();
       if (!have_reference && !cache_path.empty() && loadReference(cache_path, reference, hand)) {
         have_reference = true;
         log(capture.name + " " + hand_name + ": reference from " + cache_path);
@@ -378,8 +383,9 @@ BenchReport runBench(const std::vector<BenchCapture>& captures, const BenchOptio
         const auto ties = std::count_if(reference.ranked.begin(), reference.ranked.end(),
                                         [&](const Grasp& g) { return g.score >= bar; });
         const bool full = static_cast<int>(reference.ranked.size()) >= o.reference_grasps;
-        log(capture.name + " " + hand_name + ": the reference's near-ties: " + std::to_string(ties) +
-            " of its " + std::to_string(reference.ranked.size()) + " grasps" +
+        log(capture.name + " " + hand_name +
+            ": the reference's near-ties: " + std::to_string(ties) + " of its " +
+            std::to_string(reference.ranked.size()) + " grasps" +
             (full && reference.ranked.back().score >= bar
                  ? " (all of them: more may be cut off; raise --reference-grasps)"
                  : ""));
@@ -409,7 +415,8 @@ struct Summary {
   double total_ms = 0, search_ms = 0, error_mm = -1, tie_error_mm = -1;
   double score_vs_reference_pct = std::numeric_limits<double>::quiet_NaN();  ///< median
   int captures = 0, found = 0;
-  int compared = 0, at_least_reference = 0;  ///< rows with a G to compare; those with G >= the reference's
+  int compared = 0,
+      at_least_reference = 0;  ///< rows with a G to compare; those with G >= the reference's
 };
 
 std::map<std::tuple<std::string, int, std::string>, Summary> summarise(const BenchReport& r) {
@@ -456,11 +463,15 @@ std::string benchMarkdown(const BenchReport& r) {
        "grid refined on the eigen model then polished exactly, coarse-to-fine-exact = detect's "
        "default grid and engine (exact-box grid refined on exact responses; both coarse-to-fine "
        "methods refine the same number of candidates). Error = eq. 13 against the reference, "
-    << r.reference_method << " at 1 mm / 1°, mm; tie-aware "
+    << r.reference_method
+    << " at 1 mm / 1°, mm; tie-aware "
        "error = eq. 13 to the nearest of its grasps (its best "
-    << r.reference_grasps << " candidates, up to "
-    << SearchParams().max_peaks_per_map << " peaks of G per state and level, without suppression; "
-       "when the reference's own row is in the table, its total includes ranking them) scoring within the tie ratio of its best. G vs reference = the detected grasp's G over the reference's best G, −1, in per cent (> 0: a higher G than the reference's grid reaches, e.g. at the sub-cell centres and off-grid angles of the refinement). "
+    << r.reference_grasps << " candidates, up to " << SearchParams().max_peaks_per_map
+    << " peaks of G per state and level, without suppression; "
+       "when the reference's own row is in the table, its total includes ranking them) scoring "
+       "within the tie ratio of its best. G vs reference = the detected grasp's G over the "
+       "reference's best G, −1, in per cent (> 0: a higher G than the reference's grid reaches, "
+       "e.g. at the sub-cell centres and off-grid angles of the refinement). "
        "Resolution k = widths by k mm and angles by k° (coarse-to-fine: coarse grid refined to "
        "k mm / k°). Captures marked * treat unknown cells as free.\n\n";
   const auto sum = summarise(r);
@@ -469,11 +480,12 @@ std::string benchMarkdown(const BenchReport& r) {
        "|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& [key, v] : sum) {
     const auto& [hand, res, method] = key;
-    s << "| " << hand << " | " << res << " | " << method << " | " << v.captures << " | "
-      << v.found << " | " << fmt(v.total_ms, 1) << " | " << fmt(v.search_ms, 1) << " | "
+    s << "| " << hand << " | " << res << " | " << method << " | " << v.captures << " | " << v.found
+      << " | " << fmt(v.total_ms, 1) << " | " << fmt(v.search_ms, 1) << " | "
       << (v.error_mm >= 0 ? fmt(v.error_mm, 2) : std::string("–")) << " | "
       << (v.tie_error_mm >= 0 ? fmt(v.tie_error_mm, 2) : std::string("–")) << " | "
-      << (std::isfinite(v.score_vs_reference_pct) ? fmt(v.score_vs_reference_pct, 3) : std::string("–"))
+      << (std::isfinite(v.score_vs_reference_pct) ? fmt(v.score_vs_reference_pct, 3)
+                                                  : std::string("–"))
       << " | " << v.at_least_reference << " of " << v.compared << " |\n";
   }
   // Key ratios per hand (search times, medians over captures).
@@ -490,26 +502,29 @@ std::string benchMarkdown(const BenchReport& r) {
     const Summary* ex1 = get(1, "exact");
     const Summary* ex5 = get(5, "exact");
     const std::string& ref = r.reference_method;
-    const Summary* ref2 = get(2, ref);  // the error target: coarse-to-fine 1/1 vs the reference at 2/2
+    const Summary* ref2 =
+        get(2, ref);  // the error target: coarse-to-fine 1/1 vs the reference at 2/2
     const Summary* fit1 = get(1, "eigen-fit");
     const Summary* box5 = get(5, "exact-box");
     if (ex1 && fit1 && fit1->search_ms > 0)
-      s << "- " << hand << ": eigen-fit / exact at 1 mm/1°: "
-        << fmt(fit1->search_ms / ex1->search_ms, 3) << "\n";
+      s << "- " << hand
+        << ": eigen-fit / exact at 1 mm/1°: " << fmt(fit1->search_ms / ex1->search_ms, 3) << "\n";
     if (ex5 && box5 && box5->search_ms > 0)
-      s << "- " << hand << ": exact (FFT) / exact-box at 5 mm/5°: "
-        << fmt(ex5->search_ms / box5->search_ms, 2) << "×\n";
+      s << "- " << hand
+        << ": exact (FFT) / exact-box at 5 mm/5°: " << fmt(ex5->search_ms / box5->search_ms, 2)
+        << "×\n";
     for (const char* c2f : {kCoarseToFine, kCoarseToFineExact}) {
       const Summary* c2f1 = get(1, c2f);
       if (ex1 && c2f1 && c2f1->search_ms > 0)
-        s << "- " << hand << ": exact 1 mm/1° / " << c2f << " 1 mm/1°: "
-          << fmt(ex1->search_ms / c2f1->search_ms, 1) << "×\n";
+        s << "- " << hand << ": exact 1 mm/1° / " << c2f
+          << " 1 mm/1°: " << fmt(ex1->search_ms / c2f1->search_ms, 1) << "×\n";
       if (ex5 && c2f1 && c2f1->search_ms > 0)
-        s << "- " << hand << ": exact 5 mm/5° / " << c2f << " 1 mm/1°: "
-          << fmt(ex5->search_ms / c2f1->search_ms, 2) << "×\n";
+        s << "- " << hand << ": exact 5 mm/5° / " << c2f
+          << " 1 mm/1°: " << fmt(ex5->search_ms / c2f1->search_ms, 2) << "×\n";
       if (ref2 && c2f1)
-        s << "- " << hand << ": median error " << c2f << " 1 mm/1° = "
-          << (c2f1->error_mm >= 0 ? fmt(c2f1->error_mm, 2) : std::string("–")) << " mm vs " << ref
+        s << "- " << hand << ": median error " << c2f
+          << " 1 mm/1° = " << (c2f1->error_mm >= 0 ? fmt(c2f1->error_mm, 2) : std::string("–"))
+          << " mm vs " << ref
           << " 2 mm/2° = " << (ref2->error_mm >= 0 ? fmt(ref2->error_mm, 2) : std::string("–"))
           << " mm (tie-aware: "
           << (c2f1->tie_error_mm >= 0 ? fmt(c2f1->tie_error_mm, 2) : std::string("–")) << " vs "
@@ -529,7 +544,7 @@ std::string benchMarkdown(const BenchReport& r) {
       << (row.error_mm >= 0 ? fmt(row.error_mm, 2) : std::string("–")) << " | "
       << (row.tie_error_mm >= 0 ? fmt(row.tie_error_mm, 2) : std::string("–")) << " | "
       << (std::isfinite(row.score_vs_reference_pct) ? fmt(row.score_vs_reference_pct, 3)
-                                                      : std::string("–"))
+                                                    : std::string("–"))
       << " |\n";
   }
   return s.str();
@@ -538,19 +553,20 @@ std::string benchMarkdown(const BenchReport& r) {
 std::string benchCsv(const BenchReport& r) {
   std::ostringstream s;
   s << "cpu,threads,cell_mm,capture,unknown_is_free,map_cols,map_rows,hand,resolution,method,"
-       "states,total_ms,search_ms,setup_ms,found,score,error_mm,tie_error_mm,score_vs_reference_pct\n";
+       "states,total_ms,search_ms,setup_ms,found,score,error_mm,tie_error_mm,score_vs_reference_"
+       "pct\n";
   std::string cpu = r.cpu;
   std::replace(cpu.begin(), cpu.end(), ',', ' ');
   for (const auto& row : r.rows) {
     s << cpu << "," << r.threads << "," << r.cell_m * 1e3 << "," << row.capture << ","
       << (row.unknown_is_free ? 1 : 0) << "," << row.map_cols << "," << row.map_rows << ","
       << row.hand << "," << row.resolution << "," << row.method << "," << row.states << ","
-      << fmt(row.total_ms, 3) << "," << fmt(row.search_ms, 3) << "," << fmt(row.setup_ms, 1)
-      << "," << (row.found ? 1 : 0) << "," << fmt(row.score, 6) << ","
+      << fmt(row.total_ms, 3) << "," << fmt(row.search_ms, 3) << "," << fmt(row.setup_ms, 1) << ","
+      << (row.found ? 1 : 0) << "," << fmt(row.score, 6) << ","
       << (row.error_mm >= 0 ? fmt(row.error_mm, 4) : std::string("")) << ","
       << (row.tie_error_mm >= 0 ? fmt(row.tie_error_mm, 4) : std::string("")) << ","
       << (std::isfinite(row.score_vs_reference_pct) ? fmt(row.score_vs_reference_pct, 4)
-                                                      : std::string(""))
+                                                    : std::string(""))
       << "\n";
   }
   return s.str();

@@ -70,13 +70,14 @@ void parallelFor(int n, int threads, const std::function<void(int, int)>& f) {
       break;
     }
   }
-  if (not_started > 0) next = n;  // the started workers stop after their current index
-  else work(0);
+  if (not_started > 0)
+    next = n;  // the started workers stop after their current index
+  else
+    work(0);
   for (auto& t : pool) t.join();
   if (not_started > 0) {
     throw std::runtime_error("graspability: could not start " + std::to_string(not_started) +
-                             " of " + std::to_string(workers - 1) +
-                             " worker threads (" + reason +
+                             " of " + std::to_string(workers - 1) + " worker threads (" + reason +
                              "); use fewer threads (SearchParams::threads, RefineParams::threads)");
   }
   if (error) std::rethrow_exception(error);

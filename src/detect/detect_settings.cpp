@@ -49,9 +49,12 @@ namespace {
 
 std::string unknownCellsName(UnknownCells u) {
   switch (u) {
-    case UnknownCells::ShadowCeiling: return "shadow_ceiling";
-    case UnknownCells::Obstacle: return "obstacle";
-    case UnknownCells::Free: return "free";
+    case UnknownCells::ShadowCeiling:
+      return "shadow_ceiling";
+    case UnknownCells::Obstacle:
+      return "obstacle";
+    case UnknownCells::Free:
+      return "free";
   }
   return "?";
 }

@@ -28,35 +28,36 @@ namespace graspability {
 /// default. Field names are the flags' names (`width_step_mm` is
 /// --width-step-mm), units are the flags' units.
 struct DetectSettings {
-  Method method = Method::Exact;                                    ///< --method
-  double resolution_mm = 2.0;                                       ///< --resolution-mm, mm per cell
-  double width_step_mm = SearchParams{}.width_step_m * 1000.0;      ///< --width-step-mm
-  double angle_step_deg = SearchParams{}.angle_step_rad * 180.0 / detail::kPi;  ///< --angle-step-deg
-  double level_step_mm = SearchParams{}.level_step_m * 1000.0;      ///< --level-step-mm
-  int max_levels = SearchParams{}.max_levels;                       ///< --max-levels
-  int threads = 0;                                                  ///< --threads (0 = all cores)
-  UnknownCells unknown = UnknownCells::ShadowCeiling;               ///< --unknown
+  Method method = Method::Exact;                                ///< --method
+  double resolution_mm = 2.0;                                   ///< --resolution-mm, mm per cell
+  double width_step_mm = SearchParams{}.width_step_m * 1000.0;  ///< --width-step-mm
+  double angle_step_deg =
+      SearchParams{}.angle_step_rad * 180.0 / detail::kPi;            ///< --angle-step-deg
+  double level_step_mm = SearchParams{}.level_step_m * 1000.0;        ///< --level-step-mm
+  int max_levels = SearchParams{}.max_levels;                         ///< --max-levels
+  int threads = 0;                                                    ///< --threads (0 = all cores)
+  UnknownCells unknown = UnknownCells::ShadowCeiling;                 ///< --unknown
   double min_contact_mm2 = SearchParams{}.min_contact_area_m2 * 1e6;  ///< --min-contact-mm2
-  double min_contact_ratio = SearchParams{}.min_contact_ratio;      ///< --min-contact-ratio
-  bool container = true;                      ///< --container auto (true) or none (false)
+  double min_contact_ratio = SearchParams{}.min_contact_ratio;        ///< --min-contact-ratio
+  bool container = true;  ///< --container auto (true) or none (false)
   /// How the input was seen: Orthographic for --heightmap images without --sensor-origin.
   SensorView sensor_view = SensorView::Perspective;
-  std::optional<Eigen::Vector3d> sensor_origin_m;                   ///< --sensor-origin, metres
-  int top = RankingParams{}.top_k;                                  ///< --top
-  double nms_distance_mm = 0.0;               ///< --nms-distance-mm (0 = half the smallest opening)
-  ApproachMode approach_mode = ApproachMode::Fixed;  ///< --approach auto: SupportPlane
+  std::optional<Eigen::Vector3d> sensor_origin_m;  ///< --sensor-origin, metres
+  int top = RankingParams{}.top_k;                 ///< --top
+  double nms_distance_mm = 0.0;  ///< --nms-distance-mm (0 = half the smallest opening)
+  ApproachMode approach_mode = ApproachMode::Fixed;     ///< --approach auto: SupportPlane
   Eigen::Vector3d approach = Eigen::Vector3d(0, 0, 1);  ///< --approach X,Y,Z (camera: 0,0,1)
-  int fill_holes = 0;                                               ///< --fill-holes, passes
+  int fill_holes = 0;                                   ///< --fill-holes, passes
   /// Eigen methods: fit orders (--fit-order); bank_path, bank.resolution_m and the
   /// kept templates are set by configureEstimation() from the fields below.
   EigenEngineOptions eigen;
-  std::string bank;                  ///< --bank (empty: build the bank)
-  double contribution_ratio = 0.0;   ///< --contribution-ratio (0: the bank's default)
-  int eigen_count = 0;               ///< --eigen-count (0: by contribution ratio)
-  bool refine = PipelineParams{}.refine;                            ///< --refine / --no-refine
-  double refine_width_mm = 1.0;                                     ///< --refine-width-mm
-  double refine_angle_deg = 1.0;                                    ///< --refine-angle-deg
-  double max_work = kDefaultMaxWork;                                ///< --max-work, cell-evaluations
+  std::string bank;                       ///< --bank (empty: build the bank)
+  double contribution_ratio = 0.0;        ///< --contribution-ratio (0: the bank's default)
+  int eigen_count = 0;                    ///< --eigen-count (0: by contribution ratio)
+  bool refine = PipelineParams{}.refine;  ///< --refine / --no-refine
+  double refine_width_mm = 1.0;           ///< --refine-width-mm
+  double refine_angle_deg = 1.0;          ///< --refine-angle-deg
+  double max_work = kDefaultMaxWork;      ///< --max-work, cell-evaluations
   double max_memory_mb = kDefaultMaxMemory_bytes / (1024.0 * 1024.0);  ///< --max-memory-mb, MiB
 };
 

@@ -46,7 +46,8 @@ void validateOptions(const EigenBankOptions& o) {
     s << "angle_step_rad must be a positive finite number of radians, got " << o.angle_step_rad;
   } else if (!(std::isfinite(o.contribution_ratio) && o.contribution_ratio >= 0 &&
                o.contribution_ratio <= 1)) {
-    s << "contribution_ratio must be in (0, 1] (or 0 for the default), got " << o.contribution_ratio;
+    s << "contribution_ratio must be in (0, 1] (or 0 for the default), got "
+      << o.contribution_ratio;
   } else if (o.eigen_count < 0) {
     s << "eigen_count must be >= 0 (0: use the contribution ratio), got " << o.eigen_count;
   } else {
@@ -66,13 +67,15 @@ TrainingGrid makeTrainingGrid(const HandModel& hand, const EigenBankOptions& o) 
     g.width_step_m = o.width_step_m;
   } else {
     const double intervals = std::ceil(range / o.width_step_m - 1e-9);
-    if (intervals > 1e5) throwOption("width_step_m " + std::to_string(o.width_step_m) + " m is too small");
+    if (intervals > 1e5)
+      throwOption("width_step_m " + std::to_string(o.width_step_m) + " m is too small");
     g.n_widths = static_cast<int>(intervals) + 1;
     g.width_step_m = range / (g.n_widths - 1);
   }
   g.period_rad = hand.symmetryPeriod_rad();
   const double n_angles = std::max(1.0, std::round(g.period_rad / o.angle_step_rad - 1e-9));
-  if (n_angles > 1e5) throwOption("angle_step_rad " + std::to_string(o.angle_step_rad) + " is too small");
+  if (n_angles > 1e5)
+    throwOption("angle_step_rad " + std::to_string(o.angle_step_rad) + " is too small");
   // Shrink, never widen, the step: round up if rounding made it larger.
   g.n_angles = static_cast<int>(n_angles);
   if (g.period_rad / g.n_angles > o.angle_step_rad * (1 + 1e-9)) ++g.n_angles;
@@ -92,7 +95,8 @@ EigenSet decompose(const Eigen::MatrixXd& m, double ratio, int count) {
   }
   if (n == 0) n = rankForContributionRatio(out.singular_values, ratio);
   Eigen::MatrixXd u = svd.matrixU().leftCols(n);
-  Eigen::MatrixXd delta = svd.singularValues().head(n).asDiagonal() * svd.matrixV().leftCols(n).transpose();
+  Eigen::MatrixXd delta =
+      svd.singularValues().head(n).asDiagonal() * svd.matrixV().leftCols(n).transpose();
   // SVD signs are arbitrary: make each eigen template sum to >= 0 (or, for
   // templates that sum to about 0, its largest-magnitude entry positive) so that
   // banks and their plots are deterministic.
@@ -183,8 +187,7 @@ class Reader {
 
   template <typename T>
   T get(const char* field) {
-    if (remaining() < sizeof(T))
-      fail(std::string("truncated payload while reading ") + field);
+    if (remaining() < sizeof(T)) fail(std::string("truncated payload while reading ") + field);
     T v;
     std::memcpy(&v, data_ + pos_, sizeof(T));
     pos_ += sizeof(T);
@@ -239,13 +242,17 @@ EigenSet readSet(Reader& r, const char* name, int pixels, int states) {
   const int v = r.get<std::int32_t>((p + " singular value count").c_str());
   const int max_count = std::min(pixels, states);
   if (e != pixels)
-    r.fail(p + " templates have " + std::to_string(e) + " pixels, expected " + std::to_string(pixels));
+    r.fail(p + " templates have " + std::to_string(e) + " pixels, expected " +
+           std::to_string(pixels));
   if (f != states)
-    r.fail(p + " eigenfunctions have " + std::to_string(f) + " states, expected " + std::to_string(states));
+    r.fail(p + " eigenfunctions have " + std::to_string(f) + " states, expected " +
+           std::to_string(states));
   if (v != max_count)
-    r.fail(p + " has " + std::to_string(v) + " singular values, expected " + std::to_string(max_count));
+    r.fail(p + " has " + std::to_string(v) + " singular values, expected " +
+           std::to_string(max_count));
   if (n < 1 || n > max_count)
-    r.fail(p + " count " + std::to_string(n) + " is outside [1, " + std::to_string(max_count) + "]");
+    r.fail(p + " count " + std::to_string(n) + " is outside [1, " + std::to_string(max_count) +
+           "]");
   EigenSet s;
   s.templates = r.getMatrix(e, n, (p + " eigen templates").c_str());
   s.delta = r.getMatrix(n, f, (p + " eigenfunctions").c_str());
@@ -282,15 +289,17 @@ double defaultContributionRatio(HandType type) {
   switch (type) {
     case HandType::Parallel:
     case HandType::ThreeFinger:
-    case HandType::Polygon: return 0.70;
+    case HandType::Polygon:
+      return 0.70;
   }
   return 0.70;
 }
 
 int rankForContributionRatio(const Eigen::VectorXf& singular_values, double ratio) {
   if (!(std::isfinite(ratio) && ratio > 0 && ratio <= 1)) {
-    throw std::invalid_argument("graspability::rankForContributionRatio: ratio must be in (0, 1], got " +
-                                std::to_string(ratio));
+    throw std::invalid_argument(
+        "graspability::rankForContributionRatio: ratio must be in (0, 1], got " +
+        std::to_string(ratio));
   }
   if (singular_values.size() == 0)
     throw std::invalid_argument("graspability::rankForContributionRatio: no singular values");
@@ -300,7 +309,8 @@ int rankForContributionRatio(const Eigen::VectorXf& singular_values, double rati
   }
   const double total = singular_values.cast<double>().sum();
   if (!(total > 0))
-    throw std::invalid_argument("graspability::rankForContributionRatio: all singular values are zero");
+    throw std::invalid_argument(
+        "graspability::rankForContributionRatio: all singular values are zero");
   // Relative slack of 1e-9 so that ratios met exactly on paper are met in floating point.
   const double target = ratio * total * (1.0 - 1e-9);
   double cumulative = 0;
@@ -322,8 +332,9 @@ double contributionRatioOf(const Eigen::VectorXf& singular_values, int n) {
 
 Eigen::VectorXd rmsApproximationErrorCurve(const Eigen::VectorXf& singular_values, int states) {
   if (states < 1) {
-    throw std::invalid_argument("graspability::rmsApproximationErrorCurve: states must be >= 1, got " +
-                                std::to_string(states));
+    throw std::invalid_argument(
+        "graspability::rmsApproximationErrorCurve: states must be >= 1, got " +
+        std::to_string(states));
   }
   const int v = static_cast<int>(singular_values.size());
   Eigen::VectorXd curve(v + 1);
@@ -347,16 +358,18 @@ EigenBank EigenBank::build(const HandModel& hand, const EigenBankOptions& option
   bank.grid_ = makeTrainingGrid(hand, options);
   bank.requested_count_ = options.eigen_count;
   bank.contribution_ratio_ =
-      options.eigen_count > 0 ? 0.0
-                              : (options.contribution_ratio > 0 ? options.contribution_ratio
-                                                                : defaultContributionRatio(hand.type()));
+      options.eigen_count > 0
+          ? 0.0
+          : (options.contribution_ratio > 0 ? options.contribution_ratio
+                                            : defaultContributionRatio(hand.type()));
 
   const int size = templates.size_px();
   const long long pixels = static_cast<long long>(size) * size;
   const int states = bank.grid_.states();
   if (static_cast<double>(pixels) * states > kMaxTrainingEntries) {
     throwOption("the training matrix would be " + std::to_string(pixels) + " pixels x " +
-                std::to_string(states) + " states (above 1e8 entries); use a coarser resolution or "
+                std::to_string(states) +
+                " states (above 1e8 entries); use a coarser resolution or "
                 "larger training steps");
   }
   if (options.eigen_count > std::min<long long>(pixels, states)) {
@@ -390,8 +403,9 @@ Eigen::VectorXd EigenBank::approximationErrors(TemplateMatrix which, int n) cons
   const EigenSet& s = set(which);
   if (n < 0) n = s.count();
   if (n > s.count()) {
-    throw std::invalid_argument("graspability::EigenBank::approximationErrors: n = " + std::to_string(n) +
-                                " exceeds the " + std::to_string(s.count()) + " stored components");
+    throw std::invalid_argument(
+        "graspability::EigenBank::approximationErrors: n = " + std::to_string(n) + " exceeds the " +
+        std::to_string(s.count()) + " stored components");
   }
   const TemplateBank templates(hand_, resolution_m_);
   Eigen::VectorXd errors(grid_.states());
@@ -463,7 +477,8 @@ EigenBank EigenBank::load(const std::string& path) {
   const auto size = static_cast<std::uint64_t>(file_size);
 
   char header[kHeaderBytes] = {};
-  const std::size_t header_read = static_cast<std::size_t>(std::min<std::uint64_t>(size, kHeaderBytes));
+  const std::size_t header_read =
+      static_cast<std::size_t>(std::min<std::uint64_t>(size, kHeaderBytes));
   in.read(header, static_cast<std::streamsize>(header_read));
   if (static_cast<std::size_t>(in.gcount()) != header_read) fail("read error in the header");
   const std::size_t magic_read = std::min(header_read, sizeof(kMagic));
@@ -532,8 +547,9 @@ EigenBank EigenBank::load(const std::string& path) {
     r.fail(std::string("bad resolution for the hand: ") + e.what());
   }
   if (bank.radius_px_ != expected_radius) {
-    r.fail("template radius " + std::to_string(bank.radius_px_) + " px does not match the hand at " +
-           std::to_string(bank.resolution_m_) + " m/cell (" + std::to_string(expected_radius) + " px)");
+    r.fail("template radius " + std::to_string(bank.radius_px_) +
+           " px does not match the hand at " + std::to_string(bank.resolution_m_) + " m/cell (" +
+           std::to_string(expected_radius) + " px)");
   }
   if (std::abs(g.period_rad - bank.hand_.symmetryPeriod_rad()) > 1e-9)
     r.fail("training period does not match the hand's symmetry period");

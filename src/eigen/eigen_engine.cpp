@@ -34,19 +34,20 @@ namespace {
 
 using detail::FftCorrelator;
 
-
 Method methodOf(EigenfunctionKind kind) {
   switch (kind) {
-    case EigenfunctionKind::Grid: return Method::EigenGrid;
-    case EigenfunctionKind::Bilinear: return Method::EigenLinear;
-    case EigenfunctionKind::Continuous: return Method::EigenFit;
+    case EigenfunctionKind::Grid:
+      return Method::EigenGrid;
+    case EigenfunctionKind::Bilinear:
+      return Method::EigenLinear;
+    case EigenfunctionKind::Continuous:
+      return Method::EigenFit;
   }
   return Method::EigenFit;
 }
 
 class EigenEngine final : public ResponseEngine {
  public:
-
   EigenEngine(std::shared_ptr<const EigenBank> bank, EigenfunctionKind kind, int fit_order_j,
               int fit_order_k)
       : bank_(std::move(bank)), kind_(kind) {
@@ -95,8 +96,10 @@ class EigenEngine final : public ResponseEngine {
     std::vector<FftCorrelator::Spectrum> mask_t(n_levels), mask_c(n_levels);
     detail::parallelFor(2 * n_levels, threads(), [&](int j) {
       const int l = j / 2;
-      if (j % 2 == 0) correlator_->transformImage(levels[l].contact, mask_t[l]);
-      else correlator_->transformImage(levels[l].collision, mask_c[l]);
+      if (j % 2 == 0)
+        correlator_->transformImage(levels[l].contact, mask_t[l]);
+      else
+        correlator_->transformImage(levels[l].collision, mask_c[l]);
     });
     q_t_.assign(n_levels, Eigen::MatrixXf(pixels, nt));
     q_c_.assign(n_levels, Eigen::MatrixXf(pixels, nc));
@@ -108,15 +111,16 @@ class EigenEngine final : public ResponseEngine {
       const int i = contact ? k : k - nt;
       Eigen::MatrixXf& q = contact ? q_t_[l] : q_c_[l];
       cv::Mat out(rows_, cols_, CV_32FC1, q.col(i).data());  // correlate() writes in place
-      correlator_->correlate(contact ? mask_t[l] : mask_c[l], contact ? spectra_t_[i] : spectra_c_[i],
-                             out);
+      correlator_->correlate(contact ? mask_t[l] : mask_c[l],
+                             contact ? spectra_t_[i] : spectra_c_[i], out);
       if (out.data != reinterpret_cast<uchar*>(q.col(i).data()))
         throw std::logic_error("graspability::EigenEngine: correlator reallocated its output");
     });
   }
 
-  void responses(const HandState& state,
-                 const std::function<void(int, const cv::Mat&, const cv::Mat&)>& sink) const override {
+  void responses(
+      const HandState& state,
+      const std::function<void(int, const cv::Mat&, const cv::Mat&)>& sink) const override {
     if (q_t_.empty()) return;
     // Per-thread scratch: responses() runs concurrently for different states.
     thread_local Eigen::VectorXf delta_t, delta_c;
@@ -144,11 +148,11 @@ class EigenEngine final : public ResponseEngine {
   }
 
   /// T' = Q_t Δ_t and C' = Q_c Δ_c for a batch: one matrix-matrix product
-  /// (BLIS sgemm, or Eigen's blocked product without it) per level and matrix; column s of the result is
-  /// state s's map (pixels in row-major order, so it is wrapped, not copied).
-  void responsesBatch(const HandState* states, int count,
-                      const std::function<void(int, int, const cv::Mat&, const cv::Mat&)>& sink)
-      const override {
+  /// (BLIS sgemm, or Eigen's blocked product without it) per level and matrix; column s of the
+  /// result is state s's map (pixels in row-major order, so it is wrapped, not copied).
+  void responsesBatch(
+      const HandState* states, int count,
+      const std::function<void(int, int, const cv::Mat&, const cv::Mat&)>& sink) const override {
     if (q_t_.empty() || count <= 0) return;
     thread_local Eigen::VectorXf delta;
     thread_local Eigen::MatrixXf delta_t, delta_c, r_t, r_c;
@@ -192,8 +196,8 @@ class EigenEngine final : public ResponseEngine {
   }
 
   /// Reconstructs the window only: one small matrix-vector product per window row.
-  void windowResponses(const HandState& state, int level_in_batch, const cv::Rect& window, cv::Mat& t,
-                       cv::Mat& c) const override {
+  void windowResponses(const HandState& state, int level_in_batch, const cv::Rect& window,
+                       cv::Mat& t, cv::Mat& c) const override {
     detail::checkWindowArguments("graspability::EigenEngine::windowResponses", level_in_batch,
                                  static_cast<int>(q_t_.size()), window, cols_, rows_);
     thread_local Eigen::VectorXf delta_t, delta_c;
@@ -224,8 +228,9 @@ class EigenEngine final : public ResponseEngine {
   std::unique_ptr<EigenfunctionModel> model_t_, model_c_;
   Eigen::VectorXf template_sums_t_;  // Σ_pixels u_ti
   std::unique_ptr<FftCorrelator> correlator_;
-  std::vector<FftCorrelator::Spectrum> spectra_t_, spectra_c_;  // eigen templates, current padded size
-  std::vector<Eigen::MatrixXf> q_t_, q_c_;                     // per level: (rows·cols) × N
+  std::vector<FftCorrelator::Spectrum> spectra_t_,
+      spectra_c_;                           // eigen templates, current padded size
+  std::vector<Eigen::MatrixXf> q_t_, q_c_;  // per level: (rows·cols) × N
   int rows_ = 0, cols_ = 0;
 };
 

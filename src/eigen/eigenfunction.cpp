@@ -32,7 +32,8 @@ std::string gridText(const TrainingGrid& g) {
   std::ostringstream s;
   s << g.n_widths << " widths x " << g.n_angles << " angles (" << g.width_min_m * 1e3 << "–"
     << g.widthMax_m() * 1e3 << " mm by " << g.width_step_m * 1e3 << " mm, 0–"
-    << g.period_rad * 180.0 / detail::kPi << "° by " << g.angle_step_rad * 180.0 / detail::kPi << "°)";
+    << g.period_rad * 180.0 / detail::kPi << "° by " << g.angle_step_rad * 180.0 / detail::kPi
+    << "°)";
   return s.str();
 }
 
@@ -94,11 +95,13 @@ class BilinearModel final : public GridBase {
     int b0 = static_cast<int>(std::floor(u));
     const float fb = static_cast<float>(u - b0);
     b0 %= grid_.n_angles;
-    const int b1 = (b0 + 1) % grid_.n_angles;  // periodic: the last angle interpolates towards 0 ≡ P
+    const int b1 =
+        (b0 + 1) % grid_.n_angles;  // periodic: the last angle interpolates towards 0 ≡ P
 
     const int n = grid_.n_angles;
-    out = ((1 - fa) * (1 - fb)) * delta_.col(a0 * n + b0) + ((1 - fa) * fb) * delta_.col(a0 * n + b1) +
-          (fa * (1 - fb)) * delta_.col(a1 * n + b0) + (fa * fb) * delta_.col(a1 * n + b1);
+    out = ((1 - fa) * (1 - fb)) * delta_.col(a0 * n + b0) +
+          ((1 - fa) * fb) * delta_.col(a0 * n + b1) + (fa * (1 - fb)) * delta_.col(a1 * n + b0) +
+          (fa * fb) * delta_.col(a1 * n + b1);
   }
 };
 
@@ -184,9 +187,12 @@ constexpr int kMaxOrderK = 64;  // size of the trig scratch above
 
 std::string toString(EigenfunctionKind kind) {
   switch (kind) {
-    case EigenfunctionKind::Grid: return "grid";
-    case EigenfunctionKind::Bilinear: return "bilinear";
-    case EigenfunctionKind::Continuous: return "continuous";
+    case EigenfunctionKind::Grid:
+      return "grid";
+    case EigenfunctionKind::Bilinear:
+      return "bilinear";
+    case EigenfunctionKind::Continuous:
+      return "continuous";
   }
   return "unknown";
 }
@@ -195,8 +201,9 @@ EigenfunctionKind eigenfunctionKindFromString(const std::string& name) {
   if (name == "grid") return EigenfunctionKind::Grid;
   if (name == "bilinear" || name == "linear") return EigenfunctionKind::Bilinear;
   if (name == "continuous" || name == "fit") return EigenfunctionKind::Continuous;
-  throw std::invalid_argument("graspability::eigenfunctionKindFromString: unknown eigenfunction model '" +
-                              name + "' (choices: grid, bilinear, linear, continuous, fit)");
+  throw std::invalid_argument(
+      "graspability::eigenfunctionKindFromString: unknown eigenfunction model '" + name +
+      "' (choices: grid, bilinear, linear, continuous, fit)");
 }
 
 void validateTrainingGrid(const TrainingGrid& g) {
@@ -211,7 +218,8 @@ void validateTrainingGrid(const TrainingGrid& g) {
   } else if (g.n_widths > 1 && !(std::isfinite(g.width_step_m) && g.width_step_m > 0)) {
     s << "width_step_m must be finite and > 0 with " << g.n_widths << " widths, got "
       << g.width_step_m;
-  } else if (!(std::isfinite(g.period_rad) && g.period_rad > 0 && g.period_rad <= 2 * detail::kPi + 1e-9)) {
+  } else if (!(std::isfinite(g.period_rad) && g.period_rad > 0 &&
+               g.period_rad <= 2 * detail::kPi + 1e-9)) {
     s << "period_rad must be in (0, 2π], got " << g.period_rad;
   } else if (!(std::isfinite(g.angle_step_rad) && g.angle_step_rad > 0)) {
     s << "angle_step_rad must be finite and > 0, got " << g.angle_step_rad;
@@ -236,7 +244,8 @@ void resolveFitOrders(const TrainingGrid& grid, int& fit_order_j, int& fit_order
     throw std::invalid_argument(s.str());
   }
   if (fit_order_j == kAutoFitOrder) fit_order_j = std::min(kDefaultFitOrderJ, grid.n_widths - 1);
-  if (fit_order_k == kAutoFitOrder) fit_order_k = std::min(kDefaultFitOrderK, (grid.n_angles - 1) / 2);
+  if (fit_order_k == kAutoFitOrder)
+    fit_order_k = std::min(kDefaultFitOrderK, (grid.n_angles - 1) / 2);
   if (fit_order_j + 1 > grid.n_widths || 2 * fit_order_k + 1 > grid.n_angles) {
     std::ostringstream s;
     s << "graspability::makeEigenfunctionModel: the continuous fit with J = " << fit_order_j
@@ -261,11 +270,14 @@ std::unique_ptr<EigenfunctionModel> makeEigenfunctionModel(EigenfunctionKind kin
     throw std::invalid_argument(s.str());
   }
   if (!delta.allFinite())
-    throw std::invalid_argument("graspability::makeEigenfunctionModel: delta has non-finite values");
+    throw std::invalid_argument(
+        "graspability::makeEigenfunctionModel: delta has non-finite values");
   if (fit_rms) *fit_rms = 0.0;
   switch (kind) {
-    case EigenfunctionKind::Grid: return std::make_unique<GridModel>(delta, grid);
-    case EigenfunctionKind::Bilinear: return std::make_unique<BilinearModel>(delta, grid);
+    case EigenfunctionKind::Grid:
+      return std::make_unique<GridModel>(delta, grid);
+    case EigenfunctionKind::Bilinear:
+      return std::make_unique<BilinearModel>(delta, grid);
     case EigenfunctionKind::Continuous:
       resolveFitOrders(grid, fit_order_j, fit_order_k);
       return std::make_unique<ContinuousModel>(delta, grid, fit_order_j, fit_order_k, fit_rms);

@@ -119,19 +119,21 @@ void checkFinger(const std::string& where, const Finger& f, const std::string& l
   }
   const Polygon2d& poly = f.polygon_m;
   if (poly.size() < 3) {
-    throwArg(where, label + ": polygon needs at least 3 vertices, got " + std::to_string(poly.size()));
+    throwArg(where,
+             label + ": polygon needs at least 3 vertices, got " + std::to_string(poly.size()));
   }
   if (poly.size() > kMaxPolygonVertices) {
     throwArg(where, label + ": polygon has " + std::to_string(poly.size()) + " vertices; at most " +
-                        std::to_string(kMaxPolygonVertices) + " are supported (simplify the outline)");
+                        std::to_string(kMaxPolygonVertices) +
+                        " are supported (simplify the outline)");
   }
   for (std::size_t i = 0; i < poly.size(); ++i) {
     if (!poly[i].allFinite()) {
       throwArg(where, label + ": polygon vertex " + std::to_string(i) + " is not finite");
     }
     if (poly[i].x() < 0.0) {
-      throwArg(where, label + ": polygon vertex " + std::to_string(i) + " has x = " +
-                          formatNumber(poly[i].x()) +
+      throwArg(where, label + ": polygon vertex " + std::to_string(i) +
+                          " has x = " + formatNumber(poly[i].x()) +
                           " m < 0; finger polygons must lie at x >= 0 in the finger frame "
                           "(outside the gap; x = 0 is the contact face)");
     }
@@ -182,8 +184,9 @@ Eigen::Vector2d unit(double angle_rad) { return {std::cos(angle_rad), std::sin(a
 // ---------------------------------------------------------------------------
 
 double polygonArea(const Polygon2d& polygon) {
-  return detail::shoelaceArea(polygon, [](const Eigen::Vector2d& v) { return v.x(); },
-                              [](const Eigen::Vector2d& v) { return v.y(); });
+  return detail::shoelaceArea(
+      polygon, [](const Eigen::Vector2d& v) { return v.x(); },
+      [](const Eigen::Vector2d& v) { return v.y(); });
 }
 
 HandModel HandModel::withMinGripDepth(double depth_m) const {
@@ -229,14 +232,16 @@ HandModel HandModel::parallel(double finger_width_m, double finger_breadth_m, do
                             opening_min_m, opening_max_m, insertion_depth_m);
 }
 
-HandModel HandModel::threeFinger(double finger_width_m, double finger_breadth_m, double opening_min_m,
-                                 double opening_max_m, double insertion_depth_m) {
+HandModel HandModel::threeFinger(double finger_width_m, double finger_breadth_m,
+                                 double opening_min_m, double opening_max_m,
+                                 double insertion_depth_m) {
   return rectangularFingers("threeFinger", HandType::ThreeFinger, 3, finger_width_m,
                             finger_breadth_m, opening_min_m, opening_max_m, insertion_depth_m);
 }
 
-HandModel HandModel::polygon(std::vector<Finger> fingers, double opening_min_m, double opening_max_m,
-                             double insertion_depth_m, double symmetry_period_rad) {
+HandModel HandModel::polygon(std::vector<Finger> fingers, double opening_min_m,
+                             double opening_max_m, double insertion_depth_m,
+                             double symmetry_period_rad) {
   const std::string where = "polygon";
   if (fingers.empty()) throwArg(where, "the finger list is empty (need at least one finger)");
   if (fingers.size() > kMaxFingers) {
@@ -246,8 +251,9 @@ HandModel HandModel::polygon(std::vector<Finger> fingers, double opening_min_m, 
   std::size_t total_vertices = 0;
   for (const Finger& f : fingers) total_vertices += f.polygon_m.size();
   if (total_vertices > kMaxTotalVertices) {
-    throwArg(where, "the fingers have " + std::to_string(total_vertices) + " vertices in total; at most " +
-                        std::to_string(kMaxTotalVertices) + " are supported (simplify the outlines)");
+    throwArg(where, "the fingers have " + std::to_string(total_vertices) +
+                        " vertices in total; at most " + std::to_string(kMaxTotalVertices) +
+                        " are supported (simplify the outlines)");
   }
   for (std::size_t i = 0; i < fingers.size(); ++i) {
     checkFinger(where, fingers[i], "finger " + std::to_string(i));
@@ -255,12 +261,14 @@ HandModel HandModel::polygon(std::vector<Finger> fingers, double opening_min_m, 
   checkRanges(where, opening_min_m, opening_max_m, insertion_depth_m);
   if (!std::isfinite(symmetry_period_rad) || symmetry_period_rad <= 0 ||
       symmetry_period_rad > kTwoPi * (1 + 1e-12)) {
-    throwArg(where, "symmetry_period_rad must be in (0, 2π], got " + formatNumber(symmetry_period_rad));
+    throwArg(where,
+             "symmetry_period_rad must be in (0, 2π], got " + formatNumber(symmetry_period_rad));
   }
   const double turns = kTwoPi / symmetry_period_rad;
   if (std::abs(turns - std::round(turns)) > 1e-6) {
     throwArg(where, "symmetry_period_rad must divide 2π (2π/P an integer), got " +
-                        formatNumber(symmetry_period_rad) + " (2π/P = " + formatNumber(turns) + ")");
+                        formatNumber(symmetry_period_rad) + " (2π/P = " + formatNumber(turns) +
+                        ")");
   }
   // The hand must map onto itself when rotated by P: every finger rotated by P
   // must be another finger with the same shape.
@@ -273,10 +281,11 @@ HandModel HandModel::polygon(std::vector<Finger> fingers, double opening_min_m, 
     for (std::size_t i = 0; i < fingers.size(); ++i) {
       bool found = false;
       for (std::size_t j = 0; j < fingers.size() && !found; ++j) {
-        found = std::abs(detail::wrapAngleDifference(fingers[i].direction_rad + symmetry_period_rad - fingers[j].direction_rad)) <
-                    1e-9 &&
-                std::abs(fingers[i].contact_breadth_m - fingers[j].contact_breadth_m) <= tol &&
-                samePolygon(fingers[i].polygon_m, fingers[j].polygon_m, tol);
+        found =
+            std::abs(detail::wrapAngleDifference(fingers[i].direction_rad + symmetry_period_rad -
+                                                 fingers[j].direction_rad)) < 1e-9 &&
+            std::abs(fingers[i].contact_breadth_m - fingers[j].contact_breadth_m) <= tol &&
+            samePolygon(fingers[i].polygon_m, fingers[j].polygon_m, tol);
       }
       if (!found) {
         throwArg(where, "the hand is not symmetric under symmetry_period_rad = " +
@@ -303,9 +312,12 @@ HandModel HandModel::polygon(std::vector<Finger> fingers, double opening_min_m, 
 
 std::string HandModel::typeName() const {
   switch (type_) {
-    case HandType::Parallel: return "parallel";
-    case HandType::ThreeFinger: return "three_finger";
-    case HandType::Polygon: return "polygon";
+    case HandType::Parallel:
+      return "parallel";
+    case HandType::ThreeFinger:
+      return "three_finger";
+    case HandType::Polygon:
+      return "polygon";
   }
   return "unknown";
 }
@@ -318,7 +330,8 @@ std::vector<Polygon2d> HandModel::fingerPolygons(const HandState& s) const {
     const Eigen::Vector2d u = unit(a), v(-u.y(), u.x());
     Polygon2d p;
     p.reserve(f.polygon_m.size());
-    for (const auto& q : f.polygon_m) p.push_back((0.5 * s.opening_width_m + q.x()) * u + q.y() * v);
+    for (const auto& q : f.polygon_m)
+      p.push_back((0.5 * s.opening_width_m + q.x()) * u + q.y() * v);
     out.push_back(std::move(p));
   }
   return out;
@@ -339,7 +352,8 @@ Polygon2d HandModel::contactPolygon(const HandState& s) const {
 std::vector<Eigen::Vector2d> HandModel::fingertipPositions(const HandState& s) const {
   std::vector<Eigen::Vector2d> out;
   out.reserve(fingers_.size());
-  for (const auto& f : fingers_) out.push_back(0.5 * s.opening_width_m * unit(f.direction_rad + s.angle_rad));
+  for (const auto& f : fingers_)
+    out.push_back(0.5 * s.opening_width_m * unit(f.direction_rad + s.angle_rad));
   return out;
 }
 
@@ -355,17 +369,20 @@ double HandModel::maxRadius_m() const {
 
 bool HandModel::operator==(const HandModel& o) const {
   if (type_ != o.type_ || fingers_.size() != o.fingers_.size()) return false;
-  if (!nearlyEqual(opening_min_m_, o.opening_min_m_) || !nearlyEqual(opening_max_m_, o.opening_max_m_) ||
+  if (!nearlyEqual(opening_min_m_, o.opening_min_m_) ||
+      !nearlyEqual(opening_max_m_, o.opening_max_m_) ||
       !nearlyEqual(insertion_depth_m_, o.insertion_depth_m_) ||
       !nearlyEqual(minGripDepth_m(), o.minGripDepth_m()) ||
       !nearlyEqual(symmetry_period_rad_, o.symmetry_period_rad_) ||
-      !nearlyEqual(finger_width_m_, o.finger_width_m_) || !nearlyEqual(finger_breadth_m_, o.finger_breadth_m_)) {
+      !nearlyEqual(finger_width_m_, o.finger_width_m_) ||
+      !nearlyEqual(finger_breadth_m_, o.finger_breadth_m_)) {
     return false;
   }
   for (std::size_t i = 0; i < fingers_.size(); ++i) {
     const Finger& a = fingers_[i];
     const Finger& b = o.fingers_[i];
-    if (!nearlyEqual(a.direction_rad, b.direction_rad) || !nearlyEqual(a.contact_breadth_m, b.contact_breadth_m) ||
+    if (!nearlyEqual(a.direction_rad, b.direction_rad) ||
+        !nearlyEqual(a.contact_breadth_m, b.contact_breadth_m) ||
         a.polygon_m.size() != b.polygon_m.size()) {
       return false;
     }

@@ -71,7 +71,8 @@ class YamlReader {
     return v;
   }
 
-  double positive(const YAML::Node& map, const std::string& key, const std::string& prefix = "") const {
+  double positive(const YAML::Node& map, const std::string& key,
+                  const std::string& prefix = "") const {
     const std::string full = prefix + key;
     const YAML::Node node = map[key];
     const std::string expected = "a positive number of " + unitOf(key);
@@ -81,7 +82,8 @@ class YamlReader {
     return v;
   }
 
-  double finiteNumber(const YAML::Node& map, const std::string& key, const std::string& prefix = "") const {
+  double finiteNumber(const YAML::Node& map, const std::string& key,
+                      const std::string& prefix = "") const {
     const std::string full = prefix + key;
     const YAML::Node node = map[key];
     const std::string expected = "a number of " + unitOf(key);
@@ -89,8 +91,8 @@ class YamlReader {
     return number(node, full, expected);
   }
 
-  void checkKeys(const YAML::Node& map, const std::vector<std::string>& valid, const std::string& prefix,
-                 const std::string& what) const {
+  void checkKeys(const YAML::Node& map, const std::vector<std::string>& valid,
+                 const std::string& prefix, const std::string& what) const {
     std::set<std::string> seen;
     for (const auto& kv : map) {
       std::string key;
@@ -120,12 +122,12 @@ class YamlReader {
   std::string source_;
 };
 
-const std::vector<std::string> kBuiltinKeys = {"type",           "finger_width_mm", "finger_breadth_mm",
-                                               "opening_min_mm", "opening_max_mm",  "insertion_depth_mm",
-                                               "min_grip_depth_mm"};
-const std::vector<std::string> kPolygonKeys = {"type",           "opening_min_mm",     "opening_max_mm",
-                                               "insertion_depth_mm", "symmetry_deg", "fingers",
-                                               "min_grip_depth_mm"};
+const std::vector<std::string> kBuiltinKeys = {
+    "type",           "finger_width_mm",    "finger_breadth_mm", "opening_min_mm",
+    "opening_max_mm", "insertion_depth_mm", "min_grip_depth_mm"};
+const std::vector<std::string> kPolygonKeys = {
+    "type",         "opening_min_mm", "opening_max_mm",   "insertion_depth_mm",
+    "symmetry_deg", "fingers",        "min_grip_depth_mm"};
 
 /// Applies the optional key min_grip_depth_mm.
 HandModel readMinGrip(const YamlReader& r, const YAML::Node& root, const HandModel& hand) {
@@ -143,8 +145,8 @@ HandModel readMinGrip(const YamlReader& r, const YAML::Node& root, const HandMod
 /// almost certainly written in metres under the _mm keys.
 void refuseMetreLookingSizes(const YamlReader& r, double max_mm, double depth_mm) {
   if (max_mm < 1.0 || depth_mm < 0.5) {
-    r.fail("opening_max_mm = " + formatNumber(max_mm) + " and insertion_depth_mm = " +
-           formatNumber(depth_mm) +
+    r.fail("opening_max_mm = " + formatNumber(max_mm) +
+           " and insertion_depth_mm = " + formatNumber(depth_mm) +
            " look like metres: the hand-file keys are millimetres (e.g. opening_max_mm: 60, "
            "not 0.06)");
   }
@@ -157,16 +159,18 @@ void readOpenings(const YamlReader& r, const YAML::Node& root, double& min_mm, d
   max_mm = r.positive(root, "opening_max_mm");
   depth_mm = r.positive(root, "insertion_depth_mm");
   if (min_mm > max_mm) {
-    r.fail("key 'opening_min_mm' (" + formatNumber(min_mm) + ") must not exceed 'opening_max_mm' (" +
-           formatNumber(max_mm) + ")");
+    r.fail("key 'opening_min_mm' (" + formatNumber(min_mm) +
+           ") must not exceed 'opening_max_mm' (" + formatNumber(max_mm) + ")");
   }
 }
 
 Finger readFinger(const YamlReader& r, const YAML::Node& node, std::size_t index) {
   const std::string prefix = "fingers[" + std::to_string(index) + "].";
   if (!node.IsMap()) {
-    r.fail("'fingers[" + std::to_string(index) + "]' must be a map with keys direction_deg, "
-           "contact_breadth_mm, polygon_mm, got " + YamlReader::describe(node));
+    r.fail("'fingers[" + std::to_string(index) +
+           "]' must be a map with keys direction_deg, "
+           "contact_breadth_mm, polygon_mm, got " +
+           YamlReader::describe(node));
   }
   r.checkKeys(node, kFingerKeys, prefix, "a finger");
   Finger f;
@@ -178,7 +182,8 @@ Finger readFinger(const YamlReader& r, const YAML::Node& node, std::size_t index
   if (!poly.IsDefined()) r.fail("missing key '" + pkey + "' (" + expected + ")");
   if (!poly.IsSequence() || poly.size() < 3) {
     r.fail("key '" + pkey + "' must be " + expected + ", got " +
-           (poly.IsSequence() ? std::to_string(poly.size()) + " vertices" : YamlReader::describe(poly)));
+           (poly.IsSequence() ? std::to_string(poly.size()) + " vertices"
+                              : YamlReader::describe(poly)));
   }
   if (poly.size() > kMaxPolygonVertices) {
     r.fail("key '" + pkey + "' has " + std::to_string(poly.size()) + " vertices; at most " +
@@ -189,7 +194,8 @@ Finger readFinger(const YamlReader& r, const YAML::Node& node, std::size_t index
     const YAML::Node v = poly[i];
     if (!v.IsSequence() || v.size() != 2) {
       r.fail("key '" + vkey + "' must be a vertex [x, y] in millimetres, got " +
-             (v.IsSequence() ? "a list of " + std::to_string(v.size()) + " numbers" : YamlReader::describe(v)));
+             (v.IsSequence() ? "a list of " + std::to_string(v.size()) + " numbers"
+                             : YamlReader::describe(v)));
     }
     const double x = r.number(v[0], vkey + "[0]", "a number of millimetres");
     const double y = r.number(v[1], vkey + "[1]", "a number of millimetres");
@@ -235,13 +241,15 @@ HandModel fromYamlNode(const YAML::Node& root, const YamlReader& r) {
       readOpenings(r, root, min_mm, max_mm, depth_mm);
       refuseMetreLookingSizes(r, max_mm, depth_mm);
       if (type == "parallel") {
-        return readMinGrip(r, root,
-                           HandModel::parallel(width_mm / 1000.0, breadth_mm / 1000.0,
-                                               min_mm / 1000.0, max_mm / 1000.0, depth_mm / 1000.0));
+        return readMinGrip(
+            r, root,
+            HandModel::parallel(width_mm / 1000.0, breadth_mm / 1000.0, min_mm / 1000.0,
+                                max_mm / 1000.0, depth_mm / 1000.0));
       }
-      return readMinGrip(r, root,
-                         HandModel::threeFinger(width_mm / 1000.0, breadth_mm / 1000.0,
-                                                min_mm / 1000.0, max_mm / 1000.0, depth_mm / 1000.0));
+      return readMinGrip(
+          r, root,
+          HandModel::threeFinger(width_mm / 1000.0, breadth_mm / 1000.0, min_mm / 1000.0,
+                                 max_mm / 1000.0, depth_mm / 1000.0));
     }
     if (type == "polygon") {
       r.checkKeys(root, kPolygonKeys, "", "a polygon hand");
@@ -251,14 +259,16 @@ HandModel fromYamlNode(const YAML::Node& root, const YamlReader& r) {
       if (root["symmetry_deg"].IsDefined()) {
         symmetry_deg = r.positive(root, "symmetry_deg");
         if (symmetry_deg > 360.0) {
-          r.fail("key 'symmetry_deg' must be in (0, 360] degrees, got " + formatNumber(symmetry_deg));
+          r.fail("key 'symmetry_deg' must be in (0, 360] degrees, got " +
+                 formatNumber(symmetry_deg));
         }
       }
       const YAML::Node fingers = root["fingers"];
       if (!fingers.IsDefined()) r.fail("missing key 'fingers' (a list of at least one finger)");
       if (!fingers.IsSequence() || fingers.size() == 0) {
-        r.fail("key 'fingers' must be a list of at least one finger, got " +
-               (fingers.IsSequence() ? std::string("an empty list") : YamlReader::describe(fingers)));
+        r.fail(
+            "key 'fingers' must be a list of at least one finger, got " +
+            (fingers.IsSequence() ? std::string("an empty list") : YamlReader::describe(fingers)));
       }
       if (fingers.size() > kMaxFingers) {
         r.fail("key 'fingers' has " + std::to_string(fingers.size()) + " fingers; at most " +
@@ -267,12 +277,14 @@ HandModel fromYamlNode(const YAML::Node& root, const YamlReader& r) {
       std::size_t total_vertices = 0;
       for (const YAML::Node& finger : fingers) {
         if (!finger.IsMap()) continue;
-        const YAML::Node poly = finger["polygon_mm"];  // invalid when missing: check IsDefined first
+        const YAML::Node poly =
+            finger["polygon_mm"];  // invalid when missing: check IsDefined first
         if (poly.IsDefined() && poly.IsSequence()) total_vertices += poly.size();
       }
       if (total_vertices > kMaxTotalVertices) {
-        r.fail("the fingers have " + std::to_string(total_vertices) + " vertices in all (keys polygon_mm); at most " +
-               std::to_string(kMaxTotalVertices) + " in all and " + std::to_string(kMaxPolygonVertices) +
+        r.fail("the fingers have " + std::to_string(total_vertices) +
+               " vertices in all (keys polygon_mm); at most " + std::to_string(kMaxTotalVertices) +
+               " in all and " + std::to_string(kMaxPolygonVertices) +
                " per finger are supported (simplify the outlines)");
       }
       std::vector<Finger> list;
@@ -334,8 +346,9 @@ HandModel HandModel::fromYamlString(const std::string& yaml_text, const std::str
     // found by fuzz_hand_yaml). The first document is loaded, and a second
     // one is looked for at most once.
     if (countDocumentsUpTo(yaml_text, 2) > 1) {
-      reader.fail("holds more than one YAML document (separated by '---'), or text after the "
-                  "first document that yaml-cpp cannot end; a hand file holds exactly one");
+      reader.fail(
+          "holds more than one YAML document (separated by '---'), or text after the "
+          "first document that yaml-cpp cannot end; a hand file holds exactly one");
     }
     root = YAML::Load(yaml_text);
   } catch (const YAML::Exception& e) {

@@ -34,9 +34,9 @@ void requirePositive(const char* field, double value) {
 /// and `under`: dist as (n_x·x + n_y·y) + n_z·z + d, Eigen's order for
 /// n.dot(p) + d, without branches (vectorised).
 GRASPABILITY_SIMD_CLONES void countPlaneCells(const double* x, const double* y, const double* z,
-                                              std::size_t first, std::size_t last, double nx, double ny,
-                                              double nz, double d, double band, double below, int& on,
-                                              int& under) {
+                                              std::size_t first, std::size_t last, double nx,
+                                              double ny, double nz, double d, double band,
+                                              double below, int& on, int& under) {
   std::int64_t o = 0, u = 0;  // 64-bit, as the double lanes' compare masks
   for (std::size_t i = first; i < last; ++i) {
     const double dist = ((nx * x[i] + ny * y[i]) + nz * z[i]) + d;  // > 0: above the plane
@@ -47,7 +47,6 @@ GRASPABILITY_SIMD_CLONES void countPlaneCells(const double* x, const double* y, 
   on += static_cast<int>(o);
   under += static_cast<int>(u);
 }
-
 
 }  // namespace
 
@@ -75,7 +74,8 @@ ContainerInfo detectSupportAndContainer(HeightMap& map, const ContainerParams& p
   requirePositive("max_tilt_rad", params.max_tilt_rad);
   if (!std::isfinite(params.max_below_fraction) || params.max_below_fraction < 0.0 ||
       params.max_below_fraction > 1.0) {
-    throw std::invalid_argument("graspability::ContainerParams::max_below_fraction must be in [0, 1]");
+    throw std::invalid_argument(
+        "graspability::ContainerParams::max_below_fraction must be in [0, 1]");
   }
   if (!std::isfinite(params.min_wall_cells_per_outline_cell) ||
       params.min_wall_cells_per_outline_cell < 0.0) {
@@ -139,7 +139,9 @@ ContainerInfo detectSupportAndContainer(HeightMap& map, const ContainerParams& p
       const std::size_t last = std::min(n_cells, first + kBlock);
       countPlaneCells(cx.data(), cy.data(), cz.data(), first, last, n.x(), n.y(), n.z(), d, band,
                       params.below_tolerance_m, on, under);
-      if (static_cast<double>(on) + static_cast<double>(n_cells - last) - 10.0 * under <= best_score) break;
+      if (static_cast<double>(on) + static_cast<double>(n_cells - last) - 10.0 * under <=
+          best_score)
+        break;
     }
     const double score = on - 10.0 * under;
     if (score > best_score) {
@@ -151,7 +153,8 @@ ContainerInfo detectSupportAndContainer(HeightMap& map, const ContainerParams& p
   if (!(best_score > 0)) return info;
   // Refine: a quadric surface (real bin floors sag and ripple by millimetres)
   // fitted by least squares to the cells near the current surface, three times.
-  Eigen::Matrix<double, 6, 1> q = Eigen::Matrix<double, 6, 1>::Zero();  // h = q·[x², y², xy, x, y, 1]
+  Eigen::Matrix<double, 6, 1> q =
+      Eigen::Matrix<double, 6, 1>::Zero();  // h = q·[x², y², xy, x, y, 1]
   q << 0, 0, 0, -best_n.x() / best_n.z(), -best_n.y() / best_n.z(), -best_d / best_n.z();
   auto basis = [](double x, double y) {
     Eigen::Matrix<double, 6, 1> v;
@@ -198,8 +201,10 @@ ContainerInfo detectSupportAndContainer(HeightMap& map, const ContainerParams& p
       s[c] = static_cast<float>(surface((c + 0.5) * res, (r + 0.5) * res));
       if (!std::isfinite(h[c])) continue;
       const float e = h[c] - s[c];
-      if (std::abs(e) <= band) residuals.push_back(e);
-      else if (e < -params.below_tolerance_m) ++below;
+      if (std::abs(e) <= band)
+        residuals.push_back(e);
+      else if (e < -params.below_tolerance_m)
+        ++below;
     }
   }
   if (residuals.size() < 50 || static_cast<double>(below) > params.max_below_fraction * known)
@@ -259,13 +264,15 @@ ContainerInfo detectSupportAndContainer(HeightMap& map, const ContainerParams& p
   cv::morphologyEx(floor_mask, floor_mask, cv::MORPH_CLOSE,
                    cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3)));
   cv::Mat labels, stats, centroids;
-  const int n_labels = cv::connectedComponentsWithStats(floor_mask, labels, stats, centroids, 8, CV_32S);
+  const int n_labels =
+      cv::connectedComponentsWithStats(floor_mask, labels, stats, centroids, 8, CV_32S);
   // The container's floor: the large regions on the surface that walls
   // enclose, i.e. that do not reach the edge of the map (the floor around a
   // bin, a table, does). Parts lying across the bin split its floor into
   // several regions; small islands (a flat part top) are left aside.
   int largest = 0;
-  for (int l = 1; l < n_labels; ++l) largest = std::max(largest, stats.at<int>(l, cv::CC_STAT_AREA));
+  for (int l = 1; l < n_labels; ++l)
+    largest = std::max(largest, stats.at<int>(l, cv::CC_STAT_AREA));
   if (largest < 50) return info;
   const int min_area = std::max(200, largest / 20);
   std::vector<char> is_floor(static_cast<std::size_t>(n_labels), 0);
@@ -277,7 +284,7 @@ ContainerInfo detectSupportAndContainer(HeightMap& map, const ContainerParams& p
     is_floor[l] = !touches_edge && stats.at<int>(l, cv::CC_STAT_AREA) >= min_area;
     if (is_floor[l]) enclosed_area += stats.at<int>(l, cv::CC_STAT_AREA);
   }
-  if (enclosed_area == 0) return info;  // no floor enclosed by walls: no container
+  if (enclosed_area == 0) return info;            // no floor enclosed by walls: no container
   const int best = 0, best_area = enclosed_area;  // for the debug output
   (void)best;
   (void)best_area;

@@ -63,14 +63,14 @@ void markOutsideMask(HeightMap& map, const HeightMap& objects) {
   }
 }
 
-#define GRASPABILITY_INSTANTIATE_PROJECTION(T)                                                  \
-  template HeightMap projectHeightMap<T>(const pcl::PointCloud<T>&, const pcl::Indices*,        \
-                                         const HeightMapParams&);                               \
-  template HeightMap projectIntoFrame<T>(const pcl::PointCloud<T>&, const HeightMap&,           \
-                                         const pcl::Indices*);                                  \
-  template std::vector<Eigen::Vector3f> detail::usablePoints<T>(const pcl::PointCloud<T>&,      \
-                                                                const pcl::Indices*);           \
-  template Eigen::Vector3d estimateSupportApproach<T>(const pcl::PointCloud<T>&,                \
+#define GRASPABILITY_INSTANTIATE_PROJECTION(T)                                             \
+  template HeightMap projectHeightMap<T>(const pcl::PointCloud<T>&, const pcl::Indices*,   \
+                                         const HeightMapParams&);                          \
+  template HeightMap projectIntoFrame<T>(const pcl::PointCloud<T>&, const HeightMap&,      \
+                                         const pcl::Indices*);                             \
+  template std::vector<Eigen::Vector3f> detail::usablePoints<T>(const pcl::PointCloud<T>&, \
+                                                                const pcl::Indices*);      \
+  template Eigen::Vector3d estimateSupportApproach<T>(const pcl::PointCloud<T>&,           \
                                                       const pcl::Indices*, double, double*);
 
 GRASPABILITY_PRECOMPILED_POINT_TYPES(GRASPABILITY_INSTANTIATE_PROJECTION)

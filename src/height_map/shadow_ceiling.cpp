@@ -54,8 +54,8 @@ void writeUnknownCeiling(HeightMap& map, const cv::Mat& ray_ceiling, int hole_pa
 /// Follows the ray from the sensor `o` through the observed point `pf` beyond
 /// it, half a cell per step, down to `stop_height` or off the map, raising
 /// each cell it passes in `ray` to the ray's height there.
-void marchRay(const Eigen::Vector3f& pf, const Eigen::Vector3d& o, const HeightMapFrame& f, double res,
-              int rows, int cols, double stop_height, cv::Mat& ray) {
+void marchRay(const Eigen::Vector3f& pf, const Eigen::Vector3d& o, const HeightMapFrame& f,
+              double res, int rows, int cols, double stop_height, cv::Mat& ray) {
   const Eigen::Vector3d p = pf.cast<double>();
   Eigen::Vector3d r = p - o;
   const double len = r.norm();
@@ -66,28 +66,31 @@ void marchRay(const Eigen::Vector3f& pf, const Eigen::Vector3d& o, const HeightM
   const double dh = -r.dot(f.approach);
   if (!(dh < 0.0)) return;  // the ray rises away from the sensor: hides nothing below it
   const double lateral = std::max(std::abs(du), std::abs(dv));
-  if (lateral < 1e-6) return;  // straight down its own cell, which is known
+  if (lateral < 1e-6) return;         // straight down its own cell, which is known
   const double step = 0.5 / lateral;  // half a cell per step
   double h = 0;
   const Eigen::Vector2d start = f.pointToCell(p, &h);
   double col = start.x(), row = start.y();
   // At most as many steps as the drop to stop_height or the map diagonal allow.
-  const int max_steps = static_cast<int>(std::min(
-      (h - stop_height) / (-dh * step) + 1.0, 2.0 * (rows + cols) + 2.0));
-  const double step_col = du * step, step_row = dv * step, step_h = dh * step;  // as each step adds them
+  const int max_steps =
+      static_cast<int>(std::min((h - stop_height) / (-dh * step) + 1.0, 2.0 * (rows + cols) + 2.0));
+  const double step_col = du * step, step_row = dv * step,
+               step_h = dh * step;  // as each step adds them
   // The steps that stay a cell inside the map and a step above stop_height
   // (margins far beyond the rounding of the sums) need neither test: they
   // are taken without them, the same additions in the same order.
   // A ray that starts off the map (a point beyond it: computeShadowCeiling()
   // takes any points) takes none of them: the tested loop stops it at once.
-  auto inside = [](double x, double dx, int n) {  // steps while x stays in [0, n) and short of 1, n − 1
+  auto inside = [](double x, double dx,
+                   int n) {  // steps while x stays in [0, n) and short of 1, n − 1
     if (!(x >= 0.0 && x < n)) return -1.0;
     if (dx > 0.0) return (n - 1.0 - x) / dx;
     if (dx < 0.0) return (x - 1.0) / -dx;
     return 1e18;
   };
-  const double unchecked = std::min({inside(col, step_col, cols), inside(row, step_row, rows),
-                                     (h - stop_height) / -step_h - 1.0, static_cast<double>(max_steps)});
+  const double unchecked =
+      std::min({inside(col, step_col, cols), inside(row, step_row, rows),
+                (h - stop_height) / -step_h - 1.0, static_cast<double>(max_steps)});
   int k = 1;
   for (const int k_end = unchecked >= 2.0 ? static_cast<int>(unchecked) - 1 : 0; k <= k_end; ++k) {
     col += step_col;
@@ -106,7 +109,8 @@ void marchRay(const Eigen::Vector3f& pf, const Eigen::Vector3d& o, const HeightM
     if (!(col >= 0.0 && col < cols && row >= 0.0 && row < rows)) break;
     const int c = static_cast<int>(col), rr = static_cast<int>(row);
     float& cell = ray.at<float>(rr, c);
-    cell = std::max(cell, static_cast<float>(h) + 0.0f);  // + 0: a -0 height is +0, whichever worker
+    cell =
+        std::max(cell, static_cast<float>(h) + 0.0f);  // + 0: a -0 height is +0, whichever worker
   }
 }
 
@@ -118,8 +122,9 @@ void computeShadowCeiling(HeightMap& map, const std::vector<Eigen::Vector3f>& po
     throw std::invalid_argument("graspability::computeShadowCeiling: the height map is empty");
   }
   if (threads < 0) {
-    throw std::invalid_argument("graspability::computeShadowCeiling: threads = " +
-                                std::to_string(threads) + " must be >= 0 (0 = all hardware threads)");
+    throw std::invalid_argument(
+        "graspability::computeShadowCeiling: threads = " + std::to_string(threads) +
+        " must be >= 0 (0 = all hardware threads)");
   }
   if (!sensor_origin_m.allFinite()) {
     std::ostringstream msg;
@@ -146,7 +151,8 @@ void computeShadowCeiling(HeightMap& map, const std::vector<Eigen::Vector3f>& po
   constexpr int kChunks = 16;
   constexpr double kExtraMapBytes = 64.0 * 1024 * 1024;
   const std::size_t n_points = points.size();
-  const int chunks = static_cast<int>(std::max<std::size_t>(1, std::min<std::size_t>(kChunks, n_points)));
+  const int chunks =
+      static_cast<int>(std::max<std::size_t>(1, std::min<std::size_t>(kChunks, n_points)));
   const double map_bytes = 4.0 * rows * cols;
   const int by_memory = 1 + static_cast<int>(std::min(1024.0, kExtraMapBytes / map_bytes));
   const int workers = std::min(detail::workerCount(chunks, threads), by_memory);
@@ -154,8 +160,10 @@ void computeShadowCeiling(HeightMap& map, const std::vector<Eigen::Vector3f>& po
   for (cv::Mat& m : rays) m = cv::Mat(rows, cols, CV_32F, cv::Scalar(neg_inf));
   detail::parallelFor(chunks, workers, [&](int chunk, int worker) {
     cv::Mat& ray = rays[static_cast<std::size_t>(worker)];
-    const std::size_t first = n_points * static_cast<std::size_t>(chunk) / static_cast<std::size_t>(chunks);
-    const std::size_t last = n_points * static_cast<std::size_t>(chunk + 1) / static_cast<std::size_t>(chunks);
+    const std::size_t first =
+        n_points * static_cast<std::size_t>(chunk) / static_cast<std::size_t>(chunks);
+    const std::size_t last =
+        n_points * static_cast<std::size_t>(chunk + 1) / static_cast<std::size_t>(chunks);
     for (std::size_t i = first; i < last; ++i)
       marchRay(points[i], o, f, res, rows, cols, stop_height, ray);
   });
@@ -171,7 +179,8 @@ void computeShadowCeiling(HeightMap& map, const std::vector<Eigen::Vector3f>& po
 
 void computeOrthographicCeiling(HeightMap& map, int hole_passes) {
   if (map.empty()) {
-    throw std::invalid_argument("graspability::computeOrthographicCeiling: the height map is empty");
+    throw std::invalid_argument(
+        "graspability::computeOrthographicCeiling: the height map is empty");
   }
   const float pos_inf = std::numeric_limits<float>::infinity();
   double lowest = 0, highest = 0;

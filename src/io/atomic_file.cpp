@@ -85,10 +85,13 @@ int makeTemp(const fs::path& target, const std::string& what, const std::string&
   if (fd < 0) {
     const int err = errno;
     std::error_code ec;
-    if (!fs::exists(folder, ec)) fail(what, path, "folder '" + folder.string() + "' does not exist (create it first)");
-    if (!fs::is_directory(folder, ec)) fail(what, path, "'" + folder.string() + "' is not a folder");
-    fail(what, path, "cannot create a file in folder '" + folder.string() + "': " + errnoText(err) +
-                         " (check the folder's permissions and free space)");
+    if (!fs::exists(folder, ec))
+      fail(what, path, "folder '" + folder.string() + "' does not exist (create it first)");
+    if (!fs::is_directory(folder, ec))
+      fail(what, path, "'" + folder.string() + "' is not a folder");
+    fail(what, path,
+         "cannot create a file in folder '" + folder.string() + "': " + errnoText(err) +
+             " (check the folder's permissions and free space)");
   }
   temp_name.assign(buf.data());
   return fd;

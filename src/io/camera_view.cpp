@@ -82,7 +82,8 @@ bool ImageProjection::project(const Eigen::Vector3d& p_m, Eigen::Vector2d& uv) c
 
 ImageProjection fitImageProjection(const pcl::PointCloud<pcl::PointXYZ>& cloud, double max_rms_px) {
   ImageProjection out;
-  if (cloud.height <= 1 || cloud.width <= 1 || cloud.size() != std::size_t{cloud.width} * cloud.height)
+  if (cloud.height <= 1 || cloud.width <= 1 ||
+      cloud.size() != std::size_t{cloud.width} * cloud.height)
     return out;
   // At most about 20 000 points, spread over the image.
   const std::size_t stride = std::max<std::size_t>(1, cloud.size() / 20000);
@@ -130,7 +131,8 @@ cv::Mat renderCameraOverlay(const pcl::PointCloud<pcl::PointXYZ>& cloud,
   if (cloud.height <= 1 || static_cast<int>(cloud.width) != projection.width ||
       static_cast<int>(cloud.height) != projection.height) {
     throw std::invalid_argument(
-        "graspability::renderCameraOverlay: the cloud is not the organized cloud of the projection");
+        "graspability::renderCameraOverlay: the cloud is not the organized cloud of the "
+        "projection");
   }
   const int rows = static_cast<int>(cloud.height), cols = static_cast<int>(cloud.width);
   // Grey by depth along the view: near bright, far dark, no data black.
@@ -210,7 +212,9 @@ cv::Mat renderCameraOverlay(const pcl::PointCloud<pcl::PointXYZ>& cloud,
       cv::Point px;
       if (toPx(t, px)) tips.push_back(px);
     }
-    if (tips.size() >= 2) cv::polylines(image, std::vector<std::vector<cv::Point>>{tips}, tips.size() > 2, colour, thickness, cv::LINE_AA, kShift);
+    if (tips.size() >= 2)
+      cv::polylines(image, std::vector<std::vector<cv::Point>>{tips}, tips.size() > 2, colour,
+                    thickness, cv::LINE_AA, kShift);
     cv::Point centre;
     if (!toPx(g->position_m, centre)) continue;
     char label[32];
@@ -258,8 +262,8 @@ void writeGraspPly(const std::string& path, const pcl::PointCloud<pcl::PointXYZ>
         mesh.polygons.push_back(f);
       };
       for (std::uint32_t i = 1; i + 1 < n; ++i) {
-        tri(0, i + 1, i);              // the fingertip face
-        tri(n, n + i, n + i + 1);      // the top face
+        tri(0, i + 1, i);          // the fingertip face
+        tri(n, n + i, n + i + 1);  // the top face
       }
       for (std::uint32_t i = 0; i < n; ++i) {  // the sides
         const std::uint32_t j = (i + 1) % n;

@@ -2,7 +2,6 @@
 /// @brief loadCloud(): a PCD cloud, a depth image with intrinsics or a bin
 ///        height-map image, by file type.
 
-
 #include <graspability/io/io.h>
 
 #include "io/io_util.h"
@@ -24,7 +23,6 @@
 #include <stdexcept>
 #include <string>
 #include <vector>
-
 
 namespace graspability {
 

@@ -2,7 +2,6 @@
 /// @brief Depth images (PNG/TIFF via OpenCV, NumPy .npy), back-projection
 ///        with intrinsics and bin height-map images.
 
-
 #include <graspability/io/io.h>
 
 #include "io/io_util.h"
@@ -26,7 +25,6 @@
 #include <stdexcept>
 #include <string>
 #include <vector>
-
 
 namespace graspability {
 namespace {
@@ -69,14 +67,29 @@ void toMetres(cv::Mat& depth, double scale) {
 std::string typeName(const cv::Mat& m) {
   const char* depth = "unknown";
   switch (m.depth()) {
-    case CV_8U: depth = "8-bit unsigned"; break;
-    case CV_8S: depth = "8-bit signed"; break;
-    case CV_16U: depth = "16-bit unsigned"; break;
-    case CV_16S: depth = "16-bit signed"; break;
-    case CV_32S: depth = "32-bit integer"; break;
-    case CV_32F: depth = "32-bit float"; break;
-    case CV_64F: depth = "64-bit float"; break;
-    default: break;
+    case CV_8U:
+      depth = "8-bit unsigned";
+      break;
+    case CV_8S:
+      depth = "8-bit signed";
+      break;
+    case CV_16U:
+      depth = "16-bit unsigned";
+      break;
+    case CV_16S:
+      depth = "16-bit signed";
+      break;
+    case CV_32S:
+      depth = "32-bit integer";
+      break;
+    case CV_32F:
+      depth = "32-bit float";
+      break;
+    case CV_64F:
+      depth = "64-bit float";
+      break;
+    default:
+      break;
   }
   return std::string(depth) + ", " + std::to_string(m.channels()) + " channel" +
          (m.channels() == 1 ? "" : "s");
@@ -85,7 +98,8 @@ std::string typeName(const cv::Mat& m) {
 void checkPositiveMm(const char* name, double value) {
   if (!std::isfinite(value) || value <= 0 || value > 1000) {
     throw std::invalid_argument(std::string("loadHeightMapImage: ") + name + " = " +
-                                io_detail::formatNumber(value) + " is invalid (must be finite, in (0, 1000] mm)");
+                                io_detail::formatNumber(value) +
+                                " is invalid (must be finite, in (0, 1000] mm)");
   }
 }
 
@@ -96,7 +110,8 @@ cv::Mat loadDepthImage(const std::string& path, double depth_scale_m_per_unit) {
   const bool scale_given = std::isfinite(depth_scale_m_per_unit) && depth_scale_m_per_unit > 0;
   if (!std::isfinite(depth_scale_m_per_unit)) {
     throw std::runtime_error("depth image " + quoted(path) + ": depth scale " +
-                             io_detail::formatNumber(depth_scale_m_per_unit) + " m per unit is not finite");
+                             io_detail::formatNumber(depth_scale_m_per_unit) +
+                             " m per unit is not finite");
   }
   cv::Mat depth;
   double scale = 1.0;
@@ -152,12 +167,13 @@ pcl::PointCloud<pcl::PointXYZ>::Ptr depthToCloud(const cv::Mat& depth_m,
   if (!std::isfinite(k.cx)) bad("cx", k.cx);
   if (!std::isfinite(k.cy)) bad("cy", k.cy);
   if (depth_m.empty() || depth_m.type() != CV_32FC1) {
-    throw std::invalid_argument("depthToCloud: the depth image must be a non-empty CV_32FC1 "
-                                "image in metres");
+    throw std::invalid_argument(
+        "depthToCloud: the depth image must be a non-empty CV_32FC1 "
+        "image in metres");
   }
   if ((k.width > 0 && k.width != depth_m.cols) || (k.height > 0 && k.height != depth_m.rows)) {
-    throw std::invalid_argument("depthToCloud: the depth image is " +
-                                std::to_string(depth_m.cols) + "x" + std::to_string(depth_m.rows) +
+    throw std::invalid_argument("depthToCloud: the depth image is " + std::to_string(depth_m.cols) +
+                                "x" + std::to_string(depth_m.rows) +
                                 " but the intrinsics are for " + std::to_string(k.width) + "x" +
                                 std::to_string(k.height));
   }
@@ -168,8 +184,9 @@ pcl::PointCloud<pcl::PointXYZ>::Ptr depthToCloud(const cv::Mat& depth_m,
     const float* row = depth_m.ptr<float>(v);
     for (int u = 0; u < depth_m.cols; ++u) {
       // Row-major index: at(u, v) refuses 1-row clouds (PCL calls them unorganized).
-      pcl::PointXYZ& p = (*cloud)[static_cast<std::size_t>(v) * static_cast<std::size_t>(depth_m.cols) +
-                                  static_cast<std::size_t>(u)];
+      pcl::PointXYZ& p =
+          (*cloud)[static_cast<std::size_t>(v) * static_cast<std::size_t>(depth_m.cols) +
+                   static_cast<std::size_t>(u)];
       const float z = row[u];
       if (!std::isfinite(z) || z <= 0) {
         p.x = p.y = p.z = kNaN;
@@ -225,8 +242,9 @@ pcl::PointCloud<pcl::PointXYZ>::Ptr loadHeightMapImage(const std::string& path, 
   for (int r = 0; r < values.rows; ++r) {
     const double* row = values.ptr<double>(r);
     for (int c = 0; c < values.cols; ++c) {
-      pcl::PointXYZ& p = (*cloud)[static_cast<std::size_t>(r) * static_cast<std::size_t>(values.cols) +
-                                  static_cast<std::size_t>(c)];
+      pcl::PointXYZ& p =
+          (*cloud)[static_cast<std::size_t>(r) * static_cast<std::size_t>(values.cols) +
+                   static_cast<std::size_t>(c)];
       if (zero_is_unknown && row[c] == 0.0) {
         p.x = p.y = p.z = kNaN;
         dense = false;

@@ -15,7 +15,8 @@ namespace graspability::io_detail {
 
 cv::Mat imreadImage(const std::string& path, int flags) { return cv::imread(path, flags); }
 
-bool imencodeImage(const std::string& ext, const cv::Mat& image, std::vector<unsigned char>& bytes) {
+bool imencodeImage(const std::string& ext, const cv::Mat& image,
+                   std::vector<unsigned char>& bytes) {
   return cv::imencode(ext, image, bytes);
 }
 
@@ -74,7 +75,8 @@ cv::Mat imreadImage(const std::string& path, int flags) {
   return out;
 }
 
-bool imencodeImage(const std::string& ext, const cv::Mat& image, std::vector<unsigned char>& bytes) {
+bool imencodeImage(const std::string& ext, const cv::Mat& image,
+                   std::vector<unsigned char>& bytes) {
   return codecs().imencode(ext, image, bytes);
 }
 

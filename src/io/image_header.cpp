@@ -2,7 +2,6 @@
 /// @brief PNG and TIFF headers checked before a decoder allocates the image
 ///        (io_detail::checkImageHeader).
 
-
 #include <graspability/io/io.h>
 
 #include "io/io_util.h"
@@ -25,7 +24,6 @@
 #include <string>
 #include <vector>
 
-
 namespace graspability {
 namespace {
 
@@ -46,15 +44,15 @@ constexpr std::uint64_t kDeflateMaxRatio = 1032;
 
 /// What an image header declares, for the checks and the messages.
 struct ImageHeader {
-  std::string format;            ///< "PNG" or "TIFF"
+  std::string format;  ///< "PNG" or "TIFF"
   std::uint64_t width = 0, height = 0;
-  std::uint64_t samples = 1;     ///< samples per pixel in the file
-  std::uint64_t bits = 8;        ///< bits per sample in the file
+  std::uint64_t samples = 1;                  ///< samples per pixel in the file
+  std::uint64_t bits = 8;                     ///< bits per sample in the file
   std::uint64_t decoded_bytes_per_pixel = 1;  ///< what OpenCV allocates per pixel
   std::uint64_t tile_w = 0, tile_h = 0;       ///< TIFF tile size, 0 = strips
-  std::string layout;            ///< e.g. "16-bit grey"
-  std::uint64_t max_ratio = 0;   ///< most bytes of samples per byte of file; 0 = unknown
-  std::string coding;            ///< the compression that bounds the ratio
+  std::string layout;                         ///< e.g. "16-bit grey"
+  std::uint64_t max_ratio = 0;  ///< most bytes of samples per byte of file; 0 = unknown
+  std::string coding;           ///< the compression that bounds the ratio
 };
 
 [[noreturn]] void imageFail(const std::string& what, const std::string& path,
@@ -99,12 +97,33 @@ ImageHeader pngHeader(const std::vector<unsigned char>& b, const std::string& wh
   bool depth_ok = false;
   const auto b8 = h.bits == 8, b16 = h.bits == 16, low = h.bits == 1 || h.bits == 2 || h.bits == 4;
   switch (colour) {
-    case 0: name = "grey"; h.samples = 1; depth_ok = b8 || b16 || low; break;
-    case 2: name = "RGB"; h.samples = 3; depth_ok = b8 || b16; break;
-    case 3: name = "palette"; h.samples = 1; depth_ok = b8 || low; break;
-    case 4: name = "grey+alpha"; h.samples = 2; depth_ok = b8 || b16; break;
-    case 6: name = "RGBA"; h.samples = 4; depth_ok = b8 || b16; break;
-    default: break;
+    case 0:
+      name = "grey";
+      h.samples = 1;
+      depth_ok = b8 || b16 || low;
+      break;
+    case 2:
+      name = "RGB";
+      h.samples = 3;
+      depth_ok = b8 || b16;
+      break;
+    case 3:
+      name = "palette";
+      h.samples = 1;
+      depth_ok = b8 || low;
+      break;
+    case 4:
+      name = "grey+alpha";
+      h.samples = 2;
+      depth_ok = b8 || b16;
+      break;
+    case 6:
+      name = "RGBA";
+      h.samples = 4;
+      depth_ok = b8 || b16;
+      break;
+    default:
+      break;
   }
   if (name == nullptr || !depth_ok) {
     imageFail(what, path,
@@ -124,19 +143,34 @@ ImageHeader pngHeader(const std::vector<unsigned char>& b, const std::string& wh
 /// byte of file); others (JPEG, ZSTD, LZMA, ...) are only held to the limits.
 void tiffRatio(std::uint64_t compression, ImageHeader& h) {
   switch (compression) {
-    case 1: h.max_ratio = 1; h.coding = "it is uncompressed"; break;
-    case 32773: h.max_ratio = 64; h.coding = "PackBits expands at most 64:1"; break;
-    case 5: h.max_ratio = 4096; h.coding = "LZW expands at most 4096:1"; break;
+    case 1:
+      h.max_ratio = 1;
+      h.coding = "it is uncompressed";
+      break;
+    case 32773:
+      h.max_ratio = 64;
+      h.coding = "PackBits expands at most 64:1";
+      break;
+    case 5:
+      h.max_ratio = 4096;
+      h.coding = "LZW expands at most 4096:1";
+      break;
     case 8:
-    case 32946: h.max_ratio = kDeflateMaxRatio; h.coding = "deflate expands at most 1032:1"; break;
-    default: h.max_ratio = 0; break;
+    case 32946:
+      h.max_ratio = kDeflateMaxRatio;
+      h.coding = "deflate expands at most 1032:1";
+      break;
+    default:
+      h.max_ratio = 0;
+      break;
   }
 }
 
 ImageHeader tiffHeader(std::ifstream& in, std::uintmax_t file_size, const std::string& what,
                        const std::string& path) {
   auto corrupted = [&](const std::string& why) {
-    imageFail(what, path, "cannot decode it (TIFF header: " + why + "; a truncated or corrupted file)");
+    imageFail(what, path,
+              "cannot decode it (TIFF header: " + why + "; a truncated or corrupted file)");
   };
   unsigned char buf[8];
   bool le = true;
@@ -168,7 +202,8 @@ ImageHeader tiffHeader(std::ifstream& in, std::uintmax_t file_size, const std::s
     corrupted("the first directory declares " + std::to_string(entries) +
               " entries, which do not fit in the file");
   }
-  static const std::uint64_t kTypeSize[] = {0, 1, 1, 2, 4, 8, 1, 1, 2, 4, 8, 4, 8, 4, 0, 0, 8, 8, 8};
+  static const std::uint64_t kTypeSize[] = {0, 1, 1, 2, 4, 8, 1, 1, 2, 4,
+                                            8, 4, 8, 4, 0, 0, 8, 8, 8};
   std::uint64_t width = 0, height = 0, samples = 1, bits = 1, compression = 1;
   std::uint64_t tile_w = 0, tile_h = 0;
   for (std::uint64_t e = 0; e < entries; ++e) {
@@ -200,14 +235,29 @@ ImageHeader tiffHeader(std::ifstream& in, std::uintmax_t file_size, const std::s
       return rd(where, static_cast<int>(type_size));
     };
     switch (tag) {
-      case 256: width = value(); break;
-      case 257: height = value(); break;
-      case 258: bits = value(); break;
-      case 259: compression = value(); break;
-      case 277: samples = value(); break;
-      case 322: tile_w = value(); break;
-      case 323: tile_h = value(); break;
-      default: break;
+      case 256:
+        width = value();
+        break;
+      case 257:
+        height = value();
+        break;
+      case 258:
+        bits = value();
+        break;
+      case 259:
+        compression = value();
+        break;
+      case 277:
+        samples = value();
+        break;
+      case 322:
+        tile_w = value();
+        break;
+      case 323:
+        tile_h = value();
+        break;
+      default:
+        break;
     }
   }
   if (width == 0 || height == 0 || width > 0xffffffffu || height > 0xffffffffu) {
@@ -236,7 +286,6 @@ ImageHeader tiffHeader(std::ifstream& in, std::uintmax_t file_size, const std::s
   return h;
 }
 
-
 }  // namespace
 
 namespace io_detail {
@@ -255,8 +304,9 @@ void checkImageHeader(const std::string& path, std::uintmax_t file_size, const s
   ImageHeader h;
   if (b.size() >= 8 && std::memcmp(b.data(), kPng, 8) == 0) {
     h = pngHeader(b, what, path);
-  } else if (b.size() >= 8 && ((b[0] == 'I' && b[1] == 'I' && (b[2] == 42 || b[2] == 43) && b[3] == 0) ||
-                               (b[0] == 'M' && b[1] == 'M' && b[2] == 0 && (b[3] == 42 || b[3] == 43)))) {
+  } else if (b.size() >= 8 &&
+             ((b[0] == 'I' && b[1] == 'I' && (b[2] == 42 || b[2] == 43) && b[3] == 0) ||
+              (b[0] == 'M' && b[1] == 'M' && b[2] == 0 && (b[3] == 42 || b[3] == 43)))) {
     h = tiffHeader(in, file_size, what, path);
   } else {
     imageFail(what, path,

@@ -35,8 +35,9 @@ std::uintmax_t checkRegularInput(const std::string& path, const std::string& wha
   struct stat st {};
   if (::stat(path.c_str(), &st) != 0) {
     const int err = errno;
-    fail(what, path, err == ENOENT ? std::string("does not exist (check the path)")
-                                   : "cannot open: " + std::string(std::strerror(err)));
+    fail(what, path,
+         err == ENOENT ? std::string("does not exist (check the path)")
+                       : "cannot open: " + std::string(std::strerror(err)));
   }
   if (S_ISDIR(st.st_mode)) fail(what, path, "is a directory, not a file (give the file inside it)");
   if (!S_ISREG(st.st_mode)) {
@@ -44,8 +45,9 @@ std::uintmax_t checkRegularInput(const std::string& path, const std::string& wha
   }
   const auto size = static_cast<std::uintmax_t>(st.st_size);
   if (size > max_bytes) {
-    fail(what, path, "is " + std::to_string(size) + " bytes, more than the " + bytesText(max_bytes) +
-                         " a " + what + " may have");
+    fail(what, path,
+         "is " + std::to_string(size) + " bytes, more than the " + bytesText(max_bytes) + " a " +
+             what + " may have");
   }
   return size;
 }

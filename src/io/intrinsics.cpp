@@ -2,7 +2,6 @@
 /// @brief Camera intrinsics: "fx,fy,cx,cy", gqcnn .intr JSON files and 3x3
 ///        camera-matrix text files (parseIntrinsics, checkIntrinsicsSize).
 
-
 #include <graspability/io/io.h>
 
 #include "io/io_util.h"
@@ -24,7 +23,6 @@
 #include <stdexcept>
 #include <string>
 #include <vector>
-
 
 namespace graspability {
 namespace {
@@ -67,7 +65,8 @@ using io_detail::parseNumberList;
 
 void validateIntrinsics(const Intrinsics& k, const std::string& source) {
   auto bad = [&](const std::string& what, double v) {
-    throw std::runtime_error("intrinsics " + source + ": " + what + " = " + io_detail::formatNumber(v) +
+    throw std::runtime_error("intrinsics " + source + ": " + what + " = " +
+                             io_detail::formatNumber(v) +
                              " is invalid (fx, fy must be finite and > 0, cx, cy finite)");
   };
   if (!std::isfinite(k.fx) || k.fx <= 0) bad("fx", k.fx);
@@ -105,8 +104,8 @@ Intrinsics intrinsicsFromJson(const std::string& text, const std::string& source
   k.cx = number("_cx");
   k.cy = number("_cy");
   if (j.contains("_skew") && j["_skew"].is_number() && j["_skew"].get<double>() != 0.0) {
-    throw std::runtime_error("intrinsics file " + source + ": _skew = " +
-                             io_detail::formatNumber(j["_skew"].get<double>()) +
+    throw std::runtime_error("intrinsics file " + source +
+                             ": _skew = " + io_detail::formatNumber(j["_skew"].get<double>()) +
                              " is not supported (only zero skew)");
   }
   for (const char* key : {"_width", "_height"}) {
@@ -140,8 +139,9 @@ Intrinsics intrinsicsFromNumbers(const std::vector<double>& v, const std::string
                                "[fx 0 cx; 0 fy cy; 0 0 1] (check the row order)");
     }
     if (std::abs(v[1]) > tol) {
-      throw std::runtime_error("intrinsics " + source + ": skew K[0][1] = " +
-                               io_detail::formatNumber(v[1]) + " is not supported (only zero skew)");
+      throw std::runtime_error("intrinsics " + source +
+                               ": skew K[0][1] = " + io_detail::formatNumber(v[1]) +
+                               " is not supported (only zero skew)");
     }
     k.fx = v[0];
     k.fy = v[4];
@@ -163,10 +163,10 @@ Intrinsics parseIntrinsics(const std::string& text_or_path) {
   const bool is_file = !text_or_path.empty() && fs::is_regular_file(text_or_path, ec);
   Intrinsics k;
   if (!is_file && !text_or_path.empty() && fs::exists(text_or_path, ec)) {
-    throw std::runtime_error("intrinsics file " + quoted(text_or_path) +
-                             (fs::is_directory(text_or_path, ec) ? " is a directory"
-                                                                 : " is not a regular file") +
-                             "; " + kIntrinsicsForms);
+    throw std::runtime_error(
+        "intrinsics file " + quoted(text_or_path) +
+        (fs::is_directory(text_or_path, ec) ? " is a directory" : " is not a regular file") + "; " +
+        kIntrinsicsForms);
   }
   if (is_file) {
     const std::uintmax_t size = io_detail::checkInputFile(text_or_path, "intrinsics");
@@ -194,11 +194,11 @@ Intrinsics parseIntrinsics(const std::string& text_or_path) {
   }
   std::vector<double> numbers;
   if (!parseNumberList(text_or_path, numbers) || numbers.size() != 4) {
-    const bool looks_like_path = text_or_path.find('/') != std::string::npos ||
-                                 text_or_path.find('.') != std::string::npos;
+    const bool looks_like_path =
+        text_or_path.find('/') != std::string::npos || text_or_path.find('.') != std::string::npos;
     if (looks_like_path && (numbers.empty() || numbers.size() == 1)) {
-      throw std::runtime_error("intrinsics file " + quoted(text_or_path) +
-                               " does not exist; " + kIntrinsicsForms);
+      throw std::runtime_error("intrinsics file " + quoted(text_or_path) + " does not exist; " +
+                               kIntrinsicsForms);
     }
     throw std::runtime_error("intrinsics " + quoted(text_or_path) + ": " + kIntrinsicsForms);
   }

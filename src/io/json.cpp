@@ -102,8 +102,8 @@ nlohmann::ordered_json graspJson(const Grasp& g, const HandModel& hand, const Js
           {"closing", vec(g.closing())},
           {"breadth", vec(g.breadth())},
           {"rotation", rotation},
-          {"quaternion_xyzw",
-           nlohmann::ordered_json::array({number(q.x()), number(q.y()), number(q.z()), number(q.w())})},
+          {"quaternion_xyzw", nlohmann::ordered_json::array(
+                                  {number(q.x()), number(q.y()), number(q.z()), number(q.w())})},
           {"opening_width_m", number(g.opening_width_m)},
           {"insertion_depth_m", number(g.insertion_depth_m)},
           {"level_m", number(g.level_m)},
@@ -131,9 +131,9 @@ std::string graspsToJson(const std::vector<Grasp>& grasps, const HandModel& hand
     const ContainerInfo& c = *container;
     nlohmann::ordered_json support{{"found", c.support_found}};
     if (c.support_found) {
-      support["plane_camera"] = nlohmann::ordered_json::array(
-          {number(c.plane_camera[0]), number(c.plane_camera[1]), number(c.plane_camera[2]),
-           number(c.plane_camera[3])});
+      support["plane_camera"] =
+          nlohmann::ordered_json::array({number(c.plane_camera[0]), number(c.plane_camera[1]),
+                                         number(c.plane_camera[2]), number(c.plane_camera[3])});
       support["tilt_deg"] = number(c.tilt_rad * 180.0 / kPi);
       support["ripple_m"] = number(c.ripple_m);
     }

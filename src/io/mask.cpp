@@ -27,10 +27,11 @@ pcl::IndicesPtr loadObjectMask(const std::string& path, const pcl::PointCloud<pc
                              " bytes; at most 256 MiB are read");
   }
   if (cloud.height <= 1) {
-    throw std::runtime_error("--mask needs an organized input (a depth image or an organized "
-                             ".pcd); '" + cloud_name + "' is unorganized (" +
-                             std::to_string(cloud.width) + " x " + std::to_string(cloud.height) +
-                             " points)");
+    throw std::runtime_error(
+        "--mask needs an organized input (a depth image or an organized "
+        ".pcd); '" +
+        cloud_name + "' is unorganized (" + std::to_string(cloud.width) + " x " +
+        std::to_string(cloud.height) + " points)");
   }
   const cv::Mat mask = io_detail::imreadImage(path, cv::IMREAD_GRAYSCALE);
   if (mask.empty()) {

@@ -1,7 +1,6 @@
 /// @file io/npy.cpp
 /// @brief NumPy .npy depth arrays by a bounded parser (io_detail::readNpy).
 
-
 #include <graspability/io/io.h>
 
 #include "io/io_util.h"
@@ -24,7 +23,6 @@
 #include <string>
 #include <vector>
 
-
 namespace graspability {
 namespace {
 
@@ -34,9 +32,9 @@ using io_detail::quoted;
 // NumPy .npy
 
 struct NpyHeader {
-  char kind = 0;          ///< 'f' or 'u'
-  int item_size = 0;      ///< bytes
-  bool swap = false;      ///< data byte order differs from the host's
+  char kind = 0;      ///< 'f' or 'u'
+  int item_size = 0;  ///< bytes
+  bool swap = false;  ///< data byte order differs from the host's
   int rows = 0, cols = 0;
   std::uint64_t data_offset = 0;
 };
@@ -230,11 +228,11 @@ NpyHeader readNpyHeader(std::ifstream& in, const std::string& path, std::uintmax
   const bool data_little = order == '<' || ((order == '=' || order == '|') && hostIsLittleEndian());
   h.swap = data_little != hostIsLittleEndian();
   if (fortran) {
-    fail("Fortran-ordered arrays are not supported (save a C-ordered array: "
-         "np.save(f, np.ascontiguousarray(a)))");
+    fail(
+        "Fortran-ordered arrays are not supported (save a C-ordered array: "
+        "np.save(f, np.ascontiguousarray(a)))");
   }
-  const bool shape_ok =
-      (shape.size() == 2) || (shape.size() == 3 && shape[2] == 1);
+  const bool shape_ok = (shape.size() == 2) || (shape.size() == 3 && shape[2] == 1);
   if (!shape_ok) {
     std::string s = "(";
     for (std::size_t i = 0; i < shape.size(); ++i) s += (i ? ", " : "") + std::to_string(shape[i]);
@@ -261,7 +259,6 @@ NpyHeader readNpyHeader(std::ifstream& in, const std::string& path, std::uintmax
   }
   return h;
 }
-
 
 }  // namespace
 

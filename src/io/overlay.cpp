@@ -21,12 +21,12 @@
 namespace graspability {
 namespace {
 
-constexpr int kShift = 4;                 // sub-pixel bits of the OpenCV drawing calls
+constexpr int kShift = 4;  // sub-pixel bits of the OpenCV drawing calls
 constexpr double kShiftScale = 1 << kShift;
 constexpr int kMaxSidePx = 16384;
 
-const cv::Scalar kBestColour(60, 220, 60);    // BGR green: rank 1
-const cv::Scalar kOtherColour(0, 160, 255);   // BGR orange: the others
+const cv::Scalar kBestColour(60, 220, 60);   // BGR green: rank 1
+const cv::Scalar kOtherColour(0, 160, 255);  // BGR orange: the others
 
 /// Grey image of the map: known cells 40..255 by height, unknown 0, background
 /// (empty-bin capture, outside the object mask) tinted blue, a detected
@@ -51,9 +51,9 @@ cv::Mat greyMap(const HeightMap& map) {
                           static_cast<unsigned char>(g * 2 / 5),
                           static_cast<unsigned char>(std::min(255, 70 + g / 2)));
       } else if (label != 0) {
-        px[c] = cv::Vec3b(static_cast<unsigned char>(std::min(255, 110 + g / 2)),
-                          static_cast<unsigned char>(g * 3 / 5),
-                          static_cast<unsigned char>(g * 3 / 5));
+        px[c] =
+            cv::Vec3b(static_cast<unsigned char>(std::min(255, 110 + g / 2)),
+                      static_cast<unsigned char>(g * 3 / 5), static_cast<unsigned char>(g * 3 / 5));
       } else {
         px[c] = cv::Vec3b(static_cast<unsigned char>(g), static_cast<unsigned char>(g),
                           static_cast<unsigned char>(g));
@@ -132,7 +132,8 @@ cv::Mat renderOverlay(const HeightMap& map, const std::vector<Grasp>& grasps, co
     if (tip_px.size() == 2) {
       cv::line(image, tip_px[0], tip_px[1], colour, thickness, cv::LINE_AA, kShift);
     } else if (tip_px.size() > 2) {
-      cv::polylines(image, std::vector<std::vector<cv::Point>>{tip_px}, true, colour, thickness, cv::LINE_AA, kShift);
+      cv::polylines(image, std::vector<std::vector<cv::Point>>{tip_px}, true, colour, thickness,
+                    cv::LINE_AA, kShift);
     }
 
     const cv::Point centre = toImage(g->pixel.x(), g->pixel.y(), scale);
@@ -158,16 +159,18 @@ void checkImageOutputPath(const std::string& path) {
     writer = false;
   }
   if (!writer) {
-    throw std::runtime_error("cannot write image " + io_detail::quoted(path) + ": " +
-                             (ext.empty() ? std::string("no extension") : "unknown extension '" + ext + "'") +
-                             " (use .png)");
+    throw std::runtime_error(
+        "cannot write image " + io_detail::quoted(path) + ": " +
+        (ext.empty() ? std::string("no extension") : "unknown extension '" + ext + "'") +
+        " (use .png)");
   }
   checkOutputPath(path, "image");
 }
 
 void writeImage(const std::string& path, const cv::Mat& image) {
   const std::string where = io_detail::quoted(path);
-  if (image.empty()) throw std::runtime_error("cannot write image " + where + ": the image is empty");
+  if (image.empty())
+    throw std::runtime_error("cannot write image " + where + ": the image is empty");
   checkImageOutputPath(path);
   std::vector<uchar> bytes;
   bool ok = false;

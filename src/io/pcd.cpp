@@ -85,13 +85,13 @@ struct PcdHeader {
   std::vector<int> counts;
   std::uint64_t width = 0, height = 0, points = 0;
   bool has_width = false, has_height = false, has_points = false;
-  std::string data;          ///< "ascii", "binary" or "binary_compressed"
-  std::uint64_t data_offset = 0;  ///< byte offset of the body
-  std::uint64_t point_step = 0;   ///< bytes per point (binary)
-  std::uint64_t elements = 0;     ///< values per point (ascii)
-  std::size_t xyz_index[3] = {0, 0, 0};  ///< index of the x, y and z field
-  Eigen::Vector4f origin = Eigen::Vector4f::Zero();                  ///< VIEWPOINT tx ty tz, 0
-  Eigen::Quaternionf orientation = Eigen::Quaternionf::Identity();   ///< VIEWPOINT qw qx qy qz
+  std::string data;                                  ///< "ascii", "binary" or "binary_compressed"
+  std::uint64_t data_offset = 0;                     ///< byte offset of the body
+  std::uint64_t point_step = 0;                      ///< bytes per point (binary)
+  std::uint64_t elements = 0;                        ///< values per point (ascii)
+  std::size_t xyz_index[3] = {0, 0, 0};              ///< index of the x, y and z field
+  Eigen::Vector4f origin = Eigen::Vector4f::Zero();  ///< VIEWPOINT tx ty tz, 0
+  Eigen::Quaternionf orientation = Eigen::Quaternionf::Identity();  ///< VIEWPOINT qw qx qy qz
 };
 
 [[noreturn]] void fail(const std::string& path, const std::string& problem) {
@@ -170,16 +170,25 @@ PcdHeader scanHeader(const std::string& path, std::uintmax_t file_size) {
       }
     } else if (key == "WIDTH" || key == "HEIGHT" || key == "POINTS") {
       if (n != 1) {
-        fail(path, "header " + key + " needs exactly one value (line " + std::to_string(line_no) +
-                       ")");
+        fail(path,
+             "header " + key + " needs exactly one value (line " + std::to_string(line_no) + ")");
       }
       const std::uint64_t v = parseUnsigned(path, key, tok[1]);
       if (v > std::numeric_limits<std::uint32_t>::max()) {
         fail(path, "header " + key + " " + tok[1] + " is larger than a PCD can hold (2^32 - 1)");
       }
-      if (key == "WIDTH") { h.width = v; h.has_width = true; }
-      if (key == "HEIGHT") { h.height = v; h.has_height = true; }
-      if (key == "POINTS") { h.points = v; h.has_points = true; }
+      if (key == "WIDTH") {
+        h.width = v;
+        h.has_width = true;
+      }
+      if (key == "HEIGHT") {
+        h.height = v;
+        h.has_height = true;
+      }
+      if (key == "POINTS") {
+        h.points = v;
+        h.has_points = true;
+      }
     } else if (key == "VIEWPOINT") {
       if (n != 7) fail(path, "header VIEWPOINT needs 7 values (tx ty tz qw qx qy qz)");
       float v[7];
@@ -253,12 +262,12 @@ PcdHeader scanHeader(const std::string& path, std::uintmax_t file_size) {
   for (const char* name : {"x", "y", "z"}) {
     const auto it = std::find(h.fields.begin(), h.fields.end(), name);
     if (it == h.fields.end()) {
-      fail(path, std::string("has no '") + name +
-                     "' field (FIELDS: " + [&] {
-                       std::string all;
-                       for (const auto& f : h.fields) all += (all.empty() ? "" : " ") + f;
-                       return all;
-                     }() + "); a point cloud with x y z coordinates is needed");
+      fail(
+          path, std::string("has no '") + name + "' field (FIELDS: " + [&] {
+            std::string all;
+            for (const auto& f : h.fields) all += (all.empty() ? "" : " ") + f;
+            return all;
+          }() + "); a point cloud with x y z coordinates is needed");
     }
     const std::size_t i = static_cast<std::size_t>(it - h.fields.begin());
     h.xyz_index[name[0] - 'x'] = i;
@@ -268,7 +277,8 @@ PcdHeader scanHeader(const std::string& path, std::uintmax_t file_size) {
     }
   }
   for (std::size_t i = 0; i < h.fields.size(); ++i) {
-    h.point_step += static_cast<std::uint64_t>(h.sizes[i]) * static_cast<std::uint64_t>(h.counts[i]);
+    h.point_step +=
+        static_cast<std::uint64_t>(h.sizes[i]) * static_cast<std::uint64_t>(h.counts[i]);
     h.elements += static_cast<std::uint64_t>(h.counts[i]);
   }
   // Bounded so that POINTS × point_step (POINTS < 2^32) cannot overflow 64 bits.
@@ -302,8 +312,8 @@ PcdHeader scanHeader(const std::string& path, std::uintmax_t file_size) {
 void checkBody(const std::string& path, const PcdHeader& h, std::uintmax_t file_size) {
   const std::uint64_t available = file_size > h.data_offset ? file_size - h.data_offset : 0;
   const std::uint64_t needed = h.points * h.point_step;  // < 2^32 · 2^23: fits in 64 bits
-  const std::string declared = std::to_string(h.points) + " points × " +
-                               std::to_string(h.point_step) + " bytes";
+  const std::string declared =
+      std::to_string(h.points) + " points × " + std::to_string(h.point_step) + " bytes";
   if (h.data == "binary") {
     if (available < needed) {
       fail(path, "truncated: the header declares " + declared + " = " + std::to_string(needed) +
@@ -324,8 +334,7 @@ void checkBody(const std::string& path, const PcdHeader& h, std::uintmax_t file_
     const std::uint64_t compressed = sizes[0], uncompressed = sizes[1];
     if (uncompressed != needed) {
       fail(path, "corrupted: the compressed block holds " + std::to_string(uncompressed) +
-                     " bytes but the header declares " + declared + " = " +
-                     std::to_string(needed));
+                     " bytes but the header declares " + declared + " = " + std::to_string(needed));
     }
     if (compressed + 8 > available) {
       fail(path, "truncated: the compressed block has " + std::to_string(compressed) +
@@ -538,8 +547,9 @@ pcl::PointCloud<pcl::PointXYZ>::Ptr loadPcd(const std::string& path) {
   }
   const std::size_t n = static_cast<std::size_t>(header.points);
   if (blob.data.size() != n * header.point_step) {
-    fail(path, "PCL read " + std::to_string(blob.data.size()) + " bytes of point data instead of the " +
-                   std::to_string(n * header.point_step) + " the header declares (corrupted file)");
+    fail(path, "PCL read " + std::to_string(blob.data.size()) +
+                   " bytes of point data instead of the " + std::to_string(n * header.point_step) +
+                   " the header declares (corrupted file)");
   }
   const pcl::PCLPointField* xyz[3] = {nullptr, nullptr, nullptr};
   for (int k = 0; k < 3; ++k) xyz[k] = &blob.fields[header.xyz_index[k]];
@@ -567,7 +577,8 @@ void savePcd(const std::string& path, const pcl::PointCloud<pcl::PointXYZ>& clou
   pcl::PCLPointCloud2 blob;
   pcl::toPCLPointCloud2(cloud, blob);
   std::ostringstream pcd;
-  if (io_detail::writePcdBinaryCompressed(pcd, blob, cloud.sensor_origin_, cloud.sensor_orientation_) != 0) {
+  if (io_detail::writePcdBinaryCompressed(pcd, blob, cloud.sensor_origin_,
+                                          cloud.sensor_orientation_) != 0) {
     throw std::runtime_error("cannot encode the PCD file '" + path + "' (PCL's PCD writer failed)");
   }
   writeFileAtomic(path, pcd.str(), "PCD file");

@@ -60,7 +60,9 @@ const Codecs& codecs() {
 
 }  // namespace
 
-int readPcdBodyAscii(std::istream& in, pcl::PCLPointCloud2& blob) { return codecs().read_ascii(in, blob); }
+int readPcdBodyAscii(std::istream& in, pcl::PCLPointCloud2& blob) {
+  return codecs().read_ascii(in, blob);
+}
 
 int readPcdBodyBinary(const unsigned char* data, pcl::PCLPointCloud2& blob, bool compressed) {
   return codecs().read_binary(data, blob, compressed);

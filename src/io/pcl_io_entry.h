@@ -26,11 +26,13 @@
 
 /// "graspability X.Y.Z, PCL A.B.C": what the plugin was built with.
 GRASPABILITY_PCL_IO_ENTRY const char* graspability_pcl_io_abi();
-GRASPABILITY_PCL_IO_ENTRY int graspability_pcl_io_read_ascii(std::istream& in, pcl::PCLPointCloud2& blob);
+GRASPABILITY_PCL_IO_ENTRY int graspability_pcl_io_read_ascii(std::istream& in,
+                                                             pcl::PCLPointCloud2& blob);
 GRASPABILITY_PCL_IO_ENTRY int graspability_pcl_io_read_binary(const unsigned char* data,
-                                                              pcl::PCLPointCloud2& blob, bool compressed);
-GRASPABILITY_PCL_IO_ENTRY int graspability_pcl_io_write_pcd_compressed(std::ostream& out,
-                                                                       const pcl::PCLPointCloud2& blob,
-                                                                       const Eigen::Vector4f& origin,
-                                                                       const Eigen::Quaternionf& orientation);
-GRASPABILITY_PCL_IO_ENTRY int graspability_pcl_io_save_ply(const std::string& path, const pcl::PolygonMesh& mesh);
+                                                              pcl::PCLPointCloud2& blob,
+                                                              bool compressed);
+GRASPABILITY_PCL_IO_ENTRY int graspability_pcl_io_write_pcd_compressed(
+    std::ostream& out, const pcl::PCLPointCloud2& blob, const Eigen::Vector4f& origin,
+    const Eigen::Quaternionf& orientation);
+GRASPABILITY_PCL_IO_ENTRY int graspability_pcl_io_save_ply(const std::string& path,
+                                                           const pcl::PolygonMesh& mesh);

@@ -22,25 +22,27 @@ GRASPABILITY_PCL_IO_ENTRY const char* graspability_pcl_io_abi() {
   return "graspability " GRASPABILITY_VERSION ", PCL " PCL_VERSION_PRETTY;
 }
 
-GRASPABILITY_PCL_IO_ENTRY int graspability_pcl_io_read_ascii(std::istream& in, pcl::PCLPointCloud2& blob) {
+GRASPABILITY_PCL_IO_ENTRY int graspability_pcl_io_read_ascii(std::istream& in,
+                                                             pcl::PCLPointCloud2& blob) {
   pcl::PCDReader reader;
   return reader.readBodyASCII(in, blob, pcl::PCDReader::PCD_V7);
 }
 
 GRASPABILITY_PCL_IO_ENTRY int graspability_pcl_io_read_binary(const unsigned char* data,
-                                                               pcl::PCLPointCloud2& blob, bool compressed) {
+                                                              pcl::PCLPointCloud2& blob,
+                                                              bool compressed) {
   pcl::PCDReader reader;
   return reader.readBodyBinary(data, blob, pcl::PCDReader::PCD_V7, compressed, 0);
 }
 
-GRASPABILITY_PCL_IO_ENTRY int graspability_pcl_io_write_pcd_compressed(std::ostream& out,
-                                                                        const pcl::PCLPointCloud2& blob,
-                                                                        const Eigen::Vector4f& origin,
-                                                                        const Eigen::Quaternionf& orientation) {
+GRASPABILITY_PCL_IO_ENTRY int graspability_pcl_io_write_pcd_compressed(
+    std::ostream& out, const pcl::PCLPointCloud2& blob, const Eigen::Vector4f& origin,
+    const Eigen::Quaternionf& orientation) {
   pcl::PCDWriter writer;
   return writer.writeBinaryCompressed(out, blob, origin, orientation);
 }
 
-GRASPABILITY_PCL_IO_ENTRY int graspability_pcl_io_save_ply(const std::string& path, const pcl::PolygonMesh& mesh) {
+GRASPABILITY_PCL_IO_ENTRY int graspability_pcl_io_save_ply(const std::string& path,
+                                                           const pcl::PolygonMesh& mesh) {
   return pcl::io::savePLYFileBinary(path, mesh);
 }

@@ -28,7 +28,8 @@ Plugin::Plugin(const PluginSpec& spec) : file_name_(spec.file_name) {
   std::vector<std::string> candidates;
   const std::string folder = ownFolder();
   if (!folder.empty()) candidates.push_back(folder + spec.file_name);
-  candidates.push_back(spec.file_name);  // the loader's search path (RPATH, LD_LIBRARY_PATH, ld.so.cache)
+  candidates.push_back(
+      spec.file_name);  // the loader's search path (RPATH, LD_LIBRARY_PATH, ld.so.cache)
   std::string errors;
   for (const std::string& path : candidates) {
     handle_ = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);

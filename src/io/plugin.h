@@ -17,7 +17,7 @@ namespace graspability::io_detail {
 
 /// What to open and how to describe it in messages.
 struct PluginSpec {
-  std::string file_name;  ///< e.g. "libgraspability_imgcodecs-0.1.0.so"
+  std::string file_name;   ///< e.g. "libgraspability_imgcodecs-0.1.0.so"
   std::string abi_symbol;  ///< unmangled `const char* f()` answering the ABI text
   std::string abi;         ///< the text it must answer, e.g. "graspability 0.1.0, OpenCV 4.6.0"
   std::string what;        ///< "graspability's image codecs"

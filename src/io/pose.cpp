@@ -29,7 +29,8 @@ Eigen::Isometry3d loadPose(const std::string& path) {
                              std::to_string(v.size()) + " numbers; " + forms);
   }
   Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
-  for (std::size_t i = 0; i < v.size(); ++i) m(static_cast<int>(i / 4), static_cast<int>(i % 4)) = v[i];
+  for (std::size_t i = 0; i < v.size(); ++i)
+    m(static_cast<int>(i / 4), static_cast<int>(i % 4)) = v[i];
   const std::string problem = rigidTransformProblem(m);
   if (!problem.empty()) {
     throw std::runtime_error("camera pose file " + quoted(path) +

@@ -75,8 +75,10 @@ std::string rigidTransformProblem(const Eigen::Matrix4d& m) {
 Grasp transformGrasp(const Grasp& grasp, const Eigen::Isometry3d& target_from_camera) {
   const std::string problem = rigidTransformProblem(target_from_camera.matrix());
   if (!problem.empty()) {
-    throw std::invalid_argument("graspability::transformGrasp: the transform is not a rigid "
-                                "transform in metres: " + problem);
+    throw std::invalid_argument(
+        "graspability::transformGrasp: the transform is not a rigid "
+        "transform in metres: " +
+        problem);
   }
   Grasp out = grasp;
   out.position_m = target_from_camera * grasp.position_m;
@@ -93,7 +95,8 @@ Grasp backProject(const Candidate& candidate, const HeightMap& map, const HandMo
   // col/row are continuous cell coordinates (centre = integer + 0.5), as cellToPoint expects.
   g.position_m = frame.cellToPoint(candidate.col, candidate.row, candidate.level_m - w);
   const double phi0 = hand.fingers().empty() ? 0.0 : hand.fingers().front().direction_rad;
-  const Eigen::Vector3d closing = frame.planeDirection(candidate.state.angle_rad + phi0).normalized();
+  const Eigen::Vector3d closing =
+      frame.planeDirection(candidate.state.angle_rad + phi0).normalized();
   const Eigen::Vector3d approach = frame.approach.normalized();
   const Eigen::Vector3d breadth = approach.cross(closing).normalized();
   g.rotation.col(0) = closing;
@@ -126,8 +129,8 @@ std::vector<Candidate> suppressNonMaxima(const std::vector<Candidate>& sorted_ca
     const Candidate& c = sorted_candidates[i];
     if (!std::isfinite(c.resolution_m) || c.resolution_m <= 0.0) {
       throw std::invalid_argument("graspability::suppressNonMaxima: candidate " +
-                                  std::to_string(i) + " has resolution_m = " +
-                                  std::to_string(c.resolution_m) +
+                                  std::to_string(i) +
+                                  " has resolution_m = " + std::to_string(c.resolution_m) +
                                   "; it must be the map's cell size (> 0)");
     }
     bool suppressed = false;

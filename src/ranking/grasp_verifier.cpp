@@ -25,7 +25,8 @@ namespace graspability {
 namespace {
 
 /// Distance from p to the segment [a, b] (2D).
-double segmentDistance(const Eigen::Vector2d& p, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+double segmentDistance(const Eigen::Vector2d& p, const Eigen::Vector2d& a,
+                       const Eigen::Vector2d& b) {
   const Eigen::Vector2d ab = b - a;
   const double len2 = ab.squaredNorm();
   const double t = len2 > 0.0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
@@ -74,9 +75,11 @@ struct GraspVerifier::Impl {
     for (std::size_t i = 0; i < all.size(); i += stride) values.push_back(all[i]);
     const std::size_t n = values.size();
     const std::size_t lo = n / 200, hi = n - 1 - n / 200;
-    std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(lo), values.end());
+    std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(lo),
+                     values.end());
     const double v_lo = values[lo];
-    std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(hi), values.end());
+    std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(hi),
+                     values.end());
     return {v_lo, values[hi]};
   }
 
@@ -119,7 +122,8 @@ struct GraspVerifier::Impl {
     for (std::size_t k = 1; k < start.size(); ++k) start[k] += start[k - 1];
     order.resize(n);
     std::vector<int> next(start.begin(), start.end() - 1);
-    for (std::size_t i = 0; i < n; ++i) order[static_cast<std::size_t>(next[cell_of[i]]++)] = static_cast<int>(i);
+    for (std::size_t i = 0; i < n; ++i)
+      order[static_cast<std::size_t>(next[cell_of[i]]++)] = static_cast<int>(i);
   }
 
   Eigen::Vector2d toPlane(const Eigen::Vector3d& p) const { return {p.dot(axis_u), p.dot(axis_v)}; }
@@ -134,7 +138,8 @@ struct GraspVerifier::Impl {
       hi = hi.cwiseMax(v);
     }
     // Small slack for the float coordinates of OpenCV's containment test below.
-    const double slack = 1e-6 * (1.0 + std::max(lo.cwiseAbs().maxCoeff(), hi.cwiseAbs().maxCoeff()));
+    const double slack =
+        1e-6 * (1.0 + std::max(lo.cwiseAbs().maxCoeff(), hi.cwiseAbs().maxCoeff()));
     lo.array() -= slack;
     hi.array() += slack;
     if (!lo.allFinite() || !hi.allFinite()) {
@@ -143,7 +148,8 @@ struct GraspVerifier::Impl {
           "(position or opening width too large)");
     }
     std::vector<cv::Point2f> contour;
-    for (const auto& v : polygon) contour.emplace_back(static_cast<float>(v.x()), static_cast<float>(v.y()));
+    for (const auto& v : polygon)
+      contour.emplace_back(static_cast<float>(v.x()), static_cast<float>(v.y()));
     const int iu0 = cellU(lo.x()), iu1 = cellU(hi.x()), iv0 = cellV(lo.y()), iv1 = cellV(hi.y());
     int count = 0;
     for (int iv = iv0; iv <= iv1; ++iv) {

@@ -45,10 +45,9 @@ std::vector<Grasp> rankAndVerify(const std::vector<Candidate>& sorted_candidates
     rejected += static_cast<int>(colliding.size());
     remaining.erase(std::remove_if(remaining.begin(), remaining.end(),
                                    [&](const Candidate& c) {
-                                     return std::any_of(colliding.begin(), colliding.end(),
-                                                        [&](const Candidate& x) {
-                                                          return sameCandidate(c, x);
-                                                        });
+                                     return std::any_of(
+                                         colliding.begin(), colliding.end(),
+                                         [&](const Candidate& x) { return sameCandidate(c, x); });
                                    }),
                     remaining.end());
   }

@@ -64,9 +64,9 @@ inline cv::Size checkLevelBatch(const char* engine, const std::vector<LevelMasks
       throw std::invalid_argument(where + ": all levels of a batch must have the same size");
     if (padded.width < template_px || padded.height < template_px) {
       throw std::invalid_argument(where + ": masks of " + std::to_string(padded.width) + "x" +
-                                  std::to_string(padded.height) + " are smaller than the template (" +
-                                  std::to_string(template_px) + " px); pad them by padPx() = " +
-                                  std::to_string(pad_px));
+                                  std::to_string(padded.height) +
+                                  " are smaller than the template (" + std::to_string(template_px) +
+                                  " px); pad them by padPx() = " + std::to_string(pad_px));
     }
     if (!allFinite(level.contact) || !allFinite(level.collision))
       throw std::invalid_argument(where + ": masks hold NaN or infinite values");
@@ -96,9 +96,9 @@ inline void checkEngineResolution(const HeightMap& map, const ResponseEngine& en
 inline void checkWindowArguments(const char* where, int level_in_batch, int levels,
                                  const cv::Rect& window, int cols, int rows) {
   if (level_in_batch < 0 || level_in_batch >= levels) {
-    throw std::invalid_argument(std::string(where) + ": level index " +
-                                std::to_string(level_in_batch) + " is not in the current batch of " +
-                                std::to_string(levels) + " levels");
+    throw std::invalid_argument(
+        std::string(where) + ": level index " + std::to_string(level_in_batch) +
+        " is not in the current batch of " + std::to_string(levels) + " levels");
   }
   if (window.width <= 0 || window.height <= 0 || window.x < 0 || window.y < 0 ||
       window.x + window.width > cols || window.y + window.height > rows) {

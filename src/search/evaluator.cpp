@@ -53,8 +53,8 @@ struct Peak {
 };
 
 /// Local maxima of G over 3×3 neighbourhoods with G >= min_score, the
-/// strongest `max_peaks` of them (all of them, sorted, for max_peaks < 0). A cell must be >= its later neighbours (raster
-/// order) and > its earlier ones, so a plateau yields its first cell only.
+/// strongest `max_peaks` of them (all of them, sorted, for max_peaks < 0). A cell must be >= its
+/// later neighbours (raster order) and > its earlier ones, so a plateau yields its first cell only.
 void findPeaks(const cv::Mat& g, float min_score, int max_peaks, std::vector<Peak>& peaks) {
   peaks.clear();
   const int rows = g.rows, cols = g.cols;
@@ -92,10 +92,10 @@ void findPeaks(const cv::Mat& g, float min_score, int max_peaks, std::vector<Pea
 
 /// Scratch of smoothBinary().
 struct SmoothScratch {
-  detail::NonzeroCells b;      ///< B's nonzero cells
-  std::vector<int> rows;       ///< rows of `b` with a nonzero cell, ascending
-  std::vector<double> ring;    ///< horizontal sums of the rows within reach (a ring of rows)
-  std::vector<double> sum;     ///< one output row
+  detail::NonzeroCells b;    ///< B's nonzero cells
+  std::vector<int> rows;     ///< rows of `b` with a nonzero cell, ascending
+  std::vector<double> ring;  ///< horizontal sums of the rows within reach (a ring of rows)
+  std::vector<double> sum;   ///< one output row
 };
 
 /// h[x] += v · w[x] for x < n (the terms of one nonzero cell of B, v, in
@@ -234,9 +234,8 @@ void validateSearchParams(const SearchParams& p) {
 }
 
 double contactBarCells(const SearchParams& params, double gap_area_cells, double resolution_m) {
-  const double area_cells = resolution_m > 0.0
-                                ? params.min_contact_area_m2 / (resolution_m * resolution_m)
-                                : 0.0;
+  const double area_cells =
+      resolution_m > 0.0 ? params.min_contact_area_m2 / (resolution_m * resolution_m) : 0.0;
   return std::max({0.5, area_cells, params.min_contact_ratio * gap_area_cells});
 }
 
@@ -250,8 +249,8 @@ bool candidateBefore(const Candidate& a, const Candidate& b) {
 std::vector<HandState> makeStateGrid(const HandModel& hand, double width_step_m,
                                      double angle_step_rad) {
   if (!std::isfinite(width_step_m) || width_step_m <= 0.0) {
-    throw std::invalid_argument("graspability::makeStateGrid: width_step_m = " +
-                                num(width_step_m) + " must be finite and > 0");
+    throw std::invalid_argument("graspability::makeStateGrid: width_step_m = " + num(width_step_m) +
+                                " must be finite and > 0");
   }
   if (!std::isfinite(angle_step_rad) || angle_step_rad <= 0.0) {
     throw std::invalid_argument("graspability::makeStateGrid: angle_step_rad = " +
@@ -291,7 +290,6 @@ std::vector<HandState> makeStateGrid(const HandModel& hand, double width_step_m,
   }
   return states;
 }
-
 
 LevelMaskParams levelMaskParams(const HeightMap& /*map*/, const HandModel& hand,
                                 const SearchParams& params) {
@@ -337,8 +335,10 @@ double fingertipInsertion(const HeightMap& map, const HandModel& hand, const Han
         r1 = std::max(r1, rr);
         sample(static_cast<int>(std::floor(cc)), static_cast<int>(std::floor(rr)));
       }
-      for (int ri = static_cast<int>(std::floor(r0)); ri <= static_cast<int>(std::floor(r1)); ++ri) {
-        for (int ci = static_cast<int>(std::floor(c0)); ci <= static_cast<int>(std::floor(c1)); ++ci) {
+      for (int ri = static_cast<int>(std::floor(r0)); ri <= static_cast<int>(std::floor(r1));
+           ++ri) {
+        for (int ci = static_cast<int>(std::floor(c0)); ci <= static_cast<int>(std::floor(c1));
+             ++ci) {
           if (cv::pointPolygonTest(poly, cv::Point2f(ci + 0.5f, ri + 0.5f), false) >= 0)
             sample(ci, ri);
         }
@@ -419,10 +419,10 @@ std::vector<double> makeLevels(const HeightMap& map, const HandModel& hand,
   const double tol = 1e-9;
   for (int level = 0; level < params.max_levels; ++level) {
     const double h = top - static_cast<double>(level) * params.level_step_m;
-    const bool grips = has_support ? h >= lowest_support + params.floor_clearance_m +
-                                              std::min(hand.minGripDepth_m(),
-                                                       hand.insertionDepth_m()) - tol
-                                   : h - hand.insertionDepth_m() > floor + tol;
+    const bool grips = has_support
+                           ? h >= lowest_support + params.floor_clearance_m +
+                                      std::min(hand.minGripDepth_m(), hand.insertionDepth_m()) - tol
+                           : h - hand.insertionDepth_m() > floor + tol;
     if (level > 0 && !grips) break;
     levels.push_back(h);
   }
@@ -483,10 +483,9 @@ std::vector<Candidate> evaluateGraspability(const HeightMap& map, const HandMode
   for (std::size_t i = 0; i < states.size(); ++i) {
     if (!std::isfinite(states[i].opening_width_m) || states[i].opening_width_m <= 0.0 ||
         !std::isfinite(states[i].angle_rad)) {
-      throw std::invalid_argument("graspability::evaluateGraspability: state " +
-                                  std::to_string(i) + " (opening_width_m = " +
-                                  num(states[i].opening_width_m) + ", angle_rad = " +
-                                  num(states[i].angle_rad) +
+      throw std::invalid_argument("graspability::evaluateGraspability: state " + std::to_string(i) +
+                                  " (opening_width_m = " + num(states[i].opening_width_m) +
+                                  ", angle_rad = " + num(states[i].angle_rad) +
                                   ") needs a finite opening > 0 and a finite angle");
     }
   }
@@ -531,7 +530,6 @@ std::vector<Candidate> evaluateGraspability(const HeightMap& map, const HandMode
   const HeightMap search_map = windowView(map, window);
   const bool has_targets = !map.background.empty();
 
-
   // G and the peaks of one (state, level) from its B: appended to `out`.
   const cv::Size map_size = search_map.height_m.size();
   auto processMap = [&](const ResponseEngine::GraspableMap& gm, std::size_t s, int level_index,
@@ -567,7 +565,7 @@ std::vector<Candidate> evaluateGraspability(const HeightMap& map, const HandMode
     for (const Peak& p : scratch.peaks) {
       const int row = p.row + b_box.y, col = p.col + b_box.x;
       if (row < r_min || row > r_max || col < c_min || col > c_max) continue;  // on the ring
-      const int map_row = row + window.y, map_col = col + window.x;  // whole-map cell
+      const int map_row = row + window.y, map_col = col + window.x;            // whole-map cell
       if (has_targets && !isGraspTarget(map.background.at<unsigned char>(map_row, map_col)))
         continue;  // never a grasp centre
       if (kept++ == params.max_peaks_per_map) break;
@@ -609,9 +607,10 @@ std::vector<Candidate> evaluateGraspability(const HeightMap& map, const HandMode
   const int batch_size =
       params.stop_score > 0.0
           ? 2
-          : detail::levelsPerBatch(static_cast<int>(levels.size()),
-                                   engine.levelBatchSizeFor(static_cast<double>(map.cols() + 2 * pad) *
-                                                            (map.rows() + 2 * pad)));
+          : detail::levelsPerBatch(
+                static_cast<int>(levels.size()),
+                engine.levelBatchSizeFor(static_cast<double>(map.cols() + 2 * pad) *
+                                         (map.rows() + 2 * pad)));
   for (std::size_t first = 0; first < levels.size(); first += batch_size) {
     const std::size_t last = std::min(levels.size(), first + batch_size);
     // One batch of masks held at a time (the memory estimateSearchWork() models).
@@ -638,8 +637,8 @@ std::vector<Candidate> evaluateGraspability(const HeightMap& map, const HandMode
     }
     const std::size_t n_blocks = (states.size() + block - 1) / block;
     // One scratch per worker of the pool (worker w uses scratch[w] only).
-    std::vector<MapScratch> scratch(static_cast<std::size_t>(
-        detail::workerCount(static_cast<int>(n_blocks), params.threads)));
+    std::vector<MapScratch> scratch(
+        static_cast<std::size_t>(detail::workerCount(static_cast<int>(n_blocks), params.threads)));
     detail::parallelFor(static_cast<int>(n_blocks), params.threads, [&](int b, int worker) {
       MapScratch& ws = scratch[static_cast<std::size_t>(worker)];
       const std::size_t s0 = static_cast<std::size_t>(b) * block;
@@ -648,17 +647,18 @@ std::vector<Candidate> evaluateGraspability(const HeightMap& map, const HandMode
       ws.contact_bars.resize(count);
       for (int i = 0; i < count; ++i)
         ws.contact_bars[i] = detail::contactBar(params, engine, ordered[s0 + i], res);
-      engine.graspableBatch(&ordered[s0], count, ws.contact_bars.data(), collision_tol_f,
-                            [&](int state_in_batch, int level_in_batch,
-                                const ResponseEngine::GraspableMap& gm) {
-        if (state_in_batch < 0 || state_in_batch >= count || level_in_batch < 0 ||
-            static_cast<std::size_t>(level_in_batch) >= last - first) {
-          throw std::runtime_error("graspability::evaluateGraspability: engine '" +
-                                   engine.name() + "' reported a state or level outside the batch");
-        }
-        const std::size_t s = order[s0 + static_cast<std::size_t>(state_in_batch)];
-        processMap(gm, s, static_cast<int>(first) + level_in_batch, ws, per_state[s]);
-      });
+      engine.graspableBatch(
+          &ordered[s0], count, ws.contact_bars.data(), collision_tol_f,
+          [&](int state_in_batch, int level_in_batch, const ResponseEngine::GraspableMap& gm) {
+            if (state_in_batch < 0 || state_in_batch >= count || level_in_batch < 0 ||
+                static_cast<std::size_t>(level_in_batch) >= last - first) {
+              throw std::runtime_error("graspability::evaluateGraspability: engine '" +
+                                       engine.name() +
+                                       "' reported a state or level outside the batch");
+            }
+            const std::size_t s = order[s0 + static_cast<std::size_t>(state_in_batch)];
+            processMap(gm, s, static_cast<int>(first) + level_in_batch, ws, per_state[s]);
+          });
       if (progress) {
         std::lock_guard<std::mutex> lock(progress_mutex);
         done_units += static_cast<std::size_t>(count) * (last - first);

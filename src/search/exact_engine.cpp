@@ -80,7 +80,8 @@ void prefixRows(const cv::Mat& in, const int* rows, int n, const std::vector<int
   }
   if (n < kLanes || m0 >= m1) m0 = m1 = std::numeric_limits<int>::max();  // rows alone
   for (int i = 0; i < n; ++i) {  // heads (whole rows when alone)
-    for (int c = c0[i], e = std::min(c1[i], m0); c < e; ++c) p[i][c + 1] = static_cast<Out>(sum[i] += a[i][c]);
+    for (int c = c0[i], e = std::min(c1[i], m0); c < e; ++c)
+      p[i][c + 1] = static_cast<Out>(sum[i] += a[i][c]);
   }
   if (m0 < m1) {
     double s0 = sum[0], s1 = sum[1], s2 = sum[2], s3 = sum[3];
@@ -195,7 +196,8 @@ class TemplateEngine : public ResponseEngine {
       const int j1 = std::min(window.width, contact_box.x + contact_box.width - tmpl_box.x);
       if (i0 >= i1 || j0 >= j1) return;
       for (int i = 0; i < window.height; ++i)
-        spans[static_cast<std::size_t>(i)] = i >= i0 && i < i1 ? std::make_pair(j0, j1) : std::make_pair(0, 0);
+        spans[static_cast<std::size_t>(i)] =
+            i >= i0 && i < i1 ? std::make_pair(j0, j1) : std::make_pair(0, 0);
     }
     correlateRuns(in.contact, *in.contact_tmpl, window.size(), t, &spans);
     bool any = false;
@@ -227,8 +229,9 @@ class TemplateEngine : public ResponseEngine {
   /// regions' rims) one by one in float. With `spans`, row i of `out` is
   /// computed on the columns [spans[i].first, spans[i].second) only (the rest
   /// is left unset); each cell's sum is the same either way.
-  GRASPABILITY_SIMD_CLONES static void correlateRuns(const cv::Mat& in, const cv::Mat& h, cv::Size size, cv::Mat& out,
-                            const std::vector<std::pair<int, int>>* spans) {
+  GRASPABILITY_SIMD_CLONES static void correlateRuns(
+      const cv::Mat& in, const cv::Mat& h, cv::Size size, cv::Mat& out,
+      const std::vector<std::pair<int, int>>* spans) {
     struct Run {
       int u, v0, v1;  // row, columns [v0, v1)
       double w;
@@ -276,7 +279,8 @@ class TemplateEngine : public ResponseEngine {
     row_begin.assign(static_cast<std::size_t>(in.rows), 0);
     row_end.assign(static_cast<std::size_t>(in.rows), in.cols);
     cv::Mat prefix_rows(in.rows, stride, CV_64F, prefix.data());
-    rowPrefixSums<double, float>(in, r_begin, r_end, row_begin, row_end, prefix_rows);  // over prefix's storage
+    rowPrefixSums<double, float>(in, r_begin, r_end, row_begin, row_end,
+                                 prefix_rows);  // over prefix's storage
     acc.resize(static_cast<std::size_t>(size.width));
     rim.resize(static_cast<std::size_t>(size.width));
     // The single cells add to `rim` and the longer runs to `acc`, each in the
@@ -298,9 +302,12 @@ class TemplateEngine : public ResponseEngine {
       for (; k + kGroup <= singles.size(); k += kGroup) {
         const float *a0 = cell(singles[k]), *a1 = cell(singles[k + 1]), *a2 = cell(singles[k + 2]),
                     *a3 = cell(singles[k + 3]);
-        const float w0 = static_cast<float>(singles[k].w), w1 = static_cast<float>(singles[k + 1].w),
-                    w2 = static_cast<float>(singles[k + 2].w), w3 = static_cast<float>(singles[k + 3].w);
-        for (int j = j0; j < j1; ++j) rim[j] = (((rim[j] + w0 * a0[j]) + w1 * a1[j]) + w2 * a2[j]) + w3 * a3[j];
+        const float w0 = static_cast<float>(singles[k].w),
+                    w1 = static_cast<float>(singles[k + 1].w),
+                    w2 = static_cast<float>(singles[k + 2].w),
+                    w3 = static_cast<float>(singles[k + 3].w);
+        for (int j = j0; j < j1; ++j)
+          rim[j] = (((rim[j] + w0 * a0[j]) + w1 * a1[j]) + w2 * a2[j]) + w3 * a3[j];
       }
       for (; k < singles.size(); ++k) {
         const float* a = cell(singles[k]);
@@ -308,15 +315,19 @@ class TemplateEngine : public ResponseEngine {
         for (int j = j0; j < j1; ++j) rim[j] += w * a[j];
       }
       auto row = [&](const Run& run) {
-        return prefix.data() + static_cast<std::size_t>(i + run.u) * static_cast<std::size_t>(stride);
+        return prefix.data() +
+               static_cast<std::size_t>(i + run.u) * static_cast<std::size_t>(stride);
       };
       k = 0;
       for (; k + kGroup <= longer.size(); k += kGroup) {
         const Run &r0 = longer[k], &r1 = longer[k + 1], &r2 = longer[k + 2], &r3 = longer[k + 3];
-        const double *h0 = row(r0) + r0.v1, *l0 = row(r0) + r0.v0, *h1 = row(r1) + r1.v1, *l1 = row(r1) + r1.v0;
-        const double *h2 = row(r2) + r2.v1, *l2 = row(r2) + r2.v0, *h3 = row(r3) + r3.v1, *l3 = row(r3) + r3.v0;
+        const double *h0 = row(r0) + r0.v1, *l0 = row(r0) + r0.v0, *h1 = row(r1) + r1.v1,
+                     *l1 = row(r1) + r1.v0;
+        const double *h2 = row(r2) + r2.v1, *l2 = row(r2) + r2.v0, *h3 = row(r3) + r3.v1,
+                     *l3 = row(r3) + r3.v0;
         for (int j = j0; j < j1; ++j) {
-          acc[j] = (((acc[j] + r0.w * (h0[j] - l0[j])) + r1.w * (h1[j] - l1[j])) + r2.w * (h2[j] - l2[j])) +
+          acc[j] = (((acc[j] + r0.w * (h0[j] - l0[j])) + r1.w * (h1[j] - l1[j])) +
+                    r2.w * (h2[j] - l2[j])) +
                    r3.w * (h3[j] - l3[j]);
         }
       }
@@ -395,7 +406,8 @@ class TemplateEngine : public ResponseEngine {
     };
     thread_local Cache cache;
     for (const CachedTemplates& e : cache.entries) {
-      if (e.engine == id_ && sameBits(e.width_m, state.opening_width_m) && sameBits(e.angle_rad, state.angle_rad))
+      if (e.engine == id_ && sameBits(e.width_m, state.opening_width_m) &&
+          sameBits(e.angle_rad, state.angle_rad))
         return e;
     }
     CachedTemplates& e = cache.entries[cache.next];
@@ -413,7 +425,7 @@ class TemplateEngine : public ResponseEngine {
   mutable std::map<std::pair<double, double>, double> areas_;
   TemplateBank bank_;
   static inline std::atomic<std::uint64_t> next_id_{1};
-  const std::uint64_t id_;  ///< this instance's key in templatesOf()'s caches
+  const std::uint64_t id_;         ///< this instance's key in templatesOf()'s caches
   std::vector<LevelMasks> masks_;  // the current batch (shallow: cv::Mat shares the data)
 };
 
@@ -451,8 +463,9 @@ class ExactEngine final : public TemplateEngine {
     }
   }
 
-  void responses(const HandState& state,
-                 const std::function<void(int, const cv::Mat&, const cv::Mat&)>& sink) const override {
+  void responses(
+      const HandState& state,
+      const std::function<void(int, const cv::Mat&, const cv::Mat&)>& sink) const override {
     if (contact_spectra_.empty()) return;
     // Per-thread scratch: responses() runs concurrently for different states.
     thread_local cv::Mat contact_tmpl, collision_tmpl, t_map, c_map;
@@ -472,9 +485,9 @@ class ExactEngine final : public TemplateEngine {
   /// whatever C is), and T's not on a level without a contact cell (T is 0
   /// there: the transform of a zero mask is exactly zero) when the bar is
   /// above 0. The maps computed are those of responses(), so B is too.
-  void graspableBatch(const HandState* states, int count, const float* contact_bars,
-                      float collision_tolerance,
-                      const std::function<void(int, int, const GraspableMap&)>& sink) const override {
+  void graspableBatch(
+      const HandState* states, int count, const float* contact_bars, float collision_tolerance,
+      const std::function<void(int, int, const GraspableMap&)>& sink) const override {
     if (contact_spectra_.empty()) return;
     thread_local cv::Mat contact_tmpl, collision_tmpl, t_map, c_map, binary;
     thread_local FftCorrelator::Spectrum contact_spec, collision_spec;
@@ -528,9 +541,10 @@ constexpr int kFloorOffset = 1 << 20;
 /// (c, r) spans [c − ½, c + ½] × [r − ½, r + ½]), −1 outside it, for the rows
 /// k in [k0, k1) and there the nodes [begin[k], end[k]) only. Built once per
 /// angle; every level's masks are then gathered through it (gatherNearest()).
-GRASPABILITY_SIMD_CLONES void nearestIndex(const cv::Matx23d& a, int src_rows, int src_cols, int k0, int k1,
-                  const std::vector<int>& begin, const std::vector<int>& end, int n_cols,
-                  std::vector<int>& index) {
+GRASPABILITY_SIMD_CLONES void nearestIndex(const cv::Matx23d& a, int src_rows, int src_cols, int k0,
+                                           int k1, const std::vector<int>& begin,
+                                           const std::vector<int>& end, int n_cols,
+                                           std::vector<int>& index) {
   index.resize(static_cast<std::size_t>(std::max(k1, 0)) * static_cast<std::size_t>(n_cols));
   for (int k = k0; k < k1; ++k) {
     int* out = index.data() + static_cast<std::size_t>(k) * static_cast<std::size_t>(n_cols);
@@ -549,9 +563,11 @@ GRASPABILITY_SIMD_CLONES void nearestIndex(const cv::Matx23d& a, int src_rows, i
 /// dst_t(k, l), dst_c(k, l) = src_t, src_c (continuous, of nearestIndex()'s
 /// size) at the cell index(k, l), 0 outside them, on the rows [k0, k1) and
 /// there the nodes [begin[k], end[k]) (0 elsewhere in the row).
-GRASPABILITY_SIMD_CLONES void gatherNearest(const cv::Mat& src_t, const cv::Mat& src_c, const std::vector<int>& index, int k0,
-                   int k1, const std::vector<int>& begin, const std::vector<int>& end, cv::Mat& dst_t,
-                   cv::Mat& dst_c) {
+GRASPABILITY_SIMD_CLONES void gatherNearest(const cv::Mat& src_t, const cv::Mat& src_c,
+                                            const std::vector<int>& index, int k0, int k1,
+                                            const std::vector<int>& begin,
+                                            const std::vector<int>& end, cv::Mat& dst_t,
+                                            cv::Mat& dst_c) {
   const float* st = src_t.ptr<float>();
   const float* sc = src_c.ptr<float>();
   const int n_cols = dst_t.cols;
@@ -572,9 +588,10 @@ GRASPABILITY_SIMD_CLONES void gatherNearest(const cv::Mat& src_t, const cv::Mat&
 }
 
 template <typename Src>
-GRASPABILITY_SIMD_CLONES void gatherNearestFrom(const Src* sv, const std::vector<int>& index, int k0, int k1,
-                                                const std::vector<int>& begin, const std::vector<int>& end,
-                                                int c0, int c1, cv::Mat& dst) {
+GRASPABILITY_SIMD_CLONES void gatherNearestFrom(const Src* sv, const std::vector<int>& index,
+                                                int k0, int k1, const std::vector<int>& begin,
+                                                const std::vector<int>& end, int c0, int c1,
+                                                cv::Mat& dst) {
   const int n_cols = dst.cols;
   for (int k = k0; k < k1; ++k) {
     float* out = dst.ptr<float>(k);
@@ -605,7 +622,8 @@ void gatherNearest(const cv::Mat& src, const std::vector<int>& index, int k0, in
 
 /// words |= mask << bit over `n` cells: one level's 0/1 byte mask into its
 /// bit of the packed masks (BoxEngine::setLevels()).
-GRASPABILITY_SIMD_CLONES void orBit(const unsigned char* mask, std::size_t n, int bit, std::uint64_t* words) {
+GRASPABILITY_SIMD_CLONES void orBit(const unsigned char* mask, std::size_t n, int bit,
+                                    std::uint64_t* words) {
   for (std::size_t i = 0; i < n; ++i) words[i] |= static_cast<std::uint64_t>(mask[i]) << bit;
 }
 
@@ -613,8 +631,8 @@ GRASPABILITY_SIMD_CLONES void orBit(const unsigned char* mask, std::size_t n, in
 /// [l0, l1), their low halves to lo and their high halves to hi: the packed
 /// masks of every level of the batch in one gather (a 32-bit half per side,
 /// so that extractBit() reads contiguous 32-bit words).
-GRASPABILITY_SIMD_CLONES void gatherWords(const std::uint64_t* words, const int* index, int l0, int l1,
-                                          std::uint32_t* lo, std::uint32_t* hi) {
+GRASPABILITY_SIMD_CLONES void gatherWords(const std::uint64_t* words, const int* index, int l0,
+                                          int l1, std::uint32_t* lo, std::uint32_t* hi) {
   for (int l = l0; l < l1; ++l) {
     const int i = index[l];
     const std::uint64_t w = i >= 0 ? words[i] : 0u;
@@ -624,7 +642,8 @@ GRASPABILITY_SIMD_CLONES void gatherWords(const std::uint64_t* words, const int*
 }
 
 /// out[l] = bit `bit` of words[l] as 0.0f / 1.0f on [l0, l1).
-GRASPABILITY_SIMD_CLONES void extractBit(const std::uint32_t* words, int l0, int l1, int bit, float* out) {
+GRASPABILITY_SIMD_CLONES void extractBit(const std::uint32_t* words, int l0, int l1, int bit,
+                                         float* out) {
   for (int l = l0; l < l1; ++l) out[l] = static_cast<float>((words[l] >> bit) & 1u);
 }
 
@@ -663,12 +682,15 @@ struct BoxEdges {
   int q_lo, q_hi;
   double f_lo, f_hi;
   BoxEdges(double lo, double hi)
-      : q_lo(static_cast<int>(std::floor(lo + 0.5))), q_hi(static_cast<int>(std::floor(hi + 0.5))),
-        f_lo(lo + 0.5 - q_lo), f_hi(hi + 0.5 - q_hi) {}
+      : q_lo(static_cast<int>(std::floor(lo + 0.5))),
+        q_hi(static_cast<int>(std::floor(hi + 0.5))),
+        f_lo(lo + 0.5 - q_lo),
+        f_hi(hi + 0.5 - q_hi) {}
   /// The nodes of [begin, end) whose both edge cells n + q lie in the cells
   /// [first, last): [max(begin, first − min q), min(end, last − max q)).
   std::pair<int, int> within(int begin, int end, int first, int last) const {
-    return {std::max(begin, first - std::min(q_lo, q_hi)), std::min(end, last - std::max(q_lo, q_hi))};
+    return {std::max(begin, first - std::min(q_lo, q_hi)),
+            std::min(end, last - std::max(q_lo, q_hi))};
   }
 };
 
@@ -678,9 +700,9 @@ struct BoxEdges {
 /// nodes whose edge cells leave [0, N) are 0 (or left alone when
 /// accumulating). Inlined into each of their SIMD copies.
 template <typename T, typename Sum>
-[[gnu::always_inline]] inline void boxSumsOver(const T* row, const T* prefix, int n_cells, int n_begin,
-                                               int n_end, const BoxEdges& e, bool accumulate, float* out,
-                                               Sum sum) {
+[[gnu::always_inline]] inline void boxSumsOver(const T* row, const T* prefix, int n_cells,
+                                               int n_begin, int n_end, const BoxEdges& e,
+                                               bool accumulate, float* out, Sum sum) {
   // Both n + q_lo and n + q_hi must index a cell: 0 <= n + q, n + q <= N − 1.
   const auto [n0, n1] = e.within(n_begin, n_end, 0, n_cells);
   const T* p_hi = prefix + e.q_hi;
@@ -702,14 +724,14 @@ template <typename T, typename Sum>
 /// `prefix` its N + 1 sums (prefix[m] = Σ_{k<m} row[k]); out[n] = ∫ (or += ∫
 /// when `accumulate`). Nodes whose bounds leave [0, N] are left alone (the
 /// caller's margins keep them unused).
-GRASPABILITY_SIMD_CLONES void boxSums(const float* row, const float* prefix, int n_cells, int n_begin, int n_end, double lo,
-             double hi, bool accumulate, float* out) {
+GRASPABILITY_SIMD_CLONES void boxSums(const float* row, const float* prefix, int n_cells,
+                                      int n_begin, int n_end, double lo, double hi, bool accumulate,
+                                      float* out) {
   const BoxEdges e(lo, hi);
   const float f_lo = static_cast<float>(e.f_lo), f_hi = static_cast<float>(e.f_hi);
   boxSumsOver(row, prefix, n_cells, n_begin, n_end, e, accumulate, out,
-              [=](const float* p_hi, const float* r_hi, const float* p_lo, const float* r_lo, int n) {
-                return (p_hi[n] + f_hi * r_hi[n]) - (p_lo[n] + f_lo * r_lo[n]);
-              });
+              [=](const float* p_hi, const float* r_hi, const float* p_lo, const float* r_lo,
+                  int n) { return (p_hi[n] + f_hi * r_hi[n]) - (p_lo[n] + f_lo * r_lo[n]); });
 }
 
 /// boxSums() for the collision side, whose rows and prefixes are exact in
@@ -717,21 +739,24 @@ GRASPABILITY_SIMD_CLONES void boxSums(const float* row, const float* prefix, int
 /// prefix[n + q_lo]) + (f_hi · row[n + q_hi] − f_lo · row[n + q_lo]). The
 /// prefix difference is exact, so the sum does not depend on the column the
 /// prefix starts at: a prefix over part of a row gives the full row's sums.
-GRASPABILITY_SIMD_CLONES void boxSumsAnchorFree(const double* row, const double* prefix, int n_cells, int n_begin, int n_end,
-                       double lo, double hi, bool accumulate, float* out) {
+GRASPABILITY_SIMD_CLONES void boxSumsAnchorFree(const double* row, const double* prefix,
+                                                int n_cells, int n_begin, int n_end, double lo,
+                                                double hi, bool accumulate, float* out) {
   const BoxEdges e(lo, hi);
   const double f_lo = e.f_lo, f_hi = e.f_hi;
-  boxSumsOver(row, prefix, n_cells, n_begin, n_end, e, accumulate, out,
-              [=](const double* p_hi, const double* r_hi, const double* p_lo, const double* r_lo, int n) {
-                return static_cast<float>((p_hi[n] - p_lo[n]) + (f_hi * r_hi[n] - f_lo * r_lo[n]));
-              });
+  boxSumsOver(
+      row, prefix, n_cells, n_begin, n_end, e, accumulate, out,
+      [=](const double* p_hi, const double* r_hi, const double* p_lo, const double* r_lo, int n) {
+        return static_cast<float>((p_hi[n] - p_lo[n]) + (f_hi * r_hi[n] - f_lo * r_lo[n]));
+      });
 }
 
 /// The last byte 1 in [first, end), which holds one at `first` (glibc's
 /// memrchr where there is one, else a backward loop).
 inline const unsigned char* lastOne(const unsigned char* first, const unsigned char* end) {
 #if defined(__GLIBC__)
-  return static_cast<const unsigned char*>(memrchr(first, 1, static_cast<std::size_t>(end - first)));
+  return static_cast<const unsigned char*>(
+      memrchr(first, 1, static_cast<std::size_t>(end - first)));
 #else
   const unsigned char* last = end - 1;
   while (*last != 1) --last;
@@ -800,7 +825,8 @@ struct TurnedLookup {
 
   /// For the map cells (i, j) at node coordinates A·(j, i, 1), on an
   /// n_rows × n_cols grid.
-  GRASPABILITY_SIMD_CLONES void build(const cv::Matx23d& a, int rows, int cols, int n_rows, int n_cols) {
+  GRASPABILITY_SIMD_CLONES void build(const cv::Matx23d& a, int rows, int cols, int n_rows,
+                                      int n_cols) {
     const std::size_t n = static_cast<std::size_t>(rows) * static_cast<std::size_t>(cols);
     node.resize(n);
     wl.resize(n);
@@ -843,8 +869,10 @@ struct TurnedLookup {
           hi = std::max(hi, l);
         }
         for (int kk : {k, k + 1}) {
-          row_begin[static_cast<std::size_t>(kk)] = std::min(row_begin[static_cast<std::size_t>(kk)], lo);
-          row_end[static_cast<std::size_t>(kk)] = std::max(row_end[static_cast<std::size_t>(kk)], hi + 2);
+          row_begin[static_cast<std::size_t>(kk)] =
+              std::min(row_begin[static_cast<std::size_t>(kk)], lo);
+          row_end[static_cast<std::size_t>(kk)] =
+              std::max(row_end[static_cast<std::size_t>(kk)], hi + 2);
         }
       }
     }
@@ -886,14 +914,16 @@ struct BoxHand {
   double phi0_rad = 0;
   double contact_half_breadth_m = 0;
   struct FingerBox {
-    double sign = 1;           ///< +1: at +d/2 along ξ; −1: at −d/2
-    double x0 = 0, x1 = 0;     ///< extent along ξ beyond the contact face: [s(d/2 + x0), s(d/2 + x1)]
-    double y0 = 0, y1 = 0;     ///< extent along η (already mirrored for s = −1)
+    double sign = 1;        ///< +1: at +d/2 along ξ; −1: at −d/2
+    double x0 = 0, x1 = 0;  ///< extent along ξ beyond the contact face: [s(d/2 + x0), s(d/2 + x1)]
+    double y0 = 0, y1 = 0;  ///< extent along η (already mirrored for s = −1)
   };
   std::vector<FingerBox> fingers;
 };
 
-bool nearlySame(double a, double b) { return std::abs(a - b) <= 1e-9 * std::max({1.0, std::abs(a), std::abs(b)}); }
+bool nearlySame(double a, double b) {
+  return std::abs(a - b) <= 1e-9 * std::max({1.0, std::abs(a), std::abs(b)});
+}
 
 /// The BoxHand of `hand`, if its regions are rectangles in one frame: two
 /// fingers at directions φ and φ + π, each an axis-aligned rectangle in its
@@ -961,7 +991,9 @@ class BoxEngine final : public TemplateEngine {
   /// per batch: up to 32 levels, while their masks take at most 64 MB
   /// (detail::boxLevelBatch()).
   int levelBatchSize() const override { return 32; }  // at most kCollisionBit (packed_)
-  int levelBatchSizeFor(double padded_cells) const override { return detail::boxLevelBatch(padded_cells); }
+  int levelBatchSizeFor(double padded_cells) const override {
+    return detail::boxLevelBatch(padded_cells);
+  }
   bool groupsStatesByAngle() const override { return true; }
 
   void setLevels(const std::vector<LevelMasks>& levels) override {
@@ -1025,22 +1057,25 @@ class BoxEngine final : public TemplateEngine {
       const std::size_t n = std::min(kBlockCells, n_cells - first);
       for (std::size_t i = 0; i < masks_.size(); ++i) {
         if (packed_contact_[i])
-          orBit(gather_masks_[i].contact.ptr<unsigned char>() + first, n, static_cast<int>(i), words + first);
-        if (packed_collision_[i])
-          orBit(gather_masks_[i].collision.ptr<unsigned char>() + first, n, kCollisionBit + static_cast<int>(i),
+          orBit(gather_masks_[i].contact.ptr<unsigned char>() + first, n, static_cast<int>(i),
                 words + first);
+        if (packed_collision_[i])
+          orBit(gather_masks_[i].collision.ptr<unsigned char>() + first, n,
+                kCollisionBit + static_cast<int>(i), words + first);
       }
     });
   }
 
-  void responses(const HandState& state,
-                 const std::function<void(int, const cv::Mat&, const cv::Mat&)>& sink) const override {
-    responsesBatch(&state, 1, [&](int, int level, const cv::Mat& t, const cv::Mat& c) { sink(level, t, c); });
+  void responses(
+      const HandState& state,
+      const std::function<void(int, const cv::Mat&, const cv::Mat&)>& sink) const override {
+    responsesBatch(&state, 1,
+                   [&](int, int level, const cv::Mat& t, const cv::Mat& c) { sink(level, t, c); });
   }
 
-  void responsesBatch(const HandState* states, int count,
-                      const std::function<void(int, int, const cv::Mat&, const cv::Mat&)>& sink)
-      const override {
+  void responsesBatch(
+      const HandState* states, int count,
+      const std::function<void(int, int, const cv::Mat&, const cv::Mat&)>& sink) const override {
     forEachAngle(states, count, Output{&sink, nullptr, 0.0f, nullptr});
   }
 
@@ -1052,9 +1087,9 @@ class BoxEngine final : public TemplateEngine {
   /// the default's bit for bit) only on the map cells whose four nodes hold
   /// both a node with T at the bar and one with C within the tolerance: the
   /// bilinear sample lies between its nodes' values, so B is 0 on every other cell.
-  void graspableBatch(const HandState* states, int count, const float* contact_bars,
-                      float collision_tolerance,
-                      const std::function<void(int, int, const GraspableMap&)>& sink) const override {
+  void graspableBatch(
+      const HandState* states, int count, const float* contact_bars, float collision_tolerance,
+      const std::function<void(int, int, const GraspableMap&)>& sink) const override {
     forEachAngle(states, count, Output{nullptr, contact_bars, collision_tolerance, &sink});
   }
 
@@ -1072,8 +1107,8 @@ class BoxEngine final : public TemplateEngine {
     for (int i = 0; i < count; ++i) {
       if (!std::isfinite(states[i].opening_width_m) || !std::isfinite(states[i].angle_rad)) {
         throw std::invalid_argument("graspability::BoxEngine: state must be finite, got d = " +
-                                    std::to_string(states[i].opening_width_m) + " m, θ = " +
-                                    std::to_string(states[i].angle_rad) + " rad");
+                                    std::to_string(states[i].opening_width_m) +
+                                    " m, θ = " + std::to_string(states[i].angle_rad) + " rad");
       }
     }
     // States of one angle share the turned masks: in order of angle.
@@ -1093,8 +1128,8 @@ class BoxEngine final : public TemplateEngine {
   /// cells sample (TurnedLookup's rows), the sums across and along on those
   /// plus the hand's reach, the turned masks on those plus the reach across.
   struct Region {
-    int f_row0 = 0, f_row1 = 0;        ///< rows of F (and of the sums across), [f_row0, f_row1)
-    int g_row0 = 0, g_row1 = 0;        ///< rows of the turned masks
+    int f_row0 = 0, f_row1 = 0;           ///< rows of F (and of the sums across), [f_row0, f_row1)
+    int g_row0 = 0, g_row1 = 0;           ///< rows of the turned masks
     std::vector<int> sum_begin, sum_end;  ///< per row: nodes of the prefix sums along ξ
     std::vector<int> g_begin, g_end;      ///< per row: nodes of the turned masks
 
@@ -1123,7 +1158,8 @@ class BoxEngine final : public TemplateEngine {
       for (int k = g_row0; k < g_row1; ++k) {
         int lo = n_cols, hi = 0;
         for (int kk = std::max(f_row0, k - r); kk < std::min(f_row1, k + r + 1); ++kk) {
-          if (sum_begin[static_cast<std::size_t>(kk)] >= sum_end[static_cast<std::size_t>(kk)]) continue;
+          if (sum_begin[static_cast<std::size_t>(kk)] >= sum_end[static_cast<std::size_t>(kk)])
+            continue;
           lo = std::min(lo, sum_begin[static_cast<std::size_t>(kk)]);
           hi = std::max(hi, sum_end[static_cast<std::size_t>(kk)]);
         }
@@ -1137,8 +1173,8 @@ class BoxEngine final : public TemplateEngine {
   /// of the region's F rows (turned is 0 outside its rows' ranges).
   static void acrossSums(const cv::Mat& turned, const Region& region, double lo, double hi,
                          cv::Mat& run, cv::Mat& out) {
-    acrossSums(turned, region.g_row0, region.g_row1, region.f_row0, region.f_row1, 0, turned.cols, lo,
-               hi, run, out);
+    acrossSums(turned, region.g_row0, region.g_row1, region.f_row0, region.f_row1, 0, turned.cols,
+               lo, hi, run, out);
   }
 
   /// The same from the mask rows [g0, g1) (the prefix starts at g0) for the
@@ -1149,9 +1185,9 @@ class BoxEngine final : public TemplateEngine {
   /// q_lo) and P(r + q_hi) down the F rows, each made by the same additions
   /// in the same order as the full prefix, so the sums are the same bit for
   /// bit, with a fraction of the memory traffic.
-  GRASPABILITY_SIMD_CLONES static void acrossSums(const cv::Mat& turned, int g0, int g1, int f0, int f1,
-                                                  int c0, int c1, double lo, double hi, cv::Mat& run,
-                                                  cv::Mat& out) {
+  GRASPABILITY_SIMD_CLONES static void acrossSums(const cv::Mat& turned, int g0, int g1, int f0,
+                                                  int f1, int c0, int c1, double lo, double hi,
+                                                  cv::Mat& run, cv::Mat& out) {
     const int rows = turned.rows, cols = turned.cols;
     out.create(rows, cols, CV_32F);
     const BoxEdges e(lo, hi);
@@ -1200,10 +1236,12 @@ class BoxEngine final : public TemplateEngine {
   /// (collisionUnit()). Rows of [f0, f1) that the mask rows cannot cover are 0.
   /// Also `prefix` = rowPrefix<double, double>(out, f0, f1, begin, end), each
   /// group of rows taken as soon as it is summed (while in the cache).
-  GRASPABILITY_SIMD_CLONES static void collisionAcross(const cv::Mat& turned, int g0, int g1, int f0, int f1,
-                                                       int c0, int c1, double lo, double hi, double unit,
-                                                       const std::vector<int>& begin, const std::vector<int>& end,
-                                                       cv::Mat& window, cv::Mat& out, cv::Mat& prefix) {
+  GRASPABILITY_SIMD_CLONES static void collisionAcross(const cv::Mat& turned, int g0, int g1,
+                                                       int f0, int f1, int c0, int c1, double lo,
+                                                       double hi, double unit,
+                                                       const std::vector<int>& begin,
+                                                       const std::vector<int>& end, cv::Mat& window,
+                                                       cv::Mat& out, cv::Mat& prefix) {
     const int rows = turned.rows, cols = turned.cols;
     out.create(rows, cols, CV_64F);
     prefix.create(rows, cols + 1, CV_64F);
@@ -1264,17 +1302,17 @@ class BoxEngine final : public TemplateEngine {
   }
 
   struct Scratch {
-    cv::Mat turned_t, turned_c;        // masks on the turned grid
-    cv::Mat across_t;                  // contact: sum over η ∈ [−b/2, b/2], per node
-    std::vector<cv::Mat> across_c;     // per distinct finger η range (CV_64F, collisionAcross())
-    cv::Mat prefix_t;                  // prefix sums along ξ of across_t (cols + 1)
-    std::vector<cv::Mat> prefix_c;     // of across_c (CV_64F)
-    cv::Mat across_run;                // acrossSums()' running column prefixes (2 rows)
-    cv::Mat collision_window;          // collisionAcross()'s running count, one row (CV_64F)
-    cv::Mat f_t, f_c, t_map, c_map;    // per state: on the turned grid, then on the map
-    TurnedLookup lookup;               // per angle: where the map cells sample the grid
-    Region region;                     // per angle: the nodes computed
-    std::vector<int> mask_index;       // per angle: the mask cell of each node (nearestIndex())
+    cv::Mat turned_t, turned_c;      // masks on the turned grid
+    cv::Mat across_t;                // contact: sum over η ∈ [−b/2, b/2], per node
+    std::vector<cv::Mat> across_c;   // per distinct finger η range (CV_64F, collisionAcross())
+    cv::Mat prefix_t;                // prefix sums along ξ of across_t (cols + 1)
+    std::vector<cv::Mat> prefix_c;   // of across_c (CV_64F)
+    cv::Mat across_run;              // acrossSums()' running column prefixes (2 rows)
+    cv::Mat collision_window;        // collisionAcross()'s running count, one row (CV_64F)
+    cv::Mat f_t, f_c, t_map, c_map;  // per state: on the turned grid, then on the map
+    TurnedLookup lookup;             // per angle: where the map cells sample the grid
+    Region region;                   // per angle: the nodes computed
+    std::vector<int> mask_index;     // per angle: the mask cell of each node (nearestIndex())
     /// Per angle: the packed masks (BoxEngine::packed_) gathered to the
     /// nodes [words_lo, words_hi) of each row, as the levels ask for them
     /// (gatherLevelMask()): their low halves (the contact bits) and high
@@ -1282,10 +1320,10 @@ class BoxEngine final : public TemplateEngine {
     cv::Mat turned_lo, turned_hi;
     std::vector<int> words_lo, words_hi;
     // graspableBatch() only:
-    cv::Mat flags;                     // per node: bit 0 T >= bar, bit 1 C <= tolerance
-    cv::Mat quad;                      // per node: the flags of the 2 × 2 nodes from it, or-ed
+    cv::Mat flags;                       // per node: bit 0 T >= bar, bit 1 C <= tolerance
+    cv::Mat quad;                        // per node: the flags of the 2 × 2 nodes from it, or-ed
     ZeroedSpans flag_spans, quad_spans;  // flags and quad: 0 outside these spans
-    std::vector<int> t_lo, t_hi;       // per row: nodes [t_lo, t_hi) span those with bit 0
+    std::vector<int> t_lo, t_hi;         // per row: nodes [t_lo, t_hi) span those with bit 0
     /// Per level: the nodes [f_begin, f_end) of each row on which F_t is
     /// computed: the row's sampled nodes (TurnedLookup), or only those near
     /// the level's contact cells (contactSpans()); and the map cells whose
@@ -1320,8 +1358,8 @@ class BoxEngine final : public TemplateEngine {
       Near box;
       std::vector<int> begin, end;
     } near_c;
-    std::vector<int> cells;            // graspable map cells (row-major index)
-    cv::Mat b;                         // B on its bounding box
+    std::vector<int> cells;  // graspable map cells (row-major index)
+    cv::Mat b;               // B on its bounding box
     /// Per angle: node (l, k) → map cell (j, i) = R^T·(l − l0, k − k0), R the
     /// rotation of TurnedLookup's transform and (l0, k0) its offset.
     struct Inverse {
@@ -1365,8 +1403,8 @@ class BoxEngine final : public TemplateEngine {
 
   /// B of one state on one level from its F_t (s.f_begin/f_end) and the
   /// per-finger sums; computes F_c where B needs it (graspableBatch()).
-  GRASPABILITY_SIMD_CLONES void graspableMap(Scratch& s, int rows, int cols, double half_d, float bar, float tol,
-                    GraspableMap& out) const {
+  GRASPABILITY_SIMD_CLONES void graspableMap(Scratch& s, int rows, int cols, double half_d,
+                                             float bar, float tol, GraspableMap& out) const {
     const double inv_res = 1.0 / bank_.resolution_m();
     const Region& rg = s.region;
     const int n_rows = s.f_t.rows, n_cols = s.f_t.cols;
@@ -1454,8 +1492,8 @@ class BoxEngine final : public TemplateEngine {
     auto visit = [&](std::size_t at, int n, int f) {
       const float t = TurnedLookup::bilinear(pt + n, step, lk.wl[at], lk.wk[at]);
       any_contact |= t >= bar;
-      if (f == 3 &&
-          detail::graspableCell(t, TurnedLookup::bilinear(pc + n, step, lk.wl[at], lk.wk[at]), bar, tol))
+      if (f == 3 && detail::graspableCell(
+                        t, TurnedLookup::bilinear(pc + n, step, lk.wl[at], lk.wk[at]), bar, tol))
         s.cells.push_back(static_cast<int>(at));
     };
     // Few such nodes: the cells are found from the nodes (the cells whose
@@ -1544,7 +1582,8 @@ class BoxEngine final : public TemplateEngine {
     for (std::size_t f = 0; f < box_.fingers.size(); ++f) {
       const BoxHand::FingerBox& fb = box_.fingers[f];
       // Finger at s·(d/2 + [x0, x1]) along ξ.
-      const double e0 = fb.sign * (half_d + fb.x0 * inv_res), e1 = fb.sign * (half_d + fb.x1 * inv_res);
+      const double e0 = fb.sign * (half_d + fb.x0 * inv_res),
+                   e1 = fb.sign * (half_d + fb.x1 * inv_res);
       boxSumsAnchorFree(s.across_c[f].ptr<double>(k), s.prefix_c[f].ptr<double>(k), n_cols, l0, l1,
                         std::min(e0, e1), std::max(e0, e1), f > 0, s.f_c.ptr<float>(k));
     }
@@ -1569,7 +1608,8 @@ class BoxEngine final : public TemplateEngine {
     const bool packed = collision ? packed_collision_[level] : packed_contact_[level];
     if (!packed) {
       const GatherMasks& src = gather_masks_[level];
-      gatherNearest(collision ? src.collision : src.contact, s.mask_index, k0, k1, begin, end, c0, c1, dst);
+      gatherNearest(collision ? src.collision : src.contact, s.mask_index, k0, k1, begin, end, c0,
+                    c1, dst);
       return;
     }
     const int bit = static_cast<int>(level);  // of the half that holds this side's bits
@@ -1600,7 +1640,8 @@ class BoxEngine final : public TemplateEngine {
     }
   }
 
-  void angleGroup(const HandState* states, const int* members, int n_members, const Output& output) const {
+  void angleGroup(const HandState* states, const int* members, int n_members,
+                  const Output& output) const {
     Scratch& s = threadScratch();
     const double inv_res = 1.0 / bank_.resolution_m();
     const int pad = padPx();
@@ -1608,7 +1649,7 @@ class BoxEngine final : public TemplateEngine {
     const int rows = padded.height - bank_.size_px() + 1, cols = padded.width - bank_.size_px() + 1;
     const double a = states[members[0]].angle_rad + box_.phi0_rad;
     const double ux = std::cos(a), uy = std::sin(a);  // ξ axis in (col, row) pixel units
-    const double vx = -uy, vy = ux;                    // η axis
+    const double vx = -uy, vy = ux;                   // η axis
     // The turned grid: node (k, l) at ξ = ξ0 + l, η = η0 + k, covering the
     // padded masks' corners plus a margin of the template radius (lookups of
     // nodes that the map samples stay inside it).
@@ -1664,7 +1705,8 @@ class BoxEngine final : public TemplateEngine {
     }
     const int collision_reach_l = static_cast<int>(std::ceil(half_d_max + finger_l)) + 2;
     const int collision_reach_k = static_cast<int>(std::ceil(finger_k)) + 2;
-    const double collision_unit = collisionUnit(n_cols, static_cast<int>(std::ceil(finger_rows)) + 2);
+    const double collision_unit =
+        collisionUnit(n_cols, static_cast<int>(std::ceil(finger_rows)) + 2);
 
     for (std::size_t level = 0; level < masks_.size(); ++level) {
       const LevelMasks& m = masks_[level];
@@ -1675,7 +1717,8 @@ class BoxEngine final : public TemplateEngine {
         none.box = cv::Rect();
         none.b = cv::Mat();
         none.any_contact = false;
-        for (int j = 0; j < n_members; ++j) (*output.graspable)(members[j], static_cast<int>(level), none);
+        for (int j = 0; j < n_members; ++j)
+          (*output.graspable)(members[j], static_cast<int>(level), none);
         continue;
       }
       if (near_contact) {
@@ -1696,24 +1739,27 @@ class BoxEngine final : public TemplateEngine {
       if (near_collision) {
         collisionSpans(s, collision_reach_l, collision_reach_k);
         if (nc.f_row0 < nc.f_row1) {
-          gatherLevelMask(s, level, true, nc.g_row0, nc.g_row1, rg.g_begin, rg.g_end, nc.c0, nc.c1, s.turned_c);
+          gatherLevelMask(s, level, true, nc.g_row0, nc.g_row1, rg.g_begin, rg.g_end, nc.c0, nc.c1,
+                          s.turned_c);
         }
       }
       if (near_contact) {
         // The contact side near the contact cells only (contactSpans()).
         const Scratch::Near& nr = s.near;
         if (!near_collision) {
-          gatherLevelMask(s, level, true, rg.g_row0, rg.g_row1, rg.g_begin, rg.g_end, 0, n_cols, s.turned_c);
+          gatherLevelMask(s, level, true, rg.g_row0, rg.g_row1, rg.g_begin, rg.g_end, 0, n_cols,
+                          s.turned_c);
         }
         if (nr.f_row0 < nr.f_row1) {
-          gatherLevelMask(s, level, false, nr.g_row0, nr.g_row1, rg.g_begin, rg.g_end, nr.c0, nr.c1, s.turned_t);
-          acrossSums(s.turned_t, nr.g_row0, nr.g_row1, nr.f_row0, nr.f_row1, nr.c0, nr.c1, -half_b, half_b,
-                     s.across_run, s.across_t);
+          gatherLevelMask(s, level, false, nr.g_row0, nr.g_row1, rg.g_begin, rg.g_end, nr.c0, nr.c1,
+                          s.turned_t);
+          acrossSums(s.turned_t, nr.g_row0, nr.g_row1, nr.f_row0, nr.f_row1, nr.c0, nr.c1, -half_b,
+                     half_b, s.across_run, s.across_t);
           rowPrefixSums(s.across_t, nr.f_row0, nr.f_row1, s.p_begin, s.p_end, s.prefix_t);
         }
       } else {
-        gatherNearest(m.contact, m.collision, s.mask_index, rg.g_row0, rg.g_row1, rg.g_begin, rg.g_end,
-                      s.turned_t, s.turned_c);
+        gatherNearest(m.contact, m.collision, s.mask_index, rg.g_row0, rg.g_row1, rg.g_begin,
+                      rg.g_end, s.turned_t, s.turned_c);
         acrossSums(s.turned_t, rg, -half_b, half_b, s.across_run, s.across_t);
         rowPrefix(s.across_t, rg, s.prefix_t);
       }
@@ -1721,7 +1767,8 @@ class BoxEngine final : public TemplateEngine {
       s.prefix_c.resize(box_.fingers.size());
       for (std::size_t f = 0; f < box_.fingers.size(); ++f) {
         const BoxHand::FingerBox& fb = box_.fingers[f];
-        if (f > 0 && nearlySame(fb.y0, box_.fingers[0].y0) && nearlySame(fb.y1, box_.fingers[0].y1)) {
+        if (f > 0 && nearlySame(fb.y0, box_.fingers[0].y0) &&
+            nearlySame(fb.y1, box_.fingers[0].y1)) {
           s.across_c[f] = s.across_c[0];  // the same η range: shared
           s.prefix_c[f] = s.prefix_c[0];
           continue;
@@ -1731,13 +1778,13 @@ class BoxEngine final : public TemplateEngine {
           s.prefix_c[f] = cv::Mat();
         }
         if (!near_collision) {
-          collisionAcross(s.turned_c, rg.g_row0, rg.g_row1, rg.f_row0, rg.f_row1, 0, n_cols, fb.y0 * inv_res,
-                          fb.y1 * inv_res, collision_unit, rg.sum_begin, rg.sum_end, s.collision_window,
-                          s.across_c[f], s.prefix_c[f]);
+          collisionAcross(s.turned_c, rg.g_row0, rg.g_row1, rg.f_row0, rg.f_row1, 0, n_cols,
+                          fb.y0 * inv_res, fb.y1 * inv_res, collision_unit, rg.sum_begin,
+                          rg.sum_end, s.collision_window, s.across_c[f], s.prefix_c[f]);
         } else if (nc.f_row0 < nc.f_row1) {
-          collisionAcross(s.turned_c, nc.g_row0, nc.g_row1, nc.f_row0, nc.f_row1, nc.c0, nc.c1, fb.y0 * inv_res,
-                          fb.y1 * inv_res, collision_unit, s.near_c.begin, s.near_c.end, s.collision_window,
-                          s.across_c[f], s.prefix_c[f]);
+          collisionAcross(s.turned_c, nc.g_row0, nc.g_row1, nc.f_row0, nc.f_row1, nc.c0, nc.c1,
+                          fb.y0 * inv_res, fb.y1 * inv_res, collision_unit, s.near_c.begin,
+                          s.near_c.end, s.collision_window, s.across_c[f], s.prefix_c[f]);
         }
       }
       for (int j = 0; j < n_members; ++j) {
@@ -1749,8 +1796,8 @@ class BoxEngine final : public TemplateEngine {
           const int l0 = s.f_begin[static_cast<std::size_t>(k)];
           const int l1 = s.f_end[static_cast<std::size_t>(k)];
           if (l0 >= l1) continue;  // no map cell reads this row (or F_t is 0 on it)
-          boxSums(s.across_t.ptr<float>(k), s.prefix_t.ptr<float>(k), n_cols, l0, l1, -half_d, half_d,
-                  false, s.f_t.ptr<float>(k));
+          boxSums(s.across_t.ptr<float>(k), s.prefix_t.ptr<float>(k), n_cols, l0, l1, -half_d,
+                  half_d, false, s.f_t.ptr<float>(k));
           if (output.responses) collisionRow(s, k, l0, l1, half_d, inv_res);
         }
         if (output.responses) {
@@ -1760,7 +1807,8 @@ class BoxEngine final : public TemplateEngine {
           (*output.responses)(i, static_cast<int>(level), s.t_map, s.c_map);
         } else {
           thread_local GraspableMap gm;
-          graspableMap(s, rows, cols, half_d, output.contact_bars[i], output.collision_tolerance, gm);
+          graspableMap(s, rows, cols, half_d, output.contact_bars[i], output.collision_tolerance,
+                       gm);
           (*output.graspable)(i, static_cast<int>(level), gm);
         }
       }
@@ -1837,7 +1885,8 @@ class BoxEngine final : public TemplateEngine {
     }
     const double dk = reach_k + 1.0, dl = reach_l + 1.0;
     for (int k = rg.f_row0; k < rg.f_row1; ++k) {
-      const int b0 = lk.row_begin[static_cast<std::size_t>(k)], b1 = lk.row_end[static_cast<std::size_t>(k)];
+      const int b0 = lk.row_begin[static_cast<std::size_t>(k)],
+                b1 = lk.row_end[static_cast<std::size_t>(k)];
       if (b0 >= b1) continue;
       // Q's extent along l within the rows [k − dk, k + dk]: its corners in the
       // band and its edges' crossings of the band's two lines.
@@ -1869,7 +1918,8 @@ class BoxEngine final : public TemplateEngine {
       // [begin − reach, end + reach]; it starts where the sums across are
       // still 0 (left of Q's band), so its values are the full row's.
       const int reach = static_cast<int>(std::ceil(dl));
-      s.p_begin[at] = std::max(rg.sum_begin[at], std::min(begin - reach, static_cast<int>(std::floor(lo)) - 2));
+      s.p_begin[at] =
+          std::max(rg.sum_begin[at], std::min(begin - reach, static_cast<int>(std::floor(lo)) - 2));
       s.p_end[at] = std::min(rg.sum_end[at], end + reach);
       if (s.p_begin[at] < s.p_end[at]) s.near.add(k, s.p_begin[at], s.p_end[at]);
     }
@@ -1879,8 +1929,8 @@ class BoxEngine final : public TemplateEngine {
     for (double v : qk) k_min = std::min(k_min, v);
     const int reach_rows = static_cast<int>(std::ceil(dk)) + 1;
     if (s.near.f_row0 < s.near.f_row1) {
-      s.near.g_row0 = std::max(rg.g_row0, std::min(s.near.f_row0 - reach_rows,
-                                                   static_cast<int>(std::floor(k_min)) - 2));
+      s.near.g_row0 = std::max(
+          rg.g_row0, std::min(s.near.f_row0 - reach_rows, static_cast<int>(std::floor(k_min)) - 2));
       s.near.g_row1 = std::min(rg.g_row1, s.near.f_row1 + reach_rows);
     }
     // Map cell (j, i) is padded pixel (j + R, i + R); its four nodes lie
@@ -1904,7 +1954,8 @@ class BoxEngine final : public TemplateEngine {
   }
 
   BoxHand box_;
-  std::vector<cv::Rect> contact_boxes_;  ///< per level of the batch: nonzeroBox() of the contact mask
+  std::vector<cv::Rect>
+      contact_boxes_;  ///< per level of the batch: nonzeroBox() of the contact mask
   /// Per level of the batch: the masks gatherNearest() reads, as bytes where
   /// they are 0/1 (byteMask()), else the float masks themselves.
   struct GatherMasks {
@@ -1939,8 +1990,8 @@ std::unique_ptr<ResponseEngine> makeBoxEngine(const HandModel& hand, double reso
   if (!box) {
     throw std::invalid_argument(
         "graspability::makeBoxEngine: the box-sum engine needs two facing fingers that are "
-        "rectangles (a parallel hand); this " + hand.typeName() +
-        " hand is not (use the FFT engine, method exact-fft)");
+        "rectangles (a parallel hand); this " +
+        hand.typeName() + " hand is not (use the FFT engine, method exact-fft)");
   }
   return std::make_unique<BoxEngine>(hand, resolution_m, std::move(*box));
 }

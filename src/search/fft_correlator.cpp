@@ -36,7 +36,8 @@ std::string sizeText(cv::Size s) {
 }  // namespace
 
 int fftFriendlySize(int n) {
-  if (n < 1) throw std::invalid_argument("fftFriendlySize: n must be >= 1, got " + std::to_string(n));
+  if (n < 1)
+    throw std::invalid_argument("fftFriendlySize: n must be >= 1, got " + std::to_string(n));
   for (long long m = (n + 15LL) / 16 * 16;; m += 16) {
     long long k = m;
     for (int p : {2, 3, 5}) {
@@ -61,8 +62,8 @@ FftCorrelator::FftCorrelator(cv::Size padded_size, int template_size_px, bool me
                                 std::to_string(template_size_px) + " and at most " +
                                 std::to_string(kMaxSide) + " on each side");
   }
-  valid_size_ = cv::Size(padded_size.width - template_size_px + 1,
-                         padded_size.height - template_size_px + 1);
+  valid_size_ =
+      cv::Size(padded_size.width - template_size_px + 1, padded_size.height - template_size_px + 1);
   // Circular correlation of size N >= padded size never wraps inside the valid
   // region: r + i <= padded.rows − 1 < N.
   fft_rows_ = fftFriendlySize(padded_size.height);
@@ -110,17 +111,16 @@ void FftCorrelator::transformImage(const cv::Mat& padded_image_32f, Spectrum& ou
 void FftCorrelator::transformTemplate(const cv::Mat& template_32f, Spectrum& out) const {
   if (template_32f.type() != CV_32FC1 || template_32f.rows != template_size_ ||
       template_32f.cols != template_size_) {
-    throw std::invalid_argument("FftCorrelator::transformTemplate: expected a CV_32F template of " +
-                                std::to_string(template_size_) + "x" +
-                                std::to_string(template_size_) + ", got type " +
-                                std::to_string(template_32f.type()) + " of " +
-                                sizeText(template_32f.size()));
+    throw std::invalid_argument(
+        "FftCorrelator::transformTemplate: expected a CV_32F template of " +
+        std::to_string(template_size_) + "x" + std::to_string(template_size_) + ", got type " +
+        std::to_string(template_32f.type()) + " of " + sizeText(template_32f.size()));
   }
   Scratch& s = threadScratch();
   s.real.assign(static_cast<std::size_t>(fft_rows_) * fft_cols_, 0.0f);
   for (int r = 0; r < template_size_; ++r) {
-    std::memcpy(s.real.data() + static_cast<std::size_t>(r) * fft_cols_,
-                template_32f.ptr<float>(r), sizeof(float) * template_size_);
+    std::memcpy(s.real.data() + static_cast<std::size_t>(r) * fft_cols_, template_32f.ptr<float>(r),
+                sizeof(float) * template_size_);
   }
   out.resize(spectrum_size_);
   fftwf_execute_dft_r2c(forward_, s.real.data(), asFftw(out.data()));
@@ -162,7 +162,8 @@ void FftCorrelator::inverseValid(Spectrum& product, cv::Mat& out_valid_32f) cons
   fftwf_execute_dft_c2r(inverse_, asFftw(product.data()), s.real.data());
   out_valid_32f.create(valid_size_, CV_32FC1);
   for (int r = 0; r < valid_size_.height; ++r) {
-    std::memcpy(out_valid_32f.ptr<float>(r), s.real.data() + static_cast<std::size_t>(r) * fft_cols_,
+    std::memcpy(out_valid_32f.ptr<float>(r),
+                s.real.data() + static_cast<std::size_t>(r) * fft_cols_,
                 sizeof(float) * valid_size_.width);
   }
 }

@@ -49,9 +49,13 @@ struct FftwAllocator {
   }
   void deallocate(T* p, std::size_t) noexcept { fftwf_free(p); }
   template <typename U>
-  bool operator==(const FftwAllocator<U>&) const noexcept { return true; }
+  bool operator==(const FftwAllocator<U>&) const noexcept {
+    return true;
+  }
   template <typename U>
-  bool operator!=(const FftwAllocator<U>&) const noexcept { return false; }
+  bool operator!=(const FftwAllocator<U>&) const noexcept {
+    return false;
+  }
 };
 
 /// Smallest n' >= n of the form 2^a 3^b 5^c with a >= 4 (a multiple of 16).

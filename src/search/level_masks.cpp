@@ -36,17 +36,17 @@ void checkMaskArgs(const HeightMap& map, double level_m, int pad_px, const Level
   }
   if (!std::isfinite(p.min_grip_depth_m) || p.min_grip_depth_m < 0.0 ||
       p.min_grip_depth_m > p.insertion_depth_m) {
-    throw std::invalid_argument("graspability::makeLevelMasks: min_grip_depth_m = " +
-                                num(p.min_grip_depth_m) + " must be in [0, insertion_depth_m = " +
-                                num(p.insertion_depth_m) + "]");
+    throw std::invalid_argument(
+        "graspability::makeLevelMasks: min_grip_depth_m = " + num(p.min_grip_depth_m) +
+        " must be in [0, insertion_depth_m = " + num(p.insertion_depth_m) + "]");
   }
   if (!std::isfinite(p.floor_clearance_m) || p.floor_clearance_m < 0.0) {
     throw std::invalid_argument("graspability::makeLevelMasks: floor_clearance_m = " +
                                 num(p.floor_clearance_m) + " must be finite and >= 0");
   }
   if (pad_px < 0) {
-    throw std::invalid_argument("graspability::makeLevelMasks: pad_px = " +
-                                std::to_string(pad_px) + " must be >= 0");
+    throw std::invalid_argument("graspability::makeLevelMasks: pad_px = " + std::to_string(pad_px) +
+                                " must be >= 0");
   }
   if (!map.support_m.empty() &&
       (map.support_m.type() != CV_32FC1 || map.support_m.size() != map.height_m.size())) {
@@ -56,7 +56,8 @@ void checkMaskArgs(const HeightMap& map, double level_m, int pad_px, const Level
   if (!map.unknown_ceiling_m.empty() && (map.unknown_ceiling_m.type() != CV_32FC1 ||
                                          map.unknown_ceiling_m.size() != map.height_m.size())) {
     throw std::invalid_argument(
-        "graspability::makeLevelMasks: unknown_ceiling_m must be empty or CV_32F of the map's size");
+        "graspability::makeLevelMasks: unknown_ceiling_m must be empty or CV_32F of the map's "
+        "size");
   }
 }
 
@@ -65,17 +66,18 @@ void checkMaskArgs(const HeightMap& map, double level_m, int pad_px, const Level
 /// every cell's contact and collision values are computed both ways and the
 /// known or unknown one selected, the same floats as the per-cell branches.
 /// `ceil_row` null: unknown cells are `unknown_collision`.
-GRASPABILITY_SIMD_CLONES void levelMaskRow(const float* o, const unsigned char* bg, const float* sup,
-                                           const float* ceil_row, int cols, float contact_level,
-                                           float deepest, float grip_bar, float clearance,
-                                           float unknown_collision, float* t, float* c) {
+GRASPABILITY_SIMD_CLONES void levelMaskRow(const float* o, const unsigned char* bg,
+                                           const float* sup, const float* ceil_row, int cols,
+                                           float contact_level, float deepest, float grip_bar,
+                                           float clearance, float unknown_collision, float* t,
+                                           float* c) {
   for (int k = 0; k < cols; ++k) {
     // The fingertips stop at the deeper of h − w and just above the support.
     const float stop = std::max(deepest, sup[k] + clearance);
     const bool grips = contact_level - stop >= grip_bar;
     const float h = o[k];
     const bool known = std::abs(h) <= std::numeric_limits<float>::max();  // finite
-    const bool touches = (bg[k] == 0) & grips & (h >= contact_level);  // & not &&: no branch
+    const bool touches = (bg[k] == 0) & grips & (h >= contact_level);     // & not &&: no branch
     t[k] = known & touches ? 1.0f : 0.0f;
     const float known_c = h >= stop ? 1.0f : 0.0f;
     c[k] = known ? known_c : unknown_collision;
@@ -96,7 +98,6 @@ GRASPABILITY_SIMD_CLONES void levelMaskRow(const float* o, const unsigned char* 
 
 }  // namespace
 
-
 LevelMasks makeLevelMasks(const HeightMap& map, double level_m, int pad_px,
                           const LevelMaskParams& p) {
   checkMaskArgs(map, level_m, pad_px, p);
@@ -105,7 +106,8 @@ LevelMasks makeLevelMasks(const HeightMap& map, double level_m, int pad_px,
   LevelMasks masks;
   masks.level_m = level_m;
   masks.contact = cv::Mat::zeros(rows + 2 * pad_px, cols + 2 * pad_px, CV_32FC1);
-  masks.collision = cv::Mat(rows + 2 * pad_px, cols + 2 * pad_px, CV_32FC1, cv::Scalar(unknown_value));
+  masks.collision =
+      cv::Mat(rows + 2 * pad_px, cols + 2 * pad_px, CV_32FC1, cv::Scalar(unknown_value));
   // Compared in the map's precision, so that a level taken from a cell's height holds that cell.
   const float contact_level = static_cast<float>(level_m);
   const float deepest = static_cast<float>(level_m - p.insertion_depth_m);
@@ -117,11 +119,13 @@ LevelMasks makeLevelMasks(const HeightMap& map, double level_m, int pad_px,
   const bool has_ceiling = !map.unknown_ceiling_m.empty();
   const float grip_bar = grip - 1e-6f;
   const float unknown_collision = unknown_value;
-  std::vector<float> support_row(has_support ? 0 : static_cast<std::size_t>(cols), constant_support);
+  std::vector<float> support_row(has_support ? 0 : static_cast<std::size_t>(cols),
+                                 constant_support);
   std::vector<unsigned char> no_background(has_background ? 0 : static_cast<std::size_t>(cols), 0);
   for (int r = 0; r < rows; ++r) {
     const float* o = map.height_m.ptr<float>(r);
-    const unsigned char* bg = has_background ? map.background.ptr<unsigned char>(r) : no_background.data();
+    const unsigned char* bg =
+        has_background ? map.background.ptr<unsigned char>(r) : no_background.data();
     const float* sup = has_support ? map.support_m.ptr<float>(r) : support_row.data();
     const float* ceil_row = has_ceiling ? map.unknown_ceiling_m.ptr<float>(r) : nullptr;
     float* t = masks.contact.ptr<float>(r + pad_px) + pad_px;
@@ -152,6 +156,5 @@ LevelMasks makeLevelMasks(const HeightMap& map, double level_m, double insertion
   }
   return makeLevelMasks(plain, level_m, pad_px, p);
 }
-
 
 }  // namespace graspability

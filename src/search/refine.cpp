@@ -73,7 +73,11 @@ class WindowScorer {
  public:
   WindowScorer(const HeightMap& map, const ResponseEngine& engine, const SearchParams& params,
                int level_in_batch, const Gauss& gauss)
-      : map_(map), engine_(engine), params_(params), level_(level_in_batch), gauss_(gauss),
+      : map_(map),
+        engine_(engine),
+        params_(params),
+        level_(level_in_batch),
+        gauss_(gauss),
         cache_windows_(isExactEngine(engine)),
         table_half_((gauss.half + 2) * static_cast<int>(kTableScale)),
         table_(static_cast<std::size_t>(2 * table_half_ + 1), -1.0) {}
@@ -98,7 +102,8 @@ class WindowScorer {
         for (int k = 0; k < 9; ++k) {
           if (k == 4) continue;
           const double col = best.col + (k % 3 - 1) * step, row = best.row + (k / 3 - 1) * step;
-          if (std::abs(col - (cc + 0.5)) > radius + 0.5 || std::abs(row - (rr + 0.5)) > radius + 0.5)
+          if (std::abs(col - (cc + 0.5)) > radius + 0.5 ||
+              std::abs(row - (rr + 0.5)) > radius + 0.5)
             continue;
           const double g = gAt(col, row);
           if (g > next.score) next = {g, col, row};
@@ -133,11 +138,10 @@ class WindowScorer {
   /// B of `state` on window_ (a view). For the exact engines B of a cell does
   /// not depend on the window it is computed in (each cell is the same sum of
   /// the same runs; the eigen engines' window products are only promised to
-  /// agree with the full map's to rounding, so they are not cached), and the climb comes back to a state
-  /// around a centre a cell or two away (each state is searched about twice
-  /// on the PhoXi bins), so B is computed on the window grown by
-  /// kWindowMargin cells and kept for the scorer's last kCachedWindows states:
-  /// a later window inside it is a crop.
+  /// agree with the full map's to rounding, so they are not cached), and the climb comes back to a
+  /// state around a centre a cell or two away (each state is searched about twice on the PhoXi
+  /// bins), so B is computed on the window grown by kWindowMargin cells and kept for the scorer's
+  /// last kCachedWindows states: a later window inside it is a crop.
   cv::Mat graspableWindow(const HandState& state, const cv::Rect& map_rect) {
     if (cache_windows_) {
       for (const CachedWindow& e : windows_) {
@@ -180,8 +184,8 @@ class WindowScorer {
     if (!any_) return 0.0;
     const double reach = gauss_.half + 0.5 + 1e-9;
     const int r0 = std::max(window_.y, static_cast<int>(std::ceil(row - 0.5 - reach)));
-    const int r1 = std::min(window_.y + window_.height - 1,
-                            static_cast<int>(std::floor(row - 0.5 + reach)));
+    const int r1 =
+        std::min(window_.y + window_.height - 1, static_cast<int>(std::floor(row - 0.5 + reach)));
     if (r0 > r1) return 0.0;
     const std::vector<double>* row_sums = columnSums(col);
     if (!row_sums) return 0.0;
@@ -207,14 +211,15 @@ class WindowScorer {
     const double reach = gauss_.half + 0.5 + 1e-9;
     // Cells whose centre i + 0.5 lies within reach of col.
     const int c0 = std::max(window_.x, static_cast<int>(std::ceil(col - 0.5 - reach)));
-    const int c1 = std::min(window_.x + window_.width - 1,
-                            static_cast<int>(std::floor(col - 0.5 + reach)));
+    const int c1 =
+        std::min(window_.x + window_.width - 1, static_cast<int>(std::floor(col - 0.5 + reach)));
     e.empty = c0 > c1;
     if (e.empty) return nullptr;
     e.sums.assign(static_cast<std::size_t>(window_.height), 0.0);
     // The weights of the columns within reach, once each (the same values).
     column_weights_.resize(static_cast<std::size_t>(c1 - c0 + 1));
-    for (int c = c0; c <= c1; ++c) column_weights_[static_cast<std::size_t>(c - c0)] = weight(c + 0.5 - col);
+    for (int c = c0; c <= c1; ++c)
+      column_weights_[static_cast<std::size_t>(c - c0)] = weight(c + 0.5 - col);
     for (int r = 0; r < window_.height; ++r) {
       double row_sum = 0;
       for (int k = b_.rowBegin(r); k < b_.row_end[static_cast<std::size_t>(r)]; ++k) {
@@ -261,10 +266,10 @@ class WindowScorer {
   static constexpr std::size_t kCachedWindows = 48;
   static constexpr int kWindowMargin = 2;
   std::vector<CachedWindow> windows_;
-  bool cache_windows_;  ///< isExactEngine(engine_)
-  cv::Mat scratch_b_;   ///< B when windows are not cached
+  bool cache_windows_;           ///< isExactEngine(engine_)
+  cv::Mat scratch_b_;            ///< B when windows are not cached
   std::size_t next_window_ = 0;  ///< the entry replaced next once windows_ is full
-  detail::NonzeroCells b_;      ///< B's nonzero cells on window_
+  detail::NonzeroCells b_;       ///< B's nonzero cells on window_
   bool any_ = false;
   struct ColumnSums {
     bool valid = false, empty = false;
@@ -275,8 +280,8 @@ class WindowScorer {
   std::vector<double> column_weights_;  ///< columnSums()' weight per column within reach
   ColumnSums column_sums_[kColumnSums];
   int next_column_ = 0;
-  int table_half_;              ///< the table's offsets: −table_half_ .. table_half_ sixteenths
-  std::vector<double> table_;   ///< weight(k / 16) (> 0), −1 until computed
+  int table_half_;             ///< the table's offsets: −table_half_ .. table_half_ sixteenths
+  std::vector<double> table_;  ///< weight(k / 16) (> 0), −1 until computed
 };
 
 /// Refines one candidate, whose level is level `level_in_batch` of the engine's batch.
@@ -435,7 +440,8 @@ std::vector<Candidate> refineCandidates(const HeightMap& map, const HandModel& h
     return e.levelBatchSizeFor(static_cast<double>(map.cols() + 2 * e.padPx()) *
                                (map.rows() + 2 * e.padPx()));
   };
-  const int batch_levels_max = exact ? std::min(batchFor(engine), batchFor(*exact)) : batchFor(engine);
+  const int batch_levels_max =
+      exact ? std::min(batchFor(engine), batchFor(*exact)) : batchFor(engine);
   const std::size_t per_batch = static_cast<std::size_t>(std::max(1, batch_levels_max));
   for (const auto& level_entry : by_level) {
     if (batch_levels.empty() || batch_levels.back().size() == per_batch) {
@@ -461,8 +467,8 @@ std::vector<Candidate> refineCandidates(const HeightMap& map, const HandModel& h
     const ResponseEngine& const_engine = engine;
     detail::parallelFor(n_members, refine.threads, [&](int j) {
       const Member& m = members[static_cast<std::size_t>(j)];
-      refined[m.candidate] = refineOne(selected[m.candidate], map, hand, const_engine, m.level_in_batch,
-                                       params, refine, gauss);
+      refined[m.candidate] = refineOne(selected[m.candidate], map, hand, const_engine,
+                                       m.level_in_batch, params, refine, gauss);
     });
     engine.setLevels({});  // one engine's batch held at a time
     if (!exact) continue;

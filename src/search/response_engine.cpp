@@ -22,7 +22,8 @@ void ResponseEngine::responsesBatch(
     const HandState* states, int count,
     const std::function<void(int, int, const cv::Mat&, const cv::Mat&)>& sink) const {
   for (int i = 0; i < count; ++i) {
-    responses(states[i], [&](int level, const cv::Mat& t, const cv::Mat& c) { sink(i, level, t, c); });
+    responses(states[i],
+              [&](int level, const cv::Mat& t, const cv::Mat& c) { sink(i, level, t, c); });
   }
 }
 
@@ -50,19 +51,19 @@ void ResponseEngine::windowResponses(const HandState& state, int level_in_batch,
                                 std::to_string(level_in_batch) + " must be >= 0");
   }
   if (window.width <= 0 || window.height <= 0 || window.x < 0 || window.y < 0) {
-    throw std::invalid_argument("graspability::ResponseEngine::windowResponses: window must be "
-                                "non-empty and inside the map");
+    throw std::invalid_argument(
+        "graspability::ResponseEngine::windowResponses: window must be "
+        "non-empty and inside the map");
   }
   bool found = false;
   responses(state, [&](int level, const cv::Mat& t_map, const cv::Mat& c_map) {
     if (level != level_in_batch) return;
     if (window.x + window.width > t_map.cols || window.y + window.height > t_map.rows) {
-      throw std::invalid_argument("graspability::ResponseEngine::windowResponses: window " +
-                                  std::to_string(window.width) + "x" +
-                                  std::to_string(window.height) + " at (" +
-                                  std::to_string(window.x) + ", " + std::to_string(window.y) +
-                                  ") is outside the " + std::to_string(t_map.cols) + "x" +
-                                  std::to_string(t_map.rows) + " map");
+      throw std::invalid_argument(
+          "graspability::ResponseEngine::windowResponses: window " + std::to_string(window.width) +
+          "x" + std::to_string(window.height) + " at (" + std::to_string(window.x) + ", " +
+          std::to_string(window.y) + ") is outside the " + std::to_string(t_map.cols) + "x" +
+          std::to_string(t_map.rows) + " map");
     }
     t_map(window).copyTo(t);
     c_map(window).copyTo(c);

@@ -65,9 +65,12 @@ std::string gib(double bytes) {
 
 std::string duration(double seconds) {
   char buf[48];
-  if (seconds < 120) std::snprintf(buf, sizeof(buf), "%.0f s", seconds);
-  else if (seconds < 7200) std::snprintf(buf, sizeof(buf), "%.0f min", seconds / 60);
-  else std::snprintf(buf, sizeof(buf), "%.1f h", seconds / 3600);
+  if (seconds < 120)
+    std::snprintf(buf, sizeof(buf), "%.0f s", seconds);
+  else if (seconds < 7200)
+    std::snprintf(buf, sizeof(buf), "%.0f min", seconds / 60);
+  else
+    std::snprintf(buf, sizeof(buf), "%.1f h", seconds / 3600);
   return buf;
 }
 
@@ -91,15 +94,17 @@ WorkEstimate estimateSearchWork(const HeightMap& map, const HandModel& hand,
   // The FFT engine's transforms are fftFriendlySize() a side (larger sides
   // than FftCorrelator allows are refused before any is made).
   auto fftSide = [](double side) {
-    return side <= 1e8 ? static_cast<double>(detail::fftFriendlySize(static_cast<int>(side))) : side;
+    return side <= 1e8 ? static_cast<double>(detail::fftFriendlySize(static_cast<int>(side)))
+                       : side;
   };
   const double fft_cells = fftSide(map.rows() + 2.0 * radius) * fftSide(map.cols() + 2.0 * radius);
   // State count as makeStateGrid() (same tolerances) without building the list.
   const double d_min = hand.openingMin_m(), d_max = hand.openingMax_m();
   const double width_tol = 1e-9 * std::max(params.width_step_m, d_max);
-  const double widths =
-      (d_min <= d_max - width_tol ? std::floor((d_max - width_tol - d_min) / params.width_step_m) + 1.0
-                                  : 0.0) + 1.0;
+  const double widths = (d_min <= d_max - width_tol
+                             ? std::floor((d_max - width_tol - d_min) / params.width_step_m) + 1.0
+                             : 0.0) +
+                        1.0;
   const double period = hand.symmetryPeriod_rad();
   const double angle_tol = 1e-9 * std::max(params.angle_step_rad, period);
   const double angles = std::max(1.0, std::ceil((period - angle_tol) / params.angle_step_rad));
@@ -108,19 +113,20 @@ WorkEstimate estimateSearchWork(const HeightMap& map, const HandModel& hand,
   e.work = static_cast<double>(e.states) * static_cast<double>(e.levels) * padded;
   // Rows of horizontal sums the evaluator's G keeps (smoothBinary()), in double
   // (not smoothingKernel(): an absurd σ must not overflow its int).
-  const double gauss_rows = std::min(
-      2.0 * std::max(1.0, std::ceil(3.0 * smoothingSigma_m(params, hand) / res)) + 1.0,
-      static_cast<double>(map.rows()));
+  const double gauss_rows =
+      std::min(2.0 * std::max(1.0, std::ceil(3.0 * smoothingSigma_m(params, hand) / res)) + 1.0,
+               static_cast<double>(map.rows()));
   const double levels = static_cast<double>(e.levels);
   const double fft_batch = std::min(levels, params.stop_score > 0.0 ? 2.0 : 6.0);
-  const double box_batch =
-      params.stop_score > 0.0 || levels == 0.0
-          ? std::min(levels, 2.0)
-          : detail::levelsPerBatch(static_cast<int>(std::min(levels, 1e9)), detail::boxLevelBatch(padded));
-  const double fft_level_bytes = kMaskBytesPerPaddedCell * padded + kSpectrumBytesPerFftCell * fft_cells;
+  const double box_batch = params.stop_score > 0.0 || levels == 0.0
+                               ? std::min(levels, 2.0)
+                               : detail::levelsPerBatch(static_cast<int>(std::min(levels, 1e9)),
+                                                        detail::boxLevelBatch(padded));
+  const double fft_level_bytes =
+      kMaskBytesPerPaddedCell * padded + kSpectrumBytesPerFftCell * fft_cells;
   const double level_bytes =
-      std::max(fft_level_bytes * fft_batch,
-               kBoxLevelBytesPerPaddedCell * padded * box_batch + kBoxPackedBytesPerPaddedCell * padded);
+      std::max(fft_level_bytes * fft_batch, kBoxLevelBytesPerPaddedCell * padded * box_batch +
+                                                kBoxPackedBytesPerPaddedCell * padded);
   e.shared_bytes = level_bytes + 4.0 * static_cast<double>(e.cells);
   e.per_thread_bytes = kThreadBytesPerFftCell * fft_cells +
                        kThreadBytesPerCell * static_cast<double>(e.cells) +
@@ -128,14 +134,16 @@ WorkEstimate estimateSearchWork(const HeightMap& map, const HandModel& hand,
                        8.0 * (2 * radius + 1) * (2 * radius + 1);
   const unsigned hw = std::thread::hardware_concurrency();
   int threads = params.threads > 0 ? params.threads : static_cast<int>(hw > 0 ? hw : 1);
-  threads = std::max(1, std::min<int>(threads, static_cast<int>(std::max<std::size_t>(1, e.states))));
+  threads =
+      std::max(1, std::min<int>(threads, static_cast<int>(std::max<std::size_t>(1, e.states))));
   e.threads_requested = threads;
   e.threads = threads;
   return e;
 }
 
-WorkEstimate checkWorkBudget(const HeightMap& map, const HandModel& hand, const SearchParams& params,
-                             double max_work, double max_memory_bytes, const std::string& knob) {
+WorkEstimate checkWorkBudget(const HeightMap& map, const HandModel& hand,
+                             const SearchParams& params, double max_work, double max_memory_bytes,
+                             const std::string& knob) {
   WorkEstimate e = estimateSearchWork(map, hand, params);
   // Templates beyond the template bank's side limit (2R + 1 > 4097 cells):
   // the bank refuses them before rendering anything, with a message about the
@@ -143,9 +151,9 @@ WorkEstimate checkWorkBudget(const HeightMap& map, const HandModel& hand, const 
   if (2.0 * e.radius_px + 1.0 > kMaxTemplateSideForBudget_px) return e;
   const auto describe = [&] {
     std::ostringstream s;
-    s << e.states << " states x " << e.levels << " levels x " << e.padded_cells
-      << " padded cells (" << map.cols() << " x " << map.rows() << " cells at "
-      << map.frame.resolution_m * 1000.0 << " mm, template radius " << e.radius_px << " cells)";
+    s << e.states << " states x " << e.levels << " levels x " << e.padded_cells << " padded cells ("
+      << map.cols() << " x " << map.rows() << " cells at " << map.frame.resolution_m * 1000.0
+      << " mm, template radius " << e.radius_px << " cells)";
     return s.str();
   };
   if (e.levels > 0 && !(e.work <= max_work)) {
@@ -155,14 +163,16 @@ WorkEstimate checkWorkBudget(const HeightMap& map, const HandModel& hand, const 
         duration(seconds) + " on " + std::to_string(e.threads) + " thread" +
         (e.threads == 1 ? "" : "s") + "), over the work budget of " + sci(max_work) +
         ": use a coarser resolution (--resolution-mm), larger width/angle/level steps, fewer "
-        "levels (--max-levels) or a region of interest, or raise the budget with " + knob);
+        "levels (--max-levels) or a region of interest, or raise the budget with " +
+        knob);
   }
   if (e.levels > 0 && !(e.shared_bytes + e.per_thread_bytes <= max_memory_bytes)) {
     throw std::runtime_error("the search would need ~" + gib(e.shared_bytes + e.per_thread_bytes) +
                              " of memory with one thread (" + describe() +
                              "), over the memory budget of " + gib(max_memory_bytes) +
                              ": use a coarser resolution or a region of interest, or raise the "
-                             "memory budget with " + knob);
+                             "memory budget with " +
+                             knob);
   }
   const double fit = std::floor((max_memory_bytes - e.shared_bytes) / e.per_thread_bytes);
   e.threads = static_cast<int>(std::max(1.0, std::min<double>(e.threads_requested, fit)));

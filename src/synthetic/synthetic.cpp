@@ -144,7 +144,8 @@ bool footprintsOverlap(const Footprint& a, const Footprint& b) {
                                    {std::cos(b.yaw), std::sin(b.yaw)},
                                    {-std::sin(b.yaw), std::cos(b.yaw)}};
   auto radius = [](const Footprint& f, const Eigen::Vector2d& axis) {
-    const Eigen::Vector2d ex(std::cos(f.yaw), std::sin(f.yaw)), ey(-std::sin(f.yaw), std::cos(f.yaw));
+    const Eigen::Vector2d ex(std::cos(f.yaw), std::sin(f.yaw)),
+        ey(-std::sin(f.yaw), std::cos(f.yaw));
     return f.half_l * std::abs(ex.dot(axis)) + f.half_w * std::abs(ey.dot(axis));
   };
   for (const auto& axis : axes) {
@@ -201,7 +202,8 @@ SyntheticScene makeBinScene(std::uint32_t seed, bool with_parts) {
       Footprint candidate{uniform(-rx, rx), uniform(-ry, ry), 0.5 * length, 0.5 * width, yaw, 0.0};
       double candidate_base = 0.0;  // height above the bin floor it rests on
       for (const auto& other : placed)
-        if (footprintsOverlap(candidate, other)) candidate_base = std::max(candidate_base, other.top);
+        if (footprintsOverlap(candidate, other))
+          candidate_base = std::max(candidate_base, other.top);
       if (candidate_base < base) {
         base = candidate_base;
         fp = candidate;
@@ -225,8 +227,8 @@ SyntheticScene makeBinScene(std::uint32_t seed, bool with_parts) {
       // Lying cylinder: its axis (local z) along the yaw direction in the floor plane.
       SceneCylinder c;
       Eigen::Matrix3d r;
-      r.col(2) = yaw_rot.col(0);   // axis
-      r.col(0) = yaw_rot.col(2);   // down
+      r.col(2) = yaw_rot.col(0);  // axis
+      r.col(0) = yaw_rot.col(2);  // down
       r.col(1) = r.col(2).cross(r.col(0));
       c.pose.linear() = r;
       c.pose.translation() = centre;
@@ -391,7 +393,8 @@ SyntheticScene makeNamedScene(const std::string& name, std::uint32_t seed) {
     // where the fingers of a grasp across the short side go.
     SyntheticScene s = makeBoxScene();
     const Eigen::Vector3d f(0.0, 0.0, 0.8);
-    const Eigen::Matrix3d r = Eigen::AngleAxisd(30.0 * kPi / 180.0, Eigen::Vector3d::UnitY()).toRotationMatrix();
+    const Eigen::Matrix3d r =
+        Eigen::AngleAxisd(30.0 * kPi / 180.0, Eigen::Vector3d::UnitY()).toRotationMatrix();
     const Eigen::Isometry3d world_to_cam =
         Eigen::Translation3d(f) * Eigen::Isometry3d(r) * Eigen::Translation3d(-f);
     s.floor_normal = r * s.floor_normal;

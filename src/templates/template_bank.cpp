@@ -85,15 +85,17 @@ bool isConvex(const std::vector<Pt>& poly) {
 }
 
 double signedArea(const std::vector<Pt>& p) {
-  return detail::shoelaceArea(p, [](const Pt& v) { return v.x; }, [](const Pt& v) { return v.y; });
+  return detail::shoelaceArea(
+      p, [](const Pt& v) { return v.x; }, [](const Pt& v) { return v.y; });
 }
 
 }  // namespace
 
 void rasterizePolygon(const Polygon2d& polygon_px, cv::Mat& image) {
   if (image.type() != CV_32FC1) {
-    throw std::invalid_argument("graspability::rasterizePolygon: image must be CV_32FC1, got type " +
-                                std::to_string(image.type()));
+    throw std::invalid_argument(
+        "graspability::rasterizePolygon: image must be CV_32FC1, got type " +
+        std::to_string(image.type()));
   }
   if (polygon_px.size() < 3 || image.empty()) return;
   std::vector<Pt> poly;
@@ -113,7 +115,8 @@ void rasterizePolygon(const Polygon2d& polygon_px, cv::Mat& image) {
   const double cols = image.cols, rows = image.rows;
   const double r0d = std::max(0.0, std::floor(min_y + 0.5));
   const double r1d = std::min(rows - 1, std::ceil(max_y - 0.5));
-  if (r0d > r1d || std::max(0.0, std::floor(min_x + 0.5)) > std::min(cols - 1, std::ceil(max_x - 0.5))) {
+  if (r0d > r1d ||
+      std::max(0.0, std::floor(min_x + 0.5)) > std::min(cols - 1, std::ceil(max_x - 0.5))) {
     return;  // entirely outside the image
   }
   const int r0 = static_cast<int>(r0d), r1 = static_cast<int>(r1d);
@@ -173,19 +176,19 @@ TemplateBank::TemplateBank(const HandModel& hand, double resolution_m)
     : hand_(hand), resolution_m_(resolution_m), radius_px_(0) {
   if (!std::isfinite(resolution_m) || resolution_m <= 0) {
     throw std::invalid_argument(
-        "graspability::TemplateBank: resolution_m must be a positive finite number of metres per cell, got " +
+        "graspability::TemplateBank: resolution_m must be a positive finite number of metres per "
+        "cell, got " +
         std::to_string(resolution_m));
   }
   const double radius_cells = hand_.maxRadius_m() / resolution_m;
   const double max_radius_px = (kMaxTemplateSide_px - 1) / 2;  // 2R + 1 <= 4097
   if (!std::isfinite(radius_cells) || std::ceil(radius_cells) + 1 > max_radius_px) {
     const double side = 2 * (std::ceil(radius_cells) + 1) + 1;
-    throw std::invalid_argument("graspability::TemplateBank: templates of this hand (radius " +
-                                std::to_string(hand_.maxRadius_m()) + " m) at resolution " +
-                                std::to_string(resolution_m) + " m/cell would be " +
-                                std::to_string(side) + " px on a side; the limit is " +
-                                std::to_string(kMaxTemplateSide_px) +
-                                " px (use a coarser resolution or a smaller hand)");
+    throw std::invalid_argument(
+        "graspability::TemplateBank: templates of this hand (radius " +
+        std::to_string(hand_.maxRadius_m()) + " m) at resolution " + std::to_string(resolution_m) +
+        " m/cell would be " + std::to_string(side) + " px on a side; the limit is " +
+        std::to_string(kMaxTemplateSide_px) + " px (use a coarser resolution or a smaller hand)");
   }
   radius_px_ = static_cast<int>(std::ceil(radius_cells)) + 1;
 }
@@ -198,9 +201,10 @@ TemplatePair TemplateBank::render(const HandState& state) const {
 
 void TemplateBank::render(const HandState& state, cv::Mat& contact, cv::Mat& collision) const {
   if (!std::isfinite(state.opening_width_m) || !std::isfinite(state.angle_rad)) {
-    throw std::invalid_argument("graspability::TemplateBank::render: state must be finite, got d = " +
-                                std::to_string(state.opening_width_m) +
-                                " m, θ = " + std::to_string(state.angle_rad) + " rad");
+    throw std::invalid_argument(
+        "graspability::TemplateBank::render: state must be finite, got d = " +
+        std::to_string(state.opening_width_m) + " m, θ = " + std::to_string(state.angle_rad) +
+        " rad");
   }
   const int n = size_px();
   contact.create(n, n, CV_32FC1);
@@ -214,7 +218,8 @@ void TemplateBank::render(const HandState& state, cv::Mat& contact, cv::Mat& col
     return p;
   };
   rasterizePolygon(toPixels(hand_.contactPolygon(state)), contact);
-  for (const auto& finger : hand_.fingerPolygons(state)) rasterizePolygon(toPixels(finger), collision);
+  for (const auto& finger : hand_.fingerPolygons(state))
+    rasterizePolygon(toPixels(finger), collision);
 }
 
 }  // namespace graspability

@@ -34,7 +34,8 @@ struct Fixture {
     fit = makeEngine(Method::EigenFit, hand, 0.002);
     SearchParams p;
     const auto levels = makeLevels(map, hand, p);
-    masks.push_back(makeLevelMasks(map, levels.front(), hand.insertionDepth_m(), exact->padPx(), true));
+    masks.push_back(
+        makeLevelMasks(map, levels.front(), hand.insertionDepth_m(), exact->padPx(), true));
   }
 };
 Fixture& fx() {
@@ -45,29 +46,33 @@ Fixture& fx() {
 void BM_LevelMasks(benchmark::State& st) {
   auto& f = fx();
   for (auto _ : st)
-    benchmark::DoNotOptimize(makeLevelMasks(f.map, f.masks[0].level_m, 0.03, f.exact->padPx(), true));
+    benchmark::DoNotOptimize(
+        makeLevelMasks(f.map, f.masks[0].level_m, 0.03, f.exact->padPx(), true));
 }
 BENCHMARK(BM_LevelMasks)->Unit(benchmark::kMillisecond);
 
 void responsesOf(benchmark::State& st, ResponseEngine& e) {
   e.setLevels(fx().masks);
   const HandState s{0.037, 33 * kDeg};
-  for (auto _ : st) e.responses(s, [](int, const cv::Mat& t, const cv::Mat&) { benchmark::DoNotOptimize(t.data); });
+  for (auto _ : st)
+    e.responses(s, [](int, const cv::Mat& t, const cv::Mat&) { benchmark::DoNotOptimize(t.data); });
 }
 void BM_ExactResponsesOneState(benchmark::State& st) { responsesOf(st, *fx().exact); }
 void BM_EigenFitResponsesOneState(benchmark::State& st) { responsesOf(st, *fx().fit); }
 BENCHMARK(BM_ExactResponsesOneState)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_EigenFitResponsesOneState)->Unit(benchmark::kMillisecond);
 
-// A batch of states (16 unless the argument says otherwise) through responsesBatch(): one GEMM per matrix for the eigen
-// engine, 16 × 2 inverse FFTs for the exact engine (its default batch).
+// A batch of states (16 unless the argument says otherwise) through responsesBatch(): one GEMM per
+// matrix for the eigen engine, 16 × 2 inverse FFTs for the exact engine (its default batch).
 void batchOf(benchmark::State& st, ResponseEngine& e) {
   e.setLevels(fx().masks);
   std::vector<HandState> states;
-  for (int i = 0; i < st.range(0); ++i) states.push_back({0.02 + 0.04 * (i % 17) / 16.0, (5.0 + 11.0 * i) * kDeg});
+  for (int i = 0; i < st.range(0); ++i)
+    states.push_back({0.02 + 0.04 * (i % 17) / 16.0, (5.0 + 11.0 * i) * kDeg});
   for (auto _ : st) {
-    e.responsesBatch(states.data(), static_cast<int>(states.size()),
-                     [](int, int, const cv::Mat& t, const cv::Mat&) { benchmark::DoNotOptimize(t.data); });
+    e.responsesBatch(
+        states.data(), static_cast<int>(states.size()),
+        [](int, int, const cv::Mat& t, const cv::Mat&) { benchmark::DoNotOptimize(t.data); });
   }
 }
 void BM_ExactResponsesBatch(benchmark::State& st) { batchOf(st, *fx().exact); }
@@ -87,8 +92,9 @@ void angleGroupOf(benchmark::State& st, ResponseEngine& e) {
   std::vector<HandState> states;
   for (double d = 0.02; d <= 0.0601; d += 0.01) states.push_back({d, 33 * kDeg});
   for (auto _ : st) {
-    e.responsesBatch(states.data(), static_cast<int>(states.size()),
-                     [](int, int, const cv::Mat& t, const cv::Mat&) { benchmark::DoNotOptimize(t.data); });
+    e.responsesBatch(
+        states.data(), static_cast<int>(states.size()),
+        [](int, int, const cv::Mat& t, const cv::Mat&) { benchmark::DoNotOptimize(t.data); });
   }
 }
 void BM_ExactFftAngleGroup(benchmark::State& st) { angleGroupOf(st, *fx().exact); }
@@ -119,7 +125,8 @@ void BM_RefineTop6(benchmark::State& st) {
   const auto states = makeStateGrid(f.hand, 0.01, 10 * kDeg);
   const auto coarse = evaluateGraspability(f.map, f.hand, states, *f.fit, p);
   RefineParams rp;
-  for (auto _ : st) benchmark::DoNotOptimize(refineCandidates(f.map, f.hand, coarse, *f.fit, p, rp));
+  for (auto _ : st)
+    benchmark::DoNotOptimize(refineCandidates(f.map, f.hand, coarse, *f.fit, p, rp));
 }
 BENCHMARK(BM_RefineTop6)->Unit(benchmark::kMillisecond)->Iterations(2);
 }  // namespace

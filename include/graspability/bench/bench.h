@@ -44,17 +44,19 @@ std::vector<std::string> benchMethodNames();
 
 /// Options of runBench().
 struct BenchOptions {
-  std::vector<std::string> hands{"parallel", "three-finger"};  ///< "parallel" and/or "three-finger" (built-in hands)
-  /// State-grid resolutions: k means widths by k mm and angles by k° (coarse-to-fine: final precision).
+  std::vector<std::string> hands{
+      "parallel", "three-finger"};  ///< "parallel" and/or "three-finger" (built-in hands)
+  /// State-grid resolutions: k means widths by k mm and angles by k° (coarse-to-fine: final
+  /// precision).
   std::vector<int> resolutions{10, 5, 2, 1};
   std::vector<std::string> methods = benchMethodNames();
-  int repeats = 3;                  ///< timed runs per (capture, hand, resolution, method); median reported
-  double cell_m = 0.002;            ///< height-map cell size, metres
-  int threads = 0;                  ///< 0 = all hardware threads
-  int max_levels = 12;              ///< SearchParams::max_levels
-  double stop_score = 0.0;          ///< SearchParams::stop_score (0 = search every level)
-  int coarse_step = 10;             ///< coarse-to-fine: coarse grid, mm and degrees
-  int refine_candidates = 6;        ///< coarse-to-fine: candidates refined
+  int repeats = 3;          ///< timed runs per (capture, hand, resolution, method); median reported
+  double cell_m = 0.002;    ///< height-map cell size, metres
+  int threads = 0;          ///< 0 = all hardware threads
+  int max_levels = 12;      ///< SearchParams::max_levels
+  double stop_score = 0.0;  ///< SearchParams::stop_score (0 = search every level)
+  int coarse_step = 10;     ///< coarse-to-fine: coarse grid, mm and degrees
+  int refine_candidates = 6;  ///< coarse-to-fine: candidates refined
   /// Cumulative contribution ratio of the eigen banks of eigen-linear and
   /// eigen-fit, (0, 1]; 0 = the bank's default (defaultContributionRatio()).
   double contribution_ratio = 0.0;
@@ -65,11 +67,11 @@ struct BenchOptions {
   /// 1 mm / 1°. "exact" (the FFT engine, the paper's) or "exact-box" (detect's
   /// exact engine: box sums for rectangle hands, else the FFT engine).
   std::string reference_method = "exact";
-  std::string cache_dir;            ///< reference grasps are cached here ("" = no cache)
+  std::string cache_dir;  ///< reference grasps are cached here ("" = no cache)
   /// The tie-aware error: the reference's grasps within this fraction of its
   /// best score count as equally right (tieAwareError_m()).
   double tie_ratio = 0.05;
-  int ranked_grasps = 10;           ///< grasps each run ranks (top-K)
+  int ranked_grasps = 10;  ///< grasps each run ranks (top-K)
   /// The most reference grasps a run ranks and its cache holds.
   static constexpr int kMaxReferenceGrasps = 100000;
   /// Grasps the reference ranks without suppression (its best candidates, up
@@ -82,20 +84,21 @@ struct BenchOptions {
 /// One row: median over the repeats of one configuration on one capture.
 struct BenchRow {
   std::string capture, hand, method;
-  int resolution = 0;        ///< mm and degrees
-  int states = 0;            ///< states on the grid evaluated (coarse grid for coarse-to-fine)
+  int resolution = 0;  ///< mm and degrees
+  int states = 0;      ///< states on the grid evaluated (coarse grid for coarse-to-fine)
   int map_cols = 0, map_rows = 0;
   bool unknown_is_free = false;
-  double total_ms = 0;       ///< median end-to-end time (height map, search, ranking with 3D check)
-  double search_ms = 0;      ///< median time of evaluateGraspability (+ refinement)
-  double setup_ms = 0;       ///< engine construction (bank build), once per hand and method, not in total_ms
-  bool found = false;        ///< a grasp was detected
-  double score = 0;          ///< G of the detected grasp
-  double error_mm = -1;      ///< eq. 13 against the reference, mm (−1: no grasp or no reference)
+  double total_ms = 0;   ///< median end-to-end time (height map, search, ranking with 3D check)
+  double search_ms = 0;  ///< median time of evaluateGraspability (+ refinement)
+  double setup_ms =
+      0;  ///< engine construction (bank build), once per hand and method, not in total_ms
+  bool found = false;    ///< a grasp was detected
+  double score = 0;      ///< G of the detected grasp
+  double error_mm = -1;  ///< eq. 13 against the reference, mm (−1: no grasp or no reference)
   /// eq. 13 against the nearest of the reference's near-ties (tieAwareError_m()), mm (−1: none).
   double tie_error_mm = -1;
-  int reference_ranked = 0;    ///< grasps the reference ranked (0: no reference grasp)
-  int reference_near_ties = 0; ///< of those, the ones within the tie ratio of its best
+  int reference_ranked = 0;     ///< grasps the reference ranked (0: no reference grasp)
+  int reference_near_ties = 0;  ///< of those, the ones within the tie ratio of its best
   /// 100 × (score / the reference's best score − 1): > 0 when this run's grasp
   /// has a higher G than the reference's grid reaches (NaN: no grasp or no reference).
   double score_vs_reference_pct = std::numeric_limits<double>::quiet_NaN();
@@ -118,7 +121,7 @@ struct BenchReport {
   double cell_m = 0;
   std::string reference_method = "exact";  ///< BenchOptions::reference_method of the run
   int reference_grasps = 0;                ///< BenchOptions::reference_grasps of the run
-  std::string command;       ///< command line (set by the caller)
+  std::string command;                     ///< command line (set by the caller)
   std::vector<BenchRow> rows;
 };
 

@@ -22,6 +22,7 @@ namespace graspability::detail {
 #define GRASPABILITY_DETAIL_IS_SAME(T) std::is_same_v<PointT, T> ||
 /// True if the library holds the instantiations for PointT.
 template <typename PointT>
-inline constexpr bool kPrecompiledPoint = GRASPABILITY_PRECOMPILED_POINT_TYPES(GRASPABILITY_DETAIL_IS_SAME) false;
+inline constexpr bool kPrecompiledPoint =
+    GRASPABILITY_PRECOMPILED_POINT_TYPES(GRASPABILITY_DETAIL_IS_SAME) false;
 #undef GRASPABILITY_DETAIL_IS_SAME
 }  // namespace graspability::detail

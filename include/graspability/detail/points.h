@@ -20,8 +20,9 @@ constexpr double kMaxCoordinateM = 1e6;
 
 /// A usable point: finite, and no coordinate beyond kMaxCoordinateM.
 inline bool usableXYZ(double x, double y, double z) {
-  return std::isfinite(x) && std::isfinite(y) && std::isfinite(z) && std::abs(x) <= kMaxCoordinateM &&
-         std::abs(y) <= kMaxCoordinateM && std::abs(z) <= kMaxCoordinateM;
+  return std::isfinite(x) && std::isfinite(y) && std::isfinite(z) &&
+         std::abs(x) <= kMaxCoordinateM && std::abs(y) <= kMaxCoordinateM &&
+         std::abs(z) <= kMaxCoordinateM;
 }
 
 /// usableXYZ() of a PCL point.

@@ -18,7 +18,7 @@ namespace graspability {
 
 /// Options for building a bank.
 struct EigenBankOptions {
-  double resolution_m = 0.002;        ///< cell size of the templates, metres
+  double resolution_m = 0.002;  ///< cell size of the templates, metres
   /// Training grid step in d (paper: 5 mm), metres. Shrunk to the nearest step
   /// that divides the hand's opening range (so the grid ends on openingMax).
   double width_step_m = 0.005;
@@ -26,8 +26,8 @@ struct EigenBankOptions {
   /// that divides the hand's symmetry period (the grid is periodic).
   double angle_step_rad = 0.0872664626;
   /// Keep the smallest N with Σ_{i≤N} s_i / Σ s_i >= ratio (per matrix), ratio in (0, 1].
-  double contribution_ratio = 0.0;    ///< 0: defaultContributionRatio(hand type)
-  int eigen_count = 0;                ///< > 0: keep exactly this many per matrix (overrides the ratio)
+  double contribution_ratio = 0.0;  ///< 0: defaultContributionRatio(hand type)
+  int eigen_count = 0;  ///< > 0: keep exactly this many per matrix (overrides the ratio)
 };
 
 /// The two template matrices of a hand.
@@ -35,9 +35,11 @@ enum class TemplateMatrix { Contact, Collision };
 
 /// One decomposed matrix (contact or collision).
 struct EigenSet {
-  Eigen::MatrixXf templates;      ///< U' : pixels × N, columns are the eigen templates u_i (row-major S×S images)
-  Eigen::MatrixXf delta;          ///< S'V'ᵀ : N × F, the eigenfunctions on the training grid
-  Eigen::VectorXf singular_values;///< all singular values s_i, descending (min(pixels, F) of them)
+  Eigen::MatrixXf
+      templates;  ///< U' : pixels × N, columns are the eigen templates u_i (row-major S×S images)
+  Eigen::MatrixXf delta;  ///< S'V'ᵀ : N × F, the eigenfunctions on the training grid
+  Eigen::VectorXf
+      singular_values;  ///< all singular values s_i, descending (min(pixels, F) of them)
   int count() const { return static_cast<int>(templates.cols()); }  ///< N, eigen templates kept
 };
 
@@ -69,9 +71,9 @@ class EigenBank {
   const HandModel& hand() const { return hand_; }        ///< the hand the bank was built for
   double resolution_m() const { return resolution_m_; }  ///< metres per template pixel
   int radius_px() const { return radius_px_; }           ///< R: the hand centre is pixel (R, R)
-  int size_px() const { return 2 * radius_px_ + 1; }  ///< S, side of the eigen templates, pixels
+  int size_px() const { return 2 * radius_px_ + 1; }     ///< S, side of the eigen templates, pixels
   const TrainingGrid& grid() const { return grid_; }     ///< training grid (d metres, θ radians)
-  const EigenSet& contact() const { return contact_; }      ///< decomposition of M_t
+  const EigenSet& contact() const { return contact_; }   ///< decomposition of M_t
   const EigenSet& collision() const { return collision_; }  ///< decomposition of M_c
   /// contact() or collision().
   const EigenSet& set(TemplateMatrix which) const {

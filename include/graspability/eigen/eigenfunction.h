@@ -13,8 +13,8 @@ namespace graspability {
 
 /// How δ_i(d, θ) is evaluated between training states.
 enum class EigenfunctionKind {
-  Grid,       ///< nearest training state (exact on the grid)
-  Bilinear,   ///< linear in d, periodic-linear in θ
+  Grid,      ///< nearest training state (exact on the grid)
+  Bilinear,  ///< linear in d, periodic-linear in θ
   Continuous  ///< γ_i = Σ_j Σ_k α_jk P_j(d̂) cos(2πkθ/P) + β_jk P_j(d̂) sin(2πkθ/P), d̂ ∈ [−1, 1]
 };
 
@@ -37,13 +37,15 @@ struct TrainingGrid {
   int n_angles = 0;
   double period_rad = 0;  ///< symmetry period P of the hand
   int states() const { return n_widths * n_angles; }
-  double widthMax_m() const { return width_min_m + (n_widths - 1) * width_step_m; }  ///< last width, m
-  double width_m(int a) const { return width_min_m + a * width_step_m; }             ///< d_a, m
-  double angle_rad(int b) const { return b * angle_step_rad; }                      ///< θ_b, rad
+  double widthMax_m() const {
+    return width_min_m + (n_widths - 1) * width_step_m;
+  }                                                                       ///< last width, m
+  double width_m(int a) const { return width_min_m + a * width_step_m; }  ///< d_a, m
+  double angle_rad(int b) const { return b * angle_step_rad; }            ///< θ_b, rad
   bool operator==(const TrainingGrid& o) const {
     return width_min_m == o.width_min_m && width_step_m == o.width_step_m &&
-           n_widths == o.n_widths && angle_step_rad == o.angle_step_rad &&
-           n_angles == o.n_angles && period_rad == o.period_rad;
+           n_widths == o.n_widths && angle_step_rad == o.angle_step_rad && n_angles == o.n_angles &&
+           period_rad == o.period_rad;
   }
   bool operator!=(const TrainingGrid& o) const { return !(*this == o); }
 };
@@ -88,11 +90,8 @@ class EigenfunctionModel {
 /// of the continuous fit over all N × F training values (0 for the other kinds).
 /// @throws std::invalid_argument for a bad grid, delta.cols() != grid.states(),
 ///         non-finite values, or an underdetermined fit (message names J, K and the grid).
-std::unique_ptr<EigenfunctionModel> makeEigenfunctionModel(EigenfunctionKind kind,
-                                                           const Eigen::MatrixXf& delta,
-                                                           const TrainingGrid& grid,
-                                                           int fit_order_j = kAutoFitOrder,
-                                                           int fit_order_k = kAutoFitOrder,
-                                                           double* fit_rms = nullptr);
+std::unique_ptr<EigenfunctionModel> makeEigenfunctionModel(
+    EigenfunctionKind kind, const Eigen::MatrixXf& delta, const TrainingGrid& grid,
+    int fit_order_j = kAutoFitOrder, int fit_order_k = kAutoFitOrder, double* fit_rms = nullptr);
 
 }  // namespace graspability

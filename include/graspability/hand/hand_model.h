@@ -35,9 +35,9 @@ struct HandState {
 /// (inner) face. At opening d the finger frame's origin sits at distance d/2
 /// from the hand centre along `direction_rad`.
 struct Finger {
-  double direction_rad = 0.0;   ///< outward direction of motion in the hand frame, radians
-  Polygon2d polygon_m;          ///< cross-section in the finger frame (x >= 0 is outside the gap), metres
-  double contact_breadth_m = 0; ///< length of the contact edge on x = 0, centred on y = 0, metres
+  double direction_rad = 0.0;  ///< outward direction of motion in the hand frame, radians
+  Polygon2d polygon_m;  ///< cross-section in the finger frame (x >= 0 is outside the gap), metres
+  double contact_breadth_m = 0;  ///< length of the contact edge on x = 0, centred on y = 0, metres
 };
 
 /// The kinds of hands this module knows.
@@ -65,9 +65,8 @@ class HandModel {
   /// Each finger is a `finger_width_m` (radial) × `finger_breadth_m` (tangential)
   /// rectangle; all lengths in metres as for parallel().
   /// @throws std::invalid_argument as for parallel().
-  static HandModel threeFinger(double finger_width_m, double finger_breadth_m,
-                               double opening_min_m, double opening_max_m,
-                               double insertion_depth_m);
+  static HandModel threeFinger(double finger_width_m, double finger_breadth_m, double opening_min_m,
+                               double opening_max_m, double insertion_depth_m);
 
   /// User-defined hand from finger polygons (metres, finger frames; see
   /// Finger). `symmetry_period_rad` is the smallest rotation that maps the hand
@@ -108,23 +107,26 @@ class HandModel {
   std::string typeName() const;
   /// The fingers, each in its own finger frame (metres; see Finger).
   const std::vector<Finger>& fingers() const { return fingers_; }
-  double openingMin_m() const { return opening_min_m_; }        ///< smallest opening, m
-  double openingMax_m() const { return opening_max_m_; }        ///< largest opening, m
-  double insertionDepth_m() const { return insertion_depth_m_; } ///< w: how far fingertips go below the level h, m
+  double openingMin_m() const { return opening_min_m_; }  ///< smallest opening, m
+  double openingMax_m() const { return opening_max_m_; }  ///< largest opening, m
+  double insertionDepth_m() const {
+    return insertion_depth_m_;
+  }  ///< w: how far fingertips go below the level h, m
   /// Least depth of the fingers below the grasp level h that still grips,
   /// metres (0 < value <= w). Near a support surface the fingertips may stop
   /// short of w (they stop above the floor), down to this depth; parts lower
   /// than it cannot be grasped from the floor. Default min(w, 10 mm); hand-file
   /// key `min_grip_depth_mm`.
   double minGripDepth_m() const {
-    return min_grip_depth_m_ > 0 ? min_grip_depth_m_ : std::min(insertion_depth_m_, kDefaultMinGripDepth_m);
+    return min_grip_depth_m_ > 0 ? min_grip_depth_m_
+                                 : std::min(insertion_depth_m_, kDefaultMinGripDepth_m);
   }
   /// A copy with minGripDepth_m() = `depth_m` (metres, in (0, w]); 0 restores the default.
   /// @throws std::invalid_argument for a value outside (0, w] other than 0.
   HandModel withMinGripDepth(double depth_m) const;
   /// Default of minGripDepth_m() before clamping to w, metres.
   static constexpr double kDefaultMinGripDepth_m = 0.010;
-  double symmetryPeriod_rad() const { return symmetry_period_rad_; } ///< P: π, 2π/3, or user value
+  double symmetryPeriod_rad() const { return symmetry_period_rad_; }  ///< P: π, 2π/3, or user value
   /// Finger width (radial thickness) of a built-in hand; for polygon hands the
   /// largest radial extent of any finger polygon. Metres.
   double fingerWidth_m() const { return finger_width_m_; }
@@ -170,8 +172,8 @@ class HandModel {
 /// Signed area of a polygon (positive when counter-clockwise), m².
 double polygonArea(const Polygon2d& polygon);
 
-/// A parallel hand like the paper's: 10 mm fingers, 20 mm breadth, 20–60 mm opening, 30 mm insertion
-/// (HandModel::parallel(0.010, 0.020, 0.020, 0.060, 0.030), metres).
+/// A parallel hand like the paper's: 10 mm fingers, 20 mm breadth, 20–60 mm opening, 30 mm
+/// insertion (HandModel::parallel(0.010, 0.020, 0.020, 0.060, 0.030), metres).
 HandModel defaultParallelHand();
 
 }  // namespace graspability

@@ -47,22 +47,21 @@ struct ContainerInfo {
   /// Outline of the floor (container interior) in height-map cell coordinates
   /// (col, row), convex, counter-clockwise. Empty without a container.
   std::vector<Eigen::Vector2d> floor_outline_cells;
-  int wall_cells = 0;            ///< known cells outside the floor, above it by min_wall_height_m
-  double wall_height_m = 0;      ///< 90th percentile height of the wall cells above the floor, metres
-  int container_cells = 0;       ///< cells labelled kBackgroundContainer
-  std::string summary() const;   ///< one line for logs
+  int wall_cells = 0;        ///< known cells outside the floor, above it by min_wall_height_m
+  double wall_height_m = 0;  ///< 90th percentile height of the wall cells above the floor, metres
+  int container_cells = 0;   ///< cells labelled kBackgroundContainer
+  std::string summary() const;  ///< one line for logs
 };
 
 /// Finds the support plane of `map` (RANSAC over the known cells, scoring
 /// cells on the plane against cells below it, so that the floor wins over a
 /// box top) and, when it is the bottom of the scene, refines it to a quadric
 /// surface (floors sag) and writes map.support_m: its height under every
-/// cell, raised by the floor's ripple. Then traces the floor: the largest connected region of cells on the
-/// plane, its convex outline, and the known cells outside it rising above the
-/// plane (walls, rim). With walls along enough of the outline, a container is
-/// reported and, if `label_container`, every cell outside the outline is
-/// labelled kBackgroundContainer in map.background (obstacle, never contact).
-/// Deterministic (fixed RANSAC seed).
+/// cell, raised by the floor's ripple. Then traces the floor: the largest connected region of cells
+/// on the plane, its convex outline, and the known cells outside it rising above the plane (walls,
+/// rim). With walls along enough of the outline, a container is reported and, if `label_container`,
+/// every cell outside the outline is labelled kBackgroundContainer in map.background (obstacle,
+/// never contact). Deterministic (fixed RANSAC seed).
 /// @throws std::invalid_argument for bad parameters.
 ContainerInfo detectSupportAndContainer(HeightMap& map, const ContainerParams& params = {},
                                         bool label_container = true);

@@ -18,13 +18,15 @@ namespace graspability {
 /// Cell (col, row) covers u ∈ [u_min_m + col·res, u_min_m + (col+1)·res) and
 /// likewise for v and rows. axis_u × axis_v = approach (right-handed).
 struct HeightMapFrame {
-  Eigen::Vector3d approach{0, 0, 1};  ///< unit approach axis a (gripper moves along +a), camera frame
-  Eigen::Vector3d axis_u{1, 0, 0};    ///< unit in-plane axis along columns
-  Eigen::Vector3d axis_v{0, 1, 0};    ///< unit in-plane axis along rows
-  double u_min_m = 0.0;               ///< u of the left edge of column 0, metres
-  double v_min_m = 0.0;               ///< v of the top edge of row 0, metres
-  double height_offset_m = 0.0;       ///< subtracted from −p·a so that heights are near 0 at the lowest point
-  double resolution_m = 0.002;        ///< cell size, metres per cell
+  Eigen::Vector3d approach{0, 0,
+                           1};      ///< unit approach axis a (gripper moves along +a), camera frame
+  Eigen::Vector3d axis_u{1, 0, 0};  ///< unit in-plane axis along columns
+  Eigen::Vector3d axis_v{0, 1, 0};  ///< unit in-plane axis along rows
+  double u_min_m = 0.0;             ///< u of the left edge of column 0, metres
+  double v_min_m = 0.0;             ///< v of the top edge of row 0, metres
+  double height_offset_m =
+      0.0;  ///< subtracted from −p·a so that heights are near 0 at the lowest point
+  double resolution_m = 0.002;  ///< cell size, metres per cell
 
   /// Camera-frame point at continuous cell coordinates (col, row) — cell centres
   /// are at integer + 0.5 — and height `height_m`.

@@ -16,10 +16,10 @@ namespace graspability {
 
 /// Parameters of the projection. Lengths in metres.
 struct HeightMapParams {
-  double resolution_m = 0.002;        ///< cell size (m per cell), > 0
-  Eigen::Vector3d approach{0, 0, 1};  ///< approach axis in the camera frame (normalised on use)
-  int fill_holes_px = 0;              ///< see fillSmallHoles(); 0 = off
-  std::size_t max_cells = 50'000'000; ///< refuse maps larger than this (checked before allocating)
+  double resolution_m = 0.002;         ///< cell size (m per cell), > 0
+  Eigen::Vector3d approach{0, 0, 1};   ///< approach axis in the camera frame (normalised on use)
+  int fill_holes_px = 0;               ///< see fillSmallHoles(); 0 = off
+  std::size_t max_cells = 50'000'000;  ///< refuse maps larger than this (checked before allocating)
 };
 
 /// Projects the finite points of `cloud` (restricted to `indices` when not
@@ -96,15 +96,15 @@ namespace graspability {
 // Precompiled in the library (src/height_map/height_map_projection.cpp). For another point
 // type, define PCL_NO_PRECOMPILE or GRASPABILITY_NO_PRECOMPILE, or include
 // impl/height_map_projection.hpp.
-#define GRASPABILITY_DECLARE_PROJECTION(T)                                                      \
-  extern template HeightMap projectHeightMap<T>(const pcl::PointCloud<T>&, const pcl::Indices*, \
-                                                const HeightMapParams&);                        \
-  extern template HeightMap projectIntoFrame<T>(const pcl::PointCloud<T>&, const HeightMap&,     \
-                                                const pcl::Indices*);                           \
+#define GRASPABILITY_DECLARE_PROJECTION(T)                                                        \
+  extern template HeightMap projectHeightMap<T>(const pcl::PointCloud<T>&, const pcl::Indices*,   \
+                                                const HeightMapParams&);                          \
+  extern template HeightMap projectIntoFrame<T>(const pcl::PointCloud<T>&, const HeightMap&,      \
+                                                const pcl::Indices*);                             \
   extern template std::vector<Eigen::Vector3f> detail::usablePoints<T>(const pcl::PointCloud<T>&, \
-                                                                       const pcl::Indices*);    \
-  extern template Eigen::Vector3d estimateSupportApproach<T>(const pcl::PointCloud<T>&,         \
-                                                             const pcl::Indices*, double, double*);
+                                                                       const pcl::Indices*);      \
+  extern template Eigen::Vector3d estimateSupportApproach<T>(                                     \
+      const pcl::PointCloud<T>&, const pcl::Indices*, double, double*);
 GRASPABILITY_PRECOMPILED_POINT_TYPES(GRASPABILITY_DECLARE_PROJECTION)
 #undef GRASPABILITY_DECLARE_PROJECTION
 }  // namespace graspability

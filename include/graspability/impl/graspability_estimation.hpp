@@ -47,12 +47,12 @@ struct SceneBounds {
 /// Counts of one compute() for the diagnosis when no grasp is found.
 struct NoGraspReport {
   EvaluationStats search;
-  std::size_t candidates = 0;        ///< peaks of the search (after refinement)
-  std::size_t dropped_grip = 0;      ///< fingers would not reach the minimum grip depth
-  std::size_t dropped_centre = 0;    ///< centre off the mask / on a container wall
-  int rejected_3d = 0;               ///< removed by the 3D check
-  double unknown_fraction = 0;       ///< unknown cells / all cells of the map
-  bool fixed_approach = true;        ///< approach given (not the support normal)
+  std::size_t candidates = 0;      ///< peaks of the search (after refinement)
+  std::size_t dropped_grip = 0;    ///< fingers would not reach the minimum grip depth
+  std::size_t dropped_centre = 0;  ///< centre off the mask / on a container wall
+  int rejected_3d = 0;             ///< removed by the 3D check
+  double unknown_fraction = 0;     ///< unknown cells / all cells of the map
+  bool fixed_approach = true;      ///< approach given (not the support normal)
 };
 /// One paragraph: which stage removed the candidates and the likely fix.
 std::string diagnoseNoGrasp(const NoGraspReport& report, const HeightMap& map,
@@ -63,7 +63,8 @@ std::string checkSceneScale(const SceneBounds& bounds, const HandModel& hand,
 }  // namespace detail
 
 /// How to raise the work budget, named in the refusal message.
-constexpr const char* kBudgetKnobs = "setMaxWork() / setMaxMemory() (CLI: --max-work, --max-memory-mb)";
+constexpr const char* kBudgetKnobs =
+    "setMaxWork() / setMaxMemory() (CLI: --max-work, --max-memory-mb)";
 
 template <typename PointT>
 GraspabilityEstimation<PointT>::GraspabilityEstimation() : hand_(defaultParallelHand()) {}
@@ -71,8 +72,9 @@ GraspabilityEstimation<PointT>::GraspabilityEstimation() : hand_(defaultParallel
 template <typename PointT>
 void GraspabilityEstimation<PointT>::setMaxWork(double max_cell_evaluations) {
   if (!limits::kMaxWork.contains(max_cell_evaluations))
-    detail::throwSetterError("setMaxWork", "work budget " + std::to_string(max_cell_evaluations) +
-                                               " cell-evaluations must be >= 1 (infinity: no limit)");
+    detail::throwSetterError("setMaxWork",
+                             "work budget " + std::to_string(max_cell_evaluations) +
+                                 " cell-evaluations must be >= 1 (infinity: no limit)");
   max_work_ = max_cell_evaluations;
 }
 
@@ -106,8 +108,8 @@ void GraspabilityEstimation<PointT>::setApproachAxis(const Eigen::Vector3d& appr
 template <typename PointT>
 void GraspabilityEstimation<PointT>::setFillHoles(int max_hole_px) {
   if (!limits::kFillHoles_px.contains(max_hole_px))
-    detail::throwSetterError("setFillHoles", "hole filling passes " + std::to_string(max_hole_px) +
-                                                 " outside [0, 50]");
+    detail::throwSetterError(
+        "setFillHoles", "hole filling passes " + std::to_string(max_hole_px) + " outside [0, 50]");
   map_params_.fill_holes_px = max_hole_px;
 }
 
@@ -152,9 +154,9 @@ template <typename PointT>
 void GraspabilityEstimation<PointT>::setBackgroundCloud(PointCloudConstPtr background,
                                                         double tolerance_m) {
   if (!limits::kBackgroundTolerance_m.contains(tolerance_m))
-    detail::throwSetterError("setBackgroundCloud", "background tolerance " +
-                                                       std::to_string(tolerance_m) +
-                                                       " m outside [0, 0.1] m");
+    detail::throwSetterError(
+        "setBackgroundCloud",
+        "background tolerance " + std::to_string(tolerance_m) + " m outside [0, 0.1] m");
   background_ = background;
   background_tolerance_m_ = tolerance_m;
 }
@@ -193,14 +195,16 @@ bool GraspabilityEstimation<PointT>::checkInput(const pcl::Indices*& roi) {
 }
 
 template <typename PointT>
-typename GraspabilityEstimation<PointT>::SceneCheck
-GraspabilityEstimation<PointT>::checkScene(const pcl::Indices* roi) {
+typename GraspabilityEstimation<PointT>::SceneCheck GraspabilityEstimation<PointT>::checkScene(
+    const pcl::Indices* roi) {
   detail::SceneBounds bounds;
   detail::forEachUsablePoint(*input_, roi, "GraspabilityEstimation::compute",
                              [&](const PointT& p) { bounds.add(p.x, p.y, p.z); });
   if (bounds.points == 0) {
-    PCL_WARN("[graspability::GraspabilityEstimation::compute] The input has no usable point%s "
-             "(finite, every coordinate within 1e6 m); no grasp.\n", roi ? " in the region of interest" : "");
+    PCL_WARN(
+        "[graspability::GraspabilityEstimation::compute] The input has no usable point%s "
+        "(finite, every coordinate within 1e6 m); no grasp.\n",
+        roi ? " in the region of interest" : "");
     return SceneCheck::Empty;
   }
   const std::string scale_problem = detail::checkSceneScale(bounds, hand_, map_params_);
@@ -272,12 +276,14 @@ bool GraspabilityEstimation<PointT>::compute(std::vector<Grasp>& grasps) {
   try {
     project(roi);
     coverage_ = measureCoverage(height_map_);  // point spacing vs cells: warn on many 1-cell gaps
-    if (const std::string gaps = sparseMapWarning(coverage_, map_params_.resolution_m); !gaps.empty())
+    if (const std::string gaps = sparseMapWarning(coverage_, map_params_.resolution_m);
+        !gaps.empty())
       PCL_WARN("[graspability::GraspabilityEstimation::compute] %s.\n", gaps.c_str());
     // Work and memory estimated before any engine or search: refused above the budget
     // (the thread count is lowered to what the memory budget allows).
-    const SearchParams search = budgetedSearchParams(height_map_, hand_, search_params_, max_work_,
-                                                     max_memory_bytes_, kBudgetKnobs, &work_estimate_);
+    const SearchParams search =
+        budgetedSearchParams(height_map_, hand_, search_params_, max_work_, max_memory_bytes_,
+                             kBudgetKnobs, &work_estimate_);
     // Every input point is an obstacle for the 3D check, also outside the region of interest.
     std::unique_ptr<GraspVerifier> verifier;
     if (verify_collisions_) {
@@ -323,8 +329,9 @@ bool GraspabilityEstimation<PointT>::compute(std::vector<Grasp>& grasps) {
       report.fixed_approach = approach_mode_ == ApproachMode::Fixed;
       diagnosis_ = detail::diagnoseNoGrasp(report, height_map_, container_, hand_, params.search,
                                            unknown_cells_);
-      PCL_WARN("[graspability::GraspabilityEstimation::compute] No collision-free grasp found: %s\n",
-               diagnosis_.c_str());
+      PCL_WARN(
+          "[graspability::GraspabilityEstimation::compute] No collision-free grasp found: %s\n",
+          diagnosis_.c_str());
     }
   } catch (const std::exception& e) {
     fail(e.what());

@@ -95,7 +95,8 @@ cv::Mat loadDepthImage(const std::string& path, double depth_scale_m_per_unit = 
 /// ((u − cx)·z/fx, (v − cy)·z/fy, z); no data (NaN, 0, negative) → NaN point.
 /// @throws std::invalid_argument for bad intrinsics (fx, fy not > 0, non-finite
 ///         values, or a known image size that differs) or a non-CV_32FC1 image.
-pcl::PointCloud<pcl::PointXYZ>::Ptr depthToCloud(const cv::Mat& depth_m, const Intrinsics& intrinsics);
+pcl::PointCloud<pcl::PointXYZ>::Ptr depthToCloud(const cv::Mat& depth_m,
+                                                 const Intrinsics& intrinsics);
 
 /// Stand-off of the virtual top-down camera of loadHeightMapImage(): a pixel at
 /// the full-scale value (255 or 65535) lies this far from it, metres.
@@ -155,7 +156,7 @@ Eigen::Isometry3d loadPose(const std::string& path);
 /// images), fitted from the cloud itself by fitImageProjection().
 struct ImageProjection {
   enum class Model { None, Pinhole, Orthographic };
-  Model model = Model::None;  ///< None: the cloud has no image (unorganized, or no fit)
+  Model model = Model::None;              ///< None: the cloud has no image (unorganized, or no fit)
   double fx = 0, fy = 0, cx = 0, cy = 0;  ///< pixels (per metre for Orthographic)
   int width = 0, height = 0;              ///< the image's size, pixels
   double rms_px = 0;                      ///< fit residual, pixels
@@ -200,18 +201,18 @@ struct DetectionRecord {
   double angle_step_rad = 0;  ///< grid angle step
   double level_step_m = 0;
   int max_levels = 0;
-  int levels_searched = 0;    ///< levels the search ran (WorkEstimate::levels)
+  int levels_searched = 0;  ///< levels the search ran (WorkEstimate::levels)
   bool refine = false;
   double refine_width_step_m = 0, refine_angle_step_rad = 0;
   double min_contact_area_m2 = 0, min_contact_ratio = 0, min_score = 0;
-  std::string unknown_cells;   ///< "shadow_ceiling", "obstacle" or "free"
-  std::string sensor_view;     ///< "perspective" or "orthographic"
-  std::string approach_mode;   ///< "fixed" or "support_plane"
+  std::string unknown_cells;  ///< "shadow_ceiling", "obstacle" or "free"
+  std::string sensor_view;    ///< "perspective" or "orthographic"
+  std::string approach_mode;  ///< "fixed" or "support_plane"
   Eigen::Vector3d approach_axis = Eigen::Vector3d::UnitZ();  ///< the axis used (cloud frame)
-  std::string container_mode;  ///< "auto" or "none"
+  std::string container_mode;                                ///< "auto" or "none"
   int top_k = 0;
   double nms_distance_m = 0;
-  int threads = 0;             ///< worker threads used
+  int threads = 0;  ///< worker threads used
 };
 
 /// Version of the JSON document graspsToJson() writes ("schema_version";
@@ -233,10 +234,8 @@ constexpr int kJsonSchemaVersion = 2;
 /// With `record`, a "parameters" block (DetectionRecord; keys with units).
 /// The document starts with "schema_version" (kJsonSchemaVersion).
 std::string graspsToJson(const std::vector<Grasp>& grasps, const HandModel& hand,
-                         const std::string& input_name,
-                         const ContainerInfo* container = nullptr,
-                         const JsonFrame* frame = nullptr,
-                         const DetectionRecord* record = nullptr);
+                         const std::string& input_name, const ContainerInfo* container = nullptr,
+                         const JsonFrame* frame = nullptr, const DetectionRecord* record = nullptr);
 
 /// Overlay on the input's own image view (an organized cloud with an image
 /// projection): its depth in grey (near = bright, no data black), each grasp's

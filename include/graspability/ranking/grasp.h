@@ -81,7 +81,7 @@ Grasp backProject(const Candidate& candidate, const HeightMap& map, const HandMo
 
 /// Parameters of the final ranking.
 struct RankingParams {
-  int top_k = 10;                 ///< grasps returned at most
+  int top_k = 10;  ///< grasps returned at most
   /// Two candidates closer than this (centre distance, metres) are the same
   /// grasp; the weaker is suppressed. <= 0: automatic = half the smallest opening.
   double nms_distance_m = 0.0;

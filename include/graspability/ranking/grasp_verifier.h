@@ -18,7 +18,7 @@ namespace graspability {
 /// Result of checking one grasp.
 struct GraspCheck {
   int finger_points = 0;  ///< input points inside a finger volume above the fingertips
-  int gap_points = 0;     ///< input points between the fingers (contact region), above the fingertips
+  int gap_points = 0;  ///< input points between the fingers (contact region), above the fingertips
   /// True when no input point lies in a finger volume.
   bool collisionFree() const { return finger_points == 0; }
 };

@@ -25,9 +25,11 @@ struct SearchParams {
   /// to 1 mm / 1°; the paper's exhaustive grid is 5 mm / 5° without refinement
   /// (about 2× the end-to-end time on the PhoXi bins, grasps on the same parts: README "Latency").
   double width_step_m = 0.010;
-  double angle_step_rad = 0.174532925199; ///< step of the angles over [0, symmetry period) (default 10°)
-  double level_step_m = 0.005;          ///< Δh between levels, from the top of the pile down
-  int max_levels = 100;                 ///< at most this many levels are searched (from the top of the pile to the support)
+  double angle_step_rad =
+      0.174532925199;           ///< step of the angles over [0, symmetry period) (default 10°)
+  double level_step_m = 0.005;  ///< Δh between levels, from the top of the pile down
+  int max_levels =
+      100;  ///< at most this many levels are searched (from the top of the pile to the support)
   /// Contact test (see contactBarCells()): the material above the level inside
   /// the gap between the fingers, T (its top-view area), must be at least this
   /// many square metres, and never less than half a cell. 0 is the paper's
@@ -57,25 +59,28 @@ struct SearchParams {
   /// or the lowest known height), metres: near the floor they go less than w
   /// deep, down to HandModel::minGripDepth_m(). >= 0.
   double floor_clearance_m = 0.003;
-  double min_score = 0.05;              ///< candidates need G >= min_score
+  double min_score = 0.05;  ///< candidates need G >= min_score
   /// Strongest local maxima kept per (state, level), among cells that may hold
   /// a grasp centre (isGraspTarget(): peaks on a container's rim or outside the
   /// object mask do not count).
   int max_peaks_per_map = 8;
-  /// Stop at the first level (from the top) that yields a candidate with G >= this; <= 0: search all levels.
+  /// Stop at the first level (from the top) that yields a candidate with G >= this; <= 0: search
+  /// all levels.
   double stop_score = 0.0;
-  int threads = 0;                      ///< worker threads; 0 = all hardware threads
+  int threads = 0;  ///< worker threads; 0 = all hardware threads
 };
 
 /// A peak of the graspability map G of one state at one level.
 struct Candidate {
-  double col = 0, row = 0;  ///< height-map cell coordinates of the hand centre (cell centre = integer + 0.5)
+  double col = 0,
+         row = 0;  ///< height-map cell coordinates of the hand centre (cell centre = integer + 0.5)
   HandState state;          ///< opening width and angle
   int state_index = -1;     ///< index into the state list evaluated (−1 if refined off-grid)
   int level_index = 0;      ///< 0 = top level
   double level_m = 0;       ///< h, height-map heights (metres)
   double score = 0;         ///< G in [0, 1]
-  double resolution_m = 0;  ///< cell size of the map it came from, metres (set by evaluateGraspability; used by suppressNonMaxima)
+  double resolution_m = 0;  ///< cell size of the map it came from, metres (set by
+                            ///< evaluateGraspability; used by suppressNonMaxima)
   /// How deep the fingertips go below level_m, metres: the hand's w, or less
   /// where they stop above the support (see fingertipInsertion()). 0 = w.
   double insertion_m = 0;
@@ -109,7 +114,6 @@ double contactBarCells(const SearchParams& params, double gap_area_cells, double
 std::vector<HandState> makeStateGrid(const HandModel& hand, double width_step_m,
                                      double angle_step_rad);
 
-
 /// The LevelMaskParams of a search (hand's w and grip depth, the params'
 /// clearance and unknown rule; without map.support_m no support: fixed insertion).
 LevelMaskParams levelMaskParams(const HeightMap& map, const HandModel& hand,
@@ -128,8 +132,6 @@ double fingertipInsertion(const HeightMap& map, const HandModel& hand, const Han
 /// depth. Returns how many were dropped.
 std::size_t assignFingertipInsertion(std::vector<Candidate>& candidates, const HeightMap& map,
                                      const HandModel& hand, const LevelMaskParams& params);
-
-
 
 /// σ actually used (metres) for `params.smoothing_sigma_m` and `hand`.
 double smoothingSigma_m(const SearchParams& params, const HandModel& hand);
@@ -150,12 +152,14 @@ std::vector<double> makeLevels(const HeightMap& map, const HandModel& hand,
 
 /// What one evaluateGraspability() searched (also for diagnostics when it finds nothing).
 struct EvaluationStats {
-  int levels = 0;           ///< levels makeLevels() gives for the map
+  int levels = 0;  ///< levels makeLevels() gives for the map
   /// Levels whose candidates were kept: all of them, or with stop_score > 0 the
   /// levels down to the first one whose best candidate reached it.
   int levels_searched = 0;
-  std::size_t maps_with_contact = 0;  ///< (state, level) maps where some cell passes the contact bar
-  std::size_t maps_graspable = 0;     ///< ... where some such cell is also collision-free (B not empty)
+  std::size_t maps_with_contact =
+      0;  ///< (state, level) maps where some cell passes the contact bar
+  std::size_t maps_graspable =
+      0;  ///< ... where some such cell is also collision-free (B not empty)
 };
 
 /// Runs FGE on a height map: for each level (top down) and each state, B =
@@ -163,23 +167,18 @@ struct EvaluationStats {
 /// maxima of G. G is summed over B's 1s in double and rounded to float (a
 /// candidate's score is graspabilityAt() at its cell centre, rounded to
 /// float, for the same B); a map whose 1s cannot reach min_score
-/// (n · g(0)² < min_score) is not smoothed. Returns all candidates, sorted by score (descending; ties
-/// broken by level, row, col, state index so that the result does not
-/// depend on the thread count). Contact bar: T >= contactBarCells(params,
-/// engine.contactArea(state), map resolution). Local maxima over 3×3 (a plateau gives
-/// its first cell in raster order), at cell centres. Levels go through
-/// engine.setLevels() in batches of at most engine.levelBatchSizeFor() the
-/// whole map's padded cells, as equal as their count allows (2 with
-/// stop_score > 0; the engine holds one batch at a time); with stop_score > 0
-/// the levels after the first one whose best candidate reaches it are dropped
-/// (independent of batching).
-/// An empty map or one without known cells gives no candidates.
-/// States go to the engine in blocks of min(engine.batchSize(), ⌈states/8⌉)
-/// consecutive states, or of one angle's states (in order of angle) for an
-/// engine that groupsStatesByAngle() (fixed by the states, so the result does
-/// not depend on the thread count either).
-/// `progress`, if set, is called with stage "search" and (done, total) in
-/// (state, level) pairs evaluated.
+/// (n · g(0)² < min_score) is not smoothed. Returns all candidates, sorted by score (descending;
+/// ties broken by level, row, col, state index so that the result does not depend on the thread
+/// count). Contact bar: T >= contactBarCells(params, engine.contactArea(state), map resolution).
+/// Local maxima over 3×3 (a plateau gives its first cell in raster order), at cell centres. Levels
+/// go through engine.setLevels() in batches of at most engine.levelBatchSizeFor() the whole map's
+/// padded cells, as equal as their count allows (2 with stop_score > 0; the engine holds one batch
+/// at a time); with stop_score > 0 the levels after the first one whose best candidate reaches it
+/// are dropped (independent of batching). An empty map or one without known cells gives no
+/// candidates. States go to the engine in blocks of min(engine.batchSize(), ⌈states/8⌉) consecutive
+/// states, or of one angle's states (in order of angle) for an engine that groupsStatesByAngle()
+/// (fixed by the states, so the result does not depend on the thread count either). `progress`, if
+/// set, is called with stage "search" and (done, total) in (state, level) pairs evaluated.
 /// @throws std::invalid_argument for bad parameters (message names the field).
 /// `stats`, if not null, receives what was searched (EvaluationStats).
 /// The engine's thread count is set to params.threads (ResponseEngine::setThreads()).

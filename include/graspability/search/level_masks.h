@@ -14,7 +14,8 @@ namespace graspability {
 struct LevelMasks {
   double level_m = 0;
   cv::Mat contact;    ///< O_t = [O >= h], background and unknown excluded
-  cv::Mat collision;  ///< O_c = [O >= h − w] (background cells too), unknown (and outside) per unknown_is_obstacle
+  cv::Mat collision;  ///< O_c = [O >= h − w] (background cells too), unknown (and outside) per
+                      ///< unknown_is_obstacle
 };
 
 /// How the masks of a level treat depth: the fingers go w below the level h,

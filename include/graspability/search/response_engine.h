@@ -35,8 +35,9 @@ class ResponseEngine {
   /// Calls `sink(level_index_in_batch, T, C)` for every level of the batch,
   /// with T and C of the map's size (rows × cols, CV_32F, in cells of area).
   /// Thread-safe: may be called concurrently for different states.
-  virtual void responses(const HandState& state,
-                         const std::function<void(int, const cv::Mat&, const cv::Mat&)>& sink) const = 0;
+  virtual void responses(
+      const HandState& state,
+      const std::function<void(int, const cv::Mat&, const cv::Mat&)>& sink) const = 0;
   /// Number of states responsesBatch() is fastest with for the current level
   /// batch (1: no gain from batching).
   virtual int batchSize() const { return 1; }

@@ -62,8 +62,9 @@ WorkEstimate estimateSearchWork(const HeightMap& map, const HandModel& hand,
 /// @throws std::runtime_error "the search would need ~W cell-evaluations
 ///         (S states × L levels × C cells, ~T min on 2 cores) and M GB, over the
 ///         budget of ...; use a coarser resolution/steps ... or raise <knob>".
-WorkEstimate checkWorkBudget(const HeightMap& map, const HandModel& hand, const SearchParams& params,
-                             double max_work, double max_memory_bytes, const std::string& knob);
+WorkEstimate checkWorkBudget(const HeightMap& map, const HandModel& hand,
+                             const SearchParams& params, double max_work, double max_memory_bytes,
+                             const std::string& knob);
 
 /// A copy of `params` whose thread count is the one checkWorkBudget() allows:
 /// the one-line call of GraspabilityEstimation::compute(). `estimate`

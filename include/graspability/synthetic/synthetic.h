@@ -18,20 +18,22 @@ namespace graspability {
 
 /// A solid in the scene (camera frame, metres).
 struct SceneBox {
-  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();  ///< box frame → camera; the box is centred on its origin
-  Eigen::Vector3d size_m{0.1, 0.05, 0.05};                 ///< full extents along the box's x, y, z
+  Eigen::Isometry3d pose =
+      Eigen::Isometry3d::Identity();  ///< box frame → camera; the box is centred on its origin
+  Eigen::Vector3d size_m{0.1, 0.05, 0.05};  ///< full extents along the box's x, y, z
 };
 /// A solid cylinder in the scene (camera frame, metres).
 struct SceneCylinder {
-  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();  ///< axis along the local z, centred on the origin
-  double radius_m = 0.03;  ///< metres
-  double length_m = 0.1;   ///< full length along the axis, metres
+  Eigen::Isometry3d pose =
+      Eigen::Isometry3d::Identity();  ///< axis along the local z, centred on the origin
+  double radius_m = 0.03;             ///< metres
+  double length_m = 0.1;              ///< full length along the axis, metres
 };
 
 /// Pinhole camera and sensor model.
 struct SyntheticCamera {
-  int width = 320;   ///< image width, pixels (width × height at most 1e8)
-  int height = 240;  ///< image height, pixels
+  int width = 320;                ///< image width, pixels (width × height at most 1e8)
+  int height = 240;               ///< image height, pixels
   double fx = 300, fy = 300;      ///< focal lengths, pixels (> 0)
   double cx = 159.5, cy = 119.5;  ///< principal point, pixels
   double noise_sigma_m = 0.0;     ///< Gaussian noise on depth, metres (standard deviation)
@@ -41,15 +43,16 @@ struct SyntheticCamera {
 /// A scene: a floor plane, an optional bin (four walls standing on the floor), boxes and cylinders.
 struct SyntheticScene {
   SyntheticCamera camera;
-  /// Floor: the plane {p : floor_normal·p = floor_offset_m} seen from the camera; normal points towards the camera.
+  /// Floor: the plane {p : floor_normal·p = floor_offset_m} seen from the camera; normal points
+  /// towards the camera.
   Eigen::Vector3d floor_normal{0, 0, -1};
-  double floor_offset_m = -0.8;   ///< z = 0.8 m for the default normal
-  bool has_bin = false;  ///< add the bin described below
-  Eigen::Vector3d bin_centre_m{0, 0, 0.8};  ///< centre of the bin floor
+  double floor_offset_m = -0.8;                ///< z = 0.8 m for the default normal
+  bool has_bin = false;                        ///< add the bin described below
+  Eigen::Vector3d bin_centre_m{0, 0, 0.8};     ///< centre of the bin floor
   Eigen::Vector3d bin_size_m{0.4, 0.3, 0.15};  ///< inner length (x), width (y), wall height (−z)
-  double bin_wall_thickness_m = 0.01;  ///< metres
-  std::vector<SceneBox> boxes;          ///< parts (and anything else) as boxes
-  std::vector<SceneCylinder> cylinders; ///< parts as cylinders
+  double bin_wall_thickness_m = 0.01;          ///< metres
+  std::vector<SceneBox> boxes;                 ///< parts (and anything else) as boxes
+  std::vector<SceneCylinder> cylinders;        ///< parts as cylinders
 };
 
 /// Ray-casts the scene: organized cloud width × height, NaN where no surface

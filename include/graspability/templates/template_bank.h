@@ -29,8 +29,8 @@ class TemplateBank {
   ///         or the templates would exceed 4097 px on a side.
   TemplateBank(const HandModel& hand, double resolution_m);
 
-  const HandModel& hand() const { return hand_; }            ///< the hand rendered
-  double resolution_m() const { return resolution_m_; }      ///< metres per template pixel
+  const HandModel& hand() const { return hand_; }        ///< the hand rendered
+  double resolution_m() const { return resolution_m_; }  ///< metres per template pixel
   /// R: half size; the hand centre is pixel (R, R). Covers maxRadius_m() plus one cell.
   int radius_px() const { return radius_px_; }
   /// 2R + 1.

@@ -32,7 +32,8 @@ int main(int argc, char** argv) {
     pcl::PointCloud<pcl::PointXYZI>::Ptr cloud(new pcl::PointCloud<pcl::PointXYZI>);
     pcl::copyPointCloud(*xyz, *cloud);  // keeps the organized layout
     const std::string hand_file =
-        argc > 1 ? std::string(argv[1]) : std::string(GRASPABILITY_CONSUMER_HANDS_DIR) + "/parallel.yaml";
+        argc > 1 ? std::string(argv[1])
+                 : std::string(GRASPABILITY_CONSUMER_HANDS_DIR) + "/parallel.yaml";
 
     graspability::GraspabilityEstimation<pcl::PointXYZI> estimation;
     estimation.setInputCloud(cloud);
@@ -40,12 +41,14 @@ int main(int argc, char** argv) {
     estimation.setResolution(0.002);
     std::vector<graspability::Grasp> grasps;
     if (!estimation.compute(grasps) || grasps.empty()) {
-      std::fprintf(stderr, "graspability_consumer_core: no grasp on the synthetic box scene (PointXYZI)\n");
+      std::fprintf(stderr,
+                   "graspability_consumer_core: no grasp on the synthetic box scene (PointXYZI)\n");
       return 1;
     }
-    std::printf("graspability_consumer_core: graspability %s (core only, PCL_NO_PRECOMPILE): %zu "
-                "grasps with PointXYZI on the synthetic box scene, best score %.3f\n",
-                GRASPABILITY_VERSION, grasps.size(), grasps.front().score);
+    std::printf(
+        "graspability_consumer_core: graspability %s (core only, PCL_NO_PRECOMPILE): %zu "
+        "grasps with PointXYZI on the synthetic box scene, best score %.3f\n",
+        GRASPABILITY_VERSION, grasps.size(), grasps.front().score);
     return 0;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "graspability_consumer_core: error: %s\n", e.what());

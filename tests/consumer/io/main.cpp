@@ -50,7 +50,8 @@ int main(int argc, char** argv) {
       cloud = graspability::renderScene(graspability::makeNamedScene("box", 1), 1);
     }
     const std::string hand_file =
-        argc > 2 ? std::string(argv[2]) : std::string(GRASPABILITY_CONSUMER_HANDS_DIR) + "/parallel.yaml";
+        argc > 2 ? std::string(argv[2])
+                 : std::string(GRASPABILITY_CONSUMER_HANDS_DIR) + "/parallel.yaml";
 
     // 1. The whole cloud.
     std::vector<graspability::Grasp> grasps;
@@ -63,13 +64,15 @@ int main(int argc, char** argv) {
       return 1;
     }
     const graspability::Grasp& g = grasps.front();
-    std::printf("graspability_consumer: %zu grasps on %s (%zu points, hand %s); best score %.3f at "
-                "(%.4f, %.4f, %.4f) m, opening %.1f mm\n",
-                grasps.size(), source.c_str(), cloud->size(), hand_file.c_str(), g.score,
-                g.position_m.x(), g.position_m.y(), g.position_m.z(), g.opening_width_m * 1000.0);
+    std::printf(
+        "graspability_consumer: %zu grasps on %s (%zu points, hand %s); best score %.3f at "
+        "(%.4f, %.4f, %.4f) m, opening %.1f mm\n",
+        grasps.size(), source.c_str(), cloud->size(), hand_file.c_str(), g.score, g.position_m.x(),
+        g.position_m.y(), g.position_m.z(), g.opening_width_m * 1000.0);
 
     // 2. PassThrough -> setIndices: only the slab is searched.
-    const double x_min = g.position_m.x() - kSlabHalfWidth_m, x_max = g.position_m.x() + kSlabHalfWidth_m;
+    const double x_min = g.position_m.x() - kSlabHalfWidth_m,
+                 x_max = g.position_m.x() + kSlabHalfWidth_m;
     pcl::PassThrough<pcl::PointXYZ> pass;
     pass.setInputCloud(cloud);
     pass.setFilterFieldName("x");
@@ -78,21 +81,26 @@ int main(int argc, char** argv) {
     pass.filter(*slab);
     std::vector<graspability::Grasp> in_slab;
     if (slab->empty() || !detect(cloud, slab, hand_file, in_slab) || in_slab.empty()) {
-      std::fprintf(stderr, "graspability_consumer: no grasp in the PassThrough slab x in [%.4f, %.4f] m "
-                           "(%zu points) of %s\n", x_min, x_max, slab->size(), source.c_str());
+      std::fprintf(stderr,
+                   "graspability_consumer: no grasp in the PassThrough slab x in [%.4f, %.4f] m "
+                   "(%zu points) of %s\n",
+                   x_min, x_max, slab->size(), source.c_str());
       return 1;
     }
     for (const graspability::Grasp& s : in_slab) {
       const double x = s.position_m.x();
       if (x < x_min - kResolution_m || x > x_max + kResolution_m) {
-        std::fprintf(stderr, "graspability_consumer: a grasp at x = %.4f m lies outside the "
-                             "PassThrough slab [%.4f, %.4f] m passed to setIndices()\n", x, x_min, x_max);
+        std::fprintf(stderr,
+                     "graspability_consumer: a grasp at x = %.4f m lies outside the "
+                     "PassThrough slab [%.4f, %.4f] m passed to setIndices()\n",
+                     x, x_min, x_max);
         return 1;
       }
     }
-    std::printf("graspability_consumer: PassThrough x in [%.4f, %.4f] m (%zu of %zu points) -> "
-                "setIndices: %zu grasps, all inside the slab\n",
-                x_min, x_max, slab->size(), cloud->size(), in_slab.size());
+    std::printf(
+        "graspability_consumer: PassThrough x in [%.4f, %.4f] m (%zu of %zu points) -> "
+        "setIndices: %zu grasps, all inside the slab\n",
+        x_min, x_max, slab->size(), cloud->size(), in_slab.size());
     return 0;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "graspability_consumer: error: %s\n", e.what());

@@ -80,9 +80,9 @@ HeightMap projectHeightMap(const pcl::PointCloud<PointT>& cloud, const pcl::Indi
   });
   if (n_points == 0) {
     std::ostringstream msg;
-    msg << "graspability::projectHeightMap: no usable point (finite, within 1e6 m) in the cloud (" << cloud.size()
-        << " points" << (indices ? ", " + std::to_string(indices->size()) + " indices" : std::string())
-        << ")";
+    msg << "graspability::projectHeightMap: no usable point (finite, within 1e6 m) in the cloud ("
+        << cloud.size() << " points"
+        << (indices ? ", " + std::to_string(indices->size()) + " indices" : std::string()) << ")";
     throw std::invalid_argument(msg.str());
   }
 
@@ -102,8 +102,9 @@ HeightMap projectHeightMap(const pcl::PointCloud<PointT>& cloud, const pcl::Indi
     std::ostringstream msg;
     msg << "graspability::projectHeightMap: the height map would be " << cols_d << " x " << rows_d
         << " = " << cells_d << " cells (" << (u_max - u_min) << " m x " << (v_max - v_min)
-        << " m at " << f.resolution_m * 1000.0 << " mm per cell), more than max_cells = "
-        << params.max_cells << "; use a coarser resolution (HeightMapParams::resolution_m) or restrict the "
+        << " m at " << f.resolution_m * 1000.0
+        << " mm per cell), more than max_cells = " << params.max_cells
+        << "; use a coarser resolution (HeightMapParams::resolution_m) or restrict the "
         << "cloud to a region of interest (indices / ROI)";
     throw std::invalid_argument(msg.str());
   }
@@ -216,8 +217,7 @@ Eigen::Vector3d estimateSupportApproach(const pcl::PointCloud<PointT>& cloud,
   centroid /= static_cast<double>(inliers.size());
   if (normal.dot(centroid) < 0.0) normal = -normal;  // point away from the camera
   if (inlier_fraction)
-    *inlier_fraction =
-        static_cast<double>(inliers.size()) / static_cast<double>(finite->size());
+    *inlier_fraction = static_cast<double>(inliers.size()) / static_cast<double>(finite->size());
   return normal;
 }
 
