@@ -7,11 +7,12 @@ PKGS=(
   libpcl-dev libeigen3-dev libopencv-dev libfftw3-dev
   libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libblis-serial-dev
   libgtest-dev libgmock-dev libbenchmark-dev libvalijson-dev
-  clang libclang-rt-14-dev llvm
+  clang clang-format libclang-rt-14-dev llvm
   pybind11-dev python3-dev python3-numpy python3-pytest
 )
 # clang + libclang-rt-14-dev: the sanitizer/libFuzzer build of scripts/test.sh;
-# llvm: llvm-symbolizer, for symbolized sanitizer reports.
+# llvm: llvm-symbolizer, for symbolized sanitizer reports; clang-format: the layout
+# check of scripts/check_layout.py.
 # pybind11-dev python3-dev python3-numpy: the Python module (python/), built for
 # /usr/bin/python3; python3-pytest runs its tests (tests/python).
 missing=()

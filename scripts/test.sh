@@ -31,6 +31,9 @@ stage() { echo; echo "=== test.sh: $* ($(date +%T))"; }
 
 bash scripts/install-deps.sh
 
+stage "0/4 layout (clang-format, file and function lengths)"
+/usr/bin/python3 scripts/check_layout.py
+
 stage "1/4 Release build and tests"
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DGRASPABILITY_BUILD_TESTS=ON >/dev/null
 cmake --build build -j"$jobs"
