@@ -92,6 +92,7 @@ endfunction()
 # from its headers) but not pcl_io: no VTK in its users' builds.
 set(GRASPABILITY_CORE_SOURCES
   src/graspability_estimation.cpp
+  src/estimation_core.cpp
   src/method.cpp
   src/pipeline.cpp
   src/detail/thread_pool.cpp
@@ -106,6 +107,7 @@ set(GRASPABILITY_CORE_SOURCES
   src/height_map/shadow_ceiling.cpp
   src/height_map/container.cpp
   src/height_map/map_coverage.cpp
+  src/scene/scene.cpp
   src/search/level_masks.cpp
   src/search/response_engine.cpp
   src/search/evaluator.cpp

@@ -2,8 +2,9 @@
 # Shows that `graspability detect` prints byte-identical JSON with two builds
 # (e.g. before and after a refactor) on clouds/*.pcd and on a PhoXi capture of
 # ../shared/data, for every method: exact, eigen-grid, eigen-linear, eigen-fit
-# and eigen-fit --refine. Coarse steps (--width-step-mm 10 --angle-step-deg 10)
-# keep it to minutes.
+# and eigen-fit --refine; then with the default flags (and once with
+# --approach auto, the support plane's RANSAC) on every PhoXi capture there.
+# Coarse steps (--width-step-mm 10 --angle-step-deg 10) keep it to minutes.
 #
 # usage: scripts/check_identical_json.sh [--ref-bin BIN | --ref-rev REV] [--new-bin BIN]
 #   --ref-bin BIN  reference binary (e.g. a build of main)
@@ -76,6 +77,34 @@ for entry in "${inputs[@]}"; do
       head -5 "$work/ref.err" "$work/new.err" || true
     fi
   done
+done
+# The default flags (as a user runs detect) on every PhoXi capture, and the
+# support-plane approach on two of them.
+defaults=()
+phoxi_dir=../shared/data/gqcnn/examples/clutter/phoxi
+for f in "$phoxi_dir"/dex-net_4.0/depth_0.npy "$phoxi_dir"/dex-net_4.0/depth_1.npy \
+  "$phoxi_dir"/fcgqcnn/depth_0.npy "$phoxi_dir"/fcgqcnn/depth_1.npy; do
+  [ -f "$f" ] && defaults+=("$f|")
+done
+[ -f "$phoxi" ] && defaults+=("$phoxi|--approach auto") && defaults+=("clouds/bin_01.pcd|--approach auto")
+for entry in "${defaults[@]}"; do
+  input="${entry%%|*}"
+  read -r -a extra <<< "${entry#*|}"
+  case "$input" in *.npy) extra+=(--intrinsics ../shared/data/gqcnn/calib/phoxi.intr) ;; esac
+  n=$((n + 1))
+  args=(detect "$input" "${extra[@]}" --json - -q)
+  set +e
+  "$ref_bin" "${args[@]}" >"$work/ref.json" 2>"$work/ref.err"; ref_rc=$?
+  "$new_bin" "${args[@]}" >"$work/new.json" 2>"$work/new.err"; new_rc=$?
+  set -e
+  if [ "$ref_rc" -eq "$new_rc" ] && cmp -s "$work/ref.json" "$work/new.json"; then
+    same=$((same + 1))
+    printf 'same    %-60s exit %d, %6d bytes\n' "$input ${extra[*]}" "$new_rc" "$(wc -c <"$work/new.json")"
+  else
+    differ=$((differ + 1))
+    printf 'DIFFER  %-60s exit %d vs %d\n' "$input ${extra[*]}" "$ref_rc" "$new_rc"
+    diff <(head -c 4000 "$work/ref.json") <(head -c 4000 "$work/new.json") | head -20 || true
+  fi
 done
 echo "$same of $n identical, $differ different"
 [ "$differ" -eq 0 ]

@@ -1,11 +1,14 @@
 /// @file graspability_estimation.cpp
-/// @brief Non-template parts of GraspabilityEstimation and its explicit
-///        instantiations for PCL's common point types.
+/// @brief The explicit instantiations of GraspabilityEstimation for PCL's
+///        common point types, and the setters' checks and the no-grasp
+///        diagnosis of EstimationCore (estimation_checks.h).
 
 #include <graspability/graspability_estimation.h>
 #include <graspability/impl/graspability_estimation.hpp>
 #include <graspability/detail/points.h>
 #include <graspability/limits.h>
+
+#include "estimation_checks.h"
 
 #include <graspability/detail/point_types.h>
 

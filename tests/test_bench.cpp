@@ -2,12 +2,17 @@
 // errors, and one tiny run whose table, CSV and reference are consistent.
 
 #include <graspability/bench/bench.h>
+#include <graspability/graspability_estimation.h>
+#include <graspability/height_map/container.h>
+#include <graspability/height_map/height_map.h>
 #include <graspability/synthetic/synthetic.h>
 
 #include <gtest/gtest.h>
+#include <opencv2/core.hpp>
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -44,6 +49,61 @@ BenchCapture boxCapture() {
   }
   c.roi = roi;
   return c;
+}
+
+// Bitwise equality of two matrices (NaN equals NaN): the same type, size and bytes.
+bool sameBits(const cv::Mat& a, const cv::Mat& b) {
+  if (a.empty() || b.empty()) return a.empty() && b.empty();
+  if (a.type() != b.type() || a.size() != b.size()) return false;
+  for (int r = 0; r < a.rows; ++r) {
+    if (std::memcmp(a.ptr(r), b.ptr(r), a.cols * a.elemSize()) != 0) return false;
+  }
+  return true;
+}
+
+void expectSameScene(const HeightMap& bench, const HeightMap& estimation) {
+  ASSERT_FALSE(bench.empty());
+  EXPECT_EQ(bench.frame.approach, estimation.frame.approach);
+  EXPECT_EQ(bench.frame.u_min_m, estimation.frame.u_min_m);
+  EXPECT_EQ(bench.frame.v_min_m, estimation.frame.v_min_m);
+  EXPECT_EQ(bench.frame.height_offset_m, estimation.frame.height_offset_m);
+  EXPECT_TRUE(sameBits(bench.height_m, estimation.height_m));
+  EXPECT_TRUE(sameBits(bench.background, estimation.background));
+  EXPECT_TRUE(sameBits(bench.unknown_ceiling_m, estimation.unknown_ceiling_m));
+  EXPECT_TRUE(sameBits(bench.support_m, estimation.support_m));
+}
+
+// The bench searches the scene GraspabilityEstimation searches: both come
+// from buildScene(), so with the same settings the maps are the same bits, in
+// the bench's own configuration (no container, unknown cells as obstacles) and
+// in detect's defaults (shadow ceiling, container walls labelled).
+TEST(Bench, SearchesTheSceneTheEstimatorSearches) {
+  BenchCapture capture;
+  capture.name = "bin";
+  capture.cloud = renderScene(makeNamedScene("bin", 3), 3);
+  BenchOptions o;
+  o.threads = 1;
+  GraspabilityEstimation<pcl::PointXYZ> est;
+  est.setInputCloud(capture.cloud);
+  est.setResolution(o.cell_m);
+  est.setUnknownCells(UnknownCells::Obstacle);
+  est.setContainerMode(ContainerMode::None);
+  SearchParams search;
+  search.max_levels = 2;
+  est.setSearchParams(search);
+  std::vector<Grasp> grasps;
+  ASSERT_TRUE(est.compute(grasps)) << est.getError();
+  expectSameScene(benchScene(capture, o).map, est.getHeightMap());
+
+  o.scene = SceneParams();  // detect's defaults
+  est.setUnknownCells(UnknownCells::ShadowCeiling);
+  est.setContainerMode(ContainerMode::Auto);
+  ASSERT_TRUE(est.compute(grasps)) << est.getError();
+  const Scene scene = benchScene(capture, o);
+  ASSERT_TRUE(scene.container.container_found) << "the synthetic bin's walls are found";
+  EXPECT_GT(scene.container.container_cells, 0);
+  EXPECT_EQ(scene.container.container_cells, est.getContainer().container_cells);
+  expectSameScene(scene.map, est.getHeightMap());
 }
 
 TEST(Bench, DetectionErrorOfEq13) {

@@ -1,5 +1,6 @@
 // Tests of back-projection (DESIGN.md §2) and non-maximum suppression.
 
+#include <graspability/ranking/candidates.h>
 #include <graspability/ranking/grasp.h>
 #include <graspability/hand/hand_model.h>
 #include <graspability/height_map/height_map.h>

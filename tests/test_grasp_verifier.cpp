@@ -1,5 +1,6 @@
 // Tests of the 3D finger-volume check (a grid over the input points' plane coordinates).
 
+#include <graspability/ranking/candidates.h>
 #include <graspability/ranking/grasp.h>
 #include <graspability/ranking/grasp_verifier.h>
 #include <graspability/hand/hand_model.h>

@@ -5,6 +5,7 @@
 
 #include <graspability/method.h>
 #include <graspability/search/evaluator.h>
+#include <graspability/ranking/candidates.h>
 #include <graspability/ranking/grasp.h>
 #include <graspability/height_map/height_map_projection.h>
 #include <graspability/search/refine.h>

@@ -5,6 +5,7 @@
 // GRASPABILITY_CLI (set by tests/CMakeLists.txt) under bash, with the limits
 // of the issue where a case needs them; they skip when it is unset.
 
+#include <graspability/eigen/eigen_bank.h>
 #include <graspability/io/atomic_file.h>
 #include <graspability/graspability_estimation.h>
 #include <graspability/height_map/height_map_projection.h>

@@ -4,17 +4,17 @@
 ///        of every engine: exact (search/exact_engine.h) and the eigen
 ///        engines (eigen/eigen_engine.h).
 
-#include <graspability/eigen/eigen_engine.h>
-#include <graspability/hand/hand_model.h>
+#include <graspability/eigen/eigen_options.h>
 #include <graspability/progress.h>
-#include <graspability/search/exact_engine.h>
-#include <graspability/search/response_engine.h>
 
 #include <memory>
 #include <string>
 #include <vector>
 
 namespace graspability {
+
+class HandModel;
+class ResponseEngine;
 
 /// The engines `detect --method` offers. Exact: the fastest exact engine for
 /// the hand (box sums for a hand of supportsBoxEngine(), else FFT); ExactFft:

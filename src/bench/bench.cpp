@@ -8,7 +8,8 @@
 #include <graspability/method.h>
 #include <graspability/search/evaluator.h>
 #include <graspability/ranking/grasp_verifier.h>
-#include <graspability/height_map/height_map_projection.h>
+#include <graspability/detail/points.h>
+#include <graspability/scene/scene.h>
 #include <graspability/pipeline.h>
 #include <graspability/search/refine.h>
 
@@ -85,10 +86,7 @@ std::pair<double, double> runOnce(const BenchCapture& capture, const HandModel& 
                                   const BenchOptions& o, Detection& detection,
                                   bool as_reference = false) {
   const auto t0 = Clock::now();
-  HeightMapParams map_params;
-  map_params.resolution_m = o.cell_m;
-  const HeightMap map =
-      projectHeightMap(*capture.cloud, capture.roi ? &*capture.roi : nullptr, map_params);
+  const Scene scene = benchScene(capture, o);
   // 3D check against every input point, as GraspabilityEstimation does.
   const GraspVerifier verifier(capture.cloud, nullptr, hand);
   PipelineParams params;
@@ -111,7 +109,7 @@ std::pair<double, double> runOnce(const BenchCapture& capture, const HandModel& 
     params.search = searchParams(o, capture, resolution);
     params.refine = false;  // the exhaustive grid of the paper's experiments
   }
-  const PipelineResult result = runPipeline(map, hand, params, engine);
+  const PipelineResult result = runPipeline(scene.map, hand, params, engine);
   const double total_ms = msSince(t0);
   detection.found = !result.grasps.empty();
   detection.ranked = result.grasps;
@@ -203,6 +201,27 @@ std::string fmt(double v, int precision) {
 }
 
 }  // namespace
+
+SceneParams benchSceneDefaults() {
+  SceneParams p;
+  p.unknown = UnknownCells::Obstacle;
+  p.container = ContainerMode::None;
+  return p;
+}
+
+Scene benchScene(const BenchCapture& capture, const BenchOptions& o) {
+  SceneParams params = o.scene;
+  params.map.resolution_m = o.cell_m;
+  params.threads = o.threads;
+  if (capture.unknown_is_free) params.unknown = UnknownCells::Free;
+  SceneInput input;
+  input.points = detail::usablePoints(*capture.cloud, capture.roi ? &*capture.roi : nullptr,
+                                      "benchScene");
+  const Eigen::Vector4f& o4 = capture.cloud->sensor_origin_;
+  const Eigen::Vector3d origin(o4[0], o4[1], o4[2]);
+  if (origin.allFinite()) input.sensor_origin_m = origin;
+  return buildScene(input, params);
+}
 
 std::vector<std::string> benchMethodNames() {
   return {"exact", "exact-box", "eigen-linear", "eigen-fit", kCoarseToFine, kCoarseToFineExact};
@@ -349,11 +368,8 @@ BenchReport runBench(const std::vector<BenchCapture>& captures, const BenchOptio
           rows.emplace_back(row, det);
         }
       }
-      HeightMapParams map_params;
-      map_params.resolution_m = o.cell_m;
       {
-        const HeightMap map =
-            projectHeightMap(*capture.cloud, capture.roi ? &*capture.roi : nullptr, map_params);
+        const HeightMap map = benchScene(capture, o).map;
         for (auto& r : rows) {
           r.first.map_cols = map.cols();
           r.first.map_rows = map.rows();

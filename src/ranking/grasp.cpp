@@ -2,6 +2,7 @@
 /// @brief Back-projection of height-map candidates into camera-frame grasps
 ///        (DESIGN.md §2) and non-maximum suppression.
 
+#include <graspability/ranking/candidates.h>
 #include <graspability/ranking/grasp.h>
 
 #include "ranking/grasp_frame.h"

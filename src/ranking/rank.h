@@ -4,6 +4,7 @@
 
 #include <graspability/hand/hand_model.h>
 #include <graspability/height_map/height_map.h>
+#include <graspability/ranking/candidates.h>
 #include <graspability/ranking/grasp.h>
 #include <graspability/ranking/grasp_verifier.h>
 #include <graspability/search/evaluator.h>

@@ -10,6 +10,7 @@
 /// the 8-neighbourhood with steps halved from the initial to the final ones.
 
 #include <graspability/search/exact_engine.h>
+#include <graspability/ranking/candidates.h>
 #include <graspability/ranking/grasp.h>
 #include <graspability/search/refine.h>
 

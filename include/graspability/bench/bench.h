@@ -10,6 +10,7 @@
 #include <graspability/ranking/grasp.h>
 #include <graspability/ranking/metrics.h>
 #include <graspability/hand/hand_model.h>
+#include <graspability/scene/scene.h>
 
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
@@ -42,6 +43,9 @@ struct BenchCapture {
 /// where detect refines max(6, 2 × --top)).
 std::vector<std::string> benchMethodNames();
 
+/// The bench's default scene parameters (BenchOptions::scene).
+SceneParams benchSceneDefaults();
+
 /// Options of runBench().
 struct BenchOptions {
   std::vector<std::string> hands{
@@ -51,7 +55,12 @@ struct BenchOptions {
   std::vector<int> resolutions{10, 5, 2, 1};
   std::vector<std::string> methods = benchMethodNames();
   int repeats = 3;          ///< timed runs per (capture, hand, resolution, method); median reported
-  double cell_m = 0.002;    ///< height-map cell size, metres
+  double cell_m = 0.002;    ///< height-map cell size, metres (sets scene.map.resolution_m)
+  /// The scene stage of every run (buildScene(), as detect runs it). The
+  /// default is the scene the bench's published figures were measured on: a
+  /// fixed approach along the camera axis, unknown cells as obstacles (free
+  /// for captures with BenchCapture::unknown_is_free), no container labels.
+  SceneParams scene = benchSceneDefaults();
   int threads = 0;          ///< 0 = all hardware threads
   int max_levels = 12;      ///< SearchParams::max_levels
   double stop_score = 0.0;  ///< SearchParams::stop_score (0 = search every level)
@@ -141,6 +150,11 @@ std::string cpuModel();
 ///         outside [1, 100000], tie_ratio outside [0, 1], a contribution ratio
 ///         outside [0, 1], cell_m not finite and > 0) or a capture without a cloud.
 BenchReport runBench(const std::vector<BenchCapture>& captures, const BenchOptions& options);
+
+/// The scene of `capture` that every run of runBench() searches: buildScene()
+/// of its usable points (its region of interest, or all) with
+/// options.scene, options.cell_m and the capture's unknown-cell rule.
+Scene benchScene(const BenchCapture& capture, const BenchOptions& options);
 
 /// Per-capture rows, then a summary over captures (median time, median error,
 /// and the key ratios) as Markdown.

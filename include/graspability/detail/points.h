@@ -4,6 +4,7 @@
 ///        uses, and the checked walk over a cloud or its indices. One home for
 ///        the projection, the 3D check, the scene-scale check and the CLI.
 
+#include <Eigen/Core>
 #include <pcl/point_cloud.h>
 #include <pcl/types.h>
 
@@ -12,6 +13,7 @@
 #include <cstdint>
 #include <sstream>
 #include <stdexcept>
+#include <vector>
 
 namespace graspability::detail {
 
@@ -72,6 +74,19 @@ template <typename PointT, typename Fn>
 void forEachUsablePoint(const pcl::PointCloud<PointT>& cloud, const pcl::Indices* indices,
                         const char* caller, Fn&& fn) {
   forEachUsableIndex(cloud, indices, caller, [&fn](pcl::index_t, const PointT& p) { fn(p); });
+}
+
+/// The usable points of `cloud` (restricted to `indices` when not null), in
+/// order, as floats (camera frame, metres).
+/// @throws std::invalid_argument naming `caller` for an out-of-range index.
+template <typename PointT>
+std::vector<Eigen::Vector3f> usablePoints(const pcl::PointCloud<PointT>& cloud,
+                                          const pcl::Indices* indices, const char* caller) {
+  std::vector<Eigen::Vector3f> out;
+  out.reserve(indices ? indices->size() : cloud.size());
+  forEachUsablePoint(cloud, indices, caller,
+                     [&](const PointT& p) { out.emplace_back(p.x, p.y, p.z); });
+  return out;
 }
 
 }  // namespace graspability::detail

@@ -6,6 +6,7 @@
 ///        versioned binary bank files.
 
 #include <graspability/eigen/eigenfunction.h>
+#include <graspability/eigen/eigen_options.h>
 #include <graspability/hand/hand_model.h>
 #include <graspability/progress.h>
 
@@ -15,20 +16,6 @@
 #include <vector>
 
 namespace graspability {
-
-/// Options for building a bank.
-struct EigenBankOptions {
-  double resolution_m = 0.002;  ///< cell size of the templates, metres
-  /// Training grid step in d (paper: 5 mm), metres. Shrunk to the nearest step
-  /// that divides the hand's opening range (so the grid ends on openingMax).
-  double width_step_m = 0.005;
-  /// Training grid step in θ (paper: 5°), radians. Shrunk to the nearest step
-  /// that divides the hand's symmetry period (the grid is periodic).
-  double angle_step_rad = 0.0872664626;
-  /// Keep the smallest N with Σ_{i≤N} s_i / Σ s_i >= ratio (per matrix), ratio in (0, 1].
-  double contribution_ratio = 0.0;  ///< 0: defaultContributionRatio(hand type)
-  int eigen_count = 0;  ///< > 0: keep exactly this many per matrix (overrides the ratio)
-};
 
 /// The two template matrices of a hand.
 enum class TemplateMatrix { Contact, Collision };

@@ -6,6 +6,7 @@
 ///        engine by Method is makeEngine() in method.h.
 
 #include <graspability/eigen/eigen_bank.h>
+#include <graspability/eigen/eigen_options.h>
 #include <graspability/eigen/eigenfunction.h>
 #include <graspability/search/response_engine.h>
 
@@ -13,24 +14,6 @@
 #include <string>
 
 namespace graspability {
-
-/// Options of the eigen engines.
-struct EigenEngineOptions {
-  /// Used when no bank file is given. Its resolution_m is ignored: makeEngine() (method.h)
-  /// builds the bank at the resolution it is asked for.
-  EigenBankOptions bank;
-  std::string
-      bank_path;  ///< load this bank file instead of building (must match hand and resolution)
-  /// Without bank_path, banks are cached (see bankCacheFolder()): in memory for
-  /// the process, and on disk as checksummed bank files. false: always build.
-  bool use_cache = true;
-  /// The on-disk cache folder; empty: bankCacheFolder() (XDG). "-": memory only.
-  std::string cache_dir;
-  int fit_order_j = kAutoFitOrder;  ///< J of eq. 8; kAutoFitOrder: 6 (paper: 4; see
-                                    ///< eigenfunction.h) or less if the grid has fewer widths
-  int fit_order_k =
-      kAutoFitOrder;  ///< K of eq. 8; kAutoFitOrder: 12 (paper) or ⌊(n_angles−1)/2⌋ if less
-};
 
 /// Eigen engine on a bank with the given eigenfunction model. Its name() is
 /// toString() of the matching Method (method.h) ("eigen-grid", "eigen-linear", "eigen-fit").

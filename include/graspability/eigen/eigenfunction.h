@@ -4,6 +4,8 @@
 ///        values on the training grid, bilinear interpolation, and the
 ///        continuous least-squares fit γ_i (eq. 8).
 
+#include <graspability/eigen/eigen_options.h>
+
 #include <Eigen/Core>
 
 #include <memory>
@@ -54,15 +56,6 @@ struct TrainingGrid {
 /// steps, n_angles·Δθ = P to 1e-6 relative).
 /// @throws std::invalid_argument naming the field and its value.
 void validateTrainingGrid(const TrainingGrid& grid);
-
-/// Fit order argument meaning "automatic": J = min(6, n_widths − 1) and
-/// K = min(12, ⌊(n_angles − 1)/2⌋). The paper uses J = 4, K = 12; J = 6 is
-/// used because J = 4 interpolates our anti-aliased templates worse than
-/// bilinear interpolation does off the training grid (measurements in
-/// eigenfunction.cpp). K is reduced to what the grid can resolve: a 3-finger
-/// hand on a 5° grid has only 24 angles per 120° period, so K = 12 would make
-/// sin(2π·12·θ/P) vanish on the grid (K = 11 is used).
-constexpr int kAutoFitOrder = -1;
 
 /// Resolves kAutoFitOrder to the automatic orders and checks explicit orders:
 /// the least-squares design of eq. 8 has full column rank iff J + 1 <= n_widths

@@ -4,6 +4,7 @@
 ///        and rim) found in a height map (DESIGN.md §2 "Containers").
 
 #include <graspability/height_map/height_map.h>
+#include <graspability/scene/scene_params.h>
 
 #include <Eigen/Core>
 
@@ -11,26 +12,6 @@
 #include <vector>
 
 namespace graspability {
-
-/// Parameters of support and container detection. Lengths in metres.
-struct ContainerParams {
-  /// RANSAC inlier distance of the support plane, and the band around it that
-  /// counts as floor when the container is traced, metres.
-  double plane_distance_m = 0.012;
-  /// A plane is the support only if at most this fraction of the known cells
-  /// lie more than `below_tolerance_m` below it (it is the bottom of the scene).
-  double max_below_fraction = 0.03;
-  double below_tolerance_m = 0.02;  ///< see max_below_fraction, metres
-  /// Cells outside the floor that rise at least this much above the plane are
-  /// wall cells, metres.
-  double min_wall_height_m = 0.02;
-  /// A container is reported when its wall cells number at least this many
-  /// times the floor outline's length in cells (walls on a good part of it).
-  double min_wall_cells_per_outline_cell = 0.5;
-  /// Largest tilt between the support normal and the approach axis, radians
-  /// (beyond it the plane is a wall, not a floor).
-  double max_tilt_rad = 1.0471975511965976;  // 60°
-};
 
 /// What detectSupportAndContainer() found.
 struct ContainerInfo {

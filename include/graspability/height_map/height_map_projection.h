@@ -5,6 +5,7 @@
 
 #include <graspability/detail/precompile.h>
 #include <graspability/height_map/height_map.h>
+#include <graspability/scene/scene_params.h>
 
 #include <pcl/point_cloud.h>
 #include <pcl/types.h>
@@ -13,14 +14,6 @@
 #include <vector>
 
 namespace graspability {
-
-/// Parameters of the projection. Lengths in metres.
-struct HeightMapParams {
-  double resolution_m = 0.002;         ///< cell size (m per cell), > 0
-  Eigen::Vector3d approach{0, 0, 1};   ///< approach axis in the camera frame (normalised on use)
-  int fill_holes_px = 0;               ///< see fillSmallHoles(); 0 = off
-  std::size_t max_cells = 50'000'000;  ///< refuse maps larger than this (checked before allocating)
-};
 
 /// Projects the finite points of `cloud` (restricted to `indices` when not
 /// null) into a height map: each cell holds the highest point (largest
@@ -65,6 +58,29 @@ void markBackground(HeightMap& map, const HeightMap& background, double toleranc
 /// Labelled cells are obstacles, never contact.
 /// @throws std::invalid_argument if the sizes differ or a map is empty.
 void markOutsideMask(HeightMap& map, const HeightMap& objects);
+
+/// projectHeightMap() of points in the camera frame (metres), e.g. the
+/// usable points of a cloud (detail::usablePoints()); unusable points are
+/// skipped. The same map as the cloud version for the same points.
+/// @throws std::invalid_argument as the cloud version.
+HeightMap projectHeightMap(const std::vector<Eigen::Vector3f>& points,
+                           const HeightMapParams& params);
+
+/// projectIntoFrame() of points in the camera frame (metres).
+/// @throws std::invalid_argument as the cloud version.
+HeightMap projectIntoFrame(const std::vector<Eigen::Vector3f>& points, const HeightMap& like);
+
+/// estimateSupportApproach() of points in the camera frame (metres); unusable
+/// points are skipped. The same axis as the cloud version for the same points.
+/// @throws as the cloud version.
+Eigen::Vector3d estimateSupportApproach(const std::vector<Eigen::Vector3f>& points,
+                                        double distance_threshold_m = 0.01,
+                                        double* inlier_fraction = nullptr);
+
+/// Checks the projection parameters: a finite resolution > 0 and a finite,
+/// non-zero approach axis.
+/// @throws std::invalid_argument naming `caller`, the value and the rule.
+void validateHeightMapParams(const HeightMapParams& params, const char* caller);
 
 namespace detail {
 /// The usable points (finite, within 1e6 m) of `cloud`, restricted to `indices`

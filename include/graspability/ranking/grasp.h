@@ -3,9 +3,7 @@
 /// @brief A 3D grasp in the camera frame (DESIGN.md §2) and back-projection
 ///        of height-map candidates.
 
-#include <graspability/search/evaluator.h>
 #include <graspability/hand/hand_model.h>
-#include <graspability/height_map/height_map.h>
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -73,12 +71,6 @@ std::string rigidTransformProblem(const Eigen::Matrix4d& transform);
 /// @throws std::invalid_argument if rigidTransformProblem() finds a problem.
 Grasp transformGrasp(const Grasp& grasp, const Eigen::Isometry3d& target_from_camera);
 
-/// Turns a candidate into a camera-frame grasp: position = frame.cellToPoint(col,
-/// row, level − w); closing = frame.planeDirection(θ + φ0) with φ0 finger 0's
-/// direction (0 for the built-in hands); approach = frame.approach; breadth =
-/// approach × closing. rank is left 0.
-Grasp backProject(const Candidate& candidate, const HeightMap& map, const HandModel& hand);
-
 /// Parameters of the final ranking.
 struct RankingParams {
   int top_k = 10;  ///< grasps returned at most
@@ -92,14 +84,5 @@ struct RankingParams {
   /// candidates it refines always suppresses.
   bool suppress = true;
 };
-
-/// Non-maximum suppression over all states and levels on candidates sorted by
-/// score; returns at most `max_count` survivors in order (`max_count` < 0: all).
-/// Distances are in the map plane, cells × Candidate::resolution_m.
-/// @throws std::invalid_argument for a non-finite nms_distance_m or a candidate
-///         without a positive resolution_m.
-std::vector<Candidate> suppressNonMaxima(const std::vector<Candidate>& sorted_candidates,
-                                         const HandModel& hand, const RankingParams& params,
-                                         int max_count);
 
 }  // namespace graspability

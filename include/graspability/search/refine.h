@@ -13,48 +13,13 @@
 /// the Gaussian is evaluated at the sub-cell offset (the B cells stay whole).
 
 #include <graspability/search/evaluator.h>
+#include <graspability/search/search_params.h>
 #include <graspability/hand/hand_model.h>
 #include <graspability/height_map/height_map.h>
 
 #include <vector>
 
 namespace graspability {
-
-/// Parameters of refineCandidates(). Lengths in metres, angles in radians.
-struct RefineParams {
-  /// Candidates refined: the strongest this many after non-maximum suppression
-  /// (centre distance < half the smallest opening = same grasp). 0 (the
-  /// default) = auto: max(6, 2 × RankingParams::top_k) in runPipeline()
-  /// (refineParamsFor()), 6 when refineCandidates() is called directly.
-  int max_candidates = 0;
-  /// First local-search steps in d and θ (usually half the coarse grid's steps), > 0.
-  double initial_width_step_m = 0.005;
-  double initial_angle_step_rad = 0.0872664626;  ///< 5°
-  /// Final precision in d and θ: the steps are halved down to these (> 0), and at
-  /// this step the result is a local maximum over the 8 (d, θ) neighbours.
-  double final_width_step_m = 0.001;
-  double final_angle_step_rad = 0.0174532925;  ///< 1°
-  /// For each (d, θ) the best centre is searched over the cell centres within
-  /// this many cells of the current centre (>= 0)...
-  int position_radius_cells = 2;
-  /// ...and then at sub-cell offsets, halving from half a cell down to this (in cells, (0, 0.5]).
-  double subcell_step_cells = 0.125;
-  /// Safety bound on hill-climbing moves per step size (>= 1).
-  int max_moves_per_step = 64;
-  int threads = 0;  ///< worker threads over candidates; 0 = all hardware threads
-  /// Exact polish: after the search on the engine's model, each refined
-  /// candidate is searched again on exact responses (the exact engine's
-  /// templates of any state): its centre (same radius and sub-cell steps), then
-  /// (d, θ) hill climbing at the final steps, at most 8 moves. So the final
-  /// score is the exact engine's G, the result a local maximum of exact G at
-  /// the final steps (unless the 8 moves run out), and the ranking plain
-  /// FGE's, not the eigen approximation's (which at a moderate rank reorders
-  /// near-equal grasps of different objects). Candidates whose exact G is 0 or
-  /// below SearchParams::min_score are dropped. Costs 1 + 9 × (moves + 1)
-  /// exact windowed responses per candidate. Ignored when the engine is
-  /// already exact.
-  bool rescore_exact = true;
-};
 
 /// @brief Refines coarse candidates in (x, y, d, θ).
 ///

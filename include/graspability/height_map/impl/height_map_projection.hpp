@@ -1,157 +1,49 @@
 #pragma once
 /// @file height_map/impl/height_map_projection.hpp
-/// @brief Template definitions of height_map_projection.h (PCL's impl/ pattern).
-///        Included by src/height_map/height_map_projection.cpp for the precompiled point
-///        types, and by height_map_projection.h when GRASPABILITY_NO_PRECOMPILE is set.
+/// @brief Template definitions of height_map_projection.h (PCL's impl/ pattern):
+///        the cloud versions take the usable points of the cloud (and its
+///        indices) and hand them to the non-template versions compiled in the
+///        library. Included by src/height_map/height_map_projection.cpp for the
+///        precompiled point types, and by height_map_projection.h when
+///        GRASPABILITY_NO_PRECOMPILE is set.
 
 #include <graspability/detail/points.h>
 #include <graspability/height_map/height_map_projection.h>
 
-// PCL's RANSAC and plane model, not through pcl::SACSegmentation
-// (pcl_segmentation links pcl_features and so VTK, and VTK's MPI, which needs
-// the C language, into every user of the core), and from their template
-// definitions (impl/, the way PCL_NO_PRECOMPILE builds them): the library
-// instantiates them for its point types, and needs no symbol of
-// libpcl_sample_consensus, whose loading and relocations took about 7 ms of
-// every process start.
-#include <pcl/sample_consensus/impl/ransac.hpp>
-#include <pcl/sample_consensus/impl/sac_model_plane.hpp>
-
-#include <opencv2/core.hpp>
-
-#include <algorithm>
-#include <cmath>
-#include <cstdint>
-#include <limits>
 #include <sstream>
 #include <stdexcept>
 #include <string>
 
 namespace graspability {
+
 namespace detail {
-
-/// Writes the max height of each point into `map.height_m` (already sized, NaN-filled).
 template <typename PointT>
-void splatMaxHeight(const pcl::PointCloud<PointT>& cloud, const pcl::Indices* indices,
-                    HeightMap& map, const char* caller) {
-  const HeightMapFrame& f = map.frame;
-  const int rows = map.height_m.rows, cols = map.height_m.cols;
-  forEachUsablePoint(cloud, indices, caller, [&](const PointT& pt) {
-    const Eigen::Vector3d p(pt.x, pt.y, pt.z);
-    // Same arithmetic as HeightMapFrame::pointToCell, so both agree on the cell.
-    const double cu = std::floor((p.dot(f.axis_u) - f.u_min_m) / f.resolution_m);
-    const double cv = std::floor((p.dot(f.axis_v) - f.v_min_m) / f.resolution_m);
-    if (!(cu >= 0.0 && cu < cols && cv >= 0.0 && cv < rows)) return;
-    const float h = static_cast<float>(-p.dot(f.approach) - f.height_offset_m);
-    float& cell = map.height_m.at<float>(static_cast<int>(cv), static_cast<int>(cu));
-    if (!(cell >= h)) cell = h;  // NaN cell or lower: take the new point
-  });
+std::vector<Eigen::Vector3f> usablePoints(const pcl::PointCloud<PointT>& cloud,
+                                          const pcl::Indices* indices) {
+  return usablePoints(cloud, indices, "usablePoints");
 }
-
 }  // namespace detail
 
 template <typename PointT>
 HeightMap projectHeightMap(const pcl::PointCloud<PointT>& cloud, const pcl::Indices* indices,
                            const HeightMapParams& params) {
-  if (!(params.resolution_m > 0.0) || !std::isfinite(params.resolution_m)) {
-    std::ostringstream msg;
-    msg << "graspability::projectHeightMap: resolution_m = " << params.resolution_m
-        << " must be a finite value > 0 (metres per cell)";
-    throw std::invalid_argument(msg.str());
-  }
-  HeightMap map;
-  makePlaneAxes(params.approach, map.frame);  // throws on a degenerate approach
-  HeightMapFrame& f = map.frame;
-  f.resolution_m = params.resolution_m;
-
-  // Pass 1: bounds in (u, v) and the lowest point along the approach.
-  double u_min = std::numeric_limits<double>::infinity(), u_max = -u_min;
-  double v_min = u_min, v_max = -u_min, d_min = u_min;  // d = −p·a
-  std::size_t n_points = 0;
-  detail::forEachUsablePoint(cloud, indices, "projectHeightMap", [&](const PointT& pt) {
-    const Eigen::Vector3d p(pt.x, pt.y, pt.z);
-    const double u = p.dot(f.axis_u), v = p.dot(f.axis_v), d = -p.dot(f.approach);
-    u_min = std::min(u_min, u);
-    u_max = std::max(u_max, u);
-    v_min = std::min(v_min, v);
-    v_max = std::max(v_max, v);
-    d_min = std::min(d_min, d);
-    ++n_points;
-  });
-  if (n_points == 0) {
+  validateHeightMapParams(params, "projectHeightMap");
+  const std::vector<Eigen::Vector3f> points =
+      detail::usablePoints(cloud, indices, "projectHeightMap");
+  if (points.empty()) {
     std::ostringstream msg;
     msg << "graspability::projectHeightMap: no usable point (finite, within 1e6 m) in the cloud ("
         << cloud.size() << " points"
         << (indices ? ", " + std::to_string(indices->size()) + " indices" : std::string()) << ")";
     throw std::invalid_argument(msg.str());
   }
-
-  // Cell rule: the origin lies half a cell before the lowest point, so a point
-  // lattice of the cell's spacing (a height-map image at its pixel size) falls
-  // on cell centres, one point per cell; with the origin at the lowest point
-  // the points would lie on cell borders, where float rounding puts two in
-  // one cell and none in the next.
-  u_min -= 0.5 * f.resolution_m;
-  v_min -= 0.5 * f.resolution_m;
-  // Size check before allocating anything.
-  const double cols_d = std::floor((u_max - u_min) / f.resolution_m) + 1.0;
-  const double rows_d = std::floor((v_max - v_min) / f.resolution_m) + 1.0;
-  const double cells_d = cols_d * rows_d;
-  const double int_max = static_cast<double>(std::numeric_limits<int>::max());
-  if (!(cells_d <= static_cast<double>(params.max_cells)) || cols_d > int_max || rows_d > int_max) {
-    std::ostringstream msg;
-    msg << "graspability::projectHeightMap: the height map would be " << cols_d << " x " << rows_d
-        << " = " << cells_d << " cells (" << (u_max - u_min) << " m x " << (v_max - v_min)
-        << " m at " << f.resolution_m * 1000.0
-        << " mm per cell), more than max_cells = " << params.max_cells
-        << "; use a coarser resolution (HeightMapParams::resolution_m) or restrict the "
-        << "cloud to a region of interest (indices / ROI)";
-    throw std::invalid_argument(msg.str());
-  }
-  f.u_min_m = u_min;
-  f.v_min_m = v_min;
-  f.height_offset_m = d_min;
-  map.height_m.create(static_cast<int>(rows_d), static_cast<int>(cols_d), CV_32F);
-  map.height_m.setTo(cv::Scalar(std::numeric_limits<float>::quiet_NaN()));
-
-  // Pass 2: each cell keeps its highest point.
-  detail::splatMaxHeight(cloud, indices, map, "projectHeightMap");
-  fillSmallHoles(map, params.fill_holes_px);
-  return map;
+  return projectHeightMap(points, params);
 }
-
-namespace detail {
-template <typename PointT>
-std::vector<Eigen::Vector3f> usablePoints(const pcl::PointCloud<PointT>& cloud,
-                                          const pcl::Indices* indices) {
-  std::vector<Eigen::Vector3f> out;
-  out.reserve(indices ? indices->size() : cloud.size());
-  forEachUsablePoint(cloud, indices, "usablePoints",
-                     [&](const PointT& p) { out.emplace_back(p.x, p.y, p.z); });
-  return out;
-}
-}  // namespace detail
 
 template <typename PointT>
 HeightMap projectIntoFrame(const pcl::PointCloud<PointT>& cloud, const HeightMap& like,
                            const pcl::Indices* indices) {
-  if (like.empty()) {
-    throw std::invalid_argument(
-        "graspability::projectIntoFrame: the reference height map is empty (project the scene "
-        "first, then the background capture into its frame)");
-  }
-  if (!(like.frame.resolution_m > 0.0) || !std::isfinite(like.frame.resolution_m)) {
-    std::ostringstream msg;
-    msg << "graspability::projectIntoFrame: reference resolution_m = " << like.frame.resolution_m
-        << " must be a finite value > 0";
-    throw std::invalid_argument(msg.str());
-  }
-  HeightMap map;
-  map.frame = like.frame;
-  map.height_m.create(like.rows(), like.cols(), CV_32F);
-  map.height_m.setTo(cv::Scalar(std::numeric_limits<float>::quiet_NaN()));
-  detail::splatMaxHeight(cloud, indices, map, "projectIntoFrame");
-  return map;
+  return projectIntoFrame(detail::usablePoints(cloud, indices, "projectIntoFrame"), like);
 }
 
 template <typename PointT>
@@ -164,61 +56,8 @@ Eigen::Vector3d estimateSupportApproach(const pcl::PointCloud<PointT>& cloud,
         << " must be a finite value > 0 (metres)";
     throw std::invalid_argument(msg.str());
   }
-  // Only finite points go to RANSAC (PCL's plane model does not skip NaN).
-  pcl::IndicesPtr finite(new pcl::Indices);
-  finite->reserve(indices ? indices->size() : cloud.size());
-  detail::forEachUsableIndex(cloud, indices, "estimateSupportApproach",
-                             [&](pcl::index_t idx, const PointT&) { finite->push_back(idx); });
-  if (finite->size() < 3) {
-    std::ostringstream msg;
-    msg << "graspability::estimateSupportApproach: " << finite->size()
-        << " finite points; a support plane needs at least 3";
-    throw std::runtime_error(msg.str());
-  }
-
-  // The plane model wants a shared pointer; a non-owning alias avoids a copy.
-  typename pcl::PointCloud<PointT>::ConstPtr input(&cloud, [](const pcl::PointCloud<PointT>*) {});
-  // What pcl::SACSegmentation (SACMODEL_PLANE, SAC_RANSAC, optimized
-  // coefficients, random = false) does, step by step: the generators are
-  // seeded with 12345, so the result is deterministic.
-  typename pcl::SampleConsensusModelPlane<PointT>::Ptr model(
-      new pcl::SampleConsensusModelPlane<PointT>(input, *finite, /*random=*/false));
-  pcl::RandomSampleConsensus<PointT> ransac(model, distance_threshold_m);
-  ransac.setProbability(0.99);
-  ransac.setMaxIterations(1000);
-  pcl::Indices inliers;
-  Eigen::VectorXf coefficients;
-  if (ransac.computeModel(0)) {
-    ransac.getInliers(inliers);
-    Eigen::VectorXf raw;
-    ransac.getModelCoefficients(raw);
-    model->optimizeModelCoefficients(inliers, raw, coefficients);
-    model->selectWithinDistance(coefficients, distance_threshold_m, inliers);  // refined inliers
-  }
-  if (inliers.size() < 3 || coefficients.size() < 4) {
-    std::ostringstream msg;
-    msg << "graspability::estimateSupportApproach: no plane found among " << finite->size()
-        << " finite points at a distance threshold of " << distance_threshold_m
-        << " m (is a table or bin floor in view? try a larger threshold)";
-    throw std::runtime_error(msg.str());
-  }
-  Eigen::Vector3d normal(coefficients[0], coefficients[1], coefficients[2]);
-  const double norm = normal.norm();
-  if (!std::isfinite(norm) || norm < 1e-12) {
-    throw std::runtime_error(
-        "graspability::estimateSupportApproach: RANSAC returned a degenerate plane normal");
-  }
-  normal /= norm;
-  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
-  for (const auto idx : inliers) {
-    const PointT& p = cloud[static_cast<std::size_t>(idx)];
-    centroid += Eigen::Vector3d(p.x, p.y, p.z);
-  }
-  centroid /= static_cast<double>(inliers.size());
-  if (normal.dot(centroid) < 0.0) normal = -normal;  // point away from the camera
-  if (inlier_fraction)
-    *inlier_fraction = static_cast<double>(inliers.size()) / static_cast<double>(finite->size());
-  return normal;
+  return estimateSupportApproach(detail::usablePoints(cloud, indices, "estimateSupportApproach"),
+                                 distance_threshold_m, inlier_fraction);
 }
 
 }  // namespace graspability

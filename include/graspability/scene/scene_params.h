@@ -1,0 +1,88 @@
+#pragma once
+/// @file scene/scene_params.h
+/// @brief The parameters of the scene stage (buildScene(), scene.h): how the
+///        points are projected into a height map, where the approach axis
+///        comes from, what unknown cells are, and how the support and the
+///        container are found. Lengths in metres, angles in radians.
+
+#include <Eigen/Core>
+
+#include <cstddef>
+
+namespace graspability {
+
+/// Parameters of the projection. Lengths in metres.
+struct HeightMapParams {
+  double resolution_m = 0.002;         ///< cell size (m per cell), > 0
+  Eigen::Vector3d approach{0, 0, 1};   ///< approach axis in the camera frame (normalised on use)
+  int fill_holes_px = 0;               ///< see fillSmallHoles(); 0 = off
+  std::size_t max_cells = 50'000'000;  ///< refuse maps larger than this (checked before allocating)
+};
+
+/// Where the approach axis comes from.
+enum class ApproachMode {
+  Fixed,        ///< the axis given by setApproachAxis() (default camera +z)
+  SupportPlane  ///< normal of the dominant plane (RANSAC), pointing away from the camera
+};
+
+/// What cells without data are for the collision test (never contact).
+enum class UnknownCells {
+  /// Bounded by the sensor's line of sight (shadow ceiling, see
+  /// computeShadowCeiling()); small dropout holes take their highest known
+  /// neighbour; cells nothing bounds are obstacles. Default.
+  ShadowCeiling,
+  Obstacle,  ///< every unknown cell collides (a wall to the sky)
+  Free       ///< unknown cells never collide (the 3D check still uses every point)
+};
+
+/// How the input was seen, for the unknown cells of UnknownCells::ShadowCeiling.
+enum class SensorView {
+  /// From one point (a camera: setSensorOrigin()): shadows behind edges are
+  /// bounded by the line of sight (computeShadowCeiling()). Default.
+  Perspective,
+  /// Straight down the approach axis everywhere (a top-down height image):
+  /// no shadows; small dropouts take their highest known neighbour, larger
+  /// ones the lowest known height (computeOrthographicCeiling()).
+  Orthographic
+};
+
+/// Container (bin) handling.
+enum class ContainerMode {
+  Auto,  ///< find the support plane and, if walls rise around it, exclude walls and rim (default)
+  None   ///< no container detection (the support plane is still used for the levels)
+};
+
+/// Parameters of support and container detection. Lengths in metres.
+struct ContainerParams {
+  /// RANSAC inlier distance of the support plane, and the band around it that
+  /// counts as floor when the container is traced, metres.
+  double plane_distance_m = 0.012;
+  /// A plane is the support only if at most this fraction of the known cells
+  /// lie more than `below_tolerance_m` below it (it is the bottom of the scene).
+  double max_below_fraction = 0.03;
+  double below_tolerance_m = 0.02;  ///< see max_below_fraction, metres
+  /// Cells outside the floor that rise at least this much above the plane are
+  /// wall cells, metres.
+  double min_wall_height_m = 0.02;
+  /// A container is reported when its wall cells number at least this many
+  /// times the floor outline's length in cells (walls on a good part of it).
+  double min_wall_cells_per_outline_cell = 0.5;
+  /// Largest tilt between the support normal and the approach axis, radians
+  /// (beyond it the plane is a wall, not a floor).
+  double max_tilt_rad = 1.0471975511965976;  // 60°
+};
+
+/// Everything buildScene() needs besides the points.
+struct SceneParams {
+  HeightMapParams map;  ///< cell size, fixed approach axis, hole filling, size cap
+  ApproachMode approach_mode = ApproachMode::Fixed;  ///< Fixed: map.approach
+  UnknownCells unknown = UnknownCells::ShadowCeiling;
+  SensorView view = SensorView::Perspective;
+  ContainerMode container = ContainerMode::Auto;
+  ContainerParams container_params;
+  /// Cells at or below the background capture plus this (metres) are obstacles, never contact.
+  double background_tolerance_m = 0.005;
+  int threads = 0;  ///< worker threads of the shadow ceiling; 0 = all hardware threads
+};
+
+}  // namespace graspability
