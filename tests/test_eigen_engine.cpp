@@ -244,8 +244,9 @@ TEST(EigenEngine, ConcurrentResponsesEqualSequentialOnes) {
 
 // The batched product (a BLAS sgemm per level and matrix) runs on every worker
 // of the search at once. Debian 12's serial OpenBLAS is built without locking,
-// and concurrent calls into it gave wrong maps now and then (a grasp list that
-// changed from run to run): the batches of 4 threads must equal one thread's.
+// and concurrent calls into it give wrong maps now and then (a grasp list that
+// changes from run to run; hence BLIS): the batches of 4 threads must equal
+// one thread's.
 TEST(EigenEngine, ConcurrentBatchesEqualSequentialOnes) {
   const g::HandModel hand = parallelHand();
   const double res = 0.004;

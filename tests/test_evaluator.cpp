@@ -396,7 +396,7 @@ TEST(FgeSearch, BoxWiderThanTheHandIsOnlyGraspedAtItsCorners) {
   gr::SearchParams p;
   p.threads = 2;
   const auto states = gr::makeStateGrid(hand, 0.01, 15 * kDeg);
-  // With the former bar (the object fills half of the gap,
+  // With the half-gap bar (the object fills half of the gap,
   // min_contact_ratio = 0.5) a corner pinch does not count: no grasp at all.
   p.min_contact_ratio = 0.5;
   EXPECT_TRUE(gr::evaluateGraspability(map, hand, states, *engine, p).empty());

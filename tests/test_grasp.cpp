@@ -1,4 +1,5 @@
-// Tests of back-projection (DESIGN.md §2) and non-maximum suppression.
+// Tests of back-projection (docs/method.md, "Frames and grasps") and
+// non-maximum suppression.
 
 #include <graspability/ranking/grasp.h>
 #include <graspability/hand/hand_model.h>

@@ -115,7 +115,7 @@ TEST(GraspabilityEstimation, BoxOnFloorThreeFingerHand) {
   const gr::HandModel hand = threeFinger();
   // The bulky-part bar (the box fills half the hexagonal gap): with the default
   // area bar any 50 mm² of contact passes and the three-finger hand's best
-  // grasp may turn by up to ~20° on the box (measured; see README, Contact).
+  // grasp may turn by up to ~20° on the box (measured; see docs/method.md, "Contact").
   const auto grasps =
       detect(cloud, hand, gr::Method::Exact, nullptr, gr::ApproachMode::Fixed, 5, 0.5);
   ASSERT_FALSE(grasps.empty());

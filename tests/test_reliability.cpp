@@ -1,9 +1,9 @@
-// Issue 13: nothing lost, nothing runaway. Atomic outputs (also under
-// `ulimit -f` and on /dev/full), checked standard output, output paths checked
-// before the search, bounded inputs and work, the messages of item 6, and the
-// projection's cell rule (no border aliasing). CLI cases run the binary from
-// GRASPABILITY_CLI (set by tests/CMakeLists.txt) under bash, with the limits
-// of the issue where a case needs them; they skip when it is unset.
+// Nothing lost, nothing runaway (docs/reliability.md). Atomic outputs (also
+// under `ulimit -f` and on /dev/full), checked standard output, output paths
+// checked before the search, bounded inputs and work, messages that name the
+// cause, and the projection's cell rule (no border aliasing). CLI cases run the
+// binary from GRASPABILITY_CLI (set by tests/CMakeLists.txt) under bash, with
+// `ulimit` limits where a case needs them; they skip when it is unset.
 
 #include <graspability/io/atomic_file.h>
 #include <graspability/graspability_estimation.h>
@@ -182,7 +182,7 @@ TEST_F(Reliability, AtomicWriteFailuresNameTheFileAndKeepTheOld) {
 }
 
 // ---------------------------------------------------------------------------
-// Items 3 and 4: failed writes keep the old file, exit 1, name the file
+// Failed writes keep the old file, exit 1, name the file
 
 TEST_F(Reliability, JsonAndOverlayUnderFileSizeLimitKeepTheOldFiles) {
   REQUIRE_CLI();
@@ -258,7 +258,7 @@ TEST_F(Reliability, FullStandardOutputExitsOne) {
 }
 
 // ---------------------------------------------------------------------------
-// Item 6: output paths checked before loading and searching
+// Output paths checked before loading and searching
 
 TEST_F(Reliability, OutputPathsAreCheckedBeforeTheSearch) {
   REQUIRE_CLI();
@@ -285,7 +285,7 @@ TEST_F(Reliability, OutputPathsAreCheckedBeforeTheSearch) {
 }
 
 // ---------------------------------------------------------------------------
-// Item 6: the messages
+// Messages that name the cause
 
 TEST_F(Reliability, OneRowDepthImageHasNoPclIndexingError) {
   REQUIRE_CLI();
@@ -374,7 +374,7 @@ TEST_F(Reliability, SecondYamlDocumentAndDuplicatePcdFieldsAreRefused) {
 }
 
 // ---------------------------------------------------------------------------
-// Item 5: bounded inputs
+// Bounded inputs
 
 TEST_F(Reliability, LoadersTakeRegularFilesOfBoundedSize) {
   for (const char* device : {"/dev/zero", "/dev/null"}) {
@@ -443,7 +443,7 @@ TEST_F(Reliability, PolygonHandsCapVerticesPerFingerAndInTotal) {
 }
 
 // ---------------------------------------------------------------------------
-// Item 5: the work budget
+// The work budget
 
 TEST_F(Reliability, WorkEstimateMatchesTheSearch) {
   const gr::HandModel hand = gr::defaultParallelHand();
@@ -515,7 +515,7 @@ TEST_F(Reliability, PclClassRefusesAboveTheBudgetAndCapsThreads) {
 TEST_F(Reliability, CliRefusesRunawaySearchesWithTheEstimate) {
   REQUIRE_CLI();
   const std::string bin = std::string(GRASPABILITY_SOURCE_DIR) + "/clouds/bin_01.pcd";
-  // The cases of the issue: 0.2 mm cells; 0.1 mm / 0.1 deg steps; a 49 M-cell map.
+  // Runaway searches: 0.2 mm cells; 0.1 mm / 0.1 deg steps; a 49 M-cell map.
   for (const std::string& flags : {std::string(" --resolution-mm 0.2"),
                                    std::string(" --width-step-mm 0.1 --angle-step-deg 0.1"),
                                    std::string(" --resolution-mm 0.2 --threads 32")}) {
@@ -547,7 +547,7 @@ TEST_F(Reliability, CliRefusesRunawaySearchesWithTheEstimate) {
 }
 
 // ---------------------------------------------------------------------------
-// Item 2: the projection's cell rule
+// The projection's cell rule
 
 namespace {
 /// An n × m lattice of spacing `step` at height z, rotated by `angle` in the

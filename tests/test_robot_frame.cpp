@@ -52,7 +52,7 @@ TEST(RobotFrame, LoadsTheArcCameraPoseAndItsTop3x4Rows) {
   const std::string path = gr::test::dataPath(std::string(kArc) + "camera-0.pose.txt");
   if (path.empty()) GTEST_SKIP() << "../shared/data is absent";
   const Eigen::Isometry3d pose = gr::loadPose(path);
-  // The file's first and last entries of the top rows (README of ../shared/data).
+  // The first and last entries of the file's top rows.
   EXPECT_DOUBLE_EQ(pose.matrix()(0, 0), 1.98836029e-02);
   EXPECT_DOUBLE_EQ(pose.matrix()(0, 3), 1.31785858e+00);
   EXPECT_DOUBLE_EQ(pose.matrix()(2, 3), 4.53302950e-01);

@@ -140,8 +140,8 @@ INSTANTIATE_TEST_SUITE_P(
     });
 
 // The paper's plain T > 0 (min_contact_area_m2 = 0) stays selectable and finds
-// at least what the default finds; the former half-gap bar finds nothing on
-// the wires (what issue 14 reported).
+// at least what the default finds; the half-gap bar (min_contact_ratio 0.5)
+// finds nothing on the wires.
 TEST(WireBins, PaperRuleIsSelectableAndTheHalfGapBarFailsOnWires) {
   const std::string path = gr::test::dataPath("fast-graspability-baseline/depth.png");
   REQUIRE_DATA(path);
@@ -308,7 +308,7 @@ TEST(ThinParts, EveryEngineAndTheRefinementGraspARing) {
   p.max_levels = 3;
   p.threads = 2;
   const auto states = gr::makeStateGrid(hand, p.width_step_m, p.angle_step_rad);
-  // The former half-gap bar finds nothing on the ring.
+  // The half-gap bar (min_contact_ratio 0.5) finds nothing on the ring.
   {
     gr::SearchParams half = p;
     half.min_contact_ratio = 0.5;

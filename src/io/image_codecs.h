@@ -4,9 +4,9 @@
 ///        cv::haveImageWriter), loaded on first use.
 ///
 /// Debian's libopencv_imgcodecs pulls in some 140 shared libraries (GDAL,
-/// GDCM, OpenEXR, HEIF, ...): loading and relocating them took about 75 % of
-/// the process start of `graspability` (0.37 G of 0.49 G instructions,
-/// valgrind --tool=callgrind). So graspability_io does not link it; the calls
+/// GDCM, OpenEXR, HEIF, ...): loading and relocating them takes about 75 % of
+/// the process start of `graspability` when it links them (0.37 G of 0.49 G
+/// instructions, valgrind --tool=callgrind). So graspability_io does not link it; the calls
 /// go through a small plugin, libgraspability_imgcodecs (imgcodecs_plugin.cpp),
 /// opened with dlopen() the first time an image is read or written: a run on a
 /// .npy or .pcd without image outputs never loads it.

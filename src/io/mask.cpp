@@ -1,4 +1,4 @@
-/// @file io_mask.cpp
+/// @file io/mask.cpp
 /// @brief Object masks (segmentation images) aligned with organized clouds.
 
 #include <graspability/io/io.h>

@@ -4,8 +4,8 @@
 ///        loaded on first use.
 ///
 /// libpcl_io pulls in VTK, OpenNI and some 60 other shared libraries:
-/// loading and relocating them took about 35 ms of the 55 ms process start
-/// of `graspability` (2-core AMD EPYC, December 2026). So graspability_io does
+/// loading and relocating them takes about 35 ms of a 55 ms process start
+/// of `graspability` when it links them (2-core AMD EPYC). So graspability_io does
 /// not link it; the calls go through a small plugin, libgraspability_pcl_io
 /// (pcl_io_plugin.cpp), opened by io/plugin.h the first time a PCD file is
 /// read or written or a PLY file written: a run on a depth image (.npy, PNG,

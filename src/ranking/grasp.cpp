@@ -1,6 +1,6 @@
 /// @file ranking/grasp.cpp
 /// @brief Back-projection of height-map candidates into camera-frame grasps
-///        (DESIGN.md §2) and non-maximum suppression.
+///        (docs/method.md, "Frames and grasps") and non-maximum suppression.
 
 #include <graspability/ranking/grasp.h>
 

@@ -219,7 +219,7 @@ struct DetectionRecord {
 /// docs/grasps.schema.json describes it).
 constexpr int kJsonSchemaVersion = 2;
 
-/// JSON document of a detection (see README "JSON output"), pretty-printed:
+/// JSON document of a detection (see docs/cli.md, "JSON output"), pretty-printed:
 /// {"input", "hand": {type, finger_width_m, finger_breadth_m, opening_min_m,
 /// opening_max_m, insertion_depth_m, symmetry_period_rad, fingers: [{direction_rad,
 /// contact_breadth_m, polygon_m}]}, "grasp_count", "grasps": [{rank, score, position_m,

@@ -1,7 +1,7 @@
 #pragma once
 /// @file ranking/grasp.h
-/// @brief A 3D grasp in the camera frame (DESIGN.md §2) and back-projection
-///        of height-map candidates.
+/// @brief A 3D grasp in the camera frame (docs/method.md, "Frames and grasps")
+///        and back-projection of height-map candidates.
 
 #include <graspability/search/evaluator.h>
 #include <graspability/hand/hand_model.h>
