@@ -74,8 +74,8 @@ int main(int argc, char** argv) {
   // or always): one arena for all threads (the search does not allocate in
   // its loops), grown once by kHeapReserve (address space: untouched pages
   // take no memory) and marked MADV_HUGEPAGE, as GLIBC_TUNABLES=
-  // glibc.malloc.hugetlb=1 would do for the arenas it covers. 18 000 -> 2 400
-  // page faults, 0.41 -> 0.33 s wall on depth_1 here (README, Latency).
+  // glibc.malloc.hugetlb=1 would do for the arenas it covers: about 2 400
+  // page faults instead of 18 000 on depth_1 (docs/performance.md).
   // GRASPABILITY_NO_HUGEPAGES (set, not empty nor 0) turns it off; beyond the
   // reserve the heap grows in ordinary pages. Not under the sanitizers (their
   // allocators are not glibc's) nor where the thresholds are refused.

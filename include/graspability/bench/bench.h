@@ -1,6 +1,6 @@
 #pragma once
 /// @file bench/bench.h
-/// @brief The experiment harness of `graspability bench` (issue 4): every
+/// @brief The experiment harness of `graspability bench`: every
 ///        engine (exact, eigen-linear, eigen-fit) and the coarse-to-fine search
 ///        on a set of captures, hands and state-grid resolutions, timed side by
 ///        side in one run, with the detection error of eq. 13 against an
@@ -54,17 +54,17 @@ struct BenchOptions {
   /// precision).
   std::vector<int> resolutions{10, 5, 2, 1};
   std::vector<std::string> methods = benchMethodNames();
-  int repeats = 3;          ///< timed runs per (capture, hand, resolution, method); median reported
-  double cell_m = 0.002;    ///< height-map cell size, metres (sets scene.map.resolution_m)
+  int repeats = 3;        ///< timed runs per (capture, hand, resolution, method); median reported
+  double cell_m = 0.002;  ///< height-map cell size, metres (sets scene.map.resolution_m)
   /// The scene stage of every run (buildScene(), as detect runs it). The
   /// default is the scene the bench's published figures were measured on: a
   /// fixed approach along the camera axis, unknown cells as obstacles (free
   /// for captures with BenchCapture::unknown_is_free), no container labels.
   SceneParams scene = benchSceneDefaults();
-  int threads = 0;          ///< 0 = all hardware threads
-  int max_levels = 12;      ///< SearchParams::max_levels
-  double stop_score = 0.0;  ///< SearchParams::stop_score (0 = search every level)
-  int coarse_step = 10;     ///< coarse-to-fine: coarse grid, mm and degrees
+  int threads = 0;            ///< 0 = all hardware threads
+  int max_levels = 12;        ///< SearchParams::max_levels
+  double stop_score = 0.0;    ///< SearchParams::stop_score (0 = search every level)
+  int coarse_step = 10;       ///< coarse-to-fine: coarse grid, mm and degrees
   int refine_candidates = 6;  ///< coarse-to-fine: candidates refined
   /// Cumulative contribution ratio of the eigen banks of eigen-linear and
   /// eigen-fit, (0, 1]; 0 = the bank's default (defaultContributionRatio()).

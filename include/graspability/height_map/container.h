@@ -1,7 +1,7 @@
 #pragma once
 /// @file container.h
 /// @brief The support surface (table, bin floor) and the container (bin walls
-///        and rim) found in a height map (DESIGN.md §2 "Containers").
+///        and rim) found in a height map (docs/method.md, "Support and container").
 
 #include <graspability/height_map/height_map.h>
 #include <graspability/scene/scene_params.h>

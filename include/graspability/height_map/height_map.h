@@ -1,7 +1,7 @@
 #pragma once
 /// @file height_map/height_map.h
 /// @brief The height map: an orthographic projection of a cloud onto the plane
-///        orthogonal to the approach axis (DESIGN.md §2). Plain data; the
+///        orthogonal to the approach axis (docs/method.md). Plain data; the
 ///        projection from PCL clouds is in height_map_projection.h.
 
 #include <Eigen/Core>
@@ -92,7 +92,7 @@ inline bool isGraspTarget(unsigned char background_label) {
 }
 
 /// Bounds the unknown cells of `map` by the sensor's lines of sight (the
-/// "shadow ceiling", DESIGN.md §2) and fills map.unknown_ceiling_m. Every
+/// "shadow ceiling", docs/method.md) and fills map.unknown_ceiling_m. Every
 /// point of `points` (camera frame, metres: the points that made the map) was
 /// seen from `sensor_origin_m`, so nothing lies on the segment between them;
 /// whatever hides in an unknown cell lies on the extension of such a ray

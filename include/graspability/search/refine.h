@@ -1,7 +1,8 @@
 #pragma once
 /// @file search/refine.h
-/// @brief Coarse-to-fine search (DESIGN.md §4): the candidates of a coarse
-///        state grid (evaluateGraspability() with an eigen engine) are refined
+/// @brief Coarse-to-fine search (docs/method.md, "Coarse-to-fine"): the
+///        candidates of a coarse state grid (evaluateGraspability() with the
+///        exact engine by default, or an eigen engine) are refined
 ///        in the continuous parameters (x, y, d, θ) by local search on the
 ///        engine's model — for eigen-fit, the continuous eigenfunctions γ_i —
 ///        so that a fine-precision answer costs a fraction of a fine grid pass.

@@ -12,7 +12,8 @@ struct SearchParams {
   /// default 10 mm (and 10° below) is the coarse pass of the default
   /// coarse-to-fine run (PipelineParams::refine), which refines the best peaks
   /// to 1 mm / 1°; the paper's exhaustive grid is 5 mm / 5° without refinement
-  /// (about 2× the end-to-end time on the PhoXi bins, grasps on the same parts: README "Latency").
+  /// (about 2× the end-to-end time on the PhoXi bins, grasps on the same parts:
+  /// docs/benchmarks.md).
   double width_step_m = 0.010;
   double angle_step_rad =
       0.174532925199;           ///< step of the angles over [0, symmetry period) (default 10°)
@@ -23,7 +24,7 @@ struct SearchParams {
   /// the gap between the fingers, T (its top-view area), must be at least this
   /// many square metres, and never less than half a cell. 0 is the paper's
   /// plain `T > 0` (any contact). The default, 50 mm² (a 2.5 mm wire seen over
-  /// 20 mm of the finger breadth), was measured (issue 14): wires, rods and
+  /// 20 mm of the finger breadth), is measured on real bins: wires, rods and
   /// rims pass; the stray cells a noisy background capture leaves on bin
   /// walls (with a part beside the wall: a grasp across the wall) do not, as
   /// they do at 20 mm². Corners are not rejected by the bar: the Gaussian of G
@@ -31,12 +32,12 @@ struct SearchParams {
   double min_contact_area_m2 = 50e-6;
   /// Optional second bar: T >= min_contact_ratio × (area of the state's own gap),
   /// i.e. the object fills at least this fraction of the gap. 0 = off (default);
-  /// 0.5 was the former rule (bulky parts only: it rejects wires and rims).
+  /// 0.5 keeps bulky parts only (it rejects wires and rims).
   double min_contact_ratio = 0.0;
   /// Collision test: C <= collision_tolerance_cells (in cells of area; 0.5 = half a cell touched).
   double collision_tolerance_cells = 0.5;
   /// σ of the Gaussian g of eq. 3, metres. <= 0: automatic = half the finger breadth
-  /// plus a quarter of the largest opening (see README). A wide σ makes the best
+  /// plus a quarter of the largest opening (docs/method.md). A wide σ makes the best
   /// grasp land at the centre of its feasible region rather than anywhere on a
   /// plateau of B; the kernel is truncated at 3σ and outside the map counts as 0.
   double smoothing_sigma_m = 0.0;
