@@ -228,9 +228,11 @@ add_library(graspability_bench STATIC src/bench/bench.cpp)
 graspability_library_defaults(graspability_bench)
 target_link_libraries(graspability_bench PUBLIC graspability)
 
-# The estimator set-up of `graspability detect` (detect/detect_settings.h),
+# The estimator set-up of `graspability detect` (detect/detect_settings.h) and its
+# option table (detect/detect_options.h),
 # shared by the CLI and the Python module so both run the same search; not installed.
-add_library(graspability_detect_settings STATIC src/detect/detect_settings.cpp)
+add_library(graspability_detect_settings STATIC src/detect/detect_settings.cpp
+  src/detect/detect_options.cpp)
 graspability_library_defaults(graspability_detect_settings)
 target_include_directories(graspability_detect_settings PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(graspability_detect_settings PUBLIC graspability_io)

@@ -1,8 +1,9 @@
 #pragma once
 /// @file limits.h
 /// @brief The value ranges GraspabilityEstimation's setters accept: one
-///        home for the library's checks and the CLI's flag ranges (which
-///        convert them to the flags' units).
+///        home for the library's checks and the ranges of the detect options
+///        (the CLI's flags and the Python keywords, which convert them to the
+///        options' units), beside the ranges of the options no setter checks.
 
 #include <limits>
 
@@ -41,6 +42,22 @@ constexpr ValueRange kNmsDistance_m{-1.0, 10.0};      ///< RankingParams::nms_di
 constexpr ValueRange kMaxWork{1.0, std::numeric_limits<double>::infinity()};
 /// setMaxMemory(), bytes (infinity: no limit; default kDefaultMaxMemory_bytes in work_budget.h)
 constexpr ValueRange kMaxMemory_bytes{1.0, std::numeric_limits<double>::infinity()};
+
+// Ranges of detect options in the options' units (mm, degrees, ...), where
+// the option's range is not a setter's range converted.
+/// --nms-distance-mm: RankingParams::nms_distance_m without its negative values, mm
+constexpr ValueRange kNmsDistanceOption_mm{0.0, kNmsDistance_m.max * 1000.0};
+constexpr ValueRange kRefineWidthStep_mm{0.01, 100.0};   ///< --refine-width-mm
+constexpr ValueRange kRefineAngleStep_deg{0.01, 90.0};   ///< --refine-angle-deg
+constexpr ValueRange kContributionRatio{1e-6, 1.0};      ///< --contribution-ratio
+constexpr ValueRange kEigenCount{1, 10000};              ///< --eigen-count, templates
+constexpr ValueRange kFitOrderJ{0, 20};                  ///< --fit-order J
+constexpr ValueRange kFitOrderK{0, 60};                  ///< --fit-order K
+constexpr ValueRange kTcpOffset_mm{0.0, 2000.0};         ///< --tcp-offset-mm
+constexpr ValueRange kPregrasp_mm{0.0, 2000.0};          ///< --pregrasp-mm
+constexpr ValueRange kDepthScale_m_per_unit{1e-9, 1.0};  ///< --depth-scale (Python depth_scale=)
+constexpr ValueRange kHeightMapPixel_mm{0.001, 1000.0};  ///< --pixel-mm
+constexpr ValueRange kHeightMapStep_mm{0.0001, 1000.0};  ///< --height-step-mm
 }  // namespace limits
 
 }  // namespace graspability
