@@ -7,8 +7,10 @@ set(GRASPABILITY_PYTHON_INSTALL_DIR "lib/python3/dist-packages" CACHE STRING
     "Folder of the installed Python module, relative to the install prefix")
 
 # NO_EXTRAS: no LTO (the libraries are shared anyway) and a faster build.
-pybind11_add_module(graspability_python MODULE NO_EXTRAS graspability_module.cpp)
+pybind11_add_module(graspability_python MODULE NO_EXTRAS graspability_module.cpp conversions.cpp
+                    options.cpp)
 target_compile_options(graspability_python PRIVATE ${GRASPABILITY_WARNINGS})
+target_include_directories(graspability_python PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(graspability_python PRIVATE graspability_io graspability_detect_settings)
 # The installed module finds the installed libraries of ${CMAKE_INSTALL_LIBDIR}.
 file(RELATIVE_PATH _graspability_python_to_lib "/${GRASPABILITY_PYTHON_INSTALL_DIR}"

@@ -19,6 +19,9 @@
 #include "detail/angles.h"
 #include "detect/detect_settings.h"
 
+#include "conversions.h"
+#include "options.h"
+
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 
@@ -52,567 +55,10 @@ namespace py = pybind11;
 namespace graspability::python {
 namespace {
 
-using Cloud = pcl::PointCloud<pcl::PointXYZ>;
 using detail::kPi;
 
-/// "%.17g": the shortest text that reads back to the same double.
-std::string exactNumber(double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof(buf), "%.17g", v);
-  return buf;
-}
-
-/// Short number for messages and repr ("%g").
-std::string shortNumber(double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof(buf), "%g", v);
-  return buf;
-}
-
-std::string shapeText(const py::array& a) {
-  std::string s = "(";
-  for (py::ssize_t i = 0; i < a.ndim(); ++i) {
-    s += (i ? ", " : "") + std::to_string(a.shape(i));
-  }
-  return s + (a.ndim() == 1 ? ",)" : ")");
-}
-
-std::string dtypeText(const py::array& a) { return py::str(a.dtype()).cast<std::string>(); }
-
-/// Calls `load` on `path`; a path that does not exist raises FileNotFoundError
-/// (an OSError) with the library's message, other failures stay RuntimeError.
-template <typename Fn>
-auto loadingFile(const std::string& path, Fn&& load) -> decltype(load()) {
-  try {
-    return load();
-  } catch (const std::runtime_error& e) {
-    std::error_code ec;
-    if (!std::filesystem::exists(path, ec)) {
-      PyErr_SetObject(PyExc_FileNotFoundError, py::make_tuple(ENOENT, e.what(), path).ptr());
-      throw py::error_already_set();
-    }
-    throw;
-  }
-}
-
-// ---------------------------------------------------------------------------
-// Arrays in.
-
-/// `value` as a NumPy array (lists and other sequences converted), else TypeError.
-py::array asArray(const py::handle& value, const std::string& name) {
-  py::array a = py::array::ensure(value);
-  if (!a) throw py::type_error(name + " must be a NumPy array (or a nested sequence of numbers)");
-  return a;
-}
-
-/// An (N, 3) or (H, W, 3) array of x, y, z in metres as a PointXYZ cloud (H, W:
-/// organized, one point per pixel, row-major). NaN marks missing points.
-Cloud::Ptr cloudFromArray(const py::array& points, const std::string& name) {
-  if (!(points.ndim() == 2 && points.shape(1) == 3) &&
-      !(points.ndim() == 3 && points.shape(2) == 3)) {
-    throw py::value_error(name +
-                          " must be an (N, 3) or an organized (H, W, 3) array of x, y, z "
-                          "in metres; got shape " +
-                          shapeText(points));
-  }
-  const char kind = points.dtype().kind();
-  if (kind != 'f' && kind != 'i' && kind != 'u') {
-    throw py::type_error(name + " must hold numbers (float32 or float64 metres); got dtype " +
-                         dtypeText(points));
-  }
-  const auto xyz = py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(points);
-  auto cloud = pcl::make_shared<Cloud>();
-  const std::size_t n = static_cast<std::size_t>(xyz.size() / 3);
-  if (points.ndim() == 3) {
-    cloud->width = static_cast<std::uint32_t>(points.shape(1));
-    cloud->height = static_cast<std::uint32_t>(points.shape(0));
-  } else {
-    cloud->width = static_cast<std::uint32_t>(n);
-    cloud->height = 1;
-  }
-  cloud->points.resize(n);
-  const float* src = xyz.data();
-  bool dense = true;
-  for (std::size_t i = 0; i < n; ++i) {
-    pcl::PointXYZ& p = cloud->points[i];
-    p.x = src[3 * i];
-    p.y = src[3 * i + 1];
-    p.z = src[3 * i + 2];
-    dense = dense && std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z);
-  }
-  cloud->is_dense = dense;
-  return cloud;
-}
-
-/// A depth image (H, W) or (H, W, 1) as CV_32F metres, converted like
-/// loadDepthImage() converts a .npy file: float arrays are metres (the scale
-/// applies only when given), integer arrays are units of `depth_scale`
-/// (default 0.001: millimetres); 0, negative and non-finite values are no data (NaN).
-cv::Mat depthFromArray(const py::array& depth, std::optional<double> depth_scale,
-                       const std::string& name) {
-  if (!(depth.ndim() == 2 || (depth.ndim() == 3 && depth.shape(2) == 1))) {
-    throw py::value_error(name + " must be an (H, W) or (H, W, 1) depth image; got shape " +
-                          shapeText(depth));
-  }
-  const char kind = depth.dtype().kind();
-  if ((kind != 'f' && kind != 'u' && kind != 'i') ||
-      ((kind == 'u' || kind == 'i') && depth.itemsize() == 1)) {
-    throw py::type_error(name + " has dtype " + dtypeText(depth) +
-                         ": a depth image holds float metres or integer units of depth_scale "
-                         "(e.g. uint16 millimetres); 8-bit images are not depth images");
-  }
-  if (depth_scale &&
-      !(std::isfinite(*depth_scale) && *depth_scale >= 1e-9 && *depth_scale <= 1.0)) {
-    throw py::value_error("depth_scale=" + shortNumber(*depth_scale) +
-                          " is outside [1e-09, 1] metres per unit (0.001: millimetres)");
-  }
-  const double scale = depth_scale ? *depth_scale : (kind == 'f' ? 1.0 : 0.001);
-  const auto raw = py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(depth);
-  const int rows = static_cast<int>(depth.shape(0));
-  const int cols = static_cast<int>(depth.shape(1));
-  if (rows == 0 || cols == 0)
-    throw py::value_error(name + " is empty (shape " + shapeText(depth) + ")");
-  cv::Mat out(rows, cols, CV_32F);
-  const float* src = raw.data();
-  bool any = false;
-  for (int r = 0; r < rows; ++r) {
-    float* row = out.ptr<float>(r);
-    for (int c = 0; c < cols; ++c) {
-      const double v = static_cast<double>(src[static_cast<std::size_t>(r) * cols + c]) * scale;
-      const bool ok = std::isfinite(v) && v > 0;
-      row[c] = ok ? static_cast<float>(v) : std::numeric_limits<float>::quiet_NaN();
-      any = any || ok;
-    }
-  }
-  if (!any) throw py::value_error(name + " has no valid depth pixel (all 0 or non-finite)");
-  return out;
-}
-
-/// Intrinsics from a 3x3 matrix K, a sequence (fx, fy, cx, cy) or a string
-/// parseIntrinsics() reads (a file: gqcnn .intr JSON, 3x3 text matrix; or "fx,fy,cx,cy").
-Intrinsics intrinsicsFrom(const py::handle& k) {
-  if (py::isinstance<py::str>(k)) {
-    const std::string text = k.cast<std::string>();
-    std::error_code ec;
-    const bool inline_values = !std::filesystem::exists(text, ec) &&
-                               (text.find(',') != std::string::npos ||
-                                text.find_first_not_of("0123456789.+-eE \t") == std::string::npos);
-    if (inline_values) {  // "fx,fy,cx,cy": bad numbers are a bad value, not a missing file
-      try {
-        return parseIntrinsics(text);
-      } catch (const std::runtime_error& e) {
-        throw py::value_error(std::string("K: ") + e.what());
-      }
-    }
-    return loadingFile(text, [&] { return parseIntrinsics(text); });
-  }
-  const py::array a = py::array::ensure(k);
-  if (!a || (a.dtype().kind() != 'f' && a.dtype().kind() != 'i' && a.dtype().kind() != 'u')) {
-    throw py::type_error(
-        "K must be a 3x3 matrix, a sequence fx, fy, cx, cy (pixels) or an "
-        "intrinsics file name");
-  }
-  const auto m = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(a);
-  Intrinsics in;
-  const double* v = m.data();
-  if (m.ndim() == 2 && m.shape(0) == 3 && m.shape(1) == 3) {
-    if (v[1] != 0 || v[3] != 0 || v[6] != 0 || v[7] != 0 || v[8] != 1) {
-      throw py::value_error("K must be [[fx, 0, cx], [0, fy, cy], [0, 0, 1]] (pixels, zero skew)");
-    }
-    in.fx = v[0];
-    in.fy = v[4];
-    in.cx = v[2];
-    in.cy = v[5];
-  } else if (m.ndim() == 1 && m.shape(0) == 4) {
-    in.fx = v[0];
-    in.fy = v[1];
-    in.cx = v[2];
-    in.cy = v[3];
-  } else {
-    throw py::value_error(
-        "K must be a 3x3 matrix or 4 numbers fx, fy, cx, cy (pixels); got shape " + shapeText(m));
-  }
-  if (!(std::isfinite(in.fx) && in.fx > 0 && std::isfinite(in.fy) && in.fy > 0 &&
-        std::isfinite(in.cx) && std::isfinite(in.cy))) {
-    throw py::value_error("K: fx = " + shortNumber(in.fx) + ", fy = " + shortNumber(in.fy) +
-                          ", cx = " + shortNumber(in.cx) + ", cy = " + shortNumber(in.cy) +
-                          " (fx, fy must be finite and > 0, cx, cy finite)");
-  }
-  return in;
-}
-
-/// The back-projected cloud of a depth image (the CLI's loadCloud() for a depth file).
-Cloud::Ptr cloudFromDepth(const py::array& depth, const Intrinsics& k,
-                          std::optional<double> depth_scale, const std::string& name) {
-  const cv::Mat metres = depthFromArray(depth, depth_scale, name);
-  checkIntrinsicsSize(k, metres.cols, metres.rows, name);
-  try {
-    return depthToCloud(metres, k);
-  } catch (const std::invalid_argument& e) {
-    throw py::value_error(name + ": " + e.what());
-  }
-}
-
-// ---------------------------------------------------------------------------
-// Options.
-
-/// What detect() and detect_depth() set up besides the estimator settings.
-struct Request {
-  DetectSettings settings;
-  std::optional<std::array<double, 6>> roi;  ///< camera-frame box, metres
-  py::object mask = py::none();              ///< (H, W) array or PNG file name
-  py::object background = py::none();        ///< same kind as the input
-  py::object camera_pose = py::none();       ///< 4x4 / 3x4 array or text file name
-  double tcp_offset_mm = 0.0;
-  double pregrasp_mm = JsonFrame{}.pregrasp_distance_m * 1000.0;
-  std::optional<int> fit_order_j, fit_order_k;
-};
-
-double toNumber(const std::string& key, const py::handle& v) {
-  if (py::isinstance<py::bool_>(v) ||
-      !(py::isinstance<py::int_>(v) || py::isinstance<py::float_>(v) ||
-        py::hasattr(v, "__float__"))) {
-    throw py::type_error(key + "= must be a number; got " +
-                         py::str(py::type::of(v).attr("__name__")).cast<std::string>());
-  }
-  try {
-    return v.cast<double>();
-  } catch (const py::cast_error&) {
-    throw py::type_error(key + "= must be a number");
-  } catch (const py::error_already_set&) {
-    throw py::type_error(key + "= must be a number");
-  }
-}
-
-double number(const std::string& key, const py::handle& v, double min, double max,
-              const std::string& unit) {
-  const double x = toNumber(key, v);
-  if (!(x >= min && x <= max)) {
-    throw py::value_error(key + "=" + shortNumber(x) + " is outside [" + shortNumber(min) + ", " +
-                          shortNumber(max) + "]" + (unit.empty() ? "" : " " + unit));
-  }
-  return x;
-}
-
-int integer(const std::string& key, const py::handle& v, double min, double max) {
-  const double x = toNumber(key, v);
-  if (x != std::floor(x)) throw py::value_error(key + "=" + shortNumber(x) + " is not an integer");
-  return static_cast<int>(number(key, v, min, max, ""));
-}
-
-bool boolean(const std::string& key, const py::handle& v) {
-  if (!py::isinstance<py::bool_>(v)) throw py::type_error(key + "= must be True or False");
-  return v.cast<bool>();
-}
-
-std::string choice(const std::string& key, const py::handle& v,
-                   const std::vector<std::string>& names) {
-  std::string list;
-  for (const std::string& n : names) list += (list.empty() ? "'" : ", '") + n + "'";
-  if (!py::isinstance<py::str>(v)) throw py::type_error(key + "= must be one of " + list);
-  const std::string s = v.cast<std::string>();
-  for (const std::string& n : names) {
-    if (s == n) return s;
-  }
-  throw py::value_error(key + "='" + s + "' is not one of " + list);
-}
-
-std::vector<double> numbers(const std::string& key, const py::handle& v, std::size_t count,
-                            const std::string& form) {
-  const py::array a = py::array::ensure(v);
-  if (py::isinstance<py::str>(v) || !a ||
-      (a.dtype().kind() != 'f' && a.dtype().kind() != 'i' && a.dtype().kind() != 'u')) {
-    throw py::type_error(key + "= must be " + form);
-  }
-  const auto d = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(a);
-  if (d.ndim() != 1 || static_cast<std::size_t>(d.size()) != count) {
-    throw py::value_error(key + "= must be " + form + " (" + std::to_string(count) +
-                          " numbers); got shape " + shapeText(d));
-  }
-  std::vector<double> out(d.data(), d.data() + count);
-  for (double x : out) {
-    if (!std::isfinite(x)) throw py::value_error(key + "= must be " + form + " (finite numbers)");
-  }
-  return out;
-}
-
-/// One keyword option: its default as shown in the docs, its help and how it is read.
-struct Option {
-  const char* name;
-  std::string default_text;
-  const char* help;
-  std::function<void(const py::handle&, Request&)> read;
-};
-
+/// Millimetres of a length in metres, for repr ("%g").
 std::string mm(double m) { return shortNumber(m * 1000.0); }
-
-const std::vector<Option>& options() {
-  static const std::vector<Option> table = [] {
-    const DetectSettings d;
-    using limits::kAngleStep_rad;
-    std::vector<Option> t = {
-        {"top", std::to_string(d.top), "grasps reported at most (--top)",
-         [](const py::handle& v, Request& r) {
-           r.settings.top = integer("top", v, limits::kTopK.min, limits::kTopK.max);
-         }},
-        {"method", "'exact'",
-         "'exact', 'exact-fft', 'eigen-grid', 'eigen-linear' or 'eigen-fit' (--method)",
-         [](const py::handle& v, Request& r) {
-           r.settings.method = methodFromString(choice("method", v, methodNames()));
-         }},
-        {"resolution_mm", shortNumber(d.resolution_mm),
-         "height-map cell size, mm (--resolution-mm)",
-         [](const py::handle& v, Request& r) {
-           r.settings.resolution_mm = number("resolution_mm", v, limits::kResolution_m.min * 1000,
-                                             limits::kResolution_m.max * 1000, "mm");
-         }},
-        {"width_step_mm", shortNumber(d.width_step_mm),
-         "opening-width step of the grid, mm (--width-step-mm)",
-         [](const py::handle& v, Request& r) {
-           r.settings.width_step_mm = number("width_step_mm", v, limits::kWidthStep_m.min * 1000,
-                                             limits::kWidthStep_m.max * 1000, "mm");
-         }},
-        {"angle_step_deg", shortNumber(d.angle_step_deg),
-         "angle step of the grid, degrees (--angle-step-deg)",
-         [](const py::handle& v, Request& r) {
-           r.settings.angle_step_deg = number("angle_step_deg", v, kAngleStep_rad.min * 180 / kPi,
-                                              kAngleStep_rad.max * 180 / kPi, "degrees");
-         }},
-        {"level_step_mm", shortNumber(d.level_step_mm),
-         "step between grasp levels, mm (--level-step-mm)",
-         [](const py::handle& v, Request& r) {
-           r.settings.level_step_mm = number("level_step_mm", v, limits::kLevelStep_m.min * 1000,
-                                             limits::kLevelStep_m.max * 1000, "mm");
-         }},
-        {"max_levels", std::to_string(d.max_levels), "levels searched at most (--max-levels)",
-         [](const py::handle& v, Request& r) {
-           r.settings.max_levels =
-               integer("max_levels", v, limits::kMaxLevels.min, limits::kMaxLevels.max);
-         }},
-        {"nms_distance_mm", "0",
-         "grasps closer than this are one grasp; 0 = half the smallest opening (--nms-distance-mm)",
-         [](const py::handle& v, Request& r) {
-           r.settings.nms_distance_mm =
-               number("nms_distance_mm", v, 0.0, limits::kNmsDistance_m.max * 1000, "mm");
-         }},
-        {"approach", "'camera'",
-         "'camera' (+z), 'auto' (normal of the dominant plane) or an (x, y, z) axis (--approach)",
-         [](const py::handle& v, Request& r) {
-           if (py::isinstance<py::str>(v)) {
-             const std::string s = choice("approach", v, {"camera", "auto"});
-             r.settings.approach_mode =
-                 s == "auto" ? ApproachMode::SupportPlane : ApproachMode::Fixed;
-             r.settings.approach = Eigen::Vector3d(0, 0, 1);
-             return;
-           }
-           const std::vector<double> a =
-               numbers("approach", v, 3, "'camera', 'auto' or an (x, y, z) axis");
-           const Eigen::Vector3d axis(a[0], a[1], a[2]);
-           if (!(axis.norm() > 1e-9)) throw py::value_error("approach= is the zero vector");
-           r.settings.approach_mode = ApproachMode::Fixed;
-           r.settings.approach = axis;
-         }},
-        {"unknown", "'ceiling'", "cells without data: 'ceiling', 'obstacle' or 'free' (--unknown)",
-         [](const py::handle& v, Request& r) {
-           const std::string s = choice("unknown", v, {"ceiling", "obstacle", "free"});
-           r.settings.unknown = s == "ceiling"    ? UnknownCells::ShadowCeiling
-                                : s == "obstacle" ? UnknownCells::Obstacle
-                                                  : UnknownCells::Free;
-         }},
-        {"container", "'auto'",
-         "'auto' (find the bin, never grasp its walls) or 'none' (--container)",
-         [](const py::handle& v, Request& r) {
-           r.settings.container = choice("container", v, {"auto", "none"}) == "auto";
-         }},
-        {"sensor_origin", "None",
-         "sensor position (x, y, z) in the cloud's frame, metres, for the shadow ceiling "
-         "(--sensor-origin)",
-         [](const py::handle& v, Request& r) {
-           if (v.is_none()) {
-             r.settings.sensor_origin_m.reset();
-             return;
-           }
-           const std::vector<double> o =
-               numbers("sensor_origin", v, 3, "an (x, y, z) position in metres");
-           r.settings.sensor_origin_m = Eigen::Vector3d(o[0], o[1], o[2]);
-         }},
-        {"min_contact_mm2", shortNumber(d.min_contact_mm2),
-         "contact test: material between the fingers, mm^2 (--min-contact-mm2)",
-         [](const py::handle& v, Request& r) {
-           r.settings.min_contact_mm2 = number("min_contact_mm2", v, 0.0, 1e4, "mm^2");
-         }},
-        {"min_contact_ratio", shortNumber(d.min_contact_ratio),
-         "contact test: fraction of the gap filled, 0 = off (--min-contact-ratio)",
-         [](const py::handle& v, Request& r) {
-           r.settings.min_contact_ratio = number("min_contact_ratio", v, 0.0, 1.0, "");
-         }},
-        {"fill_holes", std::to_string(d.fill_holes),
-         "fill unknown holes up to ~2*N cells wide (--fill-holes)",
-         [](const py::handle& v, Request& r) {
-           r.settings.fill_holes =
-               integer("fill_holes", v, limits::kFillHoles_px.min, limits::kFillHoles_px.max);
-         }},
-        {"refine", d.refine ? "True" : "False",
-         "coarse-to-fine refinement of the best 2 x top grasps (--refine / --no-refine)",
-         [](const py::handle& v, Request& r) { r.settings.refine = boolean("refine", v); }},
-        {"refine_width_mm", shortNumber(d.refine_width_mm),
-         "final width step of refine, mm (--refine-width-mm)",
-         [](const py::handle& v, Request& r) {
-           r.settings.refine_width_mm = number("refine_width_mm", v, 0.01, 100.0, "mm");
-         }},
-        {"refine_angle_deg", shortNumber(d.refine_angle_deg),
-         "final angle step of refine, degrees (--refine-angle-deg)",
-         [](const py::handle& v, Request& r) {
-           r.settings.refine_angle_deg = number("refine_angle_deg", v, 0.01, 90.0, "degrees");
-         }},
-        {"threads", std::to_string(d.threads), "worker threads, 0 = all cores (--threads)",
-         [](const py::handle& v, Request& r) {
-           r.settings.threads = integer("threads", v, limits::kThreads.min, limits::kThreads.max);
-         }},
-        {"max_work", shortNumber(d.max_work), "work budget, cell-evaluations (--max-work)",
-         [](const py::handle& v, Request& r) {
-           r.settings.max_work =
-               number("max_work", v, limits::kMaxWork.min, limits::kMaxWork.max, "");
-         }},
-        {"max_memory_mb", shortNumber(d.max_memory_mb),
-         "memory budget of the search, MiB (--max-memory-mb)",
-         [](const py::handle& v, Request& r) {
-           r.settings.max_memory_mb =
-               number("max_memory_mb", v, limits::kMaxMemory_bytes.min / 1048576.0,
-                      limits::kMaxMemory_bytes.max, "MiB");
-         }},
-        {"bank", "None", "eigen bank file for the eigen methods (--bank)",
-         [](const py::handle& v, Request& r) {
-           if (v.is_none()) {
-             r.settings.bank.clear();
-             return;
-           }
-           if (!py::isinstance<py::str>(v)) throw py::type_error("bank= must be a file name");
-           r.settings.bank = v.cast<std::string>();
-         }},
-        {"contribution_ratio", "None",
-         "eigen templates kept by cumulative contribution ratio (0, 1] (--contribution-ratio)",
-         [](const py::handle& v, Request& r) {
-           r.settings.contribution_ratio =
-               v.is_none() ? 0.0 : number("contribution_ratio", v, 1e-6, 1.0, "");
-         }},
-        {"eigen_count", "None",
-         "eigen templates kept, instead of contribution_ratio (--eigen-count)",
-         [](const py::handle& v, Request& r) {
-           r.settings.eigen_count = v.is_none() ? 0 : integer("eigen_count", v, 1, 10000);
-         }},
-        {"fit_order", "None", "orders (J, K) of the eigen-fit model (--fit-order)",
-         [](const py::handle& v, Request& r) {
-           if (v.is_none()) {
-             r.fit_order_j.reset();
-             r.fit_order_k.reset();
-             return;
-           }
-           const std::vector<double> jk = numbers("fit_order", v, 2, "(J, K)");
-           if (jk[0] != std::floor(jk[0]) || jk[1] != std::floor(jk[1]) || jk[0] < 0 ||
-               jk[0] > 20 || jk[1] < 0 || jk[1] > 60) {
-             throw py::value_error(
-                 "fit_order=: J must be an integer in [0, 20] and K an integer in [0, 60]");
-           }
-           r.fit_order_j = static_cast<int>(jk[0]);
-           r.fit_order_k = static_cast<int>(jk[1]);
-         }},
-        {"roi", "None",
-         "region of interest (x0, y0, z0, x1, y1, z1): camera-frame box, metres (--roi)",
-         [](const py::handle& v, Request& r) {
-           if (v.is_none()) {
-             r.roi.reset();
-             return;
-           }
-           const std::vector<double> b = numbers("roi", v, 6, "(x0, y0, z0, x1, y1, z1) in metres");
-           for (int i = 0; i < 3; ++i) {
-             if (!(b[i] < b[i + 3])) {
-               const char axis = static_cast<char>('x' + i);
-               throw py::value_error(std::string("roi=: ") + axis + "0 = " + shortNumber(b[i]) +
-                                     " must be smaller than " + axis +
-                                     "1 = " + shortNumber(b[i + 3]));
-             }
-           }
-           r.roi = std::array<double, 6>{b[0], b[1], b[2], b[3], b[4], b[5]};
-         }},
-        {"mask", "None",
-         "object mask (H, W) aligned with the organized input (non-zero = object) or a PNG file "
-         "(--mask)",
-         [](const py::handle& v, Request& r) { r.mask = py::reinterpret_borrow<py::object>(v); }},
-        {"background", "None", "empty-bin capture of the same kind as the input (--background)",
-         [](const py::handle& v, Request& r) {
-           r.background = py::reinterpret_borrow<py::object>(v);
-         }},
-        {"camera_pose", "None",
-         "camera-to-robot-base pose: 4x4 (or 3x4) array or text file, metres; grasps are then in "
-         "the base frame (--camera-pose)",
-         [](const py::handle& v, Request& r) {
-           r.camera_pose = py::reinterpret_borrow<py::object>(v);
-         }},
-        {"tcp_offset_mm", "0",
-         "tool-centre point this far back from the fingertip midpoint, mm (--tcp-offset-mm)",
-         [](const py::handle& v, Request& r) {
-           r.tcp_offset_mm = number("tcp_offset_mm", v, 0.0, 2000.0, "mm");
-         }},
-        {"pregrasp_mm", mm(JsonFrame{}.pregrasp_distance_m),
-         "pre-grasp point this far back from the TCP, mm (--pregrasp-mm)",
-         [](const py::handle& v, Request& r) {
-           r.pregrasp_mm = number("pregrasp_mm", v, 0.0, 2000.0, "mm");
-         }},
-    };
-    return t;
-  }();
-  return table;
-}
-
-std::string optionsDoc() {
-  std::string doc;
-  for (const Option& o : options()) {
-    doc += "    " + std::string(o.name) + "=" + o.default_text + ": " + o.help + "\n";
-  }
-  return doc;
-}
-
-Request readOptions(const py::kwargs& kwargs) {
-  Request r;
-  for (const auto& [key, value] : kwargs) {
-    const std::string name = py::str(key).cast<std::string>();
-    const Option* found = nullptr;
-    for (const Option& o : options()) {
-      if (name == o.name) found = &o;
-    }
-    if (!found) {
-      std::string list;
-      for (const Option& o : options()) list += (list.empty() ? "" : ", ") + std::string(o.name);
-      throw py::type_error("unknown option " + name + "= (options: " + list + ")");
-    }
-    found->read(value, r);
-  }
-  const DetectSettings& s = r.settings;
-  if (!isEigenMethod(s.method)) {
-    for (const auto& [given, key] : {std::pair{!s.bank.empty(), "bank"},
-                                     std::pair{s.contribution_ratio > 0, "contribution_ratio"},
-                                     std::pair{s.eigen_count > 0, "eigen_count"},
-                                     std::pair{r.fit_order_j.has_value(), "fit_order"}}) {
-      if (given) {
-        throw py::value_error(std::string(key) +
-                              "= applies to the eigen methods only (add "
-                              "method='eigen-grid', 'eigen-linear' or 'eigen-fit')");
-      }
-    }
-  }
-  if (r.fit_order_j && s.method != Method::EigenFit) {
-    throw py::value_error("fit_order= applies to method='eigen-fit' only");
-  }
-  if (s.contribution_ratio > 0 && s.eigen_count > 0) {
-    throw py::value_error("give either contribution_ratio= or eigen_count=, not both");
-  }
-  if (r.fit_order_j) {
-    r.settings.eigen.fit_order_j = *r.fit_order_j;
-    r.settings.eigen.fit_order_k = *r.fit_order_k;
-  }
-  return r;
-}
 
 // ---------------------------------------------------------------------------
 // Hands.
@@ -826,7 +272,7 @@ Detection run(const Cloud::Ptr& cloud, const HandModel& hand, const Request& r,
   GraspabilityEstimation<pcl::PointXYZ> est;
   est.setInputCloud(cloud);
   est.setHand(hand);
-  configureEstimation(est, r.settings);  // std::invalid_argument: ValueError
+  configureEstimation(est, r.values);  // std::invalid_argument: ValueError
   if (!r.background.is_none()) est.setBackgroundCloud(background_cloud(r.background));
   Detection out;
   out.hand = hand;
@@ -845,8 +291,8 @@ Detection run(const Cloud::Ptr& cloud, const HandModel& hand, const Request& r,
   if (!r.mask.is_none()) est.setGraspMask(maskIndices(r.mask, *cloud));
   if (r.roi) est.setIndices(roiIndices(*cloud, *r.roi));
   out.frame.image = fitImageProjection(*cloud);  // image_pixel in the JSON, as the CLI's
-  out.frame.tcp_offset_m = r.tcp_offset_mm / 1000.0;
-  out.frame.pregrasp_distance_m = r.pregrasp_mm / 1000.0;
+  out.frame.tcp_offset_m = r.values.tcp_offset_mm / 1000.0;
+  out.frame.pregrasp_distance_m = r.values.pregrasp_mm / 1000.0;
 
   std::vector<Grasp> grasps;
   const bool ok = computeInterruptibly(est, grasps);
@@ -873,38 +319,8 @@ Detection run(const Cloud::Ptr& cloud, const HandModel& hand, const Request& r,
   return out;
 }
 
-py::array cloudToArray(const Cloud& cloud) {
-  std::vector<py::ssize_t> shape;
-  if (cloud.height > 1) {
-    shape = {static_cast<py::ssize_t>(cloud.height), static_cast<py::ssize_t>(cloud.width), 3};
-  } else {
-    shape = {static_cast<py::ssize_t>(cloud.size()), 3};
-  }
-  py::array_t<float> a(shape);
-  float* dst = a.mutable_data();
-  for (std::size_t i = 0; i < cloud.size(); ++i) {
-    dst[3 * i] = cloud.points[i].x;
-    dst[3 * i + 1] = cloud.points[i].y;
-    dst[3 * i + 2] = cloud.points[i].z;
-  }
-  return a;
-}
-
-}  // namespace
-}  // namespace graspability::python
-
-PYBIND11_MODULE(graspability, m) {
-  using namespace graspability;
-  using namespace graspability::python;
-  m.doc() =
-      "Fast Graspability Evaluation on point clouds and depth images.\n\n"
-      "detect(points, hand, **options) and detect_depth(depth, K, hand, **options) run the\n"
-      "library's GraspabilityEstimation exactly as `graspability detect` does; options are\n"
-      "the CLI's flags as keyword arguments (--width-step-mm is width_step_mm=, in mm).\n"
-      "Lengths in arrays are metres, in the camera frame (x right, y down, z forward)\n"
-      "unless camera_pose= is given.";
-  m.attr("__version__") = GRASPABILITY_VERSION;
-
+/// graspability.Hand.
+void bindHand(py::module_& m) {
   py::class_<HandModel>(m, "Hand",
                         "A hand model (metres inside). Build it with Hand.from_file(), "
                         "Hand.from_yaml(), Hand.parallel() or Hand.three_finger().")
@@ -961,7 +377,10 @@ PYBIND11_MODULE(graspability, m) {
       .def_property_readonly("symmetry_period_rad", &HandModel::symmetryPeriod_rad, "radians")
       .def(py::self == py::self)  // NOLINT(misc-redundant-expression)
       .def("__repr__", &handRepr);
+}
 
+/// graspability.Grasp.
+void bindGrasp(py::module_& m) {
   py::class_<PyGrasp>(m, "Grasp",
                       "One grasp: metres and radians, camera frame (robot base with camera_pose=).")
       .def_property_readonly(
@@ -1012,7 +431,10 @@ PYBIND11_MODULE(graspability, m) {
           "pregrasp_position_m", [](const PyGrasp& g) { return g.pregrasp_position_m; },
           "(3,) pre-grasp point (pregrasp_mm= behind the TCP)")
       .def("__repr__", &graspRepr);
+}
 
+/// graspability.Detection.
+void bindDetection(py::module_& m) {
   py::class_<Detection>(m, "Detection",
                         "Result of detect(): grasps best first, as arrays (one row per grasp) "
                         "and as Grasp objects (iterate, index, len()).")
@@ -1120,7 +542,10 @@ PYBIND11_MODULE(graspability, m) {
         if (!d.grasps.empty()) s += ", best score " + shortNumber(d.grasps.front().grasp.score);
         return s + ")";
       });
+}
 
+/// detect(), detect_depth(), detect_options(), load_pcd(), load_depth().
+void bindFunctions(py::module_& m) {
   const std::string opts = optionsDoc();
   m.def(
       "detect",
@@ -1163,6 +588,12 @@ PYBIND11_MODULE(graspability, m) {
        "Options (keyword only; the CLI flag in brackets, same units and defaults):\n" +
        opts)
           .c_str());
+  m.def("detect_options", &optionTable,
+        "The keyword options of detect() and detect_depth(), one dict each: keyword, flag (the\n"
+        "CLI's), type, unit, min, max, default (None: not set), choices, and the JSON\n"
+        "\"parameters\" key that records it (record_key; record_scale: the option's unit to\n"
+        "the record's; record_choices: the record's name of each choice; record_resolved: the\n"
+        "record holds the value the search used, e.g. the threads started for threads=0).");
   m.def(
       "load_pcd",
       [](const std::string& path) {
@@ -1190,4 +621,25 @@ PYBIND11_MODULE(graspability, m) {
       "Reads a depth image (16-bit or float PNG/TIFF, .npy) as the CLI does: an (H, W) float32\n"
       "array of metres, NaN = no data. depth_scale: metres per unit of integer images (0: the\n"
       "format's default, 0.001).");
+}
+
+}  // namespace
+}  // namespace graspability::python
+
+PYBIND11_MODULE(graspability, m) {
+  using namespace graspability;
+  using namespace graspability::python;
+  m.doc() =
+      "Fast Graspability Evaluation on point clouds and depth images.\n\n"
+      "detect(points, hand, **options) and detect_depth(depth, K, hand, **options) run the\n"
+      "library's GraspabilityEstimation exactly as `graspability detect` does; options are\n"
+      "the CLI's flags as keyword arguments (--width-step-mm is width_step_mm=, in mm).\n"
+      "Lengths in arrays are metres, in the camera frame (x right, y down, z forward)\n"
+      "unless camera_pose= is given.";
+  m.attr("__version__") = GRASPABILITY_VERSION;
+
+  bindHand(m);
+  bindGrasp(m);
+  bindDetection(m);
+  bindFunctions(m);
 }
