@@ -34,6 +34,9 @@ foreach(test_source ${GRASPABILITY_TESTS})
     # code calls FFTW; a shared libgraspability does not pass its private
     # dependencies on.
     PkgConfig::FFTW3F)
+  if(test_name STREQUAL "test_detect_options")
+    target_link_libraries(${test_name} PRIVATE graspability_detect_settings)
+  endif()
   graspability_add_sanitizer_defaults(${test_name})
   # Each build's tests keep their own bank cache (a Release build's banks are
   # not a sanitizer build's), not the user's ~/.cache.
