@@ -5,12 +5,13 @@
 // up by configureEstimation() (detect/detect_settings.h) exactly as
 // `graspability detect` sets it up, so the same input and options give the
 // same grasps as the CLI. Options are keyword arguments named and measured
-// like the CLI's flags (--width-step-mm is width_step_mm=, in mm).
+// like the CLI's flags (--width-step-mm is width_step_mm=, in mm), read from
+// the same option table (options.cpp, detect/detect_options.h); the array
+// conversions are in conversions.cpp.
 
 #include <graspability/graspability_estimation.h>
 #include <graspability/hand/hand_model.h>
 #include <graspability/io/io.h>
-#include <graspability/limits.h>
 #include <graspability/method.h>
 #include <graspability/version.h>
 
@@ -36,13 +37,10 @@
 #include <array>
 #include <atomic>
 #include <chrono>
-#include <cerrno>
 #include <cmath>
 #include <cstdio>
-#include <filesystem>
 #include <functional>
 #include <future>
-#include <limits>
 #include <map>
 #include <optional>
 #include <sstream>

@@ -26,7 +26,8 @@ namespace graspability {
 
 /// Estimator options of `graspability detect`; each default is the flag's
 /// default. Field names are the flags' names (`width_step_mm` is
-/// --width-step-mm), units are the flags' units.
+/// --width-step-mm), units are the flags' units. The option table
+/// (detect/detect_options.h) names the flag, keyword, range and help of each.
 struct DetectSettings {
   Method method = Method::Exact;                                ///< --method
   double resolution_mm = 2.0;                                   ///< --resolution-mm, mm per cell
