@@ -300,7 +300,6 @@ std::vector<DetectOption> eigenOptions() {
   return {
       Def("--no-bank-cache", "")
           .flag(&DV::no_bank_cache)
-          .methods(OptionMethods::All)
           .help("Eigen methods: build the bank instead of reusing the cached one (the cache "
                 "folder is $GRASPABILITY_CACHE_DIR, else $XDG_CACHE_HOME/graspability/banks, "
                 "else ~/.cache/graspability/banks; files are checksummed, a bad one is "
