@@ -16,6 +16,7 @@
 #include <opencv2/imgproc.hpp>  // cv::pointPolygonTest
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <functional>
 #include <limits>
@@ -467,16 +468,9 @@ HeightMap windowView(const HeightMap& map, const cv::Rect& window) {
   return out;
 }
 
-}  // namespace
-
-std::vector<Candidate> evaluateGraspability(const HeightMap& map, const HandModel& hand,
-                                            const std::vector<HandState>& states,
-                                            ResponseEngine& engine, const SearchParams& params,
-                                            const ProgressCallback& progress,
-                                            EvaluationStats* stats) {
-  if (stats) *stats = EvaluationStats{};
-  validateSearchParams(params);
-  detail::checkHeightMap(map, "graspability::evaluateGraspability");
+/// Throws std::invalid_argument for an empty state list or a state without a
+/// finite opening > 0 and a finite angle.
+void validateStates(const std::vector<HandState>& states) {
   if (states.empty()) {
     throw std::invalid_argument("graspability::evaluateGraspability: the state list is empty");
   }
@@ -489,6 +483,258 @@ std::vector<Candidate> evaluateGraspability(const HeightMap& map, const HandMode
                                   ") needs a finite opening > 0 and a finite angle");
     }
   }
+}
+
+/// g at the integer offsets −half..half, as the refinement's weights (its
+/// SmoothingKernel::weight()): G on the grid is graspabilityAt() at the cell centres.
+std::vector<double> smoothingWeights(const detail::SmoothingKernel& gauss) {
+  std::vector<double> gauss_weights(static_cast<std::size_t>(2 * gauss.half + 1));
+  for (int k = -gauss.half; k <= gauss.half; ++k)
+    gauss_weights[static_cast<std::size_t>(k + gauss.half)] = gauss.weight(k);
+  return gauss_weights;
+}
+
+/// What the (state, level) maps of one evaluateGraspability() call share: its
+/// inputs, the setup made once for all level batches, and the diagnostics.
+struct SearchContext {
+  SearchContext(const HeightMap& map_in, const std::vector<HandState>& states_in,
+                const std::vector<double>& levels_in, ResponseEngine& engine_in,
+                const SearchParams& params_in)
+      : map(map_in),
+        states(states_in),
+        levels(levels_in),
+        engine(engine_in),
+        params(params_in),
+        res(map_in.frame.resolution_m) {}
+
+  const HeightMap& map;
+  const std::vector<HandState>& states;
+  const std::vector<double>& levels;
+  ResponseEngine& engine;
+  const SearchParams& params;
+  const double res;
+  std::vector<double> gauss_weights;  ///< smoothingWeights()
+  float collision_tol_f = 0.0f;
+  float min_score_f = 0.0f;
+  int pad = 0;  ///< engine.padPx()
+  LevelMaskParams mask_params;
+  cv::Rect window;           ///< searchWindow(): the cells searched, in the whole map
+  HeightMap search_map;      ///< windowView(map, window)
+  bool has_targets = false;  ///< map.background is set (isGraspTarget() cells only)
+  /// The order in which the workers' blocks take the states (indices into
+  /// `states`), and the states in that order.
+  std::vector<std::size_t> order;
+  std::vector<HandState> ordered;
+  /// Diagnostics: (state, level) maps with contact / with a graspable cell.
+  std::atomic<std::size_t> maps_with_contact{0}, maps_graspable{0};
+};
+
+/// The "search" progress of one evaluateGraspability() call: (state, level)
+/// maps done of all of them, reported by the workers under a lock.
+struct SearchProgress {
+  SearchProgress(const ProgressCallback& callback, std::size_t total)
+      : progress(callback), total_units(total) {
+    if (progress) progress("search", 0, total_units);
+  }
+  void add(std::size_t units) {
+    if (!progress) return;
+    std::lock_guard<std::mutex> lock(progress_mutex);
+    done_units += units;
+    progress("search", done_units, total_units);
+  }
+  /// The levels left are skipped.
+  void finish() {
+    if (progress) progress("search", total_units, total_units);
+  }
+
+  const ProgressCallback& progress;
+  std::mutex progress_mutex;
+  std::size_t done_units = 0;
+  std::size_t total_units;
+};
+
+/// G and the peaks of one (state, level) from its B: appended to `out`.
+void processMap(SearchContext& ctx, const ResponseEngine::GraspableMap& gm, std::size_t s,
+                int level_index, MapScratch& scratch, std::vector<Candidate>& out) {
+  const HeightMap& map = ctx.map;
+  const SearchParams& params = ctx.params;
+  const cv::Rect& window = ctx.window;
+  const cv::Size map_size = ctx.search_map.height_m.size();
+  const cv::Rect map_rect(0, 0, map_size.width, map_size.height);
+  const bool box_ok = gm.box.empty() || ((gm.box & map_rect) == gm.box &&
+                                         gm.b.size() == gm.box.size() && gm.b.type() == CV_32FC1);
+  if (gm.size != map_size || !box_ok) {
+    throw std::runtime_error("graspability::evaluateGraspability: engine '" + ctx.engine.name() +
+                             "' returned a graspable map of the wrong size");
+  }
+  if (gm.any_contact) ctx.maps_with_contact.fetch_add(1, std::memory_order_relaxed);
+  if (gm.box.empty()) return;  // B empty: G = 0
+  ctx.maps_graspable.fetch_add(1, std::memory_order_relaxed);
+  const int r_min = gm.box.y, r_max = gm.box.y + gm.box.height - 1;
+  const int c_min = gm.box.x, c_max = gm.box.x + gm.box.width - 1;
+  // Every local maximum of G lies inside the bounding box of B: left of the
+  // box (say) every source is to the right, so the kernel, decreasing in
+  // distance, makes G(x+1, y) > G(x, y) wherever G(x, y) > 0; likewise on the
+  // other sides. So G is computed on the box plus a one-cell ring (the
+  // neighbours of the 3×3 maximum test) only, and peaks on that ring (never
+  // maxima, but the window cuts their outer neighbours off) are dropped. B is
+  // 0 outside the box, so a constant-0 border gives the exact G there.
+  const cv::Rect b_box =
+      cv::Rect(c_min - 1, r_min - 1, c_max - c_min + 3, r_max - r_min + 3) & map_rect;
+  if (!smoothBinary(gm.b, gm.box.tl(), b_box, ctx.gauss_weights, ctx.min_score_f, scratch.smoothing,
+                    scratch.smoothed))
+    return;  // G < min_score everywhere: no peak
+  // All peaks: those on non-target cells are skipped below before counting.
+  findPeaks(scratch.smoothed, ctx.min_score_f, ctx.has_targets ? -1 : params.max_peaks_per_map,
+            scratch.peaks);
+  int kept = 0;
+  for (const Peak& p : scratch.peaks) {
+    const int row = p.row + b_box.y, col = p.col + b_box.x;
+    if (row < r_min || row > r_max || col < c_min || col > c_max) continue;  // on the ring
+    const int map_row = row + window.y, map_col = col + window.x;            // whole-map cell
+    if (ctx.has_targets && !isGraspTarget(map.background.at<unsigned char>(map_row, map_col)))
+      continue;  // never a grasp centre
+    if (kept++ == params.max_peaks_per_map) break;
+    Candidate cand;
+    cand.col = map_col + 0.5;
+    cand.row = map_row + 0.5;
+    cand.state = ctx.states[s];
+    cand.state_index = static_cast<int>(s);
+    cand.level_index = level_index;
+    cand.level_m = ctx.levels[level_index];
+    cand.score = p.score;
+    cand.resolution_m = ctx.res;
+    out.push_back(cand);
+  }
+}
+
+/// The order in which the workers' blocks take the states: as given, or by
+/// angle for an engine that shares work between one angle's states (the
+/// candidates keep their own state index either way). Sets ctx.order and ctx.ordered.
+void orderStates(SearchContext& ctx) {
+  const std::vector<HandState>& states = ctx.states;
+  std::vector<std::size_t>& order = ctx.order;
+  order.resize(states.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  if (ctx.engine.groupsStatesByAngle()) {
+    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+      return states[a].angle_rad < states[b].angle_rad;
+    });
+  }
+  ctx.ordered.resize(states.size());
+  for (std::size_t i = 0; i < order.size(); ++i) ctx.ordered[i] = states[order[i]];
+}
+
+/// Levels per batch. Several levels share one template transform; early
+/// stopping wants few per batch. The batches are as equal as their count
+/// allows (levelsPerBatch()), and their size is taken for the whole map's
+/// masks, as the memory model (estimateSearchWork()) takes it, though the
+/// search window may be smaller.
+int levelBatchSize(const SearchContext& ctx) {
+  const double padded_cells =
+      static_cast<double>(ctx.map.cols() + 2 * ctx.pad) * (ctx.map.rows() + 2 * ctx.pad);
+  return ctx.params.stop_score > 0.0
+             ? 2
+             : detail::levelsPerBatch(static_cast<int>(ctx.levels.size()),
+                                      ctx.engine.levelBatchSizeFor(padded_cells));
+}
+
+/// The states per worker block. Workers take fixed blocks of states:
+/// engine.batchSize(), but no more than ⌈states / 8⌉ so that the threads share
+/// the work, or for an engine that groups states by angle one angle's states
+/// (the blocks depend on the state count only, never on the thread count).
+std::size_t stateBlock(const SearchContext& ctx) {
+  const std::vector<HandState>& states = ctx.states;
+  const std::vector<HandState>& ordered = ctx.ordered;
+  std::size_t block = std::min<std::size_t>(
+      static_cast<std::size_t>(std::max(1, ctx.engine.batchSize())), (states.size() + 7) / 8);
+  if (ctx.engine.groupsStatesByAngle() && !states.empty()) {
+    // One angle per block: its states share the turned masks, and angles
+    // share nothing, so smaller blocks only balance the threads better.
+    std::size_t per_angle = 1;
+    while (per_angle < ordered.size() && ordered[per_angle].angle_rad == ordered[0].angle_rad)
+      ++per_angle;
+    block = per_angle;
+  }
+  return block;
+}
+
+/// The candidates of levels [first, last) per state (all levels of the
+/// batch; indexed as ctx.states), filled by the workers in parallel.
+std::vector<std::vector<Candidate>> searchLevelBatch(SearchContext& ctx, std::size_t first,
+                                                     std::size_t last,
+                                                     SearchProgress& search_progress) {
+  ResponseEngine& engine = ctx.engine;
+  const SearchParams& params = ctx.params;
+  const std::vector<double>& levels = ctx.levels;
+  const std::vector<HandState>& states = ctx.states;
+  const std::vector<HandState>& ordered = ctx.ordered;
+  const std::vector<std::size_t>& order = ctx.order;
+  // One batch of masks held at a time (the memory estimateSearchWork() models).
+  detail::setLevelBatch(engine, ctx.search_map,
+                        std::vector<double>(levels.begin() + static_cast<std::ptrdiff_t>(first),
+                                            levels.begin() + static_cast<std::ptrdiff_t>(last)),
+                        ctx.mask_params, params.threads);
+
+  std::vector<std::vector<Candidate>> per_state(states.size());
+  const std::size_t block = stateBlock(ctx);
+  const std::size_t n_blocks = (states.size() + block - 1) / block;
+  // One scratch per worker of the pool (worker w uses scratch[w] only).
+  std::vector<MapScratch> scratch(
+      static_cast<std::size_t>(detail::workerCount(static_cast<int>(n_blocks), params.threads)));
+  detail::parallelFor(static_cast<int>(n_blocks), params.threads, [&](int b, int worker) {
+    MapScratch& ws = scratch[static_cast<std::size_t>(worker)];
+    const std::size_t s0 = static_cast<std::size_t>(b) * block;
+    const int count = static_cast<int>(std::min(block, states.size() - s0));
+    // The contact bar of each state (contactBarCells()).
+    ws.contact_bars.resize(count);
+    for (int i = 0; i < count; ++i)
+      ws.contact_bars[i] = detail::contactBar(params, engine, ordered[s0 + i], ctx.res);
+    engine.graspableBatch(
+        &ordered[s0], count, ws.contact_bars.data(), ctx.collision_tol_f,
+        [&](int state_in_batch, int level_in_batch, const ResponseEngine::GraspableMap& gm) {
+          if (state_in_batch < 0 || state_in_batch >= count || level_in_batch < 0 ||
+              static_cast<std::size_t>(level_in_batch) >= last - first) {
+            throw std::runtime_error("graspability::evaluateGraspability: engine '" +
+                                     engine.name() +
+                                     "' reported a state or level outside the batch");
+          }
+          const std::size_t s = order[s0 + static_cast<std::size_t>(state_in_batch)];
+          processMap(ctx, gm, s, static_cast<int>(first) + level_in_batch, ws, per_state[s]);
+        });
+    search_progress.add(static_cast<std::size_t>(count) * (last - first));
+  });
+  return per_state;
+}
+
+/// Early stop: the first level of the batch [first, last) whose best candidate
+/// reaches stop_score, -1 if none does.
+int stopLevel(const std::vector<std::vector<Candidate>>& per_state, std::size_t first,
+              std::size_t last, double stop_score) {
+  std::vector<double> best(last - first, -1.0);
+  for (const auto& cands : per_state) {
+    for (const Candidate& c : cands) {
+      double& b = best[c.level_index - first];
+      b = std::max(b, c.score);
+    }
+  }
+  for (std::size_t k = 0; k < best.size(); ++k) {
+    if (best[k] >= stop_score) return static_cast<int>(first + k);
+  }
+  return -1;
+}
+
+}  // namespace
+
+std::vector<Candidate> evaluateGraspability(const HeightMap& map, const HandModel& hand,
+                                            const std::vector<HandState>& states,
+                                            ResponseEngine& engine, const SearchParams& params,
+                                            const ProgressCallback& progress,
+                                            EvaluationStats* stats) {
+  if (stats) *stats = EvaluationStats{};
+  validateSearchParams(params);
+  detail::checkHeightMap(map, "graspability::evaluateGraspability");
+  validateStates(states);
   detail::checkEngineResolution(map, engine, "graspability::evaluateGraspability");
   const double res = map.frame.resolution_m;
   std::vector<Candidate> result;
@@ -496,201 +742,52 @@ std::vector<Candidate> evaluateGraspability(const HeightMap& map, const HandMode
   const std::vector<double> levels = makeLevels(map, hand, params);
   if (levels.empty()) return result;
   if (stats) stats->levels = stats->levels_searched = static_cast<int>(levels.size());
-  // Diagnostics: (state, level) maps with contact / with a graspable cell.
-  std::atomic<std::size_t> maps_with_contact{0}, maps_graspable{0};
+  SearchContext ctx(map, states, levels, engine, params);
+  // The diagnostics go to *stats on every way out from here.
   struct StatsOut {
     EvaluationStats* stats;
-    const std::atomic<std::size_t>& contact;
-    const std::atomic<std::size_t>& graspable;
+    const SearchContext& ctx;
     ~StatsOut() {
       if (!stats) return;
-      stats->maps_with_contact = contact.load();
-      stats->maps_graspable = graspable.load();
+      stats->maps_with_contact = ctx.maps_with_contact.load();
+      stats->maps_graspable = ctx.maps_graspable.load();
     }
-  } stats_out{stats, maps_with_contact, maps_graspable};
+  } stats_out{stats, ctx};
 
   const detail::SmoothingKernel gauss = detail::smoothingKernel(params, hand, res);
-  // g at the integer offsets −half..half, as the refinement's weights (its
-  // SmoothingKernel::weight()): G on the grid is graspabilityAt() at the cell centres.
-  std::vector<double> gauss_weights(static_cast<std::size_t>(2 * gauss.half + 1));
-  for (int k = -gauss.half; k <= gauss.half; ++k)
-    gauss_weights[static_cast<std::size_t>(k + gauss.half)] = gauss.weight(k);
-  const float collision_tol_f = static_cast<float>(params.collision_tolerance_cells);
-  const float min_score_f = static_cast<float>(params.min_score);
-  const int pad = engine.padPx();
-  const LevelMaskParams mask_params = levelMaskParams(map, hand, params);
+  ctx.gauss_weights = smoothingWeights(gauss);
+  ctx.collision_tol_f = static_cast<float>(params.collision_tolerance_cells);
+  ctx.min_score_f = static_cast<float>(params.min_score);
+  ctx.pad = engine.padPx();
+  ctx.mask_params = levelMaskParams(map, hand, params);
   // Only cells that may hold a grasp centre are searched: a peak elsewhere
   // (a container's rim, outside the object mask) is never a grasp, so it does
   // not take one of the max_peaks_per_map places either. The responses are
   // computed on their bounding box plus the template radius and the
   // Gaussian's reach (+1 for the 3x3 peak test), which gives those cells the
   // responses, G and peaks of the whole map (the masks are per cell).
-  const cv::Rect window = searchWindow(map, pad + gauss.half + 1);
-  if (window.empty()) return result;  // no cell may hold a grasp centre
-  const HeightMap search_map = windowView(map, window);
-  const bool has_targets = !map.background.empty();
+  ctx.window = searchWindow(map, ctx.pad + gauss.half + 1);
+  if (ctx.window.empty()) return result;  // no cell may hold a grasp centre
+  ctx.search_map = windowView(map, ctx.window);
+  ctx.has_targets = !map.background.empty();
 
-  // G and the peaks of one (state, level) from its B: appended to `out`.
-  const cv::Size map_size = search_map.height_m.size();
-  auto processMap = [&](const ResponseEngine::GraspableMap& gm, std::size_t s, int level_index,
-                        MapScratch& scratch, std::vector<Candidate>& out) {
-    const cv::Rect map_rect(0, 0, map_size.width, map_size.height);
-    const bool box_ok = gm.box.empty() || ((gm.box & map_rect) == gm.box &&
-                                           gm.b.size() == gm.box.size() && gm.b.type() == CV_32FC1);
-    if (gm.size != map_size || !box_ok) {
-      throw std::runtime_error("graspability::evaluateGraspability: engine '" + engine.name() +
-                               "' returned a graspable map of the wrong size");
-    }
-    if (gm.any_contact) maps_with_contact.fetch_add(1, std::memory_order_relaxed);
-    if (gm.box.empty()) return;  // B empty: G = 0
-    maps_graspable.fetch_add(1, std::memory_order_relaxed);
-    const int r_min = gm.box.y, r_max = gm.box.y + gm.box.height - 1;
-    const int c_min = gm.box.x, c_max = gm.box.x + gm.box.width - 1;
-    // Every local maximum of G lies inside the bounding box of B: left of the
-    // box (say) every source is to the right, so the kernel, decreasing in
-    // distance, makes G(x+1, y) > G(x, y) wherever G(x, y) > 0; likewise on the
-    // other sides. So G is computed on the box plus a one-cell ring (the
-    // neighbours of the 3×3 maximum test) only, and peaks on that ring (never
-    // maxima, but the window cuts their outer neighbours off) are dropped. B is
-    // 0 outside the box, so a constant-0 border gives the exact G there.
-    const cv::Rect b_box =
-        cv::Rect(c_min - 1, r_min - 1, c_max - c_min + 3, r_max - r_min + 3) & map_rect;
-    if (!smoothBinary(gm.b, gm.box.tl(), b_box, gauss_weights, min_score_f, scratch.smoothing,
-                      scratch.smoothed))
-      return;  // G < min_score everywhere: no peak
-    // All peaks: those on non-target cells are skipped below before counting.
-    findPeaks(scratch.smoothed, min_score_f, has_targets ? -1 : params.max_peaks_per_map,
-              scratch.peaks);
-    int kept = 0;
-    for (const Peak& p : scratch.peaks) {
-      const int row = p.row + b_box.y, col = p.col + b_box.x;
-      if (row < r_min || row > r_max || col < c_min || col > c_max) continue;  // on the ring
-      const int map_row = row + window.y, map_col = col + window.x;            // whole-map cell
-      if (has_targets && !isGraspTarget(map.background.at<unsigned char>(map_row, map_col)))
-        continue;  // never a grasp centre
-      if (kept++ == params.max_peaks_per_map) break;
-      Candidate cand;
-      cand.col = map_col + 0.5;
-      cand.row = map_row + 0.5;
-      cand.state = states[s];
-      cand.state_index = static_cast<int>(s);
-      cand.level_index = level_index;
-      cand.level_m = levels[level_index];
-      cand.score = p.score;
-      cand.resolution_m = res;
-      out.push_back(cand);
-    }
-  };
-
-  std::mutex progress_mutex;
-  std::size_t done_units = 0;
-  std::size_t total_units = states.size() * levels.size();
-  if (progress) progress("search", 0, total_units);
-
-  // The order in which the workers' blocks take the states: as given, or by
-  // angle for an engine that shares work between one angle's states (the
-  // candidates keep their own state index either way).
-  std::vector<std::size_t> order(states.size());
-  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
-  if (engine.groupsStatesByAngle()) {
-    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-      return states[a].angle_rad < states[b].angle_rad;
-    });
-  }
-  std::vector<HandState> ordered(states.size());
-  for (std::size_t i = 0; i < order.size(); ++i) ordered[i] = states[order[i]];
-
-  // Several levels share one template transform; early stopping wants few per
-  // batch. The batches are as equal as their count allows (levelsPerBatch()),
-  // and their size is taken for the whole map's masks, as the memory model
-  // (estimateSearchWork()) takes it, though the search window may be smaller.
-  const int batch_size =
-      params.stop_score > 0.0
-          ? 2
-          : detail::levelsPerBatch(
-                static_cast<int>(levels.size()),
-                engine.levelBatchSizeFor(static_cast<double>(map.cols() + 2 * pad) *
-                                         (map.rows() + 2 * pad)));
+  SearchProgress search_progress(progress, states.size() * levels.size());
+  orderStates(ctx);
+  const int batch_size = levelBatchSize(ctx);
   for (std::size_t first = 0; first < levels.size(); first += batch_size) {
     const std::size_t last = std::min(levels.size(), first + batch_size);
-    // One batch of masks held at a time (the memory estimateSearchWork() models).
-    detail::setLevelBatch(engine, search_map,
-                          std::vector<double>(levels.begin() + static_cast<std::ptrdiff_t>(first),
-                                              levels.begin() + static_cast<std::ptrdiff_t>(last)),
-                          mask_params, params.threads);
-
-    // Candidates per state (all levels of the batch), filled by the workers.
-    // Workers take fixed blocks of states: engine.batchSize(), but no more than
-    // ⌈states / 8⌉ so that the threads share the work, or for an engine that
-    // groups states by angle one angle's states (the blocks depend on the
-    // state count only, never on the thread count).
-    std::vector<std::vector<Candidate>> per_state(states.size());
-    std::size_t block = std::min<std::size_t>(
-        static_cast<std::size_t>(std::max(1, engine.batchSize())), (states.size() + 7) / 8);
-    if (engine.groupsStatesByAngle() && !states.empty()) {
-      // One angle per block: its states share the turned masks, and angles
-      // share nothing, so smaller blocks only balance the threads better.
-      std::size_t per_angle = 1;
-      while (per_angle < ordered.size() && ordered[per_angle].angle_rad == ordered[0].angle_rad)
-        ++per_angle;
-      block = per_angle;
-    }
-    const std::size_t n_blocks = (states.size() + block - 1) / block;
-    // One scratch per worker of the pool (worker w uses scratch[w] only).
-    std::vector<MapScratch> scratch(
-        static_cast<std::size_t>(detail::workerCount(static_cast<int>(n_blocks), params.threads)));
-    detail::parallelFor(static_cast<int>(n_blocks), params.threads, [&](int b, int worker) {
-      MapScratch& ws = scratch[static_cast<std::size_t>(worker)];
-      const std::size_t s0 = static_cast<std::size_t>(b) * block;
-      const int count = static_cast<int>(std::min(block, states.size() - s0));
-      // The contact bar of each state (contactBarCells()).
-      ws.contact_bars.resize(count);
-      for (int i = 0; i < count; ++i)
-        ws.contact_bars[i] = detail::contactBar(params, engine, ordered[s0 + i], res);
-      engine.graspableBatch(
-          &ordered[s0], count, ws.contact_bars.data(), collision_tol_f,
-          [&](int state_in_batch, int level_in_batch, const ResponseEngine::GraspableMap& gm) {
-            if (state_in_batch < 0 || state_in_batch >= count || level_in_batch < 0 ||
-                static_cast<std::size_t>(level_in_batch) >= last - first) {
-              throw std::runtime_error("graspability::evaluateGraspability: engine '" +
-                                       engine.name() +
-                                       "' reported a state or level outside the batch");
-            }
-            const std::size_t s = order[s0 + static_cast<std::size_t>(state_in_batch)];
-            processMap(gm, s, static_cast<int>(first) + level_in_batch, ws, per_state[s]);
-          });
-      if (progress) {
-        std::lock_guard<std::mutex> lock(progress_mutex);
-        done_units += static_cast<std::size_t>(count) * (last - first);
-        progress("search", done_units, total_units);
-      }
-    });
-
-    // Early stop: the first level of this batch whose best candidate reaches stop_score.
-    int stop_level = -1;
-    if (params.stop_score > 0.0) {
-      std::vector<double> best(last - first, -1.0);
-      for (const auto& cands : per_state) {
-        for (const Candidate& c : cands) {
-          double& b = best[c.level_index - first];
-          b = std::max(b, c.score);
-        }
-      }
-      for (std::size_t k = 0; k < best.size(); ++k) {
-        if (best[k] >= params.stop_score) {
-          stop_level = static_cast<int>(first + k);
-          break;
-        }
-      }
-    }
-    for (auto& cands : per_state) {
+    const std::vector<std::vector<Candidate>> per_state =
+        searchLevelBatch(ctx, first, last, search_progress);
+    const int stop_level =
+        params.stop_score > 0.0 ? stopLevel(per_state, first, last, params.stop_score) : -1;
+    for (const auto& cands : per_state) {
       for (const Candidate& c : cands) {
         if (stop_level < 0 || c.level_index <= stop_level) result.push_back(c);
       }
     }
     if (stop_level >= 0) {
       if (stats) stats->levels_searched = stop_level + 1;
-      if (progress) progress("search", total_units, total_units);  // the levels left are skipped
+      search_progress.finish();
       break;
     }
   }
