@@ -111,126 +111,152 @@ std::uint64_t parseUnsigned(const std::string& path, const std::string& key,
   return value;
 }
 
-/// Reads the text header line by line up to DATA. Bounded: a file that is not
-/// a PCD never makes it read more than kMaxHeaderBytes.
-PcdHeader scanHeader(const std::string& path, std::uintmax_t file_size) {
-  constexpr std::uint64_t kMaxHeaderBytes = 1 << 20;
+/// A file that is not a PCD never makes scanHeader() read more than this.
+constexpr std::uint64_t kMaxHeaderBytes = 1 << 20;
+
+/// The first bytes of the file, where the header is: at most kMaxHeaderBytes.
+std::string readHeaderBytes(const std::string& path, std::uintmax_t file_size) {
   std::ifstream in(path, std::ios::binary);
   if (!in) fail(path, "cannot open it for reading (check its permissions)");
   std::string text(static_cast<std::size_t>(std::min<std::uintmax_t>(file_size, kMaxHeaderBytes)),
                    '\0');
   in.read(text.data(), static_cast<std::streamsize>(text.size()));
   text.resize(static_cast<std::size_t>(std::max<std::streamsize>(in.gcount(), 0)));
+  return text;
+}
 
-  PcdHeader h;
-  bool have_data = false;
-  int line_no = 0;
-  std::size_t pos = 0;
-  while (!have_data && pos < text.size()) {
-    const std::size_t eol = text.find('\n', pos);
-    const std::size_t end = eol == std::string::npos ? text.size() : eol;
-    const std::string line = text.substr(pos, end - pos);
-    pos = eol == std::string::npos ? text.size() : eol + 1;
-    ++line_no;
-    std::istringstream tokens(line);
-    std::vector<std::string> tok;
-    for (std::string t; tokens >> t;) tok.push_back(t);
-    if (tok.empty() || tok[0][0] == '#') continue;
-    const std::string& key = tok[0];
-    const std::size_t n = tok.size() - 1;
-    if (key == "VERSION") {
-      continue;
-    } else if (key == "FIELDS" || key == "COLUMNS") {
-      h.fields.assign(tok.begin() + 1, tok.end());
-    } else if (key == "SIZE") {
-      h.sizes.clear();
-      for (std::size_t i = 1; i <= n; ++i) {
-        const std::uint64_t s = parseUnsigned(path, "SIZE", tok[i]);
-        if (s != 1 && s != 2 && s != 4 && s != 8) {
-          fail(path, "header SIZE value " + tok[i] + " is not 1, 2, 4 or 8 bytes");
-        }
-        h.sizes.push_back(static_cast<int>(s));
-      }
-    } else if (key == "TYPE") {
-      h.types.clear();
-      for (std::size_t i = 1; i <= n; ++i) {
-        if (tok[i].size() != 1 || std::string("IUF").find(tok[i][0]) == std::string::npos) {
-          fail(path, "header TYPE value '" + tok[i] + "' is not I, U or F");
-        }
-        h.types.push_back(tok[i][0]);
-      }
-    } else if (key == "COUNT") {
-      h.counts.clear();
-      for (std::size_t i = 1; i <= n; ++i) {
-        const std::uint64_t c = parseUnsigned(path, "COUNT", tok[i]);
-        if (c < 1 || c > (1u << 20)) {
-          fail(path, "header COUNT value " + tok[i] + " is outside [1, 1048576]");
-        }
-        h.counts.push_back(static_cast<int>(c));
-      }
-    } else if (key == "WIDTH" || key == "HEIGHT" || key == "POINTS") {
-      if (n != 1) {
-        fail(path,
-             "header " + key + " needs exactly one value (line " + std::to_string(line_no) + ")");
-      }
-      const std::uint64_t v = parseUnsigned(path, key, tok[1]);
-      if (v > std::numeric_limits<std::uint32_t>::max()) {
-        fail(path, "header " + key + " " + tok[1] + " is larger than a PCD can hold (2^32 - 1)");
-      }
-      if (key == "WIDTH") {
-        h.width = v;
-        h.has_width = true;
-      }
-      if (key == "HEIGHT") {
-        h.height = v;
-        h.has_height = true;
-      }
-      if (key == "POINTS") {
-        h.points = v;
-        h.has_points = true;
-      }
-    } else if (key == "VIEWPOINT") {
-      if (n != 7) fail(path, "header VIEWPOINT needs 7 values (tx ty tz qw qx qy qz)");
-      float v[7];
-      for (std::size_t i = 0; i < 7; ++i) {
-        // As PCL reads it (classic locale), but the whole token must be a
-        // finite number (an underflow reads as 0, an overflow is refused).
-        std::istringstream value(tok[i + 1]);
-        value.imbue(std::locale::classic());
-        double d = 0;
-        value >> d;
-        if (value.fail() || value.peek() != std::char_traits<char>::eof() || !std::isfinite(d) ||
-            std::abs(d) > std::numeric_limits<float>::max()) {
-          fail(path, "header VIEWPOINT value '" + tok[i + 1] +
-                         "' is not a finite number (VIEWPOINT tx ty tz qw qx qy qz)");
-        }
-        v[i] = static_cast<float>(d);
-      }
-      h.origin = Eigen::Vector4f(v[0], v[1], v[2], 0.0f);
-      h.orientation = Eigen::Quaternionf(v[3], v[4], v[5], v[6]);
-    } else if (key == "DATA") {
-      if (n != 1) fail(path, "header DATA needs one value (ascii, binary or binary_compressed)");
-      h.data = tok[1];
-      if (h.data != "ascii" && h.data != "binary" && h.data != "binary_compressed") {
-        fail(path, "header DATA '" + h.data + "' is not ascii, binary or binary_compressed");
-      }
-      have_data = true;
-    } else {
-      std::string shown = line.substr(0, 40);
-      for (char& c : shown) {
-        if (!std::isprint(static_cast<unsigned char>(c))) c = '?';
-      }
-      fail(path, "unexpected header line " + std::to_string(line_no) + " '" + shown +
-                     "': this is not a PCD file (expected VERSION, FIELDS, SIZE, TYPE, COUNT, "
-                     "WIDTH, HEIGHT, VIEWPOINT, POINTS, DATA)");
+/// The values of a SIZE line (tok[0] the key): 1, 2, 4 or 8 bytes each.
+void parseSizes(const std::string& path, const std::vector<std::string>& tok, PcdHeader& h) {
+  h.sizes.clear();
+  for (std::size_t i = 1; i < tok.size(); ++i) {
+    const std::uint64_t s = parseUnsigned(path, "SIZE", tok[i]);
+    if (s != 1 && s != 2 && s != 4 && s != 8) {
+      fail(path, "header SIZE value " + tok[i] + " is not 1, 2, 4 or 8 bytes");
     }
+    h.sizes.push_back(static_cast<int>(s));
   }
-  if (!have_data) {
-    fail(path, "no DATA line in the header: not a PCD file, or the header is cut off");
-  }
-  h.data_offset = pos;
+}
 
-  // Field table.
+/// The values of a TYPE line: I, U or F each.
+void parseTypes(const std::string& path, const std::vector<std::string>& tok, PcdHeader& h) {
+  h.types.clear();
+  for (std::size_t i = 1; i < tok.size(); ++i) {
+    if (tok[i].size() != 1 || std::string("IUF").find(tok[i][0]) == std::string::npos) {
+      fail(path, "header TYPE value '" + tok[i] + "' is not I, U or F");
+    }
+    h.types.push_back(tok[i][0]);
+  }
+}
+
+/// The values of a COUNT line: 1 to 2^20 each.
+void parseCounts(const std::string& path, const std::vector<std::string>& tok, PcdHeader& h) {
+  h.counts.clear();
+  for (std::size_t i = 1; i < tok.size(); ++i) {
+    const std::uint64_t c = parseUnsigned(path, "COUNT", tok[i]);
+    if (c < 1 || c > (1u << 20)) {
+      fail(path, "header COUNT value " + tok[i] + " is outside [1, 1048576]");
+    }
+    h.counts.push_back(static_cast<int>(c));
+  }
+}
+
+/// A WIDTH, HEIGHT or POINTS line (tok[0] the key, line `line_no`): one value
+/// below 2^32.
+void parseDimension(const std::string& path, const std::vector<std::string>& tok, int line_no,
+                    PcdHeader& h) {
+  const std::string& key = tok[0];
+  if (tok.size() - 1 != 1) {
+    fail(path, "header " + key + " needs exactly one value (line " + std::to_string(line_no) + ")");
+  }
+  const std::uint64_t v = parseUnsigned(path, key, tok[1]);
+  if (v > std::numeric_limits<std::uint32_t>::max()) {
+    fail(path, "header " + key + " " + tok[1] + " is larger than a PCD can hold (2^32 - 1)");
+  }
+  if (key == "WIDTH") {
+    h.width = v;
+    h.has_width = true;
+  }
+  if (key == "HEIGHT") {
+    h.height = v;
+    h.has_height = true;
+  }
+  if (key == "POINTS") {
+    h.points = v;
+    h.has_points = true;
+  }
+}
+
+/// A VIEWPOINT line: tx ty tz qw qx qy qz, finite numbers within float range.
+void parseViewpoint(const std::string& path, const std::vector<std::string>& tok, PcdHeader& h) {
+  if (tok.size() - 1 != 7) fail(path, "header VIEWPOINT needs 7 values (tx ty tz qw qx qy qz)");
+  float v[7];
+  for (std::size_t i = 0; i < 7; ++i) {
+    // As PCL reads it (classic locale), but the whole token must be a
+    // finite number (an underflow reads as 0, an overflow is refused).
+    std::istringstream value(tok[i + 1]);
+    value.imbue(std::locale::classic());
+    double d = 0;
+    value >> d;
+    if (value.fail() || value.peek() != std::char_traits<char>::eof() || !std::isfinite(d) ||
+        std::abs(d) > std::numeric_limits<float>::max()) {
+      fail(path, "header VIEWPOINT value '" + tok[i + 1] +
+                     "' is not a finite number (VIEWPOINT tx ty tz qw qx qy qz)");
+    }
+    v[i] = static_cast<float>(d);
+  }
+  h.origin = Eigen::Vector4f(v[0], v[1], v[2], 0.0f);
+  h.orientation = Eigen::Quaternionf(v[3], v[4], v[5], v[6]);
+}
+
+/// A DATA line: ascii, binary or binary_compressed.
+void parseData(const std::string& path, const std::vector<std::string>& tok, PcdHeader& h) {
+  if (tok.size() - 1 != 1) {
+    fail(path, "header DATA needs one value (ascii, binary or binary_compressed)");
+  }
+  h.data = tok[1];
+  if (h.data != "ascii" && h.data != "binary" && h.data != "binary_compressed") {
+    fail(path, "header DATA '" + h.data + "' is not ascii, binary or binary_compressed");
+  }
+}
+
+/// One header line `line` (number `line_no`, its tokens `tok`, tok[0] the key)
+/// into `h`. Returns true for the DATA line, the header's last.
+bool parseHeaderLine(const std::string& path, const std::string& line, int line_no,
+                     const std::vector<std::string>& tok, PcdHeader& h) {
+  const std::string& key = tok[0];
+  if (key == "VERSION") {
+    return false;
+  } else if (key == "FIELDS" || key == "COLUMNS") {
+    h.fields.assign(tok.begin() + 1, tok.end());
+  } else if (key == "SIZE") {
+    parseSizes(path, tok, h);
+  } else if (key == "TYPE") {
+    parseTypes(path, tok, h);
+  } else if (key == "COUNT") {
+    parseCounts(path, tok, h);
+  } else if (key == "WIDTH" || key == "HEIGHT" || key == "POINTS") {
+    parseDimension(path, tok, line_no, h);
+  } else if (key == "VIEWPOINT") {
+    parseViewpoint(path, tok, h);
+  } else if (key == "DATA") {
+    parseData(path, tok, h);
+    return true;
+  } else {
+    std::string shown = line.substr(0, 40);
+    for (char& c : shown) {
+      if (!std::isprint(static_cast<unsigned char>(c))) c = '?';
+    }
+    fail(path, "unexpected header line " + std::to_string(line_no) + " '" + shown +
+                   "': this is not a PCD file (expected VERSION, FIELDS, SIZE, TYPE, COUNT, "
+                   "WIDTH, HEIGHT, VIEWPOINT, POINTS, DATA)");
+  }
+  return false;
+}
+
+/// The field table: one SIZE, TYPE and COUNT (COUNT 1 when the header has no
+/// COUNT line) per field, each name once, x, y and z single floats; sets
+/// h.xyz_index, h.point_step and h.elements.
+void checkFieldTable(const std::string& path, PcdHeader& h) {
   if (h.fields.empty()) fail(path, "header has no FIELDS line");
   if (h.sizes.size() != h.fields.size()) {
     fail(path, "header SIZE has " + std::to_string(h.sizes.size()) + " entries for " +
@@ -286,8 +312,11 @@ PcdHeader scanHeader(const std::string& path, std::uintmax_t file_size) {
     fail(path, "header declares " + std::to_string(h.point_step) +
                    " bytes per point (more than 1 MiB: corrupted header)");
   }
+}
 
-  // Sizes.
+/// The sizes: POINTS given, WIDTH × HEIGHT = POINTS > 0 (WIDTH = POINTS and
+/// HEIGHT = 1 when the header has neither, HEIGHT = 1 when it has no HEIGHT).
+void checkDimensions(const std::string& path, PcdHeader& h) {
   if (!h.has_points) fail(path, "header has no POINTS line");
   if (!h.has_width && !h.has_height) {
     h.width = h.points;
@@ -304,6 +333,35 @@ PcdHeader scanHeader(const std::string& path, std::uintmax_t file_size) {
                    " (inconsistent header; fix WIDTH/HEIGHT or re-save the cloud)");
   }
   if (h.points == 0) fail(path, "contains no points (POINTS 0)");
+}
+
+/// Reads the text header line by line up to DATA, then checks its field table
+/// and sizes. Bounded: a file that is not a PCD never makes it read more than
+/// kMaxHeaderBytes.
+PcdHeader scanHeader(const std::string& path, std::uintmax_t file_size) {
+  const std::string text = readHeaderBytes(path, file_size);
+  PcdHeader h;
+  bool have_data = false;
+  int line_no = 0;
+  std::size_t pos = 0;
+  while (!have_data && pos < text.size()) {
+    const std::size_t eol = text.find('\n', pos);
+    const std::size_t end = eol == std::string::npos ? text.size() : eol;
+    const std::string line = text.substr(pos, end - pos);
+    pos = eol == std::string::npos ? text.size() : eol + 1;
+    ++line_no;
+    std::istringstream tokens(line);
+    std::vector<std::string> tok;
+    for (std::string t; tokens >> t;) tok.push_back(t);
+    if (tok.empty() || tok[0][0] == '#') continue;
+    have_data = parseHeaderLine(path, line, line_no, tok, h);
+  }
+  if (!have_data) {
+    fail(path, "no DATA line in the header: not a PCD file, or the header is cut off");
+  }
+  h.data_offset = pos;
+  checkFieldTable(path, h);
+  checkDimensions(path, h);
   return h;
 }
 
