@@ -103,12 +103,14 @@ std::string ms(double seconds) {
   return out.str();
 }
 
-/// `bench --latency`: `detect` run in this process through its own command
-/// (the same flags, code and outputs as on the command line, minus the
-/// process start), `repeats` timed runs per capture and configuration after
-/// one untimed run (file caches, bank), the configurations interleaved so
-/// that machine load hits them alike; medians.
-void runLatencyBench(const BenchCliOptions& cli, const std::string& command_line) {
+/// Whether a capture path names a depth image (by its extension), not a PCD.
+bool isDepthImage(const std::string& spec) {
+  const std::string ext = std::filesystem::path(spec).extension().string();
+  return ext == ".npy" || ext == ".png" || ext == ".tif" || ext == ".tiff";
+}
+
+/// The configurations --configs names (all of them without --configs), in its order.
+std::vector<const LatencyConfig*> selectLatencyConfigs(const BenchCliOptions& cli) {
   std::vector<const LatencyConfig*> configs;
   if (cli.configs.empty()) {
     for (const LatencyConfig& c : latencyConfigs()) configs.push_back(&c);
@@ -124,51 +126,101 @@ void runLatencyBench(const BenchCliOptions& cli, const std::string& command_line
       configs.push_back(&*it);
     }
   }
+  return configs;
+}
+
+/// The captures are files (depth images with --intrinsics) and the tables'
+/// paths writable: checked before the runs, not after.
+void checkLatencyInputs(const BenchCliOptions& cli) {
   for (const std::string& spec : cli.captures) {
     if (spec.rfind("synthetic:", 0) == 0) {
       throw CLI::ValidationError("--captures",
                                  "bench --latency times `detect` on files; '" + spec +
                                      "' is a synthetic scene (give .pcd or depth images)");
     }
-    const std::string ext = std::filesystem::path(spec).extension().string();
-    const bool depth = ext == ".npy" || ext == ".png" || ext == ".tif" || ext == ".tiff";
-    if (depth && cli.intrinsics.empty()) {
+    if (isDepthImage(spec) && cli.intrinsics.empty()) {
       throw CLI::ValidationError(
           "--intrinsics",
           "the depth image " + spec + " needs the camera intrinsics: add --intrinsics FILE");
     }
   }
-  for (const std::string& path : {cli.out_md, cli.out_csv}) {  // fail before the runs, not after
+  for (const std::string& path : {cli.out_md, cli.out_csv}) {
     if (path.empty()) continue;
     const auto parent = std::filesystem::path(path).parent_path();
     if (!parent.empty()) std::filesystem::create_directories(parent);
     checkOutputPath(path, "bench table");
   }
-  std::string tmp_template =
-      (std::filesystem::temp_directory_path() / "graspability-latency-XXXXXX").string();
-  if (::mkdtemp(tmp_template.data()) == nullptr) {
-    throw std::runtime_error("bench --latency: cannot create a temporary folder like '" +
-                             tmp_template +
-                             "' for the JSON files (set TMPDIR to a writable folder)");
-  }
-  const std::filesystem::path tmp = tmp_template;
-  struct RemoveTmp {
-    std::filesystem::path dir;
-    ~RemoveTmp() {
-      std::error_code ec;
-      std::filesystem::remove_all(dir, ec);
-    }
-  } remove_tmp{tmp};
-  const std::string json_path = (tmp / "grasps.json").string();
+}
 
-  struct Runs {
-    std::vector<double> total, load, compute, output;
-    std::map<std::string, std::vector<double>> stages;
-    std::size_t grasps = 0;
-  };
+/// A temporary folder (for the runs' JSON files), removed with its contents
+/// on destruction.
+struct TempDir {
+  TempDir() {
+    std::string tmp_template =
+        (std::filesystem::temp_directory_path() / "graspability-latency-XXXXXX").string();
+    if (::mkdtemp(tmp_template.data()) == nullptr) {
+      throw std::runtime_error("bench --latency: cannot create a temporary folder like '" +
+                               tmp_template +
+                               "' for the JSON files (set TMPDIR to a writable folder)");
+    }
+    dir = tmp_template;
+  }
+  ~TempDir() {
+    std::error_code ec;
+    std::filesystem::remove_all(dir, ec);
+  }
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+
+  std::filesystem::path dir;
+};
+
+/// One `detect` of capture `spec` with `config`'s flags through the CLI's own
+/// command, its JSON to `json_path`: its times, and in `total_s` the wall
+/// time of the whole command.
+DetectTimes runDetectOnce(const BenchCliOptions& cli, const std::string& spec,
+                          const LatencyConfig& config, const std::string& json_path,
+                          double& total_s) {
+  std::vector<std::string> args{"detect", spec, "--json", json_path};
+  if (!cli.intrinsics.empty() && isDepthImage(spec)) {
+    args.insert(args.end(), {"--intrinsics", cli.intrinsics});
+  }
+  if (cli.threads > 0) args.insert(args.end(), {"--threads", std::to_string(cli.threads)});
+  args.insert(args.end(), config.flags.begin(), config.flags.end());
+  GlobalOptions quiet;
+  quiet.quiet = true;
+  DetectTimes times;
+  CLI::App app("graspability");
+  addDetectCommand(app, quiet, &times);
+  app.require_subcommand(1);
+  std::reverse(args.begin(), args.end());  // CLI11 takes the arguments reversed
+  const auto t0 = std::chrono::steady_clock::now();
+  app.parse(args);
+  total_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return times;
+}
+
+/// The timed runs of one capture and configuration.
+struct LatencyRuns {
+  std::vector<double> total, load, compute, output;
+  std::map<std::string, std::vector<double>> stages;
+  std::size_t grasps = 0;
+};
+
+/// One timed run, a row of the CSV table.
+struct LatencyCsvRow {
+  std::string capture, config;
+  int run;
+  double total, load, compute, output;
+  std::map<std::string, double> stages;
+  std::size_t grasps;
+};
+
+/// The Markdown table's header: the machine, the runs, the command.
+std::string latencyTableHeader(const BenchCliOptions& cli, const std::string& command_line) {
   const int threads =
       cli.threads > 0 ? cli.threads : static_cast<int>(std::thread::hardware_concurrency());
-  std::ostringstream md, csv;
+  std::ostringstream md;
   md << "CPU: " << cpuModel() << "; " << threads << " threads (hardware "
      << std::thread::hardware_concurrency() << "); " << cli.repeats
      << " timed runs each after one untimed, medians, in ms; `detect` in one process (no process "
@@ -176,41 +228,67 @@ void runLatencyBench(const BenchCliOptions& cli, const std::string& command_line
      << "command: " << command_line << "\n\n"
      << "| capture | configuration | total | load | compute | search | refine | JSON | grasps |\n"
      << "|---|---|---:|---:|---:|---:|---:|---:|---:|\n";
-  // CSV: one row per timed run, a column per stage (the union of the stages seen).
-  struct CsvRow {
-    std::string capture, config;
-    int run;
-    double total, load, compute, output;
-    std::map<std::string, double> stages;
-    std::size_t grasps;
+  return md.str();
+}
+
+/// The Markdown table's row of capture `spec` in one configuration: medians.
+std::string latencyTableRow(const std::string& spec, const LatencyConfig& config,
+                            const LatencyRuns& out) {
+  auto stage = [&](const std::string& name) {
+    auto it = out.stages.find(name);
+    return it == out.stages.end() ? std::string("-") : ms(medianOf(it->second));
   };
-  std::vector<CsvRow> csv_rows;
+  std::ostringstream md;
+  md << "| " << spec << " | " << config.description << " | " << ms(medianOf(out.total)) << " | "
+     << ms(medianOf(out.load)) << " | " << ms(medianOf(out.compute)) << " | " << stage("evaluate")
+     << " | " << stage("refine") << " | " << ms(medianOf(out.output)) << " | " << out.grasps
+     << " |\n";
+  return md.str();
+}
+
+/// The CSV table: one row per timed run, a column per stage (the union of the
+/// stages seen, `stage_names`).
+std::string latencyCsv(const std::vector<LatencyCsvRow>& csv_rows,
+                       const std::set<std::string>& stage_names) {
+  std::ostringstream csv;
+  csv << "capture,configuration,run,total_ms,load_ms,compute_ms,output_ms";
+  for (const std::string& name : stage_names) csv << "," << name << "_ms";
+  csv << ",grasps\n";
+  for (const LatencyCsvRow& row : csv_rows) {
+    csv << row.capture << "," << row.config << "," << row.run << "," << ms(row.total) << ","
+        << ms(row.load) << "," << ms(row.compute) << "," << ms(row.output);
+    for (const std::string& name : stage_names) {
+      auto it = row.stages.find(name);
+      csv << "," << (it == row.stages.end() ? std::string() : ms(it->second));
+    }
+    csv << "," << row.grasps << "\n";
+  }
+  return csv.str();
+}
+
+/// `bench --latency`: `detect` run in this process through its own command
+/// (the same flags, code and outputs as on the command line, minus the
+/// process start), `repeats` timed runs per capture and configuration after
+/// one untimed run (file caches, bank), the configurations interleaved so
+/// that machine load hits them alike; medians.
+void runLatencyBench(const BenchCliOptions& cli, const std::string& command_line) {
+  const std::vector<const LatencyConfig*> configs = selectLatencyConfigs(cli);
+  checkLatencyInputs(cli);
+  const TempDir tmp;
+  const std::string json_path = (tmp.dir / "grasps.json").string();
+
+  std::ostringstream md;
+  md << latencyTableHeader(cli, command_line);
+  std::vector<LatencyCsvRow> csv_rows;
   std::set<std::string> stage_names;
   for (const std::string& spec : cli.captures) {
-    std::vector<Runs> runs(configs.size());
+    std::vector<LatencyRuns> runs(configs.size());
     for (int r = 0; r <= cli.repeats; ++r) {  // run 0: untimed
       for (std::size_t c = 0; c < configs.size(); ++c) {
-        std::vector<std::string> args{"detect", spec, "--json", json_path};
-        const std::string ext = std::filesystem::path(spec).extension().string();
-        if (!cli.intrinsics.empty() &&
-            (ext == ".npy" || ext == ".png" || ext == ".tif" || ext == ".tiff")) {
-          args.insert(args.end(), {"--intrinsics", cli.intrinsics});
-        }
-        if (cli.threads > 0) args.insert(args.end(), {"--threads", std::to_string(cli.threads)});
-        args.insert(args.end(), configs[c]->flags.begin(), configs[c]->flags.end());
-        GlobalOptions quiet;
-        quiet.quiet = true;
-        DetectTimes times;
-        CLI::App app("graspability");
-        addDetectCommand(app, quiet, &times);
-        app.require_subcommand(1);
-        std::reverse(args.begin(), args.end());  // CLI11 takes the arguments reversed
-        const auto t0 = std::chrono::steady_clock::now();
-        app.parse(args);
-        const double total =
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        double total = 0.0;
+        const DetectTimes times = runDetectOnce(cli, spec, *configs[c], json_path, total);
         if (r == 0) continue;
-        Runs& out = runs[c];
+        LatencyRuns& out = runs[c];
         out.total.push_back(total);
         out.load.push_back(times.load_s);
         out.compute.push_back(times.compute_s);
@@ -222,33 +300,13 @@ void runLatencyBench(const BenchCliOptions& cli, const std::string& command_line
         for (const auto& entry : times.stages) stage_names.insert(entry.first);
       }
     }
-    for (std::size_t c = 0; c < configs.size(); ++c) {
-      Runs& out = runs[c];
-      auto stage = [&](const std::string& name) {
-        auto it = out.stages.find(name);
-        return it == out.stages.end() ? std::string("-") : ms(medianOf(it->second));
-      };
-      md << "| " << spec << " | " << configs[c]->description << " | " << ms(medianOf(out.total))
-         << " | " << ms(medianOf(out.load)) << " | " << ms(medianOf(out.compute)) << " | "
-         << stage("evaluate") << " | " << stage("refine") << " | " << ms(medianOf(out.output))
-         << " | " << out.grasps << " |\n";
-    }
+    for (std::size_t c = 0; c < configs.size(); ++c)
+      md << latencyTableRow(spec, *configs[c], runs[c]);
   }
-  csv << "capture,configuration,run,total_ms,load_ms,compute_ms,output_ms";
-  for (const std::string& name : stage_names) csv << "," << name << "_ms";
-  csv << ",grasps\n";
-  for (const CsvRow& row : csv_rows) {
-    csv << row.capture << "," << row.config << "," << row.run << "," << ms(row.total) << ","
-        << ms(row.load) << "," << ms(row.compute) << "," << ms(row.output);
-    for (const std::string& name : stage_names) {
-      auto it = row.stages.find(name);
-      csv << "," << (it == row.stages.end() ? std::string() : ms(it->second));
-    }
-    csv << "," << row.grasps << "\n";
-  }
+  const std::string csv = latencyCsv(csv_rows, stage_names);
   std::cout << md.str();
   if (!cli.out_md.empty()) writeFileAtomic(cli.out_md, md.str(), "bench table");
-  if (!cli.out_csv.empty()) writeFileAtomic(cli.out_csv, csv.str(), "bench table");
+  if (!cli.out_csv.empty()) writeFileAtomic(cli.out_csv, csv, "bench table");
 }
 
 BenchCapture loadCapture(const std::string& spec, const BenchCliOptions& o) {
