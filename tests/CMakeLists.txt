@@ -8,7 +8,9 @@ if(NOT GRASPABILITY_VALIJSON_INCLUDE_DIR)
 endif()
 
 # Every tests/test_<name>.cpp is one gtest executable. tests/support/*.cpp is
-# shared helper code (scene checks) linked into each of them.
+# shared helper code (scene checks; the files, scenes and messages that several
+# test_io_*, test_hostile_* or test_height_map_* executables use) linked into
+# each of them.
 file(GLOB GRASPABILITY_TEST_SUPPORT CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp)
 add_library(graspability_test_support STATIC ${GRASPABILITY_TEST_SUPPORT})
 # opencv_imgcodecs and pcl_io: tests write and read their own images and PCD
