@@ -20,6 +20,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iomanip>
 #include <limits>
 #include <map>
@@ -215,8 +216,8 @@ Scene benchScene(const BenchCapture& capture, const BenchOptions& o) {
   params.threads = o.threads;
   if (capture.unknown_is_free) params.unknown = UnknownCells::Free;
   SceneInput input;
-  input.points = detail::usablePoints(*capture.cloud, capture.roi ? &*capture.roi : nullptr,
-                                      "benchScene");
+  input.points =
+      detail::usablePoints(*capture.cloud, capture.roi ? &*capture.roi : nullptr, "benchScene");
   const Eigen::Vector4f& o4 = capture.cloud->sensor_origin_;
   const Eigen::Vector3d origin(o4[0], o4[1], o4[2]);
   if (origin.allFinite()) input.sensor_origin_m = origin;
@@ -267,7 +268,13 @@ double tieAwareError_m(const std::vector<Grasp>& reference_ranked, const Grasp& 
   return error;
 }
 
-BenchReport runBench(const std::vector<BenchCapture>& captures, const BenchOptions& o) {
+namespace {
+
+using BenchLog = std::function<void(const std::string&)>;
+using TimedRows = std::vector<std::pair<BenchRow, Detection>>;
+
+/// Every option of runBench() in its range, every capture with points.
+void checkBenchOptions(const std::vector<BenchCapture>& captures, const BenchOptions& o) {
   if (!(o.tie_ratio >= 0.0 && o.tie_ratio <= 1.0))
     throw std::invalid_argument("graspability::runBench: tie_ratio = " +
                                 std::to_string(o.tie_ratio) + " must be in [0, 1]");
@@ -308,7 +315,107 @@ BenchReport runBench(const std::vector<BenchCapture>& captures, const BenchOptio
       throw std::invalid_argument("graspability::runBench: unknown method '" + m +
                                   "' (choices: " + methodChoices() + ")");
   }
-  auto log = [&](const std::string& s) {
+}
+
+/// The timed rows of one capture and hand: every (resolution, method), the
+/// median of o.repeats runs each; `reference` is the reference method's 1/1
+/// detection when it is among them (`have_reference`).
+TimedRows timeCapture(const BenchCapture& capture, const std::string& hand_name,
+                      const HandModel& hand,
+                      std::map<std::string, std::unique_ptr<ResponseEngine>>& engines,
+                      std::map<std::string, double>& setup_ms, const BenchOptions& o,
+                      const BenchLog& log, Detection& reference, bool& have_reference) {
+  std::vector<std::pair<BenchRow, Detection>> rows;
+  for (int res : o.resolutions) {
+    for (const std::string& m : o.methods) {
+      BenchRow row;
+      row.capture = capture.name;
+      row.hand = hand_name;
+      row.method = m;
+      row.resolution = res;
+      row.unknown_is_free = capture.unknown_is_free;
+      row.setup_ms = setup_ms[m];
+      const int grid_step = isCoarseToFine(m) ? o.coarse_step : res;
+      row.states = static_cast<int>(makeStateGrid(hand, grid_step * 1e-3, grid_step * kDeg).size());
+      std::vector<double> totals, searches;
+      Detection det;
+      const bool is_reference = m == o.reference_method && res == 1;
+      for (int k = 0; k < o.repeats; ++k) {
+        const auto [total, search] =
+            runOnce(capture, hand, m, res, *engines[m], o, det, is_reference);
+        totals.push_back(total);
+        searches.push_back(search);
+      }
+      row.total_ms = median(totals);
+      row.search_ms = median(searches);
+      row.found = det.found;
+      row.score = det.found ? det.grasp.score : 0.0;
+      log(capture.name + " " + hand_name + " " + std::to_string(res) + " " + m + ": " +
+          fmt(row.total_ms, 1) + " ms, score " + fmt(row.score, 3));
+      if (is_reference) {
+        reference = det;
+        have_reference = true;
+      }
+      rows.emplace_back(row, det);
+    }
+  }
+  return rows;
+}
+
+/// The map size of every row, then the reference (from the cache, or computed
+/// with its own engine) with its near-ties.
+void attachReference(const BenchCapture& capture, const std::string& hand_name,
+                     const HandModel& hand, std::unique_ptr<ResponseEngine>& reference_engine,
+                     const BenchOptions& o, const BenchLog& log, TimedRows& rows,
+                     Detection& reference, bool have_reference) {
+  {
+    const HeightMap map = benchScene(capture, o).map;
+    for (auto& r : rows) {
+      r.first.map_cols = map.cols();
+      r.first.map_rows = map.rows();
+    }
+  }
+  const std::string cache_path =
+      o.cache_dir.empty()
+          ? ""
+          : (std::filesystem::path(o.cache_dir) / cacheKey(capture, hand_name, o)).string();
+  if (!have_reference && !cache_path.empty() && loadReference(cache_path, reference, hand)) {
+    have_reference = true;
+    log(capture.name + " " + hand_name + ": reference from " + cache_path);
+  }
+  if (!have_reference) {
+    log(capture.name + " " + hand_name + ": computing the reference (" + o.reference_method +
+        ", 1 mm / 1 deg)");
+    if (!reference_engine) reference_engine = engineFor(o.reference_method, hand, o);
+    runOnce(capture, hand, o.reference_method, 1, *reference_engine, o, reference, true);
+    have_reference = true;
+  }
+  if (!cache_path.empty()) {
+    std::filesystem::create_directories(o.cache_dir);
+    saveReference(cache_path, reference);
+  }
+  if (reference.found) {
+    const double bar = (1.0 - o.tie_ratio) * reference.grasp.score;
+    const auto ties = std::count_if(reference.ranked.begin(), reference.ranked.end(),
+                                    [&](const Grasp& g) { return g.score >= bar; });
+    const bool full = static_cast<int>(reference.ranked.size()) >= o.reference_grasps;
+    log(capture.name + " " + hand_name + ": the reference's near-ties: " + std::to_string(ties) +
+        " of its " + std::to_string(reference.ranked.size()) + " grasps" +
+        (full && reference.ranked.back().score >= bar
+             ? " (all of them: more may be cut off; raise --reference-grasps)"
+             : ""));
+    for (auto& r : rows) {
+      r.first.reference_ranked = static_cast<int>(reference.ranked.size());
+      r.first.reference_near_ties = static_cast<int>(ties);
+    }
+  }
+}
+
+}  // namespace
+
+BenchReport runBench(const std::vector<BenchCapture>& captures, const BenchOptions& o) {
+  checkBenchOptions(captures, o);
+  const BenchLog log = [&](const std::string& s) {
     if (o.log) o.log(s);
   };
   BenchReport report;
@@ -331,85 +438,12 @@ BenchReport runBench(const std::vector<BenchCapture>& captures, const BenchOptio
     }
     std::unique_ptr<ResponseEngine> reference_engine;
     for (const BenchCapture& capture : captures) {
-      std::vector<std::pair<BenchRow, Detection>> rows;
       Detection reference;
       bool have_reference = false;
-      for (int res : o.resolutions) {
-        for (const std::string& m : o.methods) {
-          BenchRow row;
-          row.capture = capture.name;
-          row.hand = hand_name;
-          row.method = m;
-          row.resolution = res;
-          row.unknown_is_free = capture.unknown_is_free;
-          row.setup_ms = setup_ms[m];
-          const int grid_step = isCoarseToFine(m) ? o.coarse_step : res;
-          row.states =
-              static_cast<int>(makeStateGrid(hand, grid_step * 1e-3, grid_step * kDeg).size());
-          std::vector<double> totals, searches;
-          Detection det;
-          const bool is_reference = m == o.reference_method && res == 1;
-          for (int k = 0; k < o.repeats; ++k) {
-            const auto [total, search] =
-                runOnce(capture, hand, m, res, *engines[m], o, det, is_reference);
-            totals.push_back(total);
-            searches.push_back(search);
-          }
-          row.total_ms = median(totals);
-          row.search_ms = median(searches);
-          row.found = det.found;
-          row.score = det.found ? det.grasp.score : 0.0;
-          log(capture.name + " " + hand_name + " " + std::to_string(res) + " " + m + ": " +
-              fmt(row.total_ms, 1) + " ms, score " + fmt(row.score, 3));
-          if (is_reference) {
-            reference = det;
-            have_reference = true;
-          }
-          rows.emplace_back(row, det);
-        }
-      }
-      {
-        const HeightMap map = benchScene(capture, o).map;
-        for (auto& r : rows) {
-          r.first.map_cols = map.cols();
-          r.first.map_rows = map.rows();
-        }
-      }
-      const std::string cache_path =
-          o.cache_dir.empty()
-              ? ""
-              : (std::filesystem::path(o.cache_dir) / cacheKey(capture, hand_name, o)).string();
-      if (!have_reference && !cache_path.empty() && loadReference(cache_path, reference, hand)) {
-        have_reference = true;
-        log(capture.name + " " + hand_name + ": reference from " + cache_path);
-      }
-      if (!have_reference) {
-        log(capture.name + " " + hand_name + ": computing the reference (" + o.reference_method +
-            ", 1 mm / 1 deg)");
-        if (!reference_engine) reference_engine = engineFor(o.reference_method, hand, o);
-        runOnce(capture, hand, o.reference_method, 1, *reference_engine, o, reference, true);
-        have_reference = true;
-      }
-      if (!cache_path.empty()) {
-        std::filesystem::create_directories(o.cache_dir);
-        saveReference(cache_path, reference);
-      }
-      if (reference.found) {
-        const double bar = (1.0 - o.tie_ratio) * reference.grasp.score;
-        const auto ties = std::count_if(reference.ranked.begin(), reference.ranked.end(),
-                                        [&](const Grasp& g) { return g.score >= bar; });
-        const bool full = static_cast<int>(reference.ranked.size()) >= o.reference_grasps;
-        log(capture.name + " " + hand_name +
-            ": the reference's near-ties: " + std::to_string(ties) + " of its " +
-            std::to_string(reference.ranked.size()) + " grasps" +
-            (full && reference.ranked.back().score >= bar
-                 ? " (all of them: more may be cut off; raise --reference-grasps)"
-                 : ""));
-        for (auto& r : rows) {
-          r.first.reference_ranked = static_cast<int>(reference.ranked.size());
-          r.first.reference_near_ties = static_cast<int>(ties);
-        }
-      }
+      TimedRows rows = timeCapture(capture, hand_name, hand, engines, setup_ms, o, log, reference,
+                                   have_reference);
+      attachReference(capture, hand_name, hand, reference_engine, o, log, rows, reference,
+                      have_reference);
       for (auto& [row, det] : rows) {
         if (reference.found && det.found) {
           row.error_mm = 1e3 * detectionError_m(reference.grasp, det.grasp, hand);
