@@ -102,11 +102,11 @@ set(GRASPABILITY_CORE_SOURCES
   src/eigen/eigen_bank.cpp
   src/eigen/eigenfunction.cpp
   src/eigen/eigen_engine.cpp
-  src/height_map/height_map.cpp
-  src/height_map/height_map_projection.cpp
-  src/height_map/shadow_ceiling.cpp
-  src/height_map/container.cpp
-  src/height_map/map_coverage.cpp
+  src/scene/height_map.cpp
+  src/scene/height_map_projection.cpp
+  src/scene/shadow_ceiling.cpp
+  src/scene/container.cpp
+  src/scene/map_coverage.cpp
   src/scene/scene.cpp
   src/search/level_masks.cpp
   src/search/response_engine.cpp

@@ -21,7 +21,7 @@
 
 #include <graspability/detail/points.h>
 #include <graspability/limits.h>
-#include <graspability/search/work_budget.h>
+#include "search/work_budget.h"
 
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>

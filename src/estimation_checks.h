@@ -4,11 +4,11 @@
 ///        EstimationCore (src/graspability_estimation.cpp defines them).
 
 #include <graspability/hand/hand_model.h>
-#include <graspability/height_map/container.h>
-#include <graspability/height_map/height_map.h>
+#include <graspability/scene/container.h>
+#include <graspability/scene/height_map.h>
 #include <graspability/ranking/grasp.h>
 #include <graspability/scene/scene_params.h>
-#include <graspability/search/evaluator.h>
+#include "search/evaluator.h"
 
 #include <Eigen/Core>
 

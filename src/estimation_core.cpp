@@ -5,14 +5,14 @@
 
 #include <graspability/estimation_core.h>
 
-#include <graspability/height_map/container.h>
-#include <graspability/height_map/height_map.h>
-#include <graspability/height_map/map_coverage.h>
+#include <graspability/scene/container.h>
+#include <graspability/scene/height_map.h>
+#include <graspability/scene/map_coverage.h>
 #include <graspability/limits.h>
-#include <graspability/pipeline.h>
-#include <graspability/ranking/grasp_verifier.h>
+#include "pipeline.h"
+#include "ranking/grasp_verifier.h"
 #include <graspability/scene/scene.h>
-#include <graspability/search/work_budget.h>
+#include "search/work_budget.h"
 
 #include "estimation_checks.h"
 

@@ -3,8 +3,8 @@
 
 #include <graspability/method.h>
 
-#include <graspability/eigen/eigen_engine.h>
-#include <graspability/search/exact_engine.h>
+#include "eigen/eigen_engine.h"
+#include "search/exact_engine.h"
 
 #include <graspability/eigen/eigen_bank.h>
 #include <graspability/version.h>

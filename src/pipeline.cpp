@@ -1,9 +1,9 @@
 /// @file pipeline.cpp
 /// @brief The detection pipeline on a height map (pipeline.h).
 
-#include <graspability/pipeline.h>
+#include "pipeline.h"
 
-#include <graspability/ranking/grasp_verifier.h>
+#include "ranking/grasp_verifier.h"
 
 #include "ranking/rank.h"
 

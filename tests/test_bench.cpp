@@ -3,8 +3,8 @@
 
 #include <graspability/bench/bench.h>
 #include <graspability/graspability_estimation.h>
-#include <graspability/height_map/container.h>
-#include <graspability/height_map/height_map.h>
+#include <graspability/scene/container.h>
+#include <graspability/scene/height_map.h>
 #include <graspability/synthetic/synthetic.h>
 
 #include <gtest/gtest.h>

@@ -4,8 +4,8 @@
 // independence, and the search it drives (method "exact").
 
 #include <graspability/method.h>
-#include <graspability/search/evaluator.h>
-#include <graspability/search/exact_engine.h>
+#include "search/evaluator.h"
+#include "search/exact_engine.h"
 #include <graspability/hand/hand_model.h>
 #include <graspability/templates/template_bank.h>
 

@@ -2,7 +2,7 @@
 // and the likely fix (GraspabilityEstimation::getDiagnosis()); hand files that
 // look like metres are refused.
 #include <graspability/graspability_estimation.h>
-#include <graspability/height_map/container.h>
+#include <graspability/scene/container.h>
 #include <graspability/synthetic/synthetic.h>
 
 #include <gtest/gtest.h>

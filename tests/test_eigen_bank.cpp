@@ -2,7 +2,7 @@
 // (eq. 12), training grid and the bank file format.
 
 #include <graspability/eigen/eigen_bank.h>
-#include <graspability/eigen/eigen_engine.h>
+#include "eigen/eigen_engine.h"
 #include <graspability/method.h>
 #include <graspability/templates/template_bank.h>
 

@@ -1,9 +1,9 @@
 // Tests of eigen_engine.h: the eigen-template engine against the exact FGE
 // engine (responses, contact area, best grasps) and the engine factory.
 
-#include <graspability/eigen/eigen_engine.h>
+#include "eigen/eigen_engine.h"
 #include <graspability/method.h>
-#include <graspability/search/evaluator.h>
+#include "search/evaluator.h"
 #include <graspability/hand/hand_model.h>
 #include <graspability/ranking/metrics.h>
 

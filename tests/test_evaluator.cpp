@@ -1,9 +1,9 @@
 // Tests of the graspability evaluation (state grid, masks, levels, FGE search).
 
-#include <graspability/search/evaluator.h>
-#include <graspability/search/response_engine.h>
+#include "search/evaluator.h"
+#include "search/response_engine.h"
 #include <graspability/hand/hand_model.h>
-#include <graspability/height_map/height_map.h>
+#include <graspability/scene/height_map.h>
 
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>

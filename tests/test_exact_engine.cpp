@@ -1,8 +1,8 @@
 // Tests of the FFT correlator (src/search/fft_correlator.h) and the exact FGE engine.
 
-#include <graspability/search/evaluator.h>
+#include "search/evaluator.h"
 #include <graspability/hand/hand_model.h>
-#include <graspability/height_map/height_map.h>
+#include <graspability/scene/height_map.h>
 #include <graspability/templates/template_bank.h>
 
 #include "../src/search/fft_correlator.h"

@@ -1,10 +1,10 @@
 // Tests of back-projection (docs/method.md, "Frames and grasps") and
 // non-maximum suppression.
 
-#include <graspability/ranking/candidates.h>
+#include "ranking/candidates.h"
 #include <graspability/ranking/grasp.h>
 #include <graspability/hand/hand_model.h>
-#include <graspability/height_map/height_map.h>
+#include <graspability/scene/height_map.h>
 
 #include <gtest/gtest.h>
 

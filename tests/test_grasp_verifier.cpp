@@ -1,10 +1,10 @@
 // Tests of the 3D finger-volume check (a grid over the input points' plane coordinates).
 
-#include <graspability/ranking/candidates.h>
+#include "ranking/candidates.h"
 #include <graspability/ranking/grasp.h>
-#include <graspability/ranking/grasp_verifier.h>
+#include "ranking/grasp_verifier.h"
 #include <graspability/hand/hand_model.h>
-#include <graspability/height_map/height_map.h>
+#include <graspability/scene/height_map.h>
 
 #include <gtest/gtest.h>
 

@@ -1,7 +1,7 @@
 // Tests of the unknown cells' ceilings: the shadow ceiling under the camera's
 // lines of sight and the orthographic ceiling of top-down height images.
-#include <graspability/height_map/height_map.h>
-#include <graspability/height_map/height_map_projection.h>
+#include <graspability/scene/height_map.h>
+#include <graspability/scene/height_map_projection.h>
 #include <graspability/synthetic/synthetic.h>
 
 #include "detail/thread_pool.h"

@@ -1,11 +1,11 @@
 // Tests of the height map and its projection from PCL clouds: geometry of the
 // frame, per-cell maxima against brute force on synthetic scenes of known
 // shape, the size guard, bad points and hole filling.
-#include <graspability/height_map/height_map.h>
-#include <graspability/height_map/height_map_projection.h>
+#include <graspability/scene/height_map.h>
+#include <graspability/scene/height_map_projection.h>
 // The template definitions, for a point type the library does not precompile
 // (PointXYZI); the precompiled types still link to the library (extern template).
-#include <graspability/height_map/impl/height_map_projection.hpp>
+#include <graspability/scene/impl/height_map_projection.hpp>
 #include <graspability/synthetic/synthetic.h>
 
 #include <gtest/gtest.h>

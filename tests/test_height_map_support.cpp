@@ -1,7 +1,7 @@
 // Tests of the height map's background labelling and of the RANSAC
 // support-plane approach, on synthetic scenes of known shape.
-#include <graspability/height_map/height_map.h>
-#include <graspability/height_map/height_map_projection.h>
+#include <graspability/scene/height_map.h>
+#include <graspability/scene/height_map_projection.h>
 #include <graspability/synthetic/synthetic.h>
 
 #include <gtest/gtest.h>

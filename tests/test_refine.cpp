@@ -4,11 +4,11 @@
 // they pass the brute-force 3D check; results do not depend on the thread count.
 
 #include <graspability/method.h>
-#include <graspability/search/evaluator.h>
-#include <graspability/ranking/candidates.h>
+#include "search/evaluator.h"
+#include "ranking/candidates.h"
 #include <graspability/ranking/grasp.h>
-#include <graspability/height_map/height_map_projection.h>
-#include <graspability/search/refine.h>
+#include <graspability/scene/height_map_projection.h>
+#include "search/refine.h"
 #include <graspability/synthetic/synthetic.h>
 
 #include "support/grasp_checks.h"

@@ -8,11 +8,11 @@
 #include <graspability/eigen/eigen_bank.h>
 #include <graspability/io/atomic_file.h>
 #include <graspability/graspability_estimation.h>
-#include <graspability/height_map/height_map_projection.h>
+#include <graspability/scene/height_map_projection.h>
 #include <graspability/io/io.h>
-#include <graspability/height_map/map_coverage.h>
+#include <graspability/scene/map_coverage.h>
 #include <graspability/synthetic/synthetic.h>
-#include <graspability/search/work_budget.h>
+#include "search/work_budget.h"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>

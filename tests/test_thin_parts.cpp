@@ -4,13 +4,13 @@
 // boxes still get their centred, short-side grasps. Every grasp is checked by
 // brute force against the input points (support/grasp_checks.h), never
 // against the height map.
-#include <graspability/eigen/eigen_engine.h>
+#include "eigen/eigen_engine.h"
 #include <graspability/method.h>
-#include <graspability/search/evaluator.h>
+#include "search/evaluator.h"
 #include <graspability/graspability_estimation.h>
-#include <graspability/height_map/height_map_projection.h>
+#include <graspability/scene/height_map_projection.h>
 #include <graspability/io/io.h>
-#include <graspability/search/refine.h>
+#include "search/refine.h"
 #include <graspability/synthetic/synthetic.h>
 
 #include "support/grasp_checks.h"

@@ -3,8 +3,8 @@
 // and a worker thread that cannot be started is an exception, not a crash.
 
 #include <graspability/graspability_estimation.h>
-#include <graspability/height_map/height_map_projection.h>
-#include <graspability/pipeline.h>
+#include <graspability/scene/height_map_projection.h>
+#include "pipeline.h"
 #include <graspability/synthetic/synthetic.h>
 
 #include "detail/thread_pool.h"

@@ -25,9 +25,9 @@
 
 namespace graspability {
 
-struct HeightMap;      // height_map/height_map.h
-struct ContainerInfo;  // height_map/container.h
-struct MapCoverage;    // height_map/map_coverage.h
+struct HeightMap;      // scene/height_map.h
+struct ContainerInfo;  // scene/container.h
+struct MapCoverage;    // scene/map_coverage.h
 struct WorkEstimate;   // search/work_budget.h
 struct SceneInput;     // scene/scene.h
 
@@ -160,13 +160,13 @@ class EstimationCore {
   double getMaxMemory() const;  ///< bytes
 
   /// The height map of the last compute() (for overlays); empty before one.
-  /// Its type is in height_map/height_map.h.
+  /// Its type is in scene/height_map.h.
   const HeightMap& getHeightMap() const;
   /// The approach axis the last compute() used (unit, camera frame): the
   /// support plane's normal with ApproachMode::SupportPlane; before any
   /// compute(), getApproachAxis().
   Eigen::Vector3d getUsedApproachAxis() const;
-  /// Support plane and container found by the last compute() (height_map/container.h).
+  /// Support plane and container found by the last compute() (scene/container.h).
   const ContainerInfo& getContainer() const;
   /// Seconds spent in each stage of the last compute().
   const std::map<std::string, double>& getStageTimes() const;
@@ -182,7 +182,7 @@ class EstimationCore {
   /// Estimate of the last compute() (zero before the height map was built):
   /// work, memory and the threads actually started (search/work_budget.h).
   const WorkEstimate& getWorkEstimate() const;
-  /// Known cells and one-cell gaps of the last height map (height_map/map_coverage.h):
+  /// Known cells and one-cell gaps of the last height map (scene/map_coverage.h):
   /// many gaps (a warning is printed above 5 %) mean the point spacing is
   /// larger than the cell.
   const MapCoverage& getMapCoverage() const;

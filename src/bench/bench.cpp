@@ -6,12 +6,12 @@
 #include <graspability/io/atomic_file.h>
 
 #include <graspability/method.h>
-#include <graspability/search/evaluator.h>
-#include <graspability/ranking/grasp_verifier.h>
+#include "search/evaluator.h"
+#include "ranking/grasp_verifier.h"
 #include <graspability/detail/points.h>
 #include <graspability/scene/scene.h>
-#include <graspability/pipeline.h>
-#include <graspability/search/refine.h>
+#include "pipeline.h"
+#include "search/refine.h"
 
 #include "detail/angles.h"
 

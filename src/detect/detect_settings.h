@@ -5,14 +5,14 @@
 ///        the one function that applies them. Shared by the CLI and the Python
 ///        bindings, so that both run the same search on the same options.
 
-#include <graspability/eigen/eigen_engine.h>
+#include "eigen/eigen_engine.h"
 #include <graspability/graspability_estimation.h>
 #include <graspability/io/io.h>
 #include <graspability/method.h>
-#include <graspability/pipeline.h>
+#include "pipeline.h"
 #include <graspability/ranking/grasp.h>
-#include <graspability/search/evaluator.h>
-#include <graspability/search/work_budget.h>
+#include "search/evaluator.h"
+#include "search/work_budget.h"
 
 #include "detail/angles.h"
 

@@ -7,7 +7,7 @@
 /// columns of a (rows·cols) × N matrix Q, so responses() is one matrix-vector
 /// product per level and matrix: T' = Q_t δ_t(d, θ), C' = Q_c δ_c(d, θ).
 
-#include <graspability/eigen/eigen_engine.h>
+#include "eigen/eigen_engine.h"
 #include <graspability/method.h>
 
 #include "eigen/describe.h"

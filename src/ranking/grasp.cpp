@@ -2,7 +2,7 @@
 /// @brief Back-projection of height-map candidates into camera-frame grasps
 ///        (docs/method.md, "Frames and grasps") and non-maximum suppression.
 
-#include <graspability/ranking/candidates.h>
+#include "ranking/candidates.h"
 #include <graspability/ranking/grasp.h>
 
 #include "ranking/grasp_frame.h"

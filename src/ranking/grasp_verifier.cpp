@@ -5,7 +5,7 @@
 ///        infinite prism above the fingertip, its polygon's bounding box the
 ///        grid cells to test.
 
-#include <graspability/ranking/grasp_verifier.h>
+#include "ranking/grasp_verifier.h"
 
 #include <graspability/detail/points.h>
 

@@ -3,11 +3,11 @@
 /// @brief Private: the final ranking of the pipeline (pipeline.cpp).
 
 #include <graspability/hand/hand_model.h>
-#include <graspability/height_map/height_map.h>
-#include <graspability/ranking/candidates.h>
+#include <graspability/scene/height_map.h>
+#include "ranking/candidates.h"
 #include <graspability/ranking/grasp.h>
-#include <graspability/ranking/grasp_verifier.h>
-#include <graspability/search/evaluator.h>
+#include "ranking/grasp_verifier.h"
+#include "search/evaluator.h"
 
 #include <vector>
 

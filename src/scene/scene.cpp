@@ -3,7 +3,7 @@
 
 #include <graspability/scene/scene.h>
 
-#include <graspability/height_map/height_map_projection.h>
+#include <graspability/scene/height_map_projection.h>
 
 #include <algorithm>
 #include <chrono>

@@ -5,9 +5,9 @@
 ///        evaluator.cpp, level_masks.cpp, refine.cpp): the height map, the
 ///        engine's resolution, a batch of level masks and windowResponses().
 
-#include <graspability/height_map/height_map.h>
-#include <graspability/search/level_masks.h>
-#include <graspability/search/response_engine.h>
+#include <graspability/scene/height_map.h>
+#include "search/level_masks.h"
+#include "search/response_engine.h"
 
 #include "detail/format.h"
 

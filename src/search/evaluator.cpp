@@ -4,7 +4,7 @@
 ///        Gaussian smoothing (over the 1s of B) and per-state local maxima,
 ///        threaded over states.
 
-#include <graspability/search/evaluator.h>
+#include "search/evaluator.h"
 
 #include "detail/format.h"
 #include "detail/simd.h"

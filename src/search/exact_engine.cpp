@@ -3,7 +3,7 @@
 ///        collision templates are rendered and correlated with the level
 ///        masks by FFT; each mask is transformed once per batch of levels.
 
-#include <graspability/search/exact_engine.h>
+#include "search/exact_engine.h"
 #include <graspability/templates/template_bank.h>
 
 #include "detail/simd.h"

@@ -1,7 +1,7 @@
 /// @file search/level_masks.cpp
 /// @brief The masks of one level (eq. 1; level_masks.h).
 
-#include <graspability/search/level_masks.h>
+#include "search/level_masks.h"
 
 #include "detail/format.h"
 #include "detail/simd.h"

@@ -9,10 +9,10 @@
 /// offsets (separable Gaussian sums). Over (d, θ) the search is a hill climb on
 /// the 8-neighbourhood with steps halved from the initial to the final ones.
 
-#include <graspability/search/exact_engine.h>
-#include <graspability/ranking/candidates.h>
+#include "search/exact_engine.h"
+#include "ranking/candidates.h"
 #include <graspability/ranking/grasp.h>
-#include <graspability/search/refine.h>
+#include "search/refine.h"
 
 #include "detail/thread_pool.h"
 #include "search/engine_checks.h"

@@ -1,7 +1,7 @@
 /// @file search/response_engine.cpp
 /// @brief The default implementations of ResponseEngine (response_engine.h).
 
-#include <graspability/search/response_engine.h>
+#include "search/response_engine.h"
 
 #include "detail/simd.h"
 #include "search/engine_checks.h"

@@ -6,9 +6,9 @@
 ///        graspable test B and the truncated Gaussian g.
 
 #include <graspability/hand/hand_model.h>
-#include <graspability/search/evaluator.h>
-#include <graspability/search/level_masks.h>
-#include <graspability/search/response_engine.h>
+#include "search/evaluator.h"
+#include "search/level_masks.h"
+#include "search/response_engine.h"
 
 #include "detail/thread_pool.h"
 

@@ -1,7 +1,7 @@
 /// @file search/work_budget.cpp
 /// @brief estimateSearchWork(), checkWorkBudget(), budgetedSearchParams().
 
-#include <graspability/search/work_budget.h>
+#include "search/work_budget.h"
 
 #include "search/fft_correlator.h"
 #include "search/scoring.h"

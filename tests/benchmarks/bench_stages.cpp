@@ -3,10 +3,10 @@
 // evaluateGraspability level at 5 mm/5°, and the refinement of the best
 // coarse candidates. Run: build/tests/benchmarks/graspability_microbench.
 #include <graspability/method.h>
-#include <graspability/search/evaluator.h>
-#include <graspability/search/exact_engine.h>
-#include <graspability/height_map/height_map_projection.h>
-#include <graspability/search/refine.h>
+#include "search/evaluator.h"
+#include "search/exact_engine.h"
+#include <graspability/scene/height_map_projection.h>
+#include "search/refine.h"
 #include <graspability/synthetic/synthetic.h>
 
 #include <benchmark/benchmark.h>

@@ -1,7 +1,7 @@
 #pragma once
 // Test-only helpers of the height-map tests (test_height_map_*.cpp): the
 // synthetic scenes' clouds and the projection's parameters.
-#include <graspability/height_map/height_map_projection.h>
+#include <graspability/scene/height_map_projection.h>
 
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>

@@ -11,8 +11,8 @@
 
 #include <graspability/ranking/grasp.h>
 #include <graspability/hand/hand_model.h>
-#include <graspability/height_map/container.h>
-#include <graspability/height_map/height_map.h>
+#include <graspability/scene/container.h>
+#include <graspability/scene/height_map.h>
 
 #include <pcl/point_cloud.h>
 #include <pcl/pcl_base.h>  // pcl::IndicesPtr

@@ -7,9 +7,9 @@
 ///        contact (HeightMap::background labels). GraspabilityEstimation, the
 ///        CLI, the Python module and the bench all build it with buildScene().
 
-#include <graspability/height_map/container.h>
-#include <graspability/height_map/height_map.h>
-#include <graspability/height_map/map_coverage.h>
+#include <graspability/scene/container.h>
+#include <graspability/scene/height_map.h>
+#include <graspability/scene/map_coverage.h>
 #include <graspability/scene/scene_params.h>
 
 #include <Eigen/Core>

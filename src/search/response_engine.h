@@ -4,7 +4,7 @@
 ///        C = H_c ⋆ O_c of hand states on a batch of level masks.
 
 #include <graspability/hand/hand_model.h>
-#include <graspability/search/level_masks.h>
+#include "search/level_masks.h"
 
 #include <opencv2/core/mat.hpp>
 #include <opencv2/core/types.hpp>

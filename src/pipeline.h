@@ -6,13 +6,13 @@
 ///        detect` and `graspability bench` all run it.
 
 #include <graspability/hand/hand_model.h>
-#include <graspability/height_map/height_map.h>
+#include <graspability/scene/height_map.h>
 #include <graspability/method.h>
 #include <graspability/progress.h>
 #include <graspability/ranking/grasp.h>
-#include <graspability/search/evaluator.h>
-#include <graspability/search/refine.h>
-#include <graspability/search/response_engine.h>
+#include "search/evaluator.h"
+#include "search/refine.h"
+#include "search/response_engine.h"
 
 #include <cstddef>
 #include <memory>

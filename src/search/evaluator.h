@@ -7,11 +7,11 @@
 ///        (response_engine.h), binarisation, Gaussian smoothing and per-state peaks.
 
 #include <graspability/hand/hand_model.h>
-#include <graspability/height_map/height_map.h>
+#include <graspability/scene/height_map.h>
 #include <graspability/progress.h>
-#include <graspability/search/exact_engine.h>
-#include <graspability/search/level_masks.h>
-#include <graspability/search/response_engine.h>
+#include "search/exact_engine.h"
+#include "search/level_masks.h"
+#include "search/response_engine.h"
 #include <graspability/search/search_params.h>
 
 #include <vector>

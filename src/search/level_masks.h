@@ -2,7 +2,7 @@
 /// @file search/level_masks.h
 /// @brief The contact and collision masks of one level (eq. 1 of the paper).
 
-#include <graspability/height_map/height_map.h>
+#include <graspability/scene/height_map.h>
 
 #include <opencv2/core/mat.hpp>
 

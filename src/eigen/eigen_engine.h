@@ -8,7 +8,7 @@
 #include <graspability/eigen/eigen_bank.h>
 #include <graspability/eigen/eigen_options.h>
 #include <graspability/eigen/eigenfunction.h>
-#include <graspability/search/response_engine.h>
+#include "search/response_engine.h"
 
 #include <memory>
 #include <string>

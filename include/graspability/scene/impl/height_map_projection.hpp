@@ -1,14 +1,14 @@
 #pragma once
-/// @file height_map/impl/height_map_projection.hpp
+/// @file scene/impl/height_map_projection.hpp
 /// @brief Template definitions of height_map_projection.h (PCL's impl/ pattern):
 ///        the cloud versions take the usable points of the cloud (and its
 ///        indices) and hand them to the non-template versions compiled in the
-///        library. Included by src/height_map/height_map_projection.cpp for the
+///        library. Included by src/scene/height_map_projection.cpp for the
 ///        precompiled point types, and by height_map_projection.h when
 ///        GRASPABILITY_NO_PRECOMPILE is set.
 
 #include <graspability/detail/points.h>
-#include <graspability/height_map/height_map_projection.h>
+#include <graspability/scene/height_map_projection.h>
 
 #include <sstream>
 #include <stdexcept>

@@ -1,7 +1,7 @@
-/// @file height_map/height_map.cpp
+/// @file scene/height_map.cpp
 /// @brief HeightMapFrame / HeightMap helpers, plane axes and hole filling.
 
-#include <graspability/height_map/height_map.h>
+#include <graspability/scene/height_map.h>
 
 #include <Eigen/Geometry>  // cross()
 

@@ -1,7 +1,7 @@
-/// @file height_map/map_coverage.cpp
+/// @file scene/map_coverage.cpp
 /// @brief measureCoverage(), sparseMapWarning().
 
-#include <graspability/height_map/map_coverage.h>
+#include <graspability/scene/map_coverage.h>
 
 #include <cmath>
 #include <cstdio>

@@ -2,7 +2,7 @@
 /// @brief Support plane (RANSAC over the height map's cells) and container
 ///        tracing: floor region, convex outline, walls around it.
 
-#include <graspability/height_map/container.h>
+#include <graspability/scene/container.h>
 
 #include "detail/simd.h"
 

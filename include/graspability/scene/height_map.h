@@ -1,5 +1,5 @@
 #pragma once
-/// @file height_map/height_map.h
+/// @file scene/height_map.h
 /// @brief The height map: an orthographic projection of a cloud onto the plane
 ///        orthogonal to the approach axis (docs/method.md). Plain data; the
 ///        projection from PCL clouds is in height_map_projection.h.

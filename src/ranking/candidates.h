@@ -4,9 +4,9 @@
 ///        non-maximum suppression (used by the pipeline's ranking stage).
 
 #include <graspability/hand/hand_model.h>
-#include <graspability/height_map/height_map.h>
+#include <graspability/scene/height_map.h>
 #include <graspability/ranking/grasp.h>
-#include <graspability/search/evaluator.h>
+#include "search/evaluator.h"
 
 #include <vector>
 

@@ -3,7 +3,7 @@
 /// @brief The exact engine (Domae et al. 2014) and its factory.
 
 #include <graspability/hand/hand_model.h>
-#include <graspability/search/response_engine.h>
+#include "search/response_engine.h"
 
 #include <memory>
 

@@ -1,10 +1,10 @@
 #pragma once
-/// @file height_map/height_map_projection.h
+/// @file scene/height_map_projection.h
 /// @brief Projection of PCL clouds (organized or not) into a HeightMap; the
 ///        only stage besides the PCL class that is templated on PointT.
 
 #include <graspability/detail/precompile.h>
-#include <graspability/height_map/height_map.h>
+#include <graspability/scene/height_map.h>
 #include <graspability/scene/scene_params.h>
 
 #include <pcl/point_cloud.h>
@@ -105,11 +105,11 @@ Eigen::Vector3d estimateSupportApproach(const pcl::PointCloud<PointT>& cloud,
 }  // namespace graspability
 
 #if GRASPABILITY_DETAIL_HEADER_ONLY  // PCL_NO_PRECOMPILE or GRASPABILITY_NO_PRECOMPILE
-#include <graspability/height_map/impl/height_map_projection.hpp>
+#include <graspability/scene/impl/height_map_projection.hpp>
 #else
 #include <graspability/detail/point_types.h>
 namespace graspability {
-// Precompiled in the library (src/height_map/height_map_projection.cpp). For another point
+// Precompiled in the library (src/scene/height_map_projection.cpp). For another point
 // type, define PCL_NO_PRECOMPILE or GRASPABILITY_NO_PRECOMPILE, or include
 // impl/height_map_projection.hpp.
 #define GRASPABILITY_DECLARE_PROJECTION(T)                                                        \

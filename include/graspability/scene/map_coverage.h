@@ -1,10 +1,10 @@
 #pragma once
-/// @file height_map/map_coverage.h
+/// @file scene/map_coverage.h
 /// @brief How well the points fill the height map: cells left empty between
 ///        known neighbours, the sign of a point spacing larger than the cell
 ///        (e.g. clouds/box.pcd, ~1.3 mm spacing, at 1 mm cells). No PCL.
 
-#include <graspability/height_map/height_map.h>
+#include <graspability/scene/height_map.h>
 
 #include <cstddef>
 #include <string>

@@ -3,7 +3,7 @@
 /// @brief The support surface (table, bin floor) and the container (bin walls
 ///        and rim) found in a height map (docs/method.md, "Support and container").
 
-#include <graspability/height_map/height_map.h>
+#include <graspability/scene/height_map.h>
 #include <graspability/scene/scene_params.h>
 
 #include <Eigen/Core>

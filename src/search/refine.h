@@ -13,10 +13,10 @@
 /// the refined G equals the evaluator's G of that state; between cell centres
 /// the Gaussian is evaluated at the sub-cell offset (the B cells stay whole).
 
-#include <graspability/search/evaluator.h>
+#include "search/evaluator.h"
 #include <graspability/search/search_params.h>
 #include <graspability/hand/hand_model.h>
-#include <graspability/height_map/height_map.h>
+#include <graspability/scene/height_map.h>
 
 #include <vector>
 

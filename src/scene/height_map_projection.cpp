@@ -1,9 +1,9 @@
-/// @file height_map/height_map_projection.cpp
+/// @file scene/height_map_projection.cpp
 /// @brief Explicit instantiations of the projection templates and the
 ///        non-template background labelling.
 
-#include <graspability/height_map/height_map_projection.h>
-#include <graspability/height_map/impl/height_map_projection.hpp>
+#include <graspability/scene/height_map_projection.h>
+#include <graspability/scene/impl/height_map_projection.hpp>
 
 #include <graspability/detail/point_types.h>
 

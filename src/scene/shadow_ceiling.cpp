@@ -2,7 +2,7 @@
 /// @brief The shadow ceiling of unknown height-map cells: the highest line of
 ///        sight, beyond an observed point, that passes over each cell.
 
-#include <graspability/height_map/height_map.h>
+#include <graspability/scene/height_map.h>
 
 #include "detail/thread_pool.h"
 
