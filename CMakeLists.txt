@@ -109,7 +109,11 @@ set(GRASPABILITY_CORE_SOURCES
   src/search/level_masks.cpp
   src/search/response_engine.cpp
   src/search/evaluator.cpp
-  src/search/exact_engine.cpp
+  src/search/template_engine.cpp
+  src/search/fft_engine.cpp
+  src/search/box_engine.cpp
+  src/search/box_graspable.cpp
+  src/search/box_kernels.cpp
   src/search/fft_correlator.cpp
   src/search/refine.cpp
   src/search/work_budget.cpp

@@ -581,10 +581,7 @@ TEST(FgeSearch, MatchesBruteForcePipelineOnRandomMap) {
 /// B has a single 1 there.
 class OneCellEngine final : public gr::ResponseEngine {
  public:
-  OneCellEngine(int row, int col) : row_(row), col_(col) {}
-  std::string name() const override { return "one-cell"; }
-  int padPx() const override { return 0; }
-  double resolution_m() const override { return 0.002; }
+  OneCellEngine(int row, int col) : gr::ResponseEngine(oneCellTraits()), row_(row), col_(col) {}
   void setLevels(const std::vector<gr::LevelMasks>& levels) override {
     levels_ = static_cast<int>(levels.size());
     if (!levels.empty()) size_ = levels.front().contact.size();
@@ -601,6 +598,14 @@ class OneCellEngine final : public gr::ResponseEngine {
   double contactArea(const gr::HandState&) const override { return 1.0; }
 
  private:
+  static gr::EngineTraits oneCellTraits() {
+    gr::EngineTraits t;
+    t.name = "one-cell";
+    t.pad_px = 0;
+    t.resolution_m = 0.002;
+    return t;
+  }
+
   int row_, col_;
   int levels_ = 0;
   cv::Size size_;

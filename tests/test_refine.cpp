@@ -203,10 +203,8 @@ TEST(Refine, ResultDoesNotDependOnThreadCount) {
 /// An engine that forwards to another but takes `levels` levels per batch.
 class SmallBatchEngine final : public ResponseEngine {
  public:
-  SmallBatchEngine(ResponseEngine& inner, int levels) : inner_(inner), levels_(levels) {}
-  std::string name() const override { return "small-batch(" + inner_.name() + ")"; }
-  int padPx() const override { return inner_.padPx(); }
-  int levelBatchSize() const override { return levels_; }
+  SmallBatchEngine(ResponseEngine& inner, int levels)
+      : ResponseEngine(traitsOf(inner, levels)), inner_(inner), levels_(levels) {}
   void setLevels(const std::vector<LevelMasks>& levels) override {
     if (static_cast<int>(levels.size()) > levels_)
       throw std::logic_error("batch larger than asked for");
@@ -222,9 +220,18 @@ class SmallBatchEngine final : public ResponseEngine {
     inner_.windowGraspable(state, level_in_batch, window, contact_bar, collision_tolerance, b);
   }
   double contactArea(const HandState& state) const override { return inner_.contactArea(state); }
-  double resolution_m() const override { return inner_.resolution_m(); }
 
  private:
+  /// The inner engine's template radius and resolution, `levels` levels per batch.
+  static EngineTraits traitsOf(const ResponseEngine& inner, int levels) {
+    EngineTraits t;
+    t.name = "small-batch(" + inner.name() + ")";
+    t.pad_px = inner.padPx();
+    t.resolution_m = inner.resolution_m();
+    t.level_batch = levels;
+    return t;
+  }
+
   ResponseEngine& inner_;
   int levels_;
 };
@@ -428,9 +435,8 @@ TEST(Refine, NonFiniteCentreThrows) {
 /// Forwards to another engine but keeps ResponseEngine's default windowResponses().
 class DefaultWindowEngine final : public ResponseEngine {
  public:
-  explicit DefaultWindowEngine(ResponseEngine& inner) : inner_(inner) {}
-  std::string name() const override { return "default-window(" + inner_.name() + ")"; }
-  int padPx() const override { return inner_.padPx(); }
+  explicit DefaultWindowEngine(ResponseEngine& inner)
+      : ResponseEngine(traitsOf(inner)), inner_(inner) {}
   void setLevels(const std::vector<LevelMasks>& levels) override { inner_.setLevels(levels); }
   void responses(
       const HandState& state,
@@ -438,9 +444,16 @@ class DefaultWindowEngine final : public ResponseEngine {
     inner_.responses(state, sink);
   }
   double contactArea(const HandState& state) const override { return inner_.contactArea(state); }
-  double resolution_m() const override { return inner_.resolution_m(); }
 
  private:
+  static EngineTraits traitsOf(const ResponseEngine& inner) {
+    EngineTraits t;
+    t.name = "default-window(" + inner.name() + ")";
+    t.pad_px = inner.padPx();
+    t.resolution_m = inner.resolution_m();
+    return t;
+  }
+
   ResponseEngine& inner_;
 };
 

@@ -50,17 +50,13 @@ class EigenEngine final : public ResponseEngine {
  public:
   EigenEngine(std::shared_ptr<const EigenBank> bank, EigenfunctionKind kind, int fit_order_j,
               int fit_order_k)
-      : bank_(std::move(bank)), kind_(kind) {
+      : ResponseEngine(traitsOf(*bank, kind)), bank_(std::move(bank)) {
     model_t_ = makeEigenfunctionModel(kind, bank_->contact().delta, bank_->grid(), fit_order_j,
                                       fit_order_k);
     model_c_ = makeEigenfunctionModel(kind, bank_->collision().delta, bank_->grid(), fit_order_j,
                                       fit_order_k);
     template_sums_t_ = bank_->contact().templates.colwise().sum().transpose();
   }
-
-  std::string name() const override { return toString(methodOf(kind_)); }
-  int padPx() const override { return bank_->radius_px(); }
-  double resolution_m() const override { return bank_->resolution_m(); }
 
   void setLevels(const std::vector<LevelMasks>& levels) override {
     const int size = bank_->size_px();
@@ -223,8 +219,17 @@ class EigenEngine final : public ResponseEngine {
   }
 
  private:
+  /// Named after its Method; the bank's template radius and resolution; six
+  /// levels per batch (EngineTraits' default).
+  static EngineTraits traitsOf(const EigenBank& bank, EigenfunctionKind kind) {
+    EngineTraits t;
+    t.name = toString(methodOf(kind));
+    t.pad_px = bank.radius_px();
+    t.resolution_m = bank.resolution_m();
+    return t;
+  }
+
   std::shared_ptr<const EigenBank> bank_;
-  EigenfunctionKind kind_;
   std::unique_ptr<EigenfunctionModel> model_t_, model_c_;
   Eigen::VectorXf template_sums_t_;  // Σ_pixels u_ti
   std::unique_ptr<FftCorrelator> correlator_;

@@ -1,7 +1,7 @@
 #pragma once
 /// @file search/engine_checks.h
 /// @brief Private argument checks shared by the response engines, the
-///        evaluator and the refinement (exact_engine.cpp, eigen_engine.cpp,
+///        evaluator and the refinement (fft_engine.cpp, box_engine.cpp, eigen_engine.cpp,
 ///        evaluator.cpp, level_masks.cpp, refine.cpp): the height map, the
 ///        engine's resolution, a batch of level masks and windowResponses().
 

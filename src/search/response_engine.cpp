@@ -1,5 +1,6 @@
 /// @file search/response_engine.cpp
-/// @brief The default implementations of ResponseEngine (response_engine.h).
+/// @brief The default implementations of ResponseEngine (response_engine.h)
+///        and its level batch (levelBatchSizeFor()).
 
 #include <graspability/search/response_engine.h>
 
@@ -17,6 +18,11 @@
 #include <string>
 
 namespace graspability {
+
+int ResponseEngine::levelBatchSizeFor(double padded_cells) const {
+  if (!traits_.level_batch_by_memory) return levelBatchSize();
+  return std::min(levelBatchSize(), detail::boxLevelBatch(padded_cells));
+}
 
 void ResponseEngine::responsesBatch(
     const HandState* states, int count,

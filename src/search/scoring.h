@@ -23,7 +23,7 @@ namespace graspability::detail {
 
 /// The box-sum engine's memory per level and padded mask cell: the masks
 /// (float) and their 0/1 bytes, 2 · (4 + 1) bytes; per batch it keeps their
-/// bits too, 8 bytes per padded cell (exact_engine.cpp, BoxEngine::packed_).
+/// bits too, 8 bytes per padded cell (box_engine.h, BoxEngine::packed_).
 constexpr double kBoxBytesPerLevelCell = 10.0;
 constexpr double kBoxPackedBytesPerCell = 8.0;
 

@@ -17,7 +17,7 @@
 namespace graspability {
 namespace {
 
-// Memory model of the exact engine (src/search/exact_engine.cpp,
+// Memory model of the exact engines (src/search/fft_engine.cpp, box_engine.cpp,
 // src/search/evaluator.cpp) per padded cell P and map cell M, bytes. A
 // real-to-complex spectrum holds P/2 complex floats = 4 bytes per padded cell.
 //  shared, per level of a batch (6 levels, 2 with stop_score): contact and

@@ -11,24 +11,79 @@
 
 #include <functional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace graspability {
+
+/// @brief What a response engine is, fixed when it is made: the queries
+/// that every engine answers the same way (from its templates' size and
+/// resolution, and the constants of its kind), read through
+/// ResponseEngine's non-virtual accessors of the same names.
+struct EngineTraits {
+  /// name(): "exact", "exact-box", or toString() of an eigen Method (method.h).
+  std::string name;
+  /// padPx(): the template radius R in cells; masks must be padded by it.
+  int pad_px = 0;
+  /// resolution_m(): the cell size the engine's templates were made for,
+  /// metres; 0 if unknown. evaluateGraspability() rejects a map of another
+  /// resolution when this is > 0.
+  double resolution_m = 0.0;
+  /// levelBatchSize(): the most levels the engine takes in one setLevels().
+  /// Work that a batch's levels share (a template's transform, the box-sum
+  /// engine's turned grid per angle) is done once per batch, and the
+  /// engine's memory grows with it: 6 by default (masks and their spectra,
+  /// or the eigen engines' maps, per level); the box-sum engine keeps the
+  /// masks only and takes up to 32.
+  int level_batch = 6;
+  /// Whether levelBatchSizeFor() bounds the batch by the masks' memory as
+  /// the box-sum engine's batch is bounded (detail::boxLevelBatch(): 32 while
+  /// the masks, 10 bytes per level and cell, fit in 64 MB, and no fewer than
+  /// 12); otherwise it is level_batch whatever the masks' size.
+  bool level_batch_by_memory = false;
+  /// groupsStatesByAngle(): whether responsesBatch() shares work between the
+  /// states of one angle (the box-sum engine turns the masks once per
+  /// angle): the evaluator then fills its blocks in order of angle. Results
+  /// do not depend on it.
+  bool groups_states_by_angle = false;
+};
 
 /// @brief Computes the contact and collision responses T = H_t ⋆ O_t and
 /// C = H_c ⋆ O_c of many states on a batch of levels.
 ///
 /// "⋆" is correlation: T(p) = Σ_t H_t(t) O_t(p + t), so the template is laid
 /// on the map as the hand stands, for any (also non point-symmetric) hand.
-/// Implementations: ExactEngine (FFT of every template; Domae et al.) and the
-/// eigen-template engines of eigen/eigen_engine.h. Which one
-/// to build is chosen by Method (search/method.h).
+/// Implementations: the exact engines of search/exact_engine.h (FFT of every
+/// template, Domae et al.; box sums for parallel hands) and the
+/// eigen-template engines of eigen/eigen_engine.h. Which one to build is
+/// chosen by Method (method.h). The virtual members are the computations;
+/// what an engine is (its name, template radius, resolution, level batch)
+/// are its EngineTraits, given to the constructor.
 class ResponseEngine {
  public:
   virtual ~ResponseEngine() = default;
-  virtual std::string name() const = 0;
-  /// Template radius R in cells; masks must be padded by it.
-  virtual int padPx() const = 0;
+
+  /// The traits the engine was made with.
+  const EngineTraits& traits() const { return traits_; }
+  /// EngineTraits::name.
+  std::string name() const { return traits_.name; }
+  /// Template radius R in cells; masks must be padded by it (EngineTraits::pad_px).
+  int padPx() const { return traits_.pad_px; }
+  /// EngineTraits::resolution_m (0 if unknown).
+  double resolution_m() const { return traits_.resolution_m; }
+  /// EngineTraits::level_batch. evaluateGraspability() and refineCandidates()
+  /// ask levelBatchSizeFor() instead.
+  int levelBatchSize() const { return traits_.level_batch; }
+  /// The levels evaluateGraspability() and refineCandidates() set at once
+  /// when each level's masks have `padded_cells` cells (the whole map plus
+  /// padPx() on every side): levelBatchSize(), bounded by the masks' memory
+  /// for an engine of EngineTraits::level_batch_by_memory (the box-sum
+  /// engine: 32 while those masks, 10 bytes per level and cell, its packed
+  /// bits, 8 bytes per cell, on top, fit in 64 MB, and no fewer than 12).
+  int levelBatchSizeFor(double padded_cells) const;
+  /// EngineTraits::groups_states_by_angle.
+  bool groupsStatesByAngle() const { return traits_.groups_states_by_angle; }
+
   /// Sets the masks of a batch of levels (all of the same size); an empty
   /// batch releases the last one. Not thread-safe.
   virtual void setLevels(const std::vector<LevelMasks>& levels) = 0;
@@ -41,25 +96,6 @@ class ResponseEngine {
   /// Number of states responsesBatch() is fastest with for the current level
   /// batch (1: no gain from batching).
   virtual int batchSize() const { return 1; }
-  /// The most levels the engine takes in one setLevels(). Work that a
-  /// batch's levels share (a template's transform, the box-sum engine's
-  /// turned grid per angle) is done once per batch, and the engine's memory
-  /// grows with it: 6 by default (masks and their spectra, or the eigen
-  /// engines' maps, per level); the box-sum engine keeps the masks only and
-  /// takes up to 32. evaluateGraspability() and refineCandidates() ask
-  /// levelBatchSizeFor() instead.
-  virtual int levelBatchSize() const { return 6; }
-  /// The levels evaluateGraspability() and refineCandidates() set at once
-  /// when each level's masks have `padded_cells` cells (the whole map plus
-  /// padPx() on every side): levelBatchSize() by default. The box-sum engine
-  /// takes 32 while those masks (10 bytes per level and cell; its packed
-  /// bits, 8 bytes per cell, come on top) fit in 64 MB, and no fewer than 12.
-  /// (A virtual added in 0.1's development: this 0.x library promises no ABI
-  /// between versions.)
-  virtual int levelBatchSizeFor(double padded_cells) const {
-    (void)padded_cells;
-    return levelBatchSize();
-  }
   /// responses() for `count` states at once: calls `sink(state_in_batch,
   /// level_in_batch, T, C)` for every state and level, in any order. Engines
   /// whose responses are a matrix product (eigen templates, T' = Q·δ) evaluate
@@ -92,15 +128,8 @@ class ResponseEngine {
   virtual void graspableBatch(const HandState* states, int count, const float* contact_bars,
                               float collision_tolerance,
                               const std::function<void(int, int, const GraspableMap&)>& sink) const;
-  /// Whether responsesBatch() shares work between the states of one angle
-  /// (the box-sum engine turns the masks once per angle): the evaluator then
-  /// fills its blocks in order of angle. Results do not depend on it.
-  virtual bool groupsStatesByAngle() const { return false; }
   /// Contact-region area of `state` in cells, as the engine models it.
   virtual double contactArea(const HandState& state) const = 0;
-  /// Cell size the engine's templates were made for, metres; 0 if unknown.
-  /// evaluateGraspability() rejects a map of another resolution when this is > 0.
-  virtual double resolution_m() const { return 0.0; }
   /// T and C of `state` for level `level_in_batch` of the current batch, on
   /// `window` (map cells; clipped to the map by the caller) only: `t` and `c`
   /// receive window.height × window.width CV_32F responses equal to the
@@ -129,7 +158,11 @@ class ResponseEngine {
   /// The count set by setThreads().
   int threads() const { return threads_; }
 
+ protected:
+  explicit ResponseEngine(EngineTraits traits) : traits_(std::move(traits)) {}
+
  private:
+  EngineTraits traits_;
   int threads_ = 0;
 };
 
