@@ -1,5 +1,8 @@
 // Tests of eigen_engine.h: the eigen-template engine against the exact FGE
-// engine (responses, contact area, best grasps) and the engine factory.
+// engine (the approximation by rank, best grasps), its batches from several
+// threads, and the engine factory. The checks every engine passes (full-rank
+// responses and contact areas against the exact ones, windows, B, setLevels())
+// are test_engines.cpp's.
 
 #include <graspability/method.h>
 #include <graspability/search/evaluator.h>
@@ -126,37 +129,6 @@ TEST(Method, NamesRoundTrip) {
   }
 }
 
-TEST(EigenEngine, FullRankMatchesTheExactEngine) {
-  const g::HandModel hand = parallelHand();
-  const double res = 0.004;  // 25 x 25 px templates: full rank is 324 components
-  const auto bank = bankOf(hand, res, 324);
-  const auto exact = g::makeExactEngine(hand, res);
-  const g::HeightMap map = blocksMap(res, 36, 44, 5);
-  const auto levels = masksFor(map, hand, exact->padPx(), {0.06, 0.045, 0.03});
-  exact->setLevels(levels);
-  for (auto kind : {g::EigenfunctionKind::Grid, g::EigenfunctionKind::Bilinear}) {
-    const auto engine = g::makeEigenEngine(bank, kind);
-    ASSERT_EQ(engine->padPx(), exact->padPx());
-    EXPECT_EQ(engine->resolution_m(), res);
-    engine->setLevels(levels);
-    double worst = 0;
-    for (int s = 0; s < bank->grid().states(); s += 23) {
-      const int a = s / bank->grid().n_angles, b = s % bank->grid().n_angles;
-      const g::HandState state{bank->grid().width_m(a), bank->grid().angle_rad(b)};
-      const Maps e = collect(*exact, state), q = collect(*engine, state);
-      ASSERT_EQ(q.t.size(), 3u);
-      for (int l = 0; l < 3; ++l) {
-        ASSERT_EQ(q.t[l].size(), map.height_m.size());
-        worst = std::max({worst, maxAbsDiff(e.t[l], q.t[l]), maxAbsDiff(e.c[l], q.c[l])});
-      }
-      EXPECT_NEAR(engine->contactArea(state), exact->contactArea(state), 1e-3);
-    }
-    std::printf("[ report ] full rank (%s): max |T' - T|, |C' - C| = %.2e cells\n",
-                engine->name().c_str(), worst);
-    EXPECT_LT(worst, 2e-3);
-  }
-}
-
 TEST(EigenEngine, ApproximationImprovesWithRank) {
   const g::HandModel hand = parallelHand();
   const double res = 0.004;
@@ -190,56 +162,9 @@ TEST(EigenEngine, ApproximationImprovesWithRank) {
   }
 }
 
-TEST(EigenEngine, WindowResponsesAreCropsOfTheFullMaps) {
-  const g::HandModel hand = threeFingerHand();
-  const double res = 0.004;
-  const auto bank = bankOf(hand, res, 0, 0.7);
-  const g::HeightMap map = blocksMap(res, 30, 40, 7);
-  const auto engine = g::makeEigenEngine(bank, g::EigenfunctionKind::Continuous);
-  engine->setLevels(masksFor(map, hand, engine->padPx(), {0.06, 0.04}));
-  const g::HandState state{0.0333, 0.4};
-  const Maps full = collect(*engine, state);
-  cv::Mat t, c;
-  for (const cv::Rect& w :
-       {cv::Rect(0, 0, 40, 30), cv::Rect(5, 7, 11, 9), cv::Rect(39, 29, 1, 1)}) {
-    engine->windowResponses(state, 1, w, t, c);
-    ASSERT_EQ(t.size(), w.size());
-    EXPECT_LT(maxAbsDiff(t, full.t[1](w)), 1e-4);
-    EXPECT_LT(maxAbsDiff(c, full.c[1](w)), 1e-4);
-  }
-  EXPECT_THROW(engine->windowResponses(state, 2, cv::Rect(0, 0, 2, 2), t, c),
-               std::invalid_argument);
-  EXPECT_THROW(engine->windowResponses(state, -1, cv::Rect(0, 0, 2, 2), t, c),
-               std::invalid_argument);
-  EXPECT_THROW(engine->windowResponses(state, 0, cv::Rect(35, 0, 6, 2), t, c),
-               std::invalid_argument);
-  EXPECT_THROW(engine->windowResponses(state, 0, cv::Rect(0, 0, 0, 2), t, c),
-               std::invalid_argument);
-}
-
-TEST(EigenEngine, ConcurrentResponsesEqualSequentialOnes) {
-  const g::HandModel hand = parallelHand();
-  const double res = 0.004;
-  const auto bank = bankOf(hand, res, 0, 0.6);
-  const auto engine = g::makeEigenEngine(bank, g::EigenfunctionKind::Continuous);
-  const g::HeightMap map = blocksMap(res, 30, 30, 8);
-  engine->setLevels(masksFor(map, hand, engine->padPx(), {0.05}));
-  std::vector<g::HandState> states;
-  for (int k = 0; k < 16; ++k) states.push_back({0.02 + 0.0025 * k, 0.19 * k});
-  std::vector<Maps> sequential;
-  for (const auto& s : states) sequential.push_back(collect(*engine, s));
-  std::vector<Maps> parallel(states.size());
-  std::vector<std::thread> pool;
-  for (int w = 0; w < 4; ++w) {
-    pool.emplace_back([&, w] {
-      for (std::size_t k = w; k < states.size(); k += 4) parallel[k] = collect(*engine, states[k]);
-    });
-  }
-  for (auto& t : pool) t.join();
-  for (std::size_t k = 0; k < states.size(); ++k) {
-    EXPECT_EQ(maxAbsDiff(sequential[k].t[0], parallel[k].t[0]), 0.0);
-    EXPECT_EQ(maxAbsDiff(sequential[k].c[0], parallel[k].c[0]), 0.0);
-  }
+// (The checks every engine shares, setLevels()'s among them, are test_engines.cpp's.)
+TEST(EigenEngine, RefusesANullBank) {
+  EXPECT_THROW(g::makeEigenEngine(nullptr, g::EigenfunctionKind::Grid), std::invalid_argument);
 }
 
 // The batched product (a BLAS sgemm per level and matrix) runs on every worker
@@ -284,57 +209,6 @@ TEST(EigenEngine, ConcurrentBatchesEqualSequentialOnes) {
   for (auto& t : pool) t.join();
   EXPECT_EQ(mismatches.load(), 0) << "maps that differ from the one-thread batch (of "
                                   << 4 * 1500 * 2 * batch << ")";
-}
-
-TEST(EigenEngine, RejectsBadLevels) {
-  const g::HandModel hand = parallelHand();
-  const auto bank = bankOf(hand, 0.004, 10);
-  const auto engine = g::makeEigenEngine(bank, g::EigenfunctionKind::Grid);
-  int calls = 0;
-  engine->responses({0.03, 0}, [&](int, const cv::Mat&, const cv::Mat&) { ++calls; });
-  EXPECT_EQ(calls, 0);  // no levels yet
-  const g::HeightMap map = blocksMap(0.004, 20, 20, 9);
-  auto good = masksFor(map, hand, engine->padPx(), {0.05, 0.04});
-
-  auto wrong_size = good;
-  wrong_size[1].contact =
-      cv::Mat(good[1].contact.rows + 1, good[1].contact.cols, CV_32F, cv::Scalar(0));
-  wrong_size[1].collision = wrong_size[1].contact.clone();
-  EXPECT_THROW(engine->setLevels(wrong_size), std::invalid_argument);
-  auto mismatched = good;
-  mismatched[0].collision = cv::Mat(3, 3, CV_32F, cv::Scalar(0));
-  EXPECT_THROW(engine->setLevels(mismatched), std::invalid_argument);
-  auto wrong_type = good;
-  good[0].contact.convertTo(wrong_type[0].contact, CV_64F);
-  EXPECT_THROW(engine->setLevels(wrong_type), std::invalid_argument);
-  auto with_nan = good;
-  with_nan[0].collision = good[0].collision.clone();
-  with_nan[0].collision.at<float>(3, 4) = std::numeric_limits<float>::quiet_NaN();
-  EXPECT_THROW(engine->setLevels(with_nan), std::invalid_argument);
-  // Infinities, in the last cell of a mask that is a view (rows apart).
-  for (float bad :
-       {std::numeric_limits<float>::infinity(), -std::numeric_limits<float>::infinity()}) {
-    auto with_inf = good;
-    cv::Mat wide(good[0].contact.rows, good[0].contact.cols + 3, CV_32F, cv::Scalar(0));
-    good[0].contact.copyTo(wide(cv::Rect(0, 0, good[0].contact.cols, good[0].contact.rows)));
-    with_inf[0].contact = wide(cv::Rect(0, 0, good[0].contact.cols, good[0].contact.rows));
-    ASSERT_FALSE(with_inf[0].contact.isContinuous());
-    engine->setLevels(with_inf);  // finite: taken
-    with_inf[0].contact.at<float>(with_inf[0].contact.rows - 1, with_inf[0].contact.cols - 1) = bad;
-    EXPECT_THROW(engine->setLevels(with_inf), std::invalid_argument) << bad;
-  }
-  std::vector<g::LevelMasks> too_small(1);
-  too_small[0].contact = cv::Mat(10, 10, CV_32F, cv::Scalar(0));
-  too_small[0].collision = too_small[0].contact.clone();
-  EXPECT_THROW(engine->setLevels(too_small), std::invalid_argument);
-
-  engine->setLevels(good);
-  engine->responses({0.03, 0}, [&](int, const cv::Mat&, const cv::Mat&) { ++calls; });
-  EXPECT_EQ(calls, 2);
-  engine->setLevels({});
-  engine->responses({0.03, 0}, [&](int, const cv::Mat&, const cv::Mat&) { ++calls; });
-  EXPECT_EQ(calls, 2);
-  EXPECT_THROW(g::makeEigenEngine(nullptr, g::EigenfunctionKind::Grid), std::invalid_argument);
 }
 
 TEST(MakeEngine, BuildsOrLoadsAndChecksTheBank) {

@@ -273,74 +273,9 @@ TEST(ExactEngine, MatchesDirectCorrelationOfRenderedTemplates) {
   }
 }
 
-TEST(ExactEngine, ResponsesIdenticalFromSeveralThreads) {
-  std::mt19937 rng(5);
-  const double res = 0.002;
+// (The checks every engine shares, setLevels()'s among them, are test_engines.cpp's.)
+TEST(ExactEngine, RefusesABadResolution) {
   const auto hand = gr::HandModel::parallel(0.004, 0.006, 0.008, 0.016, 0.01);
-  const gr::HeightMap map = randomHeightMap(40, 36, res, rng);
-  auto engine = gr::makeExactEngine(hand, res);
-  std::vector<gr::LevelMasks> masks = {
-      gr::makeLevelMasks(map, 0.02, hand.insertionDepth_m(), engine->padPx(), true),
-      gr::makeLevelMasks(map, 0.01, hand.insertionDepth_m(), engine->padPx(), true)};
-  engine->setLevels(masks);
-  std::vector<gr::HandState> states;
-  for (int i = 0; i < 12; ++i) states.push_back({0.008 + 0.0005 * i, 0.25 * i});
-  auto run = [&](const gr::HandState& s, std::vector<cv::Mat>& out) {
-    out.assign(4, cv::Mat());
-    engine->responses(s, [&](int k, const cv::Mat& t, const cv::Mat& c) {
-      out[2 * k] = t.clone();
-      out[2 * k + 1] = c.clone();
-    });
-  };
-  std::vector<std::vector<cv::Mat>> serial(states.size()), parallel(states.size());
-  for (std::size_t i = 0; i < states.size(); ++i) run(states[i], serial[i]);
-  std::vector<std::thread> pool;
-  for (int t = 0; t < 3; ++t) {
-    pool.emplace_back([&, t]() {
-      for (std::size_t i = t; i < states.size(); i += 3) run(states[i], parallel[i]);
-    });
-  }
-  for (auto& th : pool) th.join();
-  for (std::size_t i = 0; i < states.size(); ++i) {
-    for (int k = 0; k < 4; ++k) {
-      ASSERT_FALSE(parallel[i][k].empty());
-      EXPECT_EQ(cv::norm(serial[i][k], parallel[i][k], cv::NORM_INF), 0.0) << i << " " << k;
-    }
-  }
-}
-
-TEST(ExactEngine, SetLevelsRejectsBadMasks) {
-  const double res = 0.002;
-  const auto hand = gr::HandModel::parallel(0.004, 0.006, 0.008, 0.016, 0.01);
-  auto engine = gr::makeExactEngine(hand, res);
-  const int s = 2 * engine->padPx() + 1;
-  gr::LevelMasks good{0.0, cv::Mat::zeros(s + 3, s + 4, CV_32F),
-                      cv::Mat::zeros(s + 3, s + 4, CV_32F)};
-  gr::LevelMasks other_size{0.0, cv::Mat::zeros(s + 4, s + 4, CV_32F),
-                            cv::Mat::zeros(s + 4, s + 4, CV_32F)};
-  gr::LevelMasks mismatched{0.0, cv::Mat::zeros(s + 3, s + 4, CV_32F),
-                            cv::Mat::zeros(s + 4, s + 4, CV_32F)};
-  gr::LevelMasks wrong_type{0.0, cv::Mat::zeros(s + 3, s + 4, CV_8U),
-                            cv::Mat::zeros(s + 3, s + 4, CV_8U)};
-  gr::LevelMasks too_small{0.0, cv::Mat::zeros(s - 1, s + 4, CV_32F),
-                           cv::Mat::zeros(s - 1, s + 4, CV_32F)};
-  EXPECT_THROW(engine->setLevels({good, other_size}), std::invalid_argument);
-  EXPECT_THROW(engine->setLevels({mismatched}), std::invalid_argument);
-  EXPECT_THROW(engine->setLevels({wrong_type}), std::invalid_argument);
-  EXPECT_THROW(engine->setLevels({too_small}), std::invalid_argument);
-  EXPECT_NO_THROW(engine->setLevels({good}));
-  int calls = 0;
-  engine->responses({0.01, 0.0}, [&](int, const cv::Mat& t, const cv::Mat& c) {
-    ++calls;
-    EXPECT_EQ(t.size(), cv::Size(4 + 1, 3 + 1));
-    EXPECT_EQ(cv::norm(t, cv::NORM_INF), 0.0);
-    EXPECT_EQ(cv::norm(c, cv::NORM_INF), 0.0);
-  });
-  EXPECT_EQ(calls, 1);
-  engine->setLevels({});
-  calls = 0;
-  engine->responses({0.01, 0.0}, [&](int, const cv::Mat&, const cv::Mat&) { ++calls; });
-  EXPECT_EQ(calls, 0);
   EXPECT_THROW(gr::makeExactEngine(hand, 0.0), std::invalid_argument);
   EXPECT_THROW(gr::makeExactEngine(hand, -1.0), std::invalid_argument);
 }
