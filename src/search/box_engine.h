@@ -63,14 +63,6 @@ class BoxEngine final : public TemplateEngine {
  public:
   BoxEngine(const HandModel& hand, double resolution_m, BoxHand box);
 
-  /// Per level the masks and their 0/1 byte copies only (10 bytes per padded
-  /// cell; the FFT engine keeps their spectra too, 16), and per batch their
-  /// bits (8 bytes per padded cell, packed_; work_budget.cpp). The turned
-  /// grid of each angle is built, and the packed masks gathered to it, once
-  /// per batch: up to 32 levels (kCollisionBit), while their masks take at
-  /// most 64 MB (EngineTraits::level_batch_by_memory, detail::boxLevelBatch()).
-  static EngineTraits boxTraits();
-
   int batchSize() const override { return 64; }
   void setLevels(const std::vector<LevelMasks>& levels) override;
   void responses(
@@ -93,6 +85,14 @@ class BoxEngine final : public TemplateEngine {
       const std::function<void(int, int, const GraspableMap&)>& sink) const override;
 
  private:
+  /// Per level the masks and their 0/1 byte copies only (10 bytes per padded
+  /// cell; the FFT engine keeps their spectra too, 16), and per batch their
+  /// bits (8 bytes per padded cell, packed_; work_budget.cpp). The turned
+  /// grid of each angle is built, and the packed masks gathered to it, once
+  /// per batch: up to 32 levels (kCollisionBit), while their masks take at
+  /// most 64 MB (EngineTraits::level_batch_by_memory, detail::boxLevelBatch()).
+  static EngineTraits boxTraits();
+
   /// Where angleGroup() delivers: T and C maps (`responses`), or B (`graspable`).
   struct Output {
     const std::function<void(int, int, const cv::Mat&, const cv::Mat&)>* responses;

@@ -78,8 +78,8 @@ class ResponseEngine {
   /// when each level's masks have `padded_cells` cells (the whole map plus
   /// padPx() on every side): levelBatchSize(), bounded by the masks' memory
   /// for an engine of EngineTraits::level_batch_by_memory (the box-sum
-  /// engine: 32 while those masks, 10 bytes per level and cell, its packed
-  /// bits, 8 bytes per cell, on top, fit in 64 MB, and no fewer than 12).
+  /// engine: 32 while those masks, 10 bytes per level and cell, fit in 64 MB,
+  /// its packed bits, 8 bytes per cell, on top; and no fewer than 12).
   int levelBatchSizeFor(double padded_cells) const;
   /// EngineTraits::groups_states_by_angle.
   bool groupsStatesByAngle() const { return traits_.groups_states_by_angle; }
