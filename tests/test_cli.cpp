@@ -419,7 +419,7 @@ TEST_F(Cli, DetectWithEigenFitMethod) {
 
 TEST_F(Cli, ContactRuleFlags) {
   REQUIRE_CLI();
-  // The paper's plain T > 0 and the former half-gap bar are both selectable;
+  // The paper's plain T > 0 and the half-gap bar are both selectable;
   // the box (40 mm across a 60 mm opening) passes both.
   for (const char* rule : {" --min-contact-mm2 0", " --min-contact-mm2 0 --min-contact-ratio 0.5",
                            " --min-contact-mm2 50"}) {

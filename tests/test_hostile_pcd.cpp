@@ -139,8 +139,8 @@ TEST(HostilePcd, EmptyMissingDirectoryAndGarbage) {
 }
 
 // ---------------------------------------------------------------------------
-// Fuzz reproducers (fuzz/regressions/<target>/): each file that once crashed
-// or exhausted memory now gives an exact outcome.
+// Fuzz reproducers (fuzz/regressions/<target>/): files that crash or exhaust
+// the memory of an unguarded loader; each gives an exact outcome.
 // The floats stored right after the first "DATA binary" line of `bytes`.
 std::vector<float> floatsAfterData(const std::string& bytes, std::size_t count) {
   const std::size_t at = bytes.find("\nDATA binary\n");

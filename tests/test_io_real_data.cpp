@@ -69,7 +69,7 @@ TEST(RealData, KinectPcdIsOrganized) {
   EXPECT_EQ(cloud->width, 640u);
   EXPECT_EQ(cloud->height, 480u);
   EXPECT_TRUE(cloud->isOrganized());
-  EXPECT_NEAR(finiteFraction(*cloud), 0.884, 0.005);  // README: 88.4 % finite
+  EXPECT_NEAR(finiteFraction(*cloud), 0.884, 0.005);  // ../shared/data/README.md: 88.4 % finite
   float lo = 1e9f, hi = -1e9f;
   for (const auto& p : *cloud) {
     if (!finite(p)) continue;
@@ -121,7 +121,8 @@ TEST(RealData, TiffDepthEqualsPcdZAndBackProjects) {
   }
   EXPECT_GT(both, 250000);
   EXPECT_LT(max_diff, 1e-6);
-  EXPECT_EQ(mismatched_validity, 0);  // README: the TIFF is 0 where the PCD has NaN
+  EXPECT_EQ(mismatched_validity,
+            0);  // ../shared/data/README.md: the TIFF is 0 where the PCD has NaN
 
   // Back-projection with the exact intrinsics reproduces the PCD's x and y.
   const auto back =
@@ -298,7 +299,7 @@ TEST(RealData, HeightMapImages) {
         EXPECT_NEAR(p.z, (255 * H - value * H) / 1000 + graspability::kHeightMapStandoff_m, 1e-6);
       }
     }
-    EXPECT_GT(zeros, 0u) << "README: these images have dropouts";
+    EXPECT_GT(zeros, 0u) << "../shared/data/README.md: these images have dropouts";
     // Without zero_is_unknown every pixel is a point.
     EXPECT_EQ(finiteFraction(*graspability::loadHeightMapImage(c.path, P, H)), 1.0);
   }

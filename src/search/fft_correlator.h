@@ -62,7 +62,7 @@ struct FftwAllocator {
 /// n >= 1. FFTW's estimated plans transform such lengths much faster than
 /// odd ones or ones with a factor 7: on the PhoXi captures' padded masks
 /// (about 340 x 353 cells) 384 x 384 instead of 343 x 360 cuts the FFT
-/// engine's search by about 30 % (three-finger hand; README, Latency).
+/// engine's search by about 30 % (three-finger hand; docs/performance.md).
 int fftFriendlySize(int n);
 
 /// @brief Correlates images of one padded size with S×S templates by FFT.

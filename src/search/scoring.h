@@ -23,14 +23,14 @@ namespace graspability::detail {
 
 /// The box-sum engine's memory per level and padded mask cell: the masks
 /// (float) and their 0/1 bytes, 2 · (4 + 1) bytes; per batch it keeps their
-/// bits too, 8 bytes per padded cell (exact_engine.cpp, BoxEngine::packed_).
+/// bits too, 8 bytes per padded cell (box_engine.h, BoxEngine::packed_).
 constexpr double kBoxBytesPerLevelCell = 10.0;
 constexpr double kBoxPackedBytesPerCell = 8.0;
 
 /// Levels the box-sum engine takes in one batch for masks of `padded_cells`
 /// cells: as many as the 32 bits of a side of its packed masks hold while the
-/// batch's masks take at most 64 MB, and never fewer than 12 (the batch it
-/// took before, whatever the memory). On the PhoXi bins at 2 mm (about 0.15 M
+/// batch's masks take at most 64 MB, and never fewer than 12 (whatever the
+/// memory). On the PhoXi bins at 2 mm (about 0.15 M
 /// padded cells) 32; at 1 mm and finer, 12. The memory model
 /// (work_budget.cpp) counts the same.
 inline int boxLevelBatch(double padded_cells) {

@@ -17,7 +17,7 @@
 namespace graspability {
 namespace {
 
-// Memory model of the exact engine (src/search/exact_engine.cpp,
+// Memory model of the exact engines (src/search/fft_engine.cpp, box_engine.cpp,
 // src/search/evaluator.cpp) per padded cell P and map cell M, bytes. A
 // real-to-complex spectrum holds P/2 complex floats = 4 bytes per padded cell.
 //  shared, per level of a batch (6 levels, 2 with stop_score): contact and
@@ -44,7 +44,7 @@ constexpr double kBoxLevelBytesPerPaddedCell = detail::kBoxBytesPerLevelCell;
 constexpr double kBoxPackedBytesPerPaddedCell = detail::kBoxPackedBytesPerCell;
 constexpr double kThreadBytesPerFftCell = 20.0;
 constexpr double kThreadBytesPerCell = 20.0;
-// TemplateBank's limit (src/template_bank.cpp, kMaxTemplateSide_px).
+// TemplateBank's limit (src/templates/template_bank.cpp, kMaxTemplateSide_px).
 constexpr double kMaxTemplateSideForBudget_px = 4097;
 // Throughput used in the message only: cell-evaluations per core-second of the
 // exact engine on large maps (measured 2.6e7 on clouds/bin_01.pcd at 0.4 mm,
