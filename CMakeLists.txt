@@ -177,13 +177,16 @@ set(GRASPABILITY_IO_SOURCES
   src/io/camera_view.cpp
   src/io/plugin.cpp
   src/io/image_codecs.cpp
-  src/io/pcl_io_codecs.cpp)
+  src/io/pcl_io_codecs.cpp
+  # `graspability eval`: manifests, ground-truth masks, hit counting and reports.
+  src/eval/manifest.cpp
+  src/eval/report.cpp)
 add_library(graspability_io ${GRASPABILITY_IO_SOURCES})
 add_library(graspability::io ALIAS graspability_io)
 graspability_library_defaults(graspability_io)
 target_link_libraries(graspability_io
   PUBLIC graspability
-  PRIVATE nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
+  PRIVATE nlohmann_json::nlohmann_json yaml-cpp ${CMAKE_DL_LIBS})
 set_target_properties(graspability_io PROPERTIES EXPORT_NAME io)
 # OpenCV's imgcodecs (PNG/TIFF) pulls in ~140 shared libraries (GDAL, GDCM,
 # ...), 75 % of the process start, and pcl_io (PCD, PLY) ~60 more (VTK,
@@ -237,10 +240,16 @@ graspability_library_defaults(graspability_detect_settings)
 target_include_directories(graspability_detect_settings PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(graspability_detect_settings PUBLIC graspability_io)
 
+# The detection runs of `graspability eval` (eval/eval_run.h): a manifest's
+# captures detected with the detect settings; linked by the CLI and the tests.
+add_library(graspability_eval STATIC src/eval/eval_run.cpp)
+graspability_library_defaults(graspability_eval)
+target_link_libraries(graspability_eval PUBLIC graspability_detect_settings)
+
 if(GRASPABILITY_BUILD_APPS)
   find_package(CLI11 REQUIRED)
   set(GRASPABILITY_APP_SOURCES apps/main.cpp apps/cmd_bank.cpp apps/cmd_bench.cpp apps/cmd_detect.cpp
-      apps/cmd_synth.cpp apps/hand_lookup.cpp)
+      apps/cmd_eval.cpp apps/cmd_synth.cpp apps/hand_lookup.cpp)
   add_executable(graspability_cli ${GRASPABILITY_APP_SOURCES})
   set_target_properties(graspability_cli PROPERTIES OUTPUT_NAME graspability)
   # The CLI shares the private one-line helpers of src/detail (angles, number formatting).
@@ -251,7 +260,7 @@ if(GRASPABILITY_BUILD_APPS)
     # `--hand NAME` of a build-tree binary (the installed one finds share/graspability/hands first).
     GRASPABILITY_SOURCE_HANDS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/hands")
   target_link_libraries(graspability_cli PRIVATE graspability_io graspability_bench graspability_synthetic
-    graspability_detect_settings CLI11::CLI11 nlohmann_json::nlohmann_json)
+    graspability_detect_settings graspability_eval CLI11::CLI11 nlohmann_json::nlohmann_json)
   graspability_add_sanitizer_defaults(graspability_cli)
 endif()
 

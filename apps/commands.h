@@ -42,5 +42,6 @@ void addDetectCommand(CLI::App& app, const GlobalOptions& global, DetectTimes* t
 void addSynthCommand(CLI::App& app, const GlobalOptions& global);
 void addBankCommand(CLI::App& app, const GlobalOptions& global);
 void addBenchCommand(CLI::App& app, const GlobalOptions& global);
+void addEvalCommand(CLI::App& app, const GlobalOptions& global);
 
 }  // namespace graspability::cli

@@ -1,4 +1,4 @@
-// The `graspability` command-line tool: subcommands detect, synth and bank.
+// The `graspability` command-line tool: subcommands detect, synth, bank, bench and eval.
 //
 // Exit codes: 0 success, 1 runtime error ("graspability: error: ..." on
 // stderr), 2 usage error (CLI11 message and a hint to run --help).
@@ -115,6 +115,7 @@ int main(int argc, char** argv) {
   graspability::cli::addSynthCommand(app, global);
   graspability::cli::addBankCommand(app, global);
   graspability::cli::addBenchCommand(app, global);
+  graspability::cli::addEvalCommand(app, global);
 
   try {
     app.parse(argc, argv);

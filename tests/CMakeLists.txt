@@ -7,6 +7,10 @@ if(NOT GRASPABILITY_VALIJSON_INCLUDE_DIR)
                       "libvalijson-dev, or run scripts/install-deps.sh)")
 endif()
 
+# The real captures of the tests that use them (they skip when it is absent).
+set(GRASPABILITY_TEST_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
+    "Folder of the real sensor captures (shared/data) the tests read")
+
 # Every tests/test_<name>.cpp is one gtest executable. tests/support/*.cpp is
 # shared helper code (scene checks) linked into each of them.
 file(GLOB GRASPABILITY_TEST_SUPPORT CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp)
@@ -18,7 +22,7 @@ target_link_libraries(graspability_test_support PUBLIC graspability_io graspabil
 target_include_directories(graspability_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(graspability_test_support PUBLIC
   GRASPABILITY_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  GRASPABILITY_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
+  GRASPABILITY_DATA_DIR="${GRASPABILITY_TEST_DATA_DIR}")
 
 set(GRASPABILITY_TEST_BANK_CACHE ${CMAKE_BINARY_DIR}/test-bank-cache)
 file(GLOB GRASPABILITY_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
@@ -34,6 +38,9 @@ foreach(test_source ${GRASPABILITY_TESTS})
     # code calls FFTW; a shared libgraspability does not pass its private
     # dependencies on.
     PkgConfig::FFTW3F)
+  if(test_name STREQUAL "test_eval")
+    target_link_libraries(${test_name} PRIVATE graspability_eval)
+  endif()
   graspability_add_sanitizer_defaults(${test_name})
   # Each build's tests keep their own bank cache (a Release build's banks are
   # not a sanitizer build's), not the user's ~/.cache.

@@ -502,11 +502,11 @@ double fieldValue(const pcl::PCLPointCloud2& blob, const pcl::PCLPointField& fie
   return v;
 }
 
-}  // namespace
-
-pcl::PointCloud<pcl::PointXYZ>::Ptr loadPcd(const std::string& path) {
+/// The header and the decoded point data of the PCD file `path`, with every
+/// check of loadPcd().
+pcl::PCLPointCloud2 readPcdBlob(const std::string& path, PcdHeader& header) {
   const std::uintmax_t file_size = io_detail::checkInputFile(path, "point cloud");
-  const PcdHeader header = scanHeader(path, file_size);
+  header = scanHeader(path, file_size);
   checkBody(path, header, file_size);
 
   // PCL reads only the body, into a PCLPointCloud2 laid out from our own
@@ -551,6 +551,48 @@ pcl::PointCloud<pcl::PointXYZ>::Ptr loadPcd(const std::string& path) {
                    " bytes of point data instead of the " + std::to_string(n * header.point_step) +
                    " the header declares (corrupted file)");
   }
+  return blob;
+}
+
+/// Value of a scalar field of point `i`, any PCL datatype.
+double scalarValue(const pcl::PCLPointCloud2& blob, const pcl::PCLPointField& field,
+                   std::size_t i) {
+  const unsigned char* at = &blob.data[i * blob.point_step + field.offset];
+  auto read = [at](auto v) {
+    std::memcpy(&v, at, sizeof(v));
+    return static_cast<double>(v);
+  };
+  using F = pcl::PCLPointField;
+  switch (field.datatype) {
+    case F::FLOAT32:
+      return read(float{});
+    case F::FLOAT64:
+      return read(double{});
+    case F::INT8:
+      return read(std::int8_t{});
+    case F::INT16:
+      return read(std::int16_t{});
+    case F::INT32:
+      return read(std::int32_t{});
+    case F::INT64:
+      return read(std::int64_t{});
+    case F::UINT8:
+      return read(std::uint8_t{});
+    case F::UINT16:
+      return read(std::uint16_t{});
+    case F::UINT32:
+      return read(std::uint32_t{});
+    default:
+      return read(std::uint64_t{});
+  }
+}
+
+}  // namespace
+
+pcl::PointCloud<pcl::PointXYZ>::Ptr loadPcd(const std::string& path) {
+  PcdHeader header;
+  const pcl::PCLPointCloud2 blob = readPcdBlob(path, header);
+  const std::size_t n = static_cast<std::size_t>(header.points);
   const pcl::PCLPointField* xyz[3] = {nullptr, nullptr, nullptr};
   for (int k = 0; k < 3; ++k) xyz[k] = &blob.fields[header.xyz_index[k]];
 
@@ -570,6 +612,27 @@ pcl::PointCloud<pcl::PointXYZ>::Ptr loadPcd(const std::string& path) {
   cloud->sensor_origin_ = header.origin;
   cloud->sensor_orientation_ = header.orientation;
   return cloud;
+}
+
+std::vector<double> loadPcdField(const std::string& path, const std::string& field) {
+  PcdHeader header;
+  const pcl::PCLPointCloud2 blob = readPcdBlob(path, header);
+  std::string names;
+  for (std::size_t k = 0; k < header.fields.size(); ++k) {
+    if (header.fields[k] != field) {
+      names += (names.empty() ? "" : " ") + header.fields[k];
+      continue;
+    }
+    if (header.counts[k] != 1) {
+      fail(path, "field '" + field + "' has COUNT " + std::to_string(header.counts[k]) +
+                     " (a scalar field, COUNT 1, is needed)");
+    }
+    const std::size_t n = static_cast<std::size_t>(header.points);
+    std::vector<double> values(n);
+    for (std::size_t i = 0; i < n; ++i) values[i] = scalarValue(blob, blob.fields[k], i);
+    return values;
+  }
+  fail(path, "has no field '" + field + "' (its fields: " + names + ")");
 }
 
 void savePcd(const std::string& path, const pcl::PointCloud<pcl::PointXYZ>& cloud) {

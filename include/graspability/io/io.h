@@ -62,6 +62,14 @@ void checkIntrinsicsSize(const Intrinsics& intrinsics, int cols, int rows,
 ///         x/y/z fields, bad VIEWPOINT, corrupted body with the point and line).
 pcl::PointCloud<pcl::PointXYZ>::Ptr loadPcd(const std::string& path);
 
+/// Reads the scalar field `field` (COUNT 1, any TYPE and SIZE) of every point
+/// of a PCD file, in point order (row-major for an organized cloud), with the
+/// checks of loadPcd() (the file needs x/y/z fields too): e.g. the per-point
+/// object labels of a segmentation data set.
+/// @throws std::runtime_error naming the file for the problems of loadPcd(), a
+///         missing field (the message lists the fields) or a COUNT above 1.
+std::vector<double> loadPcdField(const std::string& path, const std::string& field);
+
 /// Writes `cloud` as a binary_compressed PCD (x, y, z as float32; its width,
 /// height and VIEWPOINT from sensor_origin_ and sensor_orientation_), encoded
 /// in memory and then written with writeFileAtomic(): a failed write leaves
