@@ -12,7 +12,9 @@ set(GRASPABILITY_TEST_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
     "Folder of the real sensor captures (shared/data) the tests read")
 
 # Every tests/test_<name>.cpp is one gtest executable. tests/support/*.cpp is
-# shared helper code (scene checks) linked into each of them.
+# shared helper code (scene checks; the files, scenes and messages that several
+# test_io_*, test_hostile_* or test_height_map_* executables use) linked into
+# each of them.
 file(GLOB GRASPABILITY_TEST_SUPPORT CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp)
 add_library(graspability_test_support STATIC ${GRASPABILITY_TEST_SUPPORT})
 # opencv_imgcodecs and pcl_io: tests write and read their own images and PCD
@@ -40,6 +42,9 @@ foreach(test_source ${GRASPABILITY_TESTS})
     PkgConfig::FFTW3F)
   if(test_name STREQUAL "test_eval")
     target_link_libraries(${test_name} PRIVATE graspability_eval)
+  endif()
+  if(test_name STREQUAL "test_detect_options")
+    target_link_libraries(${test_name} PRIVATE graspability_detect_settings)
   endif()
   graspability_add_sanitizer_defaults(${test_name})
   # Each build's tests keep their own bank cache (a Release build's banks are
