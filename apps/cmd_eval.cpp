@@ -49,7 +49,7 @@ eval::DetectFlags parseDetectArguments(const std::vector<std::string>& args) {
     flags.emplace_back(key, a.substr(eq + 1));
   }
   // Unknown flags and bad values are usage errors, found before any capture runs.
-  DetectSettings probe;
+  DetectValues probe;
   try {
     eval::applyDetectFlags(probe, flags, "--detect");
   } catch (const std::runtime_error& e) {
@@ -72,7 +72,7 @@ void runEval(const EvalOptions& o, const GlobalOptions& global) {
   const eval::Manifest manifest = eval::loadManifest(o.manifest, o.data_root);
   // Each entry's own flags are checked before the first detection, too.
   for (const eval::ManifestEntry& e : manifest.entries) {
-    DetectSettings probe;
+    DetectValues probe;
     eval::applyDetectFlags(probe, manifest.detect, "manifest '" + manifest.path + "' detect");
     eval::applyDetectFlags(probe, e.detect,
                            "manifest '" + manifest.path + "', capture '" + e.name + "'");
@@ -139,7 +139,8 @@ void addEvalCommand(CLI::App& app, const GlobalOptions& global) {
                   "Extra detect flag for every capture, FLAG=VALUE (repeatable; after the "
                   "manifest's detect block, before each capture's own). Flags: " +
                       eval::detectFlagNames())
-      ->type_name("FLAG=VALUE");
+      ->type_name("FLAG=VALUE")
+      ->allow_extra_args(false);
   cmd->add_option("--hand", o->hand_path, "Hand file or shipped hand name (default: parallel)")
       ->type_name("FILE.yaml");
   cmd->add_option("--csv", o->csv_path, "Write the table as CSV")->type_name("FILE.csv");

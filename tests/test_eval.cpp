@@ -17,14 +17,18 @@
 #include <pcl/io/pcd_io.h>
 #include <pcl/point_types.h>
 
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <limits>
 #include <string>
+#include <tuple>
+#include <utility>
 #include <vector>
 
 namespace fs = std::filesystem;
@@ -346,11 +350,38 @@ captures:
   }
 
   // Detect flags: unknown names and bad values name the capture and the flag.
-  gr::DetectSettings s;
-  ev::applyDetectFlags(s, {{"method", "eigen-grid"}, {"top", "5"}, {"refine", "false"}}, "x");
+  gr::DetectValues s;
+  ev::applyDetectFlags(s,
+                       {{"method", "eigen-grid"},
+                        {"--top", "5"},
+                        {"refine", "false"},
+                        {"resolution_mm", "3"},
+                        {"approach", "auto"},
+                        {"container", "none"}},
+                       "x");
   EXPECT_EQ(s.method, gr::Method::EigenGrid);
   EXPECT_EQ(s.top, 5);
   EXPECT_FALSE(s.refine);
+  EXPECT_DOUBLE_EQ(s.resolution_mm, 3.0);
+  EXPECT_EQ(s.approach_mode, gr::ApproachMode::SupportPlane);
+  EXPECT_FALSE(s.container);
+  ev::applyDetectFlags(s, {{"no-refine", "false"}}, "x");
+  EXPECT_TRUE(s.refine);
+  auto refused = [](const gr::eval::DetectFlags& flags, const std::string& part) {
+    gr::DetectValues v;
+    try {
+      ev::applyDetectFlags(v, flags, "capture 'c'");
+      ADD_FAILURE() << flags[0].first << " must be refused";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find(part), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("capture 'c'"), std::string::npos) << e.what();
+    }
+  };
+  refused({{"mask", "m.png"}}, "ground truth is never an input");
+  refused({{"background", "b.png"}}, "ground truth is never an input");
+  refused({{"resolution-mm", "-1"}}, "in [");
+  refused({{"unknown", "maybe"}}, "one of ceiling, obstacle, free");
+  refused({{"bank", "b.bank"}}, "does not apply to method exact");
   try {
     ev::applyDetectFlags(s, {{"topp", "5"}}, "capture 'c'");
     ADD_FAILURE();
@@ -391,8 +422,8 @@ TEST(EvalRun, SyntheticBoxCaptureIsOnThePart) {
   EXPECT_FALSE(overlay.empty());
 
   // A capture that fails (bad detect value) is reported, not thrown.
-  const ev::CaptureResult bad =
-      ev::evaluateCapture(m.entries[0], {{"resolution-mm", "-1"}}, gr::defaultParallelHand());
+  const ev::CaptureResult bad = ev::evaluateCapture(
+      m.entries[0], {{"resolution-mm", "0.5"}, {"max-work", "1"}}, gr::defaultParallelHand());
   EXPECT_FALSE(bad.error.empty());
   EXPECT_TRUE(bad.grasps.empty());
 }
@@ -422,4 +453,48 @@ TEST(EvalRun, ShippedManifestOnRealCaptures) {
     EXPECT_NE(table.find(e.name), std::string::npos) << e.name;
   }
   std::cout << table;
+}
+
+// The command line: the table on stdout, the CSV, JSON and montage files;
+// a bad manifest exits 1 naming it, a bad --detect flag is a usage error (2).
+TEST(EvalCli, WritesReportsAndExitCodes) {
+  const char* cli = std::getenv("GRASPABILITY_CLI");
+  if (!cli || !fs::exists(cli)) GTEST_SKIP() << "GRASPABILITY_CLI is not set";
+  const TempDir dir;
+  const BoxScene box;
+  gr::savePcd(dir.file("box.pcd"), *box.cloud);
+  ASSERT_TRUE(cv::imwrite(dir.file("box_mask.png"), box.truth));
+  const std::string manifest = dir.write("m.yaml", R"(captures:
+  - {name: box, family: synthetic, input: box.pcd, truth: {mask: box_mask.png}}
+)");
+  auto run = [&](const std::string& args) {
+    const std::string command =
+        "'" + std::string(cli) + "' -q eval " + args + " > '" + dir.file("out.txt") + "' 2>&1";
+    const int status = std::system(command.c_str());
+    std::ifstream in(dir.file("out.txt"));
+    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    return std::make_pair(WIFEXITED(status) ? WEXITSTATUS(status) : -1, text);
+  };
+  auto [code, out] =
+      run("'" + manifest + "' --detect threads=1 --csv '" + dir.file("r.csv") + "' --json '" +
+          dir.file("r.json") + "' --montage '" + dir.file("r.png") + "'");
+  ASSERT_EQ(code, 0) << out;
+  EXPECT_NE(out.find("synthetic"), std::string::npos) << out;
+  std::ifstream csv(dir.file("r.csv"));
+  std::string header;
+  std::getline(csv, header);
+  EXPECT_EQ(header.rfind("level,name,family,captures,precision_at_1", 0), 0u) << header;
+  std::ifstream json_file(dir.file("r.json"));
+  const nlohmann::json j = nlohmann::json::parse(json_file);
+  EXPECT_EQ(j["all"]["captures"], 1);
+  EXPECT_EQ(j["all"]["colliding_grasps"], 0);
+  EXPECT_EQ(j["detect"]["threads"], "1");
+  EXPECT_FALSE(cv::imread(dir.file("r.png")).empty());
+
+  std::tie(code, out) = run("'" + dir.file("absent.yaml") + "'");
+  EXPECT_EQ(code, 1) << out;
+  EXPECT_NE(out.find("absent.yaml"), std::string::npos) << out;
+  std::tie(code, out) = run("'" + manifest + "' --detect topp=3");
+  EXPECT_EQ(code, 2) << out;
+  EXPECT_NE(out.find("unknown detect flag 'topp'"), std::string::npos) << out;
 }

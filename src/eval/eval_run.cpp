@@ -3,6 +3,8 @@
 
 #include "eval/eval_run.h"
 
+#include "detect/detect_options.h"
+
 #include <graspability/graspability_estimation.h>
 #include <graspability/io/io.h>
 #include <graspability/ranking/grasp_verifier.h>
@@ -12,9 +14,7 @@
 
 #include <chrono>
 #include <cmath>
-#include <functional>
 #include <locale>
-#include <map>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -65,86 +65,100 @@ class FlagValue {
   std::string context_, flag_, value_;
 };
 
-using Setter = std::function<void(DetectSettings&, const FlagValue&)>;
+/// Options of the table that are not estimator settings, and why eval refuses them.
+const char* refusalOf(const std::string& keyword) {
+  if (keyword == "mask" || keyword == "background") {
+    return "the ground truth is never an input of detection, and eval gives none";
+  }
+  if (keyword == "roi" || keyword == "camera_pose" || keyword == "tcp_offset_mm" ||
+      keyword == "pregrasp_mm") {
+    return "eval measures camera-frame grasps on the whole capture";
+  }
+  if (keyword.empty())
+    return "an input or output flag of detect (a manifest entry's key sets "
+           "intrinsics and depth_scale)";
+  return nullptr;
+}
 
-const std::map<std::string, Setter>& setters() {
-  static const std::map<std::string, Setter> table = {
-      {"method",
-       [](DetectSettings& s, const FlagValue& v) {
-         try {
-           s.method = methodFromString(v.text());
-         } catch (const std::exception&) {
-           v.fail("a method (exact, exact-fft, eigen-grid, eigen-linear, eigen-fit)");
-         }
-       }},
-      {"resolution-mm",
-       [](DetectSettings& s, const FlagValue& v) { s.resolution_mm = v.number(); }},
-      {"width-step-mm",
-       [](DetectSettings& s, const FlagValue& v) { s.width_step_mm = v.number(); }},
-      {"angle-step-deg",
-       [](DetectSettings& s, const FlagValue& v) { s.angle_step_deg = v.number(); }},
-      {"level-step-mm",
-       [](DetectSettings& s, const FlagValue& v) { s.level_step_mm = v.number(); }},
-      {"max-levels", [](DetectSettings& s, const FlagValue& v) { s.max_levels = v.integer(); }},
-      {"threads", [](DetectSettings& s, const FlagValue& v) { s.threads = v.integer(); }},
-      {"unknown",
-       [](DetectSettings& s, const FlagValue& v) {
-         if (v.text() == "ceiling") {
-           s.unknown = UnknownCells::ShadowCeiling;
-         } else if (v.text() == "obstacle") {
-           s.unknown = UnknownCells::Obstacle;
-         } else if (v.text() == "free") {
-           s.unknown = UnknownCells::Free;
-         } else {
-           v.fail("ceiling, obstacle or free");
-         }
-       }},
-      {"min-contact-mm2",
-       [](DetectSettings& s, const FlagValue& v) { s.min_contact_mm2 = v.number(); }},
-      {"min-contact-ratio",
-       [](DetectSettings& s, const FlagValue& v) { s.min_contact_ratio = v.number(); }},
-      {"container",
-       [](DetectSettings& s, const FlagValue& v) {
-         if (v.text() != "auto" && v.text() != "none") v.fail("auto or none");
-         s.container = v.text() == "auto";
-       }},
-      {"sensor-origin",
-       [](DetectSettings& s, const FlagValue& v) {
-         const std::vector<double> p = v.numbers(3, "X,Y,Z in metres");
-         s.sensor_origin_m = Eigen::Vector3d(p[0], p[1], p[2]);
-       }},
-      {"top", [](DetectSettings& s, const FlagValue& v) { s.top = v.integer(); }},
-      {"nms-distance-mm",
-       [](DetectSettings& s, const FlagValue& v) { s.nms_distance_mm = v.number(); }},
-      {"approach",
-       [](DetectSettings& s, const FlagValue& v) {
-         if (v.text() == "auto") {
-           s.approach_mode = ApproachMode::SupportPlane;
-         } else if (v.text() == "camera") {
-           s.approach_mode = ApproachMode::Fixed;
-           s.approach = Eigen::Vector3d(0, 0, 1);
-         } else {
-           const std::vector<double> a = v.numbers(3, "camera, auto or X,Y,Z");
-           s.approach_mode = ApproachMode::Fixed;
-           s.approach = Eigen::Vector3d(a[0], a[1], a[2]);
-           if (!(s.approach.norm() > 1e-9)) v.fail("a non-zero vector");
-         }
-       }},
-      {"fill-holes", [](DetectSettings& s, const FlagValue& v) { s.fill_holes = v.integer(); }},
-      {"refine", [](DetectSettings& s, const FlagValue& v) { s.refine = v.boolean(); }},
-      {"refine-width-mm",
-       [](DetectSettings& s, const FlagValue& v) { s.refine_width_mm = v.number(); }},
-      {"refine-angle-deg",
-       [](DetectSettings& s, const FlagValue& v) { s.refine_angle_deg = v.number(); }},
-      {"max-work", [](DetectSettings& s, const FlagValue& v) { s.max_work = v.number(); }},
-      {"max-memory-mb",
-       [](DetectSettings& s, const FlagValue& v) { s.max_memory_mb = v.number(); }},
-      {"bank", [](DetectSettings& s, const FlagValue& v) { s.bank = v.text(); }},
-      {"contribution-ratio",
-       [](DetectSettings& s, const FlagValue& v) { s.contribution_ratio = v.number(); }},
-      {"eigen-count", [](DetectSettings& s, const FlagValue& v) { s.eigen_count = v.integer(); }},
-  };
-  return table;
+/// The option of a flag name as the manifest or --detect gives it: "top",
+/// "resolution-mm", "resolution_mm" or "--resolution-mm".
+const DetectOption* findOption(std::string name) {
+  while (!name.empty() && name.front() == '-') name.erase(name.begin());
+  for (const std::string& candidate : {"--" + name, name}) {
+    try {
+      return &detectOption(candidate);
+    } catch (const std::out_of_range&) {
+    }
+  }
+  return nullptr;
+}
+
+/// Sets one Object option eval accepts (approach, sensor origin, fit order).
+void setObject(DetectValues& v, const DetectOption& option, const FlagValue& value) {
+  if (option.keyword == "approach") {
+    if (value.text() == "auto") {
+      v.approach_mode = ApproachMode::SupportPlane;
+    } else if (value.text() == "camera") {
+      v.approach_mode = ApproachMode::Fixed;
+      v.approach = Eigen::Vector3d(0, 0, 1);
+    } else {
+      const std::vector<double> a = value.numbers(3, "camera, auto or X,Y,Z");
+      v.approach_mode = ApproachMode::Fixed;
+      v.approach = Eigen::Vector3d(a[0], a[1], a[2]);
+      if (!(v.approach.norm() > 1e-9)) value.fail("a non-zero vector");
+    }
+  } else if (option.keyword == "sensor_origin") {
+    const std::vector<double> p = value.numbers(3, "X,Y,Z in metres");
+    v.sensor_origin_m = Eigen::Vector3d(p[0], p[1], p[2]);
+  } else if (option.keyword == "fit_order") {
+    const std::vector<double> jk = value.numbers(2, "J,K");
+    if (jk[0] != std::floor(jk[0]) || jk[1] != std::floor(jk[1]) || jk[0] < 0 || jk[0] > 20 ||
+        jk[1] < 0 || jk[1] > 60) {
+      value.fail("J,K with integers J in [0, 20] and K in [0, 60]");
+    }
+    v.eigen.fit_order_j = static_cast<int>(jk[0]);
+    v.eigen.fit_order_k = static_cast<int>(jk[1]);
+  } else {
+    value.fail("a value eval can set");
+  }
+}
+
+void setOption(DetectValues& v, const DetectOption& option, const FlagValue& value) {
+  const std::string range = "in [" + optionNumber(option.range.min) + ", " +
+                            optionNumber(option.range.max) + "]" +
+                            (option.unit.empty() ? "" : " " + option.unit);
+  switch (option.type) {
+    case OptionType::Number: {
+      const double x = value.number();
+      if (!option.range.contains(x)) value.fail("a number " + range);
+      v.*option.number = x;
+      break;
+    }
+    case OptionType::Integer: {
+      const int x = value.integer();
+      if (!option.range.contains(x)) value.fail("an integer " + range);
+      v.*option.integer = x;
+      break;
+    }
+    case OptionType::Switch:
+      v.*option.flag_field = value.boolean();
+      break;
+    case OptionType::Choice: {
+      std::string names;
+      for (const std::string& c : option.choices) {
+        if (c == value.text()) return option.choose(v, c);
+        names += (names.empty() ? "" : ", ") + c;
+      }
+      value.fail("one of " + names);
+    }
+    case OptionType::Text:
+      if (!option.text) value.fail("a value eval can set");
+      v.*option.text = value.text();
+      break;
+    case OptionType::Object:
+      setObject(v, option, value);
+      break;
+  }
 }
 
 /// Tints the object pixels of `truth` blue on `overlay` (an integer
@@ -167,19 +181,37 @@ double secondsSince(std::chrono::steady_clock::time_point t0) {
 
 std::string detectFlagNames() {
   std::string names;
-  for (const auto& [name, setter] : setters()) names += (names.empty() ? "" : ", ") + name;
+  for (const DetectOption& o : detectOptions()) {
+    if (refusalOf(o.keyword)) continue;
+    names += (names.empty() ? "" : ", ") + o.flagName().substr(2);
+  }
   return names;
 }
 
-void applyDetectFlags(DetectSettings& settings, const DetectFlags& flags,
-                      const std::string& context) {
+void applyDetectFlags(DetectValues& values, const DetectFlags& flags, const std::string& context) {
+  std::vector<std::string> given;
   for (const auto& [flag, value] : flags) {
-    const auto it = setters().find(flag);
-    if (it == setters().end()) {
+    std::string name = flag;
+    std::string text = value;
+    if (name == "no-refine" || name == "--no-refine") {  // the negated switch of --refine
+      name = "refine";
+      text = FlagValue(context, flag, value).boolean() ? "false" : "true";
+    }
+    const DetectOption* option = findOption(name);
+    if (!option) {
       throw std::runtime_error(context + ": unknown detect flag '" + flag +
                                "' (eval accepts: " + detectFlagNames() + ")");
     }
-    it->second(settings, FlagValue(context, flag, value));
+    if (const char* why = refusalOf(option->keyword)) {
+      throw std::runtime_error(context + ": detect flag '" + flag + "' is not accepted by eval (" +
+                               why + ")");
+    }
+    setOption(values, *option, FlagValue(context, flag, text));
+    given.push_back(option->flagName());
+  }
+  if (const DetectOption* misplaced = firstMisplacedOption(values.method, given)) {
+    throw std::runtime_error(context + ": detect flag '" + misplaced->flagName().substr(2) +
+                             "' does not apply to method " + toString(values.method));
   }
 }
 
@@ -192,8 +224,8 @@ CaptureResult evaluateCapture(const ManifestEntry& entry, const DetectFlags& glo
   result.input = entry.input;
   if (overlay) *overlay = cv::Mat();
   try {
-    DetectSettings settings;
-    applyDetectFlags(settings, global, "eval --detect");
+    DetectValues settings;
+    applyDetectFlags(settings, global, "detect flags");
     applyDetectFlags(settings, entry.detect, "capture '" + entry.name + "'");
     const pcl::PointCloud<pcl::PointXYZ>::Ptr cloud =
         loadCloud(entry.input, entryInputOptions(entry));

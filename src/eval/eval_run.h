@@ -8,7 +8,7 @@
 #include <graspability/eval/eval.h>
 #include <graspability/hand/hand_model.h>
 
-#include "detect/detect_settings.h"
+#include "detect/detect_options.h"
 
 #include <opencv2/core/mat.hpp>
 
@@ -16,16 +16,21 @@
 
 namespace graspability::eval {
 
-/// The detect flags that eval accepts, with the detect command's names.
+/// The detect flags eval accepts (without dashes): the estimator's options of
+/// the detect option table (detect/detect_options.h), not its input and
+/// output flags, --roi, --camera-pose, nor --mask and --background (the
+/// ground truth is never an input of detection).
 std::string detectFlagNames();
 
-/// `flags` applied in order to `settings` (values in the flags' units, as
-/// `graspability detect`: "method: eigen-grid", "top: 5", "approach: auto",
-/// "refine: false", ...). `context` names where the flags come from in messages.
+/// `flags` applied in order to `values` by the detect option table: a flag's
+/// name with or without dashes or its Python keyword ("top", "resolution-mm",
+/// "resolution_mm"), its value in the flag's unit and checked against the
+/// flag's range ("method: eigen-grid", "approach: auto", "refine: false",
+/// "no-refine: true"). `context` names where the flags come from in messages.
 /// @throws std::runtime_error naming `context`, the flag and the value for an
-///         unknown flag or a value that is not of its kind.
-void applyDetectFlags(DetectSettings& settings, const DetectFlags& flags,
-                      const std::string& context);
+///         unknown or refused flag, a value out of its range or not of its
+///         kind, or a flag of another method (bank without an eigen method).
+void applyDetectFlags(DetectValues& values, const DetectFlags& flags, const std::string& context);
 
 /// One capture: loads the input with the library's loaders (loadCloud(),
 /// the entry's intrinsics and depth scale), its truth mask, runs the

@@ -215,7 +215,7 @@ Manifest loadManifest(const std::string& path, const std::string& data_root_over
   if (!root.IsMap()) ctx.fail("must be a map with 'captures' (a list), got " + describe(root));
   ctx.checkKeys(root, kTopKeys, "the manifest");
   const fs::path folder = fs::path(path).parent_path();
-  fs::path data_root = folder;
+  fs::path data_root = folder.empty() ? fs::path(".") : folder;
   if (root["data_root"]) data_root = folder / ctx.text(root, "data_root", true);
   if (!data_root_override.empty()) data_root = data_root_override;
   Manifest m;
