@@ -348,8 +348,12 @@ captures:
     EXPECT_NE(std::string(e.what()).find("absent.yaml"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("no such file"), std::string::npos) << e.what();
   }
+}
 
-  // Detect flags: unknown names and bad values name the capture and the flag.
+// Detect flags go through the detect option table: names with or without
+// dashes or as keywords, the flags' ranges and choices; unknown names, bad
+// values and the ground truth as an input are refused, naming the capture.
+TEST(EvalManifest, DetectFlagsByTheOptionTable) {
   gr::DetectValues s;
   ev::applyDetectFlags(s,
                        {{"method", "eigen-grid"},
