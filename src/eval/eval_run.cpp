@@ -4,10 +4,10 @@
 #include "eval/eval_run.h"
 
 #include "detect/detect_options.h"
+#include "ranking/grasp_verifier.h"
 
 #include <graspability/graspability_estimation.h>
 #include <graspability/io/io.h>
-#include <graspability/ranking/grasp_verifier.h>
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
