@@ -60,7 +60,7 @@ Cloud::Ptr cloudFromArray(const py::array& points, const std::string& name) {
     throw py::type_error(name + " must hold numbers (float32 or float64 metres); got dtype " +
                          dtypeText(points));
   }
-  const auto xyz = py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(points);
+  const auto xyz = numericArray<float>(points, name);
   auto cloud = pcl::make_shared<Cloud>();
   const std::size_t n = static_cast<std::size_t>(xyz.size() / 3);
   if (points.ndim() == 3) {
@@ -108,7 +108,7 @@ cv::Mat depthFromArray(const py::array& depth, std::optional<double> depth_scale
                           "] metres per unit (0.001: millimetres)");
   }
   const double scale = depth_scale ? *depth_scale : (kind == 'f' ? 1.0 : 0.001);
-  const auto raw = py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(depth);
+  const auto raw = numericArray<float>(depth, name);
   const int rows = static_cast<int>(depth.shape(0));
   const int cols = static_cast<int>(depth.shape(1));
   if (rows == 0 || cols == 0)
@@ -153,7 +153,7 @@ Intrinsics intrinsicsFrom(const py::handle& k) {
         "K must be a 3x3 matrix, a sequence fx, fy, cx, cy (pixels) or an "
         "intrinsics file name");
   }
-  const auto m = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(a);
+  const auto m = numericArray<double>(a, "K");
   Intrinsics in;
   const double* v = m.data();
   if (m.ndim() == 2 && m.shape(0) == 3 && m.shape(1) == 3) {

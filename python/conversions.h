@@ -52,6 +52,26 @@ auto loadingFile(const std::string& path, Fn&& load) -> decltype(load()) {
 /// `value` as a NumPy array (lists and other sequences converted), else TypeError.
 py::array asArray(const py::handle& value, const std::string& name);
 
+/// `a` as a C-contiguous array of T, converted only from a numeric dtype
+/// (bool, integer or float): strings, objects, datetimes and the like raise
+/// TypeError naming `name` and the dtype, as does a conversion NumPy refuses,
+/// so no caller ever holds a null array.
+template <typename T>
+py::array_t<T, py::array::c_style | py::array::forcecast> numericArray(const py::array& a,
+                                                                       const std::string& name) {
+  const char kind = a.dtype().kind();
+  if (kind != 'b' && kind != 'i' && kind != 'u' && kind != 'f') {
+    throw py::type_error(name + " must hold numbers; got dtype " + dtypeText(a));
+  }
+  auto converted = py::array_t<T, py::array::c_style | py::array::forcecast>::ensure(a);
+  if (!converted) {
+    PyErr_Clear();
+    throw py::type_error(name + ": an array of dtype " + dtypeText(a) + " cannot be converted to " +
+                         py::str(py::dtype::of<T>()).cast<std::string>());
+  }
+  return converted;
+}
+
 /// An (N, 3) or (H, W, 3) array of x, y, z in metres as a PointXYZ cloud (H, W:
 /// organized, one point per pixel, row-major). NaN marks missing points.
 Cloud::Ptr cloudFromArray(const py::array& points, const std::string& name);

@@ -205,7 +205,7 @@ pcl::IndicesPtr maskIndices(const py::handle& mask, const Cloud& cloud) {
                           std::to_string(cloud.height) + " x " + std::to_string(cloud.width) +
                           " (rows x columns)");
   }
-  const auto m = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(a);
+  const auto m = numericArray<double>(a, "mask=");
   auto indices = pcl::make_shared<pcl::Indices>();
   for (py::ssize_t i = 0; i < m.size(); ++i) {
     if (m.data()[i] != 0) indices->push_back(static_cast<pcl::index_t>(i));
@@ -225,7 +225,7 @@ Eigen::Isometry3d poseFrom(const py::handle& pose) {
         "camera_pose= must be a 4x4 (or 3x4) camera-to-base matrix in metres or "
         "a text file with one");
   }
-  const auto m = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(a);
+  const auto m = numericArray<double>(a, "camera_pose=");
   Eigen::Matrix4d t = Eigen::Matrix4d::Identity();
   for (int r = 0; r < m.shape(0); ++r) {
     for (int c = 0; c < 4; ++c) t(r, c) = m.at(r, c);

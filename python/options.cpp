@@ -73,7 +73,7 @@ std::vector<double> numbers(const std::string& key, const py::handle& v, std::si
       (a.dtype().kind() != 'f' && a.dtype().kind() != 'i' && a.dtype().kind() != 'u')) {
     throw py::type_error(key + "= must be " + form);
   }
-  const auto d = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(a);
+  const auto d = numericArray<double>(a, key + "=");
   if (d.ndim() != 1 || static_cast<std::size_t>(d.size()) != count) {
     throw py::value_error(key + "= must be " + form + " (" + std::to_string(count) +
                           " numbers); got shape " + shapeText(d));
