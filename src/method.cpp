@@ -116,7 +116,9 @@ std::shared_ptr<const EigenBank> cachedBank(const HandModel& hand, double resolu
     if (on_disk) {
       try {
         std::filesystem::create_directories(folder);
-        bank->save(path);  // atomic: a reader never sees half a file
+        // Atomic (a reader never sees half a file) and by rename only: a FIFO or
+        // device in the cache's place is replaced, never written into.
+        bank->save(path, NonRegularTarget::Replace);
       } catch (const std::exception&) {
         // A read-only or full cache folder costs only the next build.
       }

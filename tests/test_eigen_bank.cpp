@@ -9,8 +9,11 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <fcntl.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 
+#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -18,6 +21,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <future>
 #include <limits>
 #include <string>
 #include <vector>
@@ -465,6 +469,46 @@ TEST(BankCommand, BuildInfoPlotAndErrors) {
   fs::remove(out);
   fs::remove(err);
   fs::remove_all(plots);
+}
+
+// A FIFO (or any non-regular file) where the cache keeps a bank is neither
+// read nor written into: the bank is built and the FIFO replaced by the bank
+// file, so a detection never blocks on it.
+TEST(BankCache, AFifoInTheCacheIsReplacedNotWrittenInto) {
+  const fs::path dir =
+      fs::temp_directory_path() / ("graspability_bank_fifo_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  const g::HandModel hand = g::HandModel::parallel(0.010, 0.020, 0.020, 0.060, 0.030);
+  g::EigenEngineOptions options;
+  options.cache_dir = dir.string();
+  options.bank.width_step_m = 0.010;
+  options.bank.angle_step_rad = 15.0 * M_PI / 180.0;
+  const double res = 0.004;
+  g::clearBankCache();
+  (void)g::makeEngine(g::Method::EigenFit, hand, res, options);  // learns the cache file's name
+  std::vector<fs::path> files;
+  for (const auto& entry : fs::directory_iterator(dir)) files.push_back(entry.path());
+  ASSERT_EQ(files.size(), 1u);
+  fs::remove(files[0]);
+  ASSERT_EQ(::mkfifo(files[0].c_str(), 0600), 0);
+  g::clearBankCache();
+  // Written into, the FIFO blocks the writer until a reader opens it: run the
+  // build on a thread, and after a minute fail and read the FIFO to free it.
+  auto built = std::async(std::launch::async,
+                          [&] { return g::makeEngine(g::Method::EigenFit, hand, res, options); });
+  if (built.wait_for(std::chrono::seconds(60)) != std::future_status::ready) {
+    ADD_FAILURE() << "the bank cache writes into the FIFO " << files[0];
+    const int fd = ::open(files[0].c_str(), O_RDONLY);
+    char buf[4096];
+    while (fd >= 0 && ::read(fd, buf, sizeof buf) > 0) {
+    }
+    if (fd >= 0) ::close(fd);
+  }
+  EXPECT_TRUE(built.get());
+  EXPECT_EQ(g::bankCacheStats().builds, 1);
+  EXPECT_TRUE(fs::is_regular_file(files[0]));
+  EXPECT_NO_THROW(g::EigenBank::load(files[0].string()));
+  fs::remove_all(dir);
 }
 
 // The bank cache of makeEngine(): built once, then reused from memory, then

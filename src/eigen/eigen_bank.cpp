@@ -428,7 +428,7 @@ Eigen::VectorXd EigenBank::approximationErrors(TemplateMatrix which, int n) cons
   return errors;
 }
 
-void EigenBank::save(const std::string& path) const {
+void EigenBank::save(const std::string& path, NonRegularTarget non_regular) const {
   Writer w;
   w.putString(hand_.toYamlString());
   w.put<double>(resolution_m_);
@@ -455,7 +455,8 @@ void EigenBank::save(const std::string& path) const {
   file.append(reinterpret_cast<const char*>(&length), sizeof(length));
   file.append(payload);
   file.append(reinterpret_cast<const char*>(&checksum), sizeof(checksum));
-  writeFileAtomic(path, file, "bank file");  // all or nothing: a failed write keeps the old bank
+  writeFileAtomic(path, file, "bank file",
+                  non_regular);  // all or nothing: a failed write keeps the old bank
 }
 
 EigenBank EigenBank::load(const std::string& path) {

@@ -109,18 +109,21 @@ void writeInPlace(const std::string& path, std::string_view content, const std::
 
 }  // namespace
 
-void writeFileAtomic(const std::string& path, std::string_view content, const std::string& what) {
+void writeFileAtomic(const std::string& path, std::string_view content, const std::string& what,
+                     NonRegularTarget non_regular) {
   if (path.empty()) fail(what, path, "empty file name");
-  const fs::path target = resolveTarget(path);
+  const bool replace = non_regular == NonRegularTarget::Replace;
+  const fs::path target = replace ? fs::path(path) : resolveTarget(path);
   struct stat st {};
   mode_t mode = 0666 & ~currentUmask();
-  if (::stat(target.c_str(), &st) == 0) {
+  if ((replace ? ::lstat(target.c_str(), &st) : ::stat(target.c_str(), &st)) == 0) {
     if (S_ISDIR(st.st_mode)) fail(what, path, "it is a folder (give a file name)");
-    if (!S_ISREG(st.st_mode)) {  // terminal, pipe, /dev/null, /dev/stdout: cannot be renamed over
+    if (S_ISREG(st.st_mode)) {
+      mode = st.st_mode & 07777;
+    } else if (!replace) {  // terminal, pipe, /dev/null, /dev/stdout: written in place
       writeInPlace(path, content, what);
       return;
     }
-    mode = st.st_mode & 07777;
   }
   std::string temp;
   const int fd = makeTemp(target, what, path, temp);

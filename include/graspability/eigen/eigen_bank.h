@@ -8,6 +8,7 @@
 #include <graspability/eigen/eigenfunction.h>
 #include <graspability/eigen/eigen_options.h>
 #include <graspability/hand/hand_model.h>
+#include <graspability/io/atomic_file.h>
 #include <graspability/progress.h>
 
 #include <Eigen/Core>
@@ -52,8 +53,10 @@ class EigenBank {
   /// Writes a bank file (versioned header, hand, resolution, grid, ranks,
   /// checksum; little-endian float32 matrices) with writeFileAtomic(): a
   /// failed write leaves the previous file intact.
+  /// `non_regular`: what an existing non-regular `path` gets (see writeFileAtomic()).
   /// @throws std::runtime_error naming the file if it cannot be written.
-  void save(const std::string& path) const;
+  void save(const std::string& path,
+            NonRegularTarget non_regular = NonRegularTarget::WriteInPlace) const;
 
   const HandModel& hand() const { return hand_; }        ///< the hand the bank was built for
   double resolution_m() const { return resolution_m_; }  ///< metres per template pixel

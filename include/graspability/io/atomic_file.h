@@ -9,6 +9,16 @@
 
 namespace graspability {
 
+/// What writeFileAtomic() does with an existing target that is not a regular file.
+enum class NonRegularTarget {
+  /// Written in place: the terminals, pipes and /dev/stdout a user names as an output.
+  WriteInPlace,
+  /// Replaced by the rename, as a regular file is, and the name itself (a
+  /// symbolic link is replaced, not followed): files nobody names, such as a
+  /// cache's, where a FIFO put in their place would block the writer for ever.
+  Replace
+};
+
 /// Writes `content` to `path` so that the target is either the complete new
 /// file or left exactly as it was:
 ///  - a regular file (or a missing one) is written to a temporary file in the
@@ -19,15 +29,16 @@ namespace graspability {
 ///    EFBIG under `ulimit -f`, EIO, ...) the temporary file is removed and the
 ///    old `path` is untouched.
 ///  - an existing non-regular file (a terminal, pipe, /dev/stdout, /dev/null)
-///    cannot be replaced: it is opened and written in place, and every write
-///    and the close are checked.
+///    is opened and written in place, every write and the close checked; with
+///    NonRegularTarget::Replace it is replaced like a regular file instead.
 /// `what` names the file in messages ("JSON file", "bank file", ...).
 /// Under `ulimit -f` a process must ignore SIGXFSZ to get the error instead of
 /// being killed (the graspability CLI does); this function does not change
 /// signal dispositions.
 /// @throws std::runtime_error "cannot write <what> '<path>': <reason>" naming
 ///         the system error; the old file is intact.
-void writeFileAtomic(const std::string& path, std::string_view content, const std::string& what);
+void writeFileAtomic(const std::string& path, std::string_view content, const std::string& what,
+                     NonRegularTarget non_regular = NonRegularTarget::WriteInPlace);
 
 /// Checks, without changing anything visible, that writeFileAtomic() could
 /// write `path`: it is not a directory, its folder exists and is a directory,
