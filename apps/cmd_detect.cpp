@@ -477,13 +477,23 @@ void runDetect(const DetectOptions& o, const GlobalOptions& global, DetectTimes*
   }
 }
 
+/// Refuses "nan" (CLI::Range lets it through: every comparison with NaN is false).
+const CLI::Validator kNotNaN(
+    [](std::string& input) -> std::string {
+      double v = 0;
+      if (CLI::detail::lexical_cast(input, v) && std::isnan(v))
+        return "NaN is not a value; give a number";
+      return {};
+    },
+    "", "not NaN");
+
 /// The CLI11 option of one table entry, bound to its field of `o`.
 void addFlag(CLI::App& cmd, const DetectOption& opt, DetectOptions& o) {
   CLI::Option* flag = nullptr;
   const CLI::Range range(opt.range.min, opt.range.max);
   switch (opt.type) {
     case OptionType::Number:
-      flag = cmd.add_option(opt.flag, o.values.*opt.number, opt.help)->check(range);
+      flag = cmd.add_option(opt.flag, o.values.*opt.number, opt.help)->check(kNotNaN)->check(range);
       break;
     case OptionType::Integer:
       flag = cmd.add_option(opt.flag, o.values.*opt.integer, opt.help)->check(range);

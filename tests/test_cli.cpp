@@ -339,6 +339,10 @@ TEST_F(Cli, BadFlagValuesExitTwo) {
   expectUsageError(in + " --intrinsics 1,2", "--intrinsics");
   expectUsageError(in + " --min-contact-mm2 -1", "--min-contact-mm2");
   expectUsageError(in + " --min-contact-ratio 1.5", "--min-contact-ratio");
+  // NaN passes every range comparison: each number flag refuses it by name.
+  expectUsageError(in + " --tcp-offset-mm nan", "--tcp-offset-mm");
+  expectUsageError(in + " --pregrasp-mm nan", "--pregrasp-mm");
+  expectUsageError(in + " --resolution-mm nan", "--resolution-mm");
   // ... but a missing intrinsics file is a runtime error naming the file.
   const Result missing_k = run(in + " --intrinsics " + file("no_such_camera.intr"));
   EXPECT_EQ(missing_k.code, 1) << missing_k.output;
