@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 #include <array>
 #include <cmath>
@@ -283,3 +284,39 @@ TEST(HostileDepth, HandMadeTiffsOfEveryHeaderKindStillLoad) {
 }
 
 }  // namespace
+
+// Masks: non-zero is an object pixel whatever the bit depth (a 16-bit mask of
+// values below 256 was read as 8-bit grey, i.e. all zero), and the header is
+// checked before decoding, as for depth images.
+TEST(HostileDepth, MasksOfEveryBitDepthAndTheirHeaders) {
+  pcl::PointCloud<pcl::PointXYZ> cloud(4, 3);
+  for (auto& p : cloud) p = pcl::PointXYZ(0.0f, 0.0f, 1.0f);
+  const auto indicesOf = [&](const cv::Mat& image, const std::string& name) {
+    const std::string path = (scratch() / name).string();
+    EXPECT_TRUE(cv::imwrite(path, image)) << path;
+    return *gr::loadObjectMask(path, cloud, "the cloud");
+  };
+  cv::Mat m16(3, 4, CV_16U, cv::Scalar(0));
+  m16.at<std::uint16_t>(0, 1) = 200;
+  m16.at<std::uint16_t>(2, 3) = 65535;
+  EXPECT_EQ(indicesOf(m16, "mask16.png"), (pcl::Indices{1, 11}));
+  cv::Mat m8(3, 4, CV_8U, cv::Scalar(0));
+  m8.at<std::uint8_t>(1, 2) = 1;
+  EXPECT_EQ(indicesOf(m8, "mask8.png"), (pcl::Indices{6}));
+  cv::Mat mf(3, 4, CV_32F, cv::Scalar(0));
+  mf.at<float>(2, 0) = 0.25f;
+  EXPECT_EQ(indicesOf(mf, "maskf.tiff"), (pcl::Indices{8}));
+  cv::Mat rgb(3, 4, CV_8UC3, cv::Scalar(0, 0, 0));
+  rgb.at<cv::Vec3b>(0, 0) = cv::Vec3b(1, 0, 0);  // grey 0 after conversion, yet not zero
+  EXPECT_EQ(indicesOf(rgb, "maskrgb.png"), (pcl::Indices{0}));
+  const std::string zero = (scratch() / "mask16zero.png").string();
+  ASSERT_TRUE(cv::imwrite(zero, cv::Mat(3, 4, CV_16U, cv::Scalar(0))));
+  EXPECT_CONTAINS(messageOf<std::runtime_error>([&] { gr::loadObjectMask(zero, cloud, "c"); }),
+                  "no object pixel");
+
+  std::string huge = pngIhdr(32000, 32000, 8, 0);
+  huge.resize(4096, '\0');
+  const std::string path = writeFile("hugemask.png", huge);
+  EXPECT_CONTAINS(messageOf<std::runtime_error>([&] { gr::loadObjectMask(path, cloud, "c"); }),
+                  "32000 × 32000 pixels");
+}

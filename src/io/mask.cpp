@@ -3,14 +3,35 @@
 
 #include <graspability/io/io.h>
 #include "io/image_codecs.h"
+#include "io/io_util.h"
 
+#include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
 #include <sys/stat.h>
 
+#include <cstdint>
 #include <string>
+#include <vector>
 
 namespace graspability {
+namespace {
+
+/// 255 where `image` is non-zero (object), 0 elsewhere, for every bit depth:
+/// 8- and 16-bit and float masks alike; in a colour mask a pixel with any
+/// non-zero colour channel (alpha aside) is an object pixel. Empty for an
+/// empty image.
+cv::Mat objectPixels(const cv::Mat& image) {
+  if (image.empty()) return cv::Mat();
+  std::vector<cv::Mat> channels;
+  cv::split(image, channels);
+  if (channels.size() == 4) channels.pop_back();  // alpha is not a label
+  cv::Mat object = channels[0] != 0;
+  for (std::size_t i = 1; i < channels.size(); ++i) object |= channels[i] != 0;
+  return object;
+}
+
+}  // namespace
 
 pcl::IndicesPtr loadObjectMask(const std::string& path, const pcl::PointCloud<pcl::PointXYZ>& cloud,
                                const std::string& cloud_name) {
@@ -33,7 +54,10 @@ pcl::IndicesPtr loadObjectMask(const std::string& path, const pcl::PointCloud<pc
         cloud_name + "' is unorganized (" + std::to_string(cloud.width) + " x " +
         std::to_string(cloud.height) + " points)");
   }
-  const cv::Mat mask = io_detail::imreadImage(path, cv::IMREAD_GRAYSCALE);
+  // The header first: an image the file cannot hold, or beyond the loaders'
+  // limits, is refused before a decoder allocates anything.
+  io_detail::checkImageHeader(path, static_cast<std::uintmax_t>(st.st_size), "mask");
+  const cv::Mat mask = objectPixels(io_detail::imreadImage(path, cv::IMREAD_UNCHANGED));
   if (mask.empty()) {
     throw std::runtime_error("cannot read mask '" + path + "' as an image (PNG or TIFF expected)");
   }

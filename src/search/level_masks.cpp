@@ -78,7 +78,7 @@ GRASPABILITY_SIMD_CLONES void levelMaskRow(const float* o, const unsigned char* 
     const float h = o[k];
     const bool known = std::abs(h) <= std::numeric_limits<float>::max();  // finite
     const bool touches = (bg[k] == 0) & grips & (h >= contact_level);     // & not &&: no branch
-    t[k] = known & touches ? 1.0f : 0.0f;
+    t[k] = (known & touches) ? 1.0f : 0.0f;
     const float known_c = h >= stop ? 1.0f : 0.0f;
     c[k] = known ? known_c : unknown_collision;
   }
