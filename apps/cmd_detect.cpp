@@ -16,6 +16,7 @@
 #include <graspability/version.h>
 
 #include "detail/angles.h"
+#include "detail/format.h"
 #include "detect/detect_options.h"
 #include "detect/detect_settings.h"
 
@@ -64,25 +65,13 @@ struct DetectOptions {
 std::vector<double> parseNumbers(const std::string& flag, const std::string& text,
                                  std::size_t count, const std::string& form) {
   std::vector<double> out;
-  std::stringstream in(text);
-  in.imbue(std::locale::classic());
-  std::string tok;
-  while (std::getline(in, tok, ',')) {
-    std::istringstream t(tok);
-    t.imbue(std::locale::classic());
-    double v = 0;
-    t >> v;
-    if (t.fail() || !(t >> std::ws).eof() || !std::isfinite(v)) {
-      throw CLI::ValidationError(flag,
-                                 "'" + text + "' is not " + form + " (bad number '" + tok + "')");
-    }
-    out.push_back(v);
-  }
-  if (out.size() != count) {
-    throw CLI::ValidationError(flag, "'" + text + "' is not " + form + " (" +
-                                         std::to_string(count) + " comma-separated numbers)");
-  }
-  return out;
+  std::string bad;
+  if (detail::parseFiniteNumbers(text, count, out, &bad)) return out;
+  if (!bad.empty())
+    throw CLI::ValidationError(flag,
+                               "'" + text + "' is not " + form + " (bad number '" + bad + "')");
+  throw CLI::ValidationError(flag, "'" + text + "' is not " + form + " (" + std::to_string(count) +
+                                       " comma-separated numbers)");
 }
 
 struct Roi {

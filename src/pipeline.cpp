@@ -5,6 +5,7 @@
 
 #include "ranking/grasp_verifier.h"
 
+#include "detail/clock.h"
 #include "ranking/rank.h"
 
 #include <algorithm>
@@ -15,14 +16,8 @@
 namespace graspability {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
-double secondsSince(Clock::time_point& t0) {
-  const Clock::time_point t1 = Clock::now();
-  const double s = std::chrono::duration<double>(t1 - t0).count();
-  t0 = t1;
-  return s;
-}
+using detail::Clock;
+using detail::secondsSince;
 
 bool sameBankOptions(const EigenBankOptions& a, const EigenBankOptions& b) {
   return a.resolution_m == b.resolution_m && a.width_step_m == b.width_step_m &&

@@ -3,6 +3,7 @@
 
 #include "eval/eval_run.h"
 
+#include "detail/format.h"
 #include "detect/detect_options.h"
 #include "ranking/grasp_verifier.h"
 
@@ -34,18 +35,7 @@ class FlagValue {
   }
   std::vector<double> numbers(std::size_t count, const std::string& expected) const {
     std::vector<double> out;
-    std::stringstream in(value_);
-    in.imbue(std::locale::classic());
-    std::string tok;
-    while (std::getline(in, tok, ',')) {
-      std::istringstream t(tok);
-      t.imbue(std::locale::classic());
-      double v = 0;
-      t >> v;
-      if (t.fail() || !(t >> std::ws).eof() || !std::isfinite(v)) fail(expected);
-      out.push_back(v);
-    }
-    if (out.size() != count) fail(expected);
+    if (!detail::parseFiniteNumbers(value_, count, out)) fail(expected);
     return out;
   }
   double number() const { return numbers(1, "a number")[0]; }

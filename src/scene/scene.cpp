@@ -5,20 +5,16 @@
 
 #include <graspability/scene/height_map_projection.h>
 
+#include "detail/clock.h"
+
 #include <algorithm>
 #include <chrono>
 
 namespace graspability {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
-double secondsSince(Clock::time_point& t0) {
-  const Clock::time_point t1 = Clock::now();
-  const double s = std::chrono::duration<double>(t1 - t0).count();
-  t0 = t1;
-  return s;
-}
+using detail::Clock;
+using detail::secondsSince;
 
 /// The background and object-mask labels, then the ceiling of the unknown cells.
 void labelAndBound(Scene& scene, const SceneInput& input, const SceneParams& params) {
