@@ -5,6 +5,7 @@
 #include <graspability/graspability_estimation.h>
 #include <graspability/scene/container.h>
 #include <graspability/scene/height_map.h>
+#include <graspability/scene/height_map_projection.h>
 #include <graspability/synthetic/synthetic.h>
 
 #include <gtest/gtest.h>
@@ -73,36 +74,45 @@ void expectSameScene(const HeightMap& bench, const HeightMap& estimation) {
   EXPECT_TRUE(sameBits(bench.support_m, estimation.support_m));
 }
 
-// The bench searches the scene GraspabilityEstimation searches: both come
-// from buildScene(), so with the same settings the maps are the same bits, in
-// the bench's own configuration (no container, unknown cells as obstacles) and
-// in detect's defaults (shadow ceiling, container walls labelled).
+// The bench's default scene is the plain projection its published figures
+// were measured on: no shadow ceiling, no support surface, no labels.
+TEST(Bench, DefaultSceneIsThePlainProjection) {
+  const BenchCapture capture = boxCapture();
+  BenchOptions o;
+  o.threads = 1;
+  const HeightMap map = benchScene(capture, o).map;
+  HeightMapParams params;
+  params.resolution_m = o.cell_m;
+  const HeightMap plain = projectHeightMap(*capture.cloud, &*capture.roi, params);
+  expectSameScene(map, plain);
+  EXPECT_TRUE(map.support_m.empty());
+  EXPECT_TRUE(map.unknown_ceiling_m.empty());
+  EXPECT_TRUE(map.background.empty());
+}
+
+// With detect's scene settings the bench searches the scene
+// GraspabilityEstimation searches, bit for bit: both come from buildScene().
 TEST(Bench, SearchesTheSceneTheEstimatorSearches) {
   BenchCapture capture;
   capture.name = "bin";
   capture.cloud = renderScene(makeNamedScene("bin", 3), 3);
   BenchOptions o;
   o.threads = 1;
+  o.scene = SceneParams();  // detect's defaults: shadow ceiling, support, container walls
   GraspabilityEstimation<pcl::PointXYZ> est;
   est.setInputCloud(capture.cloud);
   est.setResolution(o.cell_m);
-  est.setUnknownCells(UnknownCells::Obstacle);
-  est.setContainerMode(ContainerMode::None);
   SearchParams search;
   search.max_levels = 2;
   est.setSearchParams(search);
   std::vector<Grasp> grasps;
   ASSERT_TRUE(est.compute(grasps)) << est.getError();
-  expectSameScene(benchScene(capture, o).map, est.getHeightMap());
-
-  o.scene = SceneParams();  // detect's defaults
-  est.setUnknownCells(UnknownCells::ShadowCeiling);
-  est.setContainerMode(ContainerMode::Auto);
-  ASSERT_TRUE(est.compute(grasps)) << est.getError();
   const Scene scene = benchScene(capture, o);
   ASSERT_TRUE(scene.container.container_found) << "the synthetic bin's walls are found";
   EXPECT_GT(scene.container.container_cells, 0);
   EXPECT_EQ(scene.container.container_cells, est.getContainer().container_cells);
+  EXPECT_FALSE(scene.map.support_m.empty());
+  EXPECT_FALSE(scene.map.unknown_ceiling_m.empty());
   expectSameScene(scene.map, est.getHeightMap());
 }
 

@@ -28,11 +28,11 @@ namespace graspability {
 struct HeightMap;      // scene/height_map.h
 struct ContainerInfo;  // scene/container.h
 struct MapCoverage;    // scene/map_coverage.h
-struct WorkEstimate;   // search/work_budget.h
+struct WorkEstimate;   // search/work_estimate.h
 struct SceneInput;     // scene/scene.h
 
 namespace detail {
-struct EstimationState;  // settings, engine cache and results (src/estimation_state.h)
+struct EstimationState;  // settings, engine cache and results (src/estimation_core.cpp)
 struct EstimationStateDeleter {
   void operator()(EstimationState* state) const;
 };
@@ -45,6 +45,10 @@ struct EstimationStateDeleter {
 ///
 /// Setters check their argument and throw std::invalid_argument naming the
 /// setter, the value and the valid range (limits.h); the old value then stays.
+/// The result types of the getters (HeightMap, ContainerInfo, MapCoverage,
+/// WorkEstimate) are declared here and defined in scene/height_map.h,
+/// scene/container.h, scene/map_coverage.h and search/work_estimate.h: include
+/// those (or graspability.h) to use them.
 class EstimationCore {
  public:
   /// Default set-up: defaultParallelHand(), 2 mm cells, approach camera +z,
@@ -146,7 +150,7 @@ class EstimationCore {
   void setProgressCallback(ProgressCallback progress);
 
   /// Work budget of one compute(), in cell-evaluations (states × levels ×
-  /// padded map cells; see work_budget.h): a search estimated above it is
+  /// padded map cells; see search/work_estimate.h): a search estimated above it is
   /// refused before it starts (compute() returns false with PCL_ERROR giving
   /// the estimate). Default kDefaultMaxWork (2e10, ~6 min on 2 cores);
   /// infinity disables the check. @throws std::invalid_argument below 1 (limits::kMaxWork).
@@ -180,7 +184,7 @@ class EstimationCore {
   /// Number of grasps the 3D check removed in the last compute().
   int getRejectedCount() const;
   /// Estimate of the last compute() (zero before the height map was built):
-  /// work, memory and the threads actually started (search/work_budget.h).
+  /// work, memory and the threads actually started (search/work_estimate.h).
   const WorkEstimate& getWorkEstimate() const;
   /// Known cells and one-cell gaps of the last height map (scene/map_coverage.h):
   /// many gaps (a warning is printed above 5 %) mean the point spacing is

@@ -146,6 +146,18 @@ std::string cacheKey(const BenchCapture& c, const std::string& hand, const Bench
     if (!std::isalnum(static_cast<unsigned char>(ch)) && ch != '.' && ch != '_' && ch != '-')
       ch = '_';
   }
+  // A scene other than the bench's default is part of what the reference saw.
+  const SceneParams d = benchSceneDefaults();
+  const SceneParams& sp = o.scene;
+  if (sp.approach_mode != d.approach_mode || sp.unknown != d.unknown || sp.view != d.view ||
+      sp.container != d.container || sp.detect_support != d.detect_support ||
+      sp.map.fill_holes_px != d.map.fill_holes_px || sp.map.approach != d.map.approach) {
+    key += "_scene" + std::to_string(static_cast<int>(sp.approach_mode)) +
+           std::to_string(static_cast<int>(sp.unknown)) +
+           std::to_string(static_cast<int>(sp.view)) +
+           std::to_string(static_cast<int>(sp.container)) + (sp.detect_support ? "s" : "n") +
+           std::to_string(sp.map.fill_holes_px);
+  }
   // One file per reference method and count of unsuppressed grasps ("all").
   return key + "_" + o.reference_method + "_all" + std::to_string(o.reference_grasps) + ".ref";
 }
@@ -207,6 +219,7 @@ SceneParams benchSceneDefaults() {
   SceneParams p;
   p.unknown = UnknownCells::Obstacle;
   p.container = ContainerMode::None;
+  p.detect_support = false;
   return p;
 }
 

@@ -19,13 +19,13 @@ namespace {
 
 /// 255 where `image` is non-zero (object), 0 elsewhere, for every bit depth:
 /// 8- and 16-bit and float masks alike; in a colour mask a pixel with any
-/// non-zero colour channel (alpha aside) is an object pixel. Empty for an
+/// non-zero grey or colour channel (alpha aside) is an object pixel. Empty for an
 /// empty image.
 cv::Mat objectPixels(const cv::Mat& image) {
   if (image.empty()) return cv::Mat();
   std::vector<cv::Mat> channels;
   cv::split(image, channels);
-  if (channels.size() == 4) channels.pop_back();  // alpha is not a label
+  if (channels.size() == 2 || channels.size() == 4) channels.pop_back();  // alpha: no label
   cv::Mat object = channels[0] != 0;
   for (std::size_t i = 1; i < channels.size(); ++i) object |= channels[i] != 0;
   return object;

@@ -50,10 +50,13 @@ Scene buildScene(const SceneInput& input, const SceneParams& params) {
   labelAndBound(scene, input, params);
   scene.times.height_map_s = secondsSince(t);
 
-  // A background capture or an object mask already says what may be grasped.
-  const bool label_container =
-      params.container == ContainerMode::Auto && !input.background && !input.object_points;
-  scene.container = detectSupportAndContainer(scene.map, params.container_params, label_container);
+  if (params.detect_support) {
+    // A background capture or an object mask already says what may be grasped.
+    const bool label_container =
+        params.container == ContainerMode::Auto && !input.background && !input.object_points;
+    scene.container =
+        detectSupportAndContainer(scene.map, params.container_params, label_container);
+  }
   scene.times.container_s = secondsSince(t);
   scene.coverage = measureCoverage(scene.map);
   return scene;

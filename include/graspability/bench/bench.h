@@ -57,9 +57,10 @@ struct BenchOptions {
   int repeats = 3;        ///< timed runs per (capture, hand, resolution, method); median reported
   double cell_m = 0.002;  ///< height-map cell size, metres (sets scene.map.resolution_m)
   /// The scene stage of every run (buildScene(), as detect runs it). The
-  /// default is the scene the bench's published figures were measured on: a
-  /// fixed approach along the camera axis, unknown cells as obstacles (free
-  /// for captures with BenchCapture::unknown_is_free), no container labels.
+  /// default is the scene the bench's published figures were measured on, a
+  /// plain projection: a fixed approach along the camera axis, unknown cells
+  /// as obstacles (free for captures with BenchCapture::unknown_is_free), no
+  /// support surface and no container (SceneParams::detect_support false).
   SceneParams scene = benchSceneDefaults();
   int threads = 0;            ///< 0 = all hardware threads
   int max_levels = 12;        ///< SearchParams::max_levels

@@ -59,9 +59,9 @@ struct Scene {
 /// height map of `input.points`; the background and object-mask labels; the
 /// unknown cells' ceiling (the shadow ceiling seen from
 /// `input.sensor_origin_m`, or the orthographic one, with
-/// UnknownCells::ShadowCeiling); the support plane and, with
-/// ContainerMode::Auto and neither a background nor an object mask, the
-/// container's walls and rim.
+/// UnknownCells::ShadowCeiling); the support plane (unless
+/// params.detect_support is false) and, with ContainerMode::Auto and neither a
+/// background nor an object mask, the container's walls and rim.
 /// @throws std::invalid_argument for bad parameters or no usable point,
 ///         std::runtime_error when no support plane is found for
 ///         ApproachMode::SupportPlane.

@@ -79,6 +79,10 @@ struct SceneParams {
   UnknownCells unknown = UnknownCells::ShadowCeiling;
   SensorView view = SensorView::Perspective;
   ContainerMode container = ContainerMode::Auto;
+  /// Find the support surface (HeightMap::support_m, the levels' floor and the
+  /// fingertips' stop) and, with ContainerMode::Auto, the container. false: a
+  /// plain projection, whose lowest known height is the support everywhere.
+  bool detect_support = true;
   ContainerParams container_params;
   /// Cells at or below the background capture plus this (metres) are obstacles, never contact.
   double background_tolerance_m = 0.005;
