@@ -108,6 +108,7 @@ set(GRASPABILITY_CORE_SOURCES
   src/scene/container.cpp
   src/scene/map_coverage.cpp
   src/scene/scene.cpp
+  src/scene/workspace.cpp
   src/search/level_masks.cpp
   src/search/response_engine.cpp
   src/search/evaluator.cpp

@@ -13,6 +13,8 @@
 #include <graspability/graspability_estimation.h>
 #include <graspability/hand/hand_model.h>
 #include <graspability/io/io.h>
+#include <graspability/scene/container.h>
+#include <graspability/scene/scene.h>
 #include <graspability/version.h>
 
 #include "detail/angles.h"
@@ -56,6 +58,7 @@ struct DetectOptions {
   bool resolution_given = false;
   bool depth_scale_given = false;
   bool container_given = false;
+  bool workspace_given = false;
 
   /// The text of a Choice, Text or Object flag ("" when not given and without default).
   const std::string& text(const char* flag) const { return texts.at(flag); }
@@ -287,7 +290,7 @@ struct CheckedFlags {
   Method method = Method::Exact;
   EigenEngineOptions eigen;
   std::optional<Roi> roi;
-  ApproachMode approach_mode = ApproachMode::Fixed;
+  ApproachMode approach_mode = ApproachMode::ByView;
   Eigen::Vector3d approach = Eigen::Vector3d(0, 0, 1);
   double resolution_mm = 0;
   InputOptions input;
@@ -299,10 +302,18 @@ CheckedFlags checkFlags(const DetectOptions& o, const GlobalOptions& global) {
   c.eigen = eigenOptions(o, c.method);
   if (!o.text("--roi").empty()) c.roi = parseRoi(o.text("--roi"));
   const std::string& approach = o.text("--approach");
-  if (approach == "auto") {
-    c.approach_mode = ApproachMode::SupportPlane;
-  } else if (approach != "camera") {
-    const std::vector<double> a = parseNumbers("--approach", approach, 3, "camera, auto or X,Y,Z");
+  if (approachModeNamed(approach, c.approach_mode)) {
+    if (c.approach_mode == ApproachMode::Gravity && o.text("--camera-pose").empty())
+      throw CLI::ValidationError("--approach",
+                                 "'gravity' needs --camera-pose (the world's down is the robot "
+                                 "base's -z seen from the camera)");
+    // Height-map images are seen straight down: their approach is the image's axis.
+    if (c.approach_mode == ApproachMode::ByView && o.values.heightmap)
+      c.approach_mode = ApproachMode::Fixed;
+  } else {
+    c.approach_mode = ApproachMode::Fixed;
+    const std::vector<double> a =
+        parseNumbers("--approach", approach, 3, "default, camera, auto, gravity or X,Y,Z");
     c.approach = Eigen::Vector3d(a[0], a[1], a[2]);
     if (!(c.approach.norm() > 1e-9)) {
       throw CLI::ValidationError("--approach", "'" + approach + "' is the zero vector");
@@ -333,6 +344,7 @@ DetectSettings detectSettings(const DetectOptions& o, const CheckedFlags& c) {
   // Height-map images are crops of a bin's inside seen orthographically: the
   // container is found in camera captures only, unless asked for.
   settings.container = o.values.container && !(o.values.heightmap && !o.container_given);
+  settings.workspace = o.values.workspace && !(o.values.heightmap && !o.workspace_given);
   // A height-map image is seen straight down everywhere (no shadows), unless
   // --sensor-origin places a camera.
   const std::string& sensor_origin = o.text("--sensor-origin");
@@ -396,6 +408,10 @@ void reportDetection(const DetectOptions& o, const GlobalOptions& global,
       std::cerr << "  " << stage << ": " << fixed(s, 4) << "\n";
     }
     std::cerr << "  rejected by the 3D check: " << est.getRejectedCount() << "\n";
+    const ApproachChoice& approach = est.getApproachChoice();
+    std::cerr << "graspability: approach " << approach.source << " (" << fixed(approach.axis.x(), 3)
+              << ", " << fixed(approach.axis.y(), 3) << ", " << fixed(approach.axis.z(), 3)
+              << "): " << approach.reason << "\n";
     std::cerr << "graspability: " << est.getContainer().summary() << "\n";
     const WorkEstimate& work = est.getWorkEstimate();
     std::cerr << "  work estimate: " << work.work << " cell-evaluations (" << work.states
@@ -535,6 +551,7 @@ void addDetectCommand(CLI::App& app, const GlobalOptions& global, DetectTimes* t
     o->resolution_given = cmd->get_option("--resolution-mm")->count() > 0;
     o->depth_scale_given = cmd->get_option("--depth-scale")->count() > 0;
     o->container_given = cmd->get_option("--container")->count() > 0;
+    o->workspace_given = cmd->get_option("--workspace")->count() > 0;
     for (const DetectOption& opt : detectOptions()) {
       if (opt.type == OptionType::Choice) opt.choose(o->values, o->text(opt.flagName().c_str()));
     }

@@ -20,6 +20,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <sstream>
 #include <string>
 #include <utility>
 
@@ -48,6 +49,7 @@ struct EstimationSettings {
 /// What the last compute() found.
 struct EstimationResults {
   HeightMap height_map;
+  ApproachChoice approach;
   ContainerInfo container;
   MapCoverage coverage;
   WorkEstimate work_estimate;
@@ -183,6 +185,26 @@ void EstimationCore::setSensorPose(const Eigen::Isometry3d& base_from_camera) {
   state_->settings.sensor_pose = base_from_camera;
 }
 void EstimationCore::clearSensorPose() { state_->settings.sensor_pose.reset(); }
+
+void EstimationCore::setWorkspaceParams(const WorkspaceParams& params) {
+  const auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
+  if (!positive(params.min_part_height_m))
+    detail::throwSetterError("setWorkspaceParams", "min_part_height_m = " +
+                                                       std::to_string(params.min_part_height_m) +
+                                                       " must be finite and > 0 (metres)");
+  if (!positive(params.max_body_step_m))
+    detail::throwSetterError("setWorkspaceParams", "max_body_step_m = " +
+                                                       std::to_string(params.max_body_step_m) +
+                                                       " must be finite and > 0 (metres)");
+  if (!(params.view_edge_fraction >= 0.0 && params.view_edge_fraction < 0.5))
+    detail::throwSetterError("setWorkspaceParams", "view_edge_fraction = " +
+                                                       std::to_string(params.view_edge_fraction) +
+                                                       " must be in [0, 0.5)");
+  state_->settings.scene.workspace = params;
+}
+const WorkspaceParams& EstimationCore::getWorkspaceParams() const {
+  return state_->settings.scene.workspace;
+}
 const std::optional<Eigen::Isometry3d>& EstimationCore::getSensorPose() const {
   return state_->settings.sensor_pose;
 }
@@ -230,6 +252,9 @@ const HeightMap& EstimationCore::getHeightMap() const { return state_->results.h
 Eigen::Vector3d EstimationCore::getUsedApproachAxis() const {
   const HeightMap& map = state_->results.height_map;
   return map.empty() ? state_->settings.scene.map.approach : map.frame.approach;
+}
+const ApproachChoice& EstimationCore::getApproachChoice() const {
+  return state_->results.approach;
 }
 const ContainerInfo& EstimationCore::getContainer() const { return state_->results.container; }
 const std::map<std::string, double>& EstimationCore::getStageTimes() const {
@@ -283,7 +308,10 @@ bool EstimationCore::detect(const SceneInput& input,
   detail::EstimationResults& r = state_->results;
   SceneParams scene_params = s.scene;
   scene_params.threads = s.search.threads;
+  // The world's down (base −z, the robot frame's convention) seen from the camera.
+  if (s.sensor_pose) scene_params.down_camera = -(s.sensor_pose->linear().transpose().col(2));
   Scene scene = buildScene(input, scene_params);
+  r.approach = scene.approach;
   r.stage_times["approach"] += scene.times.approach_s;
   r.stage_times["height_map"] += scene.times.height_map_s;
   r.stage_times["container"] += scene.times.container_s;
@@ -293,6 +321,21 @@ bool EstimationCore::detect(const SceneInput& input,
   if (const std::string gaps = sparseMapWarning(r.coverage, s.scene.map.resolution_m);
       !gaps.empty())
     PCL_WARN("[graspability::GraspabilityEstimation::compute] %s.\n", gaps.c_str());
+  if (r.container.workspace_found && r.container.raised_cells == 0) {
+    // An empty bin or table: weak grasps on the support's ripple are no answer.
+    std::ostringstream d;
+    d.setf(std::ios::fixed);
+    d.precision(1);
+    d << "nothing above the support: no cell that may be grasped rises "
+      << s.scene.workspace.min_part_height_m * 1000.0 << " mm above it";
+    if (r.container.intruders > 0)
+      d << " (" << r.container.intruders << " body entering the view from the image border "
+        << "excluded: WorkspaceParams, --workspace none)";
+    r.diagnosis = d.str();
+    PCL_WARN("[graspability::GraspabilityEstimation::compute] No grasp: %s.\n",
+             r.diagnosis.c_str());
+    return true;
+  }
   // Work and memory estimated before any engine or search: refused above the budget
   // (the thread count is lowered to what the memory budget allows).
   const SearchParams search =

@@ -30,6 +30,7 @@ struct ContainerInfo;  // scene/container.h
 struct MapCoverage;    // scene/map_coverage.h
 struct WorkEstimate;   // search/work_estimate.h
 struct SceneInput;     // scene/scene.h
+struct ApproachChoice;  // scene/scene.h
 
 namespace detail {
 struct EstimationState;  // settings, engine cache and results (src/estimation_core.cpp)
@@ -70,7 +71,10 @@ class EstimationCore {
   /// @throws std::invalid_argument if zero or not finite.
   void setApproachAxis(const Eigen::Vector3d& approach);
   Eigen::Vector3d getApproachAxis() const;  ///< unit, camera frame
-  /// Fixed axis (setApproachAxis()) or the support plane's normal found per compute().
+  /// Where the approach axis comes from (default ApproachMode::ByView: the
+  /// support's normal for an oblique view, the world's down with
+  /// setSensorPose(), else setApproachAxis()); getApproachChoice() says which
+  /// was taken and why.
   void setApproachMode(ApproachMode mode);
   /// The mode set by setApproachMode().
   ApproachMode getApproachMode() const;
@@ -136,6 +140,10 @@ class EstimationCore {
   /// or an object mask takes precedence: then no container is labelled.
   void setContainerMode(ContainerMode mode);
   ContainerMode getContainerMode() const;  ///< see setContainerMode()
+  /// The workspace rules (scene/scene_params.h, delimitWorkspace()).
+  /// @throws std::invalid_argument naming the field out of range.
+  void setWorkspaceParams(const WorkspaceParams& params);
+  const WorkspaceParams& getWorkspaceParams() const;  ///< see setWorkspaceParams()
 
   /// Drop grasps whose finger volumes hold input points (default on).
   void setVerifyCollisions(bool verify);
@@ -170,7 +178,9 @@ class EstimationCore {
   /// support plane's normal with ApproachMode::SupportPlane; before any
   /// compute(), getApproachAxis().
   Eigen::Vector3d getUsedApproachAxis() const;
-  /// Support plane and container found by the last compute() (scene/container.h).
+  /// The approach axis the last compute() took and why (scene/scene.h).
+  const ApproachChoice& getApproachChoice() const;
+  /// Support plane, container and workspace found by the last compute() (scene/container.h).
   const ContainerInfo& getContainer() const;
   /// Seconds spent in each stage of the last compute().
   const std::map<std::string, double>& getStageTimes() const;

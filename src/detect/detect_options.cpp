@@ -195,16 +195,32 @@ std::vector<DetectOption> inputOutputOptions() {
   };
 }
 
+/// The named approach modes, in the order of the --approach option's names.
+constexpr std::pair<const char*, ApproachMode> kApproachNames[] = {
+    {"default", ApproachMode::ByView},
+    {"camera", ApproachMode::Fixed},
+    {"auto", ApproachMode::SupportPlane},
+    {"gravity", ApproachMode::Gravity}};
+constexpr const char* kApproachRecords[] = {"by_view", "fixed", "support_plane", "gravity"};
+
 std::vector<DetectOption> sceneOptions() {
   using DV = DetectValues;
   namespace L = limits;
   return {
       Def("--approach", "approach")
-          .object("TEXT", "camera")
-          .named({"camera", "auto"})
-          .help("Approach axis: camera (+z), auto (normal of the dominant plane) or X,Y,Z",
-                "'camera' (+z), 'auto' (normal of the dominant plane) or an (x, y, z) axis")
-          .record("approach_mode", 1.0, {"fixed", "support_plane"}),
+          .object("TEXT", "default")
+          .named({"default", "camera", "auto", "gravity"})
+          .help("Approach axis: 'default' (the support's normal when the view is oblique, more "
+                "than 20 deg from the camera axis; the world's down with --camera-pose; else "
+                "the camera axis; -v and the JSON say which was taken and why), 'camera' (+z), "
+                "'auto' (normal of the dominant plane), 'gravity' (the world's down, needs "
+                "--camera-pose) or X,Y,Z",
+                "'default' (the support's normal for an oblique view, the world's down with "
+                "camera_pose, else +z), 'camera' (+z), 'auto' (normal of the dominant plane), "
+                "'gravity' (the world's down, needs camera_pose) or an (x, y, z) axis")
+          .record("approach_mode", 1.0,
+                  {kApproachRecords[0], kApproachRecords[1], kApproachRecords[2],
+                   kApproachRecords[3]}),
       Def("--unknown", "unknown")
           .choice(
               {kUnknownNames[0], kUnknownNames[1], kUnknownNames[2]},
@@ -236,6 +252,18 @@ std::vector<DetectOption> sceneOptions() {
                 "of a bin's inside)",
                 "'auto' (find the bin, never grasp its walls) or 'none'")
           .record("container_mode"),
+      Def("--workspace", "workspace")
+          .choice(
+              {"auto", "none"}, [](DV& v, const std::string& s) { v.workspace = s == "auto"; },
+              [](const DV& v) { return std::string(v.workspace ? "auto" : "none"); })
+          .help("Workspace: 'auto' grasps only above the support, inside its extent (a bin's "
+                "floor, a table's top), and never a body entering the view from the image "
+                "border and rising towards it (a robot arm, the gripper's own fingers); all of "
+                "it stays an obstacle. 'none' turns it off. --background and --mask take "
+                "precedence. Default auto, none for --heightmap images",
+                "'auto' (grasp above the support only, never bodies entering the view) or "
+                "'none'")
+          .record("workspace_mode"),
       Def("--sensor-origin", "sensor_origin")
           .object("X,Y,Z")
           .help("Sensor position X,Y,Z in the cloud's frame, metres, for the shadow ceiling "
@@ -369,6 +397,21 @@ std::vector<DetectOption> frameOptions() {
 }
 
 }  // namespace
+
+bool approachModeNamed(const std::string& name, ApproachMode& mode) {
+  for (const auto& [text, m] : kApproachNames) {
+    if (name != text) continue;
+    mode = m;
+    return true;
+  }
+  return false;
+}
+
+std::string approachModeRecord(ApproachMode mode) {
+  for (std::size_t i = 0; i < std::size(kApproachNames); ++i)
+    if (kApproachNames[i].second == mode) return kApproachRecords[i];
+  return "fixed";
+}
 
 std::string optionNumber(double v) {
   std::ostringstream os;  // as CLI11 shows a default: precision 6, "%g"

@@ -103,6 +103,13 @@ const DetectOption& detectOption(const std::string& flag_or_keyword);
 /// not apply to `method` (e.g. --bank without an eigen method), or null.
 const DetectOption* firstMisplacedOption(Method method, const std::vector<std::string>& given);
 
+/// The mode of a named --approach / approach= value ("default", "camera",
+/// "auto", "gravity"; camera is ApproachMode::Fixed along +z); false for any
+/// other text (an X,Y,Z axis).
+bool approachModeNamed(const std::string& name, ApproachMode& mode);
+/// The JSON "parameters" record of a mode: "by_view", "fixed", "support_plane", "gravity".
+std::string approachModeRecord(ApproachMode mode);
+
 /// "%g" text of a number, as help texts and messages show ranges and defaults.
 std::string optionNumber(double v);
 

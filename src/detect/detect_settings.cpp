@@ -1,4 +1,7 @@
 #include "detect/detect_settings.h"
+#include "detect/detect_options.h"
+
+#include <graspability/scene/scene.h>
 
 namespace graspability {
 
@@ -29,6 +32,9 @@ void configureEstimation(GraspabilityEstimation<pcl::PointXYZ>& est, const Detec
   ranking.nms_distance_m = s.nms_distance_mm / 1000.0;
   est.setRankingParams(ranking);
   est.setApproachMode(s.approach_mode);
+  WorkspaceParams workspace = est.getWorkspaceParams();
+  workspace.enabled = s.workspace;
+  est.setWorkspaceParams(workspace);
   if (s.approach_mode == ApproachMode::Fixed) est.setApproachAxis(s.approach);
   est.setFillHoles(s.fill_holes);
   EigenEngineOptions eigen_options = s.eigen;
@@ -82,9 +88,12 @@ DetectionRecord describeDetection(const GraspabilityEstimation<pcl::PointXYZ>& e
   r.refine_angle_step_rad = est.getRefineParams().final_angle_step_rad;
   r.unknown_cells = unknownCellsName(est.getUnknownCells());
   r.sensor_view = est.getSensorView() == SensorView::Orthographic ? "orthographic" : "perspective";
-  r.approach_mode = est.getApproachMode() == ApproachMode::SupportPlane ? "support_plane" : "fixed";
+  r.approach_mode = approachModeRecord(est.getApproachMode());
+  r.approach_source = est.getApproachChoice().source;
+  r.approach_reason = est.getApproachChoice().reason;
   r.approach_axis = est.getUsedApproachAxis();
   r.container_mode = est.getContainerMode() == ContainerMode::Auto ? "auto" : "none";
+  r.workspace_mode = est.getWorkspaceParams().enabled ? "auto" : "none";
   r.top_k = est.getRankingParams().top_k;
   const double nms = est.getRankingParams().nms_distance_m;  // <= 0: half the smallest opening
   r.nms_distance_m = nms > 0.0 ? nms : 0.5 * est.getHand().openingMin_m();

@@ -41,12 +41,13 @@ struct DetectSettings {
   double min_contact_mm2 = SearchParams{}.min_contact_area_m2 * 1e6;  ///< --min-contact-mm2
   double min_contact_ratio = SearchParams{}.min_contact_ratio;        ///< --min-contact-ratio
   bool container = true;  ///< --container auto (true) or none (false)
+  bool workspace = true;  ///< --workspace auto (true) or none (false)
   /// How the input was seen: Orthographic for --heightmap images without --sensor-origin.
   SensorView sensor_view = SensorView::Perspective;
   std::optional<Eigen::Vector3d> sensor_origin_m;  ///< --sensor-origin, metres
   int top = RankingParams{}.top_k;                 ///< --top
   double nms_distance_mm = 0.0;  ///< --nms-distance-mm (0 = half the smallest opening)
-  ApproachMode approach_mode = ApproachMode::Fixed;     ///< --approach auto: SupportPlane
+  ApproachMode approach_mode = ApproachMode::ByView;    ///< --approach (approachModeNamed())
   Eigen::Vector3d approach = Eigen::Vector3d(0, 0, 1);  ///< --approach X,Y,Z (camera: 0,0,1)
   int fill_holes = 0;                                   ///< --fill-holes, passes
   /// Eigen methods: fit orders (--fit-order); bank_path, bank.resolution_m and the

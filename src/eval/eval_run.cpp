@@ -86,13 +86,10 @@ const DetectOption* findOption(std::string name) {
 /// Sets one Object option eval accepts (approach, sensor origin, fit order).
 void setObject(DetectValues& v, const DetectOption& option, const FlagValue& value) {
   if (option.keyword == "approach") {
-    if (value.text() == "auto") {
-      v.approach_mode = ApproachMode::SupportPlane;
-    } else if (value.text() == "camera") {
-      v.approach_mode = ApproachMode::Fixed;
+    if (approachModeNamed(value.text(), v.approach_mode)) {
       v.approach = Eigen::Vector3d(0, 0, 1);
     } else {
-      const std::vector<double> a = value.numbers(3, "camera, auto or X,Y,Z");
+      const std::vector<double> a = value.numbers(3, "default, camera, auto, gravity or X,Y,Z");
       v.approach_mode = ApproachMode::Fixed;
       v.approach = Eigen::Vector3d(a[0], a[1], a[2]);
       if (!(v.approach.norm() > 1e-9)) value.fail("a non-zero vector");

@@ -52,6 +52,10 @@ int CaptureResult::hitsAt(int k) const {
   return n;
 }
 
+int CaptureResult::slotsAt(int k) const {
+  return std::max(1, std::min(k, static_cast<int>(grasps.size())));
+}
+
 int CaptureResult::collisions() const {
   return static_cast<int>(
       std::count_if(grasps.begin(), grasps.end(), [](const GraspHit& g) { return g.collides(); }));
@@ -64,6 +68,7 @@ void add(Summary& s, const CaptureResult& r) {
   if (!r.error.empty()) ++s.failed;
   s.hits1 += r.hitsAt(1);
   s.hits5 += r.hitsAt(5);
+  s.slots5 += r.slotsAt(5);
   s.grasps += static_cast<int>(r.grasps.size());
   s.colliding += r.collisions();
   s.detect_s += r.detect_s;

@@ -76,7 +76,10 @@ nlohmann::ordered_json parametersJson(const DetectionRecord& r) {
           {"sensor_view", r.sensor_view},
           {"approach_mode", r.approach_mode},
           {"approach_axis", vec(r.approach_axis)},
+          {"approach_source", r.approach_source},
+          {"approach_reason", r.approach_reason},
           {"container_mode", r.container_mode},
+          {"workspace_mode", r.workspace_mode},
           {"top_k", r.top_k},
           {"nms_distance_m", number(r.nms_distance_m)},
           {"threads", r.threads}};

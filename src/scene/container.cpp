@@ -190,14 +190,11 @@ Quadric fitSupportSurface(const CellSample& cells, const Eigen::Vector3d& n, dou
 
 /// The surface q at every cell's centre (`surface`, CV_32F) and the residuals
 /// (height − surface) of the known cells within `band` of it (`residuals`).
-/// Returns the number of the other known cells more than `below_tolerance_m`
-/// under it.
-int surfaceResiduals(const HeightMap& map, const Quadric& q, double band, double below_tolerance_m,
-                     cv::Mat& surface, std::vector<float>& residuals) {
+void surfaceResiduals(const HeightMap& map, const Quadric& q, double band, cv::Mat& surface,
+                      std::vector<float>& residuals) {
   const int rows = map.rows(), cols = map.cols();
   const double res = map.frame.resolution_m;
   surface.create(rows, cols, CV_32F);
-  int below = 0;
   for (int r = 0; r < rows; ++r) {
     const float* h = map.height_m.ptr<float>(r);
     float* s = surface.ptr<float>(r);
@@ -205,13 +202,9 @@ int surfaceResiduals(const HeightMap& map, const Quadric& q, double band, double
       s[c] = static_cast<float>(quadricHeight(q, (c + 0.5) * res, (r + 0.5) * res));
       if (!std::isfinite(h[c])) continue;
       const float e = h[c] - s[c];
-      if (std::abs(e) <= band)
-        residuals.push_back(e);
-      else if (e < -below_tolerance_m)
-        ++below;
+      if (std::abs(e) <= band) residuals.push_back(e);
     }
   }
-  return below;
 }
 
 /// The support under every cell: under floor cells (at most the ripple above
@@ -268,13 +261,42 @@ cv::Mat floorMask(const HeightMap& map, const cv::Mat& surface, double band) {
   return floor_mask;
 }
 
-/// The container's floor in `floor_mask`: the large 8-connected regions on the
-/// surface that walls enclose, i.e. that do not reach the edge of the map (the
-/// floor around a bin, a table, does). Parts lying across the bin split its
-/// floor into several regions; small islands (a flat part top) are left aside.
-/// Returns the convex hull of those regions' cells (cell indices), empty when
-/// there is no such floor.
-std::vector<cv::Point> enclosedFloorHull(const cv::Mat& floor_mask) {
+/// Convex hull (counter-clockwise) of the cells whose label is flagged in
+/// `keep`: the hull of each row's first and last such cell (the cells between
+/// them lie on the segment joining them). Empty when no cell is kept.
+std::vector<cv::Point> hullOfLabels(const cv::Mat& labels, const std::vector<char>& keep) {
+  std::vector<cv::Point> points;
+  for (int r = 0; r < labels.rows; ++r) {
+    const int* lr = labels.ptr<int>(r);
+    int first = -1, last = -1;
+    for (int c = 0; c < labels.cols; ++c) {
+      if (!keep[static_cast<std::size_t>(lr[c])]) continue;
+      if (first < 0) first = c;
+      last = c;
+    }
+    if (first < 0) continue;
+    points.emplace_back(first, r);
+    if (last != first) points.emplace_back(last, r);
+  }
+  std::vector<cv::Point> hull;
+  if (!points.empty()) cv::convexHull(points, hull, /*clockwise=*/false);
+  return hull;
+}
+
+/// The support's large regions in `floor_mask` (8-connected, at least
+/// max(200, largest / 20) cells: parts lying across a floor split it into
+/// several; small islands such as a flat part top are left aside).
+struct FloorRegions {
+  /// Hull of every large region: the support's extent (a table's top; a bin's
+  /// floor and the floor around the bin).
+  std::vector<cv::Point> extent;
+  /// Hull of the large regions that walls enclose, i.e. that do not reach the
+  /// edge of the map (the floor around a bin, a table, does): the container's
+  /// floor. Empty when there is none.
+  std::vector<cv::Point> enclosed;
+};
+
+FloorRegions floorRegions(const cv::Mat& floor_mask) {
   const int rows = floor_mask.rows, cols = floor_mask.cols;
   cv::Mat labels, stats, centroids;
   const int n_labels =
@@ -282,36 +304,50 @@ std::vector<cv::Point> enclosedFloorHull(const cv::Mat& floor_mask) {
   int largest = 0;
   for (int l = 1; l < n_labels; ++l)
     largest = std::max(largest, stats.at<int>(l, cv::CC_STAT_AREA));
-  if (largest < 50) return {};
-  const int min_area = std::max(200, largest / 20);
-  std::vector<char> is_floor(static_cast<std::size_t>(n_labels), 0);
-  int enclosed_area = 0;
+  FloorRegions regions;
+  if (largest < 50) return regions;
+  const int min_area = std::max(std::min(200, largest), largest / 20);
+  std::vector<char> large(static_cast<std::size_t>(n_labels), 0);
+  std::vector<char> enclosed(static_cast<std::size_t>(n_labels), 0);
+  bool any_enclosed = false;
   for (int l = 1; l < n_labels; ++l) {
     const int x = stats.at<int>(l, cv::CC_STAT_LEFT), y = stats.at<int>(l, cv::CC_STAT_TOP);
     const int w = stats.at<int>(l, cv::CC_STAT_WIDTH), h = stats.at<int>(l, cv::CC_STAT_HEIGHT);
     const bool touches_edge = x == 0 || y == 0 || x + w == cols || y + h == rows;
-    is_floor[l] = !touches_edge && stats.at<int>(l, cv::CC_STAT_AREA) >= min_area;
-    if (is_floor[l]) enclosed_area += stats.at<int>(l, cv::CC_STAT_AREA);
+    large[l] = stats.at<int>(l, cv::CC_STAT_AREA) >= min_area;
+    enclosed[l] = large[l] && !touches_edge && stats.at<int>(l, cv::CC_STAT_AREA) >= 200;
+    any_enclosed = any_enclosed || enclosed[l];
   }
-  if (enclosed_area == 0) return {};  // no floor enclosed by walls: no container
-  // The hull of the floor cells is the hull of each row's first and last one
-  // (the cells between them lie on the segment joining them).
-  std::vector<cv::Point> floor_points;
-  for (int r = 0; r < rows; ++r) {
-    const int* lr = labels.ptr<int>(r);
-    int first = -1, last = -1;
-    for (int c = 0; c < cols; ++c) {
-      if (!is_floor[lr[c]]) continue;
-      if (first < 0) first = c;
-      last = c;
+  regions.extent = hullOfLabels(labels, large);
+  if (any_enclosed) regions.enclosed = hullOfLabels(labels, enclosed);
+  return regions;
+}
+
+/// The known cells inside `interior` and, of them, those more than
+/// `below_tolerance_m` under the surface (outside the band): the support is
+/// the bottom of its own extent (a box top's extent has the floor below it).
+void countBelowInside(const HeightMap& map, const cv::Mat& surface, const cv::Mat& interior,
+                      double band, double below_tolerance_m, int& known, int& below) {
+  known = below = 0;
+  for (int r = 0; r < map.rows(); ++r) {
+    const float* h = map.height_m.ptr<float>(r);
+    const float* s = surface.ptr<float>(r);
+    const std::uint8_t* in = interior.ptr<std::uint8_t>(r);
+    for (int c = 0; c < map.cols(); ++c) {
+      if (!in[c] || !std::isfinite(h[c])) continue;
+      ++known;
+      const float e = h[c] - s[c];
+      if (std::abs(e) > band && e < -below_tolerance_m) ++below;
     }
-    if (first < 0) continue;
-    floor_points.emplace_back(first, r);
-    if (last != first) floor_points.emplace_back(last, r);
   }
-  std::vector<cv::Point> hull;
-  cv::convexHull(floor_points, hull, /*clockwise=*/false);
-  return hull;
+}
+
+/// Continuous cell coordinates of a hull of cell indices (cell (c, r) spans
+/// [c, c+1) × [r, r+1)).
+std::vector<Eigen::Vector2d> cellOutline(const std::vector<cv::Point>& hull) {
+  std::vector<Eigen::Vector2d> out;
+  for (const cv::Point& p : hull) out.emplace_back(p.x + 0.5, p.y + 0.5);
+  return out;
 }
 
 /// Walls: the heights above the surface of the known cells outside the floor
@@ -366,6 +402,13 @@ std::string ContainerInfo::summary() const {
   } else {
     s << "; no container walls";
   }
+  if (workspace_found) {
+    s << "; workspace: " << raised_cells << " cells above the support";
+    if (outside_cells > 0) s << ", " << outside_cells << " beyond its extent excluded";
+    if (intruders > 0)
+      s << ", " << intruders << (intruders == 1 ? " body" : " bodies") << " entering the view ("
+        << intruder_cells << " cells) excluded";
+  }
   return s.str();
 }
 
@@ -400,9 +443,19 @@ ContainerInfo detectSupportAndContainer(HeightMap& map, const ContainerParams& p
   // the floor's ripple (its 95th percentile above the fitted surface).
   cv::Mat surface;
   std::vector<float> residuals;
-  const int below = surfaceResiduals(map, q, band, params.below_tolerance_m, surface, residuals);
-  if (residuals.size() < 50 || static_cast<double>(below) > params.max_below_fraction * known)
-    return info;
+  surfaceResiduals(map, q, band, surface, residuals);
+  if (residuals.size() < 50) return info;
+  // The support is the bottom of its own extent: a box top is not (the floor
+  // lies below it, around it), a tote's floor is (the room seen beyond the
+  // tote lies below it, outside its extent).
+  const FloorRegions regions = floorRegions(floorMask(map, surface, band));
+  if (regions.extent.size() < 3) return info;
+  cv::Mat extent = cv::Mat::zeros(rows, cols, CV_8U);
+  cv::fillConvexPoly(extent, regions.extent, cv::Scalar(255));
+  int known_inside = 0, below_inside = 0;
+  countBelowInside(map, surface, extent, band, params.below_tolerance_m, known_inside,
+                   below_inside);
+  if (static_cast<double>(below_inside) > params.max_below_fraction * known_inside) return info;
   const std::size_t q95 = residuals.size() * 95 / 100;
   std::nth_element(residuals.begin(), residuals.begin() + q95, residuals.end());
   const float ripple = std::max(0.0f, residuals[q95]);
@@ -410,13 +463,14 @@ ContainerInfo detectSupportAndContainer(HeightMap& map, const ContainerParams& p
   info.inlier_fraction = static_cast<double>(residuals.size()) / known;
   info.tilt_rad = tilt;
   info.ripple_m = ripple;
+  info.support_outline_cells = cellOutline(regions.extent);
   map.support_m = supportHeights(map, surface, ripple, band);
   // The mean plane: through the surface at the map centre with gradient (gx, gy).
   info.plane_camera =
       planeInCameraFrame(map.frame, gx, gy, quadricHeight(q, xc, yc) - gx * xc - gy * yc);
 
   // Container: the floor's outline, and walls around it.
-  const std::vector<cv::Point> hull = enclosedFloorHull(floorMask(map, surface, band));
+  const std::vector<cv::Point>& hull = regions.enclosed;
   if (hull.size() < 3) return info;
   cv::Mat interior = cv::Mat::zeros(rows, cols, CV_8U);
   cv::fillConvexPoly(interior, hull, cv::Scalar(255));
@@ -432,8 +486,7 @@ ContainerInfo detectSupportAndContainer(HeightMap& map, const ContainerParams& p
   const std::size_t q90 = wall_heights.size() * 9 / 10;
   std::nth_element(wall_heights.begin(), wall_heights.begin() + q90, wall_heights.end());
   info.wall_height_m = wall_heights[q90];
-  // The outline's corners are cell indices; cell (c, r) spans [c, c+1) × [r, r+1).
-  for (const cv::Point& p : hull) info.floor_outline_cells.emplace_back(p.x + 0.5, p.y + 0.5);
+  info.floor_outline_cells = cellOutline(hull);
   if (label_container) info.container_cells += labelContainer(map, interior);
   return info;
 }

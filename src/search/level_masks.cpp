@@ -90,7 +90,10 @@ GRASPABILITY_SIMD_CLONES void levelMaskRow(const float* o, const unsigned char* 
     // above it (as above the support) if it still grips deep enough.
     const float stop = std::max(deepest, sup[k] + clearance);
     const float unknown_stop = std::max(stop, ceil_row[k] + clearance);
-    const float unknown_c = contact_level - unknown_stop >= grip_bar ? 0.0f : 1.0f;
+    // Beyond the workspace (a container's walls and rim, beyond the support's
+    // extent) no finger enters space the sensor did not see.
+    const bool beyond = (bg[k] == kBackgroundContainer) | (bg[k] == kBackgroundOutside);
+    const float unknown_c = (contact_level - unknown_stop >= grip_bar) & !beyond ? 0.0f : 1.0f;
     const bool known = std::abs(o[k]) <= std::numeric_limits<float>::max();
     c[k] = known ? c[k] : unknown_c;
   }

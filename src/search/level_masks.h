@@ -38,7 +38,9 @@ struct LevelMaskParams {
 /// O_t(x) = [O(x) >= h] ∧ [h − stop >= min grip]. Unknown cells never give
 /// contact; where the map has a shadow ceiling the fingers may stop just above
 /// it too (nothing hidden rises higher), so they collide only when that stop
-/// leaves less than the minimum grip; without a ceiling, per
+/// leaves less than the minimum grip, and always beyond the workspace (cells
+/// labelled kBackgroundContainer or kBackgroundOutside: no finger enters
+/// unseen space beyond a wall or the support's edge); without a ceiling, per
 /// unknown_is_obstacle. Padded as makeLevelMasks() below.
 /// @throws std::invalid_argument as makeLevelMasks() below.
 LevelMasks makeLevelMasks(const HeightMap& map, double level_m, int pad_px,

@@ -8,6 +8,7 @@
 #include <pcl/point_cloud.h>
 #include <pcl/types.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -86,6 +87,30 @@ std::vector<Eigen::Vector3f> usablePoints(const pcl::PointCloud<PointT>& cloud,
   out.reserve(indices ? indices->size() : cloud.size());
   forEachUsablePoint(cloud, indices, caller,
                      [&](const PointT& p) { out.emplace_back(p.x, p.y, p.z); });
+  return out;
+}
+
+/// The usable points of an organized `cloud` along its image border: the
+/// outer `fraction` of its rows and of its columns (at least 2 pixels each;
+/// SceneInput::view_edge_points). Empty for an unorganized cloud or fraction 0.
+template <typename PointT>
+std::vector<Eigen::Vector3f> viewEdgePoints(const pcl::PointCloud<PointT>& cloud, double fraction) {
+  std::vector<Eigen::Vector3f> out;
+  const long w = static_cast<long>(cloud.width), h = static_cast<long>(cloud.height);
+  if (!(fraction > 0.0) || h < 2 || w < 2 || static_cast<std::size_t>(w * h) != cloud.size())
+    return out;
+  const auto band = [fraction](long n) {
+    return std::max(2L, static_cast<long>(std::lround(fraction * static_cast<double>(n))));
+  };
+  const long band_c = band(w), band_r = band(h);
+  for (long r = 0; r < h; ++r) {
+    const bool edge_row = r < band_r || r >= h - band_r;
+    for (long c = 0; c < w; ++c) {
+      if (!edge_row && c >= band_c && c < w - band_c) c = w - band_c;  // skip the inside
+      const PointT& p = cloud[static_cast<std::size_t>(r * w + c)];
+      if (usablePoint(p)) out.emplace_back(p.x, p.y, p.z);
+    }
+  }
   return out;
 }
 

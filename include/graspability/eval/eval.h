@@ -124,8 +124,14 @@ struct CaptureResult {
   std::string error;             ///< non-empty: the capture failed (message)
   /// Grasps among the first `k` that are on a part.
   int hitsAt(int k) const;
-  /// hitsAt(k) / k: grasps missing from the first k count as misses (no grasp: 0).
-  double precisionAt(int k) const { return k > 0 ? static_cast<double>(hitsAt(k)) / k : 0.0; }
+  /// The grasps precision@k is taken over: the first k returned, and at least
+  /// one (a capture without a grasp counts as one miss).
+  int slotsAt(int k) const;
+  /// hitsAt(k) / slotsAt(k): the fraction of the first k grasps that are on a
+  /// part (no grasp: 0).
+  double precisionAt(int k) const {
+    return k > 0 ? static_cast<double>(hitsAt(k)) / slotsAt(k) : 0.0;
+  }
   int collisions() const;  ///< returned grasps with a point in a finger volume
 };
 
@@ -136,13 +142,14 @@ struct Summary {
   int failed = 0;  ///< captures with an error (they count as no grasp)
   int hits1 = 0;   ///< sum of hitsAt(1)
   int hits5 = 0;   ///< sum of hitsAt(5)
+  int slots5 = 0;  ///< sum of slotsAt(5)
   int grasps = 0;  ///< returned grasps, all checked
   int colliding = 0;
   double detect_s = 0;  ///< sum of the detection times
   double total_s = 0;   ///< sum of the capture times
   double precision1() const { return captures > 0 ? static_cast<double>(hits1) / captures : 0.0; }
   double precision5() const {
-    return captures > 0 ? static_cast<double>(hits5) / (5.0 * captures) : 0.0;
+    return slots5 > 0 ? static_cast<double>(hits5) / slots5 : 0.0;
   }
 };
 

@@ -215,9 +215,13 @@ struct DetectionRecord {
   double min_contact_area_m2 = 0, min_contact_ratio = 0, min_score = 0;
   std::string unknown_cells;  ///< "shadow_ceiling", "obstacle" or "free"
   std::string sensor_view;    ///< "perspective" or "orthographic"
-  std::string approach_mode;  ///< "fixed" or "support_plane"
+  std::string approach_mode;  ///< "by_view", "fixed", "support_plane" or "gravity"
   Eigen::Vector3d approach_axis = Eigen::Vector3d::UnitZ();  ///< the axis used (cloud frame)
-  std::string container_mode;                                ///< "auto" or "none"
+  /// The axis taken (ApproachChoice::source): "fixed", "camera",
+  /// "support_normal" or "gravity", and why (ApproachChoice::reason).
+  std::string approach_source, approach_reason;
+  std::string container_mode;  ///< "auto" or "none"
+  std::string workspace_mode;  ///< "auto" or "none"
   int top_k = 0;
   double nms_distance_m = 0;
   int threads = 0;  ///< worker threads used

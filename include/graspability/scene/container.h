@@ -31,6 +31,18 @@ struct ContainerInfo {
   int wall_cells = 0;        ///< known cells outside the floor, above it by min_wall_height_m
   double wall_height_m = 0;  ///< 90th percentile height of the wall cells above the floor, metres
   int container_cells = 0;   ///< cells labelled kBackgroundContainer
+  /// Outline of the support's extent (the convex hull of its large connected
+  /// regions: a bin's floor with the floor around it, a table's top) in cell
+  /// coordinates (col, row), convex, counter-clockwise. Valid when support_found.
+  std::vector<Eigen::Vector2d> support_outline_cells;
+  // The workspace (delimitWorkspace(), workspace.h).
+  bool workspace_found = false;  ///< the workspace was delimited
+  int outside_cells = 0;   ///< cells labelled kBackgroundOutside (beyond the support's extent)
+  int intruders = 0;       ///< bodies entering the view from the image border
+  int intruder_cells = 0;  ///< cells labelled kBackgroundIntruder
+  /// Cells that may hold contact and rise WorkspaceParams::min_part_height_m
+  /// above the support: 0 means nothing lies on the support (an empty bin).
+  int raised_cells = 0;
   std::string summary() const;  ///< one line for logs
 };
 

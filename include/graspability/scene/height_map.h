@@ -52,8 +52,10 @@ struct HeightMap {
   cv::Mat height_m;
   /// CV_8U rows × cols or empty: non-zero where the cell is not a grasp target:
   /// it matches the empty-bin background capture (kBackgroundCapture), belongs
-  /// to a detected container's walls or rim (kBackgroundContainer), or lies
-  /// outside a user's object mask (kBackgroundMask). Such cells are obstacles
+  /// to a detected container's walls or rim (kBackgroundContainer), lies
+  /// outside a user's object mask (kBackgroundMask), beyond the support's
+  /// extent (kBackgroundOutside) or on a body entering the view from the image
+  /// border (kBackgroundIntruder). Such cells are obstacles
   /// for collision (by their height), never contact.
   cv::Mat background;
   /// CV_32F rows × cols or empty: for unknown cells, the highest height
@@ -83,12 +85,15 @@ struct HeightMap {
 constexpr unsigned char kBackgroundCapture = 255;    ///< at or below the empty-bin capture
 constexpr unsigned char kBackgroundContainer = 128;  ///< wall or rim of a detected container
 constexpr unsigned char kBackgroundMask = 64;        ///< outside the user's object mask
+constexpr unsigned char kBackgroundOutside = 96;     ///< beyond the support's extent (workspace)
+constexpr unsigned char kBackgroundIntruder = 32;    ///< a body entering the view (workspace)
 
 /// Whether a grasp centre may lie on a cell of this HeightMap::background
-/// label: not on a container's walls or rim, not outside the object mask
-/// (cells of the empty-bin capture may hold centres).
+/// label: unlabelled cells and those of the empty-bin capture (never on a
+/// container's walls or rim, off the object mask, outside the workspace or on
+/// an intruding body).
 inline bool isGraspTarget(unsigned char background_label) {
-  return background_label != kBackgroundContainer && background_label != kBackgroundMask;
+  return background_label == 0 || background_label == kBackgroundCapture;
 }
 
 /// Bounds the unknown cells of `map` by the sensor's lines of sight (the

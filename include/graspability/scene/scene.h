@@ -14,7 +14,9 @@
 
 #include <Eigen/Core>
 
+#include <limits>
 #include <optional>
+#include <string>
 #include <vector>
 
 namespace graspability {
@@ -32,6 +34,25 @@ struct SceneInput {
   std::optional<std::vector<Eigen::Vector3f>> object_points;
   /// Where the sensor was (for the shadow ceiling of a perspective view).
   Eigen::Vector3d sensor_origin_m = Eigen::Vector3d::Zero();
+  /// The usable points seen along the border of the input's image (an
+  /// organized cloud's outer WorkspaceParams::view_edge_fraction of rows and
+  /// columns, detail::viewEdgePoints()): material there that rises towards the
+  /// sensor entered the view from outside (a robot arm, the gripper's own
+  /// fingers) and is never grasped. Empty (unorganized clouds): no such rule.
+  std::vector<Eigen::Vector3f> view_edge_points;
+};
+
+/// Which approach axis buildScene() took, and why.
+struct ApproachChoice {
+  /// Unit axis in the camera frame (HeightMap::frame.approach).
+  Eigen::Vector3d axis = Eigen::Vector3d(0, 0, 1);
+  /// "fixed" (the given axis), "camera" (the given axis, the view is not
+  /// oblique), "support_normal" or "gravity".
+  std::string source = "fixed";
+  std::string reason;  ///< one sentence for logs and the JSON
+  /// Angle between the given axis and the dominant plane's normal, radians;
+  /// NaN when it was not measured.
+  double view_tilt_rad = std::numeric_limits<double>::quiet_NaN();
 };
 
 /// Seconds spent in each step of buildScene().
@@ -47,24 +68,28 @@ struct Scene {
   /// taken), the shadow ceiling of unknown cells and the labels of cells that
   /// may not hold a grasp (background, off the mask, container walls and rim).
   HeightMap map;
-  ContainerInfo container;  ///< the support plane and container found
+  ApproachChoice approach;  ///< the axis taken and why
+  ContainerInfo container;  ///< the support plane, container and workspace found
   MapCoverage coverage;     ///< known cells and one-cell gaps of `map`
   SceneTimes times;         ///< per-step seconds
 };
 
 /// @brief Builds the scene of one capture.
 ///
-/// In order: the approach axis (params.map.approach, or the normal of the
-/// dominant plane of `input.points` with ApproachMode::SupportPlane); the
+/// In order: the approach axis (ApproachMode: params.map.approach, the normal
+/// of the dominant plane of `input.points`, the world's down, or by the view);
+/// the
 /// height map of `input.points`; the background and object-mask labels; the
 /// unknown cells' ceiling (the shadow ceiling seen from
 /// `input.sensor_origin_m`, or the orthographic one, with
 /// UnknownCells::ShadowCeiling); the support plane (unless
 /// params.detect_support is false) and, with ContainerMode::Auto and neither a
-/// background nor an object mask, the container's walls and rim.
+/// background nor an object mask, the container's walls and rim; then the
+/// workspace (delimitWorkspace(): the support's extent, intruding bodies).
 /// @throws std::invalid_argument for bad parameters or no usable point,
 ///         std::runtime_error when no support plane is found for
-///         ApproachMode::SupportPlane.
+///         ApproachMode::SupportPlane, or ApproachMode::Gravity without
+///         params.down_camera.
 Scene buildScene(const SceneInput& input, const SceneParams& params);
 
 }  // namespace graspability

@@ -8,6 +8,7 @@
 #include <Eigen/Core>
 
 #include <cstddef>
+#include <optional>
 
 namespace graspability {
 
@@ -21,8 +22,14 @@ struct HeightMapParams {
 
 /// Where the approach axis comes from.
 enum class ApproachMode {
-  Fixed,        ///< the axis given by setApproachAxis() (default camera +z)
-  SupportPlane  ///< normal of the dominant plane (RANSAC), pointing away from the camera
+  /// The support's normal when the view is oblique (the dominant plane's normal
+  /// more than SceneParams::oblique_view_rad from the fixed axis), the world's
+  /// down direction when SceneParams::down_camera is set, else the fixed axis.
+  /// Default.
+  ByView,
+  Fixed,         ///< the axis given by setApproachAxis() (default camera +z)
+  SupportPlane,  ///< normal of the dominant plane (RANSAC), pointing away from the camera
+  Gravity        ///< SceneParams::down_camera (the world's down, from the camera pose)
 };
 
 /// What cells without data are for the collision test (never contact).
@@ -58,7 +65,9 @@ struct ContainerParams {
   /// counts as floor when the container is traced, metres.
   double plane_distance_m = 0.012;
   /// A plane is the support only if at most this fraction of the known cells
-  /// lie more than `below_tolerance_m` below it (it is the bottom of the scene).
+  /// inside its extent (ContainerInfo::support_outline_cells) lie more than
+  /// `below_tolerance_m` below it: it is the bottom of what it holds (cells
+  /// beyond its extent, such as the room beyond a tote, may lie lower).
   double max_below_fraction = 0.03;
   double below_tolerance_m = 0.02;  ///< see max_below_fraction, metres
   /// Cells outside the floor that rise at least this much above the plane are
@@ -72,10 +81,33 @@ struct ContainerParams {
   double max_tilt_rad = 1.0471975511965976;  // 60°
 };
 
+/// Parameters of the workspace (delimitWorkspace(), workspace.h): where, above
+/// the support, a grasp may make contact. Lengths in metres.
+struct WorkspaceParams {
+  /// Trace the workspace: the support's extent, and intruding bodies. false:
+  /// every cell the support and container rules leave may be grasped.
+  bool enabled = true;
+  /// Cells at least this high above the support are material on it (parts,
+  /// or an intruding body); lower ones are the support itself, metres.
+  double min_part_height_m = 0.005;
+  /// Neighbouring raised cells belong to one body when their heights differ
+  /// by at most this, metres (a part lying against a taller body is its own).
+  double max_body_step_m = 0.02;
+  /// The band along the image border where a body entering the view is
+  /// seen, as a fraction of the image's width and height (at least 2 pixels).
+  double view_edge_fraction = 0.015;
+};
+
 /// Everything buildScene() needs besides the points.
 struct SceneParams {
   HeightMapParams map;  ///< cell size, fixed approach axis, hole filling, size cap
-  ApproachMode approach_mode = ApproachMode::Fixed;  ///< Fixed: map.approach
+  ApproachMode approach_mode = ApproachMode::ByView;  ///< Fixed: map.approach
+  /// ApproachMode::ByView: a view is oblique, and the support's normal taken,
+  /// when it lies more than this from map.approach, radians.
+  double oblique_view_rad = 0.3490658503988659;  // 20°
+  /// The world's down direction in the camera frame (unit), from a camera
+  /// pose: the approach of ApproachMode::Gravity and of ByView. Unset: none.
+  std::optional<Eigen::Vector3d> down_camera;
   UnknownCells unknown = UnknownCells::ShadowCeiling;
   SensorView view = SensorView::Perspective;
   ContainerMode container = ContainerMode::Auto;
@@ -84,6 +116,7 @@ struct SceneParams {
   /// plain projection, whose lowest known height is the support everywhere.
   bool detect_support = true;
   ContainerParams container_params;
+  WorkspaceParams workspace;  ///< with detect_support: the support's extent, intruding bodies
   /// Cells at or below the background capture plus this (metres) are obstacles, never contact.
   double background_tolerance_m = 0.005;
   int threads = 0;  ///< worker threads of the shadow ceiling; 0 = all hardware threads

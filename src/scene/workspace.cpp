@@ -1,0 +1,168 @@
+/// @file scene/workspace.cpp
+/// @brief delimitWorkspace() (workspace.h): the support's extent and the
+///        bodies that enter the view from the image border.
+
+#include <graspability/scene/workspace.h>
+
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <sstream>
+#include <stdexcept>
+#include <vector>
+
+namespace graspability {
+namespace {
+
+void checkParams(const WorkspaceParams& p) {
+  const auto bad = [](const char* field, double value, const char* rule) {
+    std::ostringstream msg;
+    msg << "graspability::WorkspaceParams::" << field << " = " << value << " is invalid: " << rule;
+    throw std::invalid_argument(msg.str());
+  };
+  if (!(std::isfinite(p.min_part_height_m) && p.min_part_height_m > 0.0))
+    bad("min_part_height_m", p.min_part_height_m, "must be finite and > 0 (metres)");
+  if (!(std::isfinite(p.max_body_step_m) && p.max_body_step_m > 0.0))
+    bad("max_body_step_m", p.max_body_step_m, "must be finite and > 0 (metres)");
+  if (!(std::isfinite(p.view_edge_fraction) && p.view_edge_fraction >= 0.0 &&
+        p.view_edge_fraction < 0.5))
+    bad("view_edge_fraction", p.view_edge_fraction, "must be in [0, 0.5)");
+}
+
+/// Labels kBackgroundOutside the unlabelled cells outside the support's
+/// extent; returns how many.
+int labelOutside(HeightMap& map, const std::vector<Eigen::Vector2d>& outline_cells) {
+  std::vector<cv::Point> hull;
+  for (const Eigen::Vector2d& p : outline_cells)
+    hull.emplace_back(static_cast<int>(std::floor(p.x())), static_cast<int>(std::floor(p.y())));
+  cv::Mat inside = cv::Mat::zeros(map.rows(), map.cols(), CV_8U);
+  cv::fillConvexPoly(inside, hull, cv::Scalar(255));
+  int labelled = 0;
+  for (int r = 0; r < map.rows(); ++r) {
+    const std::uint8_t* in = inside.ptr<std::uint8_t>(r);
+    std::uint8_t* bg = map.background.ptr<std::uint8_t>(r);
+    for (int c = 0; c < map.cols(); ++c) {
+      if (in[c] || bg[c] != 0) continue;
+      bg[c] = kBackgroundOutside;
+      ++labelled;
+    }
+  }
+  return labelled;
+}
+
+/// Cells holding a point of `points`, grown by one cell (the border's points
+/// leave gaps between them in the map).
+cv::Mat edgeCells(const HeightMap& map, const std::vector<Eigen::Vector3f>& points) {
+  cv::Mat edge = cv::Mat::zeros(map.rows(), map.cols(), CV_8U);
+  for (const Eigen::Vector3f& p : points) {
+    const Eigen::Vector2d cell = map.frame.pointToCell(p.cast<double>());
+    const double col = std::floor(cell.x()), row = std::floor(cell.y());
+    if (!(col >= 0 && row >= 0 && col < map.cols() && row < map.rows())) continue;
+    edge.at<std::uint8_t>(static_cast<int>(row), static_cast<int>(col)) = 255;
+  }
+  cv::dilate(edge, edge, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3)));
+  return edge;
+}
+
+/// Heights above the support of the cells that may hold contact and rise at
+/// least `min_height_m` above it; NaN elsewhere.
+cv::Mat raisedHeights(const HeightMap& map, double min_height_m) {
+  cv::Mat raised(map.rows(), map.cols(), CV_32F, cv::Scalar(std::nanf("")));
+  for (int r = 0; r < map.rows(); ++r) {
+    const float* h = map.height_m.ptr<float>(r);
+    const float* s = map.support_m.ptr<float>(r);
+    const std::uint8_t* bg = map.background.ptr<std::uint8_t>(r);
+    float* out = raised.ptr<float>(r);
+    for (int c = 0; c < map.cols(); ++c) {
+      if (!std::isfinite(h[c]) || !isGraspTarget(bg[c])) continue;
+      const float above = h[c] - s[c];
+      if (above >= min_height_m) out[c] = above;
+    }
+  }
+  return raised;
+}
+
+float median(std::vector<float>& v) {
+  const std::size_t mid = v.size() / 2;
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(mid), v.end());
+  return v[mid];
+}
+
+/// One body of raised cells (8-connected, neighbours within `max_step_m`)
+/// from `seed`, whose cells are cleared in `raised` as they are taken.
+std::vector<int> takeBody(cv::Mat& raised, int seed, float max_step_m,
+                          std::vector<float>& heights) {
+  const int rows = raised.rows, cols = raised.cols;
+  float* h = raised.ptr<float>(0);  // continuous (created above)
+  std::vector<int> body{seed};
+  heights.assign(1, h[seed]);
+  h[seed] = std::nanf("");
+  for (std::size_t i = 0; i < body.size(); ++i) {
+    const int r = body[i] / cols, c = body[i] % cols;
+    const float here = heights[i];
+    for (int dr = -1; dr <= 1; ++dr) {
+      for (int dc = -1; dc <= 1; ++dc) {
+        const int rr = r + dr, cc = c + dc;
+        if (rr < 0 || cc < 0 || rr >= rows || cc >= cols) continue;
+        const int k = rr * cols + cc;
+        if (!std::isfinite(h[k]) || std::abs(h[k] - here) > max_step_m) continue;
+        body.push_back(k);
+        heights.push_back(h[k]);
+        h[k] = std::nanf("");
+      }
+    }
+  }
+  return body;
+}
+
+/// Labels kBackgroundIntruder the bodies that reach the view's edge cells and
+/// rise towards them; counts them and the raised cells left.
+void labelIntruders(HeightMap& map, const cv::Mat& edge, const WorkspaceParams& params,
+                    ContainerInfo& info) {
+  cv::Mat raised = raisedHeights(map, params.min_part_height_m);
+  const int cols = map.cols();
+  const std::uint8_t* edge_cells = edge.empty() ? nullptr : edge.ptr<std::uint8_t>(0);
+  std::uint8_t* bg = map.background.ptr<std::uint8_t>(0);
+  std::vector<float> heights, at_edge;
+  for (int seed = 0; seed < map.rows() * cols; ++seed) {
+    if (!std::isfinite(raised.ptr<float>(0)[seed])) continue;
+    const std::vector<int> body =
+        takeBody(raised, seed, static_cast<float>(params.max_body_step_m), heights);
+    at_edge.clear();
+    if (edge_cells) {
+      for (std::size_t i = 0; i < body.size(); ++i)
+        if (edge_cells[body[i]]) at_edge.push_back(heights[i]);
+    }
+    if (getenv("WSDBG") && body.size() > 50) { std::vector<float> hh = heights; std::vector<float> ee = at_edge; fprintf(stderr, "body %zu cells at r%d c%d edge %zu med_edge %.3f med %.3f\n", body.size(), seed / cols, seed % cols, ee.size(), ee.empty() ? 0.f : median(ee), median(hh)); }
+    // Cut by the border while standing up: it goes on beyond the view.
+    if (at_edge.size() < 3 || median(at_edge) < 0.5f * median(heights)) {
+      info.raised_cells += static_cast<int>(body.size());
+      continue;
+    }
+    ++info.intruders;
+    info.intruder_cells += static_cast<int>(body.size());
+    for (const int k : body) bg[k] = kBackgroundIntruder;
+  }
+}
+
+}  // namespace
+
+void delimitWorkspace(HeightMap& map, ContainerInfo& info,
+                      const std::vector<Eigen::Vector3f>& view_edge_points,
+                      const WorkspaceParams& params) {
+  checkParams(params);
+  if (map.empty() || !info.support_found || map.support_m.size() != map.height_m.size()) return;
+  if (map.background.size() != map.height_m.size() || map.background.type() != CV_8U)
+    map.background = cv::Mat::zeros(map.rows(), map.cols(), CV_8U);
+  // Labels are written through row-major pointers over the whole map.
+  if (!map.background.isContinuous()) map.background = map.background.clone();
+  info.workspace_found = true;
+  if (!info.container_found && info.support_outline_cells.size() >= 3)
+    info.outside_cells = labelOutside(map, info.support_outline_cells);
+  const cv::Mat edge = view_edge_points.empty() ? cv::Mat() : edgeCells(map, view_edge_points);
+  labelIntruders(map, edge, params, info);
+}
+
+}  // namespace graspability
