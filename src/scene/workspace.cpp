@@ -117,34 +117,61 @@ std::vector<int> takeBody(cv::Mat& raised, int seed, float max_step_m,
   return body;
 }
 
-/// Labels kBackgroundIntruder the bodies that reach the view's edge cells and
-/// rise towards them; counts them and the raised cells left.
+/// Whether a cell of `body` has an 8-neighbour labelled kBackgroundIntruder.
+bool touchesIntruder(const std::vector<int>& body, const cv::Mat& background) {
+  const int rows = background.rows, cols = background.cols;
+  const std::uint8_t* bg = background.ptr<std::uint8_t>(0);
+  for (const int k : body) {
+    const int r = k / cols, c = k % cols;
+    for (int rr = std::max(0, r - 1); rr <= std::min(rows - 1, r + 1); ++rr)
+      for (int cc = std::max(0, c - 1); cc <= std::min(cols - 1, c + 1); ++cc)
+        if (bg[rr * cols + cc] == kBackgroundIntruder) return true;
+  }
+  return false;
+}
+
+/// Labels kBackgroundIntruder the bodies that reach the view's edge cells
+/// standing up, and the bodies touching those (a fragment of an arm past a
+/// step, material the fingers hold); counts them and the raised cells left.
 void labelIntruders(HeightMap& map, const cv::Mat& edge, const WorkspaceParams& params,
                     ContainerInfo& info) {
   cv::Mat raised = raisedHeights(map, params.min_part_height_m);
   const int cols = map.cols();
   const std::uint8_t* edge_cells = edge.empty() ? nullptr : edge.ptr<std::uint8_t>(0);
   std::uint8_t* bg = map.background.ptr<std::uint8_t>(0);
+  std::vector<std::vector<int>> others;  // bodies not (yet) found to intrude
   std::vector<float> heights, at_edge;
+  const auto intrude = [&](const std::vector<int>& body) {
+    ++info.intruders;
+    info.intruder_cells += static_cast<int>(body.size());
+    for (const int k : body) bg[k] = kBackgroundIntruder;
+  };
   for (int seed = 0; seed < map.rows() * cols; ++seed) {
     if (!std::isfinite(raised.ptr<float>(0)[seed])) continue;
-    const std::vector<int> body =
+    std::vector<int> body =
         takeBody(raised, seed, static_cast<float>(params.max_body_step_m), heights);
     at_edge.clear();
     if (edge_cells) {
       for (std::size_t i = 0; i < body.size(); ++i)
         if (edge_cells[body[i]]) at_edge.push_back(heights[i]);
     }
-    if (getenv("WSDBG") && body.size() > 50) { std::vector<float> hh = heights; std::vector<float> ee = at_edge; fprintf(stderr, "body %zu cells at r%d c%d edge %zu med_edge %.3f med %.3f\n", body.size(), seed / cols, seed % cols, ee.size(), ee.empty() ? 0.f : median(ee), median(hh)); }
     // Cut by the border while standing up: it goes on beyond the view.
-    if (at_edge.size() < 3 || median(at_edge) < 0.5f * median(heights)) {
-      info.raised_cells += static_cast<int>(body.size());
-      continue;
+    if (at_edge.size() >= 3 && median(at_edge) >= 0.5f * median(heights)) {
+      intrude(body);
+    } else {
+      others.push_back(std::move(body));
     }
-    ++info.intruders;
-    info.intruder_cells += static_cast<int>(body.size());
-    for (const int k : body) bg[k] = kBackgroundIntruder;
   }
+  for (bool grew = info.intruders > 0; grew;) {
+    grew = false;
+    for (std::vector<int>& body : others) {
+      if (body.empty() || !touchesIntruder(body, map.background)) continue;
+      intrude(body);
+      body.clear();
+      grew = true;
+    }
+  }
+  for (const std::vector<int>& body : others) info.raised_cells += static_cast<int>(body.size());
 }
 
 }  // namespace
