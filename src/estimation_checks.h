@@ -45,7 +45,7 @@ struct NoGraspReport {
   EvaluationStats search;
   std::size_t candidates = 0;      ///< peaks of the search (after refinement)
   std::size_t dropped_grip = 0;    ///< fingers would not reach the minimum grip depth
-  std::size_t dropped_centre = 0;  ///< centre off the mask / on a container wall
+  std::size_t dropped_centre = 0;  ///< centre off the targets or on unseen space
   int rejected_3d = 0;             ///< removed by the 3D check
   double unknown_fraction = 0;     ///< unknown cells / all cells of the map
   bool fixed_approach = true;      ///< approach given (not the support normal)

@@ -109,7 +109,9 @@ std::string diagnoseNoGrasp(const NoGraspReport& r, const HeightMap& map,
   } else {
     s << r.candidates << " candidates, all rejected: " << r.dropped_grip
       << " whose fingers stop on the support before gripping min_grip_depth, " << r.dropped_centre
-      << " centred off the object mask or on a container wall, " << r.rejected_3d
+      << " centred off the object mask, on a container wall, outside the workspace or on unseen "
+         "space, "
+      << r.rejected_3d
       << " with input points inside the finger volumes (3D check: overhangs or points the height "
          "map hides)";
   }

@@ -30,15 +30,26 @@ bool sameEigenOptions(const EigenEngineOptions& a, const EigenEngineOptions& b) 
          a.fit_order_j == b.fit_order_j && a.fit_order_k == b.fit_order_k;
 }
 
-/// Drops candidates whose centre cell lies outside the object mask or on a
-/// container's walls (labels kBackgroundMask / kBackgroundContainer).
+/// Whether a cell of the 3 × 3 block around (row, col) holds data.
+bool seenAround(const HeightMap& map, int row, int col) {
+  for (int r = std::max(0, row - 1); r <= std::min(map.rows() - 1, row + 1); ++r)
+    for (int c = std::max(0, col - 1); c <= std::min(map.cols() - 1, col + 1); ++c)
+      if (std::isfinite(map.height_m.at<float>(r, c))) return true;
+  return false;
+}
+
+/// Drops candidates whose centre cell is no grasp target (isGraspTarget():
+/// off the object mask, on a container's walls, outside the workspace) or
+/// lies in unseen space (no data in its 3 × 3 block: the fingers would close
+/// on what the sensor did not see, such as the gap between two parts).
 std::size_t dropCentresOffTargets(std::vector<Candidate>& candidates, const HeightMap& map) {
-  if (map.background.empty()) return 0;
   std::size_t kept = 0;
+  const bool labelled = !map.background.empty();
   for (const Candidate& c : candidates) {
     const int col = static_cast<int>(std::floor(c.col)), row = static_cast<int>(std::floor(c.row));
     if (col >= 0 && col < map.cols() && row >= 0 && row < map.rows()) {
-      if (!isGraspTarget(map.background.at<unsigned char>(row, col))) continue;
+      if (labelled && !isGraspTarget(map.background.at<unsigned char>(row, col))) continue;
+      if (!seenAround(map, row, col)) continue;
     }
     candidates[kept++] = c;
   }
