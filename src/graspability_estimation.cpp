@@ -109,8 +109,8 @@ std::string diagnoseNoGrasp(const NoGraspReport& r, const HeightMap& map,
   } else {
     s << r.candidates << " candidates, all rejected: " << r.dropped_grip
       << " whose fingers stop on the support before gripping min_grip_depth, " << r.dropped_centre
-      << " centred off the object mask, on a container wall, outside the workspace or on unseen "
-         "space, "
+      << " centred off the object mask, on a container wall, outside the workspace, on unseen "
+         "space or with contact on one side of the gap only, "
       << r.rejected_3d
       << " with input points inside the finger volumes (3D check: overhangs or points the height "
          "map hides)";

@@ -30,6 +30,56 @@ bool sameEigenOptions(const EigenEngineOptions& a, const EigenEngineOptions& b) 
          a.fit_order_j == b.fit_order_j && a.fit_order_k == b.fit_order_k;
 }
 
+/// Whether the contact between the two fingers of a parallel hand lies on both
+/// sides of its centre: the cells of the gap (the contact polygon's bounding
+/// box, closing along the hand's x) that may hold contact and reach the level,
+/// at least kMinContactSide of them on each side (cells within one cell of the
+/// centre line count for both). A grasp whose contact hugs one finger pushes
+/// the part into the other instead of pinching it, and is centred off it.
+constexpr double kMinContactSide = 0.2;
+
+bool contactOnBothSides(const Candidate& cand, const HeightMap& map, const HandModel& hand) {
+  double x_max = 0, y_max = 0;
+  for (const Eigen::Vector2d& p : hand.contactPolygon(cand.state)) {
+    x_max = std::max(x_max, std::abs(p.x()));
+    y_max = std::max(y_max, std::abs(p.y()));
+  }
+  const double res = map.frame.resolution_m;
+  const double cs = std::cos(cand.state.angle_rad), sn = std::sin(cand.state.angle_rad);
+  const int reach = static_cast<int>(std::ceil(std::hypot(x_max, y_max) / res)) + 1;
+  const int c0 = static_cast<int>(std::floor(cand.col)), r0 = static_cast<int>(std::floor(cand.row));
+  const bool labelled = !map.background.empty();
+  const float level = static_cast<float>(cand.level_m);
+  int left = 0, right = 0, total = 0;
+  for (int r = std::max(0, r0 - reach); r <= std::min(map.rows() - 1, r0 + reach); ++r) {
+    const float* h = map.height_m.ptr<float>(r);
+    for (int c = std::max(0, c0 - reach); c <= std::min(map.cols() - 1, c0 + reach); ++c) {
+      if (!(h[c] >= level)) continue;  // also skips unknown (NaN) cells
+      if (labelled && map.background.at<unsigned char>(r, c) != 0) continue;
+      const double dx = (c + 0.5 - cand.col) * res, dy = (r + 0.5 - cand.row) * res;
+      const double x = dx * cs + dy * sn, y = -dx * sn + dy * cs;
+      if (std::abs(x) > x_max || std::abs(y) > y_max) continue;
+      ++total;
+      if (x < res) ++left;
+      if (x > -res) ++right;
+    }
+  }
+  return total > 0 && std::min(left, right) >= kMinContactSide * total;
+}
+
+/// Drops the candidates of a parallel hand whose contact is one-sided
+/// (contactOnBothSides()); other hands close on every side.
+std::size_t dropOneSidedContact(std::vector<Candidate>& candidates, const HeightMap& map,
+                                const HandModel& hand) {
+  if (hand.type() != HandType::Parallel) return 0;
+  std::size_t kept = 0;
+  for (const Candidate& c : candidates)
+    if (contactOnBothSides(c, map, hand)) candidates[kept++] = c;
+  const std::size_t dropped = candidates.size() - kept;
+  candidates.resize(kept);
+  return dropped;
+}
+
 /// Whether a cell of the 3 × 3 block around (row, col) holds data.
 bool seenAround(const HeightMap& map, int row, int col) {
   for (int r = std::max(0, row - 1); r <= std::min(map.rows() - 1, row + 1); ++r)
@@ -123,6 +173,7 @@ PipelineResult runPipeline(const HeightMap& map, const HandModel& hand,
   result.dropped_grip =
       assignFingertipInsertion(candidates, map, hand, levelMaskParams(map, hand, params.search));
   result.dropped_centre = dropCentresOffTargets(candidates, map);
+  result.dropped_centre += dropOneSidedContact(candidates, map, hand);
 
   // Ranking with the 3D check.
   result.grasps = detail::rankAndVerify(candidates, map, hand, params.ranking, params.verifier,

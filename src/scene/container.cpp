@@ -296,9 +296,6 @@ struct FloorRegions {
   std::vector<cv::Point> enclosed;
 };
 
-/// The least share of the support's large regions a container's floor holds.
-constexpr double kMinEnclosedShare = 0.3;
-
 FloorRegions floorRegions(const cv::Mat& floor_mask) {
   const int rows = floor_mask.rows, cols = floor_mask.cols;
   cv::Mat labels, stats, centroids;
@@ -312,21 +309,17 @@ FloorRegions floorRegions(const cv::Mat& floor_mask) {
   const int min_area = std::max(std::min(200, largest), largest / 20);
   std::vector<char> large(static_cast<std::size_t>(n_labels), 0);
   std::vector<char> enclosed(static_cast<std::size_t>(n_labels), 0);
-  long long large_area = 0, enclosed_area = 0;
+  bool any_enclosed = false;
   for (int l = 1; l < n_labels; ++l) {
     const int x = stats.at<int>(l, cv::CC_STAT_LEFT), y = stats.at<int>(l, cv::CC_STAT_TOP);
     const int w = stats.at<int>(l, cv::CC_STAT_WIDTH), h = stats.at<int>(l, cv::CC_STAT_HEIGHT);
     const bool touches_edge = x == 0 || y == 0 || x + w == cols || y + h == rows;
     large[l] = stats.at<int>(l, cv::CC_STAT_AREA) >= min_area;
     enclosed[l] = large[l] && !touches_edge && stats.at<int>(l, cv::CC_STAT_AREA) >= 200;
-    if (large[l]) large_area += stats.at<int>(l, cv::CC_STAT_AREA);
-    if (enclosed[l]) enclosed_area += stats.at<int>(l, cv::CC_STAT_AREA);
+    any_enclosed = any_enclosed || enclosed[l];
   }
   regions.extent = hullOfLabels(labels, large);
-  // A container's floor is most of the support; a patch of table that tall
-  // parts enclose (an oblique view of a cluttered table) is not one.
-  if (enclosed_area > 0 && enclosed_area >= kMinEnclosedShare * large_area)
-    regions.enclosed = hullOfLabels(labels, enclosed);
+  if (any_enclosed) regions.enclosed = hullOfLabels(labels, enclosed);
   return regions;
 }
 
