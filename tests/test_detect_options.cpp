@@ -128,7 +128,8 @@ TEST(DetectOptions, JsonParametersRecordTheOptionsAtTheirDefaults) {
   const nlohmann::json& parameters = doc.at("parameters");
   // Keys that record no option of their own (as in tests/python/test_options.py).
   std::set<std::string> expected{"library_version", "angle_step_rad", "levels_searched",
-                                 "min_score",       "sensor_view",    "approach_axis"};
+                                 "min_score",       "sensor_view",    "approach_axis",
+                                 "approach_source", "approach_reason"};
   for (const gr::DetectOption& o : gr::detectOptions()) {
     if (o.record_key.empty()) continue;
     expected.insert(o.record_key);

@@ -77,9 +77,9 @@ TEST(Diagnostics, UnknownCellsAsObstaclesSayEveryPlaceCollides) {
 TEST(Diagnostics, EmptyBinHasNothingToGrasp) {
   const Cloud::Ptr cloud = gr::renderScene(gr::makeNamedScene("bin-empty", 103), 103);
   const std::string why = diagnose(cloud, gr::defaultParallelHand());
-  // The floor is below every level that still grips; the walls are excluded.
+  // Nothing rises above the floor; the walls are excluded.
   EXPECT_FALSE(why.empty());
-  EXPECT_TRUE(why.find("no level") != std::string::npos) << why;
+  EXPECT_TRUE(why.find("nothing above the support") != std::string::npos) << why;
 }
 
 TEST(Diagnostics, HandFileInMetresIsRefused) {

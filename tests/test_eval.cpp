@@ -101,7 +101,7 @@ gr::Grasp graspAt(const Eigen::Vector3d& p, int rank) {
 
 // Grasps on the box, on the floor, behind the camera and off the image: only
 // those whose fingertip midpoint projects onto the box count, and the
-// precisions follow (grasps missing from the first k are misses).
+// precisions follow (over the first k grasps returned; none returned: one miss).
 TEST(EvalHits, CountsOnlyGraspsOnTheMask) {
   const BoxScene box;
   ASSERT_GT(cv::countNonZero(box.truth), 100);
@@ -135,10 +135,12 @@ TEST(EvalHits, CountsOnlyGraspsOnTheMask) {
   EXPECT_EQ(r.hitsAt(5), 2);
   EXPECT_DOUBLE_EQ(r.precisionAt(1), 1.0);
   EXPECT_DOUBLE_EQ(r.precisionAt(5), 0.4);
-  // Two grasps only: the three missing from the top 5 are misses.
+  // Two grasps only: precision@5 is over those two.
   r.grasps.resize(2);
-  EXPECT_DOUBLE_EQ(r.precisionAt(5), 0.2);
+  EXPECT_EQ(r.slotsAt(5), 2);
+  EXPECT_DOUBLE_EQ(r.precisionAt(5), 0.5);
   r.grasps.clear();
+  EXPECT_EQ(r.slotsAt(1), 1);
   EXPECT_DOUBLE_EQ(r.precisionAt(1), 0.0);
 
   // No projection model: every grasp is a miss.
@@ -146,7 +148,7 @@ TEST(EvalHits, CountsOnlyGraspsOnTheMask) {
 }
 
 // Summaries: per family in order of appearance, then all; precision@5 over
-// five slots per capture; collisions counted from the finger points.
+// the first five grasps of each capture; collisions counted from the finger points.
 TEST(EvalHits, SummariesAddUpPerFamily) {
   auto result = [](const std::string& family, std::vector<bool> on, int colliding) {
     ev::CaptureResult r;
@@ -175,7 +177,7 @@ TEST(EvalHits, SummariesAddUpPerFamily) {
   EXPECT_DOUBLE_EQ(s[0].precision5(), 4.0 / 10.0);
   EXPECT_EQ(s[1].group, "b");
   EXPECT_EQ(s[1].colliding, 1);
-  EXPECT_DOUBLE_EQ(s[1].precision5(), 1.0 / 5.0);
+  EXPECT_DOUBLE_EQ(s[1].precision5(), 1.0 / 2.0);
   EXPECT_EQ(s[2].group, "all");
   EXPECT_EQ(s[2].captures, 3);
   EXPECT_EQ(s[2].grasps, 13);

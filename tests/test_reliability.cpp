@@ -531,7 +531,10 @@ TEST_F(Reliability, CliRefusesRunawaySearchesWithTheEstimate) {
     std::ofstream out(wide);
     out << "VERSION .7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 401\nHEIGHT 1\n"
            "VIEWPOINT 0 0 0 1 0 0 0\nPOINTS 401\nDATA ascii\n";
-    for (int i = 0; i < 400; ++i) out << (i % 20) * 0.005 << " " << (i / 20) * 0.005 << " 0.8\n";
+    for (int i = 0; i < 400; ++i) {  // a floor with a 30 mm part in its middle
+      const bool part = i % 20 >= 8 && i % 20 < 12 && i / 20 >= 8 && i / 20 < 12;
+      out << (i % 20) * 0.005 << " " << (i / 20) * 0.005 << " " << (part ? 0.77 : 0.8) << "\n";
+    }
     out << "13.9 13.9 0.8\n";
   }
   const Result w = run("detect " + wide + " -v");

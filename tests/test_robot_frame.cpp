@@ -4,6 +4,7 @@
 // checked against the capture's points.
 #include <graspability/graspability_estimation.h>
 #include <graspability/io/io.h>
+#include <graspability/scene/scene.h>
 
 #include <gtest/gtest.h>
 #include <pcl/point_types.h>
@@ -137,6 +138,16 @@ TEST(RobotFrame, ArcToteGraspsComeOutInTheBaseFrameInsideTheTote) {
   ranking.top_k = 3;
   est.setRankingParams(ranking);
   std::vector<gr::Grasp> camera_grasps, base_grasps;
+  // With the pose the approach is the world's down; the camera-frame grasps
+  // are searched along that same axis, given.
+  est.setSensorPose(pose);
+  ASSERT_TRUE(est.compute(base_grasps));
+  EXPECT_EQ(est.getApproachChoice().source, "gravity");
+  const Eigen::Vector3d down = est.getApproachChoice().axis;
+  EXPECT_LT((pose.linear() * down - Eigen::Vector3d(0, 0, -1)).norm(), 1e-9);
+  est.clearSensorPose();
+  est.setApproachMode(gr::ApproachMode::Fixed);
+  est.setApproachAxis(down);
   ASSERT_TRUE(est.compute(camera_grasps));
   ASSERT_FALSE(camera_grasps.empty()) << est.getDiagnosis();
   // Each camera-frame grasp is collision-free against the capture's points,
@@ -146,8 +157,6 @@ TEST(RobotFrame, ArcToteGraspsComeOutInTheBaseFrameInsideTheTote) {
     EXPECT_EQ(check.finger_points, 0) << "rank " << g.rank;
     EXPECT_GT(check.gap_points, 0) << "rank " << g.rank;
   }
-  est.setSensorPose(pose);
-  ASSERT_TRUE(est.compute(base_grasps));
   ASSERT_EQ(base_grasps.size(), camera_grasps.size());
   const Eigen::Matrix4d m = pose.matrix();
   for (std::size_t k = 0; k < base_grasps.size(); ++k) {

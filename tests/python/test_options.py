@@ -23,7 +23,7 @@ CLI_ONLY = {"--help", "--hand", "--json", "--camera-image", "--ply", "--image", 
 # Keys of "parameters" that record no option of their own: the library's version, a
 # second unit of an option, and what the search derived (levels, view, axis used).
 DERIVED_KEYS = {"library_version", "angle_step_rad", "levels_searched", "min_score",
-                "sensor_view", "approach_axis"}
+                "sensor_view", "approach_axis", "approach_source", "approach_reason"}
 
 
 def cli_help_options():

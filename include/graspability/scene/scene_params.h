@@ -89,7 +89,7 @@ struct WorkspaceParams {
   bool enabled = true;
   /// Cells at least this high above the support are material on it (parts,
   /// or an intruding body); lower ones are the support itself, metres.
-  double min_part_height_m = 0.005;
+  double min_part_height_m = 0.003;
   /// Neighbouring raised cells belong to one body when their heights differ
   /// by at most this, metres (a part lying against a taller body is its own).
   double max_body_step_m = 0.02;
