@@ -98,6 +98,7 @@ set(GRASPABILITY_CORE_SOURCES
   src/detail/thread_pool.cpp
   src/hand/hand_model.cpp
   src/hand/hand_yaml.cpp
+  src/hand/hand_lookup.cpp
   src/templates/template_bank.cpp
   src/eigen/eigen_bank.cpp
   src/eigen/eigenfunction.cpp
@@ -159,6 +160,13 @@ if(BUILD_SHARED_LIBS)
   set_property(TARGET graspability APPEND PROPERTY LINK_DEPENDS
     "${CMAKE_CURRENT_SOURCE_DIR}/cmake/graspability_core.map")
 endif()
+# Hands by name (hand/hand_lookup.h): the shipped hands' folder relative to the
+# installed library, and the source tree's hands/ for the build tree.
+file(RELATIVE_PATH _graspability_lib_to_hands "/${CMAKE_INSTALL_LIBDIR}"
+     "/${CMAKE_INSTALL_DATADIR}/graspability/hands")
+set_source_files_properties(src/hand/hand_lookup.cpp PROPERTIES COMPILE_DEFINITIONS
+  "GRASPABILITY_LIB_TO_HANDS_DIR=\"${_graspability_lib_to_hands}\";GRASPABILITY_SOURCE_HANDS_DIR=\"${CMAKE_CURRENT_SOURCE_DIR}/hands\"")
+target_link_libraries(graspability PRIVATE ${CMAKE_DL_LIBS})
 if(GRASPABILITY_WITH_BLIS)
   target_include_directories(graspability SYSTEM PRIVATE ${GRASPABILITY_BLIS_INCLUDE_DIR})
   target_link_libraries(graspability PRIVATE ${GRASPABILITY_BLIS_LIBRARY})
@@ -262,9 +270,6 @@ if(GRASPABILITY_BUILD_APPS)
   target_include_directories(graspability_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
   target_compile_options(graspability_cli PRIVATE ${GRASPABILITY_WARNINGS})
   # `graspability --version` prints GRASPABILITY_VERSION of the generated graspability/version.h.
-  target_compile_definitions(graspability_cli PRIVATE
-    # `--hand NAME` of a build-tree binary (the installed one finds share/graspability/hands first).
-    GRASPABILITY_SOURCE_HANDS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/hands")
   target_link_libraries(graspability_cli PRIVATE graspability_io graspability_bench graspability_synthetic
     graspability_detect_settings graspability_eval CLI11::CLI11 nlohmann_json::nlohmann_json)
   graspability_add_sanitizer_defaults(graspability_cli)

@@ -23,7 +23,8 @@ struct GlobalOptions {
 /// `--hand` values: a hand YAML file, or the name of a shipped hand
 /// ("parallel_wide", "parallel_wide.yaml") looked up in the installed
 /// share/graspability/hands (next to the binary's bin/) and, for a build-tree
-/// binary, the source tree's hands/ (hand_lookup.cpp).
+/// binary, the source tree's hands/: loadHandByNameOrFile() of
+/// hand/hand_lookup.h, which the Python module's hand= shares.
 /// @throws std::runtime_error naming the value and the shipped names.
 HandModel loadHandArgument(const std::string& arg);
 

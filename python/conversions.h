@@ -49,7 +49,12 @@ auto loadingFile(const std::string& path, Fn&& load) -> decltype(load()) {
   }
 }
 
-/// `value` as a NumPy array (lists and other sequences converted), else TypeError.
+/// What `v` is, for messages, without its contents: "list of length 1000",
+/// "array of shape (3,) and dtype float64", "str 'abc'", "float 2.5", "dict".
+std::string valueText(const py::handle& v);
+
+/// `value` as a NumPy array (lists and other sequences converted), else
+/// TypeError naming `name`, the value's type and length and NumPy's reason.
 py::array asArray(const py::handle& value, const std::string& name);
 
 /// `a` as a C-contiguous array of T, converted only from a numeric dtype
@@ -83,8 +88,14 @@ Cloud::Ptr cloudFromArray(const py::array& points, const std::string& name);
 cv::Mat depthFromArray(const py::array& depth, std::optional<double> depth_scale,
                        const std::string& name);
 
-/// Intrinsics from a 3x3 matrix K, a sequence (fx, fy, cx, cy) or a string
-/// parseIntrinsics() reads (a file: gqcnn .intr JSON, 3x3 text matrix; or "fx,fy,cx,cy").
+/// Intrinsics from a 3x3 matrix K, a sequence (fx, fy, cx, cy), a dict with
+/// fx, fy, cx, cy (width, height optional) or gqcnn's .intr dict (_fx, ...,
+/// _skew 0), an object with attributes fx, fy, cx, cy (autolab's
+/// CameraIntrinsics) or intrinsic_matrix (Open3D's PinholeCameraIntrinsic;
+/// width and height attributes are kept for the image-size check), or a
+/// string parseIntrinsics() reads (a file: gqcnn .intr JSON, 3x3 text
+/// matrix; or "fx,fy,cx,cy"). TypeError for another kind of value, naming it
+/// and the accepted ones; ValueError for bad numbers.
 Intrinsics intrinsicsFrom(const py::handle& k);
 
 /// The back-projected cloud of a depth image (the CLI's loadCloud() for a depth file).

@@ -10,6 +10,7 @@
 // conversions are in conversions.cpp.
 
 #include <graspability/graspability_estimation.h>
+#include <graspability/hand/hand_lookup.h>
 #include <graspability/hand/hand_model.h>
 #include <graspability/io/io.h>
 #include <graspability/method.h>
@@ -21,6 +22,7 @@
 #include "detect/detect_settings.h"
 
 #include "conversions.h"
+#include "graspnet.h"
 #include "options.h"
 
 #include <pcl/point_cloud.h>
@@ -41,6 +43,7 @@
 #include <cstdio>
 #include <functional>
 #include <future>
+#include <limits>
 #include <map>
 #include <optional>
 #include <sstream>
@@ -92,17 +95,22 @@ std::string handRepr(const HandModel& h) {
   return os.str();
 }
 
-/// A Hand argument: a Hand, a hand file name, or None (the default parallel hand).
+/// A Hand argument: a Hand, a hand file, a shipped hand's name (as the CLI's
+/// --hand: hand/hand_lookup.h) or None (the default parallel hand).
 HandModel handFrom(const py::handle& h) {
   if (h.is_none()) return defaultParallelHand();
-  if (py::isinstance<py::str>(h)) {
-    const std::string path = h.cast<std::string>();
-    return loadingFile(path, [&] { return HandModel::fromFile(path); });
+  const py::module_ os = py::module_::import("os");
+  if (py::isinstance<py::str>(h) || py::isinstance(h, os.attr("PathLike"))) {
+    const std::string arg = py::str(os.attr("fspath")(h));
+    return loadingFile(arg, [&] { return loadHandByNameOrFile(arg); });
   }
   try {
     return h.cast<HandModel>();
   } catch (const py::cast_error&) {
-    throw py::type_error("hand= must be a graspability.Hand, a hand file name or None");
+    throw py::type_error(
+        "hand= must be a graspability.Hand, a hand file, a shipped hand's name "
+        "(e.g. 'parallel_wide') or None; got " +
+        py::str(py::type::of(h).attr("__name__")).cast<std::string>());
   }
 }
 
@@ -115,7 +123,56 @@ struct PyGrasp {
   std::vector<Eigen::Vector3d> fingertips_m;
   Eigen::Vector3d tcp_position_m = Eigen::Vector3d::Zero();
   Eigen::Vector3d pregrasp_position_m = Eigen::Vector3d::Zero();
+  /// (u, v) = (column, row) of position_m in the input's image, as the JSON's
+  /// "image_pixel"; none for an input without an image (unorganized points).
+  std::optional<Eigen::Vector2d> image_pixel;
+  HandType hand_type = HandType::Parallel;
+  double finger_breadth_m = 0;  ///< the hand's: GraspNet's "height"
 };
+
+/// The row of to_graspnet(): a GraspNet gripper is a parallel hand.
+std::array<double, kGraspNetRowLength> graspNetRowOf(const PyGrasp& g, int object_id) {
+  if (g.hand_type != HandType::Parallel) {
+    throw py::value_error(
+        "to_graspnet() needs a parallel hand (GraspNet's grasps are two-finger grasps); these "
+        "grasps are of a " +
+        std::string(g.hand_type == HandType::ThreeFinger ? "three_finger" : "polygon") + " hand");
+  }
+  return graspNetRow(g.grasp, g.finger_breadth_m, object_id);
+}
+
+/// The (K, 17) float32 array of to_graspnet().
+py::array_t<float> graspNetArray(const std::vector<PyGrasp>& grasps, int object_id) {
+  py::array_t<float> a(
+      {static_cast<py::ssize_t>(grasps.size()), static_cast<py::ssize_t>(kGraspNetRowLength)});
+  auto m = a.mutable_unchecked<2>();
+  for (std::size_t i = 0; i < grasps.size(); ++i) {
+    const auto row = graspNetRowOf(grasps[i], object_id);
+    for (int j = 0; j < kGraspNetRowLength; ++j) {
+      m(static_cast<py::ssize_t>(i), j) = static_cast<float>(row[static_cast<std::size_t>(j)]);
+    }
+  }
+  return a;
+}
+
+/// (K, 4, 4) of one 4x4 matrix per grasp.
+py::array_t<double> poseArray(const std::vector<PyGrasp>& grasps,
+                              const std::function<Eigen::Matrix4d(const Grasp&)>& pose) {
+  py::array_t<double> a({static_cast<py::ssize_t>(grasps.size()), py::ssize_t{4}, py::ssize_t{4}});
+  auto m = a.mutable_unchecked<3>();
+  for (std::size_t i = 0; i < grasps.size(); ++i) {
+    const Eigen::Matrix4d t = pose(grasps[i].grasp);
+    for (int r = 0; r < 4; ++r)
+      for (int c = 0; c < 4; ++c) m(static_cast<py::ssize_t>(i), r, c) = t(r, c);
+  }
+  return a;
+}
+
+/// Grasp.image_pixel: (u, v) or None.
+py::object imagePixelOf(const PyGrasp& g) {
+  if (!g.image_pixel) return py::none();
+  return py::make_tuple((*g.image_pixel)[0], (*g.image_pixel)[1]);
+}
 
 Eigen::MatrixX3d rowsOf(const std::vector<Eigen::Vector3d>& points) {
   Eigen::MatrixX3d m(static_cast<Eigen::Index>(points.size()), 3);
@@ -270,7 +327,12 @@ Detection run(const Cloud::Ptr& cloud, const HandModel& hand, const Request& r,
   GraspabilityEstimation<pcl::PointXYZ> est;
   est.setInputCloud(cloud);
   est.setHand(hand);
-  configureEstimation(est, r.values);  // std::invalid_argument: ValueError
+  est.setPrintErrors(false);  // a failure is raised below, in the module's terms
+  try {
+    configureEstimation(est, r.values);
+  } catch (const std::invalid_argument& e) {
+    throw py::value_error(pythonTerms(e.what()));
+  }
   if (!r.background.is_none()) est.setBackgroundCloud(background_cloud(r.background));
   Detection out;
   out.hand = hand;
@@ -294,12 +356,7 @@ Detection run(const Cloud::Ptr& cloud, const HandModel& hand, const Request& r,
 
   std::vector<Grasp> grasps;
   const bool ok = computeInterruptibly(est, grasps);
-  if (!ok) {
-    // The library's message names its parameters; their keyword arguments:
-    throw std::runtime_error(
-        "detection failed: " + est.getError() +
-        " (resolution_m is resolution_mm=, SearchParams::threads is threads=)");
-  }
+  if (!ok) throw std::runtime_error("detection failed: " + pythonTerms(est.getError()));
   for (const Grasp& g : grasps) {
     PyGrasp p;
     p.grasp = g;
@@ -307,6 +364,10 @@ Detection run(const Cloud::Ptr& cloud, const HandModel& hand, const Request& r,
     p.tcp_position_m = g.tcpPosition_m(out.frame.tcp_offset_m);
     p.pregrasp_position_m =
         g.pregraspPosition_m(out.frame.tcp_offset_m, out.frame.pregrasp_distance_m);
+    Eigen::Vector2d uv;
+    if (out.frame.image.project(out.frame.to_cloud * g.position_m, uv)) p.image_pixel = uv;
+    p.hand_type = hand.type();
+    p.finger_breadth_m = hand.fingerBreadth_m();
     out.grasps.push_back(std::move(p));
   }
   out.record = describeDetection(est, GRASPABILITY_VERSION);
@@ -419,6 +480,10 @@ void bindGrasp(py::module_& m) {
       .def_property_readonly(
           "pixel", [](const PyGrasp& g) { return Eigen::Vector2d(g.grasp.pixel); },
           "(col, row) height-map cell of the centre")
+      .def_property_readonly("image_pixel", &imagePixelOf,
+                             "(u, v) = (column, row) of position_m in the input's image (depth "
+                             "image or organized points), as the JSON's image_pixel; None "
+                             "without an image (unorganized points)")
       .def_property_readonly(
           "fingertips_m", [](const PyGrasp& g) { return Eigen::MatrixX3d(rowsOf(g.fingertips_m)); },
           "(F, 3) fingertip centres")
@@ -428,16 +493,74 @@ void bindGrasp(py::module_& m) {
       .def_property_readonly(
           "pregrasp_position_m", [](const PyGrasp& g) { return g.pregrasp_position_m; },
           "(3,) pre-grasp point (pregrasp_mm= behind the TCP)")
+      .def(
+          "to_graspnet",
+          [](const PyGrasp& g, int object_id) {
+            const auto row = graspNetRowOf(g, object_id);
+            py::array_t<float> a(static_cast<py::ssize_t>(kGraspNetRowLength));
+            for (int j = 0; j < kGraspNetRowLength; ++j)
+              a.mutable_at(j) = static_cast<float>(row[static_cast<std::size_t>(j)]);
+            return a;
+          },
+          py::arg("object_id") = -1,
+          "(17,) float32 graspnetAPI Grasp array: score, width, height, depth, "
+          "rotation_matrix (9), translation (3), object_id (see Detection.to_graspnet)")
+      .def(
+          "to_graspnet_pose",
+          [](const PyGrasp& g) {
+            graspNetRowOf(g, -1);  // the same hand check as to_graspnet()
+            return graspNetPose(g.grasp);
+          },
+          "(4, 4) GraspNet gripper pose: columns approach, closing, breadth; translation "
+          "at the grasp level (position_m - insertion_depth_m * approach)")
       .def("__repr__", &graspRepr);
+}
+
+/// Detection's poses, image pixels and GraspNet arrays.
+void bindDetectionExports(py::class_<Detection>& c) {
+  c.def_property_readonly(
+       "poses",
+       [](const Detection& d) {
+         return poseArray(d.grasps,
+                          [](const Grasp& g) { return Eigen::Matrix4d(g.pose().matrix()); });
+       },
+       "(K, 4, 4) Grasp.pose of each grasp: rotation (closing, breadth, approach), position_m")
+      .def_property_readonly(
+          "image_pixels",
+          [](const Detection& d) {
+            return d.stack<2>([](const PyGrasp& g) {
+              return g.image_pixel
+                         ? *g.image_pixel
+                         : Eigen::Vector2d::Constant(std::numeric_limits<double>::quiet_NaN());
+            });
+          },
+          "(K, 2) Grasp.image_pixel (u, v) of each grasp; NaN without an image")
+      .def(
+          "to_graspnet",
+          [](const Detection& d, int object_id) { return graspNetArray(d.grasps, object_id); },
+          py::arg("object_id") = -1,
+          "(K, 17) float32 graspnetAPI GraspGroup array (GraspGroup().grasp_group_array = it):\n"
+          "score, width (opening_width_m), height (the hand's finger breadth), depth\n"
+          "(insertion_depth_m), rotation_matrix (9, row-major; columns approach, closing,\n"
+          "breadth: GraspNet's gripper x, y, z), translation (3: position_m -\n"
+          "insertion_depth_m * approach, the grasp level on the approach line), object_id;\n"
+          "metres, in this detection's frame. Parallel hands only (ValueError otherwise).")
+      .def(
+          "to_graspnet_poses",
+          [](const Detection& d) {
+            if (!d.grasps.empty()) graspNetRowOf(d.grasps.front(), -1);  // parallel hands only
+            return poseArray(d.grasps, &graspNetPose);
+          },
+          "(K, 4, 4) GraspNet gripper poses: to_graspnet()'s rotation_matrix and translation");
 }
 
 /// graspability.Detection.
 void bindDetection(py::module_& m) {
-  py::class_<Detection>(m, "Detection",
-                        "Result of detect(): grasps best first, as arrays (one row per grasp) "
-                        "and as Grasp objects (iterate, index, len()).")
-      .def_property_readonly(
-          "grasps", [](const Detection& d) { return d.grasps; }, "list of Grasp")
+  py::class_<Detection> c(m, "Detection",
+                          "Result of detect(): grasps best first, as arrays (one row per grasp) "
+                          "and as Grasp objects (iterate, index, len()).");
+  c.def_property_readonly(
+       "grasps", [](const Detection& d) { return d.grasps; }, "list of Grasp")
       .def_property_readonly(
           "positions",
           [](const Detection& d) {
@@ -540,6 +663,7 @@ void bindDetection(py::module_& m) {
         if (!d.grasps.empty()) s += ", best score " + shortNumber(d.grasps.front().grasp.score);
         return s + ")";
       });
+  bindDetectionExports(c);
 }
 
 /// detect(), detect_depth(), detect_options(), load_pcd(), load_depth().
@@ -547,9 +671,11 @@ void bindFunctions(py::module_& m) {
   const std::string opts = optionsDoc();
   m.def(
       "detect",
-      [](const py::array& points, const py::object& hand, const py::kwargs& kwargs) {
+      [](const py::object& points, const py::object& hand, const py::kwargs& kwargs) {
         const Request r = readOptions(kwargs);
-        const Cloud::Ptr cloud = cloudFromArray(points, "points");
+        // py::object, not py::array: a value NumPy cannot convert is refused by asArray(),
+        // which names its type and length (pybind11's own TypeError prints the whole value).
+        const Cloud::Ptr cloud = cloudFromArray(asArray(points, "points"), "points");
         return run(cloud, handFrom(hand), r, [](const py::handle& bg) {
           return cloudFromArray(asArray(bg, "background"), "background");
         });
@@ -566,11 +692,20 @@ void bindFunctions(py::module_& m) {
           .c_str());
   m.def(
       "detect_depth",
-      [](const py::array& depth, const py::object& k, const py::object& hand,
-         std::optional<double> depth_scale, const py::kwargs& kwargs) {
+      [](const py::object& depth, const py::object& k, const py::object& hand,
+         const py::object& scale, const py::kwargs& kwargs) {
         const Request r = readOptions(kwargs);
+        std::optional<double> depth_scale;
+        if (!scale.is_none()) {
+          if (py::isinstance<py::bool_>(scale) || !py::hasattr(scale, "__float__")) {
+            throw py::type_error("depth_scale= must be a number (metres per unit) or None; got " +
+                                 valueText(scale));
+          }
+          depth_scale = scale.cast<double>();
+        }
         const Intrinsics intrinsics = intrinsicsFrom(k);
-        const Cloud::Ptr cloud = cloudFromDepth(depth, intrinsics, depth_scale, "depth");
+        const Cloud::Ptr cloud =
+            cloudFromDepth(asArray(depth, "depth"), intrinsics, depth_scale, "depth");
         return run(cloud, handFrom(hand), r, [&](const py::handle& bg) {
           return cloudFromDepth(asArray(bg, "background"), intrinsics, depth_scale, "background");
         });

@@ -7,9 +7,11 @@
 #include <pybind11/numpy.h>
 #include <pybind11/stl.h>
 
+#include <cctype>
 #include <cmath>
 #include <functional>
 #include <map>
+#include <regex>
 #include <stdexcept>
 #include <utility>
 #include <vector>
@@ -262,7 +264,77 @@ const char* typeName(OptionType t) {
   return "?";
 }
 
+/// `text` with each match of `re` replaced by `with(match)`.
+std::string replaceEach(const std::string& text, const std::regex& re,
+                        const std::function<std::string(const std::smatch&)>& with) {
+  std::string out;
+  auto from = text.cbegin();
+  for (std::sregex_iterator it(text.cbegin(), text.cend(), re), end; it != end; ++it) {
+    out.append(from, (*it)[0].first);
+    out += with(*it);
+    from = (*it)[0].second;
+  }
+  out.append(from, text.cend());
+  return out;
+}
+
+std::string regexQuoted(const std::string& s) {
+  static const std::regex special(R"([.^$|()\[\]{}*+?\\])");
+  return std::regex_replace(s, special, R"(\$&)");
+}
+
+/// The flag names of an option ("--refine", "!--no-refine" of "--refine,!--no-refine").
+std::vector<std::string> flagNames(const DetectOption& o) {
+  std::vector<std::string> out;
+  std::size_t from = 0;
+  while (from <= o.flag.size()) {
+    const std::size_t comma = o.flag.find(',', from);
+    const std::size_t to = comma == std::string::npos ? o.flag.size() : comma;
+    if (to > from) out.push_back(o.flag.substr(from, to - from));
+    from = to + 1;
+  }
+  return out;
+}
+
+/// `text` with the flags and library names of option `o` as its keyword.
+std::string keywordTerms(const std::string& text, const DetectOption& o) {
+  std::string out = text;
+  for (std::string flag : flagNames(o)) {
+    const bool negated = flag[0] == '!';
+    if (negated) flag.erase(0, 1);
+    // The flag, then its value when the message gives one ("--fill-holes 1", "--approach auto").
+    const std::regex re(regexQuoted(flag) +
+                        R"((?![A-Za-z0-9-])(?: ([-+]?[0-9][0-9.eE+-]*|[a-z][a-z-]*))?)");
+    out = replaceEach(out, re, [&](const std::smatch& m) {
+      if (negated) return o.keyword + "=False" + (m[1].matched ? " " + m[1].str() : "");
+      if (!m[1].matched) return o.keyword + "=";
+      const std::string value = m[1].str();
+      if (std::isdigit(static_cast<unsigned char>(value.back()))) return o.keyword + "=" + value;
+      for (const std::string& c : o.choices) {
+        if (c == value) return o.keyword + "='" + value + "'";
+      }
+      return o.keyword + "= " + value;
+    });
+  }
+  for (const std::string& name : o.library_names) {
+    // "setMaxWork()", "setFillHoles(1)", "SearchParams::threads".
+    const std::regex re(regexQuoted(name) + R"((?![A-Za-z0-9_])(?:\(([^()]*)\))?)");
+    out = replaceEach(out, re, [&](const std::smatch& m) { return o.keyword + "=" + m[1].str(); });
+  }
+  return out;
+}
+
 }  // namespace
+
+std::string pythonTerms(const std::string& message) {
+  std::string out = message;
+  for (const DetectOption* o : keywordOptions()) out = keywordTerms(out, *o);
+  // What the CLI calls the same settings is no help in Python.
+  out = std::regex_replace(out, std::regex(R"( \(CLI: [^()]*\))"), "");
+  // "threads=, threads=" (two library names of one keyword) said once.
+  static const std::regex repeated(R"(\b([a-z_]+=[^\s,/()]*)((, | / )\1(?![^\s,/()]))+)");
+  return std::regex_replace(out, repeated, "$1");
+}
 
 std::string optionsDoc() {
   std::string doc;

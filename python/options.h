@@ -30,6 +30,12 @@ struct Request {
 /// a value of the wrong type, ValueError for a value out of range.
 Request readOptions(const py::kwargs& kwargs);
 
+/// A library message in the module's terms: the flags (--resolution-mm 2) and
+/// library names (HeightMapParams::resolution_m, setMaxWork()) the option
+/// table knows for a keyword option become the keyword (resolution_mm=2,
+/// max_work=), and "(CLI: ...)" asides are dropped.
+std::string pythonTerms(const std::string& message);
+
 /// One line per keyword: "    name=default: help (--flag)".
 std::string optionsDoc();
 

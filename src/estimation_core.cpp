@@ -43,6 +43,7 @@ struct EstimationSettings {
   ProgressCallback progress;
   double max_work = kDefaultMaxWork;
   double max_memory_bytes = kDefaultMaxMemory_bytes;
+  bool print_errors = true;  ///< setPrintErrors()
 };
 
 /// What the last compute() found.
@@ -197,6 +198,9 @@ void EstimationCore::setVerifyCollisions(bool verify) {
 }
 bool EstimationCore::getVerifyCollisions() const { return state_->settings.verify_collisions; }
 
+void EstimationCore::setPrintErrors(bool print) { state_->settings.print_errors = print; }
+bool EstimationCore::getPrintErrors() const { return state_->settings.print_errors; }
+
 void EstimationCore::setProgressCallback(ProgressCallback progress) {
   state_->settings.progress = std::move(progress);
 }
@@ -247,6 +251,7 @@ void EstimationCore::resetResults() { state_->results = detail::EstimationResult
 
 void EstimationCore::fail(const std::string& message) {
   state_->results.error = message;
+  if (!state_->settings.print_errors) return;
   PCL_ERROR("[graspability::GraspabilityEstimation::compute] %s\n", message.c_str());
 }
 

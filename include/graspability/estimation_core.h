@@ -181,6 +181,12 @@ class EstimationCore {
   /// PCL_ERROR (empty after a compute() that returned true). For callers that
   /// report errors themselves (e.g. the Python bindings raise it).
   const std::string& getError() const;
+  /// Whether a failed compute() prints getError() with PCL_ERROR (default
+  /// true). Callers that report getError() themselves turn it off, so that the
+  /// message is said once (the Python bindings raise it as an exception).
+  /// Warnings (PCL_WARN) are printed either way.
+  void setPrintErrors(bool print);
+  bool getPrintErrors() const;
   /// Number of grasps the 3D check removed in the last compute().
   int getRejectedCount() const;
   /// Estimate of the last compute() (zero before the height map was built):

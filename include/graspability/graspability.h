@@ -11,6 +11,7 @@
 #include <graspability/eigen/eigenfunction.h>
 #include <graspability/estimation_core.h>
 #include <graspability/graspability_estimation.h>
+#include <graspability/hand/hand_lookup.h>
 #include <graspability/hand/hand_model.h>
 #include <graspability/scene/height_map.h>
 #include <graspability/scene/container.h>

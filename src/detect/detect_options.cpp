@@ -95,6 +95,10 @@ class Def {
     o_.record_resolved = true;
     return *this;
   }
+  Def& library(std::vector<std::string> names) {
+    o_.library_names = std::move(names);
+    return *this;
+  }
   operator DetectOption() const { return o_; }  // NOLINT(google-explicit-constructor)
 
  private:
@@ -129,7 +133,8 @@ std::vector<DetectOption> searchOptions() {
           .number(&DV::resolution_mm, "mm", scaled(L::kResolution_m, kMm))
           .help("Height-map cell size, mm (with --heightmap: --pixel-mm by default)",
                 "height-map cell size, mm")
-          .record("resolution_m", 1.0 / kMm),
+          .record("resolution_m", 1.0 / kMm)
+          .library({"HeightMapParams::resolution_m", "setResolution"}),
       Def("--width-step-mm", "width_step_mm")
           .number(&DV::width_step_mm, "mm", scaled(L::kWidthStep_m, kMm))
           .help("Opening-width step, mm", "opening-width step of the grid, mm")
@@ -257,7 +262,8 @@ std::vector<DetectOption> sceneOptions() {
       Def("--fill-holes", "fill_holes")
           .integer(&DV::fill_holes, L::kFillHoles_px)
           .help("Fill unknown holes up to ~2*PX cells wide",
-                "fill unknown holes up to ~2*N cells wide"),
+                "fill unknown holes up to ~2*N cells wide")
+          .library({"setFillHoles"}),
       Def("--refine,!--no-refine", "refine")
           .flag(&DV::refine)
           .help("Coarse-to-fine (default on): the grid (--width-step-mm/--angle-step-deg, "
@@ -280,17 +286,20 @@ std::vector<DetectOption> sceneOptions() {
           .integer(&DV::threads, L::kThreads)
           .help("Worker threads (0 = all cores)", "worker threads, 0 = all cores")
           .record("threads")
-          .resolved(),
+          .resolved()
+          .library({"SearchParams::threads", "RefineParams::threads"}),
       Def("--max-work", "max_work")
           .number(&DV::max_work, "", L::kMaxWork)
           .help("Work budget in cell-evaluations (states x levels x padded map cells): a search "
                 "estimated above it is refused before it starts (~1e8 per core-second)",
-                "work budget, cell-evaluations"),
+                "work budget, cell-evaluations")
+          .library({"setMaxWork"}),
       Def("--max-memory-mb", "max_memory_mb")
           .number(&DV::max_memory_mb, "MiB", scaled(L::kMaxMemory_bytes, kMiB))
           .help("Memory budget of the search, MiB: fewer threads are started when they would "
                 "exceed it; a search that does not fit with one thread is refused",
-                "memory budget of the search, MiB"),
+                "memory budget of the search, MiB")
+          .library({"setMaxMemory"}),
   };
 }
 

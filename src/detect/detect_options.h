@@ -72,6 +72,10 @@ struct DetectOption {
   double record_scale = 1.0;
   std::vector<std::string> record_choices;
   bool record_resolved = false;
+  /// The library's names of what the option sets, as its messages name them
+  /// ("HeightMapParams::resolution_m", "setMaxWork"): a surface rewrites them
+  /// into its own terms (the Python module: into the keyword).
+  std::vector<std::string> library_names;
 
   double DetectValues::*number = nullptr;
   int DetectValues::*integer = nullptr;
