@@ -372,7 +372,7 @@ Detection run(const Cloud::Ptr& cloud, const HandModel& hand, const Request& r,
   }
   out.record = describeDetection(est, GRASPABILITY_VERSION);
   out.container = est.getContainer();
-  out.diagnosis = est.getDiagnosis();
+  out.diagnosis = pythonTerms(est.getDiagnosis());
   out.stage_times = est.getStageTimes();
   out.rejected = est.getRejectedCount();
   return out;
@@ -634,7 +634,7 @@ void bindDetection(py::module_& m) {
       .def_property_readonly("frame", [](const Detection& d) { return d.frame.description; })
       .def_property_readonly(
           "diagnosis", [](const Detection& d) { return d.diagnosis; },
-          "why no grasp was found (empty when grasps were found)")
+          "why no grasp was found, in keyword terms (empty when grasps were found)")
       .def_property_readonly(
           "stage_times", [](const Detection& d) { return d.stage_times; }, "seconds per stage")
       .def_property_readonly(

@@ -252,7 +252,8 @@ std::vector<DetectOption> sceneOptions() {
           .help("Contact test: at least this much material (top-view area, mm^2) above the "
                 "grasp level between the fingers; 0 = any contact (the paper's T > 0)",
                 "contact test: material between the fingers, mm^2")
-          .record("min_contact_area_m2", 1.0 / kMm2),
+          .record("min_contact_area_m2", 1.0 / kMm2)
+          .library({"SearchParams::min_contact_area_m2", "min_contact_area_m2"}),
       Def("--min-contact-ratio", "min_contact_ratio")
           .number(&DV::min_contact_ratio, "", L::kMinContactRatio)
           .help("Contact test, optional second bar: the material also fills at least this "

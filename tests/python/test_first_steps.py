@@ -147,6 +147,13 @@ def test_the_budget_error_names_the_keywords(capfd):
     assert "work budget" not in capfd.readouterr().err
 
 
+def test_the_diagnosis_names_the_keywords():
+    result = gr.detect(box_points()[:5], top=1)  # a strip of 5 rows: nothing fills the gap
+    assert len(result) == 0
+    assert "(min_contact_mm2=)" in result.diagnosis, result.diagnosis
+    assert "min_contact_area_m2" not in result.diagnosis
+
+
 # --------------------------------------------------------------------------- image pixels
 
 def test_grasps_carry_the_image_pixel_of_the_json():
