@@ -683,7 +683,8 @@ void bindFunctions(py::module_& m) {
       py::arg("points"), py::arg("hand") = py::none(),
       ("Finds grasps on a point cloud: points is an (N, 3) or organized (H, W, 3) array of\n"
        "x, y, z in metres (float32 or float64; NaN = no point), as load_pcd() returns. hand\n"
-       "is a Hand, a hand file name or None (the default parallel hand). Returns a Detection.\n"
+       "is a Hand, a hand file name, a shipped hand's name as --hand takes it ('parallel_wide')\n"
+       "or None (the default parallel hand). Returns a Detection.\n"
        "Raises ValueError/TypeError for a bad array or option value, RuntimeError (with the\n"
        "library's message) when the detection fails. The GIL is released during the search;\n"
        "Ctrl-C (KeyboardInterrupt) abandons it.\n\n"
@@ -715,9 +716,12 @@ void bindFunctions(py::module_& m) {
       ("Finds grasps on a depth image: depth is (H, W) or (H, W, 1), float metres or integer\n"
        "units of depth_scale (metres per unit, default 0.001 = mm; like --depth-scale it\n"
        "applies to float images only when given); 0, negative and non-finite = no data.\n"
-       "K is a 3x3 matrix, (fx, fy, cx, cy) in pixels, or an intrinsics file / text as\n"
-       "--intrinsics takes (gqcnn .intr JSON, 3x3 text matrix, \"fx,fy,cx,cy\"). The image is\n"
-       "back-projected as the CLI does for a depth file, then searched as detect() does.\n\n"
+       "K is a 3x3 matrix, (fx, fy, cx, cy) in pixels, a dict with fx, fy, cx, cy (optional\n"
+       "width, height) or a gqcnn .intr dict (_fx, ...), an object with attributes fx, fy, cx,\n"
+       "cy (autolab CameraIntrinsics) or intrinsic_matrix (Open3D PinholeCameraIntrinsic), or\n"
+       "an intrinsics file / text as --intrinsics takes (gqcnn .intr JSON, 3x3 text matrix,\n"
+       "\"fx,fy,cx,cy\"). The image is back-projected as the CLI does for a depth file, then\n"
+       "searched as detect() does.\n\n"
        "Options (keyword only; the CLI flag in brackets, same units and defaults):\n" +
        opts)
           .c_str());
