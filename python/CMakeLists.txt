@@ -8,7 +8,7 @@ set(GRASPABILITY_PYTHON_INSTALL_DIR "lib/python3/dist-packages" CACHE STRING
 
 # NO_EXTRAS: no LTO (the libraries are shared anyway) and a faster build.
 pybind11_add_module(graspability_python MODULE NO_EXTRAS graspability_module.cpp conversions.cpp
-                    graspnet.cpp options.cpp)
+                    graspnet.cpp options.cpp results.cpp)
 target_compile_options(graspability_python PRIVATE ${GRASPABILITY_WARNINGS})
 target_include_directories(graspability_python PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(graspability_python PRIVATE graspability_io graspability_detect_settings)

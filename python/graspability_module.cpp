@@ -7,7 +7,8 @@
 // same grasps as the CLI. Options are keyword arguments named and measured
 // like the CLI's flags (--width-step-mm is width_step_mm=, in mm), read from
 // the same option table (options.cpp, detect/detect_options.h); the array
-// conversions are in conversions.cpp.
+// conversions are in conversions.cpp, the Grasp objects and the arrays made
+// of them (poses, image pixels, GraspNet rows) in results.cpp and graspnet.cpp.
 
 #include <graspability/graspability_estimation.h>
 #include <graspability/hand/hand_lookup.h>
@@ -24,6 +25,7 @@
 #include "conversions.h"
 #include "graspnet.h"
 #include "options.h"
+#include "results.h"
 
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
@@ -116,63 +118,6 @@ HandModel handFrom(const py::handle& h) {
 
 // ---------------------------------------------------------------------------
 // Results.
-
-/// One grasp with the values the JSON output holds for it.
-struct PyGrasp {
-  Grasp grasp;
-  std::vector<Eigen::Vector3d> fingertips_m;
-  Eigen::Vector3d tcp_position_m = Eigen::Vector3d::Zero();
-  Eigen::Vector3d pregrasp_position_m = Eigen::Vector3d::Zero();
-  /// (u, v) = (column, row) of position_m in the input's image, as the JSON's
-  /// "image_pixel"; none for an input without an image (unorganized points).
-  std::optional<Eigen::Vector2d> image_pixel;
-  HandType hand_type = HandType::Parallel;
-  double finger_breadth_m = 0;  ///< the hand's: GraspNet's "height"
-};
-
-/// The row of to_graspnet(): a GraspNet gripper is a parallel hand.
-std::array<double, kGraspNetRowLength> graspNetRowOf(const PyGrasp& g, int object_id) {
-  if (g.hand_type != HandType::Parallel) {
-    throw py::value_error(
-        "to_graspnet() needs a parallel hand (GraspNet's grasps are two-finger grasps); these "
-        "grasps are of a " +
-        std::string(g.hand_type == HandType::ThreeFinger ? "three_finger" : "polygon") + " hand");
-  }
-  return graspNetRow(g.grasp, g.finger_breadth_m, object_id);
-}
-
-/// The (K, 17) float32 array of to_graspnet().
-py::array_t<float> graspNetArray(const std::vector<PyGrasp>& grasps, int object_id) {
-  py::array_t<float> a(
-      {static_cast<py::ssize_t>(grasps.size()), static_cast<py::ssize_t>(kGraspNetRowLength)});
-  auto m = a.mutable_unchecked<2>();
-  for (std::size_t i = 0; i < grasps.size(); ++i) {
-    const auto row = graspNetRowOf(grasps[i], object_id);
-    for (int j = 0; j < kGraspNetRowLength; ++j) {
-      m(static_cast<py::ssize_t>(i), j) = static_cast<float>(row[static_cast<std::size_t>(j)]);
-    }
-  }
-  return a;
-}
-
-/// (K, 4, 4) of one 4x4 matrix per grasp.
-py::array_t<double> poseArray(const std::vector<PyGrasp>& grasps,
-                              const std::function<Eigen::Matrix4d(const Grasp&)>& pose) {
-  py::array_t<double> a({static_cast<py::ssize_t>(grasps.size()), py::ssize_t{4}, py::ssize_t{4}});
-  auto m = a.mutable_unchecked<3>();
-  for (std::size_t i = 0; i < grasps.size(); ++i) {
-    const Eigen::Matrix4d t = pose(grasps[i].grasp);
-    for (int r = 0; r < 4; ++r)
-      for (int c = 0; c < 4; ++c) m(static_cast<py::ssize_t>(i), r, c) = t(r, c);
-  }
-  return a;
-}
-
-/// Grasp.image_pixel: (u, v) or None.
-py::object imagePixelOf(const PyGrasp& g) {
-  if (!g.image_pixel) return py::none();
-  return py::make_tuple((*g.image_pixel)[0], (*g.image_pixel)[1]);
-}
 
 Eigen::MatrixX3d rowsOf(const std::vector<Eigen::Vector3d>& points) {
   Eigen::MatrixX3d m(static_cast<Eigen::Index>(points.size()), 3);
@@ -666,6 +611,15 @@ void bindDetection(py::module_& m) {
   bindDetectionExports(c);
 }
 
+/// TypeError for a file name given where an array is expected, naming the loader.
+void refuseFileName(const py::handle& value, const std::string& name, const std::string& loader) {
+  if (py::isinstance<py::str>(value) ||
+      py::isinstance(value, py::module_::import("os").attr("PathLike"))) {
+    throw py::type_error(name + " must be an array, not a file name (" + valueText(value) +
+                         "): " + loader);
+  }
+}
+
 /// detect(), detect_depth(), detect_options(), load_pcd(), load_depth().
 void bindFunctions(py::module_& m) {
   const std::string opts = optionsDoc();
@@ -675,6 +629,7 @@ void bindFunctions(py::module_& m) {
         const Request r = readOptions(kwargs);
         // py::object, not py::array: a value NumPy cannot convert is refused by asArray(),
         // which names its type and length (pybind11's own TypeError prints the whole value).
+        refuseFileName(points, "points", "load_pcd(path) reads a PCD file");
         const Cloud::Ptr cloud = cloudFromArray(asArray(points, "points"), "points");
         return run(cloud, handFrom(hand), r, [](const py::handle& bg) {
           return cloudFromArray(asArray(bg, "background"), "background");
@@ -705,6 +660,7 @@ void bindFunctions(py::module_& m) {
           depth_scale = scale.cast<double>();
         }
         const Intrinsics intrinsics = intrinsicsFrom(k);
+        refuseFileName(depth, "depth", "load_depth(path) reads a depth image file");
         const Cloud::Ptr cloud =
             cloudFromDepth(asArray(depth, "depth"), intrinsics, depth_scale, "depth");
         return run(cloud, handFrom(hand), r, [&](const py::handle& bg) {

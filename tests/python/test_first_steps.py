@@ -117,6 +117,13 @@ def test_a_list_that_is_no_array_is_summarised_not_printed(call):
     assert len(message) < 400, message
 
 
+def test_a_file_name_for_an_array_names_the_loader():
+    with pytest.raises(TypeError, match=r"points must be an array, not a file name .*load_pcd"):
+        gr.detect(str(BOX_PCD))
+    with pytest.raises(TypeError, match=r"depth must be an array, not a file name .*load_depth"):
+        gr.detect_depth(str(PHOXI_DEPTH), str(PHOXI_INTR))
+
+
 def test_a_long_list_as_intrinsics_is_summarised():
     with pytest.raises(TypeError) as error:
         gr.detect_depth(np.ones((4, 4), np.float32), ["a"] * 5000)
