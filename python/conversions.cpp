@@ -44,6 +44,7 @@ py::array asArray(const py::handle& value, const std::string& name) {
   try {
     return py::module_::import("numpy").attr("asarray")(value);
   } catch (py::error_already_set& e) {
+    if (!e.matches(PyExc_ValueError) && !e.matches(PyExc_TypeError)) throw;
     // NumPy's reason (e.g. rows of different lengths), without the value itself.
     std::string reason = py::str(e.value()).cast<std::string>();
     if (reason.size() > 200) reason = reason.substr(0, 200) + "...";
@@ -161,7 +162,11 @@ double intrinsicsNumber(const py::handle& v, const std::string& what) {
   if (py::isinstance<py::bool_>(v) || !py::hasattr(v, "__float__")) {
     throw py::type_error(what + " must be a number (pixels); got " + valueText(v));
   }
-  return v.cast<double>();
+  try {
+    return v.cast<double>();
+  } catch (const py::cast_error&) {  // a __float__ that fails (e.g. an array of 2 numbers)
+    throw py::type_error(what + " must be a number (pixels); got " + valueText(v));
+  }
 }
 
 /// An image size of K (`what`: "K['_width']"), None: unknown (0).

@@ -84,6 +84,8 @@ def test_intrinsics_errors_name_what_was_given_and_what_is_accepted(phoxi):
         gr.detect_depth(depth, {"fx": 500.0, "fy": 500.0, "cx": 250.0})
     with pytest.raises(TypeError, match=r"K\['fx'\] must be a number .*got str 'a'"):
         gr.detect_depth(depth, {"fx": "a", "fy": 500.0, "cx": 250.0, "cy": 190.0})
+    with pytest.raises(TypeError, match=r"K.fx \(SimpleNamespace\) must be a number .*\(2,\)"):
+        gr.detect_depth(depth, SimpleNamespace(fx=np.array([1.0, 2.0]), fy=1.0, cx=1.0, cy=1.0))
     with pytest.raises(ValueError, match="_skew.*only zero skew"):
         gr.detect_depth(depth, dict(intr, _skew=0.5))
     with pytest.raises(TypeError) as error:
