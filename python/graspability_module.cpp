@@ -97,6 +97,13 @@ std::string handRepr(const HandModel& h) {
   return os.str();
 }
 
+/// A hand file or a shipped hand's name (hand/hand_lookup.h): FileNotFoundError
+/// for a missing file or an unknown name, RuntimeError for a bad file.
+HandModel handFromFileOrName(const std::string& arg) {
+  const std::string file = loadingFile(arg, [&] { return resolveHandFile(arg); });
+  return loadingFile(file, [&] { return HandModel::fromFile(file); });
+}
+
 /// A Hand argument: a Hand, a hand file, a shipped hand's name (as the CLI's
 /// --hand: hand/hand_lookup.h) or None (the default parallel hand).
 HandModel handFrom(const py::handle& h) {
@@ -104,7 +111,7 @@ HandModel handFrom(const py::handle& h) {
   const py::module_ os = py::module_::import("os");
   if (py::isinstance<py::str>(h) || py::isinstance(h, os.attr("PathLike"))) {
     const std::string arg = py::str(os.attr("fspath")(h));
-    return loadingFile(arg, [&] { return loadHandByNameOrFile(arg); });
+    return handFromFileOrName(arg);
   }
   try {
     return h.cast<HandModel>();
@@ -329,13 +336,12 @@ void bindHand(py::module_& m) {
                         "A hand model (metres inside). Build it with Hand.from_file(), "
                         "Hand.from_yaml(), Hand.parallel() or Hand.three_finger().")
       .def_static(
-          "from_file",
-          [](const std::string& path) {
-            return loadingFile(path, [&] { return HandModel::fromFile(path); });
-          },
+          "from_file", [](const std::string& path) { return handFromFileOrName(path); },
           py::arg("path"),
-          "Loads a hand YAML file (see README \"Hand files\"). Raises FileNotFoundError for a "
-          "missing file, RuntimeError naming the file and key for a bad one.")
+          "Loads a hand YAML file (see README \"Hand files\") or a shipped hand by its name as "
+          "--hand takes it ('parallel_wide'). Raises FileNotFoundError for a missing file or "
+          "an unknown name (listing the shipped ones), RuntimeError naming the file and key for "
+          "a bad one.")
       .def_static(
           "from_yaml",
           [](const std::string& text, const std::string& name) {

@@ -37,6 +37,13 @@ def test_a_shipped_hand_by_name_is_that_file(name):
     np.testing.assert_array_equal(by_name.positions, by_file.positions)
 
 
+def test_hand_from_file_takes_a_shipped_name_too():
+    assert gr.Hand.from_file("three_finger") == gr.Hand.from_file(
+        str(REPO / "hands" / "three_finger.yaml"))
+    with pytest.raises(FileNotFoundError, match="no shipped hand has that name"):
+        gr.Hand.from_file("no_such_hand")
+
+
 def test_an_unknown_hand_name_says_what_the_cli_says():
     with pytest.raises(FileNotFoundError) as error:
         gr.detect(box_points(), "no_such_hand")
