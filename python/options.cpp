@@ -327,7 +327,18 @@ std::string keywordTerms(const std::string& text, const DetectOption& o) {
 }  // namespace
 
 std::string pythonTerms(const std::string& message) {
+  // C++ advice of library messages that no option stands for, as Python code.
+  static const std::pair<const char*, const char*> kPhrases[] = {
+      {"pcl::transformPointCloud with Eigen::Affine3f(Eigen::Scaling(0.001f))",
+       "points * 0.001 (detect_depth(): depth_scale=)"},
+  };
   std::string out = message;
+  for (const auto& [cpp, python] : kPhrases) {
+    for (std::size_t at = out.find(cpp); at != std::string::npos; at = out.find(cpp, at)) {
+      out.replace(at, std::char_traits<char>::length(cpp), python);
+      at += std::char_traits<char>::length(python);
+    }
+  }
   for (const DetectOption* o : keywordOptions()) out = keywordTerms(out, *o);
   // What the CLI calls the same settings is no help in Python.
   out = std::regex_replace(out, std::regex(R"( \(CLI: [^()]*\))"), "");

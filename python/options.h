@@ -33,7 +33,8 @@ Request readOptions(const py::kwargs& kwargs);
 /// A library message in the module's terms: the flags (--resolution-mm 2) and
 /// library names (HeightMapParams::resolution_m, setMaxWork()) the option
 /// table knows for a keyword option become the keyword (resolution_mm=2,
-/// max_work=), and "(CLI: ...)" asides are dropped.
+/// max_work=), "(CLI: ...)" asides are dropped and the C++ example of the
+/// scale check is given in Python.
 std::string pythonTerms(const std::string& message);
 
 /// One line per keyword: "    name=default: help (--flag)".

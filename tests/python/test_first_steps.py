@@ -148,6 +148,7 @@ def test_a_failed_detection_is_said_once_in_python_terms(capfd):
     message = str(error.value)
     assert message.startswith("detection failed: ") and "millimetres" in message
     assert "resolution_m is" not in message and "SearchParams" not in message
+    assert "pcl::" not in message and "e.g. points * 0.001" in message, message
     assert "millimetres" not in capfd.readouterr().err  # not printed as well
 
 
