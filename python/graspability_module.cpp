@@ -7,9 +7,11 @@
 // same grasps as the CLI. Options are keyword arguments named and measured
 // like the CLI's flags (--width-step-mm is width_step_mm=, in mm), read from
 // the same option table (options.cpp, detect/detect_options.h); the array
-// conversions are in conversions.cpp.
+// conversions are in conversions.cpp, the Grasp objects and the arrays made
+// of them (poses, image pixels, GraspNet rows) in results.cpp and graspnet.cpp.
 
 #include <graspability/graspability_estimation.h>
+#include <graspability/hand/hand_lookup.h>
 #include <graspability/hand/hand_model.h>
 #include <graspability/io/io.h>
 #include <graspability/method.h>
@@ -21,7 +23,9 @@
 #include "detect/detect_settings.h"
 
 #include "conversions.h"
+#include "graspnet.h"
 #include "options.h"
+#include "results.h"
 
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
@@ -41,6 +45,7 @@
 #include <cstdio>
 #include <functional>
 #include <future>
+#include <limits>
 #include <map>
 #include <optional>
 #include <sstream>
@@ -92,30 +97,34 @@ std::string handRepr(const HandModel& h) {
   return os.str();
 }
 
-/// A Hand argument: a Hand, a hand file name, or None (the default parallel hand).
+/// A hand file or a shipped hand's name (hand/hand_lookup.h): FileNotFoundError
+/// for a missing file or an unknown name, RuntimeError for a bad file.
+HandModel handFromFileOrName(const std::string& arg) {
+  const std::string file = loadingFile(arg, [&] { return resolveHandFile(arg); });
+  return loadingFile(file, [&] { return HandModel::fromFile(file); });
+}
+
+/// A Hand argument: a Hand, a hand file, a shipped hand's name (as the CLI's
+/// --hand: hand/hand_lookup.h) or None (the default parallel hand).
 HandModel handFrom(const py::handle& h) {
   if (h.is_none()) return defaultParallelHand();
-  if (py::isinstance<py::str>(h)) {
-    const std::string path = h.cast<std::string>();
-    return loadingFile(path, [&] { return HandModel::fromFile(path); });
+  const py::module_ os = py::module_::import("os");
+  if (py::isinstance<py::str>(h) || py::isinstance(h, os.attr("PathLike"))) {
+    const std::string arg = py::str(os.attr("fspath")(h));
+    return handFromFileOrName(arg);
   }
   try {
     return h.cast<HandModel>();
   } catch (const py::cast_error&) {
-    throw py::type_error("hand= must be a graspability.Hand, a hand file name or None");
+    throw py::type_error(
+        "hand= must be a graspability.Hand, a hand file, a shipped hand's name "
+        "(e.g. 'parallel_wide') or None; got " +
+        py::str(py::type::of(h).attr("__name__")).cast<std::string>());
   }
 }
 
 // ---------------------------------------------------------------------------
 // Results.
-
-/// One grasp with the values the JSON output holds for it.
-struct PyGrasp {
-  Grasp grasp;
-  std::vector<Eigen::Vector3d> fingertips_m;
-  Eigen::Vector3d tcp_position_m = Eigen::Vector3d::Zero();
-  Eigen::Vector3d pregrasp_position_m = Eigen::Vector3d::Zero();
-};
 
 Eigen::MatrixX3d rowsOf(const std::vector<Eigen::Vector3d>& points) {
   Eigen::MatrixX3d m(static_cast<Eigen::Index>(points.size()), 3);
@@ -270,7 +279,12 @@ Detection run(const Cloud::Ptr& cloud, const HandModel& hand, const Request& r,
   GraspabilityEstimation<pcl::PointXYZ> est;
   est.setInputCloud(cloud);
   est.setHand(hand);
-  configureEstimation(est, r.values);  // std::invalid_argument: ValueError
+  est.setPrintErrors(false);  // a failure is raised below, in the module's terms
+  try {
+    configureEstimation(est, r.values);
+  } catch (const std::invalid_argument& e) {
+    throw py::value_error(pythonTerms(e.what()));
+  }
   if (!r.background.is_none()) est.setBackgroundCloud(background_cloud(r.background));
   Detection out;
   out.hand = hand;
@@ -294,12 +308,7 @@ Detection run(const Cloud::Ptr& cloud, const HandModel& hand, const Request& r,
 
   std::vector<Grasp> grasps;
   const bool ok = computeInterruptibly(est, grasps);
-  if (!ok) {
-    // The library's message names its parameters; their keyword arguments:
-    throw std::runtime_error(
-        "detection failed: " + est.getError() +
-        " (resolution_m is resolution_mm=, SearchParams::threads is threads=)");
-  }
+  if (!ok) throw std::runtime_error("detection failed: " + pythonTerms(est.getError()));
   for (const Grasp& g : grasps) {
     PyGrasp p;
     p.grasp = g;
@@ -307,11 +316,15 @@ Detection run(const Cloud::Ptr& cloud, const HandModel& hand, const Request& r,
     p.tcp_position_m = g.tcpPosition_m(out.frame.tcp_offset_m);
     p.pregrasp_position_m =
         g.pregraspPosition_m(out.frame.tcp_offset_m, out.frame.pregrasp_distance_m);
+    Eigen::Vector2d uv;
+    if (out.frame.image.project(out.frame.to_cloud * g.position_m, uv)) p.image_pixel = uv;
+    p.hand_type = hand.type();
+    p.finger_breadth_m = hand.fingerBreadth_m();
     out.grasps.push_back(std::move(p));
   }
   out.record = describeDetection(est, GRASPABILITY_VERSION);
   out.container = est.getContainer();
-  out.diagnosis = est.getDiagnosis();
+  out.diagnosis = pythonTerms(est.getDiagnosis());
   out.stage_times = est.getStageTimes();
   out.rejected = est.getRejectedCount();
   return out;
@@ -323,13 +336,12 @@ void bindHand(py::module_& m) {
                         "A hand model (metres inside). Build it with Hand.from_file(), "
                         "Hand.from_yaml(), Hand.parallel() or Hand.three_finger().")
       .def_static(
-          "from_file",
-          [](const std::string& path) {
-            return loadingFile(path, [&] { return HandModel::fromFile(path); });
-          },
+          "from_file", [](const std::string& path) { return handFromFileOrName(path); },
           py::arg("path"),
-          "Loads a hand YAML file (see README \"Hand files\"). Raises FileNotFoundError for a "
-          "missing file, RuntimeError naming the file and key for a bad one.")
+          "Loads a hand YAML file (see README \"Hand files\") or a shipped hand by its name as "
+          "--hand takes it ('parallel_wide'). Raises FileNotFoundError for a missing file or "
+          "an unknown name (listing the shipped ones), RuntimeError naming the file and key for "
+          "a bad one.")
       .def_static(
           "from_yaml",
           [](const std::string& text, const std::string& name) {
@@ -419,6 +431,10 @@ void bindGrasp(py::module_& m) {
       .def_property_readonly(
           "pixel", [](const PyGrasp& g) { return Eigen::Vector2d(g.grasp.pixel); },
           "(col, row) height-map cell of the centre")
+      .def_property_readonly("image_pixel", &imagePixelOf,
+                             "(u, v) = (column, row) of position_m in the input's image (depth "
+                             "image or organized points), as the JSON's image_pixel; None "
+                             "without an image (unorganized points)")
       .def_property_readonly(
           "fingertips_m", [](const PyGrasp& g) { return Eigen::MatrixX3d(rowsOf(g.fingertips_m)); },
           "(F, 3) fingertip centres")
@@ -428,16 +444,74 @@ void bindGrasp(py::module_& m) {
       .def_property_readonly(
           "pregrasp_position_m", [](const PyGrasp& g) { return g.pregrasp_position_m; },
           "(3,) pre-grasp point (pregrasp_mm= behind the TCP)")
+      .def(
+          "to_graspnet",
+          [](const PyGrasp& g, int object_id) {
+            const auto row = graspNetRowOf(g, object_id);
+            py::array_t<float> a(static_cast<py::ssize_t>(kGraspNetRowLength));
+            for (int j = 0; j < kGraspNetRowLength; ++j)
+              a.mutable_at(j) = static_cast<float>(row[static_cast<std::size_t>(j)]);
+            return a;
+          },
+          py::arg("object_id") = -1,
+          "(17,) float32 graspnetAPI Grasp array: score, width, height, depth, "
+          "rotation_matrix (9), translation (3), object_id (see Detection.to_graspnet)")
+      .def(
+          "to_graspnet_pose",
+          [](const PyGrasp& g) {
+            graspNetRowOf(g, -1);  // the same hand check as to_graspnet()
+            return graspNetPose(g.grasp);
+          },
+          "(4, 4) GraspNet gripper pose: columns approach, closing, breadth; translation "
+          "at the grasp level (position_m - insertion_depth_m * approach)")
       .def("__repr__", &graspRepr);
+}
+
+/// Detection's poses, image pixels and GraspNet arrays.
+void bindDetectionExports(py::class_<Detection>& c) {
+  c.def_property_readonly(
+       "poses",
+       [](const Detection& d) {
+         return poseArray(d.grasps,
+                          [](const Grasp& g) { return Eigen::Matrix4d(g.pose().matrix()); });
+       },
+       "(K, 4, 4) Grasp.pose of each grasp: rotation (closing, breadth, approach), position_m")
+      .def_property_readonly(
+          "image_pixels",
+          [](const Detection& d) {
+            return d.stack<2>([](const PyGrasp& g) {
+              return g.image_pixel
+                         ? *g.image_pixel
+                         : Eigen::Vector2d::Constant(std::numeric_limits<double>::quiet_NaN());
+            });
+          },
+          "(K, 2) Grasp.image_pixel (u, v) of each grasp; NaN without an image")
+      .def(
+          "to_graspnet",
+          [](const Detection& d, int object_id) { return graspNetArray(d.grasps, object_id); },
+          py::arg("object_id") = -1,
+          "(K, 17) float32 graspnetAPI GraspGroup array (GraspGroup().grasp_group_array = it):\n"
+          "score, width (opening_width_m), height (the hand's finger breadth), depth\n"
+          "(insertion_depth_m), rotation_matrix (9, row-major; columns approach, closing,\n"
+          "breadth: GraspNet's gripper x, y, z), translation (3: position_m -\n"
+          "insertion_depth_m * approach, the grasp level on the approach line), object_id;\n"
+          "metres, in this detection's frame. Parallel hands only (ValueError otherwise).")
+      .def(
+          "to_graspnet_poses",
+          [](const Detection& d) {
+            if (!d.grasps.empty()) graspNetRowOf(d.grasps.front(), -1);  // parallel hands only
+            return poseArray(d.grasps, &graspNetPose);
+          },
+          "(K, 4, 4) GraspNet gripper poses: to_graspnet()'s rotation_matrix and translation");
 }
 
 /// graspability.Detection.
 void bindDetection(py::module_& m) {
-  py::class_<Detection>(m, "Detection",
-                        "Result of detect(): grasps best first, as arrays (one row per grasp) "
-                        "and as Grasp objects (iterate, index, len()).")
-      .def_property_readonly(
-          "grasps", [](const Detection& d) { return d.grasps; }, "list of Grasp")
+  py::class_<Detection> c(m, "Detection",
+                          "Result of detect(): grasps best first, as arrays (one row per grasp) "
+                          "and as Grasp objects (iterate, index, len()).");
+  c.def_property_readonly(
+       "grasps", [](const Detection& d) { return d.grasps; }, "list of Grasp")
       .def_property_readonly(
           "positions",
           [](const Detection& d) {
@@ -511,7 +585,7 @@ void bindDetection(py::module_& m) {
       .def_property_readonly("frame", [](const Detection& d) { return d.frame.description; })
       .def_property_readonly(
           "diagnosis", [](const Detection& d) { return d.diagnosis; },
-          "why no grasp was found (empty when grasps were found)")
+          "why no grasp was found, in keyword terms (empty when grasps were found)")
       .def_property_readonly(
           "stage_times", [](const Detection& d) { return d.stage_times; }, "seconds per stage")
       .def_property_readonly(
@@ -540,6 +614,16 @@ void bindDetection(py::module_& m) {
         if (!d.grasps.empty()) s += ", best score " + shortNumber(d.grasps.front().grasp.score);
         return s + ")";
       });
+  bindDetectionExports(c);
+}
+
+/// TypeError for a file name given where an array is expected, naming the loader.
+void refuseFileName(const py::handle& value, const std::string& name, const std::string& loader) {
+  if (py::isinstance<py::str>(value) ||
+      py::isinstance(value, py::module_::import("os").attr("PathLike"))) {
+    throw py::type_error(name + " must be an array, not a file name (" + valueText(value) +
+                         "): " + loader);
+  }
 }
 
 /// detect(), detect_depth(), detect_options(), load_pcd(), load_depth().
@@ -547,9 +631,12 @@ void bindFunctions(py::module_& m) {
   const std::string opts = optionsDoc();
   m.def(
       "detect",
-      [](const py::array& points, const py::object& hand, const py::kwargs& kwargs) {
+      [](const py::object& points, const py::object& hand, const py::kwargs& kwargs) {
         const Request r = readOptions(kwargs);
-        const Cloud::Ptr cloud = cloudFromArray(points, "points");
+        // py::object, not py::array: a value NumPy cannot convert is refused by asArray(),
+        // which names its type and length (pybind11's own TypeError prints the whole value).
+        refuseFileName(points, "points", "load_pcd(path) reads a PCD file");
+        const Cloud::Ptr cloud = cloudFromArray(asArray(points, "points"), "points");
         return run(cloud, handFrom(hand), r, [](const py::handle& bg) {
           return cloudFromArray(asArray(bg, "background"), "background");
         });
@@ -557,7 +644,8 @@ void bindFunctions(py::module_& m) {
       py::arg("points"), py::arg("hand") = py::none(),
       ("Finds grasps on a point cloud: points is an (N, 3) or organized (H, W, 3) array of\n"
        "x, y, z in metres (float32 or float64; NaN = no point), as load_pcd() returns. hand\n"
-       "is a Hand, a hand file name or None (the default parallel hand). Returns a Detection.\n"
+       "is a Hand, a hand file name, a shipped hand's name as --hand takes it ('parallel_wide')\n"
+       "or None (the default parallel hand). Returns a Detection.\n"
        "Raises ValueError/TypeError for a bad array or option value, RuntimeError (with the\n"
        "library's message) when the detection fails. The GIL is released during the search;\n"
        "Ctrl-C (KeyboardInterrupt) abandons it.\n\n"
@@ -566,11 +654,21 @@ void bindFunctions(py::module_& m) {
           .c_str());
   m.def(
       "detect_depth",
-      [](const py::array& depth, const py::object& k, const py::object& hand,
-         std::optional<double> depth_scale, const py::kwargs& kwargs) {
+      [](const py::object& depth, const py::object& k, const py::object& hand,
+         const py::object& scale, const py::kwargs& kwargs) {
         const Request r = readOptions(kwargs);
+        std::optional<double> depth_scale;
+        if (!scale.is_none()) {
+          if (py::isinstance<py::bool_>(scale) || !py::hasattr(scale, "__float__")) {
+            throw py::type_error("depth_scale= must be a number (metres per unit) or None; got " +
+                                 valueText(scale));
+          }
+          depth_scale = scale.cast<double>();
+        }
         const Intrinsics intrinsics = intrinsicsFrom(k);
-        const Cloud::Ptr cloud = cloudFromDepth(depth, intrinsics, depth_scale, "depth");
+        refuseFileName(depth, "depth", "load_depth(path) reads a depth image file");
+        const Cloud::Ptr cloud =
+            cloudFromDepth(asArray(depth, "depth"), intrinsics, depth_scale, "depth");
         return run(cloud, handFrom(hand), r, [&](const py::handle& bg) {
           return cloudFromDepth(asArray(bg, "background"), intrinsics, depth_scale, "background");
         });
@@ -580,9 +678,12 @@ void bindFunctions(py::module_& m) {
       ("Finds grasps on a depth image: depth is (H, W) or (H, W, 1), float metres or integer\n"
        "units of depth_scale (metres per unit, default 0.001 = mm; like --depth-scale it\n"
        "applies to float images only when given); 0, negative and non-finite = no data.\n"
-       "K is a 3x3 matrix, (fx, fy, cx, cy) in pixels, or an intrinsics file / text as\n"
-       "--intrinsics takes (gqcnn .intr JSON, 3x3 text matrix, \"fx,fy,cx,cy\"). The image is\n"
-       "back-projected as the CLI does for a depth file, then searched as detect() does.\n\n"
+       "K is a 3x3 matrix, (fx, fy, cx, cy) in pixels, a dict with fx, fy, cx, cy (optional\n"
+       "width, height) or a gqcnn .intr dict (_fx, ...), an object with attributes fx, fy, cx,\n"
+       "cy (autolab CameraIntrinsics) or intrinsic_matrix (Open3D PinholeCameraIntrinsic), or\n"
+       "an intrinsics file / text as --intrinsics takes (gqcnn .intr JSON, 3x3 text matrix,\n"
+       "\"fx,fy,cx,cy\"). The image is back-projected as the CLI does for a depth file, then\n"
+       "searched as detect() does.\n\n"
        "Options (keyword only; the CLI flag in brackets, same units and defaults):\n" +
        opts)
           .c_str());
