@@ -101,8 +101,8 @@ const std::map<std::string, Reader>& customReaders() {
            r.values.approach = Eigen::Vector3d(0, 0, 1);
            return;
          }
-         const std::vector<double> a =
-             numbers("approach", v, 3, "'default', 'camera', 'auto', 'gravity' or an (x, y, z) axis");
+         const std::vector<double> a = numbers(
+             "approach", v, 3, "'default', 'camera', 'auto', 'gravity' or an (x, y, z) axis");
          const Eigen::Vector3d axis(a[0], a[1], a[2]);
          if (!(axis.norm() > 1e-9)) throw py::value_error("approach= is the zero vector");
          r.values.approach_mode = ApproachMode::Fixed;

@@ -190,17 +190,17 @@ void EstimationCore::clearSensorPose() { state_->settings.sensor_pose.reset(); }
 void EstimationCore::setWorkspaceParams(const WorkspaceParams& params) {
   const auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
   if (!positive(params.min_part_height_m))
-    detail::throwSetterError("setWorkspaceParams", "min_part_height_m = " +
-                                                       std::to_string(params.min_part_height_m) +
-                                                       " must be finite and > 0 (metres)");
+    detail::throwSetterError("setWorkspaceParams",
+                             "min_part_height_m = " + std::to_string(params.min_part_height_m) +
+                                 " must be finite and > 0 (metres)");
   if (!positive(params.max_body_step_m))
-    detail::throwSetterError("setWorkspaceParams", "max_body_step_m = " +
-                                                       std::to_string(params.max_body_step_m) +
-                                                       " must be finite and > 0 (metres)");
+    detail::throwSetterError("setWorkspaceParams",
+                             "max_body_step_m = " + std::to_string(params.max_body_step_m) +
+                                 " must be finite and > 0 (metres)");
   if (!(params.view_edge_fraction >= 0.0 && params.view_edge_fraction < 0.5))
-    detail::throwSetterError("setWorkspaceParams", "view_edge_fraction = " +
-                                                       std::to_string(params.view_edge_fraction) +
-                                                       " must be in [0, 0.5)");
+    detail::throwSetterError("setWorkspaceParams",
+                             "view_edge_fraction = " + std::to_string(params.view_edge_fraction) +
+                                 " must be in [0, 0.5)");
   state_->settings.scene.workspace = params;
 }
 const WorkspaceParams& EstimationCore::getWorkspaceParams() const {
@@ -257,9 +257,7 @@ Eigen::Vector3d EstimationCore::getUsedApproachAxis() const {
   const HeightMap& map = state_->results.height_map;
   return map.empty() ? state_->settings.scene.map.approach : map.frame.approach;
 }
-const ApproachChoice& EstimationCore::getApproachChoice() const {
-  return state_->results.approach;
-}
+const ApproachChoice& EstimationCore::getApproachChoice() const { return state_->results.approach; }
 const ContainerInfo& EstimationCore::getContainer() const { return state_->results.container; }
 const std::map<std::string, double>& EstimationCore::getStageTimes() const {
   return state_->results.stage_times;

@@ -47,7 +47,8 @@ bool contactOnBothSides(const Candidate& cand, const HeightMap& map, const HandM
   const double res = map.frame.resolution_m;
   const double cs = std::cos(cand.state.angle_rad), sn = std::sin(cand.state.angle_rad);
   const int reach = static_cast<int>(std::ceil(std::hypot(x_max, y_max) / res)) + 1;
-  const int c0 = static_cast<int>(std::floor(cand.col)), r0 = static_cast<int>(std::floor(cand.row));
+  const int c0 = static_cast<int>(std::floor(cand.col)),
+            r0 = static_cast<int>(std::floor(cand.row));
   const bool labelled = !map.background.empty();
   const float level = static_cast<float>(cand.level_m);
   int left = 0, right = 0, total = 0;

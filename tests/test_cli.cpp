@@ -585,7 +585,9 @@ TEST_F(Cli, JsonValidatesAgainstTheSchemaAndRecordsItsParameters) {
   EXPECT_EQ(p["top_k"], 3);
   EXPECT_NEAR(p["nms_distance_m"].get<double>(), 0.012, 1e-12);
   EXPECT_EQ(p["refine"], true);
-  EXPECT_EQ(p["approach_mode"], "fixed");
+  EXPECT_EQ(p["approach_mode"], "by_view");
+  EXPECT_EQ(p["approach_source"], "camera");  // the box's floor faces the camera
+  EXPECT_EQ(p["workspace_mode"], "auto");
   EXPECT_NEAR(p["approach_axis"][2].get<double>(), 1.0, 1e-12);
   EXPECT_EQ(p["unknown_cells"], "shadow_ceiling");
 

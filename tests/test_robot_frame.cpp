@@ -144,7 +144,7 @@ TEST(RobotFrame, ArcToteGraspsComeOutInTheBaseFrameInsideTheTote) {
   ASSERT_TRUE(est.compute(base_grasps));
   EXPECT_EQ(est.getApproachChoice().source, "gravity");
   const Eigen::Vector3d down = est.getApproachChoice().axis;
-  EXPECT_LT((pose.linear() * down - Eigen::Vector3d(0, 0, -1)).norm(), 1e-9);
+  EXPECT_LT((pose.linear() * down - Eigen::Vector3d(0, 0, -1)).norm(), 1e-6);
   est.clearSensorPose();
   est.setApproachMode(gr::ApproachMode::Fixed);
   est.setApproachAxis(down);

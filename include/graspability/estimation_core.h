@@ -25,11 +25,11 @@
 
 namespace graspability {
 
-struct HeightMap;      // scene/height_map.h
-struct ContainerInfo;  // scene/container.h
-struct MapCoverage;    // scene/map_coverage.h
-struct WorkEstimate;   // search/work_estimate.h
-struct SceneInput;     // scene/scene.h
+struct HeightMap;       // scene/height_map.h
+struct ContainerInfo;   // scene/container.h
+struct MapCoverage;     // scene/map_coverage.h
+struct WorkEstimate;    // search/work_estimate.h
+struct SceneInput;      // scene/scene.h
 struct ApproachChoice;  // scene/scene.h
 
 namespace detail {

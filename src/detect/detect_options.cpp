@@ -211,64 +211,70 @@ constexpr const char* kApproachRecords[] = {"by_view", "fixed", "support_plane",
 std::vector<DetectOption> sceneOptions() {
   using DV = DetectValues;
   namespace L = limits;
+  return {Def("--approach", "approach")
+              .object("TEXT", "default")
+              .named({"default", "camera", "auto", "gravity"})
+              .help("Approach axis: 'default' (the support's normal when the view is oblique, more "
+                    "than 20 deg from the camera axis; the world's down with --camera-pose; else "
+                    "the camera axis; -v and the JSON say which was taken and why), 'camera' (+z), "
+                    "'auto' (normal of the dominant plane), 'gravity' (the world's down, needs "
+                    "--camera-pose) or X,Y,Z",
+                    "'default' (the support's normal for an oblique view, the world's down with "
+                    "camera_pose, else +z), 'camera' (+z), 'auto' (normal of the dominant plane), "
+                    "'gravity' (the world's down, needs camera_pose) or an (x, y, z) axis")
+              .record("approach_mode", 1.0,
+                      {kApproachRecords[0], kApproachRecords[1], kApproachRecords[2],
+                       kApproachRecords[3]}),
+          Def("--unknown", "unknown")
+              .choice(
+                  {kUnknownNames[0], kUnknownNames[1], kUnknownNames[2]},
+                  [](DV& v, const std::string& s) {
+                    v.unknown = s == "ceiling"    ? UnknownCells::ShadowCeiling
+                                : s == "obstacle" ? UnknownCells::Obstacle
+                                                  : UnknownCells::Free;
+                  },
+                  [](const DV& v) {
+                    return std::string(v.unknown == UnknownCells::ShadowCeiling ? kUnknownNames[0]
+                                       : v.unknown == UnknownCells::Obstacle    ? kUnknownNames[1]
+                                                                                : kUnknownNames[2]);
+                  })
+              .help("Cells without data: 'ceiling' (default: bounded by the sensor's line of sight "
+                    "that grazes the occluding edge; small dropouts take their highest neighbour; "
+                    "cells nothing bounds are obstacles; a --heightmap image is seen straight "
+                    "down, without shadows: larger dropouts lie at its lowest known height), "
+                    "'obstacle' (every unknown cell collides) "
+                    "or 'free' (never collide; the final 3D check still uses every input point)",
+                    "cells without data: 'ceiling', 'obstacle' or 'free'")
+              .record("unknown_cells", 1.0, {"shadow_ceiling", "obstacle", "free"}),
+          Def("--container", "container")
+              .choice(
+                  {"auto", "none"}, [](DV& v, const std::string& s) { v.container = s == "auto"; },
+                  [](const DV& v) { return std::string(v.container ? "auto" : "none"); })
+              .help("Bins: 'auto' finds the support plane and, when walls rise around it, never "
+                    "grasps walls or rim (they stay obstacles); 'none' turns it off. --background "
+                    "and --mask take precedence. Default auto, none for --heightmap images (crops "
+                    "of a bin's inside)",
+                    "'auto' (find the bin, never grasp its walls) or 'none'")
+              .record("container_mode"),
+          Def("--workspace", "workspace")
+              .choice(
+                  {"auto", "none"}, [](DV& v, const std::string& s) { v.workspace = s == "auto"; },
+                  [](const DV& v) { return std::string(v.workspace ? "auto" : "none"); })
+              .help("Workspace: 'auto' grasps only above the support, inside its extent (a bin's "
+                    "floor, a table's top), and never a body entering the view from the image "
+                    "border and rising towards it (a robot arm, the gripper's own fingers); all of "
+                    "it stays an obstacle. 'none' turns it off. --background and --mask take "
+                    "precedence. Default auto, none for --heightmap images",
+                    "'auto' (grasp above the support only, never bodies entering the view) or "
+                    "'none'")
+              .record("workspace_mode")};
+}
+
+/// The sensor and the contact test.
+std::vector<DetectOption> sensorContactOptions() {
+  using DV = DetectValues;
+  namespace L = limits;
   return {
-      Def("--approach", "approach")
-          .object("TEXT", "default")
-          .named({"default", "camera", "auto", "gravity"})
-          .help("Approach axis: 'default' (the support's normal when the view is oblique, more "
-                "than 20 deg from the camera axis; the world's down with --camera-pose; else "
-                "the camera axis; -v and the JSON say which was taken and why), 'camera' (+z), "
-                "'auto' (normal of the dominant plane), 'gravity' (the world's down, needs "
-                "--camera-pose) or X,Y,Z",
-                "'default' (the support's normal for an oblique view, the world's down with "
-                "camera_pose, else +z), 'camera' (+z), 'auto' (normal of the dominant plane), "
-                "'gravity' (the world's down, needs camera_pose) or an (x, y, z) axis")
-          .record("approach_mode", 1.0,
-                  {kApproachRecords[0], kApproachRecords[1], kApproachRecords[2],
-                   kApproachRecords[3]}),
-      Def("--unknown", "unknown")
-          .choice(
-              {kUnknownNames[0], kUnknownNames[1], kUnknownNames[2]},
-              [](DV& v, const std::string& s) {
-                v.unknown = s == "ceiling"    ? UnknownCells::ShadowCeiling
-                            : s == "obstacle" ? UnknownCells::Obstacle
-                                              : UnknownCells::Free;
-              },
-              [](const DV& v) {
-                return std::string(v.unknown == UnknownCells::ShadowCeiling ? kUnknownNames[0]
-                                   : v.unknown == UnknownCells::Obstacle    ? kUnknownNames[1]
-                                                                            : kUnknownNames[2]);
-              })
-          .help("Cells without data: 'ceiling' (default: bounded by the sensor's line of sight "
-                "that grazes the occluding edge; small dropouts take their highest neighbour; "
-                "cells nothing bounds are obstacles; a --heightmap image is seen straight "
-                "down, without shadows: larger dropouts lie at its lowest known height), "
-                "'obstacle' (every unknown cell collides) "
-                "or 'free' (never collide; the final 3D check still uses every input point)",
-                "cells without data: 'ceiling', 'obstacle' or 'free'")
-          .record("unknown_cells", 1.0, {"shadow_ceiling", "obstacle", "free"}),
-      Def("--container", "container")
-          .choice(
-              {"auto", "none"}, [](DV& v, const std::string& s) { v.container = s == "auto"; },
-              [](const DV& v) { return std::string(v.container ? "auto" : "none"); })
-          .help("Bins: 'auto' finds the support plane and, when walls rise around it, never "
-                "grasps walls or rim (they stay obstacles); 'none' turns it off. --background "
-                "and --mask take precedence. Default auto, none for --heightmap images (crops "
-                "of a bin's inside)",
-                "'auto' (find the bin, never grasp its walls) or 'none'")
-          .record("container_mode"),
-      Def("--workspace", "workspace")
-          .choice(
-              {"auto", "none"}, [](DV& v, const std::string& s) { v.workspace = s == "auto"; },
-              [](const DV& v) { return std::string(v.workspace ? "auto" : "none"); })
-          .help("Workspace: 'auto' grasps only above the support, inside its extent (a bin's "
-                "floor, a table's top), and never a body entering the view from the image "
-                "border and rising towards it (a robot arm, the gripper's own fingers); all of "
-                "it stays an obstacle. 'none' turns it off. --background and --mask take "
-                "precedence. Default auto, none for --heightmap images",
-                "'auto' (grasp above the support only, never bodies entering the view) or "
-                "'none'")
-          .record("workspace_mode"),
       Def("--sensor-origin", "sensor_origin")
           .object("X,Y,Z")
           .help("Sensor position X,Y,Z in the cloud's frame, metres, for the shadow ceiling "
@@ -481,8 +487,8 @@ bool DetectOption::given(const DetectValues& v) const {
 const std::vector<DetectOption>& detectOptions() {
   static const std::vector<DetectOption> table = [] {
     std::vector<DetectOption> t;
-    for (auto part :
-         {searchOptions, inputOutputOptions, sceneOptions, eigenOptions, frameOptions}) {
+    for (auto part : {searchOptions, inputOutputOptions, sceneOptions, sensorContactOptions,
+                      eigenOptions, frameOptions}) {
       for (DetectOption& o : part()) t.push_back(std::move(o));
     }
     return t;

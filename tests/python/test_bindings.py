@@ -176,7 +176,8 @@ def test_integer_depth_with_a_scale_equals_float_metres():
     depth = np.load(str(need(PHOXI_DEPTH)))[100:300, 100:400, 0]  # a crop: a quicker search
     k = (552.5, 552.5, 155.5, 91.75)
     mm = np.round(depth * 1000).astype(np.uint16)
-    fast = {"top": 3, "resolution_mm": 4}
+    # A crop's border is no view edge: parts cut by it are parts (workspace none).
+    fast = {"top": 3, "resolution_mm": 4, "workspace": "none"}
     as_int = gr.detect_depth(mm, k, **fast)  # uint16: depth_scale 0.001 by default
     as_float = gr.detect_depth(mm.astype(np.float32) / np.float32(1000), k, **fast)
     assert len(as_int) == 3

@@ -165,7 +165,8 @@ def test_the_budget_error_names_the_keywords(capfd):
 
 
 def test_the_diagnosis_names_the_keywords():
-    result = gr.detect(box_points()[:5], top=1)  # a strip of 5 rows: nothing fills the gap
+    # A strip of 5 rows: nothing fills the gap (its border is no view edge).
+    result = gr.detect(box_points()[:5], top=1, workspace="none")
     assert len(result) == 0
     assert "(min_contact_mm2=)" in result.diagnosis, result.diagnosis
     assert "min_contact_area_m2" not in result.diagnosis

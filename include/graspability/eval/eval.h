@@ -148,9 +148,7 @@ struct Summary {
   double detect_s = 0;  ///< sum of the detection times
   double total_s = 0;   ///< sum of the capture times
   double precision1() const { return captures > 0 ? static_cast<double>(hits1) / captures : 0.0; }
-  double precision5() const {
-    return slots5 > 0 ? static_cast<double>(hits5) / slots5 : 0.0;
-  }
+  double precision5() const { return slots5 > 0 ? static_cast<double>(hits5) / slots5 : 0.0; }
 };
 
 /// One summary per family (in order of first appearance), then "all".

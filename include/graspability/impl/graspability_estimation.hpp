@@ -63,8 +63,7 @@ bool GraspabilityEstimation<PointT>::computeChecked(const pcl::Indices* roi,
   if (grasp_mask_)
     scene.object_points = detail::usablePoints(*input_, grasp_mask_.get(), "projectIntoFrame");
   scene.sensor_origin_m = sensorOriginFor(input_->sensor_origin_);
-  scene.view_edge_points =
-      detail::viewEdgePoints(*input_, getWorkspaceParams().view_edge_fraction);
+  scene.view_edge_points = detail::viewEdgePoints(*input_, getWorkspaceParams().view_edge_fraction);
   // Every input point is an obstacle for the 3D check, also outside the region of interest.
   pcl::PointCloud<pcl::PointXYZ>::ConstPtr all_points;
   if (getVerifyCollisions()) {
