@@ -26,6 +26,10 @@ void checkParams(const WorkspaceParams& p) {
     bad("min_part_height_m", p.min_part_height_m, "must be finite and > 0 (metres)");
   if (!(std::isfinite(p.max_body_step_m) && p.max_body_step_m > 0.0))
     bad("max_body_step_m", p.max_body_step_m, "must be finite and > 0 (metres)");
+  if (!(std::isfinite(p.wall_foot_m) && p.wall_foot_m >= 0.0))
+    bad("wall_foot_m", p.wall_foot_m, "must be finite and >= 0 (metres)");
+  if (!(std::isfinite(p.min_body_area_m2) && p.min_body_area_m2 >= 0.0))
+    bad("min_body_area_m2", p.min_body_area_m2, "must be finite and >= 0 (m^2)");
   if (!(std::isfinite(p.view_edge_fraction) && p.view_edge_fraction >= 0.0 &&
         p.view_edge_fraction < 0.5))
     bad("view_edge_fraction", p.view_edge_fraction, "must be in [0, 0.5)");
@@ -133,6 +137,27 @@ bool touchesIntruder(const std::vector<int>& body, const cv::Mat& background) {
 /// Labels kBackgroundIntruder the bodies that reach the view's edge cells
 /// standing up, and the bodies touching those (a fragment of an arm past a
 /// step, material the fingers hold); counts them and the raised cells left.
+/// Distance (cells, CV_32F) of every cell inside the container's floor
+/// outline to the outline; empty without a container.
+cv::Mat distanceToWalls(const HeightMap& map, const ContainerInfo& info) {
+  if (!info.container_found || info.floor_outline_cells.size() < 3) return cv::Mat();
+  std::vector<cv::Point> hull;
+  for (const Eigen::Vector2d& p : info.floor_outline_cells)
+    hull.emplace_back(static_cast<int>(std::floor(p.x())), static_cast<int>(std::floor(p.y())));
+  cv::Mat inside = cv::Mat::zeros(map.rows(), map.cols(), CV_8U);
+  cv::fillConvexPoly(inside, hull, cv::Scalar(255));
+  cv::Mat distance;
+  cv::distanceTransform(inside, distance, cv::DIST_L2, 3);
+  return distance;
+}
+
+/// Whether every cell of `body` lies within `band_cells` of the walls.
+bool alongTheWalls(const std::vector<int>& body, const cv::Mat& wall_distance, float band_cells) {
+  if (wall_distance.empty()) return false;
+  const float* d = wall_distance.ptr<float>(0);
+  return std::all_of(body.begin(), body.end(), [&](int k) { return d[k] <= band_cells; });
+}
+
 void labelIntruders(HeightMap& map, const cv::Mat& edge, const WorkspaceParams& params,
                     ContainerInfo& info) {
   cv::Mat raised = raisedHeights(map, params.min_part_height_m);
@@ -171,7 +196,20 @@ void labelIntruders(HeightMap& map, const cv::Mat& edge, const WorkspaceParams& 
       grew = true;
     }
   }
-  for (const std::vector<int>& body : others) info.raised_cells += static_cast<int>(body.size());
+  // A body that lies all along the walls is their foot (a fillet, the draft
+  // of a moulded bin), not a part: a wall, never a grasp centre.
+  const cv::Mat wall_distance = distanceToWalls(map, info);
+  const float foot_cells = static_cast<float>(params.wall_foot_m / map.frame.resolution_m);
+  const double cell_area_m2 = map.frame.resolution_m * map.frame.resolution_m;
+  for (const std::vector<int>& body : others) {
+    if (body.empty()) continue;
+    if (alongTheWalls(body, wall_distance, foot_cells)) {
+      for (const int k : body) bg[k] = kBackgroundContainer;
+      info.container_cells += static_cast<int>(body.size());
+    } else if (static_cast<double>(body.size()) * cell_area_m2 >= params.min_body_area_m2) {
+      info.raised_cells += static_cast<int>(body.size());
+    }
+  }
 }
 
 }  // namespace

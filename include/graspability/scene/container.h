@@ -40,8 +40,9 @@ struct ContainerInfo {
   int outside_cells = 0;   ///< cells labelled kBackgroundOutside (beyond the support's extent)
   int intruders = 0;       ///< bodies entering the view from the image border
   int intruder_cells = 0;  ///< cells labelled kBackgroundIntruder
-  /// Cells that may hold contact and rise WorkspaceParams::min_part_height_m
-  /// above the support: 0 means nothing lies on the support (an empty bin).
+  /// Cells of the bodies that may hold contact, rise WorkspaceParams::min_part_height_m
+  /// above the support and cover WorkspaceParams::min_body_area_m2: 0 means
+  /// nothing lies on the support (an empty bin).
   int raised_cells = 0;
   std::string summary() const;  ///< one line for logs
 };

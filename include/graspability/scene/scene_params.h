@@ -93,6 +93,12 @@ struct WorkspaceParams {
   /// Neighbouring raised cells belong to one body when their heights differ
   /// by at most this, metres (a part lying against a taller body is its own).
   double max_body_step_m = 0.02;
+  /// Bodies smaller than this (top-view area, m²) are noise, not something on
+  /// the support: the default contact bar (SearchParams::min_contact_area_m2).
+  double min_body_area_m2 = 50e-6;
+  /// A body lying all within this of a container's floor outline is the
+  /// walls' foot (a fillet, a moulded bin's draft): a wall, metres.
+  double wall_foot_m = 0.02;
   /// The band along the image border where a body entering the view is
   /// seen, as a fraction of the image's width and height (at least 2 pixels).
   double view_edge_fraction = 0.015;
