@@ -60,6 +60,11 @@ void checkParams(const ContainerParams& params) {
     throw std::invalid_argument(
         "graspability::ContainerParams::max_below_fraction must be in [0, 1]");
   }
+  requirePositive("wall_reach_m", params.wall_reach_m);
+  if (!(params.min_walled_share >= 0.0 && params.min_walled_share <= 1.0)) {
+    throw std::invalid_argument(
+        "graspability::ContainerParams::min_walled_share must be in [0, 1]");
+  }
   if (!std::isfinite(params.min_wall_cells_per_outline_cell) ||
       params.min_wall_cells_per_outline_cell < 0.0) {
     throw std::invalid_argument(
@@ -367,6 +372,31 @@ std::vector<float> wallHeights(const HeightMap& map, const cv::Mat& surface,
   return wall_heights;
 }
 
+/// The share of the floor outline's cells that have a wall cell (known, at
+/// least `min_rise_m` above the surface, outside the outline) within
+/// `reach_cells`: a bin's floor meets its walls, a patch of table that
+/// shadows of tall parts enclose meets unseen cells.
+double walledShare(const HeightMap& map, const cv::Mat& surface, const cv::Mat& interior,
+                   const std::vector<cv::Point>& hull, double min_rise_m, int reach_cells) {
+  cv::Mat wall = cv::Mat::zeros(map.rows(), map.cols(), CV_8U);
+  for (int r = 0; r < map.rows(); ++r) {
+    const float* h = map.height_m.ptr<float>(r);
+    const float* s = surface.ptr<float>(r);
+    const std::uint8_t* in = interior.ptr<std::uint8_t>(r);
+    std::uint8_t* w = wall.ptr<std::uint8_t>(r);
+    for (int c = 0; c < map.cols(); ++c)
+      if (!in[c] && std::isfinite(h[c]) && h[c] - s[c] >= min_rise_m) w[c] = 255;
+  }
+  const int k = 2 * reach_cells + 1;
+  cv::dilate(wall, wall, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(k, k)));
+  cv::Mat outline = cv::Mat::zeros(map.rows(), map.cols(), CV_8U);
+  cv::polylines(outline, hull, /*isClosed=*/true, cv::Scalar(255));
+  const int on_outline = cv::countNonZero(outline);
+  cv::Mat walled;
+  cv::bitwise_and(outline, wall, walled);
+  return on_outline > 0 ? static_cast<double>(cv::countNonZero(walled)) / on_outline : 0.0;
+}
+
 /// Labels kBackgroundContainer the cells outside the floor outline (`interior`
 /// 0) not labelled yet in map.background (made a CV_8U map of zeros first if it
 /// is not one of the map's size); returns how many.
@@ -482,6 +512,11 @@ ContainerInfo detectSupportAndContainer(HeightMap& map, const ContainerParams& p
       static_cast<double>(info.wall_cells) < params.min_wall_cells_per_outline_cell * outline) {
     return info;
   }
+  // Walls along most of the outline (an oblique view hides the near wall's
+  // foot behind its rim, so not all of it).
+  const double walled = walledShare(map, surface, interior, hull, params.min_wall_height_m + ripple,
+                                    static_cast<int>(std::ceil(params.wall_reach_m / res)));
+  if (walled < params.min_walled_share) return info;
   info.container_found = true;
   const std::size_t q90 = wall_heights.size() * 9 / 10;
   std::nth_element(wall_heights.begin(), wall_heights.begin() + q90, wall_heights.end());

@@ -76,6 +76,11 @@ struct ContainerParams {
   /// A container is reported when its wall cells number at least this many
   /// times the floor outline's length in cells (walls on a good part of it).
   double min_wall_cells_per_outline_cell = 0.5;
+  /// ... and wall cells lie within `wall_reach_m` of at least this share of
+  /// the outline (a bin's floor meets its walls; a patch of table that the
+  /// shadows of tall parts enclose meets unseen cells).
+  double min_walled_share = 0.5;
+  double wall_reach_m = 0.02;  ///< see min_walled_share, metres
   /// Largest tilt between the support normal and the approach axis, radians
   /// (beyond it the plane is a wall, not a floor).
   double max_tilt_rad = 1.0471975511965976;  // 60°
