@@ -112,8 +112,8 @@ std::string diagnoseNoGrasp(const NoGraspReport& r, const HeightMap& map,
       << " centred off the object mask, on a container wall, outside the workspace, on unseen "
          "space or with contact on one side of the gap only, "
       << r.rejected_3d
-      << " with input points inside the finger volumes (3D check: overhangs or points the height "
-         "map hides)";
+      << " with input points inside the finger volumes or none at the grasp's centre (3D "
+         "check: overhangs or points the height map hides, unseen space between the fingers)";
   }
   if (oblique) {
     s << "; the support plane is tilted " << tilt_deg

@@ -235,7 +235,16 @@ GraspCheck GraspVerifier::check(const Grasp& grasp) const {
   for (const auto& finger : impl.hand.fingerPolygons(state)) {
     result.finger_points += impl.countInPrism(toPlane(finger), tip_height);
   }
-  result.gap_points = impl.countInPrism(toPlane(impl.hand.contactPolygon(state)), tip_height);
+  const Polygon2d gap = impl.hand.contactPolygon(state);
+  result.gap_points = impl.countInPrism(toPlane(gap), tip_height);
+  result.centre_points = result.gap_points;
+  if (impl.hand.type() == HandType::Parallel && result.gap_points > 0) {
+    // The gap's middle slab: the contact rectangle narrowed along the closing axis.
+    const double half = std::max(0.002, GraspCheck::kCentreSlab * grasp.opening_width_m);
+    Polygon2d slab;
+    for (const Eigen::Vector2d& v : gap) slab.emplace_back(std::clamp(v.x(), -half, half), v.y());
+    result.centre_points = impl.countInPrism(toPlane(slab), tip_height);
+  }
   return result;
 }
 

@@ -19,8 +19,16 @@ namespace graspability {
 struct GraspCheck {
   int finger_points = 0;  ///< input points inside a finger volume above the fingertips
   int gap_points = 0;  ///< input points between the fingers (contact region), above the fingertips
+  /// Input points in the middle of the gap, above the fingertips: for a
+  /// parallel hand the slab of the contact region within kCentreSlab of the
+  /// opening (at least 2 mm) of its centre; for other hands gap_points.
+  int centre_points = 0;
+  static constexpr double kCentreSlab = 0.05;
   /// True when no input point lies in a finger volume.
   bool collisionFree() const { return finger_points == 0; }
+  /// True when the fingers close on seen material at the grasp's centre, not
+  /// on unseen space (the gap between two parts, a dark part the sensor missed).
+  bool closesOnPoints() const { return centre_points > 0; }
 };
 
 /// @brief The input points binned over the plane of the approach; checks finger volumes.

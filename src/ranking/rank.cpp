@@ -34,7 +34,8 @@ std::vector<Grasp> rankAndVerify(const std::vector<Candidate>& sorted_candidates
     std::vector<Candidate> colliding;
     for (const Candidate& c : survivors) {
       Grasp g = backProject(c, map, hand);
-      if (verifier && !verifier->check(g).collisionFree()) {
+      const GraspCheck check = verifier ? verifier->check(g) : GraspCheck{0, 1, 1};
+      if (!check.collisionFree() || !check.closesOnPoints()) {
         colliding.push_back(c);
         continue;
       }
