@@ -526,8 +526,8 @@ void bindDetection(py::module_& m) {
             auto m3 = a.mutable_unchecked<3>();
             for (std::size_t i = 0; i < d.grasps.size(); ++i)
               for (int r = 0; r < 3; ++r)
-                for (int c = 0; c < 3; ++c)
-                  m3(static_cast<py::ssize_t>(i), r, c) = d.grasps[i].grasp.rotation(r, c);
+                for (int k = 0; k < 3; ++k)
+                  m3(static_cast<py::ssize_t>(i), r, k) = d.grasps[i].grasp.rotation(r, k);
             return a;
           },
           "(K, 3, 3) columns: closing, breadth, approach")
@@ -575,9 +575,9 @@ void bindDetection(py::module_& m) {
             auto m3 = a.mutable_unchecked<3>();
             for (std::size_t i = 0; i < d.grasps.size(); ++i)
               for (py::ssize_t j = 0; j < f; ++j)
-                for (int c = 0; c < 3; ++c)
-                  m3(static_cast<py::ssize_t>(i), j, c) =
-                      d.grasps[i].fingertips_m[static_cast<std::size_t>(j)][c];
+                for (int k = 0; k < 3; ++k)
+                  m3(static_cast<py::ssize_t>(i), j, k) =
+                      d.grasps[i].fingertips_m[static_cast<std::size_t>(j)][k];
             return a;
           },
           "(K, F, 3) fingertip centres, metres (F = 2 for a parallel hand)")

@@ -20,6 +20,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -435,8 +436,10 @@ TEST(EvalRun, SyntheticBoxCaptureIsOnThePart) {
 }
 
 // The shipped manifest on the real captures, detect defaults: every capture
-// runs and is reported, and every returned grasp is collision-free against
-// the raw points. Precisions are measured, not asserted (docs/eval.md).
+// runs and is reported, every returned grasp is collision-free against the
+// raw points and closes on some of them, and the precisions stay at least a
+// little below those measured (docs/eval.md: all 83 % / 80 %, Primesense
+// 100 % / 96 %, ARC 100 % / 100 %, PhoXi 75 % / 80 %, mOSD 67 % / 62 %).
 TEST(EvalRun, ShippedManifestOnRealCaptures) {
   const std::string data = GRASPABILITY_DATA_DIR;
   if (!fs::is_directory(data)) GTEST_SKIP() << data << " is absent";
@@ -449,11 +452,26 @@ TEST(EvalRun, ShippedManifestOnRealCaptures) {
     EXPECT_TRUE(r.error.empty()) << e.name << ": " << r.error;
     EXPECT_GT(r.truth_pixels, 0) << e.name;
     EXPECT_EQ(r.collisions(), 0) << e.name;
+    EXPECT_EQ(r.emptyGaps(), 0) << e.name;
   }
   const std::vector<ev::Summary> s = ev::summarize(results);
   EXPECT_EQ(s.back().captures, 18);
   EXPECT_EQ(s.back().failed, 0);
   EXPECT_EQ(s.back().colliding, 0);
+  const auto family = [&](const std::string& name) -> const ev::Summary& {
+    const auto it =
+        std::find_if(s.begin(), s.end(), [&](const ev::Summary& f) { return f.group == name; });
+    EXPECT_NE(it, s.end()) << name;
+    return it == s.end() ? s.back() : *it;
+  };
+  EXPECT_GE(s.back().precision1(), 0.75);
+  EXPECT_GE(s.back().precision5(), 0.75);
+  EXPECT_GE(family("primesense-board").precision1(), 0.85);  // never the robot's own fingers
+  EXPECT_GE(family("primesense-board").precision5(), 0.9);
+  EXPECT_EQ(family("arc-tote").precision1(), 1.0);  // inside the tote, not on its rim
+  EXPECT_GE(family("arc-tote").precision5(), 0.8);
+  EXPECT_GE(family("phoxi-bin").precision5(), 0.75);
+  EXPECT_GE(family("mosd-tabletop").precision5(), 0.5);
   const std::string table = ev::formatTable(results, s);
   for (const ev::ManifestEntry& e : m.entries) {
     EXPECT_NE(table.find(e.name), std::string::npos) << e.name;

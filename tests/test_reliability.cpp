@@ -529,15 +529,14 @@ TEST_F(Reliability, CliRefusesRunawaySearchesWithTheEstimate) {
   const std::string wide = file("wide.pcd");
   {
     std::ofstream out(wide);
-    out << "VERSION .7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 401\nHEIGHT 1\n"
-           "VIEWPOINT 0 0 0 1 0 0 0\nPOINTS 401\nDATA ascii\n";
-    for (int i = 0; i < 400; ++i) {  // a floor with a 30 mm part in its middle
-      const bool part = i % 20 >= 8 && i % 20 < 12 && i / 20 >= 8 && i / 20 < 12;
-      out << (i % 20) * 0.005 << " " << (i / 20) * 0.005 << " " << (part ? 0.77 : 0.8) << "\n";
-    }
+    out << "VERSION .7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 801\nHEIGHT 1\n"
+           "VIEWPOINT 0 0 0 1 0 0 0\nPOINTS 801\nDATA ascii\n";
+    for (int i = 0; i < 400; ++i) out << (i % 20) * 0.005 << " " << (i / 20) * 0.005 << " 0.8\n";
+    for (int i = 0; i < 400; ++i)  // a 15 mm high part, 20 x 20 mm, on the floor
+      out << 0.04 + (i % 20) * 0.001 << " " << 0.04 + (i / 20) * 0.001 << " 0.785\n";
     out << "13.9 13.9 0.8\n";
   }
-  const Result w = run("detect " + wide + " -v");
+  const Result w = run("detect " + wide + " -v --max-levels 1");
   EXPECT_EQ(w.code, 1) << w.output;
   EXPECT_CONTAINS(w.output, "memory budget");
   EXPECT_CONTAINS(w.output, "--max-memory-mb");

@@ -234,7 +234,9 @@ CaptureResult evaluateCapture(const ManifestEntry& entry, const DetectFlags& glo
     result.grasps = countHits(grasps, projection, truth);
     const GraspVerifier verifier(cloud, nullptr, hand, 0.0);
     for (std::size_t i = 0; i < grasps.size(); ++i) {
-      result.grasps[i].finger_points = verifier.check(grasps[i]).finger_points;
+      const GraspCheck check = verifier.check(grasps[i]);
+      result.grasps[i].finger_points = check.finger_points;
+      result.grasps[i].gap_points = check.gap_points;
     }
     if (overlay && projection.valid()) {
       *overlay = renderCameraOverlay(*cloud, projection, grasps, hand);

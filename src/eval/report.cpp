@@ -52,6 +52,11 @@ int CaptureResult::hitsAt(int k) const {
   return n;
 }
 
+int CaptureResult::emptyGaps() const {
+  return static_cast<int>(
+      std::count_if(grasps.begin(), grasps.end(), [](const GraspHit& g) { return g.emptyGap(); }));
+}
+
 int CaptureResult::slotsAt(int k) const {
   return std::max(1, std::min(k, static_cast<int>(grasps.size())));
 }
@@ -71,6 +76,7 @@ void add(Summary& s, const CaptureResult& r) {
   s.slots5 += r.slotsAt(5);
   s.grasps += static_cast<int>(r.grasps.size());
   s.colliding += r.collisions();
+  s.empty_gap += r.emptyGaps();
   s.detect_s += r.detect_s;
   s.total_s += r.total_s;
 }
@@ -99,6 +105,7 @@ nlohmann::ordered_json summaryJson(const Summary& s) {
   j["precision_at_5"] = s.precision5();
   j["grasps"] = s.grasps;
   j["colliding_grasps"] = s.colliding;
+  j["empty_gap_grasps"] = s.empty_gap;
   j["detect_s"] = s.detect_s;
   j["total_s"] = s.total_s;
   return j;
@@ -129,22 +136,23 @@ std::string formatTable(const std::vector<CaptureResult>& results,
                         const std::vector<Summary>& summaries) {
   std::ostringstream out;
   char line[256];
-  const char* row = "%-28s %-18s %5s %5s %6s %9s %8s %8s\n";
+  const char* row = "%-28s %-18s %5s %5s %6s %9s %9s %8s %8s\n";
   std::snprintf(line, sizeof line, row, "capture", "family", "p@1", "p@5", "grasps", "colliding",
-                "detect_s", "total_s");
+                "empty_gap", "detect_s", "total_s");
   out << line;
   for (const CaptureResult& r : results) {
     std::snprintf(line, sizeof line, row, r.name.c_str(), r.family.c_str(),
                   fixed(r.precisionAt(1), 2).c_str(), fixed(r.precisionAt(5), 2).c_str(),
                   std::to_string(r.grasps.size()).c_str(), std::to_string(r.collisions()).c_str(),
-                  fixed(r.detect_s, 2).c_str(), fixed(r.total_s, 2).c_str());
+                  std::to_string(r.emptyGaps()).c_str(), fixed(r.detect_s, 2).c_str(),
+                  fixed(r.total_s, 2).c_str());
     out << line;
     if (!r.error.empty()) out << "  error: " << r.error << "\n";
   }
   out << "\n";
-  const char* srow = "%-18s %8s %7s %7s %6s %9s %13s\n";
+  const char* srow = "%-18s %8s %7s %7s %6s %9s %9s %13s\n";
   std::snprintf(line, sizeof line, srow, "family", "captures", "p@1", "p@5", "grasps", "colliding",
-                "detect_s/cap");
+                "empty_gap", "detect_s/cap");
   out << line;
   for (const Summary& s : summaries) {
     const std::string captures =
@@ -152,6 +160,7 @@ std::string formatTable(const std::vector<CaptureResult>& results,
     std::snprintf(line, sizeof line, srow, s.group.c_str(), captures.c_str(),
                   percent(s.precision1()).c_str(), percent(s.precision5()).c_str(),
                   std::to_string(s.grasps).c_str(), std::to_string(s.colliding).c_str(),
+                  std::to_string(s.empty_gap).c_str(),
                   fixed(s.captures ? s.detect_s / s.captures : 0.0, 2).c_str());
     out << line;
   }
@@ -199,6 +208,7 @@ std::string formatJson(const std::string& manifest_path, const DetectFlags& dete
     c["precision_at_1"] = r.precisionAt(1);
     c["precision_at_5"] = r.precisionAt(5);
     c["colliding_grasps"] = r.collisions();
+    c["empty_gap_grasps"] = r.emptyGaps();
     c["detect_s"] = r.detect_s;
     c["total_s"] = r.total_s;
     c["threads"] = r.threads;
@@ -210,6 +220,7 @@ std::string formatJson(const std::string& manifest_path, const DetectFlags& dete
                                 : nlohmann::ordered_json();
       gj["on_part"] = g.on_part;
       gj["finger_points"] = g.finger_points;
+      gj["gap_points"] = g.gap_points;
       grasps.push_back(gj);
     }
     c["grasps"] = grasps;

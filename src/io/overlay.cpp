@@ -50,6 +50,13 @@ cv::Mat greyMap(const HeightMap& map) {
         px[c] = cv::Vec3b(static_cast<unsigned char>(std::min(255, 90 + g / 2)),
                           static_cast<unsigned char>(g * 2 / 5),
                           static_cast<unsigned char>(std::min(255, 70 + g / 2)));
+      } else if (label == kBackgroundIntruder) {  // a body entering the view: cyan
+        px[c] = cv::Vec3b(static_cast<unsigned char>(std::min(255, 90 + g / 2)),
+                          static_cast<unsigned char>(std::min(255, 90 + g / 2)),
+                          static_cast<unsigned char>(g / 4));
+      } else if (label == kBackgroundOutside) {  // beyond the support's extent: dimmed blue
+        px[c] = cv::Vec3b(static_cast<unsigned char>(40 + g / 3), static_cast<unsigned char>(g / 4),
+                          static_cast<unsigned char>(g / 4));
       } else if (label != 0) {
         px[c] =
             cv::Vec3b(static_cast<unsigned char>(std::min(255, 110 + g / 2)),

@@ -94,9 +94,15 @@ float median(std::vector<float>& v) {
   return v[mid];
 }
 
-/// One body of raised cells (8-connected, neighbours within `max_step_m`)
-/// from `seed`, whose cells are cleared in `raised` as they are taken.
-std::vector<int> takeBody(cv::Mat& raised, int seed, float max_step_m,
+/// The point spacing bodies are traced over: on maps finer than the points,
+/// cells this far apart belong to one body, and each cell stands for at
+/// least this square of surface (metres).
+constexpr double kPointSpacing_m = 0.004;
+
+/// One body of raised cells (neighbours up to `reach` cells apart, bridging
+/// the gaps of a map finer than its points, and within `max_step_m` of each
+/// other in height) from `seed`, whose cells are cleared in `raised` as they are taken.
+std::vector<int> takeBody(cv::Mat& raised, int seed, float max_step_m, int reach,
                           std::vector<float>& heights) {
   const int rows = raised.rows, cols = raised.cols;
   float* h = raised.ptr<float>(0);  // continuous (created above)
@@ -106,8 +112,8 @@ std::vector<int> takeBody(cv::Mat& raised, int seed, float max_step_m,
   for (std::size_t i = 0; i < body.size(); ++i) {
     const int r = body[i] / cols, c = body[i] % cols;
     const float here = heights[i];
-    for (int dr = -1; dr <= 1; ++dr) {
-      for (int dc = -1; dc <= 1; ++dc) {
+    for (int dr = -reach; dr <= reach; ++dr) {
+      for (int dc = -reach; dc <= reach; ++dc) {
         const int rr = r + dr, cc = c + dc;
         if (rr < 0 || cc < 0 || rr >= rows || cc >= cols) continue;
         const int k = rr * cols + cc;
@@ -171,10 +177,12 @@ void labelIntruders(HeightMap& map, const cv::Mat& edge, const WorkspaceParams& 
     info.intruder_cells += static_cast<int>(body.size());
     for (const int k : body) bg[k] = kBackgroundIntruder;
   };
+  const int reach =
+      std::max(2, static_cast<int>(std::ceil(kPointSpacing_m / map.frame.resolution_m)));
   for (int seed = 0; seed < map.rows() * cols; ++seed) {
     if (!std::isfinite(raised.ptr<float>(0)[seed])) continue;
     std::vector<int> body =
-        takeBody(raised, seed, static_cast<float>(params.max_body_step_m), heights);
+        takeBody(raised, seed, static_cast<float>(params.max_body_step_m), reach, heights);
     at_edge.clear();
     if (edge_cells) {
       for (std::size_t i = 0; i < body.size(); ++i)
@@ -200,7 +208,9 @@ void labelIntruders(HeightMap& map, const cv::Mat& edge, const WorkspaceParams& 
   // of a moulded bin), not a part: a wall, never a grasp centre.
   const cv::Mat wall_distance = distanceToWalls(map, info);
   const float foot_cells = static_cast<float>(params.wall_foot_m / map.frame.resolution_m);
-  const double cell_area_m2 = map.frame.resolution_m * map.frame.resolution_m;
+  // A cell stands for at least the sensors' point spacing of surface.
+  const double cell_side_m = std::max(map.frame.resolution_m, kPointSpacing_m);
+  const double cell_area_m2 = cell_side_m * cell_side_m;
   for (const std::vector<int>& body : others) {
     if (body.empty()) continue;
     if (alongTheWalls(body, wall_distance, foot_cells)) {

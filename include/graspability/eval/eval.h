@@ -97,7 +97,9 @@ struct GraspHit {
   Eigen::Vector2d pixel{0, 0};  ///< (u, v) of the fingertip midpoint, pixels (when projected)
   bool on_part = false;         ///< the nearest pixel is an object pixel of the truth mask
   int finger_points = 0;        ///< input points in the finger volumes (GraspVerifier)
+  int gap_points = 0;           ///< input points between the fingers (GraspVerifier)
   bool collides() const { return finger_points > 0; }
+  bool emptyGap() const { return gap_points == 0; }  ///< closes on no input point
 };
 
 /// Whether the point `p_m` (the projection's frame, metres) projects onto an
@@ -133,6 +135,7 @@ struct CaptureResult {
     return k > 0 ? static_cast<double>(hitsAt(k)) / slotsAt(k) : 0.0;
   }
   int collisions() const;  ///< returned grasps with a point in a finger volume
+  int emptyGaps() const;   ///< returned grasps with no input point between the fingers
 };
 
 /// Totals of a group of captures (a family or all).
@@ -145,6 +148,7 @@ struct Summary {
   int slots5 = 0;  ///< sum of slotsAt(5)
   int grasps = 0;  ///< returned grasps, all checked
   int colliding = 0;
+  int empty_gap = 0;    ///< grasps with no input point between the fingers
   double detect_s = 0;  ///< sum of the detection times
   double total_s = 0;   ///< sum of the capture times
   double precision1() const { return captures > 0 ? static_cast<double>(hits1) / captures : 0.0; }

@@ -22,7 +22,7 @@ namespace graspability {
 ///   (info.support_outline_cells), unless a container's walls already bound it:
 ///   the background behind a table, whatever lies beyond the support's edge.
 /// - kBackgroundIntruder: bodies entering the view from the image border.
-///   A body is a connected set of cells rising at least
+///   A body is a set of cells (neighbours up to 4 mm apart) rising at least
 ///   params.min_part_height_m above the support, neighbours differing by at
 ///   most params.max_body_step_m; it entered the view when it reaches the
 ///   cells of `view_edge_points` (the points along the image border) and rises
