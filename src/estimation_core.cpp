@@ -198,13 +198,13 @@ void EstimationCore::setWorkspaceParams(const WorkspaceParams& params) {
                              "max_body_step_m = " + std::to_string(params.max_body_step_m) +
                                  " must be finite and > 0 (metres)");
   if (!(std::isfinite(params.wall_foot_m) && params.wall_foot_m >= 0.0))
-    detail::throwSetterError("setWorkspaceParams", "wall_foot_m = " +
-                                                       std::to_string(params.wall_foot_m) +
-                                                       " must be finite and >= 0 (metres)");
+    detail::throwSetterError("setWorkspaceParams",
+                             "wall_foot_m = " + std::to_string(params.wall_foot_m) +
+                                 " must be finite and >= 0 (metres)");
   if (!(std::isfinite(params.min_body_area_m2) && params.min_body_area_m2 >= 0.0))
-    detail::throwSetterError("setWorkspaceParams", "min_body_area_m2 = " +
-                                                       std::to_string(params.min_body_area_m2) +
-                                                       " must be finite and >= 0 (m^2)");
+    detail::throwSetterError("setWorkspaceParams",
+                             "min_body_area_m2 = " + std::to_string(params.min_body_area_m2) +
+                                 " must be finite and >= 0 (m^2)");
   if (!(params.view_edge_fraction >= 0.0 && params.view_edge_fraction < 0.5))
     detail::throwSetterError("setWorkspaceParams",
                              "view_edge_fraction = " + std::to_string(params.view_edge_fraction) +
@@ -341,8 +341,7 @@ bool EstimationCore::detect(const SceneInput& input,
       << " mm² or more that may be grasped rises " << s.scene.workspace.min_part_height_m * 1000.0
       << " mm above it";
     if (r.container.intruders > 0)
-      d << " (" << r.container.intruders
-        << (r.container.intruders == 1 ? " body" : " bodies")
+      d << " (" << r.container.intruders << (r.container.intruders == 1 ? " body" : " bodies")
         << " entering the view from the image border excluded: WorkspaceParams, --workspace "
            "none)";
     r.diagnosis = d.str();
