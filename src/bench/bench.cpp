@@ -217,6 +217,7 @@ std::string fmt(double v, int precision) {
 
 SceneParams benchSceneDefaults() {
   SceneParams p;
+  p.approach_mode = ApproachMode::Fixed;  // along the camera axis, as the figures were measured
   p.unknown = UnknownCells::Obstacle;
   p.container = ContainerMode::None;
   p.detect_support = false;
