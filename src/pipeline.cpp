@@ -39,8 +39,11 @@ bool sameEigenOptions(const EigenEngineOptions& a, const EigenEngineOptions& b) 
 constexpr double kMinContactSide = 0.2;
 
 bool contactOnBothSides(const Candidate& cand, const HeightMap& map, const HandModel& hand) {
+  // The gap's half-extents in the hand's own frame (the polygon at angle 0:
+  // contactPolygon() turns it by the state's angle).
+  const HandState unrotated{cand.state.opening_width_m, 0.0};
   double x_max = 0, y_max = 0;
-  for (const Eigen::Vector2d& p : hand.contactPolygon(cand.state)) {
+  for (const Eigen::Vector2d& p : hand.contactPolygon(unrotated)) {
     x_max = std::max(x_max, std::abs(p.x()));
     y_max = std::max(y_max, std::abs(p.y()));
   }

@@ -161,7 +161,8 @@ cv::Mat distanceToWalls(const HeightMap& map, const ContainerInfo& info) {
 bool alongTheWalls(const std::vector<int>& body, const cv::Mat& wall_distance, float band_cells) {
   if (wall_distance.empty()) return false;
   const float* d = wall_distance.ptr<float>(0);
-  return std::all_of(body.begin(), body.end(), [&](int k) { return d[k] <= band_cells; });
+  return std::all_of(body.begin(), body.end(),
+                     [&](int k) { return d[k] > 0.0f && d[k] <= band_cells; });
 }
 
 void labelIntruders(HeightMap& map, const cv::Mat& edge, const WorkspaceParams& params,
@@ -206,7 +207,9 @@ void labelIntruders(HeightMap& map, const cv::Mat& edge, const WorkspaceParams& 
   }
   // A body that lies all along the walls is their foot (a fillet, the draft
   // of a moulded bin), not a part: a wall, never a grasp centre.
-  const cv::Mat wall_distance = distanceToWalls(map, info);
+  // Only where the walls were labelled (ContainerMode::Auto): with the
+  // container off, walls are no obstacle rule of their own.
+  const cv::Mat wall_distance = info.container_cells > 0 ? distanceToWalls(map, info) : cv::Mat();
   const float foot_cells = static_cast<float>(params.wall_foot_m / map.frame.resolution_m);
   // A cell stands for at least the sensors' point spacing of surface.
   const double cell_side_m = std::max(map.frame.resolution_m, kPointSpacing_m);

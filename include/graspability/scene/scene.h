@@ -88,8 +88,8 @@ struct Scene {
 /// workspace (delimitWorkspace(): the support's extent, intruding bodies).
 /// @throws std::invalid_argument for bad parameters or no usable point,
 ///         std::runtime_error when no support plane is found for
-///         ApproachMode::SupportPlane, or ApproachMode::Gravity without
-///         params.down_camera.
+///         ApproachMode::SupportPlane; std::invalid_argument for
+///         ApproachMode::Gravity without params.down_camera.
 Scene buildScene(const SceneInput& input, const SceneParams& params);
 
 }  // namespace graspability

@@ -22,17 +22,20 @@ namespace graspability {
 ///   (info.support_outline_cells), unless a container's walls already bound it:
 ///   the background behind a table, whatever lies beyond the support's edge.
 /// - kBackgroundIntruder: bodies entering the view from the image border.
-///   A body is a set of cells (neighbours up to 4 mm apart) rising at least
-///   params.min_part_height_m above the support, neighbours differing by at
-///   most params.max_body_step_m; it entered the view when it reaches the
-///   cells of `view_edge_points` (the points along the image border) and rises
-///   towards them: its cells there stand at least as high as its median. A
-///   robot arm or the gripper's own fingers reaching in from the border, and
-///   depth clipped at the sensor's near limit there, are such bodies; a part
-///   lying in the view is not. Without view-edge points (an unorganized
-///   cloud) no body is labelled.
-/// Then counts info.raised_cells: the cells that may hold contact and rise
-/// params.min_part_height_m above the support (0: nothing lies on it).
+///   A body is a set of cells rising at least params.min_part_height_m above
+///   the support, neighbours up to max(2 cells, 4 mm) apart and differing by
+///   at most params.max_body_step_m in height. It entered the view when it
+///   reaches the cells of `view_edge_points` (the points along the image
+///   border) standing up: its cells there are at least half its median height,
+///   so it goes on beyond the view (a robot arm or the gripper's own fingers
+///   reaching in, depth clipped at the sensor's near limit there; also a part
+///   cut by the border, whose unseen rest no check can clear). Bodies touching
+///   such a body are labelled with it. Without view-edge points (an
+///   unorganized cloud) no body is labelled.
+/// - kBackgroundContainer: with a labelled container, bodies lying all within
+///   params.wall_foot_m of its floor outline (the walls' foot).
+/// Then counts info.raised_cells: the cells of the other bodies of at least
+/// params.min_body_area_m2 (0: nothing lies on the support).
 /// @throws std::invalid_argument for bad parameters.
 void delimitWorkspace(HeightMap& map, ContainerInfo& info,
                       const std::vector<Eigen::Vector3f>& view_edge_points,
