@@ -438,8 +438,8 @@ TEST(EvalRun, SyntheticBoxCaptureIsOnThePart) {
 // The shipped manifest on the real captures, detect defaults: every capture
 // runs and is reported, every returned grasp is collision-free against the
 // raw points and closes on some of them, and the precisions stay at least a
-// little below those measured (docs/eval.md: all 83 % / 80 %, Primesense
-// 100 % / 96 %, ARC 100 % / 100 %, PhoXi 75 % / 80 %, mOSD 67 % / 62 %).
+// little below those measured (docs/eval.md: all 83 % / 78 %, Primesense
+// 100 % / 96 %, ARC 100 % / 80 %, PhoXi 75 % / 80 %, mOSD 67 % / 58 %).
 TEST(EvalRun, ShippedManifestOnRealCaptures) {
   const std::string data = GRASPABILITY_DATA_DIR;
   if (!fs::is_directory(data)) GTEST_SKIP() << data << " is absent";

@@ -13,6 +13,7 @@
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
+#include <vector>
 
 namespace graspability {
 namespace {
@@ -77,23 +78,49 @@ ApproachChoice chooseApproach(const SceneInput& input, const SceneParams& params
         "graspability::buildScene: ApproachMode::Gravity needs the world's down direction "
         "(SceneParams::down_camera, set from the camera pose: setSensorPose(), --camera-pose)");
   }
+  // ApproachMode::ByView: decided in buildScene() from the support found
+  // along the given axis (chooseByView()).
+  choice.source = "camera";
+  return choice;
+}
+
+/// ApproachMode::ByView without a camera pose: the support found in `probe`
+/// (the map along the given axis) decides; its normal is taken when it is more
+/// than params.oblique_view_rad from the axis. `probe` keeps its heights.
+ApproachChoice chooseByView(HeightMap& probe, const std::vector<Eigen::Vector3f>& points,
+                            const SceneParams& params) {
+  ApproachChoice choice;
+  choice.axis = probe.frame.approach;
+  choice.source = "camera";
+  const ContainerInfo support =
+      detectSupportAndContainer(probe, params.container_params, /*label_container=*/false);
+  probe.support_m.release();
+  probe.background.release();
   Eigen::Vector3d normal;
-  try {
-    normal = estimateSupportApproach(input.points);
-  } catch (const std::runtime_error&) {
-    choice.source = "camera";
-    choice.reason = "no dominant plane to take the normal of: the given axis";
-    return choice;
+  if (support.support_found) {
+    normal = support.plane_camera.head<3>().normalized();
+  } else {
+    // Seen too obliquely for the map's support (steep floors lose their
+    // cells): the dominant plane of a regular subsample of the points.
+    constexpr std::size_t kSample = 20000;
+    const std::size_t stride = std::max<std::size_t>(1, points.size() / kSample);
+    std::vector<Eigen::Vector3f> sample;
+    sample.reserve(points.size() / stride + 1);
+    for (std::size_t i = 0; i < points.size(); i += stride) sample.push_back(points[i]);
+    try {
+      normal = estimateSupportApproach(sample);
+    } catch (const std::runtime_error&) {
+      choice.reason = "no support plane found: the given axis";
+      return choice;
+    }
   }
-  choice.view_tilt_rad = std::acos(std::clamp(normal.dot(fixed), -1.0, 1.0));
+  choice.view_tilt_rad = std::acos(std::clamp(normal.dot(choice.axis), -1.0, 1.0));
   if (choice.view_tilt_rad > params.oblique_view_rad) {
     choice.axis = normal;
     choice.source = "support_normal";
-    choice.reason = "an oblique view: the dominant plane's normal is " +
-                    degrees(choice.view_tilt_rad) + " from the given axis (over " +
-                    degrees(params.oblique_view_rad) + ")";
+    choice.reason = "an oblique view: the support's normal is " + degrees(choice.view_tilt_rad) +
+                    " from the given axis (over " + degrees(params.oblique_view_rad) + ")";
   } else {
-    choice.source = "camera";
     choice.reason = "a view along the support's normal: it is " + degrees(choice.view_tilt_rad) +
                     " from the given axis (at most " + degrees(params.oblique_view_rad) + ")";
   }
@@ -108,9 +135,19 @@ Scene buildScene(const SceneInput& input, const SceneParams& params) {
   HeightMapParams map_params = params.map;
   scene.approach = chooseApproach(input, params);
   map_params.approach = scene.approach.axis;
+  const bool by_view = params.approach_mode == ApproachMode::ByView && !params.down_camera;
+  if (by_view) {
+    // The map along the given axis decides; it is kept when the view is not oblique.
+    scene.map = projectHeightMap(input.points, map_params);
+    scene.approach = chooseByView(scene.map, input.points, params);
+    if (scene.approach.source == "support_normal") {
+      map_params.approach = scene.approach.axis;
+      scene.map = projectHeightMap(input.points, map_params);
+    }
+  }
   scene.times.approach_s = secondsSince(t);
 
-  scene.map = projectHeightMap(input.points, map_params);
+  if (!by_view) scene.map = projectHeightMap(input.points, map_params);
   labelAndBound(scene, input, params);
   scene.times.height_map_s = secondsSince(t);
 
