@@ -12,6 +12,7 @@
 #include "pipeline.h"
 #include "ranking/grasp_verifier.h"
 #include <graspability/scene/scene.h>
+#include <graspability/scene/workspace.h>
 #include "search/work_budget.h"
 
 #include "estimation_checks.h"
@@ -188,27 +189,8 @@ void EstimationCore::setSensorPose(const Eigen::Isometry3d& base_from_camera) {
 void EstimationCore::clearSensorPose() { state_->settings.sensor_pose.reset(); }
 
 void EstimationCore::setWorkspaceParams(const WorkspaceParams& params) {
-  const auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
-  if (!positive(params.min_part_height_m))
-    detail::throwSetterError("setWorkspaceParams",
-                             "min_part_height_m = " + std::to_string(params.min_part_height_m) +
-                                 " must be finite and > 0 (metres)");
-  if (!positive(params.max_body_step_m))
-    detail::throwSetterError("setWorkspaceParams",
-                             "max_body_step_m = " + std::to_string(params.max_body_step_m) +
-                                 " must be finite and > 0 (metres)");
-  if (!(std::isfinite(params.wall_foot_m) && params.wall_foot_m >= 0.0))
-    detail::throwSetterError("setWorkspaceParams",
-                             "wall_foot_m = " + std::to_string(params.wall_foot_m) +
-                                 " must be finite and >= 0 (metres)");
-  if (!(std::isfinite(params.min_body_area_m2) && params.min_body_area_m2 >= 0.0))
-    detail::throwSetterError("setWorkspaceParams",
-                             "min_body_area_m2 = " + std::to_string(params.min_body_area_m2) +
-                                 " must be finite and >= 0 (m^2)");
-  if (!(params.view_edge_fraction >= 0.0 && params.view_edge_fraction < 0.5))
-    detail::throwSetterError("setWorkspaceParams",
-                             "view_edge_fraction = " + std::to_string(params.view_edge_fraction) +
-                                 " must be in [0, 0.5)");
+  if (const std::string problem = workspaceParamsProblem(params); !problem.empty())
+    detail::throwSetterError("setWorkspaceParams", problem);
   state_->settings.scene.workspace = params;
 }
 const WorkspaceParams& EstimationCore::getWorkspaceParams() const {

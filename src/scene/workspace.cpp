@@ -11,38 +11,27 @@
 #include <cstdint>
 #include <sstream>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 namespace graspability {
 namespace {
 
-void checkParams(const WorkspaceParams& p) {
-  const auto bad = [](const char* field, double value, const char* rule) {
-    std::ostringstream msg;
-    msg << "graspability::WorkspaceParams::" << field << " = " << value << " is invalid: " << rule;
-    throw std::invalid_argument(msg.str());
-  };
-  if (!(std::isfinite(p.min_part_height_m) && p.min_part_height_m > 0.0))
-    bad("min_part_height_m", p.min_part_height_m, "must be finite and > 0 (metres)");
-  if (!(std::isfinite(p.max_body_step_m) && p.max_body_step_m > 0.0))
-    bad("max_body_step_m", p.max_body_step_m, "must be finite and > 0 (metres)");
-  if (!(std::isfinite(p.wall_foot_m) && p.wall_foot_m >= 0.0))
-    bad("wall_foot_m", p.wall_foot_m, "must be finite and >= 0 (metres)");
-  if (!(std::isfinite(p.min_body_area_m2) && p.min_body_area_m2 >= 0.0))
-    bad("min_body_area_m2", p.min_body_area_m2, "must be finite and >= 0 (m^2)");
-  if (!(std::isfinite(p.view_edge_fraction) && p.view_edge_fraction >= 0.0 &&
-        p.view_edge_fraction < 0.5))
-    bad("view_edge_fraction", p.view_edge_fraction, "must be in [0, 0.5)");
-}
-
-/// Labels kBackgroundOutside the unlabelled cells outside the support's
-/// extent; returns how many.
-int labelOutside(HeightMap& map, const std::vector<Eigen::Vector2d>& outline_cells) {
+/// The cells inside a convex outline given in continuous cell coordinates
+/// (ContainerInfo's outlines), as a CV_8U mask of the map's size.
+cv::Mat insideOutline(const HeightMap& map, const std::vector<Eigen::Vector2d>& outline_cells) {
   std::vector<cv::Point> hull;
   for (const Eigen::Vector2d& p : outline_cells)
     hull.emplace_back(static_cast<int>(std::floor(p.x())), static_cast<int>(std::floor(p.y())));
   cv::Mat inside = cv::Mat::zeros(map.rows(), map.cols(), CV_8U);
   cv::fillConvexPoly(inside, hull, cv::Scalar(255));
+  return inside;
+}
+
+/// Labels kBackgroundOutside the unlabelled cells outside the support's
+/// extent; returns how many.
+int labelOutside(HeightMap& map, const std::vector<Eigen::Vector2d>& outline_cells) {
+  const cv::Mat inside = insideOutline(map, outline_cells);
   int labelled = 0;
   for (int r = 0; r < map.rows(); ++r) {
     const std::uint8_t* in = inside.ptr<std::uint8_t>(r);
@@ -140,20 +129,12 @@ bool touchesIntruder(const std::vector<int>& body, const cv::Mat& background) {
   return false;
 }
 
-/// Labels kBackgroundIntruder the bodies that reach the view's edge cells
-/// standing up, and the bodies touching those (a fragment of an arm past a
-/// step, material the fingers hold); counts them and the raised cells left.
 /// Distance (cells, CV_32F) of every cell inside the container's floor
 /// outline to the outline; empty without a container.
 cv::Mat distanceToWalls(const HeightMap& map, const ContainerInfo& info) {
   if (!info.container_found || info.floor_outline_cells.size() < 3) return cv::Mat();
-  std::vector<cv::Point> hull;
-  for (const Eigen::Vector2d& p : info.floor_outline_cells)
-    hull.emplace_back(static_cast<int>(std::floor(p.x())), static_cast<int>(std::floor(p.y())));
-  cv::Mat inside = cv::Mat::zeros(map.rows(), map.cols(), CV_8U);
-  cv::fillConvexPoly(inside, hull, cv::Scalar(255));
   cv::Mat distance;
-  cv::distanceTransform(inside, distance, cv::DIST_L2, 3);
+  cv::distanceTransform(insideOutline(map, info.floor_outline_cells), distance, cv::DIST_L2, 3);
   return distance;
 }
 
@@ -165,6 +146,10 @@ bool alongTheWalls(const std::vector<int>& body, const cv::Mat& wall_distance, f
                      [&](int k) { return d[k] > 0.0f && d[k] <= band_cells; });
 }
 
+/// Labels kBackgroundIntruder the bodies that reach the view's edge cells
+/// standing up, and the bodies touching those (a fragment of an arm past a
+/// step, material the fingers hold); labels the walls' foot; counts the
+/// raised cells left.
 void labelIntruders(HeightMap& map, const cv::Mat& edge, const WorkspaceParams& params,
                     ContainerInfo& info) {
   cv::Mat raised = raisedHeights(map, params.min_part_height_m);
@@ -227,10 +212,31 @@ void labelIntruders(HeightMap& map, const cv::Mat& edge, const WorkspaceParams& 
 
 }  // namespace
 
+std::string workspaceParamsProblem(const WorkspaceParams& p) {
+  const auto bad = [](const char* field, double value, const char* rule) {
+    std::ostringstream msg;
+    msg << field << " = " << value << " is invalid: " << rule;
+    return msg.str();
+  };
+  if (!(std::isfinite(p.min_part_height_m) && p.min_part_height_m > 0.0))
+    return bad("min_part_height_m", p.min_part_height_m, "must be finite and > 0 (metres)");
+  if (!(std::isfinite(p.max_body_step_m) && p.max_body_step_m > 0.0))
+    return bad("max_body_step_m", p.max_body_step_m, "must be finite and > 0 (metres)");
+  if (!(std::isfinite(p.wall_foot_m) && p.wall_foot_m >= 0.0))
+    return bad("wall_foot_m", p.wall_foot_m, "must be finite and >= 0 (metres)");
+  if (!(std::isfinite(p.min_body_area_m2) && p.min_body_area_m2 >= 0.0))
+    return bad("min_body_area_m2", p.min_body_area_m2, "must be finite and >= 0 (m^2)");
+  if (!(std::isfinite(p.view_edge_fraction) && p.view_edge_fraction >= 0.0 &&
+        p.view_edge_fraction < 0.5))
+    return bad("view_edge_fraction", p.view_edge_fraction, "must be in [0, 0.5)");
+  return {};
+}
+
 void delimitWorkspace(HeightMap& map, ContainerInfo& info,
                       const std::vector<Eigen::Vector3f>& view_edge_points,
                       const WorkspaceParams& params) {
-  checkParams(params);
+  if (const std::string problem = workspaceParamsProblem(params); !problem.empty())
+    throw std::invalid_argument("graspability::WorkspaceParams::" + problem);
   if (map.empty() || !info.support_found || map.support_m.size() != map.height_m.size()) return;
   if (map.background.size() != map.height_m.size() || map.background.type() != CV_8U)
     map.background = cv::Mat::zeros(map.rows(), map.cols(), CV_8U);

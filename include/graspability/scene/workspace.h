@@ -9,9 +9,14 @@
 
 #include <Eigen/Core>
 
+#include <string>
 #include <vector>
 
 namespace graspability {
+
+/// Empty when every field of `params` is in range, else "field = value is
+/// invalid: rule" for the first one that is not.
+std::string workspaceParamsProblem(const WorkspaceParams& params);
 
 /// @brief Delimits the workspace of `map`, whose support detectSupportAndContainer()
 ///        found (`info`; without a support it does nothing).
